@@ -1,0 +1,81 @@
+//! The error type of `tsd-decomp`.
+
+use std::path::PathBuf;
+
+/// Result with [`DecompError`] as the default error.
+pub type Result<T, E = DecompError> = std::result::Result<T, E>;
+
+/// Everything that can go wrong while loading a map or decomposing a task space.
+#[derive(Debug, thiserror::Error)]
+pub enum DecompError {
+    /// A map file could not be read.
+    #[error("{path}: cannot read map file: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// A map file is not valid TOML for the map schema (syntax, unknown keys, wrong types).
+    #[error("{origin}: {message}")]
+    Parse {
+        /// The file (or `<string>`, `bundled:NAME`).
+        origin: String,
+        /// What the parser said.
+        message: String,
+    },
+    /// A map is well-formed TOML but geometrically invalid.
+    #[error("{origin}: {item}: {problem}")]
+    InvalidMap {
+        /// The file (or `<string>`, `bundled:NAME`).
+        origin: String,
+        /// The item at fault, e.g. `boundary`, `obstacle 3 ("pillar")`, `task.goal`.
+        item: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// No bundled map has that name.
+    #[error("no bundled map named {name:?} (bundled: {available})")]
+    UnknownMap {
+        /// The name asked for.
+        name: String,
+        /// The bundled names, comma-separated.
+        available: String,
+    },
+    /// A point given for a task (start, goal) is not usable.
+    #[error("{what} at ({x:.3}, {y:.3}): {problem}")]
+    BadPoint {
+        /// `box start`, `goal`, ...
+        what: String,
+        /// x in metres.
+        x: f32,
+        /// y in metres.
+        y: f32,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// The goal cannot be reached from the start with the required clearance.
+    #[error("no path with clearance {clearance_m:.3} m from ({sx:.2}, {sy:.2}) to ({gx:.2}, {gy:.2})")]
+    Unreachable {
+        /// Start x.
+        sx: f32,
+        /// Start y.
+        sy: f32,
+        /// Goal x.
+        gx: f32,
+        /// Goal y.
+        gy: f32,
+        /// The clearance that was required.
+        clearance_m: f32,
+    },
+    /// A decomposition parameter is out of its range.
+    #[error("invalid parameter {name} = {value}: {problem}")]
+    BadParameter {
+        /// Parameter name (as the CLI flag / Python argument spells it).
+        name: String,
+        /// The value given.
+        value: f64,
+        /// What is wrong with it.
+        problem: String,
+    },
+}

@@ -1,0 +1,14 @@
+//! Geometry of task spaces for tsd: maps and their free space, the clearance field, the
+//! midpoint chain (Algorithm 2), sub-task spaces (Algorithm 3) and sub-goals (Algorithm 4).
+//!
+//! All coordinates are metres in the map frame, `f32`, as [`Vec2`] (glam's, re-exported by
+//! parry2d): the one math type of the project's public API.
+
+pub mod error;
+pub mod map;
+
+pub use error::{DecompError, Result};
+pub use map::{Map, Polygon, Task};
+
+/// The project's 2D vector type: glam's `Vec2`, as parry2d and rapier2d use it.
+pub use parry2d::math::Vector as Vec2;

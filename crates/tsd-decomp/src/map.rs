@@ -1,0 +1,514 @@
+//! Maps: an outer boundary polygon, obstacle polygons inside it, and a default task.
+//!
+//! The TOML schema (documented in the README, `maps/*.toml` are examples):
+//!
+//! ```toml
+//! name = "corridor"                 # required
+//! description = "a long corridor"   # optional
+//! boundary = [[0.0, 0.0], [22.0, 0.0], [22.0, 2.0], [0.0, 2.0]]   # >= 3 points, metres
+//!
+//! [[obstacles]]                     # any number, each strictly inside the boundary
+//! name = "pillar"                   # optional
+//! points = [[5.0, 0.5], [5.5, 0.5], [5.5, 1.0], [5.0, 1.0]]
+//!
+//! [task]                            # optional: the map's default task
+//! box_start = [1.0, 1.0]
+//! goal = [21.0, 1.0]
+//! ```
+//!
+//! Polygons are simple (not self-intersecting), of non-zero area, in either winding (they are
+//! stored counter-clockwise). Obstacles may not overlap one another or cross the boundary.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::{DecompError, Result, Vec2};
+
+/// The default clearance for a map's task: the box's half-diagonal (0.4 m box) plus 0.1 m.
+pub const DEFAULT_CLEARANCE_M: f32 = 0.282_842_7 + 0.1;
+
+/// A simple polygon, stored counter-clockwise, without a repeated closing point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Polygon {
+    points: Vec<Vec2>,
+}
+
+impl Polygon {
+    /// A polygon from its vertices (either winding). Validation is [`Polygon::validate`].
+    pub fn new(mut points: Vec<Vec2>) -> Self {
+        if points.len() > 1 && points.first() == points.last() {
+            points.pop();
+        }
+        let mut p = Polygon { points };
+        if p.signed_area() < 0.0 {
+            p.points.reverse();
+        }
+        p
+    }
+
+    /// An axis-aligned rectangle.
+    pub fn rect(min: Vec2, max: Vec2) -> Self {
+        Polygon::new(vec![
+            min,
+            Vec2::new(max.x, min.y),
+            max,
+            Vec2::new(min.x, max.y),
+        ])
+    }
+
+    /// The vertices, counter-clockwise.
+    pub fn points(&self) -> &[Vec2] {
+        &self.points
+    }
+
+    /// The edges as `(a, b)` pairs, closing the polygon.
+    pub fn edges(&self) -> impl Iterator<Item = (Vec2, Vec2)> + '_ {
+        let n = self.points.len();
+        (0..n).map(move |i| (self.points[i], self.points[(i + 1) % n]))
+    }
+
+    /// Signed area (positive for counter-clockwise), m².
+    pub fn signed_area(&self) -> f32 {
+        let mut a = 0.0f64;
+        let n = self.points.len();
+        for i in 0..n {
+            let p = self.points[i];
+            let q = self.points[(i + 1) % n];
+            a += p.x as f64 * q.y as f64 - q.x as f64 * p.y as f64;
+        }
+        (a * 0.5) as f32
+    }
+
+    /// Area, m².
+    pub fn area(&self) -> f32 {
+        self.signed_area().abs()
+    }
+
+    /// Axis-aligned bounds `(min, max)`.
+    pub fn bounds(&self) -> (Vec2, Vec2) {
+        let mut min = Vec2::splat(f32::INFINITY);
+        let mut max = Vec2::splat(f32::NEG_INFINITY);
+        for p in &self.points {
+            min = min.min(*p);
+            max = max.max(*p);
+        }
+        (min, max)
+    }
+
+    /// Whether `p` is inside (even-odd rule; points on an edge count as either).
+    pub fn contains(&self, p: Vec2) -> bool {
+        let mut inside = false;
+        let n = self.points.len();
+        let mut j = n - 1;
+        for i in 0..n {
+            let a = self.points[i];
+            let b = self.points[j];
+            if (a.y > p.y) != (b.y > p.y) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x {
+                inside = !inside;
+            }
+            j = i;
+        }
+        inside
+    }
+
+    /// Distance from `p` to the polygon's boundary (its edges), m.
+    pub fn distance_to_edges(&self, p: Vec2) -> f32 {
+        self.edges()
+            .map(|(a, b)| point_segment_distance(p, a, b))
+            .fold(f32::INFINITY, f32::min)
+    }
+
+    /// Check: at least 3 finite points, non-zero area, no self-intersection.
+    /// `item` names the polygon in the error.
+    pub fn validate(&self, origin: &str, item: &str) -> Result<()> {
+        let err = |problem: String| DecompError::InvalidMap {
+            origin: origin.to_string(),
+            item: item.to_string(),
+            problem,
+        };
+        if self.points.len() < 3 {
+            return Err(err(format!(
+                "a polygon needs at least 3 points, got {}",
+                self.points.len()
+            )));
+        }
+        for (i, p) in self.points.iter().enumerate() {
+            if !p.x.is_finite() || !p.y.is_finite() {
+                return Err(err(format!("point {i} is not finite ({}, {})", p.x, p.y)));
+            }
+        }
+        if self.area() < 1e-6 {
+            return Err(err("the polygon has zero area".to_string()));
+        }
+        let n = self.points.len();
+        for i in 0..n {
+            let (a, b) = (self.points[i], self.points[(i + 1) % n]);
+            if (b - a).length() < 1e-6 {
+                return Err(err(format!("points {i} and {} coincide", (i + 1) % n)));
+            }
+            for j in (i + 1)..n {
+                // Adjacent edges share a vertex; skip them.
+                if j == i + 1 || (i == 0 && j == n - 1) {
+                    continue;
+                }
+                let (c, d) = (self.points[j], self.points[(j + 1) % n]);
+                if segments_intersect(a, b, c, d) {
+                    return Err(err(format!(
+                        "the polygon intersects itself (edge {i} crosses edge {j})"
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Distance from `p` to the segment `[a, b]`.
+pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + ab * t - p).length()
+}
+
+fn orient(a: Vec2, b: Vec2, c: Vec2) -> f64 {
+    (b.x as f64 - a.x as f64) * (c.y as f64 - a.y as f64)
+        - (b.y as f64 - a.y as f64) * (c.x as f64 - a.x as f64)
+}
+
+/// Whether the closed segments `[a, b]` and `[c, d]` intersect (touching counts).
+pub fn segments_intersect(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
+    let o1 = orient(a, b, c);
+    let o2 = orient(a, b, d);
+    let o3 = orient(c, d, a);
+    let o4 = orient(c, d, b);
+    if ((o1 > 0.0 && o2 < 0.0) || (o1 < 0.0 && o2 > 0.0))
+        && ((o3 > 0.0 && o4 < 0.0) || (o3 < 0.0 && o4 > 0.0))
+    {
+        return true;
+    }
+    let on = |p: Vec2, q: Vec2, r: Vec2, o: f64| {
+        o == 0.0
+            && r.x >= p.x.min(q.x)
+            && r.x <= p.x.max(q.x)
+            && r.y >= p.y.min(q.y)
+            && r.y <= p.y.max(q.y)
+    };
+    on(a, b, c, o1) || on(a, b, d, o2) || on(c, d, a, o3) || on(c, d, b, o4)
+}
+
+/// A map's default task: where the box starts and where it must go.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Task {
+    /// The box's centre at the start, m.
+    pub box_start: Vec2,
+    /// The goal for the box's centre, m.
+    pub goal: Vec2,
+}
+
+/// A map: the free space is inside `boundary` and outside every obstacle.
+#[derive(Clone, Debug)]
+pub struct Map {
+    /// Short name (`corridor`, `maze`, ...).
+    pub name: String,
+    /// One line for humans.
+    pub description: String,
+    /// The outer boundary.
+    pub boundary: Polygon,
+    /// Obstacles strictly inside the boundary, not overlapping one another.
+    pub obstacles: Vec<Polygon>,
+    /// Names of the obstacles (same order; empty string where unnamed).
+    pub obstacle_names: Vec<String>,
+    /// The default task, if the map has one.
+    pub task: Option<Task>,
+    /// Where the map came from (a path, `bundled:NAME`, `<string>`), used in error messages.
+    pub origin: String,
+}
+
+#[derive(Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct MapFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    boundary: Vec<[f32; 2]>,
+    #[serde(default)]
+    obstacles: Vec<ObstacleFile>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    task: Option<TaskFile>,
+}
+
+#[derive(Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct ObstacleFile {
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    name: String,
+    points: Vec<[f32; 2]>,
+}
+
+#[derive(Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct TaskFile {
+    box_start: [f32; 2],
+    goal: [f32; 2],
+}
+
+fn v(p: [f32; 2]) -> Vec2 {
+    Vec2::new(p[0], p[1])
+}
+
+/// The maps bundled with tsd, embedded in the binary: `(name, TOML text)`.
+pub const BUNDLED: &[(&str, &str)] = &[
+    ("corridor", include_str!("../../../maps/corridor.toml")),
+    ("simple_polygon", include_str!("../../../maps/simple_polygon.toml")),
+    ("complex_polygon", include_str!("../../../maps/complex_polygon.toml")),
+    ("maze", include_str!("../../../maps/maze.toml")),
+];
+
+impl Map {
+    /// Parse and validate a map from TOML text; `origin` names it in errors.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Map> {
+        let file: MapFile = toml::from_str(text).map_err(|e| DecompError::Parse {
+            origin: origin.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        let map = Map {
+            name: file.name,
+            description: file.description,
+            boundary: Polygon::new(file.boundary.into_iter().map(v).collect()),
+            obstacle_names: file.obstacles.iter().map(|o| o.name.clone()).collect(),
+            obstacles: file
+                .obstacles
+                .into_iter()
+                .map(|o| Polygon::new(o.points.into_iter().map(v).collect()))
+                .collect(),
+            task: file.task.map(|t| Task {
+                box_start: v(t.box_start),
+                goal: v(t.goal),
+            }),
+            origin: origin.to_string(),
+        };
+        map.validate()?;
+        Ok(map)
+    }
+
+    /// Load a map file (TOML). Errors name the file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Map> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| DecompError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Map::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// A bundled map by name.
+    pub fn bundled(name: &str) -> Result<Map> {
+        match BUNDLED.iter().find(|(n, _)| *n == name) {
+            Some((n, text)) => Map::from_toml_str(text, &format!("bundled:{n}")),
+            None => Err(DecompError::UnknownMap {
+                name: name.to_string(),
+                available: Map::bundled_names().join(", "),
+            }),
+        }
+    }
+
+    /// The names of the bundled maps.
+    pub fn bundled_names() -> Vec<&'static str> {
+        BUNDLED.iter().map(|(n, _)| *n).collect()
+    }
+
+    /// A bundled name, or else a path to a map file.
+    pub fn resolve(name_or_path: &str) -> Result<Map> {
+        if BUNDLED.iter().any(|(n, _)| *n == name_or_path) {
+            Map::bundled(name_or_path)
+        } else if Path::new(name_or_path).exists() || name_or_path.contains(['/', '.']) {
+            Map::load(name_or_path)
+        } else {
+            Map::bundled(name_or_path)
+        }
+    }
+
+    /// The walled `size × size` square of the standard learning environment, corner at the origin.
+    pub fn square(size: f32) -> Map {
+        Map {
+            name: format!("sle{size}"),
+            description: format!("standard learning environment, {size} m x {size} m"),
+            boundary: Polygon::rect(Vec2::ZERO, Vec2::splat(size)),
+            obstacles: Vec::new(),
+            obstacle_names: Vec::new(),
+            task: None,
+            origin: format!("sle:{size}"),
+        }
+    }
+
+    /// The map as TOML text in the schema above.
+    pub fn to_toml_string(&self) -> String {
+        let file = MapFile {
+            name: self.name.clone(),
+            description: self.description.clone(),
+            boundary: self.boundary.points().iter().map(|p| [p.x, p.y]).collect(),
+            obstacles: self
+                .obstacles
+                .iter()
+                .zip(&self.obstacle_names)
+                .map(|(o, n)| ObstacleFile {
+                    name: n.clone(),
+                    points: o.points().iter().map(|p| [p.x, p.y]).collect(),
+                })
+                .collect(),
+            task: self.task.map(|t| TaskFile {
+                box_start: [t.box_start.x, t.box_start.y],
+                goal: [t.goal.x, t.goal.y],
+            }),
+        };
+        toml::to_string(&file).expect("a map always serialises to TOML")
+    }
+
+    fn obstacle_item(&self, i: usize) -> String {
+        match self.obstacle_names.get(i) {
+            Some(n) if !n.is_empty() => format!("obstacle {i} ({n:?})"),
+            _ => format!("obstacle {i}"),
+        }
+    }
+
+    /// Validate the whole map: every polygon, containment, no overlaps, the task's clearance.
+    pub fn validate(&self) -> Result<()> {
+        let origin = self.origin.as_str();
+        let err = |item: String, problem: String| DecompError::InvalidMap {
+            origin: origin.to_string(),
+            item,
+            problem,
+        };
+        if self.name.trim().is_empty() {
+            return Err(err("name".into(), "the map name is empty".into()));
+        }
+        self.boundary.validate(origin, "boundary")?;
+        for (i, o) in self.obstacles.iter().enumerate() {
+            let item = self.obstacle_item(i);
+            o.validate(origin, &item)?;
+            for (j, p) in o.points().iter().enumerate() {
+                if !self.boundary.contains(*p) {
+                    return Err(err(
+                        item,
+                        format!(
+                            "point {j} ({}, {}) lies outside the boundary",
+                            p.x, p.y
+                        ),
+                    ));
+                }
+            }
+            for (a, b) in o.edges() {
+                for (c, d) in self.boundary.edges() {
+                    if segments_intersect(a, b, c, d) {
+                        return Err(err(item, "the obstacle crosses the boundary".into()));
+                    }
+                }
+            }
+        }
+        for i in 0..self.obstacles.len() {
+            for j in (i + 1)..self.obstacles.len() {
+                let (a, b) = (&self.obstacles[i], &self.obstacles[j]);
+                let crossing = a
+                    .edges()
+                    .any(|(p, q)| b.edges().any(|(r, s)| segments_intersect(p, q, r, s)));
+                let nested = b.contains(a.points()[0]) || a.contains(b.points()[0]);
+                if crossing || nested {
+                    return Err(err(
+                        self.obstacle_item(i),
+                        format!(
+                            "overlaps {} (overlapping obstacles are not supported: merge them)",
+                            self.obstacle_item(j)
+                        ),
+                    ));
+                }
+            }
+        }
+        if let Some(task) = self.task {
+            for (what, p) in [("task.box_start", task.box_start), ("task.goal", task.goal)] {
+                if !p.x.is_finite() || !p.y.is_finite() {
+                    return Err(err(what.into(), format!("not finite ({}, {})", p.x, p.y)));
+                }
+                if !self.is_free(p) {
+                    return Err(err(
+                        what.into(),
+                        format!("({}, {}) is inside a wall or outside the boundary", p.x, p.y),
+                    ));
+                }
+                let d = self.distance_to_walls(p);
+                if d < DEFAULT_CLEARANCE_M {
+                    return Err(err(
+                        what.into(),
+                        format!(
+                            "({}, {}) is {d:.3} m from a wall, closer than the clearance {DEFAULT_CLEARANCE_M:.3} m",
+                            p.x, p.y
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether `p` is in the free space (inside the boundary, outside every obstacle).
+    pub fn is_free(&self, p: Vec2) -> bool {
+        self.boundary.contains(p) && !self.obstacles.iter().any(|o| o.contains(p))
+    }
+
+    /// Distance from `p` to the nearest wall (boundary or obstacle edge), m.
+    pub fn distance_to_walls(&self, p: Vec2) -> f32 {
+        self.obstacles
+            .iter()
+            .map(|o| o.distance_to_edges(p))
+            .fold(self.boundary.distance_to_edges(p), f32::min)
+    }
+
+    /// Every wall segment: the boundary's edges, then each obstacle's.
+    pub fn wall_segments(&self) -> Vec<(Vec2, Vec2)> {
+        let mut segs: Vec<_> = self.boundary.edges().collect();
+        for o in &self.obstacles {
+            segs.extend(o.edges());
+        }
+        segs
+    }
+
+    /// Axis-aligned bounds of the map `(min, max)`.
+    pub fn bounds(&self) -> (Vec2, Vec2) {
+        self.boundary.bounds()
+    }
+
+    /// Free area, m² (boundary minus obstacles).
+    pub fn free_area(&self) -> f32 {
+        self.boundary.area() - self.obstacles.iter().map(Polygon::area).sum::<f32>()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn square_map_is_valid_and_free_inside() {
+        let m = Map::square(6.0);
+        m.validate().unwrap();
+        assert!(m.is_free(Vec2::new(3.0, 3.0)));
+        assert!(!m.is_free(Vec2::new(-0.1, 3.0)));
+        assert!((m.distance_to_walls(Vec2::new(1.0, 3.0)) - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn polygon_winding_is_normalised_to_counter_clockwise() {
+        let p = Polygon::new(vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(0.0, 1.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(1.0, 0.0),
+        ]);
+        assert!(p.signed_area() > 0.0);
+    }
+}
