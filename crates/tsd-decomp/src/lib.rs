@@ -6,9 +6,11 @@
 
 pub mod error;
 pub mod map;
+pub mod plan;
 
 pub use error::{DecompError, Result};
 pub use map::{Map, Polygon, Task};
+pub use plan::{Plan, SubTaskSpace};
 
 /// The project's 2D vector type: glam's `Vec2`, as parry2d and rapier2d use it.
 pub use parry2d::math::Vector as Vec2;

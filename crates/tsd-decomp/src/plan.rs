@@ -1,0 +1,63 @@
+//! The output of task space decomposition: a [`Plan`].
+
+use serde::{Deserialize, Serialize};
+
+use crate::Vec2;
+
+/// One sub-task space: an `L × L` square (its pose) intersected with the free space.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SubTaskSpace {
+    /// Centre of the square, m.
+    pub center: [f32; 2],
+    /// Orientation of the square, rad (0: axis-aligned).
+    pub yaw_rad: f32,
+    /// Side of the square, m (the SLE side L).
+    pub side_m: f32,
+    /// The square's corners, counter-clockwise.
+    pub square: Vec<[f32; 2]>,
+    /// The square intersected with the free space: outer rings of the pieces, counter-clockwise.
+    pub polygons: Vec<Vec<[f32; 2]>>,
+    /// Index range `[first, last]` of the midpoints of this piece of the chain.
+    pub midpoint_range: [usize; 2],
+    /// Indices (into [`Plan::subgoals`]) of the sub-goals of this piece.
+    pub subgoal_range: [usize; 2],
+}
+
+/// A decomposition of one task (box start → goal) in one map.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// Name of the map.
+    pub map: String,
+    /// The SLE side L, m.
+    pub sle_size_m: f32,
+    /// The maximum distance between consecutive sub-goals, m.
+    pub max_subgoal_distance_m: f32,
+    /// The clearance the box's centre keeps from walls, m.
+    pub clearance_m: f32,
+    /// The box's start.
+    pub start: [f32; 2],
+    /// The goal.
+    pub goal: [f32; 2],
+    /// The midpoint chain from the start to the goal (first = start, last = goal).
+    pub midpoints: Vec<[f32; 2]>,
+    /// Clearance (distance to the nearest wall) at each midpoint, m.
+    pub midpoint_clearance_m: Vec<f32>,
+    /// The sub-task spaces, in order along the chain.
+    pub subtask_spaces: Vec<SubTaskSpace>,
+    /// The sub-goals, in order; the last is the goal.
+    pub subgoals: Vec<[f32; 2]>,
+    /// Arc length of the midpoint chain, m: the shortest box path this plan follows.
+    pub path_length_m: f32,
+}
+
+impl Plan {
+    /// The sub-goals as vectors.
+    pub fn subgoal_points(&self) -> Vec<Vec2> {
+        self.subgoals.iter().map(|p| Vec2::new(p[0], p[1])).collect()
+    }
+
+    /// The midpoint chain as vectors.
+    pub fn midpoint_points(&self) -> Vec<Vec2> {
+        self.midpoints.iter().map(|p| Vec2::new(p[0], p[1])).collect()
+    }
+}
