@@ -68,6 +68,16 @@ pub enum DecompError {
         /// The clearance that was required.
         clearance_m: f32,
     },
+    /// A ROS occupancy grid (map_server YAML + image) is invalid, or a point does not fit it.
+    #[error("{file}: {field}: {problem}")]
+    RosMap {
+        /// The YAML file (or the image, for image errors).
+        file: String,
+        /// The field or item at fault: `resolution`, `image`, `start`, `goal`, ...
+        field: String,
+        /// What is wrong with it.
+        problem: String,
+    },
     /// A decomposition parameter is out of its range.
     #[error("invalid parameter {name} = {value}: {problem}")]
     BadParameter {

@@ -100,6 +100,9 @@ impl Polygon {
     pub fn contains(&self, p: Vec2) -> bool {
         let mut inside = false;
         let n = self.points.len();
+        if n < 3 {
+            return false;
+        }
         let mut j = n - 1;
         for i in 0..n {
             let a = self.points[i];
@@ -146,6 +149,15 @@ impl Polygon {
             let (a, b) = (self.points[i], self.points[(i + 1) % n]);
             if (b - a).length() < 1e-6 {
                 return Err(err(format!("points {i} and {} coincide", (i + 1) % n)));
+            }
+            // An edge that doubles back along the previous one makes a zero-width spike, which
+            // the crossing test below skips because the two edges are adjacent.
+            let prev = self.points[(i + n - 1) % n];
+            if orient(prev, a, b) == 0.0 && (a - prev).dot(b - a) < 0.0 {
+                return Err(err(format!(
+                    "the polygon intersects itself (edge {i} doubles back along edge {})",
+                    (i + n - 1) % n
+                )));
             }
             for j in (i + 1)..n {
                 // Adjacent edges share a vertex; skip them.

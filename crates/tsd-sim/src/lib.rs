@@ -5,7 +5,9 @@
 
 pub mod error;
 pub mod traits;
+pub mod world;
 
 pub use error::{Result, SimError};
 pub use traits::{Environment, Policy, StepOutcome};
 pub use tsd_decomp::Vec2;
+pub use world::{PhysicsConfig, World};
