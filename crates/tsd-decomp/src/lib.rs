@@ -4,13 +4,21 @@
 //! All coordinates are metres in the map frame, `f32`, as [`Vec2`] (glam's, re-exported by
 //! parry2d): the one math type of the project's public API.
 
+pub mod clearance;
+pub mod decompose;
 pub mod error;
 pub mod map;
+pub mod midpoints;
 pub mod plan;
+pub mod rosmap;
 
+pub use clearance::{ClearanceField, WallIndex};
+pub use decompose::{decompose, free_space_in_square, ClippedSquare, DecompConfig, Decomposer};
 pub use error::{DecompError, Result};
 pub use map::{Map, Polygon, Task};
+pub use midpoints::{midpoint_chain, MidpointChain, MidpointConfig};
 pub use plan::{Plan, SubTaskSpace};
+pub use rosmap::{load_ros_map, OccupancyGrid, RosImportConfig};
 
 /// The project's 2D vector type: glam's `Vec2`, as parry2d and rapier2d use it.
 pub use parry2d::math::Vector as Vec2;

@@ -339,6 +339,12 @@ impl Map {
     pub fn resolve(name_or_path: &str) -> Result<Map> {
         if BUNDLED.iter().any(|(n, _)| *n == name_or_path) {
             Map::bundled(name_or_path)
+        } else if crate::rosmap::is_ros_yaml(Path::new(name_or_path)) {
+            crate::rosmap::load_ros_map(
+                Path::new(name_or_path),
+                &crate::rosmap::RosImportConfig::default(),
+                None,
+            )
         } else if Path::new(name_or_path).exists() || name_or_path.contains(['/', '.']) {
             Map::load(name_or_path)
         } else {

@@ -17,6 +17,10 @@ pub struct SubTaskSpace {
     pub square: Vec<[f32; 2]>,
     /// The square intersected with the free space: outer rings of the pieces, counter-clockwise.
     pub polygons: Vec<Vec<[f32; 2]>>,
+    /// Obstacles lying entirely inside the square: holes in [`SubTaskSpace::polygons`],
+    /// clockwise.
+    #[serde(default)]
+    pub holes: Vec<Vec<[f32; 2]>>,
     /// Index range `[first, last]` of the midpoints of this piece of the chain.
     pub midpoint_range: [usize; 2],
     /// Indices (into [`Plan::subgoals`]) of the sub-goals of this piece.

@@ -1,1 +1,24 @@
-//! Python bindings of tsd.
+//! Python bindings of tsd: the native module `tsd._tsd`, wrapped by the `tsd` package
+//! (`python/tsd`). Bindings only: every piece of logic lives in the Rust crates below.
+
+mod errors;
+mod map;
+
+/// Native core of the `tsd` package: maps, decomposition, the pushing environments and policies.
+#[pyo3::pymodule]
+mod _tsd {
+    use pyo3::prelude::*;
+
+    #[pymodule_export]
+    use crate::errors::{
+        ActionError, ConfigError, MapError, ModelError, PlanError, ResetNeeded, SimError,
+        TsdError,
+    };
+    #[pymodule_export]
+    use crate::map::{load_map, maps, PyMap};
+
+    #[pymodule_init]
+    fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
+        m.add("__version__", env!("CARGO_PKG_VERSION"))
+    }
+}

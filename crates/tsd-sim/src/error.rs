@@ -48,4 +48,12 @@ pub enum SimError {
         /// Given length.
         got: usize,
     },
+    /// The simulation produced a NaN or an infinity (a bug: reported, never passed on).
+    #[error("non-finite {what} at step {step}")]
+    NonFinite {
+        /// Which value.
+        what: String,
+        /// The episode's step.
+        step: u32,
+    },
 }

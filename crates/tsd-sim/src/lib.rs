@@ -3,11 +3,16 @@
 //! learning environment (SLE), a batch of environments stepped in parallel, and the sub-goal
 //! runner of Algorithm 5.
 
+pub mod env;
 pub mod error;
+pub mod lidar;
+pub mod render;
 pub mod traits;
 pub mod world;
 
+pub use env::{EndReason, EnvConfig, PushEnv, StepInfo, StepResult, PAPER_ACTIONS};
 pub use error::{Result, SimError};
 pub use traits::{Environment, Policy, StepOutcome};
 pub use tsd_decomp::Vec2;
+pub use lidar::Lidar;
 pub use world::{PhysicsConfig, World};

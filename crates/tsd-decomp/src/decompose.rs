@@ -1,0 +1,685 @@
+//! Algorithms 3 and 4: cutting the midpoint chain into sub-task spaces and placing sub-goals.
+//!
+//! **Sub-task spaces (Algorithm 3).** The chain is cut greedily into consecutive pieces: a
+//! piece grows midpoint by midpoint while its axis-aligned bounding box, grown by
+//! [`DecompConfig::margin_m`] on every side, still fits in an `L × L` square. The squares
+//! are **axis-aligned** (yaw 0) and centred on the piece's bounding box, so the piece keeps
+//! at least the margin from the square's sides (room for the box and the robot behind it).
+//! Consecutive pieces share their joint midpoint, so consecutive sub-task spaces overlap
+//! there. When the last piece comes out shorter than the one before it, the cut between them
+//! moves back until their lengths are balanced, as long as the last piece still fits.
+//! Each sub-task space's polygons are the square intersected with the free space, computed
+//! exactly by clipping the map's rings against the square ([`free_space_in_square`]).
+//!
+//! **Sub-goals (Algorithm 4).** A piece of arc length `ℓ` gets `n = ceil(ℓ / d_max)`
+//! sub-goals spaced evenly, `ℓ / n` apart along the chain, the last at the piece's end;
+//! so no hop is longer than `d_max` and no hop is needlessly short. The last sub-goal is the
+//! goal.
+
+use serde::{Deserialize, Serialize};
+
+use crate::map::DEFAULT_CLEARANCE_M;
+use crate::midpoints::{arc_lengths, midpoint_chain, MidpointConfig};
+use crate::{ClearanceField, DecompError, Map, Plan, Result, SubTaskSpace, Vec2, WallIndex};
+
+/// Parameters of task space decomposition.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DecompConfig {
+    /// The SLE side `L`, m: each sub-task space is an `L × L` square (default 8; the paper
+    /// uses 6, 8 and 12; at least 3).
+    pub sle_size_m: f32,
+    /// The largest arc length between consecutive sub-goals `d_max`, m (default 2; the paper
+    /// uses 2, 4 and 6; at most `L / 2`).
+    pub max_subgoal_distance_m: f32,
+    /// The clearance the box's centre keeps from every wall, m (default
+    /// [`DEFAULT_CLEARANCE_M`], the box's half-diagonal plus 0.1 m).
+    pub clearance_m: f32,
+    /// The clearance grid's cell, m (default 0.05).
+    pub cell_m: f32,
+    /// The distance every midpoint of a piece keeps from the sides of its square, m (default 1).
+    pub margin_m: f32,
+    /// The largest distance between consecutive midpoints, m (default 0.25).
+    pub spacing_m: f32,
+    /// Clearance beyond which the midpoint path is not pushed away from walls, m (default 1).
+    pub comfort_clearance_m: f32,
+    /// Weight of the low-clearance penalty of the midpoint path (default 2).
+    pub clearance_weight: f32,
+}
+
+impl Default for DecompConfig {
+    fn default() -> Self {
+        let m = MidpointConfig::default();
+        DecompConfig {
+            sle_size_m: 8.0,
+            max_subgoal_distance_m: 2.0,
+            clearance_m: DEFAULT_CLEARANCE_M,
+            cell_m: crate::clearance::DEFAULT_CELL_M,
+            margin_m: 1.0,
+            spacing_m: m.spacing_m,
+            comfort_clearance_m: m.comfort_clearance_m,
+            clearance_weight: m.clearance_weight,
+        }
+    }
+}
+
+impl DecompConfig {
+    /// The default configuration for SLE side `sle_size_m` and sub-goal distance `d_max`.
+    pub fn new(sle_size_m: f32, max_subgoal_distance_m: f32) -> DecompConfig {
+        DecompConfig {
+            sle_size_m,
+            max_subgoal_distance_m,
+            ..DecompConfig::default()
+        }
+    }
+
+    /// The midpoint generation part of the configuration.
+    pub fn midpoint_config(&self) -> MidpointConfig {
+        MidpointConfig {
+            clearance_m: self.clearance_m,
+            spacing_m: self.spacing_m,
+            comfort_clearance_m: self.comfort_clearance_m,
+            clearance_weight: self.clearance_weight,
+        }
+    }
+
+    /// Check every field's range; errors are [`DecompError::BadParameter`] naming the field.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |name: &str, value: f32, problem: String| DecompError::BadParameter {
+            name: name.into(),
+            value: value as f64,
+            problem,
+        };
+        let l = self.sle_size_m;
+        if !l.is_finite() || l < 3.0 {
+            return Err(bad(
+                "sle_size_m",
+                l,
+                "the SLE side must be a finite length of at least 3 m".into(),
+            ));
+        }
+        let d = self.max_subgoal_distance_m;
+        if !d.is_finite() || d <= 0.0 {
+            return Err(bad(
+                "max_subgoal_distance_m",
+                d,
+                "the sub-goal distance must be a positive finite length".into(),
+            ));
+        }
+        if d > l / 2.0 {
+            return Err(bad(
+                "max_subgoal_distance_m",
+                d,
+                format!(
+                    "the sub-goal distance may not exceed half the SLE side ({:.3} m): the \
+                     policy never saw a goal that far",
+                    l / 2.0
+                ),
+            ));
+        }
+        if !self.cell_m.is_finite() || self.cell_m <= 0.0 || self.cell_m > 0.5 {
+            return Err(bad(
+                "cell_m",
+                self.cell_m,
+                "the grid cell must be a finite length in (0, 0.5] m".into(),
+            ));
+        }
+        self.midpoint_config().validate()?;
+        let m = self.margin_m;
+        if !m.is_finite() || m < 0.0 {
+            return Err(bad(
+                "margin_m",
+                m,
+                "the margin must be a finite length >= 0".into(),
+            ));
+        }
+        if l - 2.0 * m < 2.0 * self.spacing_m {
+            return Err(bad(
+                "margin_m",
+                m,
+                format!(
+                    "the SLE side {l} m minus twice the margin leaves less than two midpoint \
+                     spacings ({} m) for the path",
+                    2.0 * self.spacing_m
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A map prepared for decomposition: its clearance field and wall index, built once and
+/// reused for any number of tasks and configurations with the same grid cell.
+#[derive(Clone, Debug)]
+pub struct Decomposer {
+    map: Map,
+    field: ClearanceField,
+    walls: WallIndex,
+}
+
+impl Decomposer {
+    /// Rasterise `map` with cells of `cell_m` and index its walls.
+    pub fn new(map: &Map, cell_m: f32) -> Result<Decomposer> {
+        Ok(Decomposer {
+            map: map.clone(),
+            field: ClearanceField::new(map, cell_m)?,
+            walls: WallIndex::new(map),
+        })
+    }
+
+    /// The map.
+    pub fn map(&self) -> &Map {
+        &self.map
+    }
+
+    /// The clearance field.
+    pub fn field(&self) -> &ClearanceField {
+        &self.field
+    }
+
+    /// The wall index.
+    pub fn walls(&self) -> &WallIndex {
+        &self.walls
+    }
+
+    /// Decompose the task `start → goal` (the box's centre) with `cfg`; `cfg.cell_m` must be
+    /// the decomposer's cell. Errors as [`decompose`].
+    pub fn plan(&self, start: Vec2, goal: Vec2, cfg: &DecompConfig) -> Result<Plan> {
+        cfg.validate()?;
+        if cfg.cell_m != self.field.cell_m() {
+            return Err(DecompError::BadParameter {
+                name: "cell_m".into(),
+                value: cfg.cell_m as f64,
+                problem: format!(
+                    "this decomposer's grid has {} m cells; build one with the new cell",
+                    self.field.cell_m()
+                ),
+            });
+        }
+        let chain = midpoint_chain(
+            &self.map,
+            &self.field,
+            &self.walls,
+            start,
+            goal,
+            &cfg.midpoint_config(),
+        )?;
+        let points = &chain.points;
+        let arc = arc_lengths(points);
+        let pieces = cut_pieces(points, &arc, cfg.sle_size_m - 2.0 * cfg.margin_m);
+
+        let mut subgoals: Vec<[f32; 2]> = Vec::new();
+        let mut spaces = Vec::with_capacity(pieces.len());
+        for (k, &(a, b)) in pieces.iter().enumerate() {
+            let (lo, hi) = bbox(&points[a..=b]);
+            let clipped = free_space_in_square(&self.map, (lo + hi) * 0.5, cfg.sle_size_m);
+            let len = arc[b] - arc[a];
+            let n = ((len / cfg.max_subgoal_distance_m) - 1e-5).ceil().max(1.0) as usize;
+            let first = subgoals.len();
+            for s in 1..=n {
+                let p = if s == n {
+                    points[b]
+                } else {
+                    point_at(points, &arc, arc[a] + len * s as f32 / n as f32)
+                };
+                subgoals.push([p.x, p.y]);
+            }
+            if k + 1 == pieces.len() {
+                *subgoals.last_mut().expect("every piece has a sub-goal") = [goal.x, goal.y];
+            }
+            let c = clipped.center;
+            let h = cfg.sle_size_m * 0.5;
+            spaces.push(SubTaskSpace {
+                center: [c.x, c.y],
+                yaw_rad: 0.0,
+                side_m: cfg.sle_size_m,
+                square: [(-h, -h), (h, -h), (h, h), (-h, h)]
+                    .iter()
+                    .map(|(x, y)| [c.x + x, c.y + y])
+                    .collect(),
+                polygons: clipped.outer.iter().map(|r| to_arrays(r)).collect(),
+                holes: clipped.holes.iter().map(|r| to_arrays(r)).collect(),
+                midpoint_range: [a, b],
+                subgoal_range: [first, subgoals.len() - 1],
+            });
+        }
+        Ok(Plan {
+            map: self.map.name.clone(),
+            sle_size_m: cfg.sle_size_m,
+            max_subgoal_distance_m: cfg.max_subgoal_distance_m,
+            clearance_m: cfg.clearance_m,
+            start: [start.x, start.y],
+            goal: [goal.x, goal.y],
+            midpoints: points.iter().map(|p| [p.x, p.y]).collect(),
+            midpoint_clearance_m: chain.clearance_m.clone(),
+            subtask_spaces: spaces,
+            subgoals,
+            path_length_m: chain.length_m,
+        })
+    }
+}
+
+/// Decompose the task `start → goal` (the box's centre) in `map`: the midpoint chain
+/// (Algorithm 2), the sub-task spaces (Algorithm 3) and the sub-goals (Algorithm 4).
+///
+/// Deterministic: the same inputs give the same plan. Errors: a parameter out of range, e.g.
+/// `d_max > L / 2` ([`DecompError::BadParameter`]); a start or goal that is not finite,
+/// inside a wall or too close to one ([`DecompError::BadPoint`]); a goal that cannot be
+/// reached with the clearance ([`DecompError::Unreachable`]).
+pub fn decompose(map: &Map, start: Vec2, goal: Vec2, cfg: &DecompConfig) -> Result<Plan> {
+    cfg.validate()?;
+    Decomposer::new(map, cfg.cell_m)?.plan(start, goal, cfg)
+}
+
+fn to_arrays(ring: &[Vec2]) -> Vec<[f32; 2]> {
+    ring.iter().map(|p| [p.x, p.y]).collect()
+}
+
+fn bbox(points: &[Vec2]) -> (Vec2, Vec2) {
+    points.iter().fold(
+        (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    )
+}
+
+/// The point at arc length `s` along the chain.
+fn point_at(points: &[Vec2], arc: &[f32], s: f32) -> Vec2 {
+    let i = arc.partition_point(|a| *a <= s).clamp(1, points.len() - 1);
+    let (s0, s1) = (arc[i - 1], arc[i]);
+    let t = if s1 > s0 {
+        ((s - s0) / (s1 - s0)).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    points[i - 1].lerp(points[i], t)
+}
+
+/// Cut the chain into pieces `[first, last]` (sharing joints) whose bounding boxes fit in a
+/// `room × room` square.
+fn cut_pieces(points: &[Vec2], arc: &[f32], room: f32) -> Vec<(usize, usize)> {
+    let last = points.len() - 1;
+    if last == 0 {
+        return vec![(0, 0)];
+    }
+    let fits = |a: usize, b: usize| {
+        let (lo, hi) = bbox(&points[a..=b]);
+        let e = hi - lo;
+        e.x <= room && e.y <= room
+    };
+    let mut pieces = Vec::new();
+    let mut a = 0;
+    while a < last {
+        let (mut lo, mut hi) = (points[a].min(points[a + 1]), points[a].max(points[a + 1]));
+        let mut b = a + 1;
+        while b < last {
+            let (nlo, nhi) = (lo.min(points[b + 1]), hi.max(points[b + 1]));
+            let e = nhi - nlo;
+            if e.x > room || e.y > room {
+                break;
+            }
+            (lo, hi) = (nlo, nhi);
+            b += 1;
+        }
+        pieces.push((a, b));
+        a = b;
+    }
+    // Balance the last two pieces: move their joint back while the last piece still fits and
+    // stays no longer than the one before it.
+    if pieces.len() >= 2 {
+        let k = pieces.len() - 1;
+        let p = pieces[k - 1].0;
+        let mut j = pieces[k].0;
+        while j > p + 1 && fits(j - 1, last) && arc[last] - arc[j - 1] <= arc[j - 1] - arc[p] {
+            j -= 1;
+        }
+        pieces[k - 1].1 = j;
+        pieces[k].0 = j;
+    }
+    pieces
+}
+
+/// An `side × side` axis-aligned square intersected with a map's free space.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClippedSquare {
+    /// The square's centre, m: the one asked for, or moved by at most a millimetre so that no
+    /// wall vertex lies on the square's sides.
+    pub center: Vec2,
+    /// The square's side, m.
+    pub side_m: f32,
+    /// Outer rings of the free pieces, counter-clockwise.
+    pub outer: Vec<Vec<Vec2>>,
+    /// Obstacles entirely inside the square: holes of the outer rings, clockwise.
+    pub holes: Vec<Vec<Vec2>>,
+}
+
+impl ClippedSquare {
+    /// The free area, m² (outer rings minus holes).
+    pub fn area(&self) -> f32 {
+        let a: f32 = self.outer.iter().map(|r| ring_area(r)).sum();
+        let h: f32 = self.holes.iter().map(|r| ring_area(r)).sum();
+        a + h
+    }
+}
+
+/// Signed area of a ring (positive counter-clockwise), m².
+fn ring_area(r: &[Vec2]) -> f32 {
+    let n = r.len();
+    let mut a = 0.0f64;
+    for i in 0..n {
+        let (p, q) = (r[i], r[(i + 1) % n]);
+        a += p.x as f64 * q.y as f64 - q.x as f64 * p.y as f64;
+    }
+    (a * 0.5) as f32
+}
+
+/// The square of side `side_m` centred at `center` intersected with the free space of `map`,
+/// exactly (polygon clipping of the boundary and the obstacles against the square).
+pub fn free_space_in_square(map: &Map, center: Vec2, side_m: f32) -> ClippedSquare {
+    // Rings with the free space on their left: the boundary counter-clockwise, the obstacles
+    // clockwise.
+    let mut rings: Vec<Vec<Vec2>> = vec![map.boundary.points().to_vec()];
+    for o in &map.obstacles {
+        let mut r = o.points().to_vec();
+        r.reverse();
+        rings.push(r);
+    }
+    let eps = 1e-4 * (1.0 + center.abs().max_element() + side_m);
+    let half = Vec2::splat(side_m * 0.5);
+    let mut c = center;
+    // Nudge the square off any wall vertex so that every crossing is a proper one.
+    for k in 0..16 {
+        let (lo, hi) = (c - half, c + half);
+        let touching = rings.iter().flatten().any(|v| {
+            (v.x - lo.x).abs() < eps
+                || (v.x - hi.x).abs() < eps
+                || (v.y - lo.y).abs() < eps
+                || (v.y - hi.y).abs() < eps
+        });
+        if !touching {
+            break;
+        }
+        c = center + Vec2::new(3.0, 2.0) * eps * (k + 1) as f32;
+    }
+    let (lo, hi) = (c - half, c + half);
+    let (outer, holes) = clip_rings(map, &rings, lo, hi);
+    ClippedSquare {
+        center: c,
+        side_m,
+        outer,
+        holes,
+    }
+}
+
+/// Liang–Barsky: the parameter interval of segment `[a, b]` inside the rectangle.
+fn clip_segment(a: Vec2, b: Vec2, lo: Vec2, hi: Vec2) -> Option<(f64, f64)> {
+    let (ax, ay) = (a.x as f64, a.y as f64);
+    let (dx, dy) = (b.x as f64 - ax, b.y as f64 - ay);
+    let mut t0 = 0.0f64;
+    let mut t1 = 1.0f64;
+    for (p, q) in [
+        (-dx, ax - lo.x as f64),
+        (dx, hi.x as f64 - ax),
+        (-dy, ay - lo.y as f64),
+        (dy, hi.y as f64 - ay),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+        }
+    }
+    (t0 < t1).then_some((t0, t1))
+}
+
+/// Position of a point on the rectangle's perimeter, counter-clockwise from the lower-left
+/// corner: bottom side in [0, 1), right [1, 2), top [2, 3), left [3, 4).
+fn perimeter_param(p: Vec2, lo: Vec2, hi: Vec2) -> f64 {
+    let (w, h) = ((hi.x - lo.x) as f64, (hi.y - lo.y) as f64);
+    let (x, y) = (p.x as f64, p.y as f64);
+    let d = [
+        (y - lo.y as f64).abs(),
+        (x - hi.x as f64).abs(),
+        (y - hi.y as f64).abs(),
+        (x - lo.x as f64).abs(),
+    ];
+    let side = (0..4)
+        .min_by(|i, j| d[*i].total_cmp(&d[*j]))
+        .expect("four sides");
+    let t = match side {
+        0 => (x - lo.x as f64) / w,
+        1 => (y - lo.y as f64) / h,
+        2 => (hi.x as f64 - x) / w,
+        _ => (hi.y as f64 - y) / h,
+    };
+    side as f64 + t.clamp(0.0, 1.0)
+}
+
+fn corner(k: usize, lo: Vec2, hi: Vec2) -> Vec2 {
+    match k % 4 {
+        0 => lo,
+        1 => Vec2::new(hi.x, lo.y),
+        2 => hi,
+        _ => Vec2::new(lo.x, hi.y),
+    }
+}
+
+/// A maximal run of a ring inside the rectangle, from an entry point to an exit point.
+struct Run {
+    points: Vec<Vec2>,
+    s_in: f64,
+    s_out: f64,
+}
+
+type Rings = Vec<Vec<Vec2>>;
+
+/// Clip rings (free space on their left) to the rectangle: `(outer rings, holes)`.
+fn clip_rings(map: &Map, rings: &[Vec<Vec2>], lo: Vec2, hi: Vec2) -> (Rings, Rings) {
+    let mut outer = Vec::new();
+    let mut holes = Vec::new();
+    let mut runs: Vec<Run> = Vec::new();
+    for ring in rings {
+        let n = ring.len();
+        let pieces: Vec<Option<(f64, f64)>> = (0..n)
+            .map(|k| clip_segment(ring[k], ring[(k + 1) % n], lo, hi))
+            .collect();
+        if pieces.iter().all(|p| *p == Some((0.0, 1.0))) {
+            if ring_area(ring) > 0.0 {
+                outer.push(ring.clone());
+            } else {
+                holes.push(ring.clone());
+            }
+            continue;
+        }
+        let at = |k: usize, t: f64| {
+            let (a, b) = (ring[k], ring[(k + 1) % n]);
+            Vec2::new(
+                (a.x as f64 + t * (b.x as f64 - a.x as f64)) as f32,
+                (a.y as f64 + t * (b.y as f64 - a.y as f64)) as f32,
+            )
+        };
+        // A piece continues the previous edge's piece when both meet at the shared vertex.
+        let joined = |k: usize| -> bool {
+            let prev = (k + n - 1) % n;
+            matches!((pieces[prev], pieces[k]), (Some((_, t1)), Some((t0, _))) if t1 == 1.0 && t0 == 0.0)
+        };
+        for k0 in 0..n {
+            let Some((t0, _)) = pieces[k0] else { continue };
+            if joined(k0) {
+                continue;
+            }
+            let mut points = vec![at(k0, t0)];
+            let mut k = k0;
+            loop {
+                let (_, t1) = pieces[k].expect("a piece of the run");
+                points.push(at(k, t1));
+                let next = (k + 1) % n;
+                if next == k0 || !joined(next) {
+                    break;
+                }
+                k = next;
+            }
+            let s_in = perimeter_param(points[0], lo, hi);
+            let s_out = perimeter_param(*points.last().expect("two points"), lo, hi);
+            runs.push(Run {
+                points,
+                s_in,
+                s_out,
+            });
+        }
+    }
+    if runs.is_empty() {
+        if outer.is_empty() && map.is_free(lo) {
+            // No wall crosses the square's sides and they are in the free space.
+            outer.push((0..4).map(|k| corner(k, lo, hi)).collect());
+        }
+    } else {
+        let mut used = vec![false; runs.len()];
+        for r0 in 0..runs.len() {
+            if used[r0] {
+                continue;
+            }
+            let mut ring: Vec<Vec2> = Vec::new();
+            let mut cur = r0;
+            loop {
+                used[cur] = true;
+                ring.extend_from_slice(&runs[cur].points);
+                let s_out = runs[cur].s_out;
+                // The next entry counter-clockwise along the square's sides.
+                let (next, delta) = runs
+                    .iter()
+                    .enumerate()
+                    .map(|(j, r)| (j, (r.s_in - s_out).rem_euclid(4.0)))
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .expect("at least one run");
+                for k in 0..8 {
+                    let cp = k as f64;
+                    if cp > s_out && cp < s_out + delta {
+                        ring.push(corner(k, lo, hi));
+                    }
+                }
+                if next == r0 || used[next] {
+                    break;
+                }
+                cur = next;
+            }
+            outer.push(ring);
+        }
+    }
+    let clean = |rings: Vec<Vec<Vec2>>| -> Vec<Vec<Vec2>> {
+        rings
+            .into_iter()
+            .map(|r| {
+                let mut out: Vec<Vec2> = Vec::with_capacity(r.len());
+                for p in r {
+                    if out.last().is_none_or(|q| (p - *q).length() > 1e-6) {
+                        out.push(p);
+                    }
+                }
+                while out.len() > 1 && (out[0] - *out.last().expect("non-empty")).length() <= 1e-6
+                {
+                    out.pop();
+                }
+                out
+            })
+            .filter(|r| r.len() >= 3 && ring_area(r).abs() > 1e-6)
+            .collect()
+    };
+    (clean(outer), clean(holes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Polygon;
+
+    #[test]
+    fn square_inside_an_open_room_is_the_whole_square() {
+        let m = Map::square(20.0);
+        let c = free_space_in_square(&m, Vec2::new(10.0, 10.0), 6.0);
+        assert_eq!(c.outer.len(), 1, "expected one piece, got {:?}", c.outer);
+        assert!((c.area() - 36.0).abs() < 1e-3, "area {}", c.area());
+    }
+
+    #[test]
+    fn square_over_a_corner_is_clipped_to_the_room() {
+        let m = Map::square(6.0);
+        let c = free_space_in_square(&m, Vec2::new(1.0, 1.0), 6.0);
+        assert_eq!(c.outer.len(), 1);
+        assert!((c.area() - 16.0).abs() < 1e-2, "area {} != 16", c.area());
+    }
+
+    #[test]
+    fn pillar_inside_the_square_is_a_hole_and_a_crossing_pillar_is_cut_out() {
+        let mut m = Map::square(10.0);
+        m.obstacles
+            .push(Polygon::rect(Vec2::new(4.0, 4.0), Vec2::new(5.0, 5.0)));
+        m.obstacles
+            .push(Polygon::rect(Vec2::new(7.5, 4.0), Vec2::new(8.5, 5.0)));
+        m.obstacle_names = vec![String::new(), String::new()];
+        m.validate().unwrap();
+        let c = free_space_in_square(&m, Vec2::new(5.0, 5.0), 6.0);
+        assert_eq!(c.holes.len(), 1, "the inner pillar is not a hole");
+        assert_eq!(c.outer.len(), 1);
+        // 36 - 1 (inner pillar) - 0.5 (half of the crossing pillar).
+        assert!((c.area() - 34.5).abs() < 1e-2, "area {} != 34.5", c.area());
+    }
+
+    #[test]
+    fn square_across_a_thin_wall_gives_two_pieces() {
+        // A U: two 2 m corridors joined at the top, separated by a wall from y = 0 to 8.
+        let m = Map {
+            boundary: Polygon::new(vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(2.0, 0.0),
+                Vec2::new(2.0, 8.0),
+                Vec2::new(2.2, 8.0),
+                Vec2::new(2.2, 0.0),
+                Vec2::new(4.2, 0.0),
+                Vec2::new(4.2, 10.0),
+                Vec2::new(0.0, 10.0),
+            ]),
+            ..Map::square(1.0)
+        };
+        m.validate().unwrap();
+        let c = free_space_in_square(&m, Vec2::new(2.1, 3.0), 4.0);
+        assert_eq!(c.outer.len(), 2, "expected two pieces, got {:?}", c.outer);
+        // x in [0.1, 4.1] minus the wall [2, 2.2], y in [1, 5].
+        assert!((c.area() - 4.0 * 3.8).abs() < 1e-2, "area {}", c.area());
+    }
+
+    #[test]
+    fn pieces_fit_and_share_joints() {
+        let pts: Vec<Vec2> = (0..=80).map(|i| Vec2::new(i as f32 * 0.25, 0.0)).collect();
+        let arc = arc_lengths(&pts);
+        let pieces = cut_pieces(&pts, &arc, 4.0);
+        assert_eq!(pieces.first().unwrap().0, 0);
+        assert_eq!(pieces.last().unwrap().1, 80);
+        for w in pieces.windows(2) {
+            assert_eq!(w[0].1, w[1].0, "pieces do not share a joint");
+        }
+        for (a, b) in &pieces {
+            assert!(arc[*b] - arc[*a] <= 4.0 + 1e-5, "piece longer than the room");
+        }
+        // 20 m in 4 m pieces: exactly 5.
+        assert_eq!(pieces.len(), 5, "{pieces:?}");
+    }
+
+    #[test]
+    fn last_piece_is_balanced_with_the_one_before() {
+        let pts: Vec<Vec2> = (0..=36).map(|i| Vec2::new(i as f32 * 0.25, 0.0)).collect();
+        let arc = arc_lengths(&pts);
+        let pieces = cut_pieces(&pts, &arc, 4.0);
+        // 9 m: 4 + 4 + 1 greedily; balanced, 4 + 2.5 + 2.5.
+        assert_eq!(pieces.len(), 3);
+        let l1 = arc[pieces[1].1] - arc[pieces[1].0];
+        let l2 = arc[pieces[2].1] - arc[pieces[2].0];
+        assert!((l1 - l2).abs() <= 0.25 + 1e-5, "pieces {l1} and {l2} not balanced");
+    }
+}

@@ -1,0 +1,553 @@
+//! Algorithm 2: the chain of midpoints from the box's start to the goal.
+//!
+//! Midpoints are points of the free space midway between the walls around them. The chain is
+//! found as a shortest path on the [`ClearanceField`] grid (8-connected A*) over the cells
+//! whose clearance is at least `clearance_m` plus a safety margin of two cells, with a step
+//! cost that penalises low clearance:
+//!
+//! ```text
+//! cost(step) = length · (1 + w · max(0, r / clearance(cell) − 1))
+//! ```
+//!
+//! with `w` = [`MidpointConfig::clearance_weight`] and `r` =
+//! [`MidpointConfig::comfort_clearance_m`]. Below `r` the path is pushed away from the
+//! walls, so in a corridor up to `2r` wide it runs along the centre line (the medial axis);
+//! in wider rooms it keeps at least about `r` from the walls and otherwise goes straight
+//! instead of wandering along the medial axis of the room.
+//!
+//! The start and the goal are joined to the grid by straight segments checked against the
+//! real walls. The grid path is then shortened by string pulling that never lowers the
+//! clearance below what the grid path had there (minus one cell), every segment checked
+//! exactly with a [`WallIndex`], and resampled so that consecutive midpoints are at most
+//! [`MidpointConfig::spacing_m`] apart. Every point of the resulting polyline is in the free
+//! space with at least `clearance_m` to every wall.
+
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap};
+
+use serde::{Deserialize, Serialize};
+
+use crate::map::DEFAULT_CLEARANCE_M;
+use crate::{ClearanceField, DecompError, Map, Result, Vec2, WallIndex};
+
+/// Parameters of midpoint generation (Algorithm 2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MidpointConfig {
+    /// The clearance the box's centre keeps from every wall, m (default: the box's
+    /// half-diagonal plus 0.1 m, [`DEFAULT_CLEARANCE_M`]).
+    pub clearance_m: f32,
+    /// The largest distance between consecutive midpoints of the output chain, m (default 0.25).
+    pub spacing_m: f32,
+    /// Clearance beyond which the path is not pushed further from the walls, m (default 1.0,
+    /// half the width of a 2 m corridor).
+    pub comfort_clearance_m: f32,
+    /// Weight `w` of the low-clearance penalty in the step cost (default 2.0; 0 gives the
+    /// plain shortest path with clearance).
+    pub clearance_weight: f32,
+}
+
+impl Default for MidpointConfig {
+    fn default() -> Self {
+        MidpointConfig {
+            clearance_m: DEFAULT_CLEARANCE_M,
+            spacing_m: 0.25,
+            comfort_clearance_m: 1.0,
+            clearance_weight: 2.0,
+        }
+    }
+}
+
+impl MidpointConfig {
+    /// Check every field's range; errors are [`DecompError::BadParameter`].
+    pub fn validate(&self) -> Result<()> {
+        let bad = |name: &str, value: f32, problem: &str| DecompError::BadParameter {
+            name: name.into(),
+            value: value as f64,
+            problem: problem.into(),
+        };
+        if !self.clearance_m.is_finite() || self.clearance_m <= 0.0 {
+            return Err(bad(
+                "clearance_m",
+                self.clearance_m,
+                "the clearance must be a positive finite distance",
+            ));
+        }
+        if !self.spacing_m.is_finite() || self.spacing_m <= 0.0 {
+            return Err(bad(
+                "spacing_m",
+                self.spacing_m,
+                "the midpoint spacing must be a positive finite distance",
+            ));
+        }
+        if !self.comfort_clearance_m.is_finite() || self.comfort_clearance_m < 0.0 {
+            return Err(bad(
+                "comfort_clearance_m",
+                self.comfort_clearance_m,
+                "the comfort clearance must be a finite distance >= 0",
+            ));
+        }
+        if !self.clearance_weight.is_finite() || self.clearance_weight < 0.0 {
+            return Err(bad(
+                "clearance_weight",
+                self.clearance_weight,
+                "the clearance weight must be finite and >= 0",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The output of Algorithm 2: an ordered chain of midpoints from the start to the goal.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MidpointChain {
+    /// The midpoints; the first is the start, the last the goal.
+    pub points: Vec<Vec2>,
+    /// The exact distance from each midpoint to the nearest wall, m.
+    pub clearance_m: Vec<f32>,
+    /// Arc length of the chain, m.
+    pub length_m: f32,
+}
+
+impl MidpointChain {
+    /// Arc length from the start to each midpoint, m (first 0, last [`MidpointChain::length_m`]).
+    pub fn arc_lengths(&self) -> Vec<f32> {
+        arc_lengths(&self.points)
+    }
+}
+
+/// Cumulative arc length along a polyline (first 0).
+pub(crate) fn arc_lengths(points: &[Vec2]) -> Vec<f32> {
+    let mut out = Vec::with_capacity(points.len());
+    let mut s = 0.0f64;
+    for (i, p) in points.iter().enumerate() {
+        if i > 0 {
+            s += (*p - points[i - 1]).length() as f64;
+        }
+        out.push(s as f32);
+    }
+    out
+}
+
+/// Check that `p` can serve as a start or goal: finite, free, with clearance.
+pub(crate) fn check_point(
+    map: &Map,
+    walls: &WallIndex,
+    what: &str,
+    p: Vec2,
+    clearance_m: f32,
+) -> Result<()> {
+    let bad = |problem: String| DecompError::BadPoint {
+        what: what.into(),
+        x: p.x,
+        y: p.y,
+        problem,
+    };
+    if !p.is_finite() {
+        return Err(bad("the point is not finite".into()));
+    }
+    if !map.is_free(p) {
+        return Err(bad("the point is inside a wall or outside the boundary".into()));
+    }
+    let d = walls.distance(p);
+    if d < clearance_m {
+        return Err(bad(format!(
+            "the point is {d:.3} m from a wall, closer than the clearance {clearance_m:.3} m"
+        )));
+    }
+    Ok(())
+}
+
+/// Algorithm 2: the midpoint chain from `start` to `goal` in `map`, using its clearance
+/// `field` and wall index `walls` (both built from the same map).
+///
+/// Errors: a bad config ([`DecompError::BadParameter`]); a start or goal that is not finite,
+/// not free or closer to a wall than `clearance_m` ([`DecompError::BadPoint`]); no path with
+/// that clearance ([`DecompError::Unreachable`]).
+pub fn midpoint_chain(
+    map: &Map,
+    field: &ClearanceField,
+    walls: &WallIndex,
+    start: Vec2,
+    goal: Vec2,
+    cfg: &MidpointConfig,
+) -> Result<MidpointChain> {
+    cfg.validate()?;
+    let c = cfg.clearance_m;
+    check_point(map, walls, "box start", start, c)?;
+    check_point(map, walls, "goal", goal, c)?;
+    let raw = grid_path(field, walls, start, goal, cfg).ok_or(DecompError::Unreachable {
+        sx: start.x,
+        sy: start.y,
+        gx: goal.x,
+        gy: goal.y,
+        clearance_m: c,
+    })?;
+    let pulled = string_pull(field, walls, &raw, c);
+    let points = resample(&pulled, cfg.spacing_m);
+    let clearance_m = points.iter().map(|p| walls.distance(*p)).collect();
+    let length_m = *arc_lengths(&points).last().unwrap_or(&0.0);
+    Ok(MidpointChain {
+        points,
+        clearance_m,
+        length_m,
+    })
+}
+
+/// Whether the segment `[a, b]` keeps clearance `c` from the walls (exact, sampled every
+/// `step`, endpoints included).
+fn segment_clear(walls: &WallIndex, a: Vec2, b: Vec2, c: f32, step: f32) -> bool {
+    let n = ((b - a).length() / step).ceil().max(1.0) as usize;
+    (0..=n).all(|k| walls.clear_of(a.lerp(b, k as f32 / n as f32), c))
+}
+
+/// A raw path point: its position and its clearance (grid value, or exact at the ends).
+#[derive(Clone, Copy, Debug)]
+struct RawPoint {
+    p: Vec2,
+    clearance: f32,
+}
+
+/// A* over the safe cells, with the start and goal joined to nearby safe cells.
+fn grid_path(
+    field: &ClearanceField,
+    walls: &WallIndex,
+    start: Vec2,
+    goal: Vec2,
+    cfg: &MidpointConfig,
+) -> Option<Vec<RawPoint>> {
+    let h = field.cell_m();
+    let (nx, ny) = (field.width(), field.height());
+    let n = nx * ny;
+    let c = cfg.clearance_m;
+    // Two cells of margin make every grid step exactly clear (the field is within
+    // [-h/2, +h] of the true distance, a diagonal step passes within 0.71 h of a cell centre).
+    let safe_t = c + 2.0 * h;
+    let clr = field.clearances();
+    let safe = |i: usize| clr[i] >= safe_t;
+    let factor = |g: f32| {
+        if cfg.comfort_clearance_m > 0.0 {
+            1.0 + cfg.clearance_weight * (cfg.comfort_clearance_m / g - 1.0).max(0.0)
+        } else {
+            1.0
+        }
+    };
+    let sample = 0.25 * h;
+    let connect_r = 5.0 * h;
+    let connectors = |p: Vec2| -> Vec<(usize, f32)> {
+        let mut out = Vec::new();
+        let Some((cx, cy)) = field.cell_of(p) else {
+            return out;
+        };
+        let r = (connect_r / h).ceil() as usize;
+        for iy in cy.saturating_sub(r)..=(cy + r).min(ny - 1) {
+            for ix in cx.saturating_sub(r)..=(cx + r).min(nx - 1) {
+                let i = iy * nx + ix;
+                let q = field.cell_center(ix, iy);
+                let d = (q - p).length();
+                if d <= connect_r && safe(i) && segment_clear(walls, p, q, c, sample) {
+                    out.push((i, d));
+                }
+            }
+        }
+        out
+    };
+    let start_links = connectors(start);
+    let goal_links: HashMap<usize, f32> = connectors(goal).into_iter().collect();
+
+    let start_id = n;
+    let goal_id = n + 1;
+    let mut g = vec![f32::INFINITY; n + 2];
+    let mut parent = vec![u32::MAX; n + 2];
+    let mut closed = vec![false; n + 2];
+    let mut heap: BinaryHeap<Reverse<(u32, u32)>> = BinaryHeap::new();
+    let heuristic = |p: Vec2| (goal - p).length();
+    // f32 bit patterns of non-negative floats sort like the floats.
+    let key = |f: f32| f.max(0.0).to_bits();
+    g[start_id] = 0.0;
+    let direct = (goal - start).length();
+    if direct <= connect_r && segment_clear(walls, start, goal, c, sample) {
+        g[goal_id] = direct;
+        parent[goal_id] = start_id as u32;
+        heap.push(Reverse((key(direct), goal_id as u32)));
+    }
+    for &(i, d) in &start_links {
+        let cost = d * factor(clr[i]);
+        if cost < g[i] {
+            g[i] = cost;
+            parent[i] = start_id as u32;
+            let q = field.cell_center(i % nx, i / nx);
+            heap.push(Reverse((key(cost + heuristic(q)), i as u32)));
+        }
+    }
+    const STEPS: [(i64, i64); 8] = [
+        (1, 0),
+        (-1, 0),
+        (0, 1),
+        (0, -1),
+        (1, 1),
+        (1, -1),
+        (-1, 1),
+        (-1, -1),
+    ];
+    let mut found = false;
+    while let Some(Reverse((_, id))) = heap.pop() {
+        let id = id as usize;
+        if closed[id] {
+            continue;
+        }
+        closed[id] = true;
+        if id == goal_id {
+            found = true;
+            break;
+        }
+        let (ix, iy) = ((id % nx) as i64, (id / nx) as i64);
+        let gi = g[id];
+        if let Some(&d) = goal_links.get(&id) {
+            let cost = gi + d * factor(clr[id]);
+            if cost < g[goal_id] {
+                g[goal_id] = cost;
+                parent[goal_id] = id as u32;
+                heap.push(Reverse((key(cost), goal_id as u32)));
+            }
+        }
+        for (dx, dy) in STEPS {
+            let (jx, jy) = (ix + dx, iy + dy);
+            if jx < 0 || jy < 0 || jx >= nx as i64 || jy >= ny as i64 {
+                continue;
+            }
+            let j = jy as usize * nx + jx as usize;
+            if closed[j] || !safe(j) {
+                continue;
+            }
+            let diagonal = dx != 0 && dy != 0;
+            if diagonal
+                && !(safe(iy as usize * nx + jx as usize) && safe(jy as usize * nx + ix as usize))
+            {
+                continue;
+            }
+            let len = if diagonal { h * std::f32::consts::SQRT_2 } else { h };
+            let cost = gi + len * factor(clr[j]);
+            if cost < g[j] {
+                g[j] = cost;
+                parent[j] = id as u32;
+                let q = field.cell_center(jx as usize, jy as usize);
+                heap.push(Reverse((key(cost + heuristic(q)), j as u32)));
+            }
+        }
+    }
+    if !found {
+        return None;
+    }
+    let mut ids = vec![goal_id];
+    let mut cur = goal_id;
+    while cur != start_id {
+        cur = parent[cur] as usize;
+        ids.push(cur);
+    }
+    ids.reverse();
+    Some(
+        ids.into_iter()
+            .map(|id| {
+                if id == start_id {
+                    RawPoint {
+                        p: start,
+                        clearance: walls.distance(start),
+                    }
+                } else if id == goal_id {
+                    RawPoint {
+                        p: goal,
+                        clearance: walls.distance(goal),
+                    }
+                } else {
+                    RawPoint {
+                        p: field.cell_center(id % nx, id / nx),
+                        clearance: clr[id],
+                    }
+                }
+            })
+            .collect(),
+    )
+}
+
+/// Shorten the grid path: from each kept point, jump to the farthest later point reachable by
+/// a straight segment that keeps clearance `c` (exact) and does not go below the path's own
+/// clearance between the two points minus one cell.
+fn string_pull(field: &ClearanceField, walls: &WallIndex, raw: &[RawPoint], c: f32) -> Vec<Vec2> {
+    let h = field.cell_m();
+    let step = 0.5 * h;
+    let mut out = vec![raw[0].p];
+    // Prefix-free running minimum is needed per query; the path is short enough to rescan.
+    let valid = |i: usize, j: usize| -> bool {
+        let floor = raw[i..=j]
+            .iter()
+            .map(|r| r.clearance)
+            .fold(f32::INFINITY, f32::min)
+            - h;
+        let (a, b) = (raw[i].p, raw[j].p);
+        let n = ((b - a).length() / step).ceil().max(1.0) as usize;
+        (0..=n).all(|k| {
+            let q = a.lerp(b, k as f32 / n as f32);
+            // Endpoints are raw points, which are valid by construction.
+            (k == 0 || k == n || field.distance_at(q) >= floor) && walls.clear_of(q, c)
+        })
+    };
+    let last = raw.len() - 1;
+    let mut i = 0;
+    while i < last {
+        // Exponential search for a failing jump, then bisect down to a valid one.
+        let mut good = i + 1;
+        let mut stride = 1;
+        let mut bad = None;
+        loop {
+            let j = (i + stride * 2).min(last);
+            if j == good {
+                break;
+            }
+            if valid(i, j) {
+                good = j;
+                if j == last {
+                    break;
+                }
+                stride *= 2;
+            } else {
+                bad = Some(j);
+                break;
+            }
+        }
+        if let Some(mut hi) = bad {
+            while hi - good > 1 {
+                let mid = (good + hi) / 2;
+                if valid(i, mid) {
+                    good = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+        }
+        out.push(raw[good].p);
+        i = good;
+    }
+    out
+}
+
+/// Insert points so that no segment is longer than `spacing`; the vertices are kept.
+fn resample(poly: &[Vec2], spacing: f32) -> Vec<Vec2> {
+    let mut out = Vec::with_capacity(poly.len());
+    out.push(poly[0]);
+    for w in poly.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let k = ((b - a).length() / spacing).ceil().max(1.0) as usize;
+        for s in 1..=k {
+            out.push(if s == k {
+                b
+            } else {
+                a.lerp(b, s as f32 / k as f32)
+            });
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Polygon;
+
+    fn chain(map: &Map, start: Vec2, goal: Vec2) -> Result<MidpointChain> {
+        let field = ClearanceField::new(map, 0.05)?;
+        let walls = WallIndex::new(map);
+        midpoint_chain(map, &field, &walls, start, goal, &MidpointConfig::default())
+    }
+
+    #[test]
+    fn chain_runs_along_the_centre_of_a_straight_corridor() {
+        let m = Map {
+            boundary: Polygon::rect(Vec2::ZERO, Vec2::new(12.0, 2.0)),
+            ..Map::square(1.0)
+        };
+        let ch = chain(&m, Vec2::new(1.0, 1.0), Vec2::new(11.0, 1.0)).unwrap();
+        assert_eq!(ch.points[0], Vec2::new(1.0, 1.0), "chain does not begin at the start");
+        assert_eq!(*ch.points.last().unwrap(), Vec2::new(11.0, 1.0), "chain misses the goal");
+        assert!((ch.length_m - 10.0).abs() < 0.02, "length {} != 10", ch.length_m);
+        for p in &ch.points {
+            assert!((p.y - 1.0).abs() < 0.06, "midpoint {p} is off the centre line");
+        }
+        for w in ch.points.windows(2) {
+            assert!((w[1] - w[0]).length() <= 0.25 + 1e-5, "midpoints too far apart");
+        }
+    }
+
+    #[test]
+    fn chain_turns_an_l_corner_keeping_clearance() {
+        // An L of 2 m wide corridors.
+        let m = Map {
+            boundary: Polygon::new(vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(10.0, 0.0),
+                Vec2::new(10.0, 10.0),
+                Vec2::new(8.0, 10.0),
+                Vec2::new(8.0, 2.0),
+                Vec2::new(0.0, 2.0),
+            ]),
+            ..Map::square(1.0)
+        };
+        m.validate().unwrap();
+        let ch = chain(&m, Vec2::new(1.0, 1.0), Vec2::new(9.0, 9.0)).unwrap();
+        assert!(
+            ch.length_m > 15.0 && ch.length_m < 16.05,
+            "L corridor centre line is {} m, expected 15..16.05",
+            ch.length_m
+        );
+        let min = ch.clearance_m.iter().cloned().fold(f32::INFINITY, f32::min);
+        assert!(min >= DEFAULT_CLEARANCE_M, "min clearance {min}");
+        // Away from the corner, the chain stays on the corridor centre lines.
+        for p in &ch.points {
+            if p.x < 7.0 {
+                assert!((p.y - 1.0).abs() < 0.08, "midpoint {p} off the first centre line");
+            }
+            if p.y > 3.0 {
+                assert!((p.x - 9.0).abs() < 0.08, "midpoint {p} off the second centre line");
+            }
+        }
+    }
+
+    #[test]
+    fn start_in_a_wall_is_a_bad_point_and_a_closed_passage_is_unreachable() {
+        // Two 4 m rooms joined by a 0.6 m slot: closed at 0.38 m clearance.
+        let m = Map {
+            boundary: Polygon::new(vec![
+                Vec2::new(0.0, 0.0),
+                Vec2::new(4.0, 0.0),
+                Vec2::new(4.0, 1.7),
+                Vec2::new(5.0, 1.7),
+                Vec2::new(5.0, 0.0),
+                Vec2::new(9.0, 0.0),
+                Vec2::new(9.0, 4.0),
+                Vec2::new(5.0, 4.0),
+                Vec2::new(5.0, 2.3),
+                Vec2::new(4.0, 2.3),
+                Vec2::new(4.0, 4.0),
+                Vec2::new(0.0, 4.0),
+            ]),
+            ..Map::square(1.0)
+        };
+        m.validate().unwrap();
+        let r = chain(&m, Vec2::new(2.0, 2.0), Vec2::new(7.0, 2.0));
+        assert!(matches!(r, Err(DecompError::Unreachable { .. })), "got {r:?}");
+        let r = chain(&m, Vec2::new(4.5, 1.0), Vec2::new(7.0, 2.0));
+        assert!(matches!(r, Err(DecompError::BadPoint { .. })), "got {r:?}");
+        let r = chain(&m, Vec2::new(2.0, 0.2), Vec2::new(2.0, 2.0));
+        assert!(matches!(r, Err(DecompError::BadPoint { .. })), "got {r:?}");
+    }
+
+    #[test]
+    fn start_equal_to_goal_gives_a_zero_length_chain() {
+        let m = Map::square(6.0);
+        let p = Vec2::new(3.0, 3.0);
+        let ch = chain(&m, p, p).unwrap();
+        assert_eq!(ch.points.first(), Some(&p));
+        assert_eq!(ch.points.last(), Some(&p));
+        assert_eq!(ch.length_m, 0.0, "a start at the goal has a path");
+    }
+}

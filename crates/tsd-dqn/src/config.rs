@@ -1,0 +1,417 @@
+//! [`DqnConfig`]: every hyperparameter of the DQN and of its training loop, with cleanrl's
+//! names, and the two presets `paper` (Algorithm 1 of the paper) and `fast` (this project's,
+//! tuned for wall time on two CPU cores). Both presets run through the same training loop.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::{DqnError, Result};
+
+/// When the ε of ε-greedy decays: over environment steps (cleanrl) or over episodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExplorationUnit {
+    /// ε falls linearly over `exploration_fraction × total_timesteps` environment steps.
+    Steps,
+    /// ε falls linearly over `exploration_fraction × max_episodes` finished episodes.
+    Episodes,
+}
+
+/// What `train_frequency` counts (stable-baselines3's `TrainFreq` unit).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrainUnit {
+    /// Train every `train_frequency` vector steps (one step of every environment).
+    Step,
+    /// Train every `train_frequency` finished episodes (the paper's Algorithm 1).
+    Episode,
+}
+
+/// The DQN's hyperparameters and the training loop's settings.
+///
+/// Units: `target_network_frequency` counts gradient steps; `train_frequency` counts vector
+/// steps or episodes (see [`TrainUnit`]); `learning_starts` and `total_timesteps` count
+/// environment steps (summed over all environments).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DqnConfig {
+    /// Name of the preset this configuration started from (`paper`, `fast` or `custom`).
+    pub preset: String,
+    /// Seed of everything random: network initialisation, exploration, replay sampling and
+    /// the training episodes' seeds.
+    pub seed: u64,
+    /// Widths of the hidden layers (ReLU after each); the paper's network is `[256; 4]`.
+    pub hidden: Vec<usize>,
+    /// Adam's learning rate.
+    pub learning_rate: f32,
+    /// Adam's β₁.
+    pub adam_beta1: f32,
+    /// Adam's β₂.
+    pub adam_beta2: f32,
+    /// Adam's ε (added to the square root of the second moment).
+    pub adam_eps: f32,
+    /// Capacity of the replay memory, in transitions.
+    pub buffer_size: usize,
+    /// Discount factor γ.
+    pub gamma: f32,
+    /// Target network update rate: 1.0 copies the online network, less than 1 blends
+    /// `target ← τ·online + (1 − τ)·target` (cleanrl).
+    pub tau: f32,
+    /// Update the target network every this many gradient steps.
+    pub target_network_frequency: u64,
+    /// Minibatch size of one gradient step.
+    pub batch_size: usize,
+    /// ε at the start of training.
+    pub start_e: f32,
+    /// ε at the end of the exploration period, and after it.
+    pub end_e: f32,
+    /// Fraction of the budget (`total_timesteps` or `max_episodes`, see `exploration_unit`)
+    /// over which ε falls linearly from `start_e` to `end_e`.
+    pub exploration_fraction: f32,
+    /// What the exploration period is measured in.
+    pub exploration_unit: ExplorationUnit,
+    /// Environment steps collected before the first gradient step.
+    pub learning_starts: u64,
+    /// Train every this many vector steps or episodes (see `train_unit`).
+    pub train_frequency: u64,
+    /// What `train_frequency` counts.
+    pub train_unit: TrainUnit,
+    /// Gradient steps each time training runs.
+    pub gradient_steps: u64,
+    /// Double DQN: the online network picks the next action, the target network values it.
+    pub double_dqn: bool,
+    /// Huber (smooth L1, δ = 1) TD loss instead of the squared error.
+    pub huber: bool,
+    /// Clip the gradient's global L2 norm to this value (`None`: no clipping).
+    pub max_grad_norm: Option<f32>,
+    /// Number of training environments stepped together.
+    pub num_envs: usize,
+    /// Step the training environments on the rayon pool (worth it when a step is expensive).
+    pub parallel_envs: bool,
+    /// Budget in environment steps (0: unlimited).
+    pub total_timesteps: u64,
+    /// Budget in training episodes (0: unlimited).
+    pub max_episodes: u64,
+    /// The trainer truncates an episode after this many steps if the environment has not.
+    pub max_episode_steps: u64,
+    /// Evaluate the greedy policy every this many training episodes.
+    pub eval_every_episodes: u64,
+    /// Fresh greedy episodes per evaluation.
+    pub eval_episodes: u64,
+    /// Stop training when an evaluation's success rate reaches this value.
+    pub success_threshold: f64,
+    /// Fresh greedy episodes of the final test (the paper's Table 3), 0 to skip it.
+    pub test_episodes: u64,
+    /// Write a checkpoint every this many training episodes (0: only on stop), when the
+    /// trainer has a checkpoint path.
+    pub checkpoint_every_episodes: u64,
+    /// Include the replay memory in checkpoints (about `2 × buffer_size × obs_dim × 4` bytes).
+    pub checkpoint_replay: bool,
+}
+
+impl Default for DqnConfig {
+    fn default() -> Self {
+        DqnConfig::paper()
+    }
+}
+
+impl DqnConfig {
+    /// The paper's Algorithm 1: one environment; collect one episode (at most 1000 steps)
+    /// ε-greedily, then 200 gradient iterations on minibatches of 512; the target network is
+    /// copied every 32 gradient iterations; every 500 episodes the greedy policy runs 30 fresh
+    /// episodes and training stops at a success rate of at least 0.98.
+    ///
+    /// Choices the paper leaves open: the target period counts gradient iterations (32
+    /// episodes would be 6400 gradient steps between syncs, so slow that bootstrapped values
+    /// barely move; 32 iterations gives about six syncs per episode); ε falls linearly from 1.0
+    /// to 0.1 over the first 10% of `max_episodes` = 20000 episodes (2000 episodes, the number
+    /// the paper needed for L = 6); the squared TD error (no Huber), no double DQN, no clipping;
+    /// a replay memory of 100 000 transitions.
+    pub fn paper() -> Self {
+        DqnConfig {
+            preset: "paper".to_string(),
+            seed: 0,
+            hidden: vec![256; 4],
+            learning_rate: 1e-3,
+            adam_beta1: 0.9,
+            adam_beta2: 0.999,
+            adam_eps: 1e-8,
+            buffer_size: 100_000,
+            gamma: 0.99,
+            tau: 1.0,
+            target_network_frequency: 32,
+            batch_size: 512,
+            start_e: 1.0,
+            end_e: 0.1,
+            exploration_fraction: 0.1,
+            exploration_unit: ExplorationUnit::Episodes,
+            learning_starts: 512,
+            train_frequency: 1,
+            train_unit: TrainUnit::Episode,
+            gradient_steps: 200,
+            double_dqn: false,
+            huber: false,
+            max_grad_norm: None,
+            num_envs: 1,
+            parallel_envs: false,
+            total_timesteps: 0,
+            max_episodes: 20_000,
+            max_episode_steps: 1000,
+            eval_every_episodes: 500,
+            eval_episodes: 30,
+            success_threshold: 0.98,
+            test_episodes: 100,
+            checkpoint_every_episodes: 500,
+            checkpoint_replay: true,
+        }
+    }
+
+    /// This project's preset for wall time on two cores: the same network, 16 environments
+    /// stepped together, one gradient step (batch 256) every 4 vector steps (a replay ratio of
+    /// one gradient step per 64 environment steps, so a minibatch sample sees each transition
+    /// about 4 times), double DQN, Huber loss, gradient clipping at 10, a hard target
+    /// copy every 250 gradient steps, ε over the first 20% of 4 million environment steps, and
+    /// an evaluation every 200 episodes with the same 30-episode, ≥ 0.98 criterion.
+    pub fn fast() -> Self {
+        DqnConfig {
+            preset: "fast".to_string(),
+            learning_rate: 5e-4,
+            buffer_size: 200_000,
+            target_network_frequency: 250,
+            batch_size: 256,
+            exploration_fraction: 0.2,
+            exploration_unit: ExplorationUnit::Steps,
+            learning_starts: 5_000,
+            train_frequency: 4,
+            train_unit: TrainUnit::Step,
+            gradient_steps: 1,
+            double_dqn: true,
+            huber: true,
+            max_grad_norm: Some(10.0),
+            num_envs: 16,
+            parallel_envs: true,
+            total_timesteps: 4_000_000,
+            max_episodes: 0,
+            eval_every_episodes: 200,
+            checkpoint_every_episodes: 1000,
+            checkpoint_replay: false,
+            ..DqnConfig::paper()
+        }
+    }
+
+    /// The preset called `name` (`paper` or `fast`).
+    pub fn preset(name: &str) -> Result<Self> {
+        match name {
+            "paper" => Ok(DqnConfig::paper()),
+            "fast" => Ok(DqnConfig::fast()),
+            other => Err(DqnError::config(
+                "preset",
+                other,
+                "unknown preset (expected `paper` or `fast`)",
+            )),
+        }
+    }
+
+    /// Parse a TOML document; absent fields take the [`Default`] (paper) values. The result is
+    /// validated.
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        let cfg: DqnConfig = toml::from_str(text).map_err(|e| DqnError::ConfigFile {
+            path: "<string>".into(),
+            problem: e.to_string(),
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Read and parse a TOML file (see [`DqnConfig::from_toml_str`]).
+    pub fn from_toml_file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| DqnError::io(path, e))?;
+        let cfg: DqnConfig = toml::from_str(&text).map_err(|e| DqnError::ConfigFile {
+            path: path.to_path_buf(),
+            problem: e.to_string(),
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// The configuration as a TOML document.
+    pub fn to_toml_string(&self) -> Result<String> {
+        toml::to_string(self).map_err(|e| DqnError::ConfigFile {
+            path: "<string>".into(),
+            problem: e.to_string(),
+        })
+    }
+
+    /// The budget the exploration period is a fraction of, in its unit.
+    pub fn exploration_budget(&self) -> u64 {
+        match self.exploration_unit {
+            ExplorationUnit::Steps => self.total_timesteps,
+            ExplorationUnit::Episodes => self.max_episodes,
+        }
+    }
+
+    /// Check every value's range; the error names the field.
+    pub fn validate(&self) -> Result<()> {
+        fn check(ok: bool, field: &str, value: impl ToString, problem: &str) -> Result<()> {
+            if ok {
+                Ok(())
+            } else {
+                Err(DqnError::config(field, value, problem))
+            }
+        }
+        let unit = |x: f32| x.is_finite() && (0.0..=1.0).contains(&x);
+        check(
+            !self.hidden.is_empty() && self.hidden.iter().all(|&h| h > 0),
+            "hidden",
+            format!("{:?}", self.hidden),
+            "needs at least one layer, every width > 0",
+        )?;
+        check(
+            self.learning_rate.is_finite() && self.learning_rate > 0.0,
+            "learning_rate",
+            self.learning_rate,
+            "must be finite and > 0",
+        )?;
+        check(
+            unit(self.adam_beta1) && self.adam_beta1 < 1.0,
+            "adam_beta1",
+            self.adam_beta1,
+            "must be in [0, 1)",
+        )?;
+        check(
+            unit(self.adam_beta2) && self.adam_beta2 < 1.0,
+            "adam_beta2",
+            self.adam_beta2,
+            "must be in [0, 1)",
+        )?;
+        check(
+            self.adam_eps.is_finite() && self.adam_eps > 0.0,
+            "adam_eps",
+            self.adam_eps,
+            "must be finite and > 0",
+        )?;
+        check(
+            self.batch_size > 0,
+            "batch_size",
+            self.batch_size,
+            "must be > 0",
+        )?;
+        check(
+            self.buffer_size >= self.batch_size,
+            "buffer_size",
+            self.buffer_size,
+            "must be at least batch_size",
+        )?;
+        check(unit(self.gamma), "gamma", self.gamma, "must be in [0, 1]")?;
+        check(
+            unit(self.tau) && self.tau > 0.0,
+            "tau",
+            self.tau,
+            "must be in (0, 1]",
+        )?;
+        check(
+            self.target_network_frequency > 0,
+            "target_network_frequency",
+            self.target_network_frequency,
+            "must be > 0",
+        )?;
+        check(unit(self.start_e), "start_e", self.start_e, "must be in [0, 1]")?;
+        check(unit(self.end_e), "end_e", self.end_e, "must be in [0, 1]")?;
+        check(
+            unit(self.exploration_fraction),
+            "exploration_fraction",
+            self.exploration_fraction,
+            "must be in [0, 1]",
+        )?;
+        check(
+            self.train_frequency > 0,
+            "train_frequency",
+            self.train_frequency,
+            "must be > 0",
+        )?;
+        if let Some(c) = self.max_grad_norm {
+            check(
+                c.is_finite() && c > 0.0,
+                "max_grad_norm",
+                c,
+                "must be finite and > 0",
+            )?;
+        }
+        check(self.num_envs > 0, "num_envs", self.num_envs, "must be > 0")?;
+        check(
+            self.total_timesteps > 0 || self.max_episodes > 0,
+            "total_timesteps",
+            self.total_timesteps,
+            "total_timesteps and max_episodes cannot both be 0 (unlimited)",
+        )?;
+        check(
+            self.exploration_budget() > 0 || self.exploration_fraction == 0.0,
+            "exploration_unit",
+            format!("{:?}", self.exploration_unit),
+            "the exploration period is a fraction of a budget that is 0 (unlimited)",
+        )?;
+        check(
+            self.max_episode_steps > 0,
+            "max_episode_steps",
+            self.max_episode_steps,
+            "must be > 0",
+        )?;
+        check(
+            self.eval_every_episodes > 0,
+            "eval_every_episodes",
+            self.eval_every_episodes,
+            "must be > 0",
+        )?;
+        check(
+            self.eval_episodes > 0,
+            "eval_episodes",
+            self.eval_episodes,
+            "must be > 0",
+        )?;
+        check(
+            self.success_threshold.is_finite() && (0.0..=1.0).contains(&self.success_threshold),
+            "success_threshold",
+            self.success_threshold,
+            "must be in [0, 1]",
+        )?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_are_valid_and_round_trip_through_toml() {
+        for cfg in [DqnConfig::paper(), DqnConfig::fast()] {
+            cfg.validate().expect("preset must validate");
+            let text = cfg.to_toml_string().expect("serialise");
+            let back = DqnConfig::from_toml_str(&text).expect("parse back");
+            assert_eq!(back, cfg, "toml round trip changed preset {}", cfg.preset);
+        }
+    }
+
+    #[test]
+    fn unknown_config_field_is_refused() {
+        let err = DqnConfig::from_toml_str("learning_rat = 0.1").unwrap_err();
+        assert!(
+            err.to_string().contains("learning_rat"),
+            "error should name the unknown field: {err}"
+        );
+    }
+
+    #[test]
+    fn out_of_range_value_names_its_field() {
+        let err = DqnConfig::from_toml_str("gamma = 1.5").unwrap_err();
+        assert!(matches!(err, DqnError::Config { ref field, .. } if field == "gamma"), "{err}");
+    }
+
+    #[test]
+    fn partial_toml_keeps_paper_defaults() {
+        let cfg = DqnConfig::from_toml_str("batch_size = 64\nbuffer_size = 1000").unwrap();
+        assert_eq!(cfg.batch_size, 64);
+        assert_eq!(cfg.gradient_steps, 200, "absent field must keep the paper value");
+    }
+}

@@ -1,0 +1,530 @@
+//! [`QNetwork`]: the MLP `obs_dim → hidden… (ReLU) → n_actions` with a hand-written forward
+//! and backward pass.
+//!
+//! The parameters live in one flat `f32` buffer (layer after layer: the weight `W` stored as
+//! `[in, out]` row-major, then the bias `b`), so that Adam, the target copy and serialisation
+//! are single loops over one slice. Each weight also lives as a candle [`Tensor`] of shape
+//! `[in, out]`, rebuilt after every parameter change, so a layer's forward is `x.matmul(W)`
+//! with no transpose copy; candle's CPU matmul (the `gemm` crate, on every rayon thread)
+//! does all the heavy arithmetic. Bias + ReLU and the ReLU mask of the backward pass run in
+//! place on the matmul outputs. Batches smaller than [`SMALL_BATCH`] skip candle and use a
+//! plain `f32` loop, which is faster for a handful of rows.
+
+use candle_core::{CpuStorage, Device, InplaceOp1, InplaceOp2, Layout, Storage, Tensor};
+use rand::Rng;
+
+use crate::{DqnError, Result};
+
+/// Batches with fewer rows than this are evaluated with plain `f32` loops rather than candle.
+pub const SMALL_BATCH: usize = 8;
+
+/// Where one layer's parameters sit in the flat buffer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct LayerSpan {
+    n_in: usize,
+    n_out: usize,
+    w: usize,
+    b: usize,
+}
+
+/// The Q-network: an MLP with ReLU between layers and a linear output of one value per action.
+#[derive(Clone, Debug)]
+pub struct QNetwork {
+    sizes: Vec<usize>,
+    spans: Vec<LayerSpan>,
+    params: Vec<f32>,
+    weights: Vec<Tensor>,
+}
+
+/// Layer sizes `[obs_dim, hidden…, n_actions]` into spans and the total parameter count.
+fn spans_of(sizes: &[usize]) -> (Vec<LayerSpan>, usize) {
+    let mut spans = Vec::with_capacity(sizes.len().saturating_sub(1));
+    let mut off = 0;
+    for pair in sizes.windows(2) {
+        let (n_in, n_out) = (pair[0], pair[1]);
+        spans.push(LayerSpan {
+            n_in,
+            n_out,
+            w: off,
+            b: off + n_in * n_out,
+        });
+        off += n_in * n_out + n_out;
+    }
+    (spans, off)
+}
+
+impl QNetwork {
+    /// A network with PyTorch's default `Linear` initialisation: weights and biases uniform in
+    /// `±1/√in`.
+    pub fn new<R: Rng + ?Sized>(
+        obs_dim: usize,
+        hidden: &[usize],
+        n_actions: usize,
+        rng: &mut R,
+    ) -> Result<Self> {
+        let sizes = Self::check_sizes(obs_dim, hidden, n_actions)?;
+        let (spans, n) = spans_of(&sizes);
+        let mut params = vec![0.0f32; n];
+        for s in &spans {
+            let bound = 1.0 / (s.n_in as f32).sqrt();
+            for p in &mut params[s.w..s.b + s.n_out] {
+                *p = rng.random_range(-bound..bound);
+            }
+        }
+        Self::from_params(&sizes, params)
+    }
+
+    fn check_sizes(obs_dim: usize, hidden: &[usize], n_actions: usize) -> Result<Vec<usize>> {
+        if obs_dim == 0 {
+            return Err(DqnError::config("obs_dim", obs_dim, "must be > 0"));
+        }
+        if n_actions == 0 {
+            return Err(DqnError::config("n_actions", n_actions, "must be > 0"));
+        }
+        if hidden.contains(&0) {
+            return Err(DqnError::config(
+                "hidden",
+                format!("{hidden:?}"),
+                "every width must be > 0",
+            ));
+        }
+        let mut sizes = Vec::with_capacity(hidden.len() + 2);
+        sizes.push(obs_dim);
+        sizes.extend_from_slice(hidden);
+        sizes.push(n_actions);
+        Ok(sizes)
+    }
+
+    /// A network of layer sizes `[obs_dim, hidden…, n_actions]` with the given flat parameters
+    /// (see the module docs for their order).
+    pub fn from_params(sizes: &[usize], params: Vec<f32>) -> Result<Self> {
+        if sizes.len() < 2 || sizes.contains(&0) {
+            return Err(DqnError::config(
+                "layer sizes",
+                format!("{sizes:?}"),
+                "need at least an input and an output, every size > 0",
+            ));
+        }
+        let (spans, n) = spans_of(sizes);
+        if params.len() != n {
+            return Err(DqnError::Shape {
+                what: "network parameters".into(),
+                expected: n,
+                got: params.len(),
+            });
+        }
+        let mut net = QNetwork {
+            sizes: sizes.to_vec(),
+            spans,
+            params,
+            weights: Vec::new(),
+        };
+        net.refresh()?;
+        Ok(net)
+    }
+
+    /// Rebuild the weight tensors from the flat parameters.
+    fn refresh(&mut self) -> Result<()> {
+        self.weights.clear();
+        for s in &self.spans {
+            let w = Tensor::from_slice(
+                &self.params[s.w..s.b],
+                (s.n_in, s.n_out),
+                &Device::Cpu,
+            )?;
+            self.weights.push(w);
+        }
+        Ok(())
+    }
+
+    /// Layer sizes `[obs_dim, hidden…, n_actions]`.
+    pub fn sizes(&self) -> &[usize] {
+        &self.sizes
+    }
+
+    /// Length of an observation.
+    pub fn obs_dim(&self) -> usize {
+        self.sizes[0]
+    }
+
+    /// Number of actions (outputs).
+    pub fn n_actions(&self) -> usize {
+        self.sizes[self.sizes.len() - 1]
+    }
+
+    /// The hidden layers' widths.
+    pub fn hidden(&self) -> &[usize] {
+        &self.sizes[1..self.sizes.len() - 1]
+    }
+
+    /// Number of layers (hidden layers + the output layer).
+    pub fn n_layers(&self) -> usize {
+        self.spans.len()
+    }
+
+    /// Total number of parameters.
+    pub fn num_params(&self) -> usize {
+        self.params.len()
+    }
+
+    /// The flat parameters.
+    pub fn params(&self) -> &[f32] {
+        &self.params
+    }
+
+    /// Layer `i`'s weight as a slice of length `in × out` (`[in, out]` row-major) and its bias.
+    pub fn layer(&self, i: usize) -> Option<(&[f32], &[f32])> {
+        let s = self.spans.get(i)?;
+        Some((&self.params[s.w..s.b], &self.params[s.b..s.b + s.n_out]))
+    }
+
+    /// Replace the parameters (same length).
+    pub fn set_params(&mut self, params: &[f32]) -> Result<()> {
+        if params.len() != self.params.len() {
+            return Err(DqnError::Shape {
+                what: "network parameters".into(),
+                expected: self.params.len(),
+                got: params.len(),
+            });
+        }
+        self.params.copy_from_slice(params);
+        self.refresh()
+    }
+
+    /// Change the parameters in place with `f`, then rebuild the weight tensors.
+    pub fn update_params(&mut self, f: impl FnOnce(&mut [f32])) -> Result<()> {
+        f(&mut self.params);
+        self.refresh()
+    }
+
+    /// Copy `other`'s parameters (a hard target-network update).
+    pub fn copy_from(&mut self, other: &QNetwork) -> Result<()> {
+        self.set_params(&other.params)
+    }
+
+    /// `self ← τ·other + (1 − τ)·self` (a soft target-network update).
+    pub fn soft_update_from(&mut self, other: &QNetwork, tau: f32) -> Result<()> {
+        if other.params.len() != self.params.len() {
+            return Err(DqnError::Shape {
+                what: "network parameters".into(),
+                expected: self.params.len(),
+                got: other.params.len(),
+            });
+        }
+        for (t, o) in self.params.iter_mut().zip(&other.params) {
+            *t = tau * o + (1.0 - tau) * *t;
+        }
+        self.refresh()
+    }
+
+    /// The network as named candle tensors: `layers.{i}.weight` (`[in, out]`, the transpose of
+    /// PyTorch's `Linear.weight`) and `layers.{i}.bias` (`[out]`).
+    pub fn tensors(&self) -> Result<Vec<(String, Tensor)>> {
+        let mut out = Vec::with_capacity(2 * self.spans.len());
+        for (i, (s, w)) in self.spans.iter().zip(&self.weights).enumerate() {
+            out.push((format!("layers.{i}.weight"), w.clone()));
+            let b = Tensor::from_slice(&self.params[s.b..s.b + s.n_out], s.n_out, &Device::Cpu)?;
+            out.push((format!("layers.{i}.bias"), b));
+        }
+        Ok(out)
+    }
+
+    /// Q-values of `obs` (rows of `obs_dim`) into `out` (rows of `n_actions`).
+    pub fn q_values(&self, obs: &[f32], out: &mut [f32]) -> Result<()> {
+        let d = self.obs_dim();
+        let a = self.n_actions();
+        let batch = obs.len() / d;
+        if obs.len() != batch * d {
+            return Err(DqnError::Shape {
+                what: "observations (a multiple of obs_dim)".into(),
+                expected: (batch + 1) * d,
+                got: obs.len(),
+            });
+        }
+        if out.len() != batch * a {
+            return Err(DqnError::Shape {
+                what: "q-value output".into(),
+                expected: batch * a,
+                got: out.len(),
+            });
+        }
+        if batch < SMALL_BATCH {
+            let width = self.sizes.iter().copied().max().unwrap_or(1);
+            let mut buf_a = vec![0.0f32; width];
+            let mut buf_b = vec![0.0f32; width];
+            for (x, q) in obs.chunks_exact(d).zip(out.chunks_exact_mut(a)) {
+                self.forward_row(x, &mut buf_a, &mut buf_b, q);
+            }
+            Ok(())
+        } else {
+            let x = Tensor::from_slice(obs, (batch, d), &Device::Cpu)?;
+            let q = self.forward(&x)?;
+            with_slice(&q, |s| out.copy_from_slice(s))
+        }
+    }
+
+    /// The greedy action of each row of `obs` into `actions` (ties go to the lowest index).
+    pub fn greedy_actions(&self, obs: &[f32], actions: &mut [usize]) -> Result<()> {
+        let a = self.n_actions();
+        let mut q = vec![0.0f32; actions.len() * a];
+        self.q_values(obs, &mut q)?;
+        for (act, row) in actions.iter_mut().zip(q.chunks_exact(a)) {
+            *act = argmax(row);
+        }
+        Ok(())
+    }
+
+    /// One observation through the network with plain loops (`buf_*` at least the widest layer).
+    fn forward_row(&self, x: &[f32], buf_a: &mut [f32], buf_b: &mut [f32], q: &mut [f32]) {
+        let (mut cur, mut nxt) = (buf_a, buf_b);
+        cur[..x.len()].copy_from_slice(x);
+        let last = self.spans.len() - 1;
+        for (i, s) in self.spans.iter().enumerate() {
+            let dst = &mut nxt[..s.n_out];
+            dst.copy_from_slice(&self.params[s.b..s.b + s.n_out]);
+            let w = &self.params[s.w..s.b];
+            for (&xk, row) in cur[..s.n_in].iter().zip(w.chunks_exact(s.n_out)) {
+                // ReLU outputs are often exactly 0: skipping them saves about half the work.
+                if xk != 0.0 {
+                    for (h, &wk) in dst.iter_mut().zip(row) {
+                        *h += xk * wk;
+                    }
+                }
+            }
+            if i != last {
+                for h in dst.iter_mut() {
+                    *h = h.max(0.0);
+                }
+            }
+            std::mem::swap(&mut cur, &mut nxt);
+        }
+        q.copy_from_slice(&cur[..q.len()]);
+    }
+
+    /// Q-values of a `[batch, obs_dim]` tensor, as a `[batch, n_actions]` tensor.
+    pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        let mut h = x.clone();
+        let last = self.spans.len() - 1;
+        for (i, (s, w)) in self.spans.iter().zip(&self.weights).enumerate() {
+            let z = h.matmul(w)?;
+            z.inplace_op1(&BiasAct {
+                bias: &self.params[s.b..s.b + s.n_out],
+                relu: i != last,
+            })?;
+            h = z;
+        }
+        Ok(h)
+    }
+
+    /// The forward pass keeping what the backward pass needs: `[x, a₁, …, a_{L−1}, q]`.
+    pub(crate) fn forward_train(&self, x: &Tensor) -> Result<Vec<Tensor>> {
+        let mut acts = Vec::with_capacity(self.spans.len() + 1);
+        acts.push(x.clone());
+        let last = self.spans.len() - 1;
+        for (i, (s, w)) in self.spans.iter().zip(&self.weights).enumerate() {
+            let z = acts[i].matmul(w)?;
+            z.inplace_op1(&BiasAct {
+                bias: &self.params[s.b..s.b + s.n_out],
+                relu: i != last,
+            })?;
+            acts.push(z);
+        }
+        Ok(acts)
+    }
+
+    /// Gradients of the loss with respect to every parameter into `grads` (flat, the layout of
+    /// [`QNetwork::params`]), given the activations of [`QNetwork::forward_train`] and `delta`,
+    /// the loss gradient with respect to the output `q` (`[batch, n_actions]`).
+    ///
+    /// Per layer: `dW = aᵀ·δ`, `db = Σ_rows δ`, `δ_prev = δ·Wᵀ ⊙ [a > 0]`; `dW` and `δ_prev`
+    /// are independent, so they run side by side on the rayon pool.
+    pub(crate) fn backward(&self, acts: &[Tensor], delta: Tensor, grads: &mut [f32]) -> Result<()> {
+        if acts.len() != self.spans.len() + 1 || grads.len() != self.params.len() {
+            return Err(DqnError::Shape {
+                what: "backward inputs".into(),
+                expected: self.params.len(),
+                got: grads.len(),
+            });
+        }
+        let mut delta = delta;
+        for l in (0..self.spans.len()).rev() {
+            let s = self.spans[l];
+            let a_prev = &acts[l];
+            let w = &self.weights[l];
+            let d = &delta;
+            let (dw, d_prev) = rayon::join(
+                || -> Result<Tensor> { Ok(a_prev.t()?.matmul(d)?) },
+                || -> Result<Option<Tensor>> {
+                    if l == 0 {
+                        Ok(None)
+                    } else {
+                        let p = d.matmul(&w.t()?)?;
+                        p.inplace_op2(a_prev, &ReluMask)?;
+                        Ok(Some(p))
+                    }
+                },
+            );
+            with_slice(&dw?, |g| grads[s.w..s.b].copy_from_slice(g))?;
+            with_slice(&delta, |dv| {
+                let db = &mut grads[s.b..s.b + s.n_out];
+                db.fill(0.0);
+                for row in dv.chunks_exact(s.n_out) {
+                    for (g, &v) in db.iter_mut().zip(row) {
+                        *g += v;
+                    }
+                }
+            })?;
+            if let Some(p) = d_prev? {
+                delta = p;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Index of the largest value (the first of equals; NaN never wins).
+pub fn argmax(row: &[f32]) -> usize {
+    let mut best = 0;
+    let mut best_v = f32::NEG_INFINITY;
+    for (i, &v) in row.iter().enumerate() {
+        if v > best_v {
+            best = i;
+            best_v = v;
+        }
+    }
+    best
+}
+
+/// Run `f` on the contiguous `f32` data of a CPU tensor.
+pub(crate) fn with_slice<R>(t: &Tensor, f: impl FnOnce(&[f32]) -> R) -> Result<R> {
+    let (storage, layout) = t.storage_and_layout();
+    let Storage::Cpu(cpu) = &*storage else {
+        return Err(candle_core::Error::Msg("tsd-dqn computes on the cpu only".into()).into());
+    };
+    let data = cpu.as_slice::<f32>()?;
+    let (start, end) = layout
+        .contiguous_offsets()
+        .ok_or_else(|| candle_core::Error::Msg("expected a contiguous tensor".into()))?;
+    Ok(f(&data[start..end]))
+}
+
+/// The contiguous part of a CPU storage described by `layout`, mutable.
+fn contiguous_mut<'a>(
+    storage: &'a mut CpuStorage,
+    layout: &Layout,
+    op: &str,
+) -> candle_core::Result<&'a mut [f32]> {
+    let CpuStorage::F32(v) = storage else {
+        candle_core::bail!("{op}: expected f32 storage")
+    };
+    let Some((start, end)) = layout.contiguous_offsets() else {
+        candle_core::bail!("{op}: expected a contiguous tensor")
+    };
+    Ok(&mut v[start..end])
+}
+
+/// In place: add a bias to each row, then ReLU if asked.
+struct BiasAct<'a> {
+    bias: &'a [f32],
+    relu: bool,
+}
+
+impl InplaceOp1 for BiasAct<'_> {
+    fn name(&self) -> &'static str {
+        "tsd-bias-act"
+    }
+
+    fn cpu_fwd(&self, storage: &mut CpuStorage, layout: &Layout) -> candle_core::Result<()> {
+        let data = contiguous_mut(storage, layout, "bias-act")?;
+        let n = self.bias.len();
+        if n == 0 || data.len() % n != 0 {
+            candle_core::bail!("bias-act: rows of {} do not match bias {n}", data.len())
+        }
+        for row in data.chunks_exact_mut(n) {
+            if self.relu {
+                for (x, &b) in row.iter_mut().zip(self.bias) {
+                    *x = (*x + b).max(0.0);
+                }
+            } else {
+                for (x, &b) in row.iter_mut().zip(self.bias) {
+                    *x += b;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// In place: `δ ← δ ⊙ [a > 0]` (the ReLU derivative, from the post-ReLU activation `a`).
+struct ReluMask;
+
+impl InplaceOp2 for ReluMask {
+    fn name(&self) -> &'static str {
+        "tsd-relu-mask"
+    }
+
+    fn cpu_fwd(
+        &self,
+        s1: &mut CpuStorage,
+        l1: &Layout,
+        s2: &CpuStorage,
+        l2: &Layout,
+    ) -> candle_core::Result<()> {
+        let delta = contiguous_mut(s1, l1, "relu-mask")?;
+        let a = s2.as_slice::<f32>()?;
+        let Some((start, end)) = l2.contiguous_offsets() else {
+            candle_core::bail!("relu-mask: expected a contiguous activation")
+        };
+        let a = &a[start..end];
+        if a.len() != delta.len() {
+            candle_core::bail!("relu-mask: {} activations for {} deltas", a.len(), delta.len())
+        }
+        for (d, &x) in delta.iter_mut().zip(a) {
+            if x <= 0.0 {
+                *d = 0.0;
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn small_batch_loop_and_candle_path_agree() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let net = QNetwork::new(6, &[16, 16], 3, &mut rng).unwrap();
+        let n = SMALL_BATCH + 4;
+        let obs: Vec<f32> = (0..n * 6).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let mut q_big = vec![0.0; n * 3];
+        net.q_values(&obs, &mut q_big).unwrap();
+        for i in 0..n {
+            let mut q = vec![0.0; 3];
+            net.q_values(&obs[i * 6..(i + 1) * 6], &mut q).unwrap();
+            for j in 0..3 {
+                assert!(
+                    (q[j] - q_big[i * 3 + j]).abs() < 1e-5,
+                    "row {i} action {j}: loop {} vs candle {}",
+                    q[j],
+                    q_big[i * 3 + j]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn wrong_parameter_count_is_refused() {
+        let err = QNetwork::from_params(&[2, 3, 1], vec![0.0; 5]).unwrap_err();
+        assert!(matches!(err, DqnError::Shape { expected: 13, got: 5, .. }), "{err}");
+    }
+
+    #[test]
+    fn argmax_takes_first_of_equal_values() {
+        assert_eq!(argmax(&[1.0, 3.0, 3.0, 2.0]), 1);
+        assert_eq!(argmax(&[f32::NAN, 0.5]), 1, "nan must not win");
+    }
+}

@@ -1,0 +1,777 @@
+//! The paper's MDP on the pushing world: [`EnvConfig`], [`PushEnv`] and its step results.
+//!
+//! - **Actions** (Eq. 4): a configurable list of `(v, ω)` commands, by default
+//!   `0: (0.3, 0)`, `1: (0.3, +1)`, `2: (0.3, −1)`, `3: (0, +1)`, `4: (0, −1)` (m/s, rad/s).
+//! - **Observation** (`n_rays + 8` floats, all in the robot's frame): the lidar ranges divided by
+//!   the maximum range; the box's centre seen from the robot `d_ro / D, cos θ_ro, sin θ_ro`; the
+//!   goal seen from the box's centre `d_og / D, cos θ_og, sin θ_og`; the box's yaw relative to the
+//!   robot modulo 90° `cos 4ψ, sin 4ψ`; `D = distance_scale_m` (10 m), distances not clipped.
+//!   A zero-length direction (the goal exactly at the box's centre) reads as `(1, 0)`.
+//! - **Reward** (Eq. 5): `reward_collision` (−0.05, terminal) when the robot touches a wall;
+//!   else `reward_success` (+1.0, terminal) when the box's centre is within `success_radius_m`
+//!   of the goal; else `w_o (d_og(t−1) − d_og(t)) + w_r (d_ro(t−1) − d_ro(t))`. A collision takes
+//!   precedence over a success reached in the same step. The box touching a wall is allowed.
+//! - **Episode**: at most `max_steps` steps; reaching the limit truncates (Gymnasium semantics).
+//! - **Resets** place the box, the robot and the goal at random from the episode's seed, by the
+//!   SLE rules of the specification (box ≥ 0.6 m from walls, yaw uniform; robot 0.4–1.0 m from
+//!   the box in a uniform direction, not overlapping anything, heading uniform; goal ≥ 0.5 m from
+//!   walls and ≥ 1.0 m from the box), by rejection sampling over the map's free space (for the
+//!   SLE this is exactly the uniform distribution of the specification).
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rapier2d::prelude::PointQuery;
+use serde::{Deserialize, Serialize};
+use tsd_decomp::Map;
+
+use crate::world::{check_non_negative, check_positive};
+use crate::{Environment, Lidar, PhysicsConfig, Result, SimError, StepOutcome, Vec2, World};
+
+/// The paper's action set (Eq. 4): `(v m/s, ω rad/s)`.
+pub const PAPER_ACTIONS: [(f32, f32); 5] =
+    [(0.3, 0.0), (0.3, 1.0), (0.3, -1.0), (0.0, 1.0), (0.0, -1.0)];
+
+/// Reset rule: the box's centre keeps at least this distance from the walls, m.
+pub const BOX_WALL_MARGIN_M: f32 = 0.6;
+/// Reset rule: the robot's distance from the box's centre, m (uniform in this range).
+pub const ROBOT_BOX_DISTANCE_M: (f32, f32) = (0.4, 1.0);
+/// Reset rule: the goal keeps at least this distance from the walls, m.
+pub const GOAL_WALL_MARGIN_M: f32 = 0.5;
+/// Reset rule: the goal keeps at least this distance from the box's centre, m.
+pub const GOAL_BOX_DISTANCE_M: f32 = 1.0;
+/// Transport placement: the box's start is jittered by up to this much in x and y, m.
+pub const TRANSPORT_JITTER_M: f32 = 0.25;
+/// Transport placement: the robot's distance behind the box, m.
+pub const TRANSPORT_ROBOT_DISTANCE_M: (f32, f32) = (0.4, 0.8);
+/// Transport placement: the robot's direction deviates at most this much from "behind", rad.
+pub const TRANSPORT_ROBOT_SPREAD_RAD: f32 = std::f32::consts::FRAC_PI_4;
+
+/// Attempts of a rejection sampler before it gives up with [`SimError::Placement`].
+const PLACEMENT_TRIES: usize = 10_000;
+
+/// Configuration of a [`PushEnv`]; part of a model's metadata.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EnvConfig {
+    /// Number of lidar beams.
+    pub n_rays: usize,
+    /// Maximum lidar range, m (the lidar part of the observation is divided by it).
+    pub lidar_range_m: f32,
+    /// Minimum lidar range, m (closer hits read as this).
+    pub lidar_min_range_m: f32,
+    /// Standard deviation of the Gaussian lidar noise, m (0: no noise).
+    pub lidar_noise_std_m: f32,
+    /// The discrete action set: `(v m/s, ω rad/s)` per action.
+    pub actions: Vec<(f32, f32)>,
+    /// Duration of one step (a command is held this long), s.
+    pub control_period_s: f32,
+    /// Rapier steps per control period (the robot's velocity is set before each).
+    pub substeps: usize,
+    /// Step limit of an episode (truncation); 0 disables it.
+    pub max_steps: u32,
+    /// Success when the box's centre is within this distance of the goal, m (ε_g).
+    pub success_radius_m: f32,
+    /// Reward of a success (terminal).
+    pub reward_success: f32,
+    /// Reward of a collision of the robot with a wall (terminal).
+    pub reward_collision: f32,
+    /// Weight of the box's progress toward the goal.
+    pub w_o: f32,
+    /// Weight of the robot's progress toward the box.
+    pub w_r: f32,
+    /// The distance scale D of the observation, m.
+    pub distance_scale_m: f32,
+    /// Physical parameters of the world.
+    pub physics: PhysicsConfig,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        EnvConfig {
+            n_rays: 24,
+            lidar_range_m: 3.5,
+            lidar_min_range_m: 0.12,
+            lidar_noise_std_m: 0.0,
+            actions: PAPER_ACTIONS.to_vec(),
+            control_period_s: 0.2,
+            substeps: 1,
+            max_steps: 1000,
+            success_radius_m: 0.25,
+            reward_success: 1.0,
+            reward_collision: -0.05,
+            w_o: 1.0,
+            w_r: 0.1,
+            distance_scale_m: 10.0,
+            physics: PhysicsConfig::default(),
+        }
+    }
+}
+
+fn check_finite(name: &str, value: f32) -> Result<()> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(SimError::BadConfig {
+            name: name.to_string(),
+            value: value.to_string(),
+            problem: "must be finite".into(),
+        })
+    }
+}
+
+impl EnvConfig {
+    /// Validate every field: NaN, infinities, negative or zero values where they make no sense.
+    pub fn validate(&self) -> Result<()> {
+        // The lidar checks its own fields.
+        Lidar::new(
+            self.n_rays,
+            self.lidar_min_range_m,
+            self.lidar_range_m,
+            self.lidar_noise_std_m,
+        )?;
+        if self.actions.is_empty() {
+            return Err(SimError::BadConfig {
+                name: "actions".into(),
+                value: "[]".into(),
+                problem: "the action set is empty".into(),
+            });
+        }
+        for (i, (v, w)) in self.actions.iter().enumerate() {
+            check_finite(&format!("actions[{i}].v"), *v)?;
+            check_finite(&format!("actions[{i}].omega"), *w)?;
+        }
+        check_positive("control_period_s", self.control_period_s)?;
+        check_positive("success_radius_m", self.success_radius_m)?;
+        check_finite("reward_success", self.reward_success)?;
+        check_finite("reward_collision", self.reward_collision)?;
+        check_finite("w_o", self.w_o)?;
+        check_finite("w_r", self.w_r)?;
+        check_positive("distance_scale_m", self.distance_scale_m)?;
+        check_non_negative("lidar_noise_std_m", self.lidar_noise_std_m)?;
+        self.physics.validate()?;
+        if self.substeps == 0 || self.substeps > 100 {
+            return Err(SimError::BadConfig {
+                name: "substeps".into(),
+                value: self.substeps.to_string(),
+                problem: "must be in 1..=100".into(),
+            });
+        }
+        self.physics
+            .box_damping(self.control_period_s / self.substeps as f32)?;
+        Ok(())
+    }
+
+    /// Length of an observation: `n_rays + 8`.
+    pub fn obs_dim(&self) -> usize {
+        self.n_rays + 8
+    }
+
+    /// Number of actions.
+    pub fn n_actions(&self) -> usize {
+        self.actions.len()
+    }
+
+    /// A stable human-readable descriptor of the observation layout, e.g.
+    /// `lidar24/3.5m+box(d/10m,cos,sin)+goal_from_box(d/10m,cos,sin)+yaw4(cos,sin)`.
+    ///
+    /// Two configurations with the same layout produce observations that mean the same thing.
+    pub fn obs_layout(&self) -> String {
+        format!(
+            "lidar{}/{}m+box(d/{}m,cos,sin)+goal_from_box(d/{}m,cos,sin)+yaw4(cos,sin)",
+            self.n_rays, self.lidar_range_m, self.distance_scale_m, self.distance_scale_m
+        )
+    }
+}
+
+/// Why an episode ended.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EndReason {
+    /// The episode is running (or was never started).
+    #[default]
+    None,
+    /// The box reached the goal (terminated).
+    Success,
+    /// The robot touched a wall (terminated).
+    Collision,
+    /// The step limit was reached (truncated).
+    Truncated,
+}
+
+/// The state of an episode after a step or a reset.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StepInfo {
+    /// The robot's centre, m.
+    pub robot_pos: Vec2,
+    /// The robot's heading, rad.
+    pub robot_heading_rad: f32,
+    /// The box's centre, m.
+    pub box_pos: Vec2,
+    /// The box's yaw, rad.
+    pub box_yaw_rad: f32,
+    /// The current goal, m.
+    pub goal: Vec2,
+    /// Distance from the box's centre to the goal, m.
+    pub d_og_m: f32,
+    /// Distance from the robot's centre to the box's centre, m.
+    pub d_ro_m: f32,
+    /// Distance travelled by the box's centre since the episode began, m.
+    pub box_travel_m: f32,
+    /// Distance travelled by the robot's centre since the episode began, m.
+    pub robot_travel_m: f32,
+    /// Steps taken in this episode.
+    pub steps: u32,
+    /// Why the episode ended, if it did.
+    pub end: EndReason,
+}
+
+/// What [`PushEnv::step`] returns; the observation is [`PushEnv::obs`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepResult {
+    /// The reward of the transition.
+    pub reward: f32,
+    /// Terminal state (success or collision).
+    pub terminated: bool,
+    /// Cut by the step limit.
+    pub truncated: bool,
+    /// The state after the step.
+    pub info: StepInfo,
+}
+
+/// The pushing environment: a world, a lidar, a goal and the episode's bookkeeping.
+#[derive(Debug)]
+pub struct PushEnv {
+    cfg: EnvConfig,
+    map: Map,
+    world: World,
+    lidar: Lidar,
+    goal: Vec2,
+    obs: Vec<f32>,
+    ranges: Vec<f32>,
+    prev_d_og: f32,
+    prev_d_ro: f32,
+    steps: u32,
+    step_limit: Option<u32>,
+    end: EndReason,
+    started: bool,
+    box_travel: f32,
+    robot_travel: f32,
+    last_box: Vec2,
+    last_robot: Vec2,
+}
+
+fn wrap_angle(a: f32) -> f32 {
+    let t = std::f32::consts::TAU;
+    let r = a.rem_euclid(t);
+    if r > std::f32::consts::PI {
+        r - t
+    } else {
+        r
+    }
+}
+
+impl PushEnv {
+    /// The standard learning environment: an empty walled `size_m × size_m` square (`size_m ≥ 3`).
+    pub fn sle(size_m: f32, cfg: EnvConfig) -> Result<PushEnv> {
+        if !size_m.is_finite() || size_m < 3.0 {
+            return Err(SimError::BadConfig {
+                name: "size_m".into(),
+                value: size_m.to_string(),
+                problem: "the SLE side must be finite and at least 3 m".into(),
+            });
+        }
+        PushEnv::on_map(Map::square(size_m), cfg)
+    }
+
+    /// An environment on any map. Place things with [`PushEnv::set_state`] or
+    /// [`PushEnv::place_for_transport`], or let [`PushEnv::reset`] place them at random.
+    pub fn on_map(map: Map, cfg: EnvConfig) -> Result<PushEnv> {
+        cfg.validate()?;
+        map.validate()?;
+        let world = World::new(&map, &cfg.physics, cfg.control_period_s, cfg.substeps)?;
+        let lidar = Lidar::new(
+            cfg.n_rays,
+            cfg.lidar_min_range_m,
+            cfg.lidar_range_m,
+            cfg.lidar_noise_std_m,
+        )?;
+        let step_limit = (cfg.max_steps > 0).then_some(cfg.max_steps);
+        Ok(PushEnv {
+            obs: vec![0.0; cfg.obs_dim()],
+            ranges: vec![0.0; cfg.n_rays],
+            map,
+            world,
+            lidar,
+            goal: Vec2::ZERO,
+            prev_d_og: 0.0,
+            prev_d_ro: 0.0,
+            steps: 0,
+            step_limit,
+            end: EndReason::None,
+            started: false,
+            box_travel: 0.0,
+            robot_travel: 0.0,
+            last_box: Vec2::ZERO,
+            last_robot: Vec2::ZERO,
+            cfg,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EnvConfig {
+        &self.cfg
+    }
+
+    /// The map.
+    pub fn map(&self) -> &Map {
+        &self.map
+    }
+
+    /// The physics world (read-only).
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The current observation (`obs_dim` long).
+    pub fn obs(&self) -> &[f32] {
+        &self.obs
+    }
+
+    /// The last lidar scan, m.
+    pub fn lidar_ranges(&self) -> &[f32] {
+        &self.ranges
+    }
+
+    /// The current goal.
+    pub fn goal(&self) -> Vec2 {
+        self.goal
+    }
+
+    /// The step limit in force (`None`: unlimited). Starts as `max_steps` (0 → `None`).
+    pub fn step_limit(&self) -> Option<u32> {
+        self.step_limit
+    }
+
+    /// Override the step limit (the sub-goal runner disables it and counts its own budget).
+    pub fn set_step_limit(&mut self, limit: Option<u32>) {
+        self.step_limit = limit;
+    }
+
+    /// Whether the current episode has ended (or none was started).
+    pub fn needs_reset(&self) -> bool {
+        !self.started || self.end != EndReason::None
+    }
+
+    /// Start an episode with random placements drawn from `seed`; returns the first observation.
+    pub fn reset(&mut self, seed: u64) -> Result<&[f32]> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (box_pos, box_yaw, robot_pos, heading, goal) = self.sample_placement(&mut rng)?;
+        self.lidar.reseed(seed ^ 0x9e37_79b9_7f4a_7c15);
+        self.start(box_pos, box_yaw, robot_pos, heading, goal);
+        Ok(&self.obs)
+    }
+
+    fn sample_placement(&self, rng: &mut ChaCha8Rng) -> Result<(Vec2, f32, Vec2, f32, Vec2)> {
+        let (min, max) = self.map.bounds();
+        let pi = std::f32::consts::PI;
+        let r = self.cfg.physics.robot_radius_m;
+        let robot_margin = r + self.cfg.physics.collision_margin_m + 0.02;
+        for _ in 0..PLACEMENT_TRIES {
+            let b = Vec2::new(rng.random_range(min.x..max.x), rng.random_range(min.y..max.y));
+            if !self.map.is_free(b) || self.map.distance_to_walls(b) < BOX_WALL_MARGIN_M {
+                continue;
+            }
+            let box_yaw = rng.random_range(-pi..pi);
+            let mut robot = None;
+            for _ in 0..50 {
+                let a = rng.random_range(-pi..pi);
+                let d = rng.random_range(ROBOT_BOX_DISTANCE_M.0..ROBOT_BOX_DISTANCE_M.1);
+                let p = b + Vec2::new(a.cos(), a.sin()) * d;
+                if self.robot_fits(p, b, box_yaw, robot_margin) {
+                    robot = Some(p);
+                    break;
+                }
+            }
+            let Some(robot) = robot else { continue };
+            let heading = rng.random_range(-pi..pi);
+            let mut goal = None;
+            for _ in 0..200 {
+                let g = Vec2::new(rng.random_range(min.x..max.x), rng.random_range(min.y..max.y));
+                if self.map.is_free(g)
+                    && self.map.distance_to_walls(g) >= GOAL_WALL_MARGIN_M
+                    && (g - b).length() >= GOAL_BOX_DISTANCE_M
+                {
+                    goal = Some(g);
+                    break;
+                }
+            }
+            let Some(goal) = goal else { continue };
+            return Ok((b, box_yaw, robot, heading, goal));
+        }
+        Err(SimError::Placement {
+            what: "box".into(),
+            problem: format!(
+                "no free spot with {BOX_WALL_MARGIN_M} m clearance (and room for the robot and goal) found in map {:?} after {PLACEMENT_TRIES} tries",
+                self.map.name
+            ),
+        })
+    }
+
+    /// Whether a robot at `p` is in the free space, `margin` from the walls, clear of the box.
+    fn robot_fits(&self, p: Vec2, box_pos: Vec2, box_yaw: f32, margin: f32) -> bool {
+        if !self.map.is_free(p) || self.map.distance_to_walls(p) < margin {
+            return false;
+        }
+        let iso = rapier2d::math::Pose::new(box_pos, box_yaw);
+        let gap = self.world.box_shape().distance_to_point(&iso, p, true);
+        gap >= self.cfg.physics.robot_radius_m + 0.01
+    }
+
+    /// Whether a box at `p` with `yaw` lies in the free space: its centre free and its square
+    /// at least 5 mm from every wall.
+    fn box_fits(&self, p: Vec2, yaw: f32) -> bool {
+        if !self.map.is_free(p) {
+            return false;
+        }
+        let iso = rapier2d::math::Pose::new(p, yaw);
+        let walls = self.world.walls();
+        parry2d::query::distance(
+            &iso,
+            self.world.box_shape(),
+            &rapier2d::math::Pose::IDENTITY,
+            walls,
+        )
+        .is_ok_and(|d| d > 0.005)
+    }
+
+    /// Place everything explicitly and start an episode (the caller's placement on a map).
+    ///
+    /// Errors when a value is not finite, the box or the robot is not in the free space, or the
+    /// robot overlaps the box.
+    pub fn set_state(
+        &mut self,
+        box_pos: Vec2,
+        box_yaw_rad: f32,
+        robot_pos: Vec2,
+        robot_heading_rad: f32,
+        goal: Vec2,
+    ) -> Result<()> {
+        let finite = |name: &str, v: f32| check_finite(name, v);
+        finite("box_pos.x", box_pos.x)?;
+        finite("box_pos.y", box_pos.y)?;
+        finite("box_yaw_rad", box_yaw_rad)?;
+        finite("robot_pos.x", robot_pos.x)?;
+        finite("robot_pos.y", robot_pos.y)?;
+        finite("robot_heading_rad", robot_heading_rad)?;
+        finite("goal.x", goal.x)?;
+        finite("goal.y", goal.y)?;
+        if !self.box_fits(box_pos, box_yaw_rad) {
+            return Err(SimError::Placement {
+                what: "box".into(),
+                problem: format!(
+                    "a box at ({}, {}) overlaps a wall of map {:?} or lies outside it",
+                    box_pos.x, box_pos.y, self.map.name
+                ),
+            });
+        }
+        let r = self.cfg.physics.robot_radius_m;
+        if !self.map.is_free(robot_pos) || self.map.distance_to_walls(robot_pos) < r {
+            return Err(SimError::Placement {
+                what: "robot".into(),
+                problem: format!(
+                    "a robot at ({}, {}) overlaps a wall of map {:?} or lies outside it",
+                    robot_pos.x, robot_pos.y, self.map.name
+                ),
+            });
+        }
+        let iso = rapier2d::math::Pose::new(box_pos, box_yaw_rad);
+        if self.world.box_shape().distance_to_point(&iso, robot_pos, true) < r {
+            return Err(SimError::Placement {
+                what: "robot".into(),
+                problem: format!(
+                    "a robot at ({}, {}) overlaps the box at ({}, {})",
+                    robot_pos.x, robot_pos.y, box_pos.x, box_pos.y
+                ),
+            });
+        }
+        self.start(box_pos, box_yaw_rad, robot_pos, robot_heading_rad, goal);
+        Ok(())
+    }
+
+    /// The map evaluation protocol's placement (SPEC section 8): the box at `box_start` jittered
+    /// by ±0.25 m in x and y, yaw uniform; the robot 0.4–0.8 m behind the box (opposite the
+    /// direction to `first_subgoal`, ±45°), heading uniform; the goal at `first_subgoal`.
+    /// Draws until nothing overlaps a wall or the box, at most a bounded number of times.
+    pub fn place_for_transport(
+        &mut self,
+        box_start: Vec2,
+        first_subgoal: Vec2,
+        seed: u64,
+    ) -> Result<()> {
+        for (name, v) in [
+            ("box_start.x", box_start.x),
+            ("box_start.y", box_start.y),
+            ("first_subgoal.x", first_subgoal.x),
+            ("first_subgoal.y", first_subgoal.y),
+        ] {
+            check_finite(name, v)?;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let pi = std::f32::consts::PI;
+        let j = TRANSPORT_JITTER_M;
+        let margin = self.cfg.physics.robot_radius_m + self.cfg.physics.collision_margin_m + 0.02;
+        for _ in 0..1000 {
+            let b = box_start + Vec2::new(rng.random_range(-j..=j), rng.random_range(-j..=j));
+            let yaw = rng.random_range(-pi..pi);
+            let to_goal = first_subgoal - b;
+            let behind = if to_goal.length() > 1e-6 {
+                -to_goal.normalize()
+            } else {
+                let a = rng.random_range(-pi..pi);
+                Vec2::new(a.cos(), a.sin())
+            };
+            let spread = rng.random_range(-TRANSPORT_ROBOT_SPREAD_RAD..=TRANSPORT_ROBOT_SPREAD_RAD);
+            let d = rng.random_range(TRANSPORT_ROBOT_DISTANCE_M.0..=TRANSPORT_ROBOT_DISTANCE_M.1);
+            let robot = b + Vec2::from_angle(spread).rotate(behind) * d;
+            let heading = rng.random_range(-pi..pi);
+            if self.box_fits(b, yaw) && self.robot_fits(robot, b, yaw, margin) {
+                self.lidar.reseed(seed ^ 0x9e37_79b9_7f4a_7c15);
+                self.start(b, yaw, robot, heading, first_subgoal);
+                return Ok(());
+            }
+        }
+        Err(SimError::Placement {
+            what: "robot".into(),
+            problem: format!(
+                "no placement of the box near ({}, {}) with the robot behind it fits in map {:?}",
+                box_start.x, box_start.y, self.map.name
+            ),
+        })
+    }
+
+    fn start(&mut self, box_pos: Vec2, box_yaw: f32, robot_pos: Vec2, heading: f32, goal: Vec2) {
+        self.world.rebuild(
+            (robot_pos, wrap_angle(heading)),
+            (box_pos, wrap_angle(box_yaw)),
+        );
+        self.goal = goal;
+        self.steps = 0;
+        self.end = EndReason::None;
+        self.started = true;
+        self.box_travel = 0.0;
+        self.robot_travel = 0.0;
+        self.last_box = box_pos;
+        self.last_robot = robot_pos;
+        self.step_limit = (self.cfg.max_steps > 0).then_some(self.cfg.max_steps);
+        let (d_og, d_ro) = self.distances();
+        self.prev_d_og = d_og;
+        self.prev_d_ro = d_ro;
+        self.observe();
+    }
+
+    /// Move the goal (the runner's sub-goals). The observation and the progress reward follow it
+    /// from now on (no reward jump). Moving the goal after a success continues the episode.
+    pub fn set_goal(&mut self, goal: Vec2) -> Result<()> {
+        check_finite("goal.x", goal.x)?;
+        check_finite("goal.y", goal.y)?;
+        self.goal = goal;
+        if self.end == EndReason::Success {
+            self.end = EndReason::None;
+        }
+        let (d_og, _) = self.distances();
+        self.prev_d_og = d_og;
+        if self.started {
+            self.observe();
+        }
+        Ok(())
+    }
+
+    fn distances(&self) -> (f32, f32) {
+        let (rp, _) = self.world.robot_pose();
+        let (bp, _) = self.world.box_pose();
+        ((self.goal - bp).length(), (bp - rp).length())
+    }
+
+    /// The state of the episode.
+    pub fn info(&self) -> StepInfo {
+        let (rp, rh) = self.world.robot_pose();
+        let (bp, by) = self.world.box_pose();
+        StepInfo {
+            robot_pos: rp,
+            robot_heading_rad: rh,
+            box_pos: bp,
+            box_yaw_rad: by,
+            goal: self.goal,
+            d_og_m: (self.goal - bp).length(),
+            d_ro_m: (bp - rp).length(),
+            box_travel_m: self.box_travel,
+            robot_travel_m: self.robot_travel,
+            steps: self.steps,
+            end: self.end,
+        }
+    }
+
+    /// Apply action `action` for one control period.
+    pub fn step(&mut self, action: usize) -> Result<StepResult> {
+        if self.needs_reset() {
+            return Err(SimError::ResetNeeded);
+        }
+        let Some(&(v, omega)) = self.cfg.actions.get(action) else {
+            return Err(SimError::BadAction {
+                action: i64::try_from(action).unwrap_or(i64::MAX),
+                n_actions: self.cfg.actions.len(),
+            });
+        };
+        let touched = self.world.step(v, omega);
+        self.steps += 1;
+        let (rp, _) = self.world.robot_pose();
+        let (bp, _) = self.world.box_pose();
+        self.box_travel += (bp - self.last_box).length();
+        self.robot_travel += (rp - self.last_robot).length();
+        self.last_box = bp;
+        self.last_robot = rp;
+        let (d_og, d_ro) = self.distances();
+        let (reward, terminated, truncated);
+        if touched {
+            reward = self.cfg.reward_collision;
+            terminated = true;
+            truncated = false;
+            self.end = EndReason::Collision;
+        } else if d_og <= self.cfg.success_radius_m {
+            reward = self.cfg.reward_success;
+            terminated = true;
+            truncated = false;
+            self.end = EndReason::Success;
+        } else {
+            reward = self.cfg.w_o * (self.prev_d_og - d_og) + self.cfg.w_r * (self.prev_d_ro - d_ro);
+            terminated = false;
+            truncated = self.step_limit.is_some_and(|l| self.steps >= l);
+            if truncated {
+                self.end = EndReason::Truncated;
+            }
+        }
+        self.prev_d_og = d_og;
+        self.prev_d_ro = d_ro;
+        self.observe();
+        if let Some(i) = self.obs.iter().position(|x| !x.is_finite()) {
+            self.end = EndReason::Collision;
+            return Err(SimError::NonFinite {
+                what: format!("observation[{i}]"),
+                step: self.steps,
+            });
+        }
+        Ok(StepResult {
+            reward,
+            terminated,
+            truncated,
+            info: self.info(),
+        })
+    }
+
+    fn observe(&mut self) {
+        self.lidar.scan(&self.world, &mut self.ranges);
+        let inv_max = 1.0 / self.cfg.lidar_range_m;
+        let n = self.ranges.len();
+        for (o, r) in self.obs[..n].iter_mut().zip(&self.ranges) {
+            *o = r * inv_max;
+        }
+        let (rp, heading) = self.world.robot_pose();
+        let (bp, yaw) = self.world.box_pose();
+        // Rotation into the robot's frame: the conjugate of the heading.
+        let to_robot = Vec2::new(heading.cos(), -heading.sin());
+        let inv_d = 1.0 / self.cfg.distance_scale_m;
+        let mut polar = |v: Vec2, out: &mut [f32]| {
+            let len = v.length();
+            let dir = if len > 1e-9 {
+                to_robot.rotate(v / len)
+            } else {
+                Vec2::X
+            };
+            out[0] = len * inv_d;
+            out[1] = dir.x;
+            out[2] = dir.y;
+        };
+        let tail = &mut self.obs[n..];
+        polar(bp - rp, &mut tail[0..3]);
+        polar(self.goal - bp, &mut tail[3..6]);
+        let psi4 = 4.0 * (yaw - heading);
+        tail[6] = psi4.cos();
+        tail[7] = psi4.sin();
+        debug_assert!(
+            self.obs.iter().all(|x| x.is_finite()),
+            "non-finite observation {:?}",
+            self.obs
+        );
+    }
+}
+
+impl Environment for PushEnv {
+    fn obs_dim(&self) -> usize {
+        self.cfg.obs_dim()
+    }
+
+    fn n_actions(&self) -> usize {
+        self.cfg.actions.len()
+    }
+
+    fn reset(&mut self, seed: u64, obs: &mut [f32]) -> Result<()> {
+        check_len(obs, self.obs.len())?;
+        PushEnv::reset(self, seed)?;
+        obs.copy_from_slice(&self.obs);
+        Ok(())
+    }
+
+    fn step(&mut self, action: usize, obs: &mut [f32]) -> Result<StepOutcome> {
+        check_len(obs, self.obs.len())?;
+        let r = PushEnv::step(self, action)?;
+        obs.copy_from_slice(&self.obs);
+        Ok(StepOutcome {
+            reward: r.reward,
+            terminated: r.terminated,
+            truncated: r.truncated,
+            success: r.info.end == EndReason::Success,
+        })
+    }
+}
+
+fn check_len(obs: &[f32], expected: usize) -> Result<()> {
+    if obs.len() == expected {
+        Ok(())
+    } else {
+        Err(SimError::BadLength {
+            what: "observation buffer".into(),
+            expected,
+            got: obs.len(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_layout_has_thirty_two_floats() {
+        let cfg = EnvConfig::default();
+        assert_eq!(cfg.obs_dim(), 32);
+        assert_eq!(
+            cfg.obs_layout(),
+            "lidar24/3.5m+box(d/10m,cos,sin)+goal_from_box(d/10m,cos,sin)+yaw4(cos,sin)"
+        );
+    }
+
+    #[test]
+    fn wrap_angle_stays_in_minus_pi_to_pi() {
+        for a in [-10.0f32, -3.2, 0.0, 3.2, 10.0] {
+            let w = wrap_angle(a);
+            assert!(
+                (-std::f32::consts::PI..=std::f32::consts::PI).contains(&w),
+                "{a} wrapped to {w}"
+            );
+            assert!(
+                (w.cos() - a.cos()).abs() < 1e-4 && (w.sin() - a.sin()).abs() < 1e-4,
+                "{a} wrapped to a different angle {w}"
+            );
+        }
+    }
+}

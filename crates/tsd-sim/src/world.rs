@@ -1,0 +1,429 @@
+//! The rapier2d pushing world: static walls from a [`Map`], a disc robot and a square box.
+//!
+//! The walls of a map are one static collider: an *oriented* (one-sided) polyline holding every
+//! wall loop, wound so that the free space lies on its outward side (the boundary clockwise, the
+//! obstacles counter-clockwise). A body pushed hard against a wall is always resolved back into
+//! the free space, never through it, which is what keeps thin maze walls tight.
+//!
+//! A control period (0.2 s by default) is split into `substeps` rapier steps (default 1), each of
+//! which runs `solver_iterations` internal TGS substeps (default 4, i.e. 0.05 s each). Before
+//! every rapier step the robot's velocity is set to the command (v along its heading, ω), so the
+//! command is tracked ideally while the solver still stops the robot at walls and lets it push
+//! the box. Nothing tunnels: the robot moves at most 0.3 m/s × 0.2 s = 0.06 m per control period
+//! and the box about as much, far less than the robot's radius (0.105 m) or the box's half side
+//! (0.2 m), and the bodies carry a soft-CCD prediction of 0.1 m so that contacts with walls are
+//! generated before the bodies reach them (speculative contacts), even with one rapier step per
+//! control period. The soak test (`crate::soak`) checks it over all maps.
+//!
+//! Geometric queries (lidar, robot–wall contact) run directly on the wall polyline (which has its
+//! own BVH) and the box's cuboid with parry, so no query pipeline is rebuilt per step.
+
+use rapier2d::prelude::*;
+use serde::{Deserialize, Serialize};
+use tsd_decomp::Map;
+
+use crate::{Result, SimError, Vec2};
+
+/// Physical parameters of the pushing world.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PhysicsConfig {
+    /// Radius of the robot's disc, m (TurtleBot3 Burger footprint).
+    pub robot_radius_m: f32,
+    /// Mass of the robot, kg.
+    pub robot_mass_kg: f32,
+    /// Side of the square box, m.
+    pub box_side_m: f32,
+    /// Mass of the box, kg.
+    pub box_mass_kg: f32,
+    /// How far a box released at 0.3 m/s slides before it stops, m (floor friction).
+    ///
+    /// The box's linear and angular damping are derived from it for the physics time step.
+    pub box_stop_distance_m: f32,
+    /// Friction coefficient of the robot's collider.
+    pub robot_friction: f32,
+    /// Friction coefficient of the box's collider.
+    pub box_friction: f32,
+    /// Friction coefficient of the walls (pairs use the average of the two coefficients).
+    pub wall_friction: f32,
+    /// Rapier solver iterations (internal TGS substeps) per rapier step.
+    pub solver_iterations: usize,
+    /// The robot touches a wall when its disc is within this distance of it, m.
+    pub collision_margin_m: f32,
+    /// Soft-CCD prediction distance of the robot and the box, m (speculative contacts).
+    pub ccd_prediction_m: f32,
+}
+
+impl Default for PhysicsConfig {
+    fn default() -> Self {
+        PhysicsConfig {
+            robot_radius_m: 0.105,
+            robot_mass_kg: 1.0,
+            box_side_m: 0.4,
+            box_mass_kg: 0.5,
+            box_stop_distance_m: 0.08,
+            robot_friction: 0.5,
+            box_friction: 0.5,
+            wall_friction: 0.1,
+            solver_iterations: 4,
+            collision_margin_m: 0.01,
+            ccd_prediction_m: 0.1,
+        }
+    }
+}
+
+/// The release speed at which [`PhysicsConfig::box_stop_distance_m`] is defined, m/s.
+pub const BOX_STOP_REFERENCE_SPEED: f32 = 0.3;
+
+fn bad(name: &str, value: impl ToString, problem: &str) -> SimError {
+    SimError::BadConfig {
+        name: name.to_string(),
+        value: value.to_string(),
+        problem: problem.to_string(),
+    }
+}
+
+/// Check that `value` is finite and positive.
+pub(crate) fn check_positive(name: &str, value: f32) -> Result<()> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(bad(name, value, "must be finite and positive"))
+    }
+}
+
+/// Check that `value` is finite and not negative.
+pub(crate) fn check_non_negative(name: &str, value: f32) -> Result<()> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(bad(name, value, "must be finite and not negative"))
+    }
+}
+
+impl PhysicsConfig {
+    /// Validate every field (NaN, negative, zero where it matters).
+    pub fn validate(&self) -> Result<()> {
+        check_positive("physics.robot_radius_m", self.robot_radius_m)?;
+        check_positive("physics.robot_mass_kg", self.robot_mass_kg)?;
+        check_positive("physics.box_side_m", self.box_side_m)?;
+        check_positive("physics.box_mass_kg", self.box_mass_kg)?;
+        check_positive("physics.box_stop_distance_m", self.box_stop_distance_m)?;
+        check_non_negative("physics.robot_friction", self.robot_friction)?;
+        check_non_negative("physics.box_friction", self.box_friction)?;
+        check_non_negative("physics.wall_friction", self.wall_friction)?;
+        check_non_negative("physics.collision_margin_m", self.collision_margin_m)?;
+        check_non_negative("physics.ccd_prediction_m", self.ccd_prediction_m)?;
+        if self.solver_iterations == 0 || self.solver_iterations > 64 {
+            return Err(bad(
+                "physics.solver_iterations",
+                self.solver_iterations,
+                "must be in 1..=64",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The box's damping coefficient (1/s) for a physics step of `dt` seconds.
+    ///
+    /// Rapier scales velocities by `1 / (1 + dt c)` after each step, so a box released at
+    /// speed `v` slides `v / c + v dt`; solving for the configured stop distance gives `c`.
+    pub fn box_damping(&self, dt: f32) -> Result<f32> {
+        let v = BOX_STOP_REFERENCE_SPEED;
+        let slack = self.box_stop_distance_m - v * dt;
+        if slack <= 1e-4 {
+            return Err(bad(
+                "physics.box_stop_distance_m",
+                self.box_stop_distance_m,
+                &format!(
+                    "must exceed the distance travelled in one physics step at {v} m/s ({:.3} m): use more substeps",
+                    v * dt
+                ),
+            ));
+        }
+        Ok(v / slack)
+    }
+}
+
+/// The rapier2d world of one environment.
+pub struct World {
+    physics: PhysicsWorld,
+    robot: RigidBodyHandle,
+    object: RigidBodyHandle,
+    walls: SharedShape,
+    box_shape: Cuboid,
+    cfg: PhysicsConfig,
+    substeps: usize,
+    dt: f32,
+    box_damping: f32,
+}
+
+impl std::fmt::Debug for World {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("World")
+            .field("robot", &self.robot_pose())
+            .field("box", &self.box_pose())
+            .field("substeps", &self.substeps)
+            .field("dt", &self.dt)
+            .finish_non_exhaustive()
+    }
+}
+
+/// The wall polyline of a map: every loop, oriented so that the free space is outward.
+pub fn wall_polyline(map: &Map) -> Polyline {
+    let mut vertices = Vec::new();
+    let mut indices = Vec::new();
+    let mut push_loop = |pts: &mut dyn Iterator<Item = Vec2>| {
+        let start = vertices.len() as u32;
+        vertices.extend(pts);
+        let n = vertices.len() as u32 - start;
+        for i in 0..n {
+            indices.push([start + i, start + (i + 1) % n]);
+        }
+    };
+    // The boundary is stored counter-clockwise: reverse it so that the exterior is solid.
+    push_loop(&mut map.boundary.points().iter().rev().copied());
+    for o in &map.obstacles {
+        push_loop(&mut o.points().iter().copied());
+    }
+    Polyline::with_flags(vertices, Some(indices), PolylineFlags::ORIENTED)
+}
+
+impl World {
+    /// Build the world of `map`, the robot and the box parked at the map's first free corner
+    /// region (callers place them with [`World::set_robot_pose`] / [`World::set_box_pose`]).
+    ///
+    /// `control_period_s` is split into `substeps` rapier steps.
+    pub fn new(
+        map: &Map,
+        cfg: &PhysicsConfig,
+        control_period_s: f32,
+        substeps: usize,
+    ) -> Result<World> {
+        cfg.validate()?;
+        check_positive("control_period_s", control_period_s)?;
+        if substeps == 0 || substeps > 100 {
+            return Err(bad("substeps", substeps, "must be in 1..=100"));
+        }
+        let dt = control_period_s / substeps as f32;
+        let box_damping = cfg.box_damping(dt)?;
+        let walls = SharedShape::new(wall_polyline(map));
+        let half = cfg.box_side_m * 0.5;
+        let (min, max) = map.bounds();
+        let centre = (min + max) * 0.5;
+        let mut world = World {
+            physics: PhysicsWorld::new(),
+            robot: RigidBodyHandle::invalid(),
+            object: RigidBodyHandle::invalid(),
+            walls,
+            box_shape: Cuboid::new(Vec2::splat(half)),
+            cfg: cfg.clone(),
+            substeps,
+            dt,
+            box_damping,
+        };
+        world.rebuild(
+            (centre - Vec2::new(1.0, 0.0), 0.0),
+            (centre + Vec2::new(1.0, 0.0), 0.0),
+        );
+        Ok(world)
+    }
+
+    /// Recreate the rapier state from scratch with the robot and box at the given poses.
+    ///
+    /// Resets use this, so that an episode does not depend on the history of the world
+    /// (warm-start caches, sleeping islands): same seed, same trajectory.
+    pub fn rebuild(&mut self, robot: (Vec2, f32), object: (Vec2, f32)) {
+        let cfg = &self.cfg;
+        let mut pw = PhysicsWorld::new();
+        pw.gravity = Vec2::ZERO;
+        pw.integration_parameters.dt = self.dt;
+        pw.integration_parameters.num_solver_iterations = cfg.solver_iterations;
+        pw.insert_collider(
+            ColliderBuilder::new(self.walls.clone())
+                .friction(cfg.wall_friction)
+                .restitution(0.0),
+            None,
+        );
+        let (robot_handle, _) = pw.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(robot.0)
+                .rotation(robot.1)
+                .soft_ccd_prediction(cfg.ccd_prediction_m)
+                .can_sleep(false),
+            ColliderBuilder::ball(cfg.robot_radius_m)
+                .mass(cfg.robot_mass_kg)
+                .friction(cfg.robot_friction)
+                .restitution(0.0),
+        );
+        let half = cfg.box_side_m * 0.5;
+        let (box_handle, _) = pw.insert(
+            RigidBodyBuilder::dynamic()
+                .translation(object.0)
+                .rotation(object.1)
+                .linear_damping(self.box_damping)
+                .angular_damping(self.box_damping)
+                .soft_ccd_prediction(cfg.ccd_prediction_m),
+            ColliderBuilder::cuboid(half, half)
+                .mass(cfg.box_mass_kg)
+                .friction(cfg.box_friction)
+                .restitution(0.0),
+        );
+        self.physics = pw;
+        self.robot = robot_handle;
+        self.object = box_handle;
+    }
+
+    /// The physical parameters.
+    pub fn config(&self) -> &PhysicsConfig {
+        &self.cfg
+    }
+
+    /// Rapier steps per control period.
+    pub fn substeps(&self) -> usize {
+        self.substeps
+    }
+
+    /// Length of one rapier step, s.
+    pub fn physics_dt(&self) -> f32 {
+        self.dt
+    }
+
+    /// The box's damping coefficient (linear and angular), 1/s.
+    pub fn box_damping(&self) -> f32 {
+        self.box_damping
+    }
+
+    /// The wall polyline (one-sided, free space outward).
+    pub fn walls(&self) -> &Polyline {
+        self.walls
+            .as_polyline()
+            .expect("the wall shape is always a polyline")
+    }
+
+    /// The box's shape (half extents), in its own frame.
+    pub fn box_shape(&self) -> &Cuboid {
+        &self.box_shape
+    }
+
+    /// Advance one control period with the command `v` (m/s, along the heading) and `omega`
+    /// (rad/s). Returns whether the robot touched a wall after any rapier step.
+    pub fn step(&mut self, v: f32, omega: f32) -> bool {
+        let mut touched = false;
+        for _ in 0..self.substeps {
+            let rb = &mut self.physics.bodies[self.robot];
+            let heading = rb.rotation().angle();
+            rb.set_linvel(Vec2::new(heading.cos(), heading.sin()) * v, true);
+            rb.set_angvel(omega, true);
+            self.physics.step();
+            touched |= self.robot_touches_wall();
+        }
+        touched
+    }
+
+    /// Distance from the robot's disc to the nearest wall, m (negative when it overlaps).
+    pub fn robot_wall_gap(&self) -> f32 {
+        let (p, _) = self.robot_pose();
+        self.walls().distance_to_local_point(p, false) - self.cfg.robot_radius_m
+    }
+
+    /// Whether the robot's disc is within the collision margin of a wall.
+    pub fn robot_touches_wall(&self) -> bool {
+        self.robot_wall_gap() <= self.cfg.collision_margin_m
+    }
+
+    /// The robot's centre and heading (rad).
+    pub fn robot_pose(&self) -> (Vec2, f32) {
+        let rb = &self.physics.bodies[self.robot];
+        (rb.translation(), rb.rotation().angle())
+    }
+
+    /// The box's centre and yaw (rad).
+    pub fn box_pose(&self) -> (Vec2, f32) {
+        let rb = &self.physics.bodies[self.object];
+        (rb.translation(), rb.rotation().angle())
+    }
+
+    /// The box's pose as a parry pose (for queries against its cuboid).
+    pub fn box_iso(&self) -> Pose {
+        *self.physics.bodies[self.object].position()
+    }
+
+    /// The box's velocity: linear (m/s) and angular (rad/s).
+    pub fn box_velocity(&self) -> (Vec2, f32) {
+        let rb = &self.physics.bodies[self.object];
+        (rb.linvel(), rb.angvel())
+    }
+
+    /// The robot's velocity: linear (m/s) and angular (rad/s).
+    pub fn robot_velocity(&self) -> (Vec2, f32) {
+        let rb = &self.physics.bodies[self.robot];
+        (rb.linvel(), rb.angvel())
+    }
+
+    /// Teleport the robot (velocity zeroed).
+    pub fn set_robot_pose(&mut self, p: Vec2, heading_rad: f32) {
+        let rb = &mut self.physics.bodies[self.robot];
+        rb.set_position(Pose::new(p, heading_rad), true);
+        rb.set_linvel(Vec2::ZERO, true);
+        rb.set_angvel(0.0, true);
+    }
+
+    /// Teleport the box (velocity zeroed).
+    pub fn set_box_pose(&mut self, p: Vec2, yaw_rad: f32) {
+        self.set_box_state(p, yaw_rad, Vec2::ZERO, 0.0);
+    }
+
+    /// Teleport the box with a velocity (m/s, rad/s): for tests of the floor friction.
+    pub fn set_box_state(&mut self, p: Vec2, yaw_rad: f32, linvel: Vec2, angvel: f32) {
+        let rb = &mut self.physics.bodies[self.object];
+        rb.set_position(Pose::new(p, yaw_rad), true);
+        rb.set_linvel(linvel, true);
+        rb.set_angvel(angvel, true);
+    }
+
+    /// The four corners of the box, in the map frame.
+    pub fn box_corners(&self) -> [Vec2; 4] {
+        let iso = self.box_iso();
+        let h = self.box_shape.half_extents;
+        [
+            iso.transform_point(Vec2::new(h.x, h.y)),
+            iso.transform_point(Vec2::new(-h.x, h.y)),
+            iso.transform_point(Vec2::new(-h.x, -h.y)),
+            iso.transform_point(Vec2::new(h.x, -h.y)),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_released_at_reference_speed_stops_within_a_tenth_of_a_metre() {
+        let map = Map::square(6.0);
+        for substeps in [1, 2, 4] {
+            let mut w = World::new(&map, &PhysicsConfig::default(), 0.2, substeps).unwrap();
+            w.set_robot_pose(Vec2::new(1.0, 1.0), 0.0);
+            let start = Vec2::new(3.0, 3.0);
+            w.set_box_state(start, 0.0, Vec2::new(0.3, 0.0), 0.0);
+            for _ in 0..50 {
+                w.step(0.0, 0.0);
+            }
+            let (p, _) = w.box_pose();
+            let slid = (p - start).length();
+            assert!(
+                slid > 0.03 && slid <= 0.1,
+                "with {substeps} substeps the box slid {slid} m, expected (0.03, 0.1]"
+            );
+            let (v, _) = w.box_velocity();
+            assert!(v.length() < 1e-3, "box still moving at {v:?}");
+        }
+    }
+
+    #[test]
+    fn wall_polyline_has_every_segment_of_the_map() {
+        let map = Map::square(6.0);
+        assert_eq!(wall_polyline(&map).num_segments(), 4);
+    }
+}
