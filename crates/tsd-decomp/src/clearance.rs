@@ -191,7 +191,9 @@ fn rasterise(map: &Map, origin: Vec2, cell: f32, nx: usize, ny: usize) -> Vec<bo
         for pair in xs.chunks_exact(2) {
             // Cells whose centre x = origin + (ix + 0.5) cell lies in [x0, x1).
             let lo = ((pair[0] - origin.x) / cell - 0.5).ceil().max(0.0) as usize;
-            let hi = ((pair[1] - origin.x) / cell - 0.5).ceil().clamp(0.0, nx as f32) as usize;
+            let hi = ((pair[1] - origin.x) / cell - 0.5)
+                .ceil()
+                .clamp(0.0, nx as f32) as usize;
             if lo < hi {
                 row[lo..hi].fill(true);
             }
@@ -468,7 +470,10 @@ mod tests {
         assert!(!f.is_free_cell(c.0, c.1), "outside the boundary is free");
         // Free area from the raster against the exact one (36 - 1 m²).
         let area = f.free_count() as f32 * 0.05 * 0.05;
-        assert!((area - 35.0).abs() < 0.05, "rasterised free area {area} m², expected 35");
+        assert!(
+            (area - 35.0).abs() < 0.05,
+            "rasterised free area {area} m², expected 35"
+        );
     }
 
     #[test]
@@ -506,8 +511,15 @@ mod tests {
         let m = Map::square(6.0);
         let f = ClearanceField::new(&m, 0.1).unwrap();
         let d = f.distance_at(Vec2::new(1.23, 3.0));
-        assert!((d - 1.23).abs() < 0.06, "clearance 1.23 m from the wall reads {d}");
-        assert_eq!(f.distance_at(Vec2::new(-5.0, 3.0)), 0.0, "off the grid is not 0");
+        assert!(
+            (d - 1.23).abs() < 0.06,
+            "clearance 1.23 m from the wall reads {d}"
+        );
+        assert_eq!(
+            f.distance_at(Vec2::new(-5.0, 3.0)),
+            0.0,
+            "off the grid is not 0"
+        );
     }
 
     #[test]

@@ -13,13 +13,16 @@
 //!
 //! **Sub-goals (Algorithm 4).** A piece of arc length `ℓ` gets `n = ceil(ℓ / d_max)`
 //! sub-goals spaced evenly, `ℓ / n` apart along the chain, the last at the piece's end;
-//! so no hop is longer than `d_max` and no hop is needlessly short. The last sub-goal is the
+//! so no hop is longer than `d_max` and no hop is needlessly short. With
+//! [`DecompConfig::visible_subgoals`] (the default), `n` grows until every sub-goal is in
+//! sight of the previous one: the straight segment between them keeps the clearance from
+//! every wall (at worst every midpoint of the piece is a sub-goal). The last sub-goal is the
 //! goal.
 
 use serde::{Deserialize, Serialize};
 
 use crate::map::DEFAULT_CLEARANCE_M;
-use crate::midpoints::{arc_lengths, midpoint_chain, MidpointConfig};
+use crate::midpoints::{arc_lengths, midpoint_chain, segment_clear, MidpointConfig};
 use crate::{ClearanceField, DecompError, Map, Plan, Result, SubTaskSpace, Vec2, WallIndex};
 
 /// Parameters of task space decomposition.
@@ -45,6 +48,11 @@ pub struct DecompConfig {
     pub comfort_clearance_m: f32,
     /// Weight of the low-clearance penalty of the midpoint path (default 2).
     pub clearance_weight: f32,
+    /// Whether each sub-goal must be in sight of the previous one (the straight segment between
+    /// them keeps `clearance_m` from every wall), adding sub-goals around corners where it is
+    /// not (default true). The policy heads straight for its goal, so a sub-goal behind a wall
+    /// would lead it into the wall.
+    pub visible_subgoals: bool,
 }
 
 impl Default for DecompConfig {
@@ -59,6 +67,7 @@ impl Default for DecompConfig {
             spacing_m: m.spacing_m,
             comfort_clearance_m: m.comfort_clearance_m,
             clearance_weight: m.clearance_weight,
+            visible_subgoals: true,
         }
     }
 }
@@ -182,6 +191,52 @@ impl Decomposer {
         &self.walls
     }
 
+    /// The sub-goals of the piece `[a, b]` of the chain, the previous sub-goal being `from`:
+    /// `n = ceil(ℓ / d_max)` evenly spaced, more if `cfg.visible_subgoals` needs them, at
+    /// worst every midpoint of the piece (consecutive midpoints always see each other).
+    fn piece_subgoals(
+        &self,
+        points: &[Vec2],
+        arc: &[f32],
+        a: usize,
+        b: usize,
+        from: Vec2,
+        cfg: &DecompConfig,
+    ) -> Vec<Vec2> {
+        let len = arc[b] - arc[a];
+        let segments = b - a;
+        let mut n = ((len / cfg.max_subgoal_distance_m) - 1e-5).ceil().max(1.0) as usize;
+        let step = 0.5 * self.field.cell_m();
+        loop {
+            let goals: Vec<Vec2> = if segments == 0 {
+                vec![points[b]]
+            } else if n >= segments {
+                points[a + 1..=b].to_vec()
+            } else {
+                (1..=n)
+                    .map(|s| {
+                        if s == n {
+                            points[b]
+                        } else {
+                            point_at(points, arc, arc[a] + len * s as f32 / n as f32)
+                        }
+                    })
+                    .collect()
+            };
+            let visible = || {
+                std::iter::once(from)
+                    .chain(goals.iter().copied())
+                    .collect::<Vec<_>>()
+                    .windows(2)
+                    .all(|w| segment_clear(&self.walls, w[0], w[1], cfg.clearance_m, step))
+            };
+            if n >= segments || !cfg.visible_subgoals || visible() {
+                return goals;
+            }
+            n += 1;
+        }
+    }
+
     /// Decompose the task `start → goal` (the box's centre) with `cfg`; `cfg.cell_m` must be
     /// the decomposer's cell. Errors as [`decompose`].
     pub fn plan(&self, start: Vec2, goal: Vec2, cfg: &DecompConfig) -> Result<Plan> {
@@ -213,17 +268,13 @@ impl Decomposer {
         for (k, &(a, b)) in pieces.iter().enumerate() {
             let (lo, hi) = bbox(&points[a..=b]);
             let clipped = free_space_in_square(&self.map, (lo + hi) * 0.5, cfg.sle_size_m);
-            let len = arc[b] - arc[a];
-            let n = ((len / cfg.max_subgoal_distance_m) - 1e-5).ceil().max(1.0) as usize;
             let first = subgoals.len();
-            for s in 1..=n {
-                let p = if s == n {
-                    points[b]
-                } else {
-                    point_at(points, &arc, arc[a] + len * s as f32 / n as f32)
-                };
-                subgoals.push([p.x, p.y]);
-            }
+            let from = subgoals.last().map_or(start, |g| Vec2::new(g[0], g[1]));
+            subgoals.extend(
+                self.piece_subgoals(points, &arc, a, b, from, cfg)
+                    .into_iter()
+                    .map(|p| [p.x, p.y]),
+            );
             if k + 1 == pieces.len() {
                 *subgoals.last_mut().expect("every piece has a sub-goal") = [goal.x, goal.y];
             }
@@ -341,8 +392,8 @@ fn cut_pieces(points: &[Vec2], arc: &[f32], room: f32) -> Vec<(usize, usize)> {
 /// An `side × side` axis-aligned square intersected with a map's free space.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ClippedSquare {
-    /// The square's centre, m: the one asked for, or moved by at most a millimetre so that no
-    /// wall vertex lies on the square's sides.
+    /// The square's centre, m: the one asked for, or moved by a fraction of a millimetre (at
+    /// most 3 mm) so that no wall vertex lies on the square's sides.
     pub center: Vec2,
     /// The square's side, m.
     pub side_m: f32,
@@ -383,7 +434,7 @@ pub fn free_space_in_square(map: &Map, center: Vec2, side_m: f32) -> ClippedSqua
         r.reverse();
         rings.push(r);
     }
-    let eps = 1e-4 * (1.0 + center.abs().max_element() + side_m);
+    let eps = 1e-4;
     let half = Vec2::splat(side_m * 0.5);
     let mut c = center;
     // Nudge the square off any wall vertex so that every crossing is a proper one.
@@ -398,7 +449,7 @@ pub fn free_space_in_square(map: &Map, center: Vec2, side_m: f32) -> ClippedSqua
         if !touching {
             break;
         }
-        c = center + Vec2::new(3.0, 2.0) * eps * (k + 1) as f32;
+        c = center + Vec2::new(1.5, 1.0) * eps * (k + 1) as f32;
     }
     let (lo, hi) = (c - half, c + half);
     let (outer, holes) = clip_rings(map, &rings, lo, hi);
@@ -582,8 +633,7 @@ fn clip_rings(map: &Map, rings: &[Vec<Vec2>], lo: Vec2, hi: Vec2) -> (Rings, Rin
                         out.push(p);
                     }
                 }
-                while out.len() > 1 && (out[0] - *out.last().expect("non-empty")).length() <= 1e-6
-                {
+                while out.len() > 1 && (out[0] - *out.last().expect("non-empty")).length() <= 1e-6 {
                     out.pop();
                 }
                 out
@@ -665,7 +715,10 @@ mod tests {
             assert_eq!(w[0].1, w[1].0, "pieces do not share a joint");
         }
         for (a, b) in &pieces {
-            assert!(arc[*b] - arc[*a] <= 4.0 + 1e-5, "piece longer than the room");
+            assert!(
+                arc[*b] - arc[*a] <= 4.0 + 1e-5,
+                "piece longer than the room"
+            );
         }
         // 20 m in 4 m pieces: exactly 5.
         assert_eq!(pieces.len(), 5, "{pieces:?}");
@@ -680,6 +733,9 @@ mod tests {
         assert_eq!(pieces.len(), 3);
         let l1 = arc[pieces[1].1] - arc[pieces[1].0];
         let l2 = arc[pieces[2].1] - arc[pieces[2].0];
-        assert!((l1 - l2).abs() <= 0.25 + 1e-5, "pieces {l1} and {l2} not balanced");
+        assert!(
+            (l1 - l2).abs() <= 0.25 + 1e-5,
+            "pieces {l1} and {l2} not balanced"
+        );
     }
 }

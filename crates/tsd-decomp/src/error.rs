@@ -55,7 +55,9 @@ pub enum DecompError {
         problem: String,
     },
     /// The goal cannot be reached from the start with the required clearance.
-    #[error("no path with clearance {clearance_m:.3} m from ({sx:.2}, {sy:.2}) to ({gx:.2}, {gy:.2})")]
+    #[error(
+        "no path with clearance {clearance_m:.3} m from ({sx:.2}, {sy:.2}) to ({gx:.2}, {gy:.2})"
+    )]
     Unreachable {
         /// Start x.
         sx: f32,

@@ -141,24 +141,16 @@ impl Polygon {
                 return Err(err(format!("point {i} is not finite ({}, {})", p.x, p.y)));
             }
         }
-        if self.area() < 1e-6 {
-            return Err(err("the polygon has zero area".to_string()));
-        }
         let n = self.points.len();
         for i in 0..n {
             let (a, b) = (self.points[i], self.points[(i + 1) % n]);
             if (b - a).length() < 1e-6 {
                 return Err(err(format!("points {i} and {} coincide", (i + 1) % n)));
             }
-            // An edge that doubles back along the previous one makes a zero-width spike, which
-            // the crossing test below skips because the two edges are adjacent.
-            let prev = self.points[(i + n - 1) % n];
-            if orient(prev, a, b) == 0.0 && (a - prev).dot(b - a) < 0.0 {
-                return Err(err(format!(
-                    "the polygon intersects itself (edge {i} doubles back along edge {})",
-                    (i + n - 1) % n
-                )));
-            }
+        }
+        // Crossings first: a symmetric bow tie has zero signed area but is self-intersecting.
+        for i in 0..n {
+            let (a, b) = (self.points[i], self.points[(i + 1) % n]);
             for j in (i + 1)..n {
                 // Adjacent edges share a vertex; skip them.
                 if j == i + 1 || (i == 0 && j == n - 1) {
@@ -170,6 +162,21 @@ impl Polygon {
                         "the polygon intersects itself (edge {i} crosses edge {j})"
                     )));
                 }
+            }
+        }
+        if self.area() < 1e-6 {
+            return Err(err("the polygon has zero area".to_string()));
+        }
+        for i in 0..n {
+            let (a, b) = (self.points[i], self.points[(i + 1) % n]);
+            // An edge that doubles back along the previous one makes a zero-width spike, which
+            // the crossing test skips because the two edges are adjacent.
+            let prev = self.points[(i + n - 1) % n];
+            if orient(prev, a, b) == 0.0 && (a - prev).dot(b - a) < 0.0 {
+                return Err(err(format!(
+                    "the polygon intersects itself (edge {i} doubles back along edge {})",
+                    (i + n - 1) % n
+                )));
             }
         }
         Ok(())
@@ -277,8 +284,14 @@ fn v(p: [f32; 2]) -> Vec2 {
 /// The maps bundled with tsd, embedded in the binary: `(name, TOML text)`.
 pub const BUNDLED: &[(&str, &str)] = &[
     ("corridor", include_str!("../../../maps/corridor.toml")),
-    ("simple_polygon", include_str!("../../../maps/simple_polygon.toml")),
-    ("complex_polygon", include_str!("../../../maps/complex_polygon.toml")),
+    (
+        "simple_polygon",
+        include_str!("../../../maps/simple_polygon.toml"),
+    ),
+    (
+        "complex_polygon",
+        include_str!("../../../maps/complex_polygon.toml"),
+    ),
     ("maze", include_str!("../../../maps/maze.toml")),
 ];
 
@@ -414,10 +427,7 @@ impl Map {
                 if !self.boundary.contains(*p) {
                     return Err(err(
                         item,
-                        format!(
-                            "point {j} ({}, {}) lies outside the boundary",
-                            p.x, p.y
-                        ),
+                        format!("point {j} ({}, {}) lies outside the boundary", p.x, p.y),
                     ));
                 }
             }
@@ -455,7 +465,10 @@ impl Map {
                 if !self.is_free(p) {
                     return Err(err(
                         what.into(),
-                        format!("({}, {}) is inside a wall or outside the boundary", p.x, p.y),
+                        format!(
+                            "({}, {}) is inside a wall or outside the boundary",
+                            p.x, p.y
+                        ),
                     ));
                 }
                 let d = self.distance_to_walls(p);

@@ -147,7 +147,9 @@ pub(crate) fn check_point(
         return Err(bad("the point is not finite".into()));
     }
     if !map.is_free(p) {
-        return Err(bad("the point is inside a wall or outside the boundary".into()));
+        return Err(bad(
+            "the point is inside a wall or outside the boundary".into()
+        ));
     }
     let d = walls.distance(p);
     if d < clearance_m {
@@ -196,7 +198,7 @@ pub fn midpoint_chain(
 
 /// Whether the segment `[a, b]` keeps clearance `c` from the walls (exact, sampled every
 /// `step`, endpoints included).
-fn segment_clear(walls: &WallIndex, a: Vec2, b: Vec2, c: f32, step: f32) -> bool {
+pub(crate) fn segment_clear(walls: &WallIndex, a: Vec2, b: Vec2, c: f32, step: f32) -> bool {
     let n = ((b - a).length() / step).ceil().max(1.0) as usize;
     (0..=n).all(|k| walls.clear_of(a.lerp(b, k as f32 / n as f32), c))
 }
@@ -326,7 +328,11 @@ fn grid_path(
             {
                 continue;
             }
-            let len = if diagonal { h * std::f32::consts::SQRT_2 } else { h };
+            let len = if diagonal {
+                h * std::f32::consts::SQRT_2
+            } else {
+                h
+            };
             let cost = gi + len * factor(clr[j]);
             if cost < g[j] {
                 g[j] = cost;
@@ -467,14 +473,32 @@ mod tests {
             ..Map::square(1.0)
         };
         let ch = chain(&m, Vec2::new(1.0, 1.0), Vec2::new(11.0, 1.0)).unwrap();
-        assert_eq!(ch.points[0], Vec2::new(1.0, 1.0), "chain does not begin at the start");
-        assert_eq!(*ch.points.last().unwrap(), Vec2::new(11.0, 1.0), "chain misses the goal");
-        assert!((ch.length_m - 10.0).abs() < 0.02, "length {} != 10", ch.length_m);
+        assert_eq!(
+            ch.points[0],
+            Vec2::new(1.0, 1.0),
+            "chain does not begin at the start"
+        );
+        assert_eq!(
+            *ch.points.last().unwrap(),
+            Vec2::new(11.0, 1.0),
+            "chain misses the goal"
+        );
+        assert!(
+            (ch.length_m - 10.0).abs() < 0.02,
+            "length {} != 10",
+            ch.length_m
+        );
         for p in &ch.points {
-            assert!((p.y - 1.0).abs() < 0.06, "midpoint {p} is off the centre line");
+            assert!(
+                (p.y - 1.0).abs() < 0.06,
+                "midpoint {p} is off the centre line"
+            );
         }
         for w in ch.points.windows(2) {
-            assert!((w[1] - w[0]).length() <= 0.25 + 1e-5, "midpoints too far apart");
+            assert!(
+                (w[1] - w[0]).length() <= 0.25 + 1e-5,
+                "midpoints too far apart"
+            );
         }
     }
 
@@ -504,10 +528,16 @@ mod tests {
         // Away from the corner, the chain stays on the corridor centre lines.
         for p in &ch.points {
             if p.x < 7.0 {
-                assert!((p.y - 1.0).abs() < 0.08, "midpoint {p} off the first centre line");
+                assert!(
+                    (p.y - 1.0).abs() < 0.08,
+                    "midpoint {p} off the first centre line"
+                );
             }
             if p.y > 3.0 {
-                assert!((p.x - 9.0).abs() < 0.08, "midpoint {p} off the second centre line");
+                assert!(
+                    (p.x - 9.0).abs() < 0.08,
+                    "midpoint {p} off the second centre line"
+                );
             }
         }
     }
@@ -534,7 +564,10 @@ mod tests {
         };
         m.validate().unwrap();
         let r = chain(&m, Vec2::new(2.0, 2.0), Vec2::new(7.0, 2.0));
-        assert!(matches!(r, Err(DecompError::Unreachable { .. })), "got {r:?}");
+        assert!(
+            matches!(r, Err(DecompError::Unreachable { .. })),
+            "got {r:?}"
+        );
         let r = chain(&m, Vec2::new(4.5, 1.0), Vec2::new(7.0, 2.0));
         assert!(matches!(r, Err(DecompError::BadPoint { .. })), "got {r:?}");
         let r = chain(&m, Vec2::new(2.0, 0.2), Vec2::new(2.0, 2.0));

@@ -57,11 +57,17 @@ pub struct Plan {
 impl Plan {
     /// The sub-goals as vectors.
     pub fn subgoal_points(&self) -> Vec<Vec2> {
-        self.subgoals.iter().map(|p| Vec2::new(p[0], p[1])).collect()
+        self.subgoals
+            .iter()
+            .map(|p| Vec2::new(p[0], p[1]))
+            .collect()
     }
 
     /// The midpoint chain as vectors.
     pub fn midpoint_points(&self) -> Vec<Vec2> {
-        self.midpoints.iter().map(|p| Vec2::new(p[0], p[1])).collect()
+        self.midpoints
+            .iter()
+            .map(|p| Vec2::new(p[0], p[1]))
+            .collect()
     }
 }

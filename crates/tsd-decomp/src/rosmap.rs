@@ -63,9 +63,11 @@
 //! 3. **Contours.** The cell edges between the region and the rest are traced into rings (the
 //!    region on the left): one counter-clockwise outer ring, the [`Map::boundary`], and one
 //!    clockwise ring per hole, the [`Map::obstacles`]. The rings run along cell **corners**; they
-//!    are then smoothed to the midpoints of the cell edges (within half a cell of the pixel
-//!    outline, area unchanged but for a 1/8 cell cut at each corner) and simplified by
-//!    Douglas–Peucker with `simplify_tolerance_m` (default: one cell).
+//!    are then smoothed: single-cell steps are cut through the midpoints of the cell edges
+//!    (a staircase becomes a straight slope), corners between straight runs of two cells or
+//!    more are kept (a rectangle stays exact); the result is within half a cell of the pixel
+//!    outline and its area within 1/8 cell per cut corner of the pixel area. Then each ring is
+//!    simplified by Douglas–Peucker with `simplify_tolerance_m` (default: one cell).
 //! 4. **Repair.** If a simplified ring has too few points, a flipped or zero area, or touches
 //!    itself or another ring, or a hole leaves the boundary or enters another hole, the
 //!    rings involved are simplified again with half the tolerance, then a quarter, then not at
@@ -306,7 +308,10 @@ impl OccupancyGrid {
         });
         let task = match tsd.task {
             Some(t) => {
-                for (name, p) in [("tsd.task.box_start", t.box_start), ("tsd.task.goal", t.goal)] {
+                for (name, p) in [
+                    ("tsd.task.box_start", t.box_start),
+                    ("tsd.task.goal", t.goal),
+                ] {
                     if !p.iter().all(|v| v.is_finite()) {
                         return Err(err(name, "is not finite".to_string()));
                     }
@@ -369,7 +374,10 @@ impl OccupancyGrid {
             ));
         }
         if cells.len() > image::MAX_PIXELS {
-            return Err(err("cells", format!("the grid is too large ({} cells)", cells.len())));
+            return Err(err(
+                "cells",
+                format!("the grid is too large ({} cells)", cells.len()),
+            ));
         }
         if !(resolution_m.is_finite() && resolution_m > 0.0) {
             return Err(err(
@@ -457,17 +465,18 @@ impl OccupancyGrid {
 
     /// The cell `(col, row)` containing the map-frame point `p`; `None` outside the grid.
     pub fn cell_at(&self, p: Vec2) -> Option<(usize, usize)> {
-        let (dx, dy) = (f64::from(p.x) - self.origin[0], f64::from(p.y) - self.origin[1]);
+        let (dx, dy) = (
+            f64::from(p.x) - self.origin[0],
+            f64::from(p.y) - self.origin[1],
+        );
         let (s, c) = self.yaw_rad.sin_cos();
         let (qx, qy) = (c * dx + s * dy, -s * dx + c * dy);
         let (col, row) = (
             (qx / self.resolution_m).floor(),
             (qy / self.resolution_m).floor(),
         );
-        let inside = col >= 0.0
-            && row >= 0.0
-            && col < self.width as f64
-            && row < self.height as f64;
+        let inside =
+            col >= 0.0 && row >= 0.0 && col < self.width as f64 && row < self.height as f64;
         inside.then_some((col as usize, row as usize))
     }
 
@@ -609,7 +618,13 @@ impl OccupancyGrid {
             (None, None) => self.region_for(cfg, None, "start")?,
         };
         if let Some(t) = self.task {
-            self.check_points(cfg, t.box_start, t.goal, "tsd.task.box_start", "tsd.task.goal")?;
+            self.check_points(
+                cfg,
+                t.box_start,
+                t.goal,
+                "tsd.task.box_start",
+                "tsd.task.goal",
+            )?;
         }
         self.region_to_map(&region, cfg)
     }
@@ -646,7 +661,8 @@ impl OccupancyGrid {
             Some(t) => f64::from(t) / self.resolution_m,
             None => 1.0,
         };
-        let mids: Vec<Vec<contour::P>> = corners.iter().map(|c| contour::midpoint_ring(c)).collect();
+        let mids: Vec<Vec<contour::P>> =
+            corners.iter().map(|c| contour::midpoint_ring(c)).collect();
         // Levels 0..=2: tolerance / 2^level; 3: the midpoint ring; 4: the cell-corner ring.
         const LAST: usize = 4;
         let ring_at = |k: usize, level: usize| -> Vec<contour::P> {
@@ -663,20 +679,26 @@ impl OccupancyGrid {
             if broken.is_empty() {
                 break;
             }
-            for k in broken {
-                if levels[k] == LAST {
-                    return Err(ros_err(
-                        &self.source,
-                        "image",
-                        format!("contour {k} cannot be made a valid polygon"),
-                    ));
+            // A ring at the last level is valid by construction: what it touches is lowered.
+            let mut lowered = false;
+            for &k in &broken {
+                if levels[k] < LAST {
+                    levels[k] += 1;
+                    rings[k] = ring_at(k, levels[k]);
+                    lowered = true;
                 }
-                levels[k] += 1;
-                rings[k] = ring_at(k, levels[k]);
+            }
+            if !lowered {
+                return Err(ros_err(
+                    &self.source,
+                    "image",
+                    format!("contour {} cannot be made a valid polygon", broken[0]),
+                ));
             }
         }
-        let to_poly =
-            |ring: &[contour::P]| Polygon::new(ring.iter().map(|&q| self.lattice_to_world(q)).collect());
+        let to_poly = |ring: &[contour::P]| {
+            Polygon::new(ring.iter().map(|&q| self.lattice_to_world(q)).collect())
+        };
         let boundary = to_poly(&rings[0]);
         let obstacles: Vec<Polygon> = rings[1..].iter().map(|r| to_poly(r)).collect();
         let map = Map {
@@ -823,13 +845,22 @@ impl FreeRegion {
 /// Load a map_server YAML file and convert it to a [`Map`] (see the module doc). `task_hint`
 /// picks the free region (the one containing it); without it the YAML's `tsd.task` start does,
 /// else the largest region is taken.
-pub fn load_ros_map(yaml_path: &Path, cfg: &RosImportConfig, task_hint: Option<Vec2>) -> Result<Map> {
+pub fn load_ros_map(
+    yaml_path: &Path,
+    cfg: &RosImportConfig,
+    task_hint: Option<Vec2>,
+) -> Result<Map> {
     OccupancyGrid::load(yaml_path)?.to_map(cfg, task_hint)
 }
 
 /// Whether `start` and `goal` lie in the same cleaned free region of `grid`; errors name the
 /// grid's file and the point at fault (`start` or `goal`).
-pub fn check_task(grid: &OccupancyGrid, cfg: &RosImportConfig, start: Vec2, goal: Vec2) -> Result<()> {
+pub fn check_task(
+    grid: &OccupancyGrid,
+    cfg: &RosImportConfig,
+    start: Vec2,
+    goal: Vec2,
+) -> Result<()> {
     grid.check_task(cfg, start, goal)
 }
 

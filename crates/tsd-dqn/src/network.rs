@@ -34,6 +34,7 @@ pub struct QNetwork {
     spans: Vec<LayerSpan>,
     params: Vec<f32>,
     weights: Vec<Tensor>,
+    weights_t: Vec<Tensor>,
 }
 
 /// Layer sizes `[obs_dim, hidden…, n_actions]` into spans and the total parameter count.
@@ -118,21 +119,31 @@ impl QNetwork {
             spans,
             params,
             weights: Vec::new(),
+            weights_t: Vec::new(),
         };
         net.refresh()?;
         Ok(net)
     }
 
-    /// Rebuild the weight tensors from the flat parameters.
+    /// Rebuild the weight tensors (`W` and a contiguous `Wᵀ`) from the flat parameters.
+    ///
+    /// gemm is markedly slower on a transposed (column-major) right operand than on a
+    /// row-major one, so the backward pass's `δ·Wᵀ` uses its own row-major copy of `Wᵀ`.
     fn refresh(&mut self) -> Result<()> {
         self.weights.clear();
+        self.weights_t.clear();
         for s in &self.spans {
-            let w = Tensor::from_slice(
-                &self.params[s.w..s.b],
-                (s.n_in, s.n_out),
-                &Device::Cpu,
-            )?;
-            self.weights.push(w);
+            let w = &self.params[s.w..s.b];
+            self.weights
+                .push(Tensor::from_slice(w, (s.n_in, s.n_out), &Device::Cpu)?);
+            let mut wt = vec![0.0f32; w.len()];
+            for (i, row) in w.chunks_exact(s.n_out).enumerate() {
+                for (j, &v) in row.iter().enumerate() {
+                    wt[j * s.n_in + i] = v;
+                }
+            }
+            self.weights_t
+                .push(Tensor::from_vec(wt, (s.n_out, s.n_in), &Device::Cpu)?);
         }
         Ok(())
     }
@@ -253,7 +264,7 @@ impl QNetwork {
             let mut buf_a = vec![0.0f32; width];
             let mut buf_b = vec![0.0f32; width];
             for (x, q) in obs.chunks_exact(d).zip(out.chunks_exact_mut(a)) {
-                self.forward_row(x, &mut buf_a, &mut buf_b, q);
+                self.forward_row_into(x, &mut buf_a, &mut buf_b, q);
             }
             Ok(())
         } else {
@@ -274,8 +285,9 @@ impl QNetwork {
         Ok(())
     }
 
-    /// One observation through the network with plain loops (`buf_*` at least the widest layer).
-    fn forward_row(&self, x: &[f32], buf_a: &mut [f32], buf_b: &mut [f32], q: &mut [f32]) {
+    /// One observation through the network with plain loops into `q` (`n_actions` long);
+    /// `buf_*` must be at least as long as the widest layer.
+    pub(crate) fn forward_row_into(&self, x: &[f32], buf_a: &mut [f32], buf_b: &mut [f32], q: &mut [f32]) {
         let (mut cur, mut nxt) = (buf_a, buf_b);
         cur[..x.len()].copy_from_slice(x);
         let last = self.spans.len() - 1;
@@ -350,15 +362,16 @@ impl QNetwork {
         for l in (0..self.spans.len()).rev() {
             let s = self.spans[l];
             let a_prev = &acts[l];
-            let w = &self.weights[l];
+            let wt = &self.weights_t[l];
             let d = &delta;
             let (dw, d_prev) = rayon::join(
-                || -> Result<Tensor> { Ok(a_prev.t()?.matmul(d)?) },
+                // A contiguous copy of aᵀ costs less than gemm loses on a transposed operand.
+                || -> Result<Tensor> { Ok(a_prev.t()?.contiguous()?.matmul(d)?) },
                 || -> Result<Option<Tensor>> {
                     if l == 0 {
                         Ok(None)
                     } else {
-                        let p = d.matmul(&w.t()?)?;
+                        let p = d.matmul(wt)?;
                         p.inplace_op2(a_prev, &ReluMask)?;
                         Ok(Some(p))
                     }

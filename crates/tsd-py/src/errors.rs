@@ -114,7 +114,9 @@ pub fn sim_err(err: RustSimError) -> PyErr {
             ConfigError::new_err(message)
         }
         RustSimError::ResetNeeded => ResetNeeded::new_err(message),
-        RustSimError::Placement { .. } => SimError::new_err(message),
+        RustSimError::Placement { .. } | RustSimError::NonFinite { .. } => {
+            SimError::new_err(message)
+        }
     }
 }
 

@@ -1,8 +1,11 @@
 //! Python bindings of tsd: the native module `tsd._tsd`, wrapped by the `tsd` package
 //! (`python/tsd`). Bindings only: every piece of logic lives in the Rust crates below.
 
+mod env;
 mod errors;
 mod map;
+mod plan;
+mod vector;
 
 /// Native core of the `tsd` package: maps, decomposition, the pushing environments and policies.
 #[pyo3::pymodule]
@@ -10,12 +13,18 @@ mod _tsd {
     use pyo3::prelude::*;
 
     #[pymodule_export]
+    use crate::env::PyPushEnv;
+    #[pymodule_export]
     use crate::errors::{
         ActionError, ConfigError, MapError, ModelError, PlanError, ResetNeeded, SimError,
         TsdError,
     };
     #[pymodule_export]
     use crate::map::{load_map, maps, PyMap};
+    #[pymodule_export]
+    use crate::plan::{decompose, PyPlan};
+    #[pymodule_export]
+    use crate::vector::PyVectorPushEnv;
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {

@@ -2,12 +2,12 @@
 
 use std::path::PathBuf;
 
-use numpy::{PyArray1, PyArray2};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use tsd_decomp::{Map, Polygon, Vec2};
 
-use crate::errors::{config_err, decomp_err, not_found};
+use crate::errors::{config_err, decomp_err};
 
 /// A map: an outer boundary polygon, obstacle polygons inside it and an optional default task.
 #[pyclass(name = "Map", module = "tsd._tsd", frozen)]
@@ -66,13 +66,10 @@ pub enum MapArg {
 
 impl MapArg {
     /// The Rust map.
-    pub fn into_map(self, py: Python<'_>) -> PyResult<Map> {
+    pub fn into_map(self) -> PyResult<Map> {
         match self {
             MapArg::Map(m) => Ok(m.get().inner.clone()),
-            MapArg::Path(p) => {
-                let _ = py;
-                resolve_map(&p.to_string_lossy())
-            }
+            MapArg::Path(p) => resolve_map(&p.to_string_lossy()),
         }
     }
 }
@@ -223,12 +220,7 @@ pub fn maps() -> Vec<&'static str> {
 /// map_server `.yaml`). A missing file is `FileNotFoundError`, a bad one `MapError`.
 #[pyfunction]
 pub fn load_map(path: PathBuf) -> PyResult<PyMap> {
-    let text = path.to_string_lossy().to_string();
-    let bundled = Map::bundled_names().contains(&text.as_str());
-    if !bundled && !path.exists() && (text.contains(['/', '.']) || path.is_absolute()) {
-        return Err(not_found(&text, format!("{text}: no such map file")));
-    }
     Ok(PyMap {
-        inner: resolve_map(&text)?,
+        inner: resolve_map(&path.to_string_lossy())?,
     })
 }

@@ -199,7 +199,7 @@ pub enum EndReason {
 }
 
 /// The state of an episode after a step or a reset.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepInfo {
     /// The robot's centre, m.
     pub robot_pos: Vec2,
@@ -441,7 +441,7 @@ impl PushEnv {
             &rapier2d::math::Pose::IDENTITY,
             walls,
         )
-        .is_ok_and(|d| d > 0.005)
+        .is_ok_and(|d| d.distance > 0.005)
     }
 
     /// Place everything explicitly and start an episode (the caller's placement on a map).
@@ -680,7 +680,7 @@ impl PushEnv {
         // Rotation into the robot's frame: the conjugate of the heading.
         let to_robot = Vec2::new(heading.cos(), -heading.sin());
         let inv_d = 1.0 / self.cfg.distance_scale_m;
-        let mut polar = |v: Vec2, out: &mut [f32]| {
+        let polar = |v: Vec2, out: &mut [f32]| {
             let len = v.length();
             let dir = if len > 1e-9 {
                 to_robot.rotate(v / len)

@@ -3,16 +3,24 @@
 //! learning environment (SLE), a batch of environments stepped in parallel, and the sub-goal
 //! runner of Algorithm 5.
 
+pub mod batch;
+pub mod bench;
 pub mod env;
 pub mod error;
 pub mod lidar;
 pub mod render;
+pub mod runner;
+pub mod soak;
 pub mod traits;
 pub mod world;
 
+pub use batch::{AutoReset, BatchEnv};
+pub use bench::{bench_sim, SimBench, SimBenchConfig};
 pub use env::{EndReason, EnvConfig, PushEnv, StepInfo, StepResult, PAPER_ACTIONS};
 pub use error::{Result, SimError};
 pub use traits::{Environment, Policy, StepOutcome};
 pub use tsd_decomp::Vec2;
 pub use lidar::Lidar;
+pub use runner::{run_transport, FailureCause, GreedyPusher, RunnerConfig, TransportOutcome};
+pub use soak::{soak, SoakReport};
 pub use world::{PhysicsConfig, World};

@@ -348,9 +348,9 @@ impl<'a> Scene<'a> {
         let (width, height) = (pixmap.width(), pixmap.height());
         // Every pixel is opaque (an opaque background under source-over drawing), so the
         // premultiplied RGBA of the pixmap is plain RGB plus 255.
-        let mut data = Vec::with_capacity(width as usize * height as usize * 3);
-        for px in pixmap.data().chunks_exact(4) {
-            data.extend_from_slice(&px[..3]);
+        let mut data = vec![0u8; width as usize * height as usize * 3];
+        for (rgb, rgba) in data.chunks_exact_mut(3).zip(pixmap.data().chunks_exact(4)) {
+            rgb.copy_from_slice(&rgba[..3]);
         }
         RgbImage {
             width,
@@ -427,13 +427,12 @@ impl<'a> Scene<'a> {
             c.begin_group("plan");
             for (i, sts) in plan.subtask_spaces.iter().enumerate() {
                 let colour = SQUARE_PALETTE[i % SQUARE_PALETTE.len()];
-                for poly in &sts.polygons {
-                    c.polygon(
-                        poly.iter().copied().map(v2),
-                        Style::fill(colour, 0.10),
-                        "subtask-space",
-                    );
-                }
+                // The free-space pieces with their holes (obstacles inside the square), even-odd.
+                c.region(
+                    sts.polygons.iter().chain(&sts.holes).map(Vec::as_slice),
+                    Style::fill(colour, 0.10),
+                    "subtask-space",
+                );
                 c.polygon(
                     sts.square.iter().copied().map(v2),
                     Style::stroke(colour, 0.75, px(2.0).max(0.03)),
@@ -644,6 +643,13 @@ trait Canvas {
     fn end_group(&mut self) {}
     fn rect(&mut self, min: Vec2, max: Vec2, style: Style);
     fn polygon<I: IntoIterator<Item = Vec2>>(&mut self, points: I, style: Style, class: &str);
+    /// Closed rings filled together by the even-odd rule (pieces and their holes).
+    fn region<'r, I: IntoIterator<Item = &'r [[f32; 2]]>>(
+        &mut self,
+        rings: I,
+        style: Style,
+        class: &str,
+    );
     fn polyline<I: IntoIterator<Item = Vec2>>(&mut self, points: I, stroke: Line, class: &str);
     fn circles<I: IntoIterator<Item = Vec2>>(
         &mut self,
@@ -766,6 +772,39 @@ impl Canvas for SvgCanvas {
         self.out.push_str("/>\n");
     }
 
+    fn region<'r, I: IntoIterator<Item = &'r [[f32; 2]]>>(
+        &mut self,
+        rings: I,
+        style: Style,
+        class: &str,
+    ) {
+        let _ = write!(self.out, r#"<path class="{class}" d=""#);
+        let mut any = false;
+        for ring in rings {
+            let mut first = true;
+            for p in ring.iter().copied().map(v2).filter(|p| is_finite(*p)) {
+                let _ = write!(
+                    self.out,
+                    "{}{},{}",
+                    if first { "M" } else { "L" },
+                    trim_num(p.x),
+                    trim_num(-p.y)
+                );
+                first = false;
+            }
+            if !first {
+                self.out.push('Z');
+                any = true;
+            }
+        }
+        if !any {
+            self.out.push_str("M0,0");
+        }
+        self.out.push_str(r#"" fill-rule="evenodd""#);
+        self.paint_attrs(style);
+        self.out.push_str("/>\n");
+    }
+
     fn polyline<I: IntoIterator<Item = Vec2>>(&mut self, points: I, stroke: Line, class: &str) {
         let _ = write!(self.out, r#"<polyline class="{class}" points=""#);
         self.points(points, true);
@@ -851,6 +890,10 @@ impl RasterCanvas {
 
     /// Paint the path built so far, then hand its storage back to the builder.
     fn paint(&mut self, style: Style) {
+        self.paint_with(style, FillRule::Winding);
+    }
+
+    fn paint_with(&mut self, style: Style, fill_rule: FillRule) {
         let builder = std::mem::take(&mut self.builder);
         let Some(path) = builder.finish() else {
             return;
@@ -858,7 +901,7 @@ impl RasterCanvas {
         if let Some((rgb, a)) = style.fill {
             let paint = solid(rgb, a);
             self.pixmap
-                .fill_path(&path, &paint, FillRule::Winding, Transform::identity(), None);
+                .fill_path(&path, &paint, fill_rule, Transform::identity(), None);
         }
         if let Some(s) = style.stroke {
             let paint = solid(s.rgb, s.alpha);
@@ -921,6 +964,18 @@ impl Canvas for RasterCanvas {
         self.paint(style);
     }
 
+    fn region<'r, I: IntoIterator<Item = &'r [[f32; 2]]>>(
+        &mut self,
+        rings: I,
+        style: Style,
+        _class: &str,
+    ) {
+        for ring in rings {
+            self.add_points(ring.iter().copied().map(v2), true);
+        }
+        self.paint_with(style, FillRule::EvenOdd);
+    }
+
     fn polyline<I: IntoIterator<Item = Vec2>>(&mut self, points: I, stroke: Line, _class: &str) {
         self.add_points(points, false);
         self.paint(Style {
@@ -948,16 +1003,78 @@ impl Canvas for RasterCanvas {
     }
 
     fn beams(&mut self, origin: Vec2, ends: &[Vec2], stroke: Line) {
+        // One-pixel lines blended straight into the pixels: tiny-skia's anti-aliased hairlines
+        // cost about 20 µs a beam, this about 1 µs, and it allocates nothing.
         let (ox, oy) = self.px(origin);
         for e in ends.iter().filter(|e| is_finite(**e)) {
             let (x, y) = self.px(*e);
-            self.builder.move_to(ox, oy);
-            self.builder.line_to(x, y);
+            blend_line(&mut self.pixmap, (ox, oy), (x, y), stroke.rgb, stroke.alpha);
         }
-        self.paint(Style {
-            fill: None,
-            stroke: Some(stroke),
-        });
+    }
+}
+
+/// Draw a one-pixel anti-aliased line (Wu's: the coverage of each step split between the two
+/// pixels across the line) in `rgb` at opacity `alpha`, clipped to the pixmap. The pixmap
+/// must be opaque, as every pixmap here is.
+fn blend_line(pixmap: &mut Pixmap, a: (f32, f32), b: (f32, f32), rgb: [u8; 3], alpha: f32) {
+    let (w, h) = (pixmap.width() as i64, pixmap.height() as i64);
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let len = dx.abs().max(dy.abs());
+    if !(len.is_finite() && alpha > 0.0) {
+        return;
+    }
+    // Clip the parameter range to the image (plus a pixel) so that long beams off-screen cost
+    // nothing; this also bounds the loop below.
+    let (mut t0, mut t1) = (0.0f32, 1.0f32);
+    for (p, d, lo, hi) in [(a.0, dx, -1.0, w as f32), (a.1, dy, -1.0, h as f32)] {
+        if d.abs() < 1e-12 {
+            if p < lo || p > hi {
+                return;
+            }
+        } else {
+            let (ta, tb) = ((lo - p) / d, (hi - p) / d);
+            t0 = t0.max(ta.min(tb));
+            t1 = t1.min(ta.max(tb));
+        }
+    }
+    if t0 > t1 {
+        return;
+    }
+    let steps = (len * (t1 - t0)).ceil().max(1.0) as i64;
+    let pixels = pixmap.pixels_mut();
+    let mut plot = |x: i64, y: i64, cov: f32| {
+        if x < 0 || y < 0 || x >= w || y >= h || cov <= 0.0 {
+            return;
+        }
+        let k = alpha * cov;
+        let px = &mut pixels[(y * w + x) as usize];
+        let mix = |dst: u8, src: u8| (dst as f32 + (src as f32 - dst as f32) * k).round() as u8;
+        let c = tiny_skia::PremultipliedColorU8::from_rgba(
+            mix(px.red(), rgb[0]),
+            mix(px.green(), rgb[1]),
+            mix(px.blue(), rgb[2]),
+            255,
+        );
+        if let Some(c) = c {
+            *px = c;
+        }
+    };
+    let x_major = dx.abs() >= dy.abs();
+    for i in 0..=steps {
+        let t = t0 + (t1 - t0) * i as f32 / steps as f32;
+        // Pixel centres are at integer + 0.5.
+        let (x, y) = (a.0 + dx * t - 0.5, a.1 + dy * t - 0.5);
+        if x_major {
+            let (xi, yf) = (x.round() as i64, y.floor());
+            let f = y - yf;
+            plot(xi, yf as i64, 1.0 - f);
+            plot(xi, yf as i64 + 1, f);
+        } else {
+            let (yi, xf) = (y.round() as i64, x.floor());
+            let f = x - xf;
+            plot(xf as i64, yi, 1.0 - f);
+            plot(xf as i64 + 1, yi, f);
+        }
     }
 }
 

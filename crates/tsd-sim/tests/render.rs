@@ -68,6 +68,12 @@ points = [[5.0, 3.0], [7.0, 3.0], [7.0, 3.8], [5.0, 3.8]]
         side_m: 4.0,
         square: rotated(c, yaw, 4.0),
         polygons: vec![rotated(c, yaw, 3.6)],
+        // A hole in the first piece (as an obstacle inside the square would make), clockwise.
+        holes: if yaw == 0.0 {
+            vec![vec![[1.5, 0.5], [1.5, 1.0], [2.0, 1.0], [2.0, 0.5]]]
+        } else {
+            vec![]
+        },
         midpoint_range: mids,
         subgoal_range: goals,
     };
@@ -315,9 +321,10 @@ fn many_overlapping_runs_read_as_a_density() {
         points: vec![Vec2::new(1.0, y), Vec2::new(5.0, y)],
         success,
     };
-    // 200 runs: 150 along one line, 50 along another; the busier line is darker.
-    let mut runs: Vec<_> = (0..150).map(|_| line(2.0, true)).collect();
-    runs.extend((0..50).map(|_| line(4.0, true)));
+    // 200 runs: 174 elsewhere, 20 along one line, 5 along another, 1 alone; busier is darker.
+    let mut runs: Vec<_> = (0..174).map(|_| line(1.0, true)).collect();
+    runs.extend((0..20).map(|_| line(2.0, true)));
+    runs.extend((0..5).map(|_| line(4.0, true)));
     runs.push(line(5.0, true));
     let scene = Scene::new(&map).with_trajectories(&runs);
     let img = scene.to_rgb(400);
@@ -327,7 +334,7 @@ fn many_overlapping_runs_read_as_a_density() {
     let lum = |p: [u8; 3]| p.iter().map(|&v| v as u32).sum::<u32>();
     assert!(
         lum(busy) < lum(quiet) && lum(quiet) < lum(single),
-        "more runs make a darker line: 150 runs {busy:?}, 50 runs {quiet:?}, 1 run {single:?}"
+        "more runs make a darker line: 20 runs {busy:?}, 5 runs {quiet:?}, 1 run {single:?}"
     );
     assert_ne!(single, FREE_RGB, "a single run among 200 is still visible");
 }
@@ -371,6 +378,11 @@ fn a_plan_is_drawn_with_its_squares_midpoints_and_numbered_subgoals() {
     assert!(
         tinted != FREE_RGB && tinted.iter().all(|&v| v > 180),
         "the sub-task space polygon is lightly filled: {tinted:?}"
+    );
+    assert_eq!(
+        pixel_at(&scene, &img, Vec2::new(1.75, 0.75)),
+        FREE_RGB,
+        "a hole of the sub-task space is not filled"
     );
 }
 

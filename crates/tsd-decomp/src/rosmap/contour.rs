@@ -13,7 +13,11 @@ pub(crate) type P = [f64; 2];
 /// corner lists (one entry per change of direction).
 pub(crate) fn trace_rings(inside: &[bool], w: usize, h: usize) -> Vec<Vec<[i64; 2]>> {
     let at = |x: i64, y: i64| -> bool {
-        x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h && inside[y as usize * w + x as usize]
+        x >= 0
+            && y >= 0
+            && (x as usize) < w
+            && (y as usize) < h
+            && inside[y as usize * w + x as usize]
     };
     const DIRS: [[i64; 2]; 4] = [[1, 0], [0, 1], [-1, 0], [0, -1]];
     // The cells ahead-left and ahead-right of a vertex for each heading, as offsets from the
@@ -79,21 +83,32 @@ pub(crate) fn area2(ring: &[P]) -> f64 {
         .sum()
 }
 
-/// The ring of the midpoints of the unit cell edges of a traced ring, collinear points removed.
-/// It runs within half a cell of the cell boundary and keeps the pixel area up to the corner cuts.
+/// The ring of the midpoints of the unit cell edges of a traced ring, collinear points removed,
+/// except that a corner between two straight runs of at least 2 cells is kept as it is: a
+/// staircase becomes a straight line, a rectangle stays exact. The ring runs within half a cell
+/// of the cell boundary; its area differs from the pixel area by 1/8 cell per cut corner.
 pub(crate) fn midpoint_ring(corners: &[[i64; 2]]) -> Vec<P> {
     let n = corners.len();
+    let run = |i: usize| {
+        let (a, b) = (corners[i % n], corners[(i + 1) % n]);
+        (b[0] - a[0]).abs() + (b[1] - a[1]).abs()
+    };
+    // keep[i]: corner i sits between two runs of at least 2 cells.
+    let keep: Vec<bool> = (0..n).map(|i| run(i + n - 1) >= 2 && run(i) >= 2).collect();
     let mut out = Vec::with_capacity(2 * n);
     for i in 0..n {
         let a = corners[i];
         let b = corners[(i + 1) % n];
-        let len = ((b[0] - a[0]).abs() + (b[1] - a[1]).abs()) as f64;
         let u = [
             (b[0] - a[0]).signum() as f64 * 0.5,
             (b[1] - a[1]).signum() as f64 * 0.5,
         ];
-        out.push([a[0] as f64 + u[0], a[1] as f64 + u[1]]);
-        if len > 1.0 {
+        if keep[i] {
+            out.push([a[0] as f64, a[1] as f64]);
+        } else {
+            out.push([a[0] as f64 + u[0], a[1] as f64 + u[1]]);
+        }
+        if run(i) > 1 && !keep[(i + 1) % n] {
             out.push([b[0] as f64 - u[0], b[1] as f64 - u[1]]);
         }
     }
@@ -196,7 +211,12 @@ fn orient(a: P, b: P, c: P) -> f64 {
 
 /// Whether the closed segments `[a, b]` and `[c, d]` intersect (touching counts).
 fn segments_intersect(a: P, b: P, c: P, d: P) -> bool {
-    let (o1, o2, o3, o4) = (orient(a, b, c), orient(a, b, d), orient(c, d, a), orient(c, d, b));
+    let (o1, o2, o3, o4) = (
+        orient(a, b, c),
+        orient(a, b, d),
+        orient(c, d, a),
+        orient(c, d, b),
+    );
     if o1 * o2 < 0.0 && o3 * o4 < 0.0 {
         return true;
     }
@@ -336,7 +356,12 @@ pub(crate) fn broken_rings(rings: &[Vec<P>]) -> Vec<usize> {
             }
             for j in 1..rings.len() {
                 let (lo, hi) = boxes[j];
-                if j == k || broken[j] || p[0] < lo[0] || p[0] > hi[0] || p[1] < lo[1] || p[1] > hi[1]
+                if j == k
+                    || broken[j]
+                    || p[0] < lo[0]
+                    || p[0] > hi[0]
+                    || p[1] < lo[1]
+                    || p[1] > hi[1]
                 {
                     continue;
                 }
@@ -379,16 +404,34 @@ mod tests {
         let rings = trace_rings(&inside, w, h);
         assert_eq!(rings.len(), 2, "outer ring and the pillar");
         let areas: Vec<f64> = rings.iter().map(|r| area2(&corner_ring(r)) / 2.0).collect();
-        assert!(areas.contains(&48.0), "outer area 8 x 6 cells, got {areas:?}");
-        assert!(areas.contains(&-4.0), "hole area 2 x 2 cells, clockwise, got {areas:?}");
+        assert!(
+            areas.contains(&48.0),
+            "outer area 8 x 6 cells, got {areas:?}"
+        );
+        assert!(
+            areas.contains(&-4.0),
+            "hole area 2 x 2 cells, clockwise, got {areas:?}"
+        );
     }
 
     #[test]
-    fn midpoint_ring_of_a_square_cuts_only_the_corners() {
-        let corners = [[0, 0], [4, 0], [4, 4], [0, 4]];
-        let ring = midpoint_ring(&corners);
-        assert_eq!(ring.len(), 8, "two points per side");
-        assert!((area2(&ring) / 2.0 - (16.0 - 4.0 * 0.125)).abs() < 1e-12);
+    fn midpoint_ring_keeps_long_corners_and_cuts_single_steps() {
+        let square = midpoint_ring(&[[0, 0], [4, 0], [4, 4], [0, 4]]);
+        assert_eq!(
+            square,
+            vec![[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]],
+            "exact"
+        );
+        // A square with a one-cell notch at (3, 3)-(4, 4): the three corners there are cut,
+        // two convex (-1/8 cell each) and one reflex (+1/8), along one straight slope.
+        let notch = [[0, 0], [4, 0], [4, 3], [3, 3], [3, 4], [0, 4]];
+        let ring = midpoint_ring(&notch);
+        let expected_area = 15.0 - 0.125;
+        assert!(
+            (area2(&ring) / 2.0 - expected_area).abs() < 1e-12,
+            "area {} != {expected_area}: {ring:?}",
+            area2(&ring) / 2.0
+        );
     }
 
     #[test]
@@ -403,7 +446,10 @@ mod tests {
         let ring = midpoint_ring(&corners);
         let simple = simplify_ring(&ring, 1.0);
         assert!(simple.len() <= 5, "got {} points: {simple:?}", simple.len());
-        assert!(broken_rings(&[simple]).is_empty(), "the simplified ring is valid");
+        assert!(
+            broken_rings(&[simple]).is_empty(),
+            "the simplified ring is valid"
+        );
     }
 
     #[test]
@@ -411,7 +457,10 @@ mod tests {
         let outer = vec![[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]];
         let hole = |x: f64, y: f64, s: f64| vec![[x, y], [x, y + s], [x + s, y + s], [x + s, y]];
         assert!(broken_rings(&[outer.clone(), hole(2.0, 2.0, 2.0)]).is_empty());
-        assert_eq!(broken_rings(&[outer.clone(), hole(9.0, 2.0, 2.0)]), vec![0, 1]);
+        assert_eq!(
+            broken_rings(&[outer.clone(), hole(9.0, 2.0, 2.0)]),
+            vec![0, 1]
+        );
         assert_eq!(
             broken_rings(&[outer.clone(), hole(2.0, 2.0, 5.0), hole(3.0, 3.0, 1.0)]),
             vec![1, 2]

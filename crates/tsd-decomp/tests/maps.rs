@@ -1,0 +1,304 @@
+//! The bundled maps and the map validation: every bundled map loads and has the SPEC's
+//! shortest path; every invalid test map gives its own error naming the file and the item.
+
+use std::path::PathBuf;
+
+use tsd_decomp::{decompose, DecompConfig, DecompError, Map};
+
+fn test_map(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../maps/test")
+        .join(name)
+}
+
+/// The SPEC's shortest box path of each bundled map (section 8), m.
+const SPEC_PATH_M: &[(&str, f32, f32)] = &[
+    ("corridor", 19.0, 21.0),
+    ("simple_polygon", 16.0, 18.0),
+    ("complex_polygon", 45.0, 50.0),
+    ("maze", 95.0, 100.0),
+];
+
+#[test]
+fn every_bundled_map_loads_with_a_default_task() {
+    let names = Map::bundled_names();
+    assert_eq!(
+        names,
+        ["corridor", "simple_polygon", "complex_polygon", "maze"],
+        "the bundled maps changed"
+    );
+    for name in names {
+        let map = Map::bundled(name).unwrap_or_else(|e| panic!("bundled {name}: {e}"));
+        assert_eq!(
+            map.name, name,
+            "bundled map {name} has the name {}",
+            map.name
+        );
+        assert!(map.task.is_some(), "bundled map {name} has no default task");
+        assert!(
+            !map.description.is_empty(),
+            "bundled map {name} has no description"
+        );
+    }
+}
+
+#[test]
+fn bundled_maps_have_the_spec_shortest_path_lengths() {
+    for &(name, lo, hi) in SPEC_PATH_M {
+        let map = Map::bundled(name).unwrap();
+        let task = map.task.unwrap();
+        let plan = decompose(&map, task.box_start, task.goal, &DecompConfig::default())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(
+            (lo..=hi).contains(&plan.path_length_m),
+            "{name}: shortest box path {:.2} m, the SPEC wants {lo}..{hi} m",
+            plan.path_length_m
+        );
+    }
+}
+
+#[test]
+fn bundled_tasks_have_passages_at_least_one_and_a_half_metres_wide() {
+    // With a clearance of 0.75 m the box's centre needs passages of 1.5 m (and the grid, with
+    // its two-cell safety margin, 1.7 m): the default path must still exist, about as long.
+    let cfg = DecompConfig {
+        clearance_m: 0.75,
+        ..DecompConfig::default()
+    };
+    for &(name, lo, hi) in SPEC_PATH_M {
+        let map = Map::bundled(name).unwrap();
+        let task = map.task.unwrap();
+        let plan = decompose(&map, task.box_start, task.goal, &cfg)
+            .unwrap_or_else(|e| panic!("{name} has a passage narrower than 1.5 m: {e}"));
+        assert!(
+            plan.path_length_m <= hi + 1.0 && plan.path_length_m >= lo - 1.0,
+            "{name}: with 1.5 m passages the path is {:.2} m, outside {lo}..{hi}",
+            plan.path_length_m
+        );
+    }
+}
+
+#[test]
+fn bundled_maps_round_trip_through_toml() {
+    for name in Map::bundled_names() {
+        let map = Map::bundled(name).unwrap();
+        let again = Map::from_toml_str(&map.to_toml_string(), "<round trip>")
+            .unwrap_or_else(|e| panic!("{name} does not re-read: {e}"));
+        assert_eq!(again.boundary, map.boundary, "{name}: boundary changed");
+        assert_eq!(again.obstacles, map.obstacles, "{name}: obstacles changed");
+        assert_eq!(again.task, map.task, "{name}: task changed");
+    }
+}
+
+#[test]
+fn good_test_maps_load() {
+    for name in ["room.toml", "lcorridor.toml", "two_rooms.toml"] {
+        let map = Map::load(test_map(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(map.task.is_some(), "{name} has no task");
+    }
+    let room = Map::load(test_map("room.toml")).unwrap();
+    assert_eq!(room.obstacles.len(), 1, "the room's pillar is missing");
+    assert_eq!(room.obstacle_names, ["pillar"]);
+}
+
+/// What kind of error a bad map must give.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Parse,
+    Invalid,
+}
+
+/// `(file, kind, item named in the message, words of the problem)`.
+const INVALID: &[(&str, Kind, &str, &str)] = &[
+    (
+        "invalid_few_points.toml",
+        Kind::Invalid,
+        "boundary",
+        "at least 3 points, got 2",
+    ),
+    (
+        "invalid_obstacle_few_points.toml",
+        Kind::Invalid,
+        "obstacle 0 (\"stick\")",
+        "at least 3 points",
+    ),
+    (
+        "invalid_self_intersection.toml",
+        Kind::Invalid,
+        "boundary",
+        "intersects itself",
+    ),
+    (
+        "invalid_zero_area.toml",
+        Kind::Invalid,
+        "boundary",
+        "zero area",
+    ),
+    (
+        "invalid_obstacle_outside.toml",
+        Kind::Invalid,
+        "obstacle 1 (\"outside\")",
+        "outside the boundary",
+    ),
+    (
+        "invalid_obstacle_crossing_boundary.toml",
+        Kind::Invalid,
+        "obstacle 0 (\"bay\")",
+        "outside the boundary",
+    ),
+    (
+        "invalid_overlapping_obstacles.toml",
+        Kind::Invalid,
+        "obstacle 0 (\"left\")",
+        "overlaps obstacle 1 (\"right\")",
+    ),
+    (
+        "invalid_start_in_wall.toml",
+        Kind::Invalid,
+        "task.box_start",
+        "inside a wall",
+    ),
+    (
+        "invalid_goal_outside.toml",
+        Kind::Invalid,
+        "task.goal",
+        "outside the boundary",
+    ),
+    (
+        "invalid_start_too_close.toml",
+        Kind::Invalid,
+        "task.box_start",
+        "closer than the clearance",
+    ),
+    (
+        "invalid_goal_too_close.toml",
+        Kind::Invalid,
+        "task.goal",
+        "closer than the clearance",
+    ),
+    (
+        "invalid_nan.toml",
+        Kind::Invalid,
+        "boundary",
+        "point 2 is not finite",
+    ),
+    ("invalid_inf.toml", Kind::Invalid, "task.goal", "not finite"),
+    (
+        "invalid_unknown_key.toml",
+        Kind::Parse,
+        "obstacle",
+        "unknown field",
+    ),
+    (
+        "invalid_unknown_task_key.toml",
+        Kind::Parse,
+        "robot_start",
+        "unknown field",
+    ),
+];
+
+#[test]
+fn each_invalid_map_gives_its_own_error_naming_the_file_and_the_item() {
+    let mut messages = Vec::new();
+    for &(file, kind, item, problem) in INVALID {
+        let path = test_map(file);
+        let err = match Map::load(&path) {
+            Ok(_) => panic!("{file} was accepted"),
+            Err(e) => e,
+        };
+        let got = match &err {
+            DecompError::Parse { .. } => Kind::Parse,
+            DecompError::InvalidMap { .. } => Kind::Invalid,
+            other => panic!("{file}: unexpected error kind {other:?}"),
+        };
+        assert_eq!(got, kind, "{file}: wrong kind of error: {err}");
+        let msg = err.to_string();
+        assert!(
+            msg.contains(&path.display().to_string()),
+            "{file}: the message does not name the file: {msg}"
+        );
+        assert!(
+            msg.contains(item),
+            "{file}: the message does not name {item}: {msg}"
+        );
+        assert!(
+            msg.contains(problem),
+            "{file}: the message does not say {problem:?}: {msg}"
+        );
+        if let DecompError::InvalidMap { item: it, .. } = &err {
+            assert_eq!(it, item, "{file}: the error is about the wrong item");
+        }
+        messages.push(msg);
+    }
+    let mut unique = messages.clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(
+        unique.len(),
+        messages.len(),
+        "two bad maps gave the same message"
+    );
+}
+
+#[test]
+fn a_missing_map_file_is_an_io_error_naming_it() {
+    let path = test_map("no_such_map.toml");
+    match Map::load(&path) {
+        Err(DecompError::Io { path: p, .. }) => assert_eq!(p, path),
+        other => panic!("expected an io error, got {other:?}"),
+    }
+}
+
+#[test]
+fn spikes_and_touching_obstacles_are_refused() {
+    // An edge that doubles back along the previous one.
+    let spike = r#"
+        name = "spike"
+        boundary = [[0.0, 0.0], [6.0, 0.0], [6.0, 6.0], [3.0, 6.0], [3.0, 8.0], [3.0, 7.0], [0.0, 6.0]]
+    "#;
+    let e = Map::from_toml_str(spike, "<spike>")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("intersects itself"),
+        "a spike was not refused: {e}"
+    );
+    // An obstacle touching the boundary.
+    let touching = r#"
+        name = "touching"
+        boundary = [[0.0, 0.0], [6.0, 0.0], [6.0, 6.0], [0.0, 6.0]]
+        [[obstacles]]
+        points = [[0.0, 2.0], [1.0, 2.0], [1.0, 3.0], [0.0, 3.0]]
+    "#;
+    let e = Map::from_toml_str(touching, "<touching>")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("obstacle 0"),
+        "a touching obstacle was not refused: {e}"
+    );
+    // Two obstacles sharing an edge.
+    let sharing = r#"
+        name = "sharing"
+        boundary = [[0.0, 0.0], [6.0, 0.0], [6.0, 6.0], [0.0, 6.0]]
+        [[obstacles]]
+        points = [[1.0, 1.0], [2.0, 1.0], [2.0, 2.0], [1.0, 2.0]]
+        [[obstacles]]
+        points = [[2.0, 1.0], [3.0, 1.0], [3.0, 2.0], [2.0, 2.0]]
+    "#;
+    let e = Map::from_toml_str(sharing, "<sharing>")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("overlaps"),
+        "obstacles sharing an edge were accepted: {e}"
+    );
+}
+
+#[test]
+fn an_empty_boundary_is_an_error_not_a_panic() {
+    let e = Map::from_toml_str("name = \"empty\"\nboundary = []\n", "<empty>")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("at least 3 points"), "unexpected message: {e}");
+}

@@ -1,0 +1,205 @@
+//! Safetensors plumbing shared by models and checkpoints: atomic writes (a temporary file in
+//! the same directory, synced, then renamed), flat `f32`/`u32` tensors to and from bytes, and
+//! reading one JSON string from the header's `__metadata__`.
+
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use safetensors::tensor::{Dtype, TensorView};
+use safetensors::SafeTensors;
+
+use crate::{DqnError, Result};
+
+/// A tensor to write: its name, shape and little-endian bytes.
+pub(crate) struct OwnedTensor {
+    pub name: String,
+    pub dtype: Dtype,
+    pub shape: Vec<usize>,
+    pub bytes: Vec<u8>,
+}
+
+impl OwnedTensor {
+    /// An `f32` tensor.
+    pub fn f32(name: impl Into<String>, shape: Vec<usize>, data: &[f32]) -> Self {
+        OwnedTensor {
+            name: name.into(),
+            dtype: Dtype::F32,
+            shape,
+            bytes: data.iter().flat_map(|x| x.to_le_bytes()).collect(),
+        }
+    }
+
+    /// A `u32` tensor.
+    pub fn u32(name: impl Into<String>, shape: Vec<usize>, data: &[u32]) -> Self {
+        OwnedTensor {
+            name: name.into(),
+            dtype: Dtype::U32,
+            shape,
+            bytes: data.iter().flat_map(|x| x.to_le_bytes()).collect(),
+        }
+    }
+}
+
+/// Write `bytes` to `path` atomically: a temporary sibling, `fsync`, then `rename`.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .ok_or_else(|| {
+            DqnError::io(
+                path,
+                std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path"),
+            )
+        })?
+        .to_string_lossy()
+        .into_owned();
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(DqnError::io(path, e));
+    }
+    Ok(())
+}
+
+/// Serialise tensors and a metadata map into safetensors bytes and write them atomically.
+pub(crate) fn save_safetensors(
+    path: &Path,
+    tensors: &[OwnedTensor],
+    metadata: HashMap<String, String>,
+) -> Result<()> {
+    let st_err = |e: safetensors::SafeTensorError| DqnError::Safetensors {
+        path: path.to_path_buf(),
+        problem: e.to_string(),
+    };
+    let mut views = Vec::with_capacity(tensors.len());
+    for t in tensors {
+        views.push((
+            t.name.clone(),
+            TensorView::new(t.dtype, t.shape.clone(), &t.bytes).map_err(st_err)?,
+        ));
+    }
+    let bytes = safetensors::serialize(views, Some(metadata)).map_err(st_err)?;
+    write_atomic(path, &bytes)
+}
+
+/// A safetensors file read into memory.
+pub(crate) struct LoadedFile {
+    pub path: PathBuf,
+    pub bytes: Vec<u8>,
+}
+
+impl LoadedFile {
+    /// Read `path`.
+    pub fn read(path: &Path) -> Result<Self> {
+        let bytes = std::fs::read(path).map_err(|e| DqnError::io(path, e))?;
+        Ok(LoadedFile {
+            path: path.to_path_buf(),
+            bytes,
+        })
+    }
+
+    /// The parsed file.
+    pub fn tensors(&self) -> Result<SafeTensors<'_>> {
+        SafeTensors::deserialize(&self.bytes).map_err(|e| DqnError::Safetensors {
+            path: self.path.clone(),
+            problem: e.to_string(),
+        })
+    }
+
+    /// The string stored under `key` in the header's `__metadata__`.
+    pub fn metadata_string(&self, key: &str) -> Result<String> {
+        let (_, meta) = SafeTensors::read_metadata(&self.bytes).map_err(|e| {
+            DqnError::Safetensors {
+                path: self.path.clone(),
+                problem: e.to_string(),
+            }
+        })?;
+        meta.metadata()
+            .as_ref()
+            .and_then(|m| m.get(key))
+            .cloned()
+            .ok_or_else(|| {
+                DqnError::bad_model(&self.path, key, "missing from the safetensors __metadata__")
+            })
+    }
+
+    /// The `f32` tensor `name`, flattened, checked to have `expected` elements.
+    pub fn f32_tensor(&self, st: &SafeTensors<'_>, name: &str, expected: usize) -> Result<Vec<f32>> {
+        let view = st
+            .tensor(name)
+            .map_err(|_| DqnError::bad_model(&self.path, name, "tensor missing"))?;
+        if view.dtype() != Dtype::F32 {
+            return Err(DqnError::bad_model(
+                &self.path,
+                name,
+                format!("expected dtype F32, found {:?}", view.dtype()),
+            ));
+        }
+        let data: Vec<f32> = view
+            .data()
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        if data.len() != expected {
+            return Err(DqnError::bad_model(
+                &self.path,
+                name,
+                format!("expected {expected} values, found {}", data.len()),
+            ));
+        }
+        Ok(data)
+    }
+
+    /// The `u32` tensor `name`, flattened, checked to have `expected` elements.
+    pub fn u32_tensor(&self, st: &SafeTensors<'_>, name: &str, expected: usize) -> Result<Vec<u32>> {
+        let view = st
+            .tensor(name)
+            .map_err(|_| DqnError::bad_model(&self.path, name, "tensor missing"))?;
+        if view.dtype() != Dtype::U32 {
+            return Err(DqnError::bad_model(
+                &self.path,
+                name,
+                format!("expected dtype U32, found {:?}", view.dtype()),
+            ));
+        }
+        let data: Vec<u32> = view
+            .data()
+            .chunks_exact(4)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        if data.len() != expected {
+            return Err(DqnError::bad_model(
+                &self.path,
+                name,
+                format!("expected {expected} values, found {}", data.len()),
+            ));
+        }
+        Ok(data)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_replaces_the_file_and_leaves_no_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("x.bin");
+        write_atomic(&p, b"one").unwrap();
+        write_atomic(&p, b"two").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"two");
+        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert_eq!(names.len(), 1, "a temporary file was left behind");
+    }
+}

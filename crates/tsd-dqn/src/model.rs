@@ -1,0 +1,270 @@
+//! A trained model: a safetensors file of the Q-network's weights (`layers.{i}.weight` as
+//! `[in, out]`, `layers.{i}.bias`) whose header `__metadata__` holds one JSON string under the
+//! key `tsd`: a [`ModelMeta`]. [`GreedyPolicy`] acts with a loaded network.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::checkpoint::{save_safetensors, LoadedFile, OwnedTensor};
+use crate::network::argmax;
+use crate::{DqnConfig, DqnError, QNetwork, Result};
+
+/// Metadata key of a model's JSON.
+pub const MODEL_KEY: &str = "tsd";
+
+/// What a model file says about itself.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelMeta {
+    /// Observation layout, as the environment describes it (e.g. `tsd_sim::EnvConfig::obs_layout`).
+    pub obs_layout: String,
+    /// Length of an observation.
+    pub obs_dim: usize,
+    /// The action set, `(v m/s, ω rad/s)` per action index.
+    pub actions: Vec<(f32, f32)>,
+    /// Side of the SLE the model was trained in, in metres.
+    pub sle_size_m: f32,
+    /// Training preset (`paper`, `fast`, `custom`).
+    pub preset: String,
+    /// The full training configuration.
+    pub config: DqnConfig,
+    /// The run's seed.
+    pub seed: u64,
+    /// Training episodes.
+    pub episodes: u64,
+    /// Training environment steps.
+    pub env_steps: u64,
+    /// Success rate of the last periodic evaluation.
+    pub eval_success_rate: Option<f64>,
+    /// Success rate of the final test (100 fresh episodes by default).
+    pub test_success_rate: Option<f64>,
+    /// Version of tsd that trained the model.
+    pub version: String,
+    /// The environment configuration, as JSON, if the trainer had one.
+    #[serde(default)]
+    pub env_config: Option<serde_json::Value>,
+    /// Layer sizes `[obs_dim, hidden…, n_actions]`.
+    pub sizes: Vec<usize>,
+}
+
+/// A Q-network with its metadata.
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// The network.
+    pub network: QNetwork,
+    /// Its metadata.
+    pub meta: ModelMeta,
+    /// The file it was loaded from or last saved to (named in errors).
+    pub path: Option<PathBuf>,
+}
+
+impl Model {
+    /// A model of `network`; `meta.sizes` and `meta.obs_dim` are set from the network.
+    pub fn new(network: QNetwork, mut meta: ModelMeta) -> Result<Self> {
+        meta.sizes = network.sizes().to_vec();
+        meta.obs_dim = network.obs_dim();
+        if meta.actions.len() != network.n_actions() {
+            return Err(DqnError::Shape {
+                what: "model actions (the network's outputs)".into(),
+                expected: network.n_actions(),
+                got: meta.actions.len(),
+            });
+        }
+        Ok(Model {
+            network,
+            meta,
+            path: None,
+        })
+    }
+
+    /// Write the model to `path` atomically.
+    pub fn save(&mut self, path: &Path) -> Result<()> {
+        let mut tensors = Vec::new();
+        for i in 0..self.network.n_layers() {
+            let (w, b) = self.network.layer(i).expect("i < n_layers");
+            let (n_in, n_out) = (self.meta.sizes[i], self.meta.sizes[i + 1]);
+            tensors.push(OwnedTensor::f32(
+                format!("layers.{i}.weight"),
+                vec![n_in, n_out],
+                w,
+            ));
+            tensors.push(OwnedTensor::f32(format!("layers.{i}.bias"), vec![n_out], b));
+        }
+        let json = serde_json::to_string(&self.meta)
+            .map_err(|e| DqnError::bad_model(path, MODEL_KEY, e.to_string()))?;
+        let mut md = HashMap::new();
+        md.insert(MODEL_KEY.to_string(), json);
+        save_safetensors(path, &tensors, md)?;
+        self.path = Some(path.to_path_buf());
+        Ok(())
+    }
+
+    /// Read a model written by [`Model::save`].
+    pub fn load(path: &Path) -> Result<Self> {
+        let file = LoadedFile::read(path)?;
+        let text = file.metadata_string(MODEL_KEY)?;
+        let meta: ModelMeta = serde_json::from_str(&text)
+            .map_err(|e| DqnError::bad_model(path, MODEL_KEY, e.to_string()))?;
+        let sizes = &meta.sizes;
+        if sizes.len() < 2 || sizes.contains(&0) {
+            return Err(DqnError::bad_model(path, "sizes", format!("{sizes:?} is not a network")));
+        }
+        if sizes[0] != meta.obs_dim {
+            return Err(DqnError::bad_model(
+                path,
+                "obs_dim",
+                format!("{} but the network's input is {}", meta.obs_dim, sizes[0]),
+            ));
+        }
+        if sizes[sizes.len() - 1] != meta.actions.len() {
+            return Err(DqnError::bad_model(
+                path,
+                "actions",
+                format!(
+                    "{} actions but the network has {} outputs",
+                    meta.actions.len(),
+                    sizes[sizes.len() - 1]
+                ),
+            ));
+        }
+        let st = file.tensors()?;
+        let mut params = Vec::new();
+        for i in 0..sizes.len() - 1 {
+            let (n_in, n_out) = (sizes[i], sizes[i + 1]);
+            params.extend(file.f32_tensor(&st, &format!("layers.{i}.weight"), n_in * n_out)?);
+            params.extend(file.f32_tensor(&st, &format!("layers.{i}.bias"), n_out)?);
+        }
+        if params.iter().any(|p| !p.is_finite()) {
+            return Err(DqnError::bad_model(path, "layers", "a weight is not finite"));
+        }
+        let network = QNetwork::from_params(sizes, params)?;
+        Ok(Model {
+            network,
+            meta,
+            path: Some(path.to_path_buf()),
+        })
+    }
+
+    /// Refuse the model unless it was trained on this observation dimension, layout and action
+    /// set; the error names the model's file and the field that differs.
+    pub fn check_compatible(
+        &self,
+        obs_dim: usize,
+        obs_layout: &str,
+        actions: &[(f32, f32)],
+    ) -> Result<()> {
+        let path = self
+            .path
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("<unsaved model>"));
+        let bad = |field: &str, problem: String| Err(DqnError::bad_model(&path, field, problem));
+        if self.meta.obs_dim != obs_dim {
+            return bad(
+                "obs_dim",
+                format!(
+                    "the model takes {} inputs, the environment gives {obs_dim}",
+                    self.meta.obs_dim
+                ),
+            );
+        }
+        if self.meta.obs_layout != obs_layout {
+            return bad(
+                "obs_layout",
+                format!(
+                    "the model was trained on `{}`, the environment's is `{obs_layout}`",
+                    self.meta.obs_layout
+                ),
+            );
+        }
+        let same = self.meta.actions.len() == actions.len()
+            && self
+                .meta
+                .actions
+                .iter()
+                .zip(actions)
+                .all(|(a, b)| (a.0 - b.0).abs() <= 1e-6 && (a.1 - b.1).abs() <= 1e-6);
+        if !same {
+            return bad(
+                "actions",
+                format!(
+                    "the model's action set {:?} differs from the environment's {actions:?}",
+                    self.meta.actions
+                ),
+            );
+        }
+        Ok(())
+    }
+
+    /// A greedy policy acting with this model's network.
+    pub fn policy(&self) -> GreedyPolicy {
+        GreedyPolicy::new(self.network.clone())
+    }
+}
+
+/// The greedy policy of a Q-network: `argmax_a Q(obs, a)`.
+///
+/// `act` uses plain `f32` loops (no candle overhead for one row); `act_batch` runs one batched
+/// forward (candle's matmul for batches of [`crate::network::SMALL_BATCH`] rows or more).
+#[derive(Clone, Debug)]
+pub struct GreedyPolicy {
+    network: QNetwork,
+    q: Vec<f32>,
+    buf_a: Vec<f32>,
+    buf_b: Vec<f32>,
+}
+
+impl GreedyPolicy {
+    /// The greedy policy of `network`.
+    pub fn new(network: QNetwork) -> Self {
+        let width = network.sizes().iter().copied().max().unwrap_or(1);
+        GreedyPolicy {
+            q: vec![0.0; network.n_actions()],
+            buf_a: vec![0.0; width],
+            buf_b: vec![0.0; width],
+            network,
+        }
+    }
+
+    /// The network.
+    pub fn network(&self) -> &QNetwork {
+        &self.network
+    }
+
+    /// Q-values of one observation. An observation of the wrong length gives NaN values (and
+    /// [`tsd_sim::Policy::act`] then picks action 0), never a panic.
+    pub fn q_values(&mut self, obs: &[f32]) -> &[f32] {
+        if obs.len() == self.network.obs_dim() {
+            self.network
+                .forward_row_into(obs, &mut self.buf_a, &mut self.buf_b, &mut self.q);
+        } else {
+            self.q.fill(f32::NAN);
+        }
+        &self.q
+    }
+}
+
+impl tsd_sim::Policy for GreedyPolicy {
+    fn act(&mut self, obs: &[f32]) -> usize {
+        argmax(self.q_values(obs))
+    }
+
+    fn act_batch(&mut self, obs: &[f32], out: &mut [usize]) {
+        if self.network.greedy_actions(obs, out).is_err() {
+            // Wrong lengths: fall back to row by row, which never panics.
+            let d = self.network.obs_dim();
+            for (i, a) in out.iter_mut().enumerate() {
+                *a = match obs.get(i * d..(i + 1) * d) {
+                    Some(row) => argmax(self.q_values(row)),
+                    None => 0,
+                };
+            }
+        }
+    }
+}
+
+/// The default place of a run's model inside its folder.
+pub fn model_path(run_dir: &Path) -> PathBuf {
+    run_dir.join("model.safetensors")
+}

@@ -1,0 +1,906 @@
+//! The training loop: [`Trainer`] over any [`Environment`], and [`train`], its one-call form.
+//!
+//! One loop serves both presets. Each iteration is one *vector step*: every training
+//! environment takes one ε-greedy action (one batched forward for the greedy ones), the
+//! environments step (on the rayon pool when `parallel_envs`), the transitions go to the
+//! replay memory in environment order, finished episodes are reset with fresh seeds. Then,
+//! when due ([`crate::TrainUnit`]), `gradient_steps` gradient steps run; every
+//! `eval_every_episodes` finished episodes the greedy policy runs `eval_episodes` fresh
+//! episodes, and training stops once their success rate reaches `success_threshold`.
+//!
+//! Seeds: training episode k uses `train_seed(seed, k)` (top bit set); evaluation round r
+//! uses seeds `1_000_000 + r·eval_episodes + j`, the final test `2_000_000 + j`, so the three
+//! never overlap and evaluations are always on fresh episodes.
+//!
+//! Determinism: a run is a function of its configuration and seed. The network's arithmetic
+//! (gemm splits rows and columns over threads, never the inner sum) gives bitwise the same
+//! numbers on any thread count that we have tested (1 and 2). A resumed run continues the
+//! counters, networks, Adam, replay memory and RNG streams; the episodes in flight when the
+//! checkpoint was written restart from their seeds. With one environment and episode-unit
+//! training (the paper preset), checkpoints fall between episodes, so the resumed run is
+//! step for step the uninterrupted one.
+
+use std::collections::{HashMap, VecDeque};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use tsd_sim::{Environment, StepOutcome};
+
+use crate::checkpoint::{save_safetensors, LoadedFile, OwnedTensor};
+use crate::network::argmax;
+use crate::replay::Batch;
+use crate::{
+    linear_schedule, DqnConfig, DqnError, ExplorationUnit, Learner, QNetwork, ReplayBuffer,
+    Result, TrainUnit,
+};
+
+/// First seed of the evaluation episodes.
+pub const EVAL_SEED_BASE: u64 = 1_000_000;
+/// First seed of the final test episodes.
+pub const TEST_SEED_BASE: u64 = 2_000_000;
+/// Episodes in the moving window of [`Progress`].
+pub const RECENT_WINDOW: usize = 100;
+/// Metadata key of a checkpoint's JSON state.
+const CHECKPOINT_KEY: &str = "tsd_checkpoint";
+
+/// SplitMix64: a well-mixed 64-bit function of `x`.
+fn splitmix64(mut x: u64) -> u64 {
+    x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    x ^ (x >> 31)
+}
+
+/// The reset seed of training episode `k` of a run seeded `seed` (top bit set, so it never
+/// equals an evaluation or test seed).
+pub fn train_seed(seed: u64, k: u64) -> u64 {
+    splitmix64(splitmix64(seed) ^ k) | (1 << 63)
+}
+
+/// A snapshot of training, given to [`TrainHooks::on_episode`] (and serialisable as a
+/// metrics line).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    /// Training episodes finished.
+    pub episodes: u64,
+    /// Environment steps taken (all environments).
+    pub env_steps: u64,
+    /// Gradient steps taken.
+    pub gradient_steps: u64,
+    /// Current ε.
+    pub epsilon: f32,
+    /// Return of the episode that just finished.
+    pub episode_return: f64,
+    /// Length of the episode that just finished.
+    pub episode_length: u64,
+    /// Whether it succeeded.
+    pub episode_success: bool,
+    /// Mean return of the last [`RECENT_WINDOW`] episodes.
+    pub recent_return: f64,
+    /// Success rate of the last [`RECENT_WINDOW`] episodes.
+    pub recent_success: f64,
+    /// Mean length of the last [`RECENT_WINDOW`] episodes.
+    pub recent_length: f64,
+    /// TD loss of the last gradient step.
+    pub loss: f32,
+    /// Mean Q of the chosen actions in the last gradient step.
+    pub mean_q: f32,
+    /// Success rate of the last evaluation, if any.
+    pub last_eval_success: Option<f64>,
+    /// Environment steps per second of wall time since this run (or resume) started.
+    pub steps_per_s: f64,
+    /// Wall time since this run (or resume) started, in seconds.
+    pub elapsed_s: f64,
+}
+
+/// The outcome of a batch of greedy episodes.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EvalResult {
+    /// Episodes run.
+    pub episodes: u64,
+    /// Episodes that ended in success.
+    pub successes: u64,
+    /// `successes / episodes`.
+    pub success_rate: f64,
+    /// Mean undiscounted return.
+    pub mean_return: f64,
+    /// Mean episode length in steps.
+    pub mean_length: f64,
+}
+
+/// Which kind of greedy run an [`EvalRecord`] is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EvalKind {
+    /// A periodic evaluation (the stopping criterion).
+    Eval,
+    /// The final test (the paper's Table 3).
+    Test,
+}
+
+/// One evaluation or test, with when it happened.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalRecord {
+    /// Evaluation or final test.
+    pub kind: EvalKind,
+    /// Index of the evaluation round (0 for the test).
+    pub round: u64,
+    /// Training episodes finished at the time.
+    pub episodes: u64,
+    /// Environment steps taken at the time.
+    pub env_steps: u64,
+    /// Gradient steps taken at the time.
+    pub gradient_steps: u64,
+    /// The result.
+    pub result: EvalResult,
+}
+
+/// Why training stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// An evaluation reached `success_threshold`.
+    Solved,
+    /// `total_timesteps` or `max_episodes` was spent.
+    Budget,
+    /// The stop flag was raised (Ctrl-C).
+    Interrupted,
+}
+
+/// What a training run produced.
+#[derive(Clone, Debug)]
+pub struct TrainReport {
+    /// Why it stopped.
+    pub stop_reason: StopReason,
+    /// Training episodes finished.
+    pub episodes: u64,
+    /// Environment steps taken.
+    pub env_steps: u64,
+    /// Gradient steps taken.
+    pub gradient_steps: u64,
+    /// Wall time of this run (since start or resume), in seconds.
+    pub wall_s: f64,
+    /// Every evaluation of the run (and of the runs it resumed), the test last.
+    pub evals: Vec<EvalRecord>,
+    /// The last periodic evaluation.
+    pub final_eval: Option<EvalResult>,
+    /// The final test over `test_episodes` fresh episodes (skipped when interrupted).
+    pub test: Option<EvalResult>,
+    /// The trained online network.
+    pub network: QNetwork,
+}
+
+/// Callbacks of the training loop (progress bars, metrics files). Every method has an empty
+/// default.
+pub trait TrainHooks {
+    /// After each finished training episode.
+    fn on_episode(&mut self, _progress: &Progress) {}
+    /// After each evaluation and after the final test.
+    fn on_eval(&mut self, _record: &EvalRecord) {}
+    /// After a checkpoint was written.
+    fn on_checkpoint(&mut self, _path: &Path) {}
+}
+
+/// Hooks that do nothing.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoHooks;
+
+impl TrainHooks for NoHooks {}
+
+/// The loop's counters (all saved in checkpoints).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Counters {
+    /// Training episodes finished.
+    pub episodes: u64,
+    /// Training episodes started (the index of the next training seed).
+    pub episodes_started: u64,
+    /// Environment steps taken.
+    pub env_steps: u64,
+    /// Vector steps taken.
+    pub vector_steps: u64,
+    /// Evaluation rounds run.
+    pub eval_rounds: u64,
+    /// Episodes finished since training last ran (episode-unit training).
+    pub episodes_since_train: u64,
+    /// Evaluate when `episodes` reaches this.
+    pub next_eval_at: u64,
+    /// Checkpoint when `episodes` reaches this.
+    pub next_checkpoint_at: u64,
+}
+
+/// A ChaCha stream's position, to restore it exactly.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct RngState {
+    seed: [u8; 32],
+    stream: u64,
+    /// `u128` as decimal text (JSON numbers are not that wide everywhere).
+    word_pos: String,
+}
+
+impl RngState {
+    fn of(rng: &ChaCha8Rng) -> Self {
+        RngState {
+            seed: rng.get_seed(),
+            stream: rng.get_stream(),
+            word_pos: rng.get_word_pos().to_string(),
+        }
+    }
+
+    fn restore(&self, path: &Path, field: &str) -> Result<ChaCha8Rng> {
+        let pos: u128 = self
+            .word_pos
+            .parse()
+            .map_err(|_| DqnError::bad_model(path, field, "word_pos is not an integer"))?;
+        let mut rng = ChaCha8Rng::from_seed(self.seed);
+        rng.set_stream(self.stream);
+        rng.set_word_pos(pos);
+        Ok(rng)
+    }
+}
+
+/// Replay ring state of a checkpoint.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct ReplayMeta {
+    capacity: usize,
+    obs_dim: usize,
+    pos: usize,
+    len: usize,
+}
+
+/// The JSON part of a checkpoint.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct CheckpointMeta {
+    version: String,
+    config: DqnConfig,
+    sizes: Vec<usize>,
+    counters: Counters,
+    gradient_steps: u64,
+    adam_t: u64,
+    act_rng: RngState,
+    replay_rng: RngState,
+    replay: Option<ReplayMeta>,
+    episode_seeds: Vec<u64>,
+    recent: Vec<(f64, bool, u64)>,
+    evals: Vec<EvalRecord>,
+    last_loss: f32,
+    last_mean_q: f32,
+}
+
+/// A DQN training run over environments of type `E`.
+pub struct Trainer<E: Environment> {
+    cfg: DqnConfig,
+    envs: Vec<E>,
+    eval_envs: Vec<E>,
+    obs_dim: usize,
+    n_actions: usize,
+    obs: Vec<f32>,
+    next_obs: Vec<f32>,
+    actions: Vec<usize>,
+    episode_seeds: Vec<u64>,
+    episode_return: Vec<f64>,
+    episode_length: Vec<u64>,
+    learner: Learner,
+    replay: ReplayBuffer,
+    batch: Batch,
+    act_rng: ChaCha8Rng,
+    replay_rng: ChaCha8Rng,
+    counters: Counters,
+    recent: VecDeque<(f64, bool, u64)>,
+    evals: Vec<EvalRecord>,
+    last_loss: f32,
+    last_mean_q: f32,
+    stop: Option<Arc<AtomicBool>>,
+    checkpoint_path: Option<PathBuf>,
+}
+
+impl<E: Environment> Trainer<E> {
+    /// A fresh run: `num_envs` training environments `make_env(0..num_envs)` and as many
+    /// evaluation environments `make_env(num_envs..2·num_envs)`; the network is initialised
+    /// from `cfg.seed`.
+    pub fn new<F>(make_env: F, cfg: &DqnConfig) -> Result<Self>
+    where
+        F: FnMut(usize) -> tsd_sim::Result<E>,
+    {
+        cfg.validate()?;
+        let mut t = Self::build(make_env, cfg)?;
+        for i in 0..t.envs.len() {
+            t.start_episode(i)?;
+        }
+        Ok(t)
+    }
+
+    /// Everything but the first resets.
+    fn build<F>(mut make_env: F, cfg: &DqnConfig) -> Result<Self>
+    where
+        F: FnMut(usize) -> tsd_sim::Result<E>,
+    {
+        let n = cfg.num_envs;
+        let envs = (0..n).map(&mut make_env).collect::<tsd_sim::Result<Vec<E>>>()?;
+        let eval_envs = (n..2 * n)
+            .map(&mut make_env)
+            .collect::<tsd_sim::Result<Vec<E>>>()?;
+        let obs_dim = envs[0].obs_dim();
+        let n_actions = envs[0].n_actions();
+        for (i, e) in envs.iter().chain(&eval_envs).enumerate() {
+            if e.obs_dim() != obs_dim || e.n_actions() != n_actions {
+                return Err(DqnError::Shape {
+                    what: format!("environment {i} (obs_dim, must match environment 0)"),
+                    expected: obs_dim,
+                    got: e.obs_dim(),
+                });
+            }
+        }
+        let mut init_rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+        let net = QNetwork::new(obs_dim, &cfg.hidden, n_actions, &mut init_rng)?;
+        Ok(Trainer {
+            learner: Learner::new(net, cfg),
+            replay: ReplayBuffer::new(cfg.buffer_size, obs_dim)?,
+            batch: Batch::default(),
+            act_rng: ChaCha8Rng::seed_from_u64(splitmix64(cfg.seed ^ 0xA5A5_0001)),
+            replay_rng: ChaCha8Rng::seed_from_u64(splitmix64(cfg.seed ^ 0xA5A5_0002)),
+            counters: Counters {
+                next_eval_at: cfg.eval_every_episodes,
+                next_checkpoint_at: cfg.checkpoint_every_episodes,
+                ..Counters::default()
+            },
+            obs: vec![0.0; n * obs_dim],
+            next_obs: vec![0.0; n * obs_dim],
+            actions: vec![0; n],
+            episode_seeds: vec![0; n],
+            episode_return: vec![0.0; n],
+            episode_length: vec![0; n],
+            recent: VecDeque::with_capacity(RECENT_WINDOW),
+            evals: Vec::new(),
+            last_loss: 0.0,
+            last_mean_q: 0.0,
+            stop: None,
+            checkpoint_path: None,
+            cfg: cfg.clone(),
+            envs,
+            eval_envs,
+            obs_dim,
+            n_actions,
+        })
+    }
+
+    /// Continue the run saved in the checkpoint at `path`. With `cfg` the run continues under
+    /// that configuration (e.g. a larger budget; the network shape and `num_envs` must be the
+    /// same), else under the saved one.
+    pub fn resume<F>(make_env: F, path: &Path, cfg: Option<&DqnConfig>) -> Result<Self>
+    where
+        F: FnMut(usize) -> tsd_sim::Result<E>,
+    {
+        let file = LoadedFile::read(path)?;
+        let text = file.metadata_string(CHECKPOINT_KEY)?;
+        let meta: CheckpointMeta = serde_json::from_str(&text)
+            .map_err(|e| DqnError::bad_model(path, CHECKPOINT_KEY, e.to_string()))?;
+        let cfg = cfg.cloned().unwrap_or_else(|| meta.config.clone());
+        cfg.validate()?;
+        if cfg.hidden != meta.config.hidden || cfg.num_envs != meta.config.num_envs {
+            return Err(DqnError::bad_model(
+                path,
+                "config",
+                "hidden and num_envs of a resumed run must match the checkpoint",
+            ));
+        }
+        let mut t = Self::build(make_env, &cfg)?;
+        if t.learner.online().sizes() != meta.sizes.as_slice() {
+            return Err(DqnError::bad_model(
+                path,
+                "sizes",
+                format!(
+                    "checkpoint network {:?} does not fit the environment {:?}",
+                    meta.sizes,
+                    t.learner.online().sizes()
+                ),
+            ));
+        }
+        if meta.episode_seeds.len() != t.envs.len() {
+            return Err(DqnError::bad_model(
+                path,
+                "episode_seeds",
+                format!("{} seeds for {} environments", meta.episode_seeds.len(), t.envs.len()),
+            ));
+        }
+        let st = file.tensors()?;
+        let n = t.learner.online().num_params();
+        let online = file.f32_tensor(&st, "online", n)?;
+        let target = file.f32_tensor(&st, "target", n)?;
+        let m = file.f32_tensor(&st, "adam.m", n)?;
+        let v = file.f32_tensor(&st, "adam.v", n)?;
+        t.learner
+            .restore(&online, &target, m, v, meta.adam_t, meta.gradient_steps)?;
+        if let Some(r) = &meta.replay {
+            let cap_d = r.capacity * r.obs_dim;
+            let rb = ReplayBuffer::from_arrays(
+                r.capacity,
+                r.obs_dim,
+                r.pos,
+                r.len,
+                file.f32_tensor(&st, "replay.obs", cap_d)?,
+                file.f32_tensor(&st, "replay.next_obs", cap_d)?,
+                file.u32_tensor(&st, "replay.actions", r.capacity)?,
+                file.f32_tensor(&st, "replay.rewards", r.capacity)?,
+                file.f32_tensor(&st, "replay.dones", r.capacity)?,
+            )
+            .ok_or_else(|| DqnError::bad_model(path, "replay", "inconsistent ring state"))?;
+            if rb.obs_dim() != t.obs_dim {
+                return Err(DqnError::bad_model(path, "replay", "obs_dim differs"));
+            }
+            if rb.capacity() == cfg.buffer_size {
+                t.replay = rb;
+            } else {
+                for i in 0..rb.len() {
+                    let (o, a, r, no, d) = rb.get(i).expect("i < len");
+                    t.replay.push(o, a as usize, r, no, d)?;
+                }
+            }
+        }
+        t.act_rng = meta.act_rng.restore(path, "act_rng")?;
+        t.replay_rng = meta.replay_rng.restore(path, "replay_rng")?;
+        t.counters = meta.counters;
+        t.recent = meta.recent.into_iter().collect();
+        t.evals = meta.evals;
+        t.last_loss = meta.last_loss;
+        t.last_mean_q = meta.last_mean_q;
+        let mut obs = vec![0.0f32; t.obs_dim];
+        for (i, &seed) in meta.episode_seeds.iter().enumerate() {
+            t.envs[i].reset(seed, &mut obs)?;
+            t.obs[i * t.obs_dim..(i + 1) * t.obs_dim].copy_from_slice(&obs);
+            t.episode_seeds[i] = seed;
+        }
+        Ok(t)
+    }
+
+    /// Raise this flag (e.g. from a Ctrl-C handler) to stop at the end of the current vector
+    /// step; a checkpoint is written first when the trainer has a checkpoint path.
+    pub fn set_stop_flag(&mut self, flag: Arc<AtomicBool>) {
+        self.stop = Some(flag);
+    }
+
+    /// Write checkpoints to `path` (every `checkpoint_every_episodes` and when stopping).
+    pub fn set_checkpoint_path(&mut self, path: impl Into<PathBuf>) {
+        self.checkpoint_path = Some(path.into());
+    }
+
+    /// The configuration of the run.
+    pub fn config(&self) -> &DqnConfig {
+        &self.cfg
+    }
+
+    /// The counters.
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+
+    /// The learner (online and target networks, Adam).
+    pub fn learner(&self) -> &Learner {
+        &self.learner
+    }
+
+    /// The replay memory.
+    pub fn replay(&self) -> &ReplayBuffer {
+        &self.replay
+    }
+
+    /// The online network.
+    pub fn network(&self) -> &QNetwork {
+        self.learner.online()
+    }
+
+    /// ε now.
+    pub fn epsilon(&self) -> f32 {
+        let c = &self.cfg;
+        let duration = f64::from(c.exploration_fraction) * c.exploration_budget() as f64;
+        let t = match c.exploration_unit {
+            ExplorationUnit::Steps => self.counters.env_steps,
+            ExplorationUnit::Episodes => self.counters.episodes,
+        };
+        linear_schedule(c.start_e, c.end_e, duration, t as f64)
+    }
+
+    /// Reset environment `i` into a new training episode.
+    fn start_episode(&mut self, i: usize) -> Result<()> {
+        let seed = train_seed(self.cfg.seed, self.counters.episodes_started);
+        self.counters.episodes_started += 1;
+        let d = self.obs_dim;
+        self.envs[i].reset(seed, &mut self.obs[i * d..(i + 1) * d])?;
+        self.episode_seeds[i] = seed;
+        self.episode_return[i] = 0.0;
+        self.episode_length[i] = 0;
+        Ok(())
+    }
+
+    fn budget_spent(&self) -> bool {
+        let c = &self.cfg;
+        (c.total_timesteps > 0 && self.counters.env_steps >= c.total_timesteps)
+            || (c.max_episodes > 0 && self.counters.episodes >= c.max_episodes)
+    }
+
+    fn stop_requested(&self) -> bool {
+        self.stop.as_ref().is_some_and(|f| f.load(Ordering::Relaxed))
+    }
+
+    /// One step of every training environment; returns the finished episodes'
+    /// (return, success, length).
+    fn vector_step(&mut self) -> Result<Vec<(f64, bool, u64)>> {
+        let n = self.envs.len();
+        let d = self.obs_dim;
+        let eps = self.epsilon();
+        let mut greedy = vec![false; n];
+        for i in 0..n {
+            if self.act_rng.random::<f32>() < eps {
+                self.actions[i] = self.act_rng.random_range(0..self.n_actions);
+            } else {
+                greedy[i] = true;
+            }
+        }
+        if greedy.iter().any(|&g| g) {
+            let mut q = vec![0.0f32; n * self.n_actions];
+            self.learner.online().q_values(&self.obs, &mut q)?;
+            for i in (0..n).filter(|&i| greedy[i]) {
+                self.actions[i] = argmax(&q[i * self.n_actions..(i + 1) * self.n_actions]);
+            }
+        }
+        let outcomes: Vec<tsd_sim::Result<StepOutcome>> = if self.cfg.parallel_envs && n > 1 {
+            self.envs
+                .par_iter_mut()
+                .zip(self.next_obs.par_chunks_mut(d))
+                .zip(self.actions.par_iter())
+                .map(|((e, o), &a)| e.step(a, o))
+                .collect()
+        } else {
+            self.envs
+                .iter_mut()
+                .zip(self.next_obs.chunks_mut(d))
+                .zip(&self.actions)
+                .map(|((e, o), &a)| e.step(a, o))
+                .collect()
+        };
+        let mut finished = Vec::new();
+        for (i, out) in outcomes.into_iter().enumerate() {
+            let out = out?;
+            self.episode_return[i] += f64::from(out.reward);
+            self.episode_length[i] += 1;
+            self.counters.env_steps += 1;
+            let truncated =
+                out.truncated || self.episode_length[i] >= self.cfg.max_episode_steps;
+            self.replay.push(
+                &self.obs[i * d..(i + 1) * d],
+                self.actions[i],
+                out.reward,
+                &self.next_obs[i * d..(i + 1) * d],
+                out.terminated,
+            )?;
+            if out.terminated || truncated {
+                finished.push((
+                    self.episode_return[i],
+                    out.success,
+                    self.episode_length[i],
+                ));
+                self.counters.episodes += 1;
+                self.counters.episodes_since_train += 1;
+                self.start_episode(i)?;
+            } else {
+                self.obs[i * d..(i + 1) * d].copy_from_slice(&self.next_obs[i * d..(i + 1) * d]);
+            }
+        }
+        self.counters.vector_steps += 1;
+        Ok(finished)
+    }
+
+    /// `k` gradient steps.
+    fn train_steps(&mut self, k: u64) -> Result<()> {
+        for _ in 0..k {
+            self.replay
+                .sample_into(self.cfg.batch_size, &mut self.replay_rng, &mut self.batch)?;
+            let stats = self.learner.update(&self.batch)?;
+            self.last_loss = stats.loss;
+            self.last_mean_q = stats.mean_q;
+        }
+        Ok(())
+    }
+
+    fn maybe_train(&mut self) -> Result<()> {
+        let learning = self.counters.env_steps >= self.cfg.learning_starts && !self.replay.is_empty();
+        match self.cfg.train_unit {
+            TrainUnit::Step => {
+                if learning && self.counters.vector_steps % self.cfg.train_frequency == 0 {
+                    self.train_steps(self.cfg.gradient_steps)?;
+                }
+            }
+            TrainUnit::Episode => {
+                if !learning {
+                    self.counters.episodes_since_train = 0;
+                }
+                while self.counters.episodes_since_train >= self.cfg.train_frequency {
+                    self.counters.episodes_since_train -= self.cfg.train_frequency;
+                    self.train_steps(self.cfg.gradient_steps)?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Run `episodes` greedy episodes with seeds `seed_base + j` on the evaluation
+    /// environments (in lockstep, one batched forward per step).
+    pub fn evaluate(&mut self, episodes: u64, seed_base: u64) -> Result<EvalResult> {
+        evaluate_greedy(
+            self.learner.online(),
+            &mut self.eval_envs,
+            episodes,
+            seed_base,
+            self.cfg.max_episode_steps,
+            self.cfg.parallel_envs,
+        )
+    }
+
+    fn progress(&self, last: (f64, bool, u64), start: &Instant, steps0: u64) -> Progress {
+        let k = self.recent.len().max(1) as f64;
+        let elapsed = start.elapsed().as_secs_f64();
+        Progress {
+            episodes: self.counters.episodes,
+            env_steps: self.counters.env_steps,
+            gradient_steps: self.learner.gradient_steps(),
+            epsilon: self.epsilon(),
+            episode_return: last.0,
+            episode_success: last.1,
+            episode_length: last.2,
+            recent_return: self.recent.iter().map(|r| r.0).sum::<f64>() / k,
+            recent_success: self.recent.iter().filter(|r| r.1).count() as f64 / k,
+            recent_length: self.recent.iter().map(|r| r.2 as f64).sum::<f64>() / k,
+            loss: self.last_loss,
+            mean_q: self.last_mean_q,
+            last_eval_success: self
+                .evals
+                .iter()
+                .rev()
+                .find(|e| e.kind == EvalKind::Eval)
+                .map(|e| e.result.success_rate),
+            steps_per_s: (self.counters.env_steps - steps0) as f64 / elapsed.max(1e-9),
+            elapsed_s: elapsed,
+        }
+    }
+
+    fn record(&mut self, kind: EvalKind, round: u64, result: EvalResult) -> EvalRecord {
+        let rec = EvalRecord {
+            kind,
+            round,
+            episodes: self.counters.episodes,
+            env_steps: self.counters.env_steps,
+            gradient_steps: self.learner.gradient_steps(),
+            result,
+        };
+        self.evals.push(rec.clone());
+        rec
+    }
+
+    /// Train until solved, out of budget or stopped; then (unless stopped) run the final test.
+    pub fn run(&mut self, hooks: &mut dyn TrainHooks) -> Result<TrainReport> {
+        let start = Instant::now();
+        let steps0 = self.counters.env_steps;
+        let reason = loop {
+            if self.stop_requested() {
+                break StopReason::Interrupted;
+            }
+            if self.budget_spent() {
+                break StopReason::Budget;
+            }
+            let finished = self.vector_step()?;
+            self.maybe_train()?;
+            for f in finished {
+                if self.recent.len() == RECENT_WINDOW {
+                    self.recent.pop_front();
+                }
+                self.recent.push_back(f);
+                hooks.on_episode(&self.progress(f, &start, steps0));
+            }
+            let mut solved = false;
+            if self.counters.episodes >= self.counters.next_eval_at {
+                while self.counters.next_eval_at <= self.counters.episodes {
+                    self.counters.next_eval_at += self.cfg.eval_every_episodes;
+                }
+                let round = self.counters.eval_rounds;
+                self.counters.eval_rounds += 1;
+                let base = EVAL_SEED_BASE + round * self.cfg.eval_episodes;
+                let result = self.evaluate(self.cfg.eval_episodes, base)?;
+                solved = result.success_rate >= self.cfg.success_threshold;
+                let rec = self.record(EvalKind::Eval, round, result);
+                hooks.on_eval(&rec);
+            }
+            if self.cfg.checkpoint_every_episodes > 0
+                && self.counters.episodes >= self.counters.next_checkpoint_at
+            {
+                while self.counters.next_checkpoint_at <= self.counters.episodes {
+                    self.counters.next_checkpoint_at += self.cfg.checkpoint_every_episodes;
+                }
+                if let Some(p) = self.checkpoint_path.clone() {
+                    self.save_checkpoint(&p)?;
+                    hooks.on_checkpoint(&p);
+                }
+            }
+            if solved {
+                break StopReason::Solved;
+            }
+        };
+        if let Some(p) = self.checkpoint_path.clone() {
+            self.save_checkpoint(&p)?;
+            hooks.on_checkpoint(&p);
+        }
+        let mut test = None;
+        if reason != StopReason::Interrupted && self.cfg.test_episodes > 0 {
+            let result = self.evaluate(self.cfg.test_episodes, TEST_SEED_BASE)?;
+            let rec = self.record(EvalKind::Test, 0, result.clone());
+            hooks.on_eval(&rec);
+            test = Some(result);
+        }
+        Ok(TrainReport {
+            stop_reason: reason,
+            episodes: self.counters.episodes,
+            env_steps: self.counters.env_steps,
+            gradient_steps: self.learner.gradient_steps(),
+            wall_s: start.elapsed().as_secs_f64(),
+            final_eval: self
+                .evals
+                .iter()
+                .rev()
+                .find(|e| e.kind == EvalKind::Eval)
+                .map(|e| e.result.clone()),
+            test,
+            evals: self.evals.clone(),
+            network: self.learner.online().clone(),
+        })
+    }
+
+    /// Write a checkpoint to `path` atomically: online and target weights, Adam's moments,
+    /// the replay memory (when `checkpoint_replay`), the RNG streams and the counters.
+    pub fn save_checkpoint(&self, path: &Path) -> Result<()> {
+        let n = self.learner.online().num_params();
+        let mut tensors = vec![
+            OwnedTensor::f32("online", vec![n], self.learner.online().params()),
+            OwnedTensor::f32("target", vec![n], self.learner.target().params()),
+            OwnedTensor::f32("adam.m", vec![n], &self.learner.adam().m),
+            OwnedTensor::f32("adam.v", vec![n], &self.learner.adam().v),
+        ];
+        let replay = if self.cfg.checkpoint_replay {
+            let (o, no, a, r, d) = self.replay.arrays();
+            let cap = self.replay.capacity();
+            let od = self.replay.obs_dim();
+            tensors.push(OwnedTensor::f32("replay.obs", vec![cap, od], o));
+            tensors.push(OwnedTensor::f32("replay.next_obs", vec![cap, od], no));
+            tensors.push(OwnedTensor::u32("replay.actions", vec![cap], a));
+            tensors.push(OwnedTensor::f32("replay.rewards", vec![cap], r));
+            tensors.push(OwnedTensor::f32("replay.dones", vec![cap], d));
+            Some(ReplayMeta {
+                capacity: cap,
+                obs_dim: od,
+                pos: self.replay.position(),
+                len: self.replay.len(),
+            })
+        } else {
+            None
+        };
+        let meta = CheckpointMeta {
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            config: self.cfg.clone(),
+            sizes: self.learner.online().sizes().to_vec(),
+            counters: self.counters.clone(),
+            gradient_steps: self.learner.gradient_steps(),
+            adam_t: self.learner.adam().t,
+            act_rng: RngState::of(&self.act_rng),
+            replay_rng: RngState::of(&self.replay_rng),
+            replay,
+            episode_seeds: self.episode_seeds.clone(),
+            recent: self.recent.iter().copied().collect(),
+            evals: self.evals.clone(),
+            last_loss: self.last_loss,
+            last_mean_q: self.last_mean_q,
+        };
+        let json = serde_json::to_string(&meta)
+            .map_err(|e| DqnError::bad_model(path, CHECKPOINT_KEY, e.to_string()))?;
+        let mut md = HashMap::new();
+        md.insert(CHECKPOINT_KEY.to_string(), json);
+        save_safetensors(path, &tensors, md)
+    }
+}
+
+/// Run `episodes` greedy episodes of `net` with seeds `seed_base + j` over `envs` in lockstep
+/// (one batched forward per step); an episode longer than `max_episode_steps` is cut.
+pub fn evaluate_greedy<E: Environment>(
+    net: &QNetwork,
+    envs: &mut [E],
+    episodes: u64,
+    seed_base: u64,
+    max_episode_steps: u64,
+    parallel: bool,
+) -> Result<EvalResult> {
+    let d = net.obs_dim();
+    let n = envs.len().min(episodes.max(1) as usize);
+    if n == 0 {
+        return Err(DqnError::config("num_envs", 0, "evaluation needs an environment"));
+    }
+    let mut obs = vec![0.0f32; n * d];
+    let mut slot_ep: Vec<Option<(u64, f64, u64)>> = vec![None; n];
+    let mut next_ep = 0u64;
+    for (i, e) in envs.iter_mut().enumerate().take(n) {
+        if next_ep < episodes {
+            e.reset(seed_base + next_ep, &mut obs[i * d..(i + 1) * d])?;
+            slot_ep[i] = Some((next_ep, 0.0, 0));
+            next_ep += 1;
+        }
+    }
+    let (mut done, mut successes, mut sum_ret, mut sum_len) = (0u64, 0u64, 0.0f64, 0u64);
+    let mut actions = vec![0usize; n];
+    while done < episodes {
+        let active: Vec<usize> = (0..n).filter(|&i| slot_ep[i].is_some()).collect();
+        let mut rows = Vec::with_capacity(active.len() * d);
+        for &i in &active {
+            rows.extend_from_slice(&obs[i * d..(i + 1) * d]);
+        }
+        let mut acts = vec![0usize; active.len()];
+        net.greedy_actions(&rows, &mut acts)?;
+        for (k, &i) in active.iter().enumerate() {
+            actions[i] = acts[k];
+        }
+        let outcomes: Vec<(usize, tsd_sim::Result<StepOutcome>)> = if parallel && active.len() > 1 {
+            envs[..n]
+                .par_iter_mut()
+                .zip(obs.par_chunks_mut(d))
+                .enumerate()
+                .filter(|(i, _)| slot_ep[*i].is_some())
+                .map(|(i, (e, o))| (i, e.step(actions[i], o)))
+                .collect()
+        } else {
+            envs[..n]
+                .iter_mut()
+                .zip(obs.chunks_mut(d))
+                .enumerate()
+                .filter(|(i, _)| slot_ep[*i].is_some())
+                .map(|(i, (e, o))| (i, e.step(actions[i], o)))
+                .collect()
+        };
+        for (i, out) in outcomes {
+            let out = out?;
+            let Some((_, ret, len)) = slot_ep[i].as_mut() else {
+                continue;
+            };
+            *ret += f64::from(out.reward);
+            *len += 1;
+            if out.terminated || out.truncated || *len >= max_episode_steps {
+                done += 1;
+                successes += u64::from(out.success);
+                sum_ret += *ret;
+                sum_len += *len;
+                slot_ep[i] = None;
+                if next_ep < episodes {
+                    envs[i].reset(seed_base + next_ep, &mut obs[i * d..(i + 1) * d])?;
+                    slot_ep[i] = Some((next_ep, 0.0, 0));
+                    next_ep += 1;
+                }
+            }
+        }
+    }
+    let k = episodes.max(1) as f64;
+    Ok(EvalResult {
+        episodes,
+        successes,
+        success_rate: successes as f64 / k,
+        mean_return: sum_ret / k,
+        mean_length: sum_len as f64 / k,
+    })
+}
+
+/// Train a fresh run of `cfg` on environments `make_env(i)` (see [`Trainer::new`]) to the end.
+pub fn train<E, F>(make_env: F, cfg: &DqnConfig, hooks: &mut dyn TrainHooks) -> Result<TrainReport>
+where
+    E: Environment,
+    F: FnMut(usize) -> tsd_sim::Result<E>,
+{
+    Trainer::new(make_env, cfg)?.run(hooks)
+}

@@ -1,0 +1,341 @@
+//! The native pushing environment (`tsd._tsd.PushEnv`), wrapped by `tsd.PushBoxEnv` and
+//! `tsd.TransportEnv`, and the helpers shared with the vector environment.
+
+use numpy::{PyArray1, PyArray3, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use tsd_sim::render::{LiveState, Pose, Scene};
+use tsd_decomp::Map;
+use tsd_sim::{EndReason, EnvConfig, PushEnv, StepInfo, Vec2};
+
+use crate::errors::{config_err, sim_err, ActionError, ConfigError};
+use crate::map::{finite_point, point_array, MapArg, PyMap};
+use crate::plan::PyPlan;
+
+/// The largest raster side `render` accepts, px.
+const MAX_RENDER_PX: u32 = 4096;
+
+/// The configuration from an optional JSON object (missing fields take their defaults).
+pub fn env_config(config_json: Option<&str>) -> PyResult<EnvConfig> {
+    let cfg: EnvConfig = match config_json {
+        None => EnvConfig::default(),
+        Some(text) => serde_json::from_str(text)
+            .map_err(|e| ConfigError::new_err(format!("invalid environment config: {e}")))?,
+    };
+    cfg.validate().map_err(sim_err)?;
+    Ok(cfg)
+}
+
+/// A new environment on `map`, or on the SLE of side `sle_size` when `map` is None.
+pub fn make_env(sle_size: f64, map: Option<Map>, cfg: EnvConfig) -> PyResult<PushEnv> {
+    match map {
+        Some(m) => PushEnv::on_map(m, cfg).map_err(sim_err),
+        None => {
+            if !sle_size.is_finite() || sle_size < 3.0 {
+                return Err(config_err(
+                    "sle_size",
+                    sle_size,
+                    "the SLE side must be a finite number of metres >= 3",
+                ));
+            }
+            PushEnv::sle(sle_size as f32, cfg).map_err(sim_err)
+        }
+    }
+}
+
+/// The action index from a Python integer, checked against the action set.
+pub fn checked_action(action: i64, n_actions: usize) -> PyResult<usize> {
+    match usize::try_from(action) {
+        Ok(a) if a < n_actions => Ok(a),
+        _ => Err(ActionError::new_err(format!(
+            "action {action} is outside the action space Discrete({n_actions})"
+        ))),
+    }
+}
+
+/// The name of an end reason, as `info["end_reason"]` spells it.
+pub fn end_name(end: EndReason) -> &'static str {
+    match end {
+        EndReason::None => "none",
+        EndReason::Success => "success",
+        EndReason::Collision => "collision",
+        EndReason::Truncated => "truncated",
+    }
+}
+
+/// The info dict of a step or a reset.
+pub fn info_dict<'py>(py: Python<'py>, info: &StepInfo) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("robot_pos", point_array(py, info.robot_pos))?;
+    d.set_item("robot_heading_rad", info.robot_heading_rad)?;
+    d.set_item("box_pos", point_array(py, info.box_pos))?;
+    d.set_item("box_yaw_rad", info.box_yaw_rad)?;
+    d.set_item("goal", point_array(py, info.goal))?;
+    d.set_item("box_goal_distance_m", info.d_og_m)?;
+    d.set_item("robot_box_distance_m", info.d_ro_m)?;
+    d.set_item("box_travel_m", info.box_travel_m)?;
+    d.set_item("robot_travel_m", info.robot_travel_m)?;
+    d.set_item("steps", info.steps)?;
+    d.set_item("end_reason", end_name(info.end))?;
+    d.set_item("is_success", info.end == EndReason::Success)?;
+    Ok(d)
+}
+
+/// Lidar beam endpoints in the map frame (beam `i` at `heading + 2π i / n`).
+fn beam_endpoints(env: &PushEnv) -> Vec<Vec2> {
+    let (p, heading) = env.world().robot_pose();
+    let ranges = env.lidar_ranges();
+    let n = ranges.len().max(1) as f32;
+    ranges
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let a = heading + std::f32::consts::TAU * i as f32 / n;
+            p + Vec2::new(a.cos(), a.sin()) * *r
+        })
+        .collect()
+}
+
+/// Draw the environment's state (and `plan`, if any) as an `(H, W, 3)` uint8 array.
+pub fn render_env<'py>(
+    py: Python<'py>,
+    env: &PushEnv,
+    trail: &[Vec2],
+    plan: Option<&tsd_decomp::Plan>,
+    width_px: u32,
+) -> PyResult<Bound<'py, PyArray3<u8>>> {
+    if width_px == 0 || width_px > MAX_RENDER_PX {
+        return Err(config_err(
+            "width",
+            width_px,
+            &format!("the image width must be in 1..={MAX_RENDER_PX} px"),
+        ));
+    }
+    let info = env.info();
+    let beams = if env.needs_reset() && info.steps == 0 {
+        Vec::new()
+    } else {
+        beam_endpoints(env)
+    };
+    let state = LiveState {
+        robot: Pose::new(info.robot_pos, info.robot_heading_rad),
+        box_pose: Pose::new(info.box_pos, info.box_yaw_rad),
+        goal: Some(info.goal),
+        lidar_endpoints: &beams,
+        box_trail: trail,
+    };
+    let mut scene = Scene::new(env.map()).with_state(state);
+    if let Some(p) = plan {
+        scene = scene.with_plan(p);
+    }
+    let img = py.detach(|| scene.to_rgb(width_px));
+    let (h, w) = (img.height as usize, img.width as usize);
+    PyArray1::from_vec(py, img.data)
+        .reshape([h, w, 3])
+        .map_err(|e| crate::errors::SimError::new_err(format!("bad image buffer: {e}")))
+}
+
+/// The native pushing environment: a rapier2d world with a robot, a box and a goal.
+///
+/// The Gymnasium classes `tsd.PushBoxEnv` and `tsd.TransportEnv` own one; use them unless
+/// you need the raw calls.
+#[pyclass(name = "PushEnv", module = "tsd._tsd")]
+pub struct PyPushEnv {
+    env: PushEnv,
+    trail: Vec<Vec2>,
+}
+
+impl PyPushEnv {
+    fn step_raw(&mut self, action: usize) -> PyResult<tsd_sim::StepResult> {
+        let r = self.env.step(action).map_err(sim_err)?;
+        self.trail.push(r.info.box_pos);
+        Ok(r)
+    }
+
+    fn obs_array<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, self.env.obs())
+    }
+
+    fn started(&mut self) {
+        self.trail.clear();
+        self.trail.push(self.env.info().box_pos);
+    }
+}
+
+#[pymethods]
+impl PyPushEnv {
+    /// An environment on the SLE of side `sle_size` (m), or on `map` (a `Map`, a bundled name
+    /// or a path) when given. `config` is a JSON object of `EnvConfig` fields (missing fields
+    /// take their defaults).
+    #[new]
+    #[pyo3(signature = (sle_size = 6.0, map = None, config = None))]
+    fn new(sle_size: f64, map: Option<MapArg>, config: Option<&str>) -> PyResult<Self> {
+        let cfg = env_config(config)?;
+        let map = map.map(MapArg::into_map).transpose()?;
+        Ok(PyPushEnv {
+            env: make_env(sle_size, map, cfg)?,
+            trail: Vec::new(),
+        })
+    }
+
+    /// Start an episode with random placements drawn from `seed`; the first observation.
+    fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        self.env.reset(seed).map_err(sim_err)?;
+        self.started();
+        Ok(self.obs_array(py))
+    }
+
+    /// Apply `action`: `(observation, reward, terminated, truncated)`.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: i64,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, f32, bool, bool)> {
+        let a = checked_action(action, self.env.config().n_actions())?;
+        let r = self.step_raw(a)?;
+        Ok((self.obs_array(py), r.reward, r.terminated, r.truncated))
+    }
+
+    /// Apply `action`: `(observation, reward, terminated, truncated, info)`.
+    fn step_info<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: i64,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, f32, bool, bool, Bound<'py, PyDict>)> {
+        let a = checked_action(action, self.env.config().n_actions())?;
+        let r = self.step_raw(a)?;
+        Ok((
+            self.obs_array(py),
+            r.reward,
+            r.terminated,
+            r.truncated,
+            info_dict(py, &r.info)?,
+        ))
+    }
+
+    /// The state of the episode as a dict (poses, distances, travel, steps, end reason).
+    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        info_dict(py, &self.env.info())
+    }
+
+    /// A copy of the current observation.
+    fn observation<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        self.obs_array(py)
+    }
+
+    /// Move the goal; the observation and the progress reward follow it from now on.
+    fn set_goal(&mut self, x: f64, y: f64) -> PyResult<()> {
+        let g = finite_point("goal", (x, y))?;
+        self.env.set_goal(g).map_err(sim_err)
+    }
+
+    /// Place the box, the robot and the goal explicitly and start an episode.
+    fn set_state(
+        &mut self,
+        box_pos: (f64, f64),
+        box_yaw_rad: f64,
+        robot_pos: (f64, f64),
+        robot_heading_rad: f64,
+        goal: (f64, f64),
+    ) -> PyResult<()> {
+        let b = finite_point("box_pos", box_pos)?;
+        let r = finite_point("robot_pos", robot_pos)?;
+        let g = finite_point("goal", goal)?;
+        self.env
+            .set_state(b, box_yaw_rad as f32, r, robot_heading_rad as f32, g)
+            .map_err(sim_err)?;
+        self.started();
+        Ok(())
+    }
+
+    /// The evaluation protocol's placement: the box at `box_start` jittered by ±0.25 m, the
+    /// robot 0.4–0.8 m behind it (away from `first_subgoal`), the goal at `first_subgoal`.
+    fn place_for_transport(
+        &mut self,
+        box_start: (f64, f64),
+        first_subgoal: (f64, f64),
+        seed: u64,
+    ) -> PyResult<()> {
+        let b = finite_point("box_start", box_start)?;
+        let g = finite_point("first_subgoal", first_subgoal)?;
+        self.env.place_for_transport(b, g, seed).map_err(sim_err)?;
+        self.started();
+        Ok(())
+    }
+
+    /// Override the step limit (None: unlimited) until the next reset.
+    fn set_step_limit(&mut self, limit: Option<u32>) {
+        self.env.set_step_limit(limit);
+    }
+
+    /// Draw the current state as an `(H, W, 3)` uint8 RGB array `width` px wide.
+    #[pyo3(signature = (width = 480, plan = None))]
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        width: u32,
+        plan: Option<PyRef<'py, PyPlan>>,
+    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        render_env(py, &self.env, &self.trail, plan.as_ref().map(|p| &p.inner), width)
+    }
+
+    /// Length of an observation.
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.env.config().obs_dim()
+    }
+
+    /// Number of discrete actions.
+    #[getter]
+    fn n_actions(&self) -> usize {
+        self.env.config().n_actions()
+    }
+
+    /// The observation layout descriptor (part of a model's metadata).
+    #[getter]
+    fn obs_layout(&self) -> String {
+        self.env.config().obs_layout()
+    }
+
+    /// The full configuration as JSON text.
+    #[getter]
+    fn config(&self) -> PyResult<String> {
+        serde_json::to_string(self.env.config())
+            .map_err(|e| ConfigError::new_err(format!("cannot serialise the config: {e}")))
+    }
+
+    /// The map.
+    #[getter]
+    fn map(&self) -> PyMap {
+        PyMap {
+            inner: self.env.map().clone(),
+        }
+    }
+
+    /// Whether the episode has ended (or none was started): `step` needs a `reset` first.
+    #[getter]
+    fn needs_reset(&self) -> bool {
+        self.env.needs_reset()
+    }
+
+    /// The last lidar scan, m, `(n_rays,)` float32.
+    #[getter]
+    fn lidar_ranges<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, self.env.lidar_ranges())
+    }
+
+    /// The `(v m/s, ω rad/s)` command of each action.
+    #[getter]
+    fn actions(&self) -> Vec<(f32, f32)> {
+        self.env.config().actions.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "PushEnv(map={:?}, obs_dim={}, n_actions={})",
+            self.env.map().name,
+            self.env.config().obs_dim(),
+            self.env.config().n_actions()
+        )
+    }
+}

@@ -1,0 +1,243 @@
+//! `tsd.decompose()` and `tsd.Plan`: task space decomposition seen from Python, the plan's
+//! points as numpy arrays.
+
+use numpy::ndarray::Array3;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
+use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+use tsd_decomp::{DecompConfig, Plan};
+
+use crate::errors::{config_err, decomp_err, PlanError};
+use crate::map::{finite_point, pairs_array, MapArg};
+
+/// The result of task space decomposition: the midpoint chain, the sub-task spaces (squares and
+/// their free-space polygons) and the sub-goals, the last of which is the goal.
+#[pyclass(name = "Plan", module = "tsd._tsd", frozen)]
+#[derive(Clone)]
+pub struct PyPlan {
+    /// The Rust plan.
+    pub inner: Plan,
+}
+
+#[pymethods]
+impl PyPlan {
+    /// A plan from the JSON text of `Plan.to_json()`.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<PyPlan> {
+        let inner: Plan = serde_json::from_str(text)
+            .map_err(|e| PlanError::new_err(format!("invalid plan json: {e}")))?;
+        Ok(PyPlan { inner })
+    }
+
+    /// The plan as JSON text (the same as `tsd decompose --json`).
+    #[pyo3(signature = (indent = None))]
+    fn to_json(&self, indent: Option<usize>) -> PyResult<String> {
+        let text = match indent {
+            None => serde_json::to_string(&self.inner),
+            Some(n) => {
+                let pad = " ".repeat(n);
+                let fmt = serde_json::ser::PrettyFormatter::with_indent(pad.as_bytes());
+                let mut out = Vec::new();
+                let mut ser = serde_json::Serializer::with_formatter(&mut out, fmt);
+                serde::Serialize::serialize(&self.inner, &mut ser)
+                    .map(|()| String::from_utf8_lossy(&out).into_owned())
+            }
+        };
+        text.map_err(|e| PlanError::new_err(format!("cannot serialise the plan: {e}")))
+    }
+
+    /// Name of the map.
+    #[getter]
+    fn map(&self) -> &str {
+        &self.inner.map
+    }
+
+    /// The SLE side L, m.
+    #[getter]
+    fn sle_size(&self) -> f32 {
+        self.inner.sle_size_m
+    }
+
+    /// The largest distance between consecutive sub-goals, m.
+    #[getter]
+    fn max_subgoal_distance(&self) -> f32 {
+        self.inner.max_subgoal_distance_m
+    }
+
+    /// The clearance the box's centre keeps from walls, m.
+    #[getter]
+    fn clearance(&self) -> f32 {
+        self.inner.clearance_m
+    }
+
+    /// The box's start, `(2,)` float32.
+    #[getter]
+    fn start<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, &self.inner.start)
+    }
+
+    /// The goal, `(2,)` float32.
+    #[getter]
+    fn goal<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, &self.inner.goal)
+    }
+
+    /// The midpoint chain from the start to the goal, `(n, 2)` float32.
+    #[getter]
+    fn midpoints<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        pairs_array(py, &self.inner.midpoints)
+    }
+
+    /// Clearance at each midpoint, `(n,)` float32, m.
+    #[getter]
+    fn midpoint_clearance<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, &self.inner.midpoint_clearance_m)
+    }
+
+    /// The sub-goals in order, `(k, 2)` float32; the last is the goal.
+    #[getter]
+    fn subgoals<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        pairs_array(py, &self.inner.subgoals)
+    }
+
+    /// The sub-task spaces' squares, `(m, 4, 2)` float32, corners counter-clockwise.
+    #[getter]
+    fn squares<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f32>>> {
+        let spaces = &self.inner.subtask_spaces;
+        let flat: Vec<f32> = spaces
+            .iter()
+            .flat_map(|s| s.square.iter().flat_map(|p| *p))
+            .collect();
+        let arr = Array3::from_shape_vec((spaces.len(), 4, 2), flat).map_err(|_| {
+            PlanError::new_err("a sub-task space's square does not have 4 corners")
+        })?;
+        Ok(arr.into_pyarray(py))
+    }
+
+    /// Centres of the sub-task spaces' squares, `(m, 2)` float32.
+    #[getter]
+    fn square_centers<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        let c: Vec<[f32; 2]> = self.inner.subtask_spaces.iter().map(|s| s.center).collect();
+        pairs_array(py, &c)
+    }
+
+    /// Each sub-task space as the square intersected with the free space: a list (one entry
+    /// per sub-task space) of `(n, 2)` float32 rings.
+    #[getter]
+    fn subtask_polygons<'py>(&self, py: Python<'py>) -> Vec<Vec<Bound<'py, PyArray2<f32>>>> {
+        self.inner
+            .subtask_spaces
+            .iter()
+            .map(|s| s.polygons.iter().map(|r| pairs_array(py, r)).collect())
+            .collect()
+    }
+
+    /// Arc length of the midpoint chain, m.
+    #[getter]
+    fn path_length(&self) -> f32 {
+        self.inner.path_length_m
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let ctor = py.get_type::<PyPlan>().getattr("from_json")?;
+        let args = PyTuple::new(py, [slf.get().to_json(None)?])?;
+        PyTuple::new(py, [ctor.into_any(), args.into_any()])
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Plan(map={:?}, sle_size={}, max_subgoal_distance={}, subgoals={}, subtask_spaces={}, path_length={:.2})",
+            self.inner.map,
+            self.inner.sle_size_m,
+            self.inner.max_subgoal_distance_m,
+            self.inner.subgoals.len(),
+            self.inner.subtask_spaces.len(),
+            self.inner.path_length_m
+        )
+    }
+}
+
+/// A finite, positive f32 argument.
+pub fn positive_arg(name: &str, value: f64) -> PyResult<f32> {
+    if !value.is_finite() || value <= 0.0 {
+        return Err(config_err(name, value, "must be a positive finite number"));
+    }
+    Ok(value as f32)
+}
+
+/// Decompose the task `start → goal` in `map` into sub-task spaces of side `sle_size` with
+/// sub-goals at most `max_subgoal_distance` apart (paper Algorithms 2–4). `start` and `goal`
+/// default to the map's task.
+#[pyfunction]
+#[pyo3(signature = (map, start = None, goal = None, sle_size = 8.0, max_subgoal_distance = 2.0, clearance = None, cell = None))]
+#[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
+pub fn decompose(
+    py: Python<'_>,
+    map: MapArg,
+    start: Option<(f64, f64)>,
+    goal: Option<(f64, f64)>,
+    sle_size: f64,
+    max_subgoal_distance: f64,
+    clearance: Option<f64>,
+    cell: Option<f64>,
+) -> PyResult<PyPlan> {
+    let map = map.into_map()?;
+    let (start, goal) = task_points(&map, start, goal)?;
+    let cfg = decomp_config(sle_size, max_subgoal_distance, clearance, cell)?;
+    let plan = py
+        .detach(|| tsd_decomp::decompose(&map, start, goal, &cfg))
+        .map_err(decomp_err)?;
+    Ok(PyPlan { inner: plan })
+}
+
+/// The decomposition configuration from Python arguments (validated by the Rust side).
+pub fn decomp_config(
+    sle_size: f64,
+    max_subgoal_distance: f64,
+    clearance: Option<f64>,
+    cell: Option<f64>,
+) -> PyResult<DecompConfig> {
+    let mut cfg = DecompConfig::new(sle_size as f32, max_subgoal_distance as f32);
+    if let Some(c) = clearance {
+        cfg.clearance_m = positive_arg("clearance", c)?;
+    }
+    if let Some(c) = cell {
+        cfg.cell_m = positive_arg("cell", c)?;
+    }
+    cfg.validate().map_err(decomp_err)?;
+    Ok(cfg)
+}
+
+/// The task's start and goal: the given points, else the map's default task.
+pub fn task_points(
+    map: &tsd_decomp::Map,
+    start: Option<(f64, f64)>,
+    goal: Option<(f64, f64)>,
+) -> PyResult<(tsd_decomp::Vec2, tsd_decomp::Vec2)> {
+    let start = match start {
+        Some(p) => finite_point("start", p)?,
+        None => match map.task {
+            Some(t) => t.box_start,
+            None => {
+                return Err(PlanError::new_err(format!(
+                    "map {:?} has no default task: pass start",
+                    map.name
+                )))
+            }
+        },
+    };
+    let goal = match goal {
+        Some(p) => finite_point("goal", p)?,
+        None => match map.task {
+            Some(t) => t.goal,
+            None => {
+                return Err(PlanError::new_err(format!(
+                    "map {:?} has no default task: pass goal",
+                    map.name
+                )))
+            }
+        },
+    };
+    Ok((start, goal))
+}

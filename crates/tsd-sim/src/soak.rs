@@ -1,0 +1,242 @@
+//! The soak test: many random-action steps over the SLE and the given maps, checking at every
+//! step that nothing is lost (SPEC section 9).
+//!
+//! Each map (and a 6 m SLE) gets an equal share of the steps, run on its own env in parallel.
+//! Actions are random but *sticky* (an action is repeated with probability 0.75), so that the
+//! robot drives long straight pushes into walls and corners rather than dithering in place.
+//! Episodes reset (random placement with clearance, from a seed drawn from the soak's seed) on
+//! termination or truncation. Every step checks, with the map's own geometry (not the physics):
+//!
+//! - no NaN or infinity in the observation;
+//! - the robot's and the box's centres are in the free space (`Map::is_free`);
+//! - the robot's disc overlaps no wall by more than [`SOAK_TOLERANCE_M`];
+//! - no corner of the box lies beyond a wall by more than [`SOAK_TOLERANCE_M`].
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use tsd_decomp::Map;
+
+use crate::{EndReason, EnvConfig, PushEnv, Vec2};
+
+/// How far a body may overlap a wall before the soak reports it, m.
+pub const SOAK_TOLERANCE_M: f32 = 0.02;
+/// At most this many violations are kept with their details (all are counted).
+pub const MAX_REPORTED_VIOLATIONS: usize = 10;
+
+/// One broken invariant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Violation {
+    /// The map's name.
+    pub map: String,
+    /// The seed of the episode.
+    pub episode_seed: u64,
+    /// The step within the episode.
+    pub step: u32,
+    /// What broke.
+    pub what: String,
+    /// The robot's centre then.
+    pub robot_pos: Vec2,
+    /// The box's centre then.
+    pub box_pos: Vec2,
+}
+
+/// Figures of one map.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MapSoak {
+    /// The map's name.
+    pub map: String,
+    /// Steps run.
+    pub steps: u64,
+    /// Episodes started.
+    pub episodes: u64,
+    /// Episodes ended by a collision.
+    pub collisions: u64,
+    /// Episodes ended by a success.
+    pub successes: u64,
+    /// Episodes truncated.
+    pub truncations: u64,
+    /// The deepest overlap of the robot's disc with a wall seen, m.
+    pub max_robot_overlap_m: f32,
+    /// The deepest a box corner went beyond a wall, m.
+    pub max_box_overlap_m: f32,
+    /// Violations counted.
+    pub violations: u64,
+}
+
+/// The result of [`soak`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SoakReport {
+    /// Steps run in total.
+    pub steps: u64,
+    /// Episodes in total.
+    pub episodes: u64,
+    /// Violations counted in total.
+    pub violation_count: u64,
+    /// The first violations (at most [`MAX_REPORTED_VIOLATIONS`]), with details.
+    pub violations: Vec<Violation>,
+    /// Per map (the SLE first).
+    pub maps: Vec<MapSoak>,
+}
+
+impl SoakReport {
+    /// Whether nothing broke.
+    pub fn passed(&self) -> bool {
+        self.violation_count == 0
+    }
+}
+
+/// Run `steps` random-action steps in total over a 6 m SLE and every map of `maps`.
+pub fn soak(maps: &[Map], steps: u64, seed: u64) -> SoakReport {
+    let mut all = vec![Map::square(6.0)];
+    all.extend(maps.iter().cloned());
+    let share = steps / all.len() as u64;
+    let extra = steps % all.len() as u64;
+    let results: Vec<(MapSoak, Vec<Violation>)> = all
+        .par_iter()
+        .enumerate()
+        .map(|(i, map)| {
+            let n = share + u64::from((i as u64) < extra);
+            soak_map(map, n, seed.wrapping_add(i as u64 * 0x1000_0000_0001))
+        })
+        .collect();
+    let mut report = SoakReport::default();
+    for (m, v) in results {
+        report.steps += m.steps;
+        report.episodes += m.episodes;
+        report.violation_count += m.violations;
+        for x in v {
+            if report.violations.len() < MAX_REPORTED_VIOLATIONS {
+                report.violations.push(x);
+            }
+        }
+        report.maps.push(m);
+    }
+    report
+}
+
+fn soak_map(map: &Map, steps: u64, seed: u64) -> (MapSoak, Vec<Violation>) {
+    let mut stats = MapSoak {
+        map: map.name.clone(),
+        ..MapSoak::default()
+    };
+    let mut found = Vec::new();
+    let mut env = match PushEnv::on_map(map.clone(), EnvConfig::default()) {
+        Ok(e) => e,
+        Err(e) => {
+            record(
+                &mut found,
+                &mut stats,
+                Violation {
+                    map: map.name.clone(),
+                    episode_seed: seed,
+                    step: 0,
+                    what: format!("the env could not be built: {e}"),
+                    robot_pos: Vec2::ZERO,
+                    box_pos: Vec2::ZERO,
+                },
+            );
+            return (stats, found);
+        }
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let n_actions = env.config().actions.len();
+    let r = env.config().physics.robot_radius_m;
+    let mut episode_seed = 0;
+    let mut action = 0;
+    let mut need_reset = true;
+    while stats.steps < steps {
+        if need_reset {
+            episode_seed = rng.random::<u64>();
+            if let Err(e) = env.reset(episode_seed) {
+                record(
+                &mut found,
+                    &mut stats,
+                    Violation {
+                        map: map.name.clone(),
+                        episode_seed,
+                        step: 0,
+                        what: format!("reset failed: {e}"),
+                        robot_pos: Vec2::ZERO,
+                        box_pos: Vec2::ZERO,
+                    },
+                );
+                return (stats, found);
+            }
+            stats.episodes += 1;
+            need_reset = false;
+        }
+        if rng.random::<f32>() >= 0.75 {
+            action = rng.random_range(0..n_actions);
+        }
+        let result = env.step(action);
+        stats.steps += 1;
+        let info = env.info();
+        let mut problems: Vec<String> = Vec::new();
+        match result {
+            Err(e) => {
+                problems.push(format!("step failed: {e}"));
+                need_reset = true;
+            }
+            Ok(res) => {
+                if let Some(i) = env.obs().iter().position(|x| !x.is_finite()) {
+                    problems.push(format!("observation[{i}] = {}", env.obs()[i]));
+                }
+                if res.terminated || res.truncated {
+                    need_reset = true;
+                    match res.info.end {
+                        EndReason::Collision => stats.collisions += 1,
+                        EndReason::Success => stats.successes += 1,
+                        EndReason::Truncated => stats.truncations += 1,
+                        EndReason::None => {}
+                    }
+                }
+            }
+        }
+        let (rp, bp) = (info.robot_pos, info.box_pos);
+        if !map.is_free(rp) {
+            problems.push(format!("the robot's centre ({}, {}) left the free space", rp.x, rp.y));
+        } else {
+            let overlap = r - map.distance_to_walls(rp);
+            stats.max_robot_overlap_m = stats.max_robot_overlap_m.max(overlap);
+            if overlap > SOAK_TOLERANCE_M {
+                problems.push(format!("the robot overlaps a wall by {overlap:.4} m"));
+            }
+        }
+        if !map.is_free(bp) {
+            problems.push(format!("the box's centre ({}, {}) left the free space", bp.x, bp.y));
+        }
+        for (ci, c) in env.world().box_corners().iter().enumerate() {
+            if !map.is_free(*c) {
+                let depth = map.distance_to_walls(*c);
+                stats.max_box_overlap_m = stats.max_box_overlap_m.max(depth);
+                if depth > SOAK_TOLERANCE_M {
+                    problems.push(format!("box corner {ci} is {depth:.4} m beyond a wall"));
+                }
+            }
+        }
+        for what in problems {
+            record(
+                &mut found,
+                &mut stats,
+                Violation {
+                    map: map.name.clone(),
+                    episode_seed,
+                    step: info.steps,
+                    what,
+                    robot_pos: rp,
+                    box_pos: bp,
+                },
+            );
+            need_reset = true;
+        }
+    }
+    (stats, found)
+}
+
+fn record(found: &mut Vec<Violation>, stats: &mut MapSoak, v: Violation) {
+    stats.violations += 1;
+    if found.len() < MAX_REPORTED_VIOLATIONS {
+        found.push(v);
+    }
+}

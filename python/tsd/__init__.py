@@ -1,0 +1,74 @@
+"""tsd: box pushing by deep RL and task space decomposition (Eoh 2023).
+
+The native core (``tsd._tsd``, Rust) simulates the robot, the box and the lidar, decomposes
+maps into sub-task spaces and runs trained policies; this package adds the Gymnasium classes:
+
+- ``tsd/PushBox-v0`` (:class:`tsd.PushBoxEnv`): the standard learning environment (SLE), an
+  empty walled square in which a policy learns to push the box to a goal;
+- ``tsd/Transport-v0`` (:class:`tsd.TransportEnv`): a whole map, the goal replaced by the
+  sub-goals of a decomposition, advanced as the paper's Algorithm 5;
+- :class:`tsd.PushBoxVectorEnv`: ``num_envs`` SLEs stepped together in Rust.
+"""
+
+from __future__ import annotations
+
+import gymnasium as _gym
+
+from tsd._tsd import (
+    ActionError,
+    ConfigError,
+    Map,
+    MapError,
+    ModelError,
+    Plan,
+    PlanError,
+    PushEnv,
+    ResetNeeded,
+    SimError,
+    TsdError,
+    VectorPushEnv,
+    __version__,
+    decompose,
+    load_map,
+    maps,
+)
+from tsd.env import PushBoxEnv, TransportEnv
+from tsd.vector import PushBoxVectorEnv
+
+__all__ = [
+    "ActionError",
+    "ConfigError",
+    "Map",
+    "MapError",
+    "ModelError",
+    "Plan",
+    "PlanError",
+    "PushBoxEnv",
+    "PushBoxVectorEnv",
+    "PushEnv",
+    "ResetNeeded",
+    "SimError",
+    "TransportEnv",
+    "TsdError",
+    "VectorPushEnv",
+    "__version__",
+    "decompose",
+    "load_map",
+    "maps",
+]
+
+
+def _register() -> None:
+    """Register the Gymnasium ids (idempotent: re-importing does not warn)."""
+    registry = _gym.envs.registration.registry
+    if "tsd/PushBox-v0" not in registry:
+        _gym.register(
+            id="tsd/PushBox-v0",
+            entry_point="tsd.env:PushBoxEnv",
+            vector_entry_point="tsd.vector:PushBoxVectorEnv",
+        )
+    if "tsd/Transport-v0" not in registry:
+        _gym.register(id="tsd/Transport-v0", entry_point="tsd.env:TransportEnv")
+
+
+_register()

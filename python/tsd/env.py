@@ -1,0 +1,495 @@
+"""Gymnasium environments of tsd: ``tsd/PushBox-v0`` (:class:`PushBoxEnv`, the standard learning
+environment) and ``tsd/Transport-v0`` (:class:`TransportEnv`, a whole map driven through the
+sub-goals of a task space decomposition). Both own a native ``tsd._tsd.PushEnv``."""
+
+from __future__ import annotations
+
+import json
+import math
+import operator
+from typing import Any, Optional, SupportsFloat, Union
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import logger, spaces
+from numpy.typing import NDArray
+
+from tsd import _tsd
+from tsd._tsd import ActionError, ConfigError, Map, Plan
+
+__all__ = ["PushBoxEnv", "TransportEnv", "observation_space", "native_seed"]
+
+#: The distance scale D of the observation, m (a constant of the observation layout).
+DISTANCE_SCALE_M = 10.0
+#: Sub-goal tolerance ε_s of Algorithm 5, m.
+SUBGOAL_RADIUS_M = 0.5
+#: Step budget per sub-goal of Algorithm 5.
+SUBGOAL_BUDGET = 1000
+
+ObsType = NDArray[np.float32]
+ActType = Union[int, np.integer]
+
+
+def native_seed(rng: np.random.Generator) -> int:
+    """The seed of the next native episode, drawn from a Gymnasium ``np_random`` generator.
+
+    Every environment of the package draws its native seeds this way, so that one
+    ``PushBoxEnv`` and one sub-environment of ``PushBoxVectorEnv`` seeded alike run alike.
+    """
+    return int(rng.integers(0, 2**63 - 1, dtype=np.int64))
+
+
+def _merge_config(
+    config: Optional[dict[str, Any]],
+    n_rays: Optional[int],
+    max_steps: Optional[int],
+    lidar_noise_std: Optional[float],
+) -> dict[str, Any]:
+    """The native ``EnvConfig`` as a dict: ``config`` with the explicit arguments on top."""
+    if config is not None and not isinstance(config, dict):
+        raise ConfigError(f"invalid config = {config!r}: must be a dict of EnvConfig fields")
+    cfg = dict(config or {})
+    if n_rays is not None:
+        cfg["n_rays"] = n_rays
+    if max_steps is not None:
+        cfg["max_steps"] = max_steps
+    if lidar_noise_std is not None:
+        cfg["lidar_noise_std_m"] = lidar_noise_std
+    return cfg
+
+
+def _config_json(cfg: dict[str, Any]) -> str:
+    try:
+        return json.dumps(cfg, allow_nan=False)
+    except (TypeError, ValueError) as e:
+        raise ConfigError(f"invalid config = {cfg!r}: {e}") from None
+
+
+def observation_space(n_rays: int, map_bounds: tuple[Any, Any]) -> spaces.Box:
+    """The observation space for ``n_rays`` beams on a map with bounds ``(min, max)``.
+
+    Bounds that hold: lidar ranges over the maximum range in [0, 1]; distances over D = 10 m
+    in [0, map diagonal / D] (the robot, the box and the goal are all inside the map); every
+    cosine and sine in [-1, 1].
+    """
+    lo, hi = np.asarray(map_bounds[0], np.float64), np.asarray(map_bounds[1], np.float64)
+    d_max = math.ceil(float(np.linalg.norm(hi - lo)) / DISTANCE_SCALE_M * 1000.0 + 1.0) / 1000.0
+    low = np.concatenate([np.zeros(n_rays), [0.0, -1, -1, 0.0, -1, -1, -1, -1]])
+    high = np.concatenate([np.ones(n_rays), [d_max, 1, 1, d_max, 1, 1, 1, 1]])
+    return spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+
+
+def _action(action: Any, n: int) -> int:
+    try:
+        a = operator.index(action)
+    except TypeError:
+        raise ActionError(
+            f"action {action!r} is not an integer of the action space Discrete({n})"
+        ) from None
+    if not 0 <= a < n:
+        raise ActionError(f"action {a} is outside the action space Discrete({n})")
+    return a
+
+
+def _check_render_mode(render_mode: Optional[str], modes: list[str]) -> Optional[str]:
+    if render_mode is not None and render_mode not in modes:
+        raise ConfigError(f"invalid render_mode = {render_mode!r}: must be None or one of {modes}")
+    return render_mode
+
+
+class PushBoxEnv(gym.Env[ObsType, ActType]):
+    """Push a box to a goal in the standard learning environment (SLE).
+
+    ## Description
+
+    A differential-drive robot (a disc of radius 0.105 m, TurtleBot3-like) with a 360° lidar
+    pushes a 0.4 m square box, without gripping it, to a goal in an empty walled square of side
+    ``sle_size`` (the SLE of Eoh, Sensors 2023). The physics is rapier2d, in Rust; one step holds
+    a command for 0.2 s.
+
+    ## Action Space
+
+    ``Discrete(5)``, the commands (v, ω) of the paper's Eq. 4 (v = 0.3 m/s, ω = 1 rad/s):
+
+    | action | command |
+    |---|---|
+    | 0 | forward (v, 0) |
+    | 1 | forward, turn left (v, +ω) |
+    | 2 | forward, turn right (v, −ω) |
+    | 3 | turn left on the spot (0, +ω) |
+    | 4 | turn right on the spot (0, −ω) |
+
+    ## Observation Space
+
+    ``Box(low, high, (n_rays + 8,), float32)``, everything in the robot's frame
+    (D = 10 m, ``n_rays`` = 24 by default):
+
+    | index | observation | min | max |
+    |---|---|---|---|
+    | 0 … n−1 | lidar range of beam i (at heading + 2πi/n) / 3.5 m | 0 | 1 |
+    | n | distance robot → box centre / D | 0 | map diagonal / D |
+    | n+1, n+2 | cos, sin of the direction robot → box | −1 | 1 |
+    | n+3 | distance box centre → goal / D | 0 | map diagonal / D |
+    | n+4, n+5 | cos, sin of the direction box → goal | −1 | 1 |
+    | n+6, n+7 | cos 4ψ, sin 4ψ of the box's yaw ψ relative to the robot | −1 | 1 |
+
+    Distances are not clipped.
+
+    ## Rewards
+
+    +1.0 when the box's centre comes within 0.25 m of the goal (terminal); −0.05 when the robot
+    touches a wall (terminal; the box touching a wall is allowed); otherwise the progress
+    ``1.0 · (d_og(t−1) − d_og(t)) + 0.1 · (d_ro(t−1) − d_ro(t))`` of the box toward the goal and
+    of the robot toward the box (paper Eq. 5).
+
+    ## Starting State
+
+    From the episode's seed: the box's centre uniform in the square at least 0.6 m from the
+    walls, its yaw uniform; the robot 0.4–1.0 m from the box in a uniform direction, heading
+    uniform; the goal uniform at least 0.5 m from the walls and 1.0 m from the box. Pass
+    ``options={"goal": (x, y)}`` to ``reset`` to put the goal somewhere else.
+
+    ## Episode End
+
+    Terminated on success or collision; truncated after ``max_steps`` steps (1000). ``info``
+    holds the poses (``robot_pos``, ``robot_heading_rad``, ``box_pos``, ``box_yaw_rad``,
+    ``goal``), the distances (``box_goal_distance_m``, ``robot_box_distance_m``), the travel
+    (``box_travel_m``, ``robot_travel_m``), ``steps``, ``end_reason`` (``"none"``,
+    ``"success"``, ``"collision"``, ``"truncated"``) and ``is_success``.
+
+    ## Arguments
+
+    ```python
+    gymnasium.make("tsd/PushBox-v0", sle_size=6.0, render_mode="rgb_array")
+    ```
+
+    - ``sle_size``: side of the square, m (≥ 3; the paper trains at 6, 8 and 12).
+    - ``n_rays``, ``max_steps``, ``lidar_noise_std``: shortcuts for the native configuration.
+    - ``config``: a dict of native ``EnvConfig`` fields (e.g. ``{"actions": [[0.3, 0.0], ...]}``).
+    - ``render_mode``: ``None`` or ``"rgb_array"`` (``(H, W, 3)`` uint8 frames drawn in Rust).
+    - ``render_width``: width of the frames, px.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
+
+    def __init__(
+        self,
+        render_mode: Optional[str] = None,
+        *,
+        sle_size: float = 6.0,
+        n_rays: Optional[int] = None,
+        max_steps: Optional[int] = None,
+        lidar_noise_std: Optional[float] = None,
+        config: Optional[dict[str, Any]] = None,
+        render_width: int = 480,
+    ) -> None:
+        self._init_args: dict[str, Any] = dict(
+            render_mode=render_mode,
+            sle_size=sle_size,
+            n_rays=n_rays,
+            max_steps=max_steps,
+            lidar_noise_std=lidar_noise_std,
+            config=config,
+            render_width=render_width,
+        )
+        self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
+        self.render_width = int(render_width)
+        cfg = _merge_config(config, n_rays, max_steps, lidar_noise_std)
+        self._env = _tsd.PushEnv(sle_size=sle_size, config=_config_json(cfg))
+        self.sle_size = float(sle_size)
+        self.observation_space = observation_space(
+            self._env.obs_dim - 8, self._env.map.bounds
+        )
+        self.action_space = spaces.Discrete(self._env.n_actions)
+        self._n_actions = self._env.n_actions
+        self._needs_reset = True
+
+    @property
+    def native(self) -> _tsd.PushEnv:
+        """The native environment (read its ``config``, ``obs_layout``, ``lidar_ranges``)."""
+        return self._env
+
+    def reset(
+        self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
+    ) -> tuple[ObsType, dict[str, Any]]:
+        super().reset(seed=seed)
+        options = dict(options or {})
+        goal = options.pop("goal", None)
+        if options:
+            raise ConfigError(f"invalid options: unknown keys {sorted(options)} (known: goal)")
+        obs = self._env.reset(native_seed(self.np_random))
+        if goal is not None:
+            x, y = goal
+            self._env.set_goal(float(x), float(y))
+            obs = self._env.observation()
+        self._needs_reset = False
+        return obs, self._env.info()
+
+    def step(
+        self, action: ActType
+    ) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, Any]]:
+        if self._needs_reset:
+            raise gym.error.ResetNeeded(
+                "cannot call step() before reset() or after the episode ended: call reset()"
+            )
+        obs, reward, terminated, truncated, info = self._env.step_info(
+            _action(action, self._n_actions)
+        )
+        if terminated or truncated:
+            self._needs_reset = True
+        return obs, reward, terminated, truncated, info
+
+    def render(self) -> Optional[NDArray[np.uint8]]:  # type: ignore[override]
+        if self.render_mode is None:
+            logger.warn(
+                "You are calling render method without specifying any render mode. "
+                'Set render_mode="rgb_array" when making the environment.'
+            )
+            return None
+        return self._env.render(self.render_width)
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"init_args": self._init_args, "np_random": self._np_random}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(**state["init_args"])  # type: ignore[misc]
+        self._np_random = state["np_random"]
+
+
+class TransportEnv(gym.Env[ObsType, ActType]):
+    """Transport the box through a whole map, sub-goal after sub-goal (paper Algorithm 5).
+
+    ## Description
+
+    The same robot, box and lidar as ``tsd/PushBox-v0``, on a large map (``corridor``,
+    ``simple_polygon``, ``complex_polygon``, ``maze`` or a map file). The task (box start → goal)
+    is decomposed once into sub-task spaces of side ``sle_size`` with sub-goals at most
+    ``max_subgoal_distance`` apart; the observation shows the **current sub-goal** as the goal,
+    so a policy trained in the SLE drives the whole map. The current sub-goal advances when the
+    box's centre comes within ``subgoal_radius`` (ε_s, 0.5 m) of it; the final goal needs 0.25 m
+    (ε_g). ``max_subgoal_distance=None`` skips the decomposition: the goal alone (the paper's
+    "without TSD" baseline).
+
+    ## Action Space
+
+    ``Discrete(5)``, as in ``tsd/PushBox-v0``.
+
+    ## Observation Space
+
+    As in ``tsd/PushBox-v0`` with the goal replaced by the current sub-goal; the distance bounds
+    are the map's diagonal / 10 m.
+
+    ## Rewards
+
+    The SLE reward toward the current sub-goal: its progress terms, −0.05 on collision, and
+    +1.0 whenever the box's centre comes within 0.25 m of a sub-goal (the final goal included).
+
+    ## Starting State
+
+    The evaluation protocol's placement, from the episode's seed: the box at the task's start
+    jittered by ±0.25 m in x and y, yaw uniform; the robot 0.4–0.8 m behind the box (away from
+    the first sub-goal, ±45°), heading uniform.
+
+    ## Episode End
+
+    Terminated on success (the box within 0.25 m of the final goal) or collision; truncated
+    when ``subgoal_budget`` (1000) steps pass without reaching the current sub-goal. ``info`` has
+    the keys of ``tsd/PushBox-v0`` plus ``subgoal_index``, ``num_subgoals``, ``subgoal`` and
+    ``plan`` (the :class:`tsd.Plan`, or None without decomposition).
+
+    ## Arguments
+
+    ```python
+    gymnasium.make("tsd/Transport-v0", map="maze", sle_size=8.0, max_subgoal_distance=2.0)
+    ```
+
+    - ``map``: a bundled name, a path to a map file, or a :class:`tsd.Map`.
+    - ``sle_size``, ``max_subgoal_distance``: the decomposition (``max_subgoal_distance`` at
+      most ``sle_size / 2``; None for no decomposition).
+    - ``start``, ``goal``: the task, default the map's own.
+    - ``subgoal_radius``, ``subgoal_budget``: ε_s and the step budget per sub-goal.
+    - ``n_rays``, ``lidar_noise_std``, ``config``: the native configuration, as in PushBox.
+    - ``render_mode``: ``None`` or ``"rgb_array"``; ``render_width``: frame width, px.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
+
+    def __init__(
+        self,
+        render_mode: Optional[str] = None,
+        *,
+        map: Union[str, Map, Any] = "corridor",
+        sle_size: float = 8.0,
+        max_subgoal_distance: Optional[float] = 2.0,
+        start: Optional[tuple[float, float]] = None,
+        goal: Optional[tuple[float, float]] = None,
+        subgoal_radius: float = SUBGOAL_RADIUS_M,
+        subgoal_budget: int = SUBGOAL_BUDGET,
+        n_rays: Optional[int] = None,
+        lidar_noise_std: Optional[float] = None,
+        config: Optional[dict[str, Any]] = None,
+        render_width: int = 640,
+    ) -> None:
+        self._init_args: dict[str, Any] = dict(
+            render_mode=render_mode,
+            map=map,
+            sle_size=sle_size,
+            max_subgoal_distance=max_subgoal_distance,
+            start=start,
+            goal=goal,
+            subgoal_radius=subgoal_radius,
+            subgoal_budget=subgoal_budget,
+            n_rays=n_rays,
+            lidar_noise_std=lidar_noise_std,
+            config=config,
+            render_width=render_width,
+        )
+        self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
+        self.render_width = int(render_width)
+        if not (isinstance(subgoal_radius, (int, float)) and 0 < subgoal_radius < math.inf):
+            raise ConfigError(
+                f"invalid subgoal_radius = {subgoal_radius!r}: must be a positive finite number"
+            )
+        if isinstance(subgoal_budget, bool) or not isinstance(subgoal_budget, int) or subgoal_budget < 1:
+            raise ConfigError(
+                f"invalid subgoal_budget = {subgoal_budget!r}: must be a positive integer"
+            )
+        self.subgoal_radius = float(subgoal_radius)
+        self.subgoal_budget = subgoal_budget
+        the_map = map if isinstance(map, Map) else _tsd.load_map(map)
+        self.map = the_map
+        self.plan: Optional[Plan]
+        if max_subgoal_distance is None:
+            s, g = _task(the_map, start, goal)
+            self.plan = None
+            self.start = np.asarray(s, np.float32)
+            self.subgoals = np.asarray([g], np.float32)
+        else:
+            self.plan = _tsd.decompose(
+                the_map,
+                start=start,
+                goal=goal,
+                sle_size=sle_size,
+                max_subgoal_distance=max_subgoal_distance,
+            )
+            self.start = self.plan.start
+            self.subgoals = self.plan.subgoals
+        cfg = _merge_config(config, n_rays, None, lidar_noise_std)
+        self._env = _tsd.PushEnv(map=the_map, config=_config_json(cfg))
+        self.observation_space = observation_space(self._env.obs_dim - 8, the_map.bounds)
+        self.action_space = spaces.Discrete(self._env.n_actions)
+        self._n_actions = self._env.n_actions
+        self._k = 0
+        self._since_advance = 0
+        self._needs_reset = True
+
+    @property
+    def native(self) -> _tsd.PushEnv:
+        """The native environment."""
+        return self._env
+
+    @property
+    def subgoal_index(self) -> int:
+        """Index of the current sub-goal in ``subgoals``."""
+        return self._k
+
+    def _info(self, info: dict[str, Any]) -> dict[str, Any]:
+        info["subgoal_index"] = self._k
+        info["num_subgoals"] = len(self.subgoals)
+        info["subgoal"] = self.subgoals[self._k].copy()
+        info["plan"] = self.plan
+        return info
+
+    def _advance(self) -> bool:
+        """Move to the next sub-goal while the box is within ε_s of the current one (never past
+        the last); whether the sub-goal changed."""
+        moved = False
+        last = len(self.subgoals) - 1
+        while self._k < last:
+            box = self._env.info()["box_pos"]
+            if float(np.hypot(*(box - self.subgoals[self._k]))) > self.subgoal_radius:
+                break
+            self._k += 1
+            x, y = self.subgoals[self._k]
+            self._env.set_goal(float(x), float(y))
+            moved = True
+        if moved:
+            self._since_advance = 0
+        return moved
+
+    def reset(
+        self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
+    ) -> tuple[ObsType, dict[str, Any]]:
+        super().reset(seed=seed)
+        if options:
+            raise ConfigError(f"invalid options: unknown keys {sorted(options)} (none known)")
+        self._k = 0
+        self._since_advance = 0
+        first = self.subgoals[0]
+        self._env.place_for_transport(
+            (float(self.start[0]), float(self.start[1])),
+            (float(first[0]), float(first[1])),
+            native_seed(self.np_random),
+        )
+        self._env.set_step_limit(None)
+        self._advance()
+        self._needs_reset = False
+        return self._env.observation(), self._info(self._env.info())
+
+    def step(
+        self, action: ActType
+    ) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, Any]]:
+        if self._needs_reset:
+            raise gym.error.ResetNeeded(
+                "cannot call step() before reset() or after the episode ended: call reset()"
+            )
+        obs, reward, terminated, truncated, info = self._env.step_info(
+            _action(action, self._n_actions)
+        )
+        self._since_advance += 1
+        last = len(self.subgoals) - 1
+        collided = info["end_reason"] == "collision"
+        if not collided and self._k < last and self._advance():
+            # An intermediate sub-goal reached within ε_g ends no episode.
+            terminated = False
+            obs = self._env.observation()
+            info = self._env.info()
+        if not terminated and self._since_advance >= self.subgoal_budget:
+            truncated = True
+        if terminated or truncated:
+            self._needs_reset = True
+        return obs, reward, terminated, truncated, self._info(info)
+
+    def render(self) -> Optional[NDArray[np.uint8]]:  # type: ignore[override]
+        if self.render_mode is None:
+            logger.warn(
+                "You are calling render method without specifying any render mode. "
+                'Set render_mode="rgb_array" when making the environment.'
+            )
+            return None
+        return self._env.render(self.render_width, self.plan)
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"init_args": self._init_args, "np_random": self._np_random}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(**state["init_args"])  # type: ignore[misc]
+        self._np_random = state["np_random"]
+
+
+def _task(
+    the_map: Map,
+    start: Optional[tuple[float, float]],
+    goal: Optional[tuple[float, float]],
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The task's start and goal: the given points, else the map's default task."""
+    s = start if start is not None else the_map.box_start
+    g = goal if goal is not None else the_map.goal
+    if s is None or g is None:
+        raise _tsd.PlanError(f"map {the_map.name!r} has no default task: pass start and goal")
+    sx, sy = (float(v) for v in s)
+    gx, gy = (float(v) for v in g)
+    for name, v in (("start", (sx, sy)), ("goal", (gx, gy))):
+        if not all(math.isfinite(c) for c in v):
+            raise ConfigError(f"invalid {name} = {v}: coordinates must be finite")
+    return (sx, sy), (gx, gy)

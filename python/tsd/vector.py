@@ -1,0 +1,183 @@
+"""The native vector environment :class:`PushBoxVectorEnv`: ``num_envs`` SLEs stepped together
+in Rust (the GIL released), with Gymnasium 1.x next-step autoreset."""
+
+from __future__ import annotations
+
+from typing import Any, Optional, Sequence, Union
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
+from numpy.typing import NDArray
+
+from tsd import _tsd
+from tsd._tsd import ActionError, ConfigError
+from tsd.env import _check_render_mode, _config_json, _merge_config, native_seed, observation_space
+
+__all__ = ["PushBoxVectorEnv"]
+
+
+class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int64], NDArray[Any]]):
+    """``num_envs`` copies of ``tsd/PushBox-v0`` stepped together in Rust.
+
+    The same environment as :class:`tsd.PushBoxEnv` (see its docstring for the spaces, the
+    rewards and the episode rules), batched: observations ``(num_envs, n_rays + 8)`` float32,
+    actions ``MultiDiscrete([5] * num_envs)``, rewards float64, ``terminated`` and ``truncated``
+    bool arrays; every call returns new arrays.
+
+    Autoreset is Gymnasium's ``NEXT_STEP`` mode: the step after a sub-environment's episode
+    ends resets it, ignores its action and returns its first observation with reward 0 (and
+    ``info["autoreset"][i]`` True). Seeding follows ``SyncVectorEnv``: ``reset(seed=s)`` seeds
+    sub-environment ``i`` with ``s + i`` (or ``seed[i]`` for a list), and a sub-environment run
+    from seed ``s + i`` is step for step the ``PushBoxEnv`` reset with ``seed=s + i``.
+
+    ``info`` holds arrays over the sub-environments (each key ``k`` with its mask ``_k``):
+    ``robot_pos``, ``box_pos``, ``goal`` ``(N, 2)``; ``box_goal_distance_m``, ``box_travel_m``,
+    ``robot_travel_m``, ``steps``, ``end_reason``, ``is_success``, ``autoreset`` ``(N,)``.
+
+    Arguments: ``num_envs``; ``sle_size``, ``n_rays``, ``max_steps``, ``lidar_noise_std``,
+    ``config`` as in ``PushBoxEnv``; ``render_mode`` None or ``"rgb_array"`` (``render()``
+    returns a tuple of frames, one per sub-environment); ``render_width``.
+    """
+
+    metadata = {
+        "render_modes": ["rgb_array"],
+        "render_fps": 5,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(
+        self,
+        num_envs: int = 8,
+        *,
+        sle_size: float = 6.0,
+        n_rays: Optional[int] = None,
+        max_steps: Optional[int] = None,
+        lidar_noise_std: Optional[float] = None,
+        config: Optional[dict[str, Any]] = None,
+        render_mode: Optional[str] = None,
+        render_width: int = 480,
+    ) -> None:
+        self._init_args: dict[str, Any] = dict(
+            num_envs=num_envs,
+            sle_size=sle_size,
+            n_rays=n_rays,
+            max_steps=max_steps,
+            lidar_noise_std=lidar_noise_std,
+            config=config,
+            render_mode=render_mode,
+            render_width=render_width,
+        )
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
+            raise ConfigError(f"invalid num_envs = {num_envs!r}: must be a positive integer")
+        if num_envs < 1:
+            raise ConfigError(f"invalid num_envs = {num_envs}: must be a positive integer")
+        self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
+        self.render_width = int(render_width)
+        cfg = _merge_config(config, n_rays, max_steps, lidar_noise_std)
+        self._native = _tsd.VectorPushEnv(int(num_envs), sle_size=sle_size, config=_config_json(cfg))
+        self.num_envs = int(num_envs)
+        self.sle_size = float(sle_size)
+        n_rays_used = self._native.obs_dim - 8
+        bounds = _tsd.Map.square(float(sle_size)).bounds
+        self.single_observation_space = observation_space(n_rays_used, bounds)
+        self.single_action_space = spaces.Discrete(self._native.n_actions)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._n_actions = self._native.n_actions
+        self._rngs: list[Optional[np.random.Generator]] = [None] * self.num_envs
+        self._done = np.zeros(self.num_envs, dtype=bool)
+        self._reset_called = False
+
+    @property
+    def native(self) -> _tsd.VectorPushEnv:
+        """The native vector environment."""
+        return self._native
+
+    @property
+    def np_random(self) -> np.random.Generator:
+        """The generator of sub-environment 0 (``VectorEnv`` API)."""
+        rng = self._rngs[0]
+        if rng is None:
+            rng, _ = seeding.np_random()
+            self._rngs[0] = rng
+        return rng
+
+    def _rng(self, i: int) -> np.random.Generator:
+        rng = self._rngs[i]
+        if rng is None:
+            rng, _ = seeding.np_random()
+            self._rngs[i] = rng
+        return rng
+
+    def reset(
+        self,
+        *,
+        seed: Optional[Union[int, Sequence[Optional[int]]]] = None,
+        options: Optional[dict[str, Any]] = None,
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        if options:
+            raise ConfigError(f"invalid options: unknown keys {sorted(options)} (none known)")
+        if seed is None:
+            seeds: list[Optional[int]] = [None] * self.num_envs
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ConfigError(
+                    f"invalid seed: expected {self.num_envs} seeds (one per sub-environment), "
+                    f"got {len(seeds)}"
+                )
+        for i, s in enumerate(seeds):
+            if s is not None:
+                self._rngs[i], _ = seeding.np_random(int(s))
+        native = np.array([native_seed(self._rng(i)) for i in range(self.num_envs)], np.uint64)
+        obs, info = self._native.reset(native)
+        self._done = np.zeros(self.num_envs, dtype=bool)
+        self._reset_called = True
+        return obs, info
+
+    def step(
+        self, actions: Any
+    ) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]:
+        if not self._reset_called:
+            raise gym.error.ResetNeeded("cannot call step() before reset(): call reset()")
+        a = np.asarray(actions)
+        if a.shape != (self.num_envs,):
+            raise ActionError(
+                f"actions have shape {a.shape}, expected ({self.num_envs},) for "
+                f"{self.num_envs} sub-environments"
+            )
+        if a.dtype.kind not in "iu":
+            raise ActionError(
+                f"actions have dtype {a.dtype}, expected integers of Discrete({self._n_actions})"
+            )
+        a = a.astype(np.int64, copy=False)
+        reset_seeds = None
+        if self._done.any():
+            reset_seeds = np.zeros(self.num_envs, np.uint64)
+            for i in np.flatnonzero(self._done):
+                reset_seeds[i] = native_seed(self._rng(int(i)))
+        obs, rewards, terminated, truncated, info = self._native.step(a, reset_seeds)
+        self._done = terminated | truncated
+        return obs, rewards, terminated, truncated, info
+
+    def render(self) -> Optional[tuple[NDArray[np.uint8], ...]]:
+        if self.render_mode is None:
+            gym.logger.warn(
+                "You are calling render method without specifying any render mode. "
+                'Set render_mode="rgb_array" when making the environment.'
+            )
+            return None
+        return tuple(self._native.render(i, self.render_width) for i in range(self.num_envs))
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"init_args": self._init_args, "rngs": self._rngs}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(**state["init_args"])  # type: ignore[misc]
+        self._rngs = state["rngs"]
