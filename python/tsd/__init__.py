@@ -22,6 +22,7 @@ from tsd._tsd import (
     ModelError,
     Plan,
     PlanError,
+    Policy,
     PushEnv,
     ResetNeeded,
     SimError,
@@ -29,6 +30,7 @@ from tsd._tsd import (
     VectorPushEnv,
     __version__,
     decompose,
+    evaluate,
     load_map,
     maps,
 )
@@ -43,6 +45,7 @@ __all__ = [
     "ModelError",
     "Plan",
     "PlanError",
+    "Policy",
     "PushBoxEnv",
     "PushBoxVectorEnv",
     "PushEnv",
@@ -53,6 +56,7 @@ __all__ = [
     "VectorPushEnv",
     "__version__",
     "decompose",
+    "evaluate",
     "load_map",
     "maps",
 ]

@@ -30,12 +30,18 @@ ObsType = NDArray[np.float32]
 ActType = Union[int, np.integer]
 
 
-def native_seed(rng: np.random.Generator) -> int:
-    """The seed of the next native episode, drawn from a Gymnasium ``np_random`` generator.
+def native_seed(seed: Optional[int], rng: np.random.Generator) -> int:
+    """The seed of the next native episode: ``seed`` itself when given (so that
+    ``reset(seed=i)`` is episode ``i`` of the Rust side, e.g. trial ``i`` of ``tsd eval``), else
+    a draw from the Gymnasium ``np_random`` generator.
 
-    Every environment of the package draws its native seeds this way, so that one
+    Every environment of the package seeds its native episodes this way, so that one
     ``PushBoxEnv`` and one sub-environment of ``PushBoxVectorEnv`` seeded alike run alike.
     """
+    if seed is not None:
+        if not 0 <= seed < 2**64:
+            raise ConfigError(f"invalid seed = {seed}: must be in [0, 2**64)")
+        return int(seed)
     return int(rng.integers(0, 2**63 - 1, dtype=np.int64))
 
 
@@ -217,7 +223,7 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
         goal = options.pop("goal", None)
         if options:
             raise ConfigError(f"invalid options: unknown keys {sorted(options)} (known: goal)")
-        obs = self._env.reset(native_seed(self.np_random))
+        obs = self._env.reset(native_seed(seed, self.np_random))
         if goal is not None:
             x, y = goal
             self._env.set_goal(float(x), float(y))
@@ -376,6 +382,7 @@ class TransportEnv(gym.Env[ObsType, ActType]):
             self.subgoals = self.plan.subgoals
         cfg = _merge_config(config, n_rays, None, lidar_noise_std)
         self._env = _tsd.PushEnv(map=the_map, config=_config_json(cfg))
+        self._success_radius = float(json.loads(self._env.config)["success_radius_m"])
         self.observation_space = observation_space(self._env.obs_dim - 8, the_map.bounds)
         self.action_space = spaces.Discrete(self._env.n_actions)
         self._n_actions = self._env.n_actions
@@ -399,6 +406,13 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         info["subgoal"] = self.subgoals[self._k].copy()
         info["plan"] = self.plan
         return info
+
+    def _final_reached(self, info: dict[str, Any]) -> bool:
+        """Whether the current sub-goal is the goal and the box is within ε_g of it."""
+        return (
+            self._k == len(self.subgoals) - 1
+            and info["box_goal_distance_m"] <= self._success_radius
+        )
 
     def _advance(self) -> bool:
         """Move to the next sub-goal while the box is within ε_s of the current one (never past
@@ -429,7 +443,7 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         self._env.place_for_transport(
             (float(self.start[0]), float(self.start[1])),
             (float(first[0]), float(first[1])),
-            native_seed(self.np_random),
+            native_seed(seed, self.np_random),
         )
         self._env.set_step_limit(None)
         self._advance()
@@ -447,13 +461,23 @@ class TransportEnv(gym.Env[ObsType, ActType]):
             _action(action, self._n_actions)
         )
         self._since_advance += 1
-        last = len(self.subgoals) - 1
-        collided = info["end_reason"] == "collision"
-        if not collided and self._k < last and self._advance():
-            # An intermediate sub-goal reached within ε_g ends no episode.
-            terminated = False
-            obs = self._env.observation()
-            info = self._env.info()
+        if info["end_reason"] != "collision" and self._k < len(self.subgoals) - 1:
+            moved = self._advance()
+            if terminated:
+                # The native success radius (ε_g) was met at an intermediate sub-goal: that
+                # ends no transport; setting the goal again continues the native episode.
+                terminated = False
+                if not moved:
+                    x, y = self.subgoals[self._k]
+                    self._env.set_goal(float(x), float(y))
+                moved = True
+            if moved:
+                obs = self._env.observation()
+                info = self._env.info()
+                if self._final_reached(info):
+                    terminated = True
+                    info["end_reason"] = "success"
+                    info["is_success"] = True
         if not terminated and self._since_advance >= self.subgoal_budget:
             truncated = True
         if terminated or truncated:

@@ -135,7 +135,9 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
         for i, s in enumerate(seeds):
             if s is not None:
                 self._rngs[i], _ = seeding.np_random(int(s))
-        native = np.array([native_seed(self._rng(i)) for i in range(self.num_envs)], np.uint64)
+        native = np.array(
+            [native_seed(s, self._rng(i)) for i, s in enumerate(seeds)], np.uint64
+        )
         obs, info = self._native.reset(native)
         self._done = np.zeros(self.num_envs, dtype=bool)
         self._reset_called = True
@@ -161,7 +163,7 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
         if self._done.any():
             reset_seeds = np.zeros(self.num_envs, np.uint64)
             for i in np.flatnonzero(self._done):
-                reset_seeds[i] = native_seed(self._rng(int(i)))
+                reset_seeds[i] = native_seed(None, self._rng(int(i)))
         obs, rewards, terminated, truncated, info = self._native.step(a, reset_seeds)
         self._done = terminated | truncated
         return obs, rewards, terminated, truncated, info

@@ -1,11 +1,22 @@
 //! `tsd`: train, evaluate, decompose, reproduce, benchmark.
 
+// The CLI's output is its purpose.
+#![allow(clippy::print_stdout)]
+
+mod cmd_bench;
+mod cmd_decompose;
+mod cmd_eval;
+mod cmd_import;
 mod cmd_maps;
+mod cmd_reproduce;
+mod cmd_train;
+mod common;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
-/// Object transportation by deep RL and task space decomposition (Eoh 2023).
+/// Object transportation by deep RL and task space decomposition (Eoh 2023): train a DQN to
+/// push a box in a small square, then carry the box through large maps via sub-goals.
 #[derive(Parser)]
 #[command(name = "tsd", version, about, long_about = None)]
 struct Cli {
@@ -15,14 +26,32 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Train a DQN in the standard learning environment (Algorithm 1).
+    Train(cmd_train::TrainArgs),
+    /// Evaluate a model in its SLE (Table 3) or on a map with or without TSD (Tables 4, 5).
+    Eval(cmd_eval::EvalArgs),
+    /// Decompose a map into sub-task spaces and sub-goals (Algorithms 2-4).
+    Decompose(cmd_decompose::DecomposeArgs),
+    /// The paper's Tables 4 and 5 with the shipped models, beside the paper's figures.
+    Reproduce(cmd_reproduce::ReproduceArgs),
+    /// Measure the simulator, the soak test, the DQN update or the decomposer.
+    Bench(cmd_bench::BenchArgs),
     /// List the bundled maps with their size and default task.
     Maps(cmd_maps::MapsArgs),
+    /// Convert a ROS map_server occupancy grid (YAML + PGM/PNG) into a map file.
+    ImportMap(cmd_import::ImportArgs),
 }
 
 fn main() {
     let cli = Cli::parse();
     let result: Result<()> = match cli.command {
+        Command::Train(a) => cmd_train::run(&a),
+        Command::Eval(a) => cmd_eval::run(&a),
+        Command::Decompose(a) => cmd_decompose::run(&a),
+        Command::Reproduce(a) => cmd_reproduce::run(&a),
+        Command::Bench(a) => cmd_bench::run(&a),
         Command::Maps(a) => cmd_maps::run(&a),
+        Command::ImportMap(a) => cmd_import::run(&a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -39,14 +39,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let map = Map::resolve(name)?;
         let task = map.task.ok_or("the map has no default task")?;
         let mut times = Vec::with_capacity(runs);
+        let mut grid_times = Vec::with_capacity(runs);
         let mut plan = None;
         for _ in 0..runs.max(1) {
             let t = Instant::now();
             let d = Decomposer::new(&map, cfg.cell_m)?;
+            grid_times.push(t.elapsed().as_secs_f64() * 1e3);
             let p = d.plan(task.box_start, task.goal, &cfg)?;
             times.push(t.elapsed().as_secs_f64() * 1e3);
             plan = Some(p);
         }
+        grid_times.sort_by(f64::total_cmp);
         let plan = plan.expect("at least one run");
         times.sort_by(f64::total_cmp);
         let min_clearance = plan
@@ -56,7 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .fold(f32::INFINITY, f32::min);
         println!(
             "{:<16} path {:7.2} m  midpoints {:4}  spaces {:3}  subgoals {:3}  min clearance {:.3} m  \
-             decompose median {:6.2} ms (min {:.2}, max {:.2}, {} runs)",
+             decompose median {:6.2} ms (min {:.2}, max {:.2}, {} runs; grid median {:.2} ms)",
             map.name,
             plan.path_length_m,
             plan.midpoints.len(),
@@ -66,7 +69,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             times[times.len() / 2],
             times[0],
             times[times.len() - 1],
-            times.len()
+            times.len(),
+            grid_times[grid_times.len() / 2]
         );
         if let Some(dir) = &out {
             std::fs::create_dir_all(dir)?;

@@ -14,10 +14,10 @@
 //! **Sub-goals (Algorithm 4).** A piece of arc length `ℓ` gets `n = ceil(ℓ / d_max)`
 //! sub-goals spaced evenly, `ℓ / n` apart along the chain, the last at the piece's end;
 //! so no hop is longer than `d_max` and no hop is needlessly short. With
-//! [`DecompConfig::visible_subgoals`] (the default), `n` grows until every sub-goal is in
-//! sight of the previous one: the straight segment between them keeps the clearance from
-//! every wall (at worst every midpoint of the piece is a sub-goal). The last sub-goal is the
-//! goal.
+//! [`DecompConfig::visible_subgoals`] (the default), every sub-goal is also in sight of the
+//! previous one (the straight segment between them keeps the clearance from every wall): a
+//! hop that is not is split at the midpoint nearest its middle, recursively, so extra
+//! sub-goals appear only around corners. The last sub-goal is the goal.
 
 use serde::{Deserialize, Serialize};
 
@@ -191,50 +191,72 @@ impl Decomposer {
         &self.walls
     }
 
-    /// The sub-goals of the piece `[a, b]` of the chain, the previous sub-goal being `from`:
-    /// `n = ceil(ℓ / d_max)` evenly spaced, more if `cfg.visible_subgoals` needs them, at
-    /// worst every midpoint of the piece (consecutive midpoints always see each other).
+    /// The sub-goals of the piece `[a, b]` of the chain (the previous sub-goal is its first
+    /// midpoint): `n = ceil(ℓ / d_max)` evenly spaced; with `cfg.visible_subgoals`, a hop
+    /// whose end is out of sight of its start is split at the midpoint nearest its middle,
+    /// recursively (a hop along one segment of the chain is always in sight).
     fn piece_subgoals(
         &self,
         points: &[Vec2],
         arc: &[f32],
         a: usize,
         b: usize,
-        from: Vec2,
         cfg: &DecompConfig,
     ) -> Vec<Vec2> {
         let len = arc[b] - arc[a];
-        let segments = b - a;
-        let mut n = ((len / cfg.max_subgoal_distance_m) - 1e-5).ceil().max(1.0) as usize;
-        let step = 0.5 * self.field.cell_m();
-        loop {
-            let goals: Vec<Vec2> = if segments == 0 {
-                vec![points[b]]
-            } else if n >= segments {
-                points[a + 1..=b].to_vec()
+        let n = ((len / cfg.max_subgoal_distance_m) - 1e-5).ceil().max(1.0) as usize;
+        let mut stops: Vec<f32> = (1..n).map(|k| arc[a] + len * k as f32 / n as f32).collect();
+        stops.push(arc[b]);
+        let mut out = Vec::new();
+        let mut s0 = arc[a];
+        for s1 in stops {
+            if cfg.visible_subgoals {
+                self.split_hidden_hop(points, arc, s0, s1, cfg.clearance_m, &mut out);
             } else {
-                (1..=n)
-                    .map(|s| {
-                        if s == n {
-                            points[b]
-                        } else {
-                            point_at(points, arc, arc[a] + len * s as f32 / n as f32)
-                        }
-                    })
-                    .collect()
-            };
-            let visible = || {
-                std::iter::once(from)
-                    .chain(goals.iter().copied())
-                    .collect::<Vec<_>>()
-                    .windows(2)
-                    .all(|w| segment_clear(&self.walls, w[0], w[1], cfg.clearance_m, step))
-            };
-            if n >= segments || !cfg.visible_subgoals || visible() {
-                return goals;
+                out.push(s1);
             }
-            n += 1;
+            s0 = s1;
         }
+        let last = out.len() - 1;
+        out.iter()
+            .enumerate()
+            .map(|(i, s)| {
+                if i == last {
+                    points[b]
+                } else {
+                    point_at(points, arc, *s)
+                }
+            })
+            .collect()
+    }
+
+    /// Push the arc positions of the hop `s0 → s1`, split at chain vertices until every part's
+    /// end is in sight of its start (`s0` itself is not pushed).
+    fn split_hidden_hop(
+        &self,
+        points: &[Vec2],
+        arc: &[f32],
+        s0: f32,
+        s1: f32,
+        clearance: f32,
+        out: &mut Vec<f32>,
+    ) {
+        let eps = 1e-5;
+        let lo = arc.partition_point(|s| *s <= s0 + eps);
+        let hi = arc.partition_point(|s| *s < s1 - eps);
+        let (p0, p1) = (point_at(points, arc, s0), point_at(points, arc, s1));
+        let step = 0.5 * self.field.cell_m();
+        if lo >= hi || segment_clear(&self.walls, p0, p1, clearance, step) {
+            out.push(s1);
+            return;
+        }
+        // The vertex strictly inside (s0, s1) nearest the hop's middle.
+        let mid = 0.5 * (s0 + s1);
+        let v = (lo..hi)
+            .min_by(|i, j| (arc[*i] - mid).abs().total_cmp(&(arc[*j] - mid).abs()))
+            .expect("a vertex inside the hop");
+        self.split_hidden_hop(points, arc, s0, arc[v], clearance, out);
+        self.split_hidden_hop(points, arc, arc[v], s1, clearance, out);
     }
 
     /// Decompose the task `start → goal` (the box's centre) with `cfg`; `cfg.cell_m` must be
@@ -269,9 +291,8 @@ impl Decomposer {
             let (lo, hi) = bbox(&points[a..=b]);
             let clipped = free_space_in_square(&self.map, (lo + hi) * 0.5, cfg.sle_size_m);
             let first = subgoals.len();
-            let from = subgoals.last().map_or(start, |g| Vec2::new(g[0], g[1]));
             subgoals.extend(
-                self.piece_subgoals(points, &arc, a, b, from, cfg)
+                self.piece_subgoals(points, &arc, a, b, cfg)
                     .into_iter()
                     .map(|p| [p.x, p.y]),
             );

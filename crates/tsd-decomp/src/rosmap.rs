@@ -495,10 +495,7 @@ impl OccupancyGrid {
     }
 
     fn passable(&self, cfg: &RosImportConfig) -> Vec<bool> {
-        self.cells
-            .iter()
-            .map(|&c| c == Cell::Free || (cfg.unknown_is_free && c == Cell::Unknown))
-            .collect()
+        self.cells.iter().map(|&c| passable(cfg, c)).collect()
     }
 
     fn area_to_cells(&self, area_m2: f32) -> usize {
@@ -618,13 +615,11 @@ impl OccupancyGrid {
             (None, None) => self.region_for(cfg, None, "start")?,
         };
         if let Some(t) = self.task {
-            self.check_points(
-                cfg,
-                t.box_start,
-                t.goal,
-                "tsd.task.box_start",
-                "tsd.task.goal",
-            )?;
+            if task_hint.is_some() {
+                // The hint chose the region: the file's start must be in it as well.
+                self.point_in_region(cfg, &region, t.box_start, "tsd.task.box_start", None)?;
+            }
+            self.point_in_region(cfg, &region, t.goal, "tsd.task.goal", Some(t.box_start))?;
         }
         self.region_to_map(&region, cfg)
     }
@@ -714,37 +709,37 @@ impl OccupancyGrid {
         Ok(map)
     }
 
-    fn check_points(
+    /// Check that `p` is in `region`; `start` (for the message) is the point that chose it.
+    fn point_in_region(
         &self,
         cfg: &RosImportConfig,
-        start: Vec2,
-        goal: Vec2,
-        start_field: &str,
-        goal_field: &str,
+        region: &FreeRegion,
+        p: Vec2,
+        field: &str,
+        start: Option<Vec2>,
     ) -> Result<()> {
-        let region = self.region_for(cfg, Some(start), start_field)?;
-        if !goal.is_finite() {
+        if !p.is_finite() {
             return Err(ros_err(
                 &self.source,
-                goal_field,
-                format!("({}, {}) is not finite", goal.x, goal.y),
+                field,
+                format!("({}, {}) is not finite", p.x, p.y),
             ));
         }
-        let passable = self.passable(cfg);
-        match self.cell_at(goal) {
+        let other = match start {
+            Some(s) => format!("than the start ({}, {})", s.x, s.y),
+            None => "than the one chosen".to_string(),
+        };
+        match self.cell_at(p) {
             Some((c, r)) if region.contains(c, r) => Ok(()),
-            Some((c, r)) if passable[r * self.width + c] => Err(ros_err(
+            Some((c, r)) if passable(cfg, self.cells[r * self.width + c]) => Err(ros_err(
                 &self.source,
-                goal_field,
-                format!(
-                    "({}, {}) is in a different free region than the start ({}, {})",
-                    goal.x, goal.y, start.x, start.y
-                ),
+                field,
+                format!("({}, {}) is in a different free region {other}", p.x, p.y),
             )),
             _ => Err(ros_err(
                 &self.source,
-                goal_field,
-                format!("{}: not in the free space", self.describe_point(goal, cfg)),
+                field,
+                format!("{}: not in the free space", self.describe_point(p, cfg)),
             )),
         }
     }
@@ -754,8 +749,14 @@ impl OccupancyGrid {
     ///
     /// [`to_map`]: OccupancyGrid::to_map
     pub fn check_task(&self, cfg: &RosImportConfig, start: Vec2, goal: Vec2) -> Result<()> {
-        self.check_points(cfg, start, goal, "start", "goal")
+        let region = self.region_for(cfg, Some(start), "start")?;
+        self.point_in_region(cfg, &region, goal, "goal", Some(start))
     }
+}
+
+/// Whether a cell in state `c` is free space under `cfg`.
+fn passable(cfg: &RosImportConfig, c: Cell) -> bool {
+    c == Cell::Free || (cfg.unknown_is_free && c == Cell::Unknown)
 }
 
 /// Map the gray values of an image to cells (row 0 at the bottom), as map_server does.

@@ -29,13 +29,21 @@ fn v(p: [f32; 2]) -> Vec2 {
 
 /// Every plan of every bundled map under every paper setting, with its config.
 fn all_plans() -> Vec<(Map, DecompConfig, Plan)> {
+    plans_with(true)
+}
+
+/// [`all_plans`] with sub-goal visibility on or off.
+fn plans_with(visible_subgoals: bool) -> Vec<(Map, DecompConfig, Plan)> {
     let mut out = Vec::new();
     for name in Map::bundled_names() {
         let map = Map::bundled(name).unwrap();
         let task = map.task.unwrap();
         let d = Decomposer::new(&map, DecompConfig::default().cell_m).unwrap();
         for (l, dmax) in PAPER {
-            let cfg = DecompConfig::new(l, dmax);
+            let cfg = DecompConfig {
+                visible_subgoals,
+                ..DecompConfig::new(l, dmax)
+            };
             let plan = d
                 .plan(task.box_start, task.goal, &cfg)
                 .unwrap_or_else(|e| panic!("{name} L={l} d={dmax}: {e}"));
@@ -258,7 +266,7 @@ fn subtask_space_polygons_have_the_free_area_of_the_square() {
 
 #[test]
 fn subgoals_are_at_most_d_max_apart_and_the_last_is_the_goal() {
-    for (map, cfg, plan) in all_plans() {
+    for (map, cfg, plan) in plans_with(false).into_iter().chain(all_plans()) {
         let who = format!(
             "{} L={} d={}",
             map.name, cfg.sle_size_m, cfg.max_subgoal_distance_m
@@ -325,10 +333,40 @@ fn subgoals_are_at_most_d_max_apart_and_the_last_is_the_goal() {
             let len = arc[s.midpoint_range[1]] - arc[s.midpoint_range[0]];
             let n = (s.subgoal_range[1] - s.subgoal_range[0] + 1) as f32;
             assert!(
-                len / n > dmax / 2.0 - 1e-3 || n == 1.0,
+                cfg.visible_subgoals || len / n > dmax / 2.0 - 1e-3 || n == 1.0,
                 "{who}: {n} sub-goals for {len} m, more than needed"
             );
         }
+    }
+}
+
+#[test]
+fn visible_subgoals_see_each_other_and_only_add_sub_goals() {
+    let hidden = plans_with(false);
+    for ((map, cfg, plan), (_, _, plain)) in all_plans().into_iter().zip(hidden) {
+        let who = format!(
+            "{} L={} d={}",
+            map.name, cfg.sle_size_m, cfg.max_subgoal_distance_m
+        );
+        let mut prev = Vec2::from(plan.start);
+        for g in plan.subgoal_points() {
+            for k in 0..=50 {
+                let p = prev.lerp(g, k as f32 / 50.0);
+                assert!(
+                    map.is_free(p) && map.distance_to_walls(p) >= cfg.clearance_m - 1e-3,
+                    "{who}: sub-goal {g} is not in sight of {prev} (blocked at {p})"
+                );
+            }
+            prev = g;
+        }
+        assert!(
+            plan.subgoals.len() >= plain.subgoals.len(),
+            "{who}: visibility removed sub-goals"
+        );
+        assert_eq!(
+            plan.midpoints, plain.midpoints,
+            "{who}: visibility changed the chain"
+        );
     }
 }
 

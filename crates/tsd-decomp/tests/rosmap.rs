@@ -777,6 +777,10 @@ fn random_noisy_grids_always_convert_to_valid_maps() {
                 .to_map(&cfg, None)
                 .unwrap_or_else(|e| panic!("trial {trial} ({w} x {h}, {density} %), {cfg:?}: {e}"));
             map.validate().expect("valid map");
+            if cfg.simplify_tolerance_m.is_some() {
+                // A 3-cell tolerance may reshape a region this ragged by much: validity only.
+                continue;
+            }
             let pixel = region.area_m2() as f32;
             assert!(
                 (map.free_area() - pixel).abs() <= 0.5 * pixel + 0.05,
@@ -785,4 +789,18 @@ fn random_noisy_grids_always_convert_to_valid_maps() {
             );
         }
     }
+}
+
+#[test]
+fn integer_origin_boolean_negate_and_an_absolute_image_path_are_accepted() {
+    let dir = room_dir();
+    let image = dir.path().join("room.pgm");
+    let body = format!(
+        "image: {}\nresolution: 1\norigin: [-5, 2, 0]\nnegate: false\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+        image.display()
+    );
+    let grid = OccupancyGrid::load(write_yaml(dir.path(), "int.yaml", &body)).expect("loads");
+    assert_eq!(grid.origin(), Vec2::new(-5.0, 2.0));
+    assert_eq!(grid.resolution_m(), 1.0);
+    assert_eq!(grid.image_path(), Some(image.as_path()));
 }

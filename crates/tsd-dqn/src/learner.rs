@@ -241,3 +241,128 @@ impl Learner {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn small_setup(huber: bool, double_dqn: bool) -> (Learner, Batch) {
+        let mut rng = ChaCha8Rng::seed_from_u64(42);
+        let cfg = DqnConfig {
+            hidden: vec![5, 4],
+            gamma: 0.9,
+            huber,
+            double_dqn,
+            ..DqnConfig::paper()
+        };
+        let online = QNetwork::new(3, &cfg.hidden, 2, &mut rng).unwrap();
+        let mut learner = Learner::new(online, &cfg);
+        // A target network different from the online one, so the TD target is not trivial.
+        let other = QNetwork::new(3, &cfg.hidden, 2, &mut rng).unwrap();
+        learner.target.copy_from(&other).unwrap();
+        let b = 6;
+        let batch = Batch {
+            size: b,
+            obs: (0..b * 3).map(|_| rng.random_range(-1.0..1.0)).collect(),
+            next_obs: (0..b * 3).map(|_| rng.random_range(-1.0..1.0)).collect(),
+            actions: (0..b).map(|i| (i % 2) as u32).collect(),
+            rewards: (0..b).map(|_| rng.random_range(-3.0..3.0)).collect(),
+            dones: (0..b).map(|i| if i == 4 { 1.0 } else { 0.0 }).collect(),
+        };
+        (learner, batch)
+    }
+
+    fn loss_at(learner: &Learner, params: &[f32], batch: &Batch) -> f64 {
+        let mut l = learner.clone();
+        l.online.set_params(params).unwrap();
+        l.compute_gradients(batch).unwrap().0 as f64
+    }
+
+    fn check_gradients(huber: bool, double_dqn: bool) {
+        let (mut learner, batch) = small_setup(huber, double_dqn);
+        learner.compute_gradients(&batch).unwrap();
+        let analytic = learner.last_gradients().to_vec();
+        let p0 = learner.online().params().to_vec();
+        // Small enough not to cross a ReLU kink, large enough for f32 differences.
+        let h = 1e-3f32;
+        let mut worst = 0.0f64;
+        for i in 0..p0.len() {
+            let mut plus = p0.clone();
+            plus[i] += h;
+            let mut minus = p0.clone();
+            minus[i] -= h;
+            let numeric = (loss_at(&learner, &plus, &batch) - loss_at(&learner, &minus, &batch))
+                / (2.0 * f64::from(h));
+            let err = (numeric - f64::from(analytic[i])).abs() / (5e-2 + numeric.abs());
+            worst = worst.max(err);
+            assert!(
+                err < 3e-2,
+                "parameter {i}: analytic {} vs finite difference {numeric} (huber {huber}, double {double_dqn})",
+                analytic[i]
+            );
+        }
+        assert!(analytic.iter().any(|g| g.abs() > 1e-4), "all gradients vanished");
+        assert!(worst.is_finite());
+    }
+
+    #[test]
+    fn backward_matches_finite_differences_for_squared_loss() {
+        check_gradients(false, false);
+    }
+
+    #[test]
+    fn backward_matches_finite_differences_for_huber_double_dqn() {
+        check_gradients(true, true);
+    }
+
+    #[test]
+    fn target_equals_online_after_sync_and_differs_after_updates() {
+        let (mut learner, batch) = small_setup(false, false);
+        learner.sync_target().unwrap();
+        assert_eq!(
+            learner.target().params(),
+            learner.online().params(),
+            "target must equal online right after a sync"
+        );
+        learner.target_network_frequency = 3;
+        learner.update(&batch).unwrap();
+        learner.update(&batch).unwrap();
+        assert_ne!(
+            learner.target().params(),
+            learner.online().params(),
+            "target must lag the online network between syncs"
+        );
+        learner.update(&batch).unwrap();
+        assert_eq!(
+            learner.target().params(),
+            learner.online().params(),
+            "the third gradient step must sync (target_network_frequency = 3)"
+        );
+    }
+
+    #[test]
+    fn soft_update_blends_by_tau() {
+        let (mut learner, _) = small_setup(false, false);
+        learner.tau = 0.25;
+        let before_t = learner.target().params().to_vec();
+        let online = learner.online().params().to_vec();
+        learner.sync_target().unwrap();
+        for ((t, o), b) in learner.target().params().iter().zip(&online).zip(&before_t) {
+            assert!((t - (0.25 * o + 0.75 * b)).abs() < 1e-6, "soft update is not a blend");
+        }
+    }
+
+    #[test]
+    fn gradient_steps_reduce_the_loss_on_a_fixed_batch() {
+        let (mut learner, batch) = small_setup(false, false);
+        learner.target_network_frequency = 1_000_000;
+        let first = learner.update(&batch).unwrap().loss;
+        let mut last = first;
+        for _ in 0..300 {
+            last = learner.update(&batch).unwrap().loss;
+        }
+        assert!(last < 0.5 * first, "loss went from {first} to {last}");
+    }
+}

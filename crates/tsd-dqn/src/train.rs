@@ -528,8 +528,8 @@ impl<E: Environment> Trainer<E> {
     }
 
     /// One step of every training environment; returns the finished episodes'
-    /// (return, success, length).
-    fn vector_step(&mut self) -> Result<Vec<(f64, bool, u64)>> {
+    /// ((return, success, length), episode count after it).
+    fn vector_step(&mut self) -> Result<Vec<((f64, bool, u64), u64)>> {
         let n = self.envs.len();
         let d = self.obs_dim;
         let eps = self.epsilon();
@@ -579,12 +579,11 @@ impl<E: Environment> Trainer<E> {
                 out.terminated,
             )?;
             if out.terminated || truncated {
-                finished.push((
-                    self.episode_return[i],
-                    out.success,
-                    self.episode_length[i],
-                ));
                 self.counters.episodes += 1;
+                finished.push((
+                    (self.episode_return[i], out.success, self.episode_length[i]),
+                    self.counters.episodes,
+                ));
                 self.counters.episodes_since_train += 1;
                 self.start_episode(i)?;
             } else {
@@ -694,12 +693,14 @@ impl<E: Environment> Trainer<E> {
             }
             let finished = self.vector_step()?;
             self.maybe_train()?;
-            for f in finished {
+            for (f, episode) in finished {
                 if self.recent.len() == RECENT_WINDOW {
                     self.recent.pop_front();
                 }
                 self.recent.push_back(f);
-                hooks.on_episode(&self.progress(f, &start, steps0));
+                let mut p = self.progress(f, &start, steps0);
+                p.episodes = episode;
+                hooks.on_episode(&p);
             }
             let mut solved = false;
             if self.counters.episodes >= self.counters.next_eval_at {

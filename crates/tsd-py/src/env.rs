@@ -146,6 +146,11 @@ pub struct PyPushEnv {
 }
 
 impl PyPushEnv {
+    /// The environment's configuration.
+    pub fn env_config(&self) -> &EnvConfig {
+        self.env.config()
+    }
+
     fn step_raw(&mut self, action: usize) -> PyResult<tsd_sim::StepResult> {
         let r = self.env.step(action).map_err(sim_err)?;
         self.trail.push(r.info.box_pos);

@@ -5,6 +5,7 @@ mod env;
 mod errors;
 mod map;
 mod plan;
+mod policy;
 mod vector;
 
 /// Native core of the `tsd` package: maps, decomposition, the pushing environments and policies.
@@ -23,6 +24,8 @@ mod _tsd {
     use crate::map::{load_map, maps, PyMap};
     #[pymodule_export]
     use crate::plan::{decompose, PyPlan};
+    #[pymodule_export]
+    use crate::policy::{evaluate, PyPolicy};
     #[pymodule_export]
     use crate::vector::PyVectorPushEnv;
 

@@ -3,7 +3,7 @@
 
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyString};
 use rayon::prelude::*;
 use tsd_sim::{EndReason, PushEnv, StepInfo};
 
@@ -96,10 +96,11 @@ fn info_arrays<'py>(
 
 /// A numpy array of Python strings (dtype object), as Gymnasium batches string infos.
 fn numpy_str_array<'py>(py: Python<'py>, items: &[&str]) -> PyResult<Bound<'py, PyAny>> {
-    let np = py.import("numpy")?;
-    let kwargs = PyDict::new(py);
-    kwargs.set_item("dtype", np.getattr("object")?)?;
-    np.call_method("array", (items.to_vec(),), Some(&kwargs))
+    let objs: Vec<Py<PyAny>> = items
+        .iter()
+        .map(|s| PyString::new(py, s).into_any().unbind())
+        .collect();
+    Ok(PyArray1::from_vec(py, objs).into_any())
 }
 
 impl PyVectorPushEnv {

@@ -14,10 +14,10 @@
 //!   (a disc of radius 0.105 m with a heading tick) and the current goal as a ring.
 //!
 //! World coordinates are metres, y up. The SVG keeps them (x unchanged, y negated, so its
-//! `viewBox` reads in metres) and adds a title/legend line above the map. The raster output has
-//! no text (tiny-skia draws none); its height follows the aspect ratio of the view. Stroke
-//! widths are in metres with a floor of a pixel or two, so that thin lines stay visible on big
-//! maps.
+//! `viewBox` reads in metres) and adds a title line and a legend line above the map. The raster
+//! output has no text (tiny-skia draws none); its height follows the aspect ratio of the view.
+//! Stroke widths are in metres with a floor of a pixel or two, so that thin lines stay visible
+//! on big maps.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -276,9 +276,16 @@ impl<'a> Scene<'a> {
         let (min, max) = self.view_bounds();
         let span = max - min;
         let unit = span.x / SVG_WIDTH_PX;
-        let font = (span.max_element() / 60.0).max(16.0 * unit);
-        let band = font * 1.8;
-        // The viewBox in SVG coordinates (x, -y): the view plus the title band above it.
+        let title = self.title_line();
+        let legend = self.legend();
+        let legend_chars: usize = legend.iter().map(|(t, _)| t.chars().count()).sum();
+        let label_font = (span.max_element() / 60.0).max(14.0 * unit);
+        // Shrink the text lines to the width (about 0.55 em per character in sans-serif).
+        let longest = title.chars().count().max(legend_chars).max(1) as f32;
+        let font = label_font.min(0.97 * span.x / (0.55 * longest));
+        let lines = if legend.is_empty() { 1.0 } else { 2.0 };
+        let band = font * (0.6 + 1.3 * lines);
+        // The viewBox in SVG coordinates (x, -y): the view plus the text band above it.
         let (vx, vy, vw, vh) = (min.x, -max.y - band, span.x, span.y + band);
         let mut svg = String::with_capacity(16 * 1024);
         let _ = write!(
@@ -292,7 +299,6 @@ impl<'a> Scene<'a> {
             (SVG_WIDTH_PX * vh / vw).round()
         );
         svg.push('\n');
-        let title = self.title_line();
         let _ = writeln!(svg, "<title>{}</title>", xml_escape(&title));
         let _ = writeln!(
             svg,
@@ -302,44 +308,95 @@ impl<'a> Scene<'a> {
             trim_num(vw),
             trim_num(vh)
         );
+        // Everything but the text is clipped to the view, away from the text band.
+        let _ = writeln!(
+            svg,
+            r#"<clipPath id="view"><rect x="{}" y="{}" width="{}" height="{}"/></clipPath>"#,
+            trim_num(min.x),
+            trim_num(-max.y),
+            trim_num(span.x),
+            trim_num(span.y)
+        );
+        svg.push_str("<g clip-path=\"url(#view)\">\n");
         let mut canvas = SvgCanvas {
             out: svg,
             unit,
-            font,
+            font: label_font,
         };
         self.draw(&mut canvas, min, max);
         let mut svg = canvas.out;
-        // The legend line, in the band above the map.
-        let (ns, nf) = self.outcome_counts();
-        let _ = write!(
-            svg,
-            r#"<text x="{}" y="{}" font-family="sans-serif" font-size="{}" fill="black">{}"#,
-            trim_num(min.x + font * 0.3),
-            trim_num(-max.y - band * 0.35),
-            trim_num(font),
-            xml_escape(&title)
-        );
-        if ns + nf > 0 {
-            let _ = write!(
-                svg,
-                r#" | {} runs: <tspan fill="{}">&#9632; {} success</tspan> <tspan fill="{}">&#9632; {} failure</tspan>"#,
-                ns + nf,
-                hex(SUCCESS_RGB),
-                ns,
-                hex(FAILURE_RGB),
-                nf
+        svg.push_str("</g>\n");
+        let x = min.x + font * 0.3;
+        text_open(&mut svg, "title", Vec2::new(x, vy + font * 1.2), font, unit);
+        svg.push_str(&xml_escape(&title));
+        svg.push_str("</text>\n");
+        if !legend.is_empty() {
+            text_open(
+                &mut svg,
+                "legend",
+                Vec2::new(x, vy + font * 2.5),
+                font,
+                unit,
             );
+            for (text, colour) in &legend {
+                match colour {
+                    Some(rgb) => {
+                        let _ = write!(
+                            svg,
+                            r#"<tspan fill="{}">{}</tspan>"#,
+                            hex(*rgb),
+                            xml_escape(text)
+                        );
+                    }
+                    None => svg.push_str(&xml_escape(text)),
+                }
+            }
+            svg.push_str("</text>\n");
+        }
+        svg.push_str("</svg>\n");
+        svg
+    }
+
+    /// The legend line as pieces of text, each with its colour (`None`: black).
+    fn legend(&self) -> Vec<(String, Option<[u8; 3]>)> {
+        let mut groups: Vec<Vec<(String, Option<[u8; 3]>)>> = Vec::new();
+        if self.plan.is_some() {
+            groups.push(vec![
+                ("\u{25a1} sub-task space".into(), Some(SQUARE_PALETTE[0])),
+                ("\u{25cf} sub-goal".into(), Some(SUBGOAL_RGB)),
+                ("\u{2014} midpoints".into(), Some(MIDPOINT_RGB)),
+                ("\u{2605} goal".into(), Some([170, 130, 0])),
+            ]);
+        }
+        let (ns, nf) = self.outcome_counts();
+        if ns + nf > 0 {
+            groups.push(vec![
+                (format!("{} runs:", ns + nf), None),
+                (format!("\u{25a0} {ns} success"), Some(SUCCESS_RGB)),
+                (format!("\u{25a0} {nf} failure"), Some(FAILURE_RGB)),
+            ]);
         }
         if self.state.is_some() {
-            let _ = write!(
-                svg,
-                r#" | <tspan fill="{}">&#9679; robot</tspan> <tspan fill="{}">&#9632; box</tspan>"#,
-                hex(ROBOT_RGB),
-                hex(BOX_RGB)
-            );
+            groups.push(vec![
+                ("\u{25cf} robot".into(), Some(ROBOT_RGB)),
+                ("\u{25a0} box".into(), Some(BOX_RGB)),
+                ("\u{25cb} current goal".into(), Some(CURRENT_GOAL_RGB)),
+                ("\u{2014} lidar".into(), Some(BEAM_RGB)),
+            ]);
         }
-        svg.push_str("</text>\n</svg>\n");
-        svg
+        let mut parts = Vec::new();
+        for (g, items) in groups.into_iter().enumerate() {
+            if g > 0 {
+                parts.push(("   |   ".to_string(), None));
+            }
+            for (i, item) in items.into_iter().enumerate() {
+                if i > 0 {
+                    parts.push(("  ".to_string(), None));
+                }
+                parts.push(item);
+            }
+        }
+        parts
     }
 
     /// The scene as an RGB image `width_px` wide (see [`Scene::raster_size`] for the height).
@@ -413,7 +470,11 @@ impl<'a> Scene<'a> {
             "boundary",
         );
         for o in &self.map.obstacles {
-            c.polygon(o.points().iter().copied(), Style::fill(WALL_RGB, 1.0), "obstacle");
+            c.polygon(
+                o.points().iter().copied(),
+                Style::fill(WALL_RGB, 1.0),
+                "obstacle",
+            );
         }
         c.end_group();
 
@@ -439,11 +500,6 @@ impl<'a> Scene<'a> {
                     "subtask-square",
                 );
             }
-            c.polyline(
-                plan.midpoints.iter().copied().map(v2),
-                Line::new(MIDPOINT_RGB, 0.8, px(1.0).max(0.015)),
-                "midpoints",
-            );
             c.end_group();
         }
 
@@ -458,11 +514,7 @@ impl<'a> Scene<'a> {
                 } else {
                     (FAILURE_RGB, alpha(nf), "failure")
                 };
-                c.polyline(
-                    t.points.iter().copied(),
-                    Line::new(colour, a, width),
-                    class,
-                );
+                c.polyline(t.points.iter().copied(), Line::new(colour, a, width), class);
             }
             // Where each failure ended, on top of the density.
             let ends = self
@@ -472,8 +524,11 @@ impl<'a> Scene<'a> {
                 .filter_map(|t| t.points.last().copied());
             c.circles(
                 ends,
-                px(2.5).max(0.04),
-                Style::fill(FAILURE_RGB, alpha(nf).max(0.5)),
+                px(3.0).max(0.05),
+                Style {
+                    fill: Some((FAILURE_RGB, 0.8)),
+                    stroke: Some(Line::new(OUTLINE_RGB, 0.5, px(0.8))),
+                },
                 "failure-end",
             );
             c.end_group();
@@ -481,6 +536,12 @@ impl<'a> Scene<'a> {
 
         if let Some(plan) = self.plan {
             c.begin_group("subgoals");
+            // Above the runs, so that the planned path stays readable under a dense bundle.
+            c.polyline(
+                plan.midpoints.iter().copied().map(v2),
+                Line::new(MIDPOINT_RGB, 0.8, px(1.0).max(0.015)),
+                "midpoints",
+            );
             let r = px(4.0).max(0.07);
             let style = Style {
                 fill: Some((SUBGOAL_RGB, 1.0)),
@@ -859,14 +920,15 @@ impl Canvas for SvgCanvas {
         if !is_finite(at) {
             return;
         }
-        let _ = writeln!(
-            self.out,
-            r#"<text class="label" x="{}" y="{}" font-family="sans-serif" font-size="{}" fill="black">{}</text>"#,
-            trim_num(at.x),
-            trim_num(-at.y),
-            trim_num(self.font * 0.8),
-            xml_escape(text)
+        text_open(
+            &mut self.out,
+            "label",
+            Vec2::new(at.x, -at.y),
+            self.font * 0.8,
+            self.unit,
         );
+        self.out.push_str(&xml_escape(text));
+        self.out.push_str("</text>\n");
     }
 }
 
@@ -992,7 +1054,7 @@ impl Canvas for RasterCanvas {
         _class: &str,
     ) {
         let r = radius_m * self.scale;
-        if !(r > 0.0) {
+        if r.is_nan() || r <= 0.0 {
             return;
         }
         for p in centres.into_iter().filter(|p| is_finite(*p)) {
@@ -1098,7 +1160,12 @@ fn is_finite(p: Vec2) -> bool {
 }
 
 fn rgba(rgb: [u8; 3], alpha: f32) -> Color {
-    Color::from_rgba8(rgb[0], rgb[1], rgb[2], (alpha.clamp(0.0, 1.0) * 255.0).round() as u8)
+    Color::from_rgba8(
+        rgb[0],
+        rgb[1],
+        rgb[2],
+        (alpha.clamp(0.0, 1.0) * 255.0).round() as u8,
+    )
 }
 
 fn solid(rgb: [u8; 3], alpha: f32) -> Paint<'static> {
@@ -1132,6 +1199,25 @@ fn trim_num(v: f32) -> String {
         s = "0".to_string();
     }
     s
+}
+
+/// Open a `<text>` element at `at` (SVG coordinates) of `font_m` metres. The text is laid out
+/// in nominal pixels and scaled to metres: some renderers (librsvg) garble glyphs whose font
+/// size is a small fraction of a user unit.
+fn text_open(out: &mut String, class: &str, at: Vec2, font_m: f32, unit: f32) {
+    let unit = if unit > 0.0 && unit.is_finite() {
+        unit
+    } else {
+        1.0
+    };
+    let _ = write!(
+        out,
+        r#"<text class="{class}" transform="translate({} {}) scale({:.6})" font-family="sans-serif" font-size="{}" fill="black" xml:space="preserve">"#,
+        trim_num(at.x),
+        trim_num(at.y),
+        unit,
+        trim_num(font_m / unit)
+    );
 }
 
 fn xml_escape(s: &str) -> String {
@@ -1195,6 +1281,10 @@ mod tests {
     #[test]
     fn star_has_its_first_point_straight_above_the_centre() {
         let s = star(Vec2::new(1.0, 1.0), 2.0, 1.0);
-        assert!((s[0] - Vec2::new(1.0, 3.0)).length() < 1e-5, "first point {:?}", s[0]);
+        assert!(
+            (s[0] - Vec2::new(1.0, 3.0)).length() < 1e-5,
+            "first point {:?}",
+            s[0]
+        );
     }
 }

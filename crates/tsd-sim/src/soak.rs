@@ -86,8 +86,14 @@ impl SoakReport {
     }
 }
 
-/// Run `steps` random-action steps in total over a 6 m SLE and every map of `maps`.
+/// Run `steps` random-action steps in total over a 6 m SLE and every map of `maps`, with the
+/// default [`EnvConfig`].
 pub fn soak(maps: &[Map], steps: u64, seed: u64) -> SoakReport {
+    soak_with(maps, steps, seed, &EnvConfig::default())
+}
+
+/// [`soak`] with a given environment configuration.
+pub fn soak_with(maps: &[Map], steps: u64, seed: u64, cfg: &EnvConfig) -> SoakReport {
     let mut all = vec![Map::square(6.0)];
     all.extend(maps.iter().cloned());
     let share = steps / all.len() as u64;
@@ -97,7 +103,7 @@ pub fn soak(maps: &[Map], steps: u64, seed: u64) -> SoakReport {
         .enumerate()
         .map(|(i, map)| {
             let n = share + u64::from((i as u64) < extra);
-            soak_map(map, n, seed.wrapping_add(i as u64 * 0x1000_0000_0001))
+            soak_map(map, n, seed.wrapping_add(i as u64 * 0x1000_0000_0001), cfg)
         })
         .collect();
     let mut report = SoakReport::default();
@@ -115,13 +121,13 @@ pub fn soak(maps: &[Map], steps: u64, seed: u64) -> SoakReport {
     report
 }
 
-fn soak_map(map: &Map, steps: u64, seed: u64) -> (MapSoak, Vec<Violation>) {
+fn soak_map(map: &Map, steps: u64, seed: u64, cfg: &EnvConfig) -> (MapSoak, Vec<Violation>) {
     let mut stats = MapSoak {
         map: map.name.clone(),
         ..MapSoak::default()
     };
     let mut found = Vec::new();
-    let mut env = match PushEnv::on_map(map.clone(), EnvConfig::default()) {
+    let mut env = match PushEnv::on_map(map.clone(), cfg.clone()) {
         Ok(e) => e,
         Err(e) => {
             record(

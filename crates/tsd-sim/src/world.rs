@@ -52,6 +52,9 @@ pub struct PhysicsConfig {
     pub collision_margin_m: f32,
     /// Soft-CCD prediction distance of the robot and the box, m (speculative contacts).
     pub ccd_prediction_m: f32,
+    /// Rapier's contact prediction distance, m: pairs closer than this get speculative
+    /// contacts (it covers the box's corners swinging into a wall while it turns).
+    pub prediction_distance_m: f32,
 }
 
 impl Default for PhysicsConfig {
@@ -68,6 +71,7 @@ impl Default for PhysicsConfig {
             solver_iterations: 4,
             collision_margin_m: 0.01,
             ccd_prediction_m: 0.1,
+            prediction_distance_m: 0.02,
         }
     }
 }
@@ -114,6 +118,7 @@ impl PhysicsConfig {
         check_non_negative("physics.wall_friction", self.wall_friction)?;
         check_non_negative("physics.collision_margin_m", self.collision_margin_m)?;
         check_non_negative("physics.ccd_prediction_m", self.ccd_prediction_m)?;
+        check_positive("physics.prediction_distance_m", self.prediction_distance_m)?;
         if self.solver_iterations == 0 || self.solver_iterations > 64 {
             return Err(bad(
                 "physics.solver_iterations",
@@ -239,6 +244,7 @@ impl World {
         pw.gravity = Vec2::ZERO;
         pw.integration_parameters.dt = self.dt;
         pw.integration_parameters.num_solver_iterations = cfg.solver_iterations;
+        pw.integration_parameters.normalized_prediction_distance = cfg.prediction_distance_m;
         pw.insert_collider(
             ColliderBuilder::new(self.walls.clone())
                 .friction(cfg.wall_friction)

@@ -77,8 +77,8 @@ fn lidar_sees_obstacles_and_reports_max_range_when_nothing_is_hit() {
     world.set_box_pose(Vec2::new(15.0, 15.0), 0.0);
     let mut lidar = Lidar::new(4, 0.12, 3.5, 0.0).unwrap();
     let mut out = [0.0; 4];
-    lidar.scan_from(&world, Vec2::new(3.0, 10.0), 0.0, &mut out);
-    assert!((out[0] - 2.0).abs() < 1e-3, "the pillar's face is 2 m ahead, got {}", out[0]);
+    lidar.scan_from(&world, Vec2::new(4.0, 10.0), 0.0, &mut out);
+    assert!((out[0] - 1.0).abs() < 1e-3, "the pillar's face is 1 m ahead, got {}", out[0]);
     assert_eq!(out[2], 3.5, "nothing within range behind: max range");
     assert_eq!(out[1], 3.5);
     assert_eq!(out[3], 3.5);

@@ -100,8 +100,15 @@ points = [[5.0, 3.0], [7.0, 3.0], [7.0, 3.8], [5.0, 3.8]]
 fn svg_of_a_square_map_has_an_svg_root_the_boundary_polygon_and_a_fitted_view_box() {
     let map = Map::square(6.0);
     let svg = Scene::new(&map).to_svg();
-    assert!(svg.starts_with("<svg "), "the document starts with an <svg root: {}", &svg[..60]);
-    assert!(svg.contains(r#"xmlns="http://www.w3.org/2000/svg""#), "the svg namespace is set");
+    assert!(
+        svg.starts_with("<svg "),
+        "the document starts with an <svg root: {}",
+        &svg[..60]
+    );
+    assert!(
+        svg.contains(r#"xmlns="http://www.w3.org/2000/svg""#),
+        "the svg namespace is set"
+    );
     assert!(svg.trim_end().ends_with("</svg>"), "the root is closed");
     assert!(
         svg.contains(r#"class="boundary" points="0,0 6,0 6,-6 0,-6""#),
@@ -110,11 +117,28 @@ fn svg_of_a_square_map_has_an_svg_root_the_boundary_polygon_and_a_fitted_view_bo
     let [x, y, w, h] = view_box(&svg);
     // The viewBox covers the map (x from 0 to 6, SVG y from -6 to 0) with a small margin and a
     // title band above (more negative y), and no more.
-    assert!(x < 0.0 && x > -0.6, "left margin is small and positive: x = {x}");
-    assert!(x + w > 6.0 && x + w < 6.6, "right edge just past the map: {}", x + w);
-    assert!(y < -6.0 && y > -8.0, "top edge above the map, title band included: y = {y}");
-    assert!(y + h > 0.0 && y + h < 0.6, "bottom edge just below the map: {}", y + h);
-    assert!(svg.contains("<title>sle6</title>"), "the title names the map");
+    assert!(
+        x < 0.0 && x > -0.6,
+        "left margin is small and positive: x = {x}"
+    );
+    assert!(
+        x + w > 6.0 && x + w < 6.6,
+        "right edge just past the map: {}",
+        x + w
+    );
+    assert!(
+        y < -6.0 && y > -8.0,
+        "top edge above the map, title band included: y = {y}"
+    );
+    assert!(
+        y + h > 0.0 && y + h < 0.6,
+        "bottom edge just below the map: {}",
+        y + h
+    );
+    assert!(
+        svg.contains("<title>sle6</title>"),
+        "the title names the map"
+    );
     assert!(svg.contains("<text "), "a title/legend line is written");
 }
 
@@ -127,12 +151,18 @@ fn svg_draws_obstacles_dark_and_the_free_space_white() {
         .lines()
         .find(|l| l.contains(r#"class="obstacle""#))
         .expect("the obstacle is drawn");
-    assert!(obstacle_line.contains(&wall), "the obstacle is wall-coloured: {obstacle_line}");
+    assert!(
+        obstacle_line.contains(&wall),
+        "the obstacle is wall-coloured: {obstacle_line}"
+    );
     let boundary_line = svg
         .lines()
         .find(|l| l.contains(r#"class="boundary""#))
         .expect("the boundary is drawn");
-    assert!(boundary_line.contains("#ffffff"), "the free space is white: {boundary_line}");
+    assert!(
+        boundary_line.contains("#ffffff"),
+        "the free space is white: {boundary_line}"
+    );
 }
 
 #[test]
@@ -143,7 +173,10 @@ fn rgb_image_has_the_requested_width_and_the_height_of_the_map_aspect_ratio() {
     let (min, max) = scene.view_bounds();
     let expected_h = (600.0 * (max.y - min.y) / (max.x - min.x)).round() as u32;
     assert_eq!(img.width, 600, "the width is the one asked for");
-    assert_eq!(img.height, expected_h, "the height follows the aspect ratio");
+    assert_eq!(
+        img.height, expected_h,
+        "the height follows the aspect ratio"
+    );
     assert_eq!(
         img.data.len(),
         (img.width * img.height * 3) as usize,
@@ -151,7 +184,11 @@ fn rgb_image_has_the_requested_width_and_the_height_of_the_map_aspect_ratio() {
     );
     let square = Map::square(6.0);
     let img = Scene::new(&square).to_rgb(400);
-    assert_eq!((img.width, img.height), (400, 400), "a square map gives a square image");
+    assert_eq!(
+        (img.width, img.height),
+        (400, 400),
+        "a square map gives a square image"
+    );
 }
 
 #[test]
@@ -182,11 +219,19 @@ fn rgb_pixels_are_white_in_free_space_dark_in_walls_and_box_and_robot_coloured_o
         WALL_RGB,
         "outside the boundary is wall-coloured"
     );
-    assert_eq!(pixel_at(&scene, &img, Vec2::new(2.0, 4.0)), BOX_RGB, "the box's centre");
+    assert_eq!(
+        pixel_at(&scene, &img, Vec2::new(2.0, 4.0)),
+        BOX_RGB,
+        "the box's centre"
+    );
     // A corner region of the rotated box: 0.15 m along its local diagonal.
     let (s, c) = 0.5f32.sin_cos();
     let inside = Vec2::new(2.0, 4.0) + (Vec2::new(c, s) + Vec2::new(-s, c)) * 0.1;
-    assert_eq!(pixel_at(&scene, &img, inside), BOX_RGB, "inside the rotated box");
+    assert_eq!(
+        pixel_at(&scene, &img, inside),
+        BOX_RGB,
+        "inside the rotated box"
+    );
     // Beside the robot's centre, off its heading tick (which points along +x).
     assert_eq!(
         pixel_at(&scene, &img, Vec2::new(4.5, 1.45)),
@@ -194,7 +239,10 @@ fn rgb_pixels_are_white_in_free_space_dark_in_walls_and_box_and_robot_coloured_o
         "the robot's disc"
     );
     let tick = pixel_at(&scene, &img, Vec2::new(4.5 + 0.07, 1.5));
-    assert!(tick.iter().all(|&v| v > 150), "the heading tick is light on the robot: {tick:?}");
+    assert!(
+        tick.iter().all(|&v| v > 150),
+        "the heading tick is light on the robot: {tick:?}"
+    );
     let beam = pixel_at(&scene, &img, Vec2::new(4.5 - 0.6, 1.5));
     assert_ne!(beam, FREE_RGB, "a lidar beam crosses free space");
 }
@@ -212,14 +260,21 @@ fn png_written_to_a_temp_dir_decodes_back_with_the_right_size() {
     let mut reader = decoder.read_info().expect("the png header decodes");
     let mut buf = vec![0; reader.output_buffer_size().expect("the png has a size")];
     let info = reader.next_frame(&mut buf).expect("the png pixels decode");
-    assert_eq!((info.width, info.height), (w, h), "the png has the raster size");
+    assert_eq!(
+        (info.width, info.height),
+        (w, h),
+        "the png has the raster size"
+    );
     assert_eq!(w, 480, "the png is as wide as asked");
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .expect("the folder lists")
         .map(|e| e.expect("an entry").file_name())
         .filter(|n| n != "room.png")
         .collect();
-    assert!(leftovers.is_empty(), "no temporary file is left: {leftovers:?}");
+    assert!(
+        leftovers.is_empty(),
+        "no temporary file is left: {leftovers:?}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -228,13 +283,18 @@ fn svg_is_saved_atomically_and_rewritten_in_place() {
     let dir = temp_dir("svg");
     let map = Map::square(8.0);
     let path = dir.join("sle.svg");
-    Scene::new(&map).save_svg(&path).expect("the svg is written");
+    Scene::new(&map)
+        .save_svg(&path)
+        .expect("the svg is written");
     Scene::new(&map)
         .with_title("second")
         .save_svg(&path)
         .expect("the svg is rewritten");
     let text = std::fs::read_to_string(&path).expect("the svg reads back");
-    assert!(text.contains("<title>second</title>"), "the file holds the second write");
+    assert!(
+        text.contains("<title>second</title>"),
+        "the file holds the second write"
+    );
     let n = std::fs::read_dir(&dir).expect("the folder lists").count();
     assert_eq!(n, 1, "only the svg itself is in the folder");
     std::fs::remove_dir_all(&dir).ok();
@@ -250,20 +310,29 @@ fn saving_into_a_missing_folder_is_an_error_that_names_the_path() {
     let err = Scene::new(&map)
         .save_png(&path, 100)
         .expect_err("a missing folder cannot be written into");
-    assert!(matches!(err, RenderError::Io { .. }), "an io error: {err:?}");
+    assert!(
+        matches!(err, RenderError::Io { .. }),
+        "an io error: {err:?}"
+    );
     let msg = err.to_string();
     assert!(msg.contains("x.png"), "the message names the file: {msg}");
     let err = Scene::new(&map)
         .save_svg("")
         .expect_err("an empty path is refused");
-    assert!(matches!(err, RenderError::BadPath { .. }), "a bad path: {err:?}");
+    assert!(
+        matches!(err, RenderError::BadPath { .. }),
+        "a bad path: {err:?}"
+    );
 }
 
 #[test]
 fn an_empty_trajectory_list_and_empty_trajectories_are_fine() {
     let map = Map::square(6.0);
     let svg = Scene::new(&map).with_trajectories(&[]).to_svg();
-    assert!(!svg.contains(r#"id="trajectories""#), "no trajectory group without runs");
+    assert!(
+        !svg.contains(r#"id="trajectories""#),
+        "no trajectory group without runs"
+    );
     let runs = vec![
         Trajectory::default(),
         Trajectory {
@@ -365,9 +434,15 @@ fn a_plan_is_drawn_with_its_squares_midpoints_and_numbered_subgoals() {
             i + 1
         );
     }
-    assert!(svg.contains(r#"class="midpoints""#), "the midpoint chain is drawn");
+    assert!(
+        svg.contains(r#"class="midpoints""#),
+        "the midpoint chain is drawn"
+    );
     assert!(svg.contains(r#"class="goal""#), "the goal is drawn");
-    assert!(svg.contains("2 sub-task spaces, 4 sub-goals"), "the legend sums up the plan");
+    assert!(
+        svg.contains("2 sub-task spaces, 4 sub-goals"),
+        "the legend sums up the plan"
+    );
     let img = scene.to_rgb(800);
     assert_eq!(
         pixel_at(&scene, &img, Vec2::new(5.0, 1.5)),
@@ -417,18 +492,31 @@ fn odd_sizes_and_non_finite_inputs_do_not_panic() {
     };
     let scene = Scene::new(&map).with_trajectories(&runs).with_state(state);
     let svg = scene.to_svg();
-    assert!(!svg.contains("NaN") && !svg.contains("inf"), "no non-finite number in the svg");
+    assert!(
+        !svg.contains("NaN") && !svg.contains("inf"),
+        "no non-finite number in the svg"
+    );
     let img = scene.to_rgb(0);
-    assert_eq!((img.width, img.height), (1, 1), "width 0 is raised to one pixel");
+    assert_eq!(
+        (img.width, img.height),
+        (1, 1),
+        "width 0 is raised to one pixel"
+    );
     let (w, h) = Scene::new(&map).raster_size(u32::MAX);
-    assert!(w <= MAX_SIDE_PX && h <= MAX_SIDE_PX, "huge widths are capped: {w}x{h}");
+    assert!(
+        w <= MAX_SIDE_PX && h <= MAX_SIDE_PX,
+        "huge widths are capped: {w}x{h}"
+    );
     let corridor = Map::from_toml_str(
         "name = \"tall\"\nboundary = [[0.0, 0.0], [1.0, 0.0], [1.0, 40.0], [0.0, 40.0]]\n",
         "<test>",
     )
     .expect("a tall map is valid");
     let (w, h) = Scene::new(&corridor).raster_size(4000);
-    assert!(h <= MAX_SIDE_PX && w < 4000, "a tall map keeps its ratio under the cap: {w}x{h}");
+    assert!(
+        h <= MAX_SIDE_PX && w < 4000,
+        "a tall map keeps its ratio under the cap: {w}x{h}"
+    );
     let broken = Map {
         boundary: tsd_decomp::Polygon::new(vec![]),
         ..Map::square(1.0)
@@ -446,7 +534,10 @@ fn every_bundled_map_renders_to_svg_and_png() {
         let map = Map::bundled(name).unwrap_or_else(|e| panic!("bundled map {name}: {e}"));
         let scene = Scene::new(&map);
         let svg = scene.to_svg();
-        assert!(svg.contains(r#"class="boundary""#), "{name}: the boundary is drawn");
+        assert!(
+            svg.contains(r#"class="boundary""#),
+            "{name}: the boundary is drawn"
+        );
         assert_eq!(
             svg.matches(r#"class="obstacle""#).count(),
             map.obstacles.len(),
@@ -461,7 +552,10 @@ fn every_bundled_map_renders_to_svg_and_png() {
         if let Some(t) = map.task {
             let img = scene.to_rgb(1000);
             let p = pixel_at(&scene, &img, t.box_start + Vec2::new(0.0, 0.3));
-            assert_ne!(p, WALL_RGB, "{name}: the start lies in the drawn free space");
+            assert_ne!(
+                p, WALL_RGB,
+                "{name}: the start lies in the drawn free space"
+            );
         }
     }
     if keep.is_none() {

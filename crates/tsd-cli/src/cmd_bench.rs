@@ -1,0 +1,191 @@
+//! `tsd bench`: the simulator, the soak test, the DQN update and the decomposer, measured.
+
+use anyhow::{bail, Result};
+use clap::{Args, Subcommand};
+use tsd_decomp::{decompose, DecompConfig, Map};
+use tsd_sim::{bench_sim, soak, SimBenchConfig};
+
+/// Arguments of `tsd bench`.
+#[derive(Args)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    what: BenchWhat,
+}
+
+#[derive(Subcommand)]
+enum BenchWhat {
+    /// Simulator steps per second: one env on one thread, and a batch on all cores.
+    Sim {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// Steps of the single-env run.
+        #[arg(long, default_value_t = 200_000)]
+        single_steps: u64,
+        /// Steps of the batched run (all envs together).
+        #[arg(long, default_value_t = 800_000)]
+        batch_steps: u64,
+        /// Envs in the batch.
+        #[arg(long, default_value_t = 16)]
+        n_envs: usize,
+    },
+    /// Random-action soak over the SLE and the four maps: no NaN, no body outside the free space.
+    Soak {
+        /// Steps in total (the acceptance run is 1,000,000).
+        #[arg(long, default_value_t = 1_000_000)]
+        steps: u64,
+        /// Seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// One DQN gradient update of the paper's network at batch 512 (median over many).
+    Dqn {
+        /// Updates to time.
+        #[arg(long, default_value_t = 200)]
+        iters: usize,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Decomposition time of each bundled map's default task (L = 12, d_max = 4).
+    Decomp {
+        /// Repetitions per map (the median is reported).
+        #[arg(long, default_value_t = 20)]
+        reps: usize,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Run `tsd bench`.
+pub fn run(args: &BenchArgs) -> Result<()> {
+    match &args.what {
+        BenchWhat::Sim {
+            json,
+            single_steps,
+            batch_steps,
+            n_envs,
+        } => {
+            let cfg = SimBenchConfig {
+                single_steps: *single_steps,
+                batch_steps: *batch_steps,
+                n_envs: *n_envs,
+                ..SimBenchConfig::default()
+            };
+            let b = bench_sim(&cfg)?;
+            if *json {
+                println!("{}", serde_json::to_string(&b)?);
+            } else {
+                println!(
+                    "single env, 1 thread: {:.0} steps/s ({:.2} µs/step)\nbatch of {} on {} threads: {:.0} steps/s",
+                    b.steps_per_s_single, b.us_per_step_single, b.n_envs, b.threads, b.steps_per_s_batch
+                );
+            }
+        }
+        BenchWhat::Soak { steps, seed, json } => {
+            let maps = Map::bundled_names()
+                .into_iter()
+                .map(Map::bundled)
+                .collect::<Result<Vec<_>, _>>()?;
+            let t0 = std::time::Instant::now();
+            let r = soak(&maps, *steps, *seed);
+            let secs = t0.elapsed().as_secs_f64();
+            let per_map: Vec<_> = r
+                .maps
+                .iter()
+                .map(|m| {
+                    serde_json::json!({
+                        "map": m.map, "steps": m.steps, "episodes": m.episodes,
+                        "collisions": m.collisions, "successes": m.successes,
+                        "truncations": m.truncations,
+                        "max_robot_overlap_m": m.max_robot_overlap_m,
+                        "max_box_overlap_m": m.max_box_overlap_m,
+                        "violations": m.violations,
+                    })
+                })
+                .collect();
+            let violations: Vec<_> = r
+                .violations
+                .iter()
+                .map(|v| {
+                    serde_json::json!({
+                        "map": v.map, "episode_seed": v.episode_seed, "step": v.step,
+                        "what": v.what,
+                        "robot": [v.robot_pos.x, v.robot_pos.y],
+                        "box": [v.box_pos.x, v.box_pos.y],
+                    })
+                })
+                .collect();
+            let out = serde_json::json!({
+                "steps": r.steps, "episodes": r.episodes, "violations": r.violation_count,
+                "passed": r.passed(), "wall_s": secs, "maps": per_map, "first_violations": violations,
+            });
+            if *json {
+                println!("{out}");
+            } else {
+                println!("{}", serde_json::to_string_pretty(&out)?);
+            }
+            if !r.passed() {
+                bail!("soak found {} violations", r.violation_count);
+            }
+        }
+        BenchWhat::Dqn { iters, json } => {
+            let u = tsd_dqn::bench_update(*iters)?;
+            let a = tsd_dqn::bench_act(2000, 200)?;
+            let mut v = serde_json::to_value(&u)?;
+            v["ms_per_update"] = u.ms_per_update_median.into();
+            v["us_per_act"] = a.us_per_act.into();
+            v["us_per_obs_in_batch_200"] = a.us_per_obs_in_batch.into();
+            if *json {
+                println!("{v}");
+            } else {
+                println!(
+                    "gradient update (batch {}, {:?}, {} threads): median {:.2} ms (min {:.2}); act {:.1} µs, batched {:.2} µs/obs",
+                    u.batch_size, u.sizes, u.threads, u.ms_per_update_median, u.ms_per_update_min,
+                    a.us_per_act, a.us_per_obs_in_batch
+                );
+            }
+        }
+        BenchWhat::Decomp { reps, json } => {
+            let mut rows = Vec::new();
+            for name in Map::bundled_names() {
+                let map = Map::bundled(name)?;
+                let task = map
+                    .task
+                    .expect("every bundled map has a default task (tested)");
+                let cfg = DecompConfig::new(12.0, 4.0);
+                let mut times = Vec::new();
+                let mut length = 0.0;
+                for _ in 0..(*reps).max(1) {
+                    let t0 = std::time::Instant::now();
+                    let plan = decompose(&map, task.box_start, task.goal, &cfg)?;
+                    times.push(t0.elapsed().as_secs_f64() * 1e3);
+                    length = plan.path_length_m;
+                }
+                times.sort_by(f64::total_cmp);
+                rows.push(serde_json::json!({
+                    "map": name, "ms_median": times[times.len() / 2],
+                    "ms_min": times[0], "path_length_m": length,
+                }));
+            }
+            let out = serde_json::json!({ "sle_size": 12.0, "max_subgoal_distance": 4.0, "maps": rows });
+            if *json {
+                println!("{out}");
+            } else {
+                for r in &rows {
+                    println!(
+                        "{:<16} {:>8.2} ms (median of {reps}), path {:.2} m",
+                        r["map"].as_str().unwrap_or(""),
+                        r["ms_median"].as_f64().unwrap_or(0.0),
+                        r["path_length_m"].as_f64().unwrap_or(0.0)
+                    );
+                }
+            }
+        }
+    }
+    Ok(())
+}

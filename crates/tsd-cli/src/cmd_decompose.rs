@@ -1,0 +1,104 @@
+//! `tsd decompose`: task space decomposition of a map (Algorithms 2–4).
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use tsd_decomp::{decompose, DecompConfig, Vec2};
+use tsd_sim::render::Scene;
+
+use crate::common::{load_map_and_task, parse_point, parse_positive, write_atomic};
+
+/// Arguments of `tsd decompose`.
+#[derive(Args)]
+pub struct DecomposeArgs {
+    /// A bundled map name, a map file (TOML) or a ROS map_server YAML.
+    #[arg(long)]
+    map: String,
+    /// SLE side L, m: the size of the sub-task squares.
+    #[arg(long, value_parser = parse_positive)]
+    sle_size: f32,
+    /// Maximum distance between consecutive sub-goals d_max, m (at most L/2).
+    #[arg(long, value_parser = parse_positive)]
+    max_subgoal_distance: f32,
+    /// The box's start (X,Y in metres) instead of the map's default task.
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    start: Option<Vec2>,
+    /// The goal (X,Y in metres) instead of the map's default task.
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    goal: Option<Vec2>,
+    /// The clearance the box's centre keeps from walls, m (default: half-diagonal + 0.1 m).
+    #[arg(long, value_parser = parse_positive)]
+    clearance: Option<f32>,
+    /// Print the plan as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Write the plan to this JSON file.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Write a picture of the plan (SVG).
+    #[arg(long)]
+    svg: Option<PathBuf>,
+    /// Write a picture of the plan (PNG).
+    #[arg(long)]
+    png: Option<PathBuf>,
+}
+
+/// Run `tsd decompose`.
+pub fn run(args: &DecomposeArgs) -> Result<()> {
+    let (map, start, goal) = load_map_and_task(&args.map, args.start, args.goal)?;
+    let mut cfg = DecompConfig::new(args.sle_size, args.max_subgoal_distance);
+    if let Some(c) = args.clearance {
+        cfg.clearance_m = c;
+    }
+    let t0 = std::time::Instant::now();
+    let plan = decompose(&map, start, goal, &cfg)
+        .with_context(|| format!("decomposing map {}", args.map))?;
+    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    let json = serde_json::to_string_pretty(&plan)?;
+    if let Some(out) = &args.out {
+        write_atomic(out, json.as_bytes())?;
+    }
+    let scene = Scene::new(&map).with_plan(&plan).with_title(format!(
+        "{}: L = {} m, d_max = {} m, {} sub-task spaces, {} sub-goals, path {:.1} m",
+        map.name,
+        args.sle_size,
+        args.max_subgoal_distance,
+        plan.subtask_spaces.len(),
+        plan.subgoals.len(),
+        plan.path_length_m
+    ));
+    if let Some(svg) = &args.svg {
+        scene
+            .save_svg(svg)
+            .with_context(|| format!("writing {}", svg.display()))?;
+    }
+    if let Some(png) = &args.png {
+        scene
+            .save_png(png, 1400)
+            .with_context(|| format!("writing {}", png.display()))?;
+    }
+    if args.json {
+        println!("{json}");
+    } else {
+        println!(
+            "map {}: path {:.2} m from ({:.2}, {:.2}) to ({:.2}, {:.2}); {} midpoints, {} sub-task spaces, {} sub-goals (d_max {} m, L {} m); {:.1} ms",
+            map.name,
+            plan.path_length_m,
+            start.x,
+            start.y,
+            goal.x,
+            goal.y,
+            plan.midpoints.len(),
+            plan.subtask_spaces.len(),
+            plan.subgoals.len(),
+            args.max_subgoal_distance,
+            args.sle_size,
+            ms
+        );
+        for (i, g) in plan.subgoals.iter().enumerate() {
+            println!("  sub-goal {:>2}: ({:.2}, {:.2})", i + 1, g[0], g[1]);
+        }
+    }
+    Ok(())
+}

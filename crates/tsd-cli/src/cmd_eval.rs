@@ -1,0 +1,335 @@
+//! `tsd eval`: greedy evaluation of a model, in the SLE (the paper's Table 3) or on a map with
+//! or without task space decomposition (the paper's Tables 4 and 5).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use clap::Args;
+use tsd_decomp::{decompose, DecompConfig, Map, Plan, Vec2};
+use tsd_dqn::{evaluate_greedy, Model};
+use tsd_sim::render::{Scene, Trajectory};
+use tsd_sim::{evaluate, EnvConfig, EvalConfig, EvalReport, EvalTask, PushEnv};
+
+use crate::common::{load_map_and_task, load_model, parse_point, parse_positive};
+
+/// Arguments of `tsd eval`.
+#[derive(Args)]
+pub struct EvalArgs {
+    /// A bundled map name (corridor, simple_polygon, complex_polygon, maze), a map file
+    /// (TOML) or a ROS map_server YAML; without it the model is evaluated in its SLE.
+    #[arg(long)]
+    map: Option<String>,
+    /// The model (safetensors); default: the shipped models/sle<L>.safetensors.
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// SLE side L, m: picks the shipped model and the sub-task square size (default: the
+    /// model's own, else 12).
+    #[arg(long, value_parser = parse_positive)]
+    sle_size: Option<f32>,
+    /// Maximum distance between sub-goals d_max, m (at most L/2; default L/2 capped at 4 m).
+    #[arg(long, value_parser = parse_positive, conflicts_with = "no_tsd")]
+    max_subgoal_distance: Option<f32>,
+    /// Drive straight to the goal without decomposition (the paper's Table 4 baseline).
+    #[arg(long)]
+    no_tsd: bool,
+    /// Trials (map: the paper's 200; SLE: 100 fresh episodes).
+    #[arg(long)]
+    trials: Option<usize>,
+    /// Seed of the first trial (trial i is seeded seed + i).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// The box's start (X,Y in metres) instead of the map's default task.
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    start: Option<Vec2>,
+    /// The goal (X,Y in metres) instead of the map's default task.
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    goal: Option<Vec2>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Write a picture of the plan and the box's trajectories (SVG).
+    #[arg(long)]
+    svg: Option<PathBuf>,
+    /// Write a picture of the plan and the box's trajectories (PNG). Default for a map:
+    /// out/eval_<map>.png (pass --no-picture to skip).
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Write no picture.
+    #[arg(long)]
+    no_picture: bool,
+}
+
+/// Run `tsd eval`.
+pub fn run(args: &EvalArgs) -> Result<()> {
+    let sle_guess = args.sle_size.unwrap_or(12.0);
+    let (model, env_cfg) = load_model(args.model.as_deref(), sle_guess)?;
+    let sle = args.sle_size.unwrap_or(model.meta.sle_size_m);
+    match &args.map {
+        None => eval_sle(args, &model, &env_cfg, sle),
+        Some(spec) => {
+            let report = eval_map(args, spec, &model, &env_cfg, sle)?;
+            if args.json {
+                println!("{}", report_json(&report)?);
+            } else {
+                print_table(&[report.0.clone()]);
+                if let Some(p) = &report.1 {
+                    println!("picture: {}", p.display());
+                }
+            }
+            Ok(())
+        }
+    }
+}
+
+fn report_json(report: &(EvalReport, Option<PathBuf>)) -> Result<String> {
+    let mut v = serde_json::to_value(&report.0)?;
+    if let Some(obj) = v.as_object_mut() {
+        obj.remove("trial_results");
+        obj.insert(
+            "picture".into(),
+            serde_json::to_value(report.1.as_ref().map(|p| p.display().to_string()))?,
+        );
+    }
+    Ok(serde_json::to_string_pretty(&v)?)
+}
+
+fn eval_sle(args: &EvalArgs, model: &Model, env_cfg: &EnvConfig, sle: f32) -> Result<()> {
+    let trials = args.trials.unwrap_or(100);
+    let n = trials.clamp(1, 16);
+    let mut envs = (0..n)
+        .map(|_| PushEnv::sle(sle, env_cfg.clone()))
+        .collect::<Result<Vec<_>, _>>()?;
+    // Held-out seeds: above the training run's evaluation seeds.
+    let seed_base = 2_000_000_000 + args.seed;
+    let t0 = std::time::Instant::now();
+    let r = evaluate_greedy(
+        &model.network,
+        &mut envs,
+        trials as u64,
+        seed_base,
+        env_cfg.max_steps as u64,
+        true,
+    )?;
+    let out = serde_json::json!({
+        "sle_size": sle,
+        "model": model.path,
+        "trials": r.episodes,
+        "successes": r.successes,
+        "success_rate": r.success_rate,
+        "mean_return": r.mean_return,
+        "mean_steps": r.mean_length,
+        "seed_base": seed_base,
+        "training_episodes": model.meta.episodes,
+        "training_env_steps": model.meta.env_steps,
+        "wall_time_s": t0.elapsed().as_secs_f64(),
+    });
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!("| SLE | successes / trials | success rate | training episodes | mean steps |");
+        println!("|---|---|---|---|---|");
+        println!(
+            "| {sle} m × {sle} m | {}/{} | {:.2} | {} | {:.1} |",
+            r.successes, r.episodes, r.success_rate, model.meta.episodes, r.mean_length
+        );
+    }
+    Ok(())
+}
+
+/// The default d_max for an SLE of side L: L/2, capped at 4 m.
+pub fn default_dmax(sle: f32) -> f32 {
+    (sle / 2.0).min(4.0)
+}
+
+/// Evaluate on a map; returns the report and the picture written, if any.
+pub fn eval_map(
+    args: &EvalArgs,
+    spec: &str,
+    model: &Model,
+    env_cfg: &EnvConfig,
+    sle: f32,
+) -> Result<(EvalReport, Option<PathBuf>)> {
+    let (map, start, goal) = load_map_and_task(spec, args.start, args.goal)?;
+    let dmax = if args.no_tsd {
+        None
+    } else {
+        Some(args.max_subgoal_distance.unwrap_or_else(|| default_dmax(sle)))
+    };
+    let picture = if args.no_picture {
+        None
+    } else if args.png.is_some() || args.svg.is_some() {
+        args.png.clone()
+    } else {
+        Some(PathBuf::from(format!("out/eval_{}.png", map.name)))
+    };
+    let cell = EvalCell {
+        map: &map,
+        start,
+        goal,
+        sle,
+        dmax,
+    };
+    let cfg = EvalConfig {
+        trials: args.trials.unwrap_or(200),
+        seed: args.seed,
+        ..EvalConfig::default()
+    };
+    let (report, plan) = run_cell(&cell, model, env_cfg, &cfg)?;
+    if let Some(svg) = &args.svg {
+        picture_of(&map, &plan, &report, dmax.is_some())
+            .save_svg(svg)
+            .with_context(|| format!("writing {}", svg.display()))?;
+    }
+    if let Some(png) = &picture {
+        picture_of(&map, &plan, &report, dmax.is_some())
+            .save_png(png, 1400)
+            .with_context(|| format!("writing {}", png.display()))?;
+    }
+    Ok((report, picture))
+}
+
+/// One cell of the paper's tables: a map and task, L, and d_max (`None`: without TSD).
+pub struct EvalCell<'a> {
+    /// The map.
+    pub map: &'a Map,
+    /// The box's start.
+    pub start: Vec2,
+    /// The goal.
+    pub goal: Vec2,
+    /// SLE side, m.
+    pub sle: f32,
+    /// d_max, m; `None` without decomposition.
+    pub dmax: Option<f32>,
+}
+
+/// Decompose (always: the plan gives the shortest path, and the picture) and evaluate.
+pub fn run_cell(
+    cell: &EvalCell<'_>,
+    model: &Model,
+    env_cfg: &EnvConfig,
+    cfg: &EvalConfig,
+) -> Result<(EvalReport, Plan)> {
+    let dmax_for_plan = cell.dmax.unwrap_or(cell.sle / 2.0);
+    let dcfg = DecompConfig::new(cell.sle, dmax_for_plan);
+    let plan = decompose(cell.map, cell.start, cell.goal, &dcfg)
+        .with_context(|| format!("decomposing map {}", cell.map.name))?;
+    let subgoals: Vec<Vec2> = match cell.dmax {
+        Some(_) => plan.subgoal_points(),
+        None => vec![cell.goal],
+    };
+    let task = EvalTask {
+        map: cell.map,
+        box_start: cell.start,
+        subgoals: &subgoals,
+        sle_size: cell.sle,
+        max_subgoal_distance: cell.dmax,
+        shortest_path_m: plan.path_length_m as f64,
+    };
+    let net = model.network.clone();
+    let report = evaluate(
+        &task,
+        env_cfg,
+        || tsd_dqn::GreedyPolicy::new(net.clone()),
+        cfg,
+    )
+    .with_context(|| format!("evaluating on map {}", cell.map.name))?;
+    Ok((report, plan))
+}
+
+/// The picture of an evaluation: the map, the plan (with TSD), the box's trajectories.
+pub fn picture_of<'a>(
+    map: &'a Map,
+    plan: &'a Plan,
+    report: &EvalReport,
+    with_plan: bool,
+) -> SceneOwned<'a> {
+    let trajectories = report
+        .trial_results
+        .iter()
+        .map(|t| Trajectory {
+            points: t.trajectory.clone(),
+            success: t.success,
+        })
+        .collect();
+    let title = format!(
+        "{}: L = {} m, {}; {}/{} successes",
+        map.name,
+        report.sle_size,
+        match report.max_subgoal_distance {
+            Some(d) => format!("d_max = {d} m"),
+            None => "without TSD".to_string(),
+        },
+        report.successes,
+        report.trials
+    );
+    SceneOwned {
+        map,
+        plan: with_plan.then_some(plan),
+        trajectories,
+        title,
+    }
+}
+
+/// A scene that owns its trajectories.
+pub struct SceneOwned<'a> {
+    map: &'a Map,
+    plan: Option<&'a Plan>,
+    trajectories: Vec<Trajectory>,
+    title: String,
+}
+
+impl SceneOwned<'_> {
+    fn scene(&self) -> Scene<'_> {
+        let mut s = Scene::new(self.map)
+            .with_trajectories(&self.trajectories)
+            .with_title(self.title.clone());
+        if let Some(p) = self.plan {
+            s = s.with_plan(p);
+        }
+        s
+    }
+
+    /// Write the SVG.
+    pub fn save_svg(&self, path: &Path) -> Result<()> {
+        self.scene().save_svg(path)?;
+        Ok(())
+    }
+
+    /// Write the PNG.
+    pub fn save_png(&self, path: &Path, width_px: u32) -> Result<()> {
+        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)?;
+        }
+        self.scene().save_png(path, width_px)?;
+        Ok(())
+    }
+}
+
+fn fmt_opt(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.2} m")).unwrap_or_else(|| "-".into())
+}
+
+/// Print reports as the paper's table rows.
+pub fn print_table(reports: &[EvalReport]) {
+    println!("| map | L | d_max | successes / trials (rate) | object travel | robot travel | shortest path | mean steps | failures (collision / budget) |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for r in reports {
+        println!(
+            "| {} | {} m | {} | {}/{} ({:.2}) | {} | {} | {:.2} m | {:.0} | {} / {} |",
+            r.map,
+            r.sle_size,
+            r.max_subgoal_distance
+                .map(|d| format!("{d} m"))
+                .unwrap_or_else(|| "no TSD".into()),
+            r.successes,
+            r.trials,
+            r.success_rate,
+            fmt_opt(r.mean_object_travel_m),
+            fmt_opt(r.mean_robot_travel_m),
+            r.shortest_path_m,
+            r.mean_steps,
+            r.failures.get("collision").copied().unwrap_or(0),
+            r.failures.get("budget").copied().unwrap_or(0),
+        );
+    }
+}

@@ -1,0 +1,281 @@
+//! `tsd train`: train a DQN in the standard learning environment (Algorithm 1).
+
+use std::fs::OpenOptions;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use tsd_dqn::{DqnConfig, EvalRecord, Model, ModelMeta, Progress, TrainHooks, Trainer};
+use tsd_sim::{EnvConfig, PushEnv};
+
+use crate::common::{parse_positive, write_atomic};
+
+/// Arguments of `tsd train`.
+#[derive(Args)]
+pub struct TrainArgs {
+    /// Side of the standard learning environment, m (the paper's are 6, 8 and 12; at least 3).
+    #[arg(long, value_parser = parse_positive)]
+    sle_size: f32,
+    /// Training preset: `paper` (Algorithm 1 as published) or `fast` (this project's, tuned for
+    /// two CPU cores).
+    #[arg(long, default_value = "fast")]
+    preset: String,
+    /// A TOML file of DQN settings (cleanrl names) over the preset; flags override it.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Seed of the run (network initialisation, exploration, episodes).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Budget in environment steps (overrides the preset; 0 = unlimited).
+    #[arg(long)]
+    total_timesteps: Option<u64>,
+    /// Budget in training episodes (overrides the preset; 0 = unlimited).
+    #[arg(long)]
+    max_episodes: Option<u64>,
+    /// Run folder (resolved config.toml, metrics.jsonl, checkpoint, model.safetensors).
+    #[arg(long, default_value = "runs/sle")]
+    out: PathBuf,
+    /// Continue the run in --out from its checkpoint.
+    #[arg(long)]
+    resume: bool,
+    /// Also copy the trained model to this path (e.g. models/sle6.safetensors).
+    #[arg(long)]
+    model_out: Option<PathBuf>,
+    /// No progress bar (log lines to stderr every few seconds instead).
+    #[arg(long)]
+    quiet: bool,
+}
+
+struct CliHooks {
+    bar: Option<ProgressBar>,
+    metrics: std::fs::File,
+    last_log: std::time::Instant,
+}
+
+impl TrainHooks for CliHooks {
+    fn on_episode(&mut self, p: &Progress) {
+        // Metrics are for the learning curve: one line per episode is cheap next to a step.
+        let mut line = serde_json::to_value(p).unwrap_or_default();
+        line["type"] = "episode".into();
+        let _ = writeln!(self.metrics, "{line}");
+        let msg = format!(
+            "ep {} | steps {} | ε {:.3} | return {:.3} | succ {:.2} | loss {:.4} | eval {} | {:.0} steps/s",
+            p.episodes,
+            p.env_steps,
+            p.epsilon,
+            p.recent_return,
+            p.recent_success,
+            p.loss,
+            p.last_eval_success
+                .map(|s| format!("{s:.2}"))
+                .unwrap_or_else(|| "-".into()),
+            p.steps_per_s
+        );
+        match &self.bar {
+            Some(bar) => {
+                bar.set_position(p.env_steps);
+                bar.set_message(msg);
+            }
+            None => {
+                if self.last_log.elapsed().as_secs_f64() > 10.0 {
+                    eprintln!("{msg}");
+                    self.last_log = std::time::Instant::now();
+                }
+            }
+        }
+    }
+
+    fn on_eval(&mut self, r: &EvalRecord) {
+        let mut line = serde_json::to_value(r).unwrap_or_default();
+        line["type"] = "eval".into();
+        let _ = writeln!(self.metrics, "{line}");
+        let _ = self.metrics.flush();
+        let text = format!(
+            "{:?} round {} after {} episodes / {} steps: {}/{} successes ({:.2})",
+            r.kind,
+            r.round,
+            r.episodes,
+            r.env_steps,
+            r.result.successes,
+            r.result.episodes,
+            r.result.success_rate
+        );
+        match &self.bar {
+            Some(bar) => bar.println(text),
+            None => eprintln!("{text}"),
+        }
+    }
+
+    fn on_checkpoint(&mut self, path: &Path) {
+        if self.bar.is_none() {
+            eprintln!("checkpoint {}", path.display());
+        }
+    }
+}
+
+/// The resolved configuration: preset, then the file, then the flags.
+fn resolve_config(args: &TrainArgs) -> Result<DqnConfig> {
+    let mut cfg = DqnConfig::preset(&args.preset)?;
+    if let Some(path) = &args.config {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("reading config {}", path.display()))?;
+        // The file overrides the preset field by field.
+        let mut base = toml::Value::try_from(&cfg).context("serialising the preset")?;
+        let over: toml::Value = toml::from_str(&text)
+            .with_context(|| format!("parsing config {}", path.display()))?;
+        merge(&mut base, over);
+        cfg = base
+            .try_into()
+            .with_context(|| format!("config {}: not a valid DQN configuration", path.display()))?;
+    }
+    if let Some(s) = args.seed {
+        cfg.seed = s;
+    }
+    if let Some(t) = args.total_timesteps {
+        cfg.total_timesteps = t;
+    }
+    if let Some(e) = args.max_episodes {
+        cfg.max_episodes = e;
+    }
+    cfg.validate()
+        .context("the resolved DQN configuration is invalid")?;
+    Ok(cfg)
+}
+
+fn merge(base: &mut toml::Value, over: toml::Value) {
+    match (base, over) {
+        (toml::Value::Table(b), toml::Value::Table(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(slot) => merge(slot, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (slot, v) => *slot = v,
+    }
+}
+
+/// Run `tsd train`.
+pub fn run(args: &TrainArgs) -> Result<()> {
+    if args.sle_size < 3.0 {
+        bail!("--sle-size {} is too small: the SLE side must be at least 3 m", args.sle_size);
+    }
+    let cfg = resolve_config(args)?;
+    let env_cfg = EnvConfig::default();
+    let sle = args.sle_size;
+    // Fail early on a bad environment before any folder is touched.
+    PushEnv::sle(sle, env_cfg.clone())?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating run folder {}", args.out.display()))?;
+    let ckpt = args.out.join("checkpoint.safetensors");
+    let make_env = {
+        let env_cfg = env_cfg.clone();
+        move |_i: usize| PushEnv::sle(sle, env_cfg.clone())
+    };
+    let mut trainer = if args.resume {
+        if !ckpt.exists() {
+            bail!("--resume: no checkpoint at {}", ckpt.display());
+        }
+        Trainer::resume(make_env, &ckpt, Some(&cfg))
+            .with_context(|| format!("resuming from {}", ckpt.display()))?
+    } else {
+        if ckpt.exists() {
+            bail!(
+                "{} already holds a run (checkpoint.safetensors): pass --resume to continue it or choose another --out",
+                args.out.display()
+            );
+        }
+        Trainer::new(make_env, &cfg)?
+    };
+    let resolved = serde_json::json!({ "sle_size_m": sle, "dqn": cfg, "env": env_cfg });
+    let resolved_toml = toml::to_string(&resolved).context("serialising the resolved config")?;
+    write_atomic(&args.out.join("config.toml"), resolved_toml.as_bytes())?;
+
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        ctrlc::set_handler(move || {
+            stop.store(true, Ordering::SeqCst);
+        })
+        .context("installing the Ctrl-C handler")?;
+    }
+    trainer.set_stop_flag(stop);
+    trainer.set_checkpoint_path(&ckpt);
+
+    let metrics = OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(args.out.join("metrics.jsonl"))
+        .with_context(|| format!("opening {}/metrics.jsonl", args.out.display()))?;
+    let bar = (!args.quiet).then(|| {
+        let len = if cfg.total_timesteps > 0 {
+            cfg.total_timesteps
+        } else {
+            cfg.max_episodes * cfg.max_episode_steps
+        };
+        let bar = ProgressBar::new(len);
+        bar.set_style(
+            ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {msg}")
+                .expect("a valid template")
+                .progress_chars("=> "),
+        );
+        bar
+    });
+    let mut hooks = CliHooks {
+        bar,
+        metrics,
+        last_log: std::time::Instant::now(),
+    };
+    let report = trainer.run(&mut hooks)?;
+    if let Some(bar) = &hooks.bar {
+        bar.finish_and_clear();
+    }
+    let meta = ModelMeta {
+        obs_layout: env_cfg.obs_layout(),
+        obs_dim: env_cfg.obs_dim(),
+        actions: env_cfg.actions.clone(),
+        sle_size_m: sle,
+        preset: cfg.preset.clone(),
+        config: cfg.clone(),
+        seed: cfg.seed,
+        episodes: report.episodes,
+        env_steps: report.env_steps,
+        eval_success_rate: report.final_eval.as_ref().map(|e| e.success_rate),
+        test_success_rate: report.test.as_ref().map(|e| e.success_rate),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        env_config: Some(serde_json::to_value(&env_cfg)?),
+        sizes: Vec::new(),
+    };
+    let mut model = Model::new(report.network.clone(), meta)?;
+    let model_path = args.out.join("model.safetensors");
+    model.save(&model_path)?;
+    if let Some(dst) = &args.model_out {
+        if let Some(parent) = dst.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)?;
+        }
+        model.save(dst)?;
+    }
+    let summary = serde_json::json!({
+        "stop_reason": report.stop_reason,
+        "episodes": report.episodes,
+        "env_steps": report.env_steps,
+        "gradient_steps": report.gradient_steps,
+        "wall_s": report.wall_s,
+        "final_eval": report.final_eval,
+        "test": report.test,
+        "model": model_path,
+    });
+    write_atomic(
+        &args.out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    println!("{}", serde_json::to_string_pretty(&summary)?);
+    Ok(())
+}

@@ -1,0 +1,126 @@
+//! Shared pieces of the commands: map and model resolution, point parsing, output files.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use tsd_decomp::{load_ros_map, Map, RosImportConfig, Vec2};
+use tsd_dqn::Model;
+use tsd_sim::EnvConfig;
+
+/// Parse `X,Y` (metres).
+pub fn parse_point(s: &str) -> Result<Vec2, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 2 {
+        return Err(format!("expected X,Y (two numbers in metres), got {s:?}"));
+    }
+    let x: f32 = parts[0]
+        .parse()
+        .map_err(|_| format!("x {:?} is not a number", parts[0]))?;
+    let y: f32 = parts[1]
+        .parse()
+        .map_err(|_| format!("y {:?} is not a number", parts[1]))?;
+    if !x.is_finite() || !y.is_finite() {
+        return Err(format!("the point ({x}, {y}) is not finite"));
+    }
+    Ok(Vec2::new(x, y))
+}
+
+/// Parse a strictly positive, finite number.
+pub fn parse_positive(s: &str) -> Result<f32, String> {
+    let v: f32 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if !v.is_finite() || v <= 0.0 {
+        return Err(format!("{v} must be a finite number greater than 0"));
+    }
+    Ok(v)
+}
+
+/// A map from a bundled name, a TOML file or a ROS map_server YAML file, with its task:
+/// `start`/`goal` override the map's default task (and are required for a YAML map).
+pub fn load_map_and_task(
+    spec: &str,
+    start: Option<Vec2>,
+    goal: Option<Vec2>,
+) -> Result<(Map, Vec2, Vec2)> {
+    let is_yaml = spec.ends_with(".yaml") || spec.ends_with(".yml");
+    let map = if is_yaml {
+        load_ros_map(Path::new(spec), &RosImportConfig::default(), start)
+            .with_context(|| format!("importing the ROS map {spec}"))?
+    } else {
+        Map::resolve(spec).with_context(|| format!("loading map {spec}"))?
+    };
+    let start = start.or(map.task.map(|t| t.box_start));
+    let goal = goal.or(map.task.map(|t| t.goal));
+    match (start, goal) {
+        (Some(s), Some(g)) => Ok((map, s, g)),
+        _ => bail!(
+            "map {spec} has no default task: give --start X,Y and --goal X,Y (metres, map frame)"
+        ),
+    }
+}
+
+/// Where the shipped models live: `./models`, else the repository's `models/` (for `cargo run`).
+pub fn models_dir() -> PathBuf {
+    let local = PathBuf::from("models");
+    if local.is_dir() {
+        return local;
+    }
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models"))
+}
+
+/// The shipped model for SLE side `sle_size`.
+pub fn default_model_path(sle_size: f32) -> PathBuf {
+    models_dir().join(format!("sle{}.safetensors", sle_size.round() as i64))
+}
+
+/// Load a model (the given path, or the shipped one for `sle_size`) with the environment
+/// configuration it was trained with, checked against each other.
+pub fn load_model(path: Option<&Path>, sle_size: f32) -> Result<(Model, EnvConfig)> {
+    let path = path
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| default_model_path(sle_size));
+    if !path.exists() {
+        bail!(
+            "model file {} does not exist (train one with `tsd train --sle-size {sle_size}`)",
+            path.display()
+        );
+    }
+    let model = Model::load(&path).with_context(|| format!("loading model {}", path.display()))?;
+    let env = env_config_of(&model)?;
+    model
+        .check_compatible(env.obs_dim(), &env.obs_layout(), &env.actions)
+        .with_context(|| format!("model {} does not fit its environment", path.display()))?;
+    Ok((model, env))
+}
+
+/// The environment configuration a model was trained with (its metadata), else the default.
+fn env_config_of(model: &Model) -> Result<EnvConfig> {
+    match &model.meta.env_config {
+        Some(v) => serde_json::from_value(v.clone()).with_context(|| {
+            format!(
+                "model {}: the metadata's env_config is not a valid environment configuration",
+                model
+                    .path
+                    .as_deref()
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_default()
+            )
+        }),
+        None => Ok(EnvConfig::default()),
+    }
+}
+
+/// Write `text` to `path` atomically (temporary file, then rename), creating parent folders.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("creating folder {}", parent.display()))?;
+    }
+    let tmp = path.with_extension(format!(
+        "{}.tmp{}",
+        path.extension().and_then(|e| e.to_str()).unwrap_or(""),
+        std::process::id()
+    ));
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
+    Ok(())
+}

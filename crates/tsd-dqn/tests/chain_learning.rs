@@ -1,0 +1,140 @@
+//! The DQN learns the optimal policy of a toy chain MDP, deterministically.
+
+#[path = "common_cfg.rs"]
+mod common_cfg;
+
+use tsd_dqn::toy::ChainEnv;
+use tsd_dqn::{train, DqnConfig, NoHooks, StopReason, TrainHooks, Trainer, TrainUnit};
+
+fn chain(_: usize) -> tsd_sim::Result<ChainEnv> {
+    Ok(ChainEnv::new(8, 40))
+}
+
+fn one_hot(s: usize) -> Vec<f32> {
+    let mut o = vec![0.0; 8];
+    o[s] = 1.0;
+    o
+}
+
+#[test]
+fn dqn_learns_to_always_go_right_on_the_chain() {
+    let cfg = common_cfg::chain_config(1);
+    let report = train(chain, &cfg, &mut NoHooks).expect("training runs");
+    assert_eq!(report.stop_reason, StopReason::Solved, "not solved: {:?}", report.evals);
+    let test = report.test.expect("a final test runs after solving");
+    assert_eq!(test.success_rate, 1.0, "greedy test must always succeed: {test:?}");
+    for s in 0..7 {
+        let mut q = vec![0.0; 2];
+        report.network.q_values(&one_hot(s), &mut q).unwrap();
+        assert!(q[1] > q[0], "state {s}: right must beat left, q = {q:?}");
+    }
+    // Q*(6, right) = 1 (reward on arrival, terminal).
+    let mut q = vec![0.0; 2];
+    report.network.q_values(&one_hot(6), &mut q).unwrap();
+    assert!((q[1] - 1.0).abs() < 0.2, "Q(6, right) should be near 1, got {}", q[1]);
+}
+
+#[test]
+fn paper_style_episode_loop_learns_the_chain() {
+    let cfg = DqnConfig {
+        num_envs: 1,
+        train_unit: TrainUnit::Episode,
+        train_frequency: 1,
+        gradient_steps: 20,
+        target_network_frequency: 32,
+        exploration_unit: tsd_dqn::ExplorationUnit::Episodes,
+        max_episodes: 400,
+        total_timesteps: 0,
+        exploration_fraction: 0.25,
+        ..common_cfg::chain_config(2)
+    };
+    let report = train(chain, &cfg, &mut NoHooks).expect("training runs");
+    assert_eq!(report.stop_reason, StopReason::Solved, "not solved: {:?}", report.evals);
+    assert!(report.gradient_steps > 0, "no gradient step ran");
+    assert_eq!(
+        report.gradient_steps % 20,
+        0,
+        "gradient steps must come in blocks of 20 per episode"
+    );
+}
+
+#[test]
+fn same_seed_gives_the_same_network() {
+    let cfg = DqnConfig {
+        total_timesteps: 1_500,
+        test_episodes: 0,
+        ..common_cfg::chain_config(5)
+    };
+    let a = train(chain, &cfg, &mut NoHooks).unwrap();
+    let b = train(chain, &cfg, &mut NoHooks).unwrap();
+    assert_eq!(a.env_steps, b.env_steps);
+    assert_eq!(
+        a.network.params(),
+        b.network.params(),
+        "two runs with one seed must end with identical weights"
+    );
+    let c = train(
+        chain,
+        &DqnConfig {
+            seed: 6,
+            ..cfg.clone()
+        },
+        &mut NoHooks,
+    )
+    .unwrap();
+    assert_ne!(a.network.params(), c.network.params(), "another seed must differ");
+}
+
+#[derive(Default)]
+struct Recorder {
+    episodes: Vec<u64>,
+    epsilons: Vec<(u64, f32)>,
+    evals: usize,
+}
+
+impl TrainHooks for Recorder {
+    fn on_episode(&mut self, p: &tsd_dqn::Progress) {
+        self.episodes.push(p.episodes);
+        self.epsilons.push((p.env_steps, p.epsilon));
+    }
+    fn on_eval(&mut self, _r: &tsd_dqn::EvalRecord) {
+        self.evals += 1;
+    }
+}
+
+#[test]
+fn hooks_see_every_episode_and_epsilon_follows_its_schedule() {
+    let cfg = DqnConfig {
+        total_timesteps: 2_000,
+        test_episodes: 0,
+        success_threshold: 1.0,
+        eval_every_episodes: 10_000,
+        ..common_cfg::chain_config(3)
+    };
+    let mut rec = Recorder::default();
+    let report = train(chain, &cfg, &mut rec).unwrap();
+    assert_eq!(report.stop_reason, StopReason::Budget);
+    assert_eq!(rec.episodes.len() as u64, report.episodes, "one hook call per episode");
+    assert!(rec.episodes.windows(2).all(|w| w[1] == w[0] + 1), "episodes counted in order");
+    let duration = 0.3 * 2_000.0;
+    for &(steps, eps) in &rec.epsilons {
+        let expected = (1.0 - (steps as f32 / duration).min(1.0) * 0.95).max(0.05);
+        assert!(
+            (eps - expected).abs() < 1e-4,
+            "at {steps} steps epsilon {eps}, expected {expected}"
+        );
+    }
+    assert_eq!(rec.evals, 0, "no evaluation was due");
+}
+
+#[test]
+fn stop_flag_interrupts_training_without_a_test() {
+    let cfg = common_cfg::chain_config(4);
+    let mut t = Trainer::new(chain, &cfg).unwrap();
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+    t.set_stop_flag(flag);
+    let report = t.run(&mut NoHooks).unwrap();
+    assert_eq!(report.stop_reason, StopReason::Interrupted);
+    assert_eq!(report.env_steps, 0, "a raised flag stops before the first step");
+    assert!(report.test.is_none(), "an interrupted run skips the test");
+}

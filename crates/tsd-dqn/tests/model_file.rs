@@ -1,0 +1,120 @@
+//! Model files: round trip, metadata, and refusal of files that do not fit.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use tsd_dqn::{DqnConfig, DqnError, GreedyPolicy, Model, ModelMeta, QNetwork};
+use tsd_sim::Policy;
+
+const ACTIONS: [(f32, f32); 5] = [(0.3, 0.0), (0.3, 1.0), (0.3, -1.0), (0.0, 1.0), (0.0, -1.0)];
+
+fn model() -> Model {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let net = QNetwork::new(32, &[64, 64], 5, &mut rng).unwrap();
+    let meta = ModelMeta {
+        obs_layout: "lidar24,box3,goal3,yaw2".into(),
+        obs_dim: 0,
+        actions: ACTIONS.to_vec(),
+        sle_size_m: 6.0,
+        preset: "paper".into(),
+        config: DqnConfig::paper(),
+        seed: 7,
+        episodes: 2000,
+        env_steps: 123_456,
+        eval_success_rate: Some(1.0),
+        test_success_rate: Some(0.99),
+        version: "0.1.0".into(),
+        env_config: Some(serde_json::json!({"sle_size_m": 6.0})),
+        sizes: vec![],
+    };
+    Model::new(net, meta).unwrap()
+}
+
+fn obs_rows(n: usize) -> Vec<f32> {
+    (0..n * 32).map(|i| ((i * 37) % 101) as f32 / 101.0).collect()
+}
+
+#[test]
+fn saved_model_loads_with_identical_q_values_and_metadata() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("model.safetensors");
+    let mut m = model();
+    m.save(&path).unwrap();
+    let back = Model::load(&path).unwrap();
+    assert_eq!(back.meta, m.meta, "metadata must round-trip");
+    assert_eq!(back.meta.sizes, vec![32, 64, 64, 5]);
+    let obs = obs_rows(20);
+    let (mut qa, mut qb) = (vec![0.0; 100], vec![0.0; 100]);
+    m.network.q_values(&obs, &mut qa).unwrap();
+    back.network.q_values(&obs, &mut qb).unwrap();
+    assert_eq!(qa, qb, "loaded weights must give identical q-values");
+    back.check_compatible(32, "lidar24,box3,goal3,yaw2", &ACTIONS).unwrap();
+}
+
+#[test]
+fn model_header_holds_the_metadata_json_under_tsd() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("m.safetensors");
+    model().save(&path).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let (_, meta) = safetensors::SafeTensors::read_metadata(&bytes).unwrap();
+    let text = meta.metadata().as_ref().and_then(|m| m.get("tsd")).cloned();
+    let json: serde_json::Value = serde_json::from_str(&text.expect("key tsd")).unwrap();
+    assert_eq!(json["obs_dim"], 32);
+    assert_eq!(json["preset"], "paper");
+    assert_eq!(json["config"]["batch_size"], 512);
+}
+
+#[test]
+fn mismatched_model_is_refused_naming_file_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("l6.safetensors");
+    model().save(&path).unwrap();
+    let m = Model::load(&path).unwrap();
+    let cases: [(usize, &str, Vec<(f32, f32)>, &str); 3] = [
+        (36, "lidar24,box3,goal3,yaw2", ACTIONS.to_vec(), "obs_dim"),
+        (32, "lidar36,box3,goal3,yaw2", ACTIONS.to_vec(), "obs_layout"),
+        (32, "lidar24,box3,goal3,yaw2", ACTIONS[..4].to_vec(), "actions"),
+    ];
+    for (dim, layout, actions, field) in cases {
+        let err = m.check_compatible(dim, layout, &actions).unwrap_err();
+        assert!(
+            matches!(err, DqnError::BadModel { field: ref f, .. } if f == field),
+            "expected a {field} mismatch, got {err}"
+        );
+        let msg = err.to_string();
+        assert!(msg.contains("l6.safetensors") && msg.contains(field), "unclear error: {msg}");
+    }
+}
+
+#[test]
+fn corrupt_or_missing_model_files_are_errors_not_panics() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("nope.safetensors");
+    assert!(matches!(Model::load(&missing), Err(DqnError::Io { .. })));
+    let junk = dir.path().join("junk.safetensors");
+    std::fs::write(&junk, b"definitely not safetensors").unwrap();
+    assert!(matches!(Model::load(&junk), Err(DqnError::Safetensors { .. })));
+    // A valid safetensors file without our metadata.
+    let plain = dir.path().join("plain.safetensors");
+    let data = [0u8; 8];
+    let view = safetensors::tensor::TensorView::new(safetensors::Dtype::F32, vec![2], &data).unwrap();
+    safetensors::serialize_to_file([("x", view)], None, &plain).unwrap();
+    let err = Model::load(&plain).unwrap_err();
+    assert!(
+        matches!(err, DqnError::BadModel { ref field, .. } if field == "tsd"),
+        "missing metadata must be reported: {err}"
+    );
+}
+
+#[test]
+fn greedy_policy_batch_agrees_with_single_acts() {
+    let m = model();
+    let mut p: GreedyPolicy = m.policy();
+    let obs = obs_rows(200);
+    let mut batch = vec![0usize; 200];
+    p.act_batch(&obs, &mut batch);
+    for (i, &a) in batch.iter().enumerate() {
+        assert_eq!(p.act(&obs[i * 32..(i + 1) * 32]), a, "row {i}: batch and single differ");
+    }
+    assert_eq!(p.act(&[0.0; 3]), 0, "a wrong-length observation must not panic");
+}

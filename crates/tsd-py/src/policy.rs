@@ -1,0 +1,416 @@
+//! `tsd.Policy`: a trained model (safetensors + metadata) acting greedily, and `tsd.evaluate`,
+//! the map evaluation protocol of `tsd eval`.
+
+use std::path::{Path, PathBuf};
+
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use tsd_dqn::{DqnError, GreedyPolicy, Model};
+use tsd_sim::{EnvConfig, EvalConfig, EvalTask, Policy, RunnerConfig, Vec2};
+
+use crate::errors::{config_err, decomp_err, io_error, sim_err, ConfigError, ModelError};
+use crate::map::MapArg;
+use crate::plan::{decomp_config, positive_arg, task_points};
+
+/// Each [`DqnError`] variant to its exception class.
+pub fn dqn_err(err: DqnError) -> PyErr {
+    let message = err.to_string();
+    match err {
+        DqnError::Io { path, source } => io_error(&source, &path.display().to_string(), message),
+        DqnError::Sim(e) => sim_err(e),
+        DqnError::Candle(_)
+        | DqnError::Safetensors { .. }
+        | DqnError::BadModel { .. }
+        | DqnError::Shape { .. } => ModelError::new_err(message),
+        DqnError::Config { .. } | DqnError::ConfigFile { .. } => ConfigError::new_err(message),
+    }
+}
+
+/// The environment configuration a model was trained with (its metadata), else the default.
+fn env_config_of(model: &Model) -> PyResult<EnvConfig> {
+    let path = model
+        .path
+        .as_deref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default();
+    let cfg: EnvConfig = match &model.meta.env_config {
+        Some(v) => serde_json::from_value(v.clone()).map_err(|e| {
+            ModelError::new_err(format!(
+                "{path}: field `env_config`: not a valid environment configuration: {e}"
+            ))
+        })?,
+        None => EnvConfig::default(),
+    };
+    model
+        .check_compatible(cfg.obs_dim(), &cfg.obs_layout(), &cfg.actions)
+        .map_err(dqn_err)?;
+    Ok(cfg)
+}
+
+/// A trained Q-network acting greedily: `argmax_a Q(obs, a)`.
+#[pyclass(name = "Policy", module = "tsd._tsd")]
+pub struct PyPolicy {
+    model: Model,
+    policy: GreedyPolicy,
+    env_config: EnvConfig,
+}
+
+/// An observation batch converted to float32 (any array-like is accepted).
+enum Obs<'py> {
+    One(PyReadonlyArray1<'py, f32>),
+    Many(PyReadonlyArray2<'py, f32>),
+}
+
+fn extract_obs<'py>(obs: &Bound<'py, PyAny>) -> PyResult<Obs<'py>> {
+    let py = obs.py();
+    let arr = if obs.cast::<PyArray1<f32>>().is_ok() || obs.cast::<PyArray2<f32>>().is_ok() {
+        obs.clone()
+    } else {
+        let np = py.import("numpy")?;
+        np.call_method1("asarray", (obs, "float32"))?
+    };
+    if let Ok(a) = arr.cast::<PyArray1<f32>>() {
+        return Ok(Obs::One(a.readonly()));
+    }
+    if let Ok(a) = arr.cast::<PyArray2<f32>>() {
+        return Ok(Obs::Many(a.readonly()));
+    }
+    let ndim: usize = arr.getattr("ndim")?.extract()?;
+    Err(ConfigError::new_err(format!(
+        "invalid obs: expected one observation (1-D) or a batch (2-D), got {ndim}-D"
+    )))
+}
+
+impl PyPolicy {
+    fn check_dim(&self, got: usize) -> PyResult<()> {
+        let want = self.model.meta.obs_dim;
+        if got != want {
+            return Err(ModelError::new_err(format!(
+                "{}: the model takes observations of {want} floats, got {got}",
+                self.path_text()
+            )));
+        }
+        Ok(())
+    }
+
+    fn path_text(&self) -> String {
+        self.model
+            .path
+            .as_deref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| "<model>".into())
+    }
+}
+
+/// Where `Policy.load` looks for a model given by name: `$TSD_MODELS_DIR`, the package's
+/// `models/` folder, then the repository's `models/` (for editable installs).
+fn model_dirs(py: Python<'_>) -> PyResult<Vec<PathBuf>> {
+    let mut dirs = Vec::new();
+    if let Some(d) = std::env::var_os("TSD_MODELS_DIR") {
+        dirs.push(PathBuf::from(d));
+    }
+    let tsd = py.import("tsd")?;
+    if let Ok(file) = tsd.getattr("__file__").and_then(|f| f.extract::<PathBuf>()) {
+        if let Some(pkg) = file.parent() {
+            dirs.push(pkg.join("models"));
+            if let Some(root) = pkg.parent().and_then(Path::parent) {
+                dirs.push(root.join("models"));
+            }
+        }
+    }
+    Ok(dirs)
+}
+
+/// A path for a model name or path: an existing file as is; a bare name (`sle6`) looked up as
+/// `NAME.safetensors` in [`model_dirs`].
+fn resolve_model(py: Python<'_>, name_or_path: &Path) -> PyResult<PathBuf> {
+    if name_or_path.is_file() {
+        return Ok(name_or_path.to_path_buf());
+    }
+    let text = name_or_path.to_string_lossy().to_string();
+    let bare = !text.contains(['/', '\\']) && !text.ends_with(".safetensors");
+    if !bare {
+        return Err(crate::errors::not_found(
+            &text,
+            format!("{text}: no such model file"),
+        ));
+    }
+    let dirs = model_dirs(py)?;
+    for d in &dirs {
+        let p = d.join(format!("{text}.safetensors"));
+        if p.is_file() {
+            return Ok(p);
+        }
+    }
+    let looked: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
+    Err(crate::errors::not_found(
+        &text,
+        format!(
+            "no model named {text:?}: neither a file nor {text}.safetensors in {} (set TSD_MODELS_DIR, or train one with `tsd train`)",
+            looked.join(", ")
+        ),
+    ))
+}
+
+/// A policy from a model argument: a `Policy`, a name or a path.
+#[derive(FromPyObject)]
+pub enum ModelArg {
+    /// A loaded `tsd.Policy`.
+    Policy(Py<PyPolicy>),
+    /// A name (`sle6`) or a path.
+    Path(PathBuf),
+}
+
+#[pymethods]
+impl PyPolicy {
+    /// Load a model: a path to a `.safetensors` file, or the name of a shipped model
+    /// (`sle6`, `sle8`, `sle12`). A missing file is `FileNotFoundError`, a bad one `ModelError`.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyPolicy> {
+        let path = resolve_model(py, &path)?;
+        let model = Model::load(&path).map_err(dqn_err)?;
+        let env_config = env_config_of(&model)?;
+        Ok(PyPolicy {
+            policy: model.policy(),
+            model,
+            env_config,
+        })
+    }
+
+    /// The greedy action: an `int` for one observation `(obs_dim,)`, an int64 array for a batch
+    /// `(n, obs_dim)`.
+    fn act<'py>(&mut self, py: Python<'py>, obs: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
+        match extract_obs(obs)? {
+            Obs::One(a) => {
+                let row = a.as_slice()?;
+                self.check_dim(row.len())?;
+                let action = self.policy.act(row);
+                Ok(action.into_pyobject(py)?.into_any().unbind())
+            }
+            Obs::Many(a) => {
+                let shape = a.shape();
+                let (n, d) = (shape[0], shape[1]);
+                self.check_dim(d)?;
+                let flat: Vec<f32> = match a.as_slice() {
+                    Ok(s) => s.to_vec(),
+                    Err(_) => a.as_array().iter().copied().collect(),
+                };
+                let policy = &mut self.policy;
+                let out = py.detach(|| {
+                    let mut out = vec![0usize; n];
+                    policy.act_batch(&flat, &mut out);
+                    out
+                });
+                let ints: Vec<i64> = out.into_iter().map(|a| a as i64).collect();
+                Ok(PyArray1::from_vec(py, ints).into_any().unbind())
+            }
+        }
+    }
+
+    /// The Q-values of one observation, `(n_actions,)` float32.
+    fn q_values<'py>(
+        &mut self,
+        py: Python<'py>,
+        obs: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        match extract_obs(obs)? {
+            Obs::One(a) => {
+                let row = a.as_slice()?;
+                self.check_dim(row.len())?;
+                Ok(PyArray1::from_slice(py, self.policy.q_values(row)))
+            }
+            Obs::Many(_) => Err(ConfigError::new_err(
+                "invalid obs: q_values takes one observation (1-D)",
+            )),
+        }
+    }
+
+    /// Refuse an environment whose observation layout or action set differs from the model's
+    /// (`ModelError` naming the field); accepts a `tsd.PushEnv` or an environment of the
+    /// package (anything whose `unwrapped.native` is one).
+    fn check_compatible(&self, env: &Bound<'_, PyAny>) -> PyResult<()> {
+        let native = match env.cast::<crate::env::PyPushEnv>() {
+            Ok(e) => e.clone(),
+            Err(_) => env
+                .getattr("unwrapped")
+                .and_then(|u| u.getattr("native"))
+                .and_then(|n| Ok(n.cast_into::<crate::env::PyPushEnv>()?))
+                .map_err(|_| {
+                    ConfigError::new_err(
+                        "invalid env: expected a tsd environment (tsd.PushEnv, PushBoxEnv or TransportEnv)",
+                    )
+                })?,
+        };
+        let env = native.borrow();
+        let cfg = env.env_config();
+        self.model
+            .check_compatible(cfg.obs_dim(), &cfg.obs_layout(), &cfg.actions)
+            .map_err(dqn_err)
+    }
+
+    /// Length of an observation.
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.model.meta.obs_dim
+    }
+
+    /// Number of actions.
+    #[getter]
+    fn n_actions(&self) -> usize {
+        self.model.meta.actions.len()
+    }
+
+    /// The observation layout the model was trained on.
+    #[getter]
+    fn obs_layout(&self) -> &str {
+        &self.model.meta.obs_layout
+    }
+
+    /// The `(v m/s, ω rad/s)` command of each action.
+    #[getter]
+    fn actions(&self) -> Vec<(f32, f32)> {
+        self.model.meta.actions.clone()
+    }
+
+    /// Side of the SLE the model was trained in, m.
+    #[getter]
+    fn sle_size(&self) -> f32 {
+        self.model.meta.sle_size_m
+    }
+
+    /// The file the model was loaded from.
+    #[getter]
+    fn path(&self) -> Option<PathBuf> {
+        self.model.path.clone()
+    }
+
+    /// The model's metadata as JSON text.
+    #[getter]
+    fn metadata(&self) -> PyResult<String> {
+        serde_json::to_string(&self.model.meta)
+            .map_err(|e| ModelError::new_err(format!("cannot serialise the metadata: {e}")))
+    }
+
+    /// The environment configuration the model was trained with, as JSON text (pass it as
+    /// `config=json.loads(...)` to the environments).
+    #[getter]
+    fn env_config(&self) -> PyResult<String> {
+        serde_json::to_string(&self.env_config)
+            .map_err(|e| ModelError::new_err(format!("cannot serialise the config: {e}")))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Policy(path={:?}, sle_size={}, obs_dim={}, n_actions={})",
+            self.path_text(),
+            self.model.meta.sle_size_m,
+            self.model.meta.obs_dim,
+            self.model.meta.actions.len()
+        )
+    }
+}
+
+fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, EnvConfig)> {
+    match model {
+        ModelArg::Policy(p) => {
+            let p = p.bind(py).borrow();
+            Ok((p.model.clone(), p.env_config.clone()))
+        }
+        ModelArg::Path(path) => {
+            let path = resolve_model(py, &path)?;
+            let model = Model::load(&path).map_err(dqn_err)?;
+            let cfg = env_config_of(&model)?;
+            Ok((model, cfg))
+        }
+    }
+}
+
+/// Run the map evaluation protocol (the paper's Tables 4 and 5, `tsd eval --json`): `trials`
+/// transports of the box from the task's start to its goal, trial `i` seeded `seed + i`,
+/// through the sub-goals of a decomposition with `sle_size` and `max_subgoal_distance`
+/// (None: the goal alone, the "without TSD" baseline). Returns the report as a dict.
+#[pyfunction]
+#[pyo3(signature = (map, model = None, sle_size = None, max_subgoal_distance = Some(2.0), trials = 200, seed = 0, start = None, goal = None, subgoal_radius = 0.5, subgoal_budget = 1000, keep_trials = false))]
+#[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
+pub fn evaluate<'py>(
+    py: Python<'py>,
+    map: MapArg,
+    model: Option<ModelArg>,
+    sle_size: Option<f64>,
+    max_subgoal_distance: Option<f64>,
+    trials: usize,
+    seed: u64,
+    start: Option<(f64, f64)>,
+    goal: Option<(f64, f64)>,
+    subgoal_radius: f64,
+    subgoal_budget: u32,
+    keep_trials: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    if trials == 0 {
+        return Err(config_err("trials", trials, "must be at least 1"));
+    }
+    if subgoal_budget == 0 {
+        return Err(config_err("subgoal_budget", subgoal_budget, "must be at least 1"));
+    }
+    let subgoal_radius = positive_arg("subgoal_radius", subgoal_radius)?;
+    let map = map.into_map()?;
+    let sle = match sle_size {
+        Some(s) => s,
+        None => match &model {
+            Some(ModelArg::Policy(p)) => f64::from(p.bind(py).borrow().model.meta.sle_size_m),
+            _ => 8.0,
+        },
+    };
+    let model = match model {
+        Some(m) => m,
+        None => ModelArg::Path(PathBuf::from(format!("sle{}", sle.round() as i64))),
+    };
+    let (model, env_cfg) = load_policy(py, model)?;
+    let (start, goal) = task_points(&map, start, goal)?;
+    // The shortest path is the midpoint chain's length; without TSD the chain is computed with
+    // the largest admissible sub-goal distance only for that figure.
+    let chain_cfg = decomp_config(sle, max_subgoal_distance.unwrap_or(sle / 2.0), None, None)?;
+    let plan = py
+        .detach(|| tsd_decomp::decompose(&map, start, goal, &chain_cfg))
+        .map_err(decomp_err)?;
+    let subgoals: Vec<Vec2> = match max_subgoal_distance {
+        Some(_) => plan.subgoal_points(),
+        None => vec![goal],
+    };
+    let task = EvalTask {
+        map: &map,
+        box_start: start,
+        subgoals: &subgoals,
+        sle_size: sle as f32,
+        max_subgoal_distance: max_subgoal_distance.map(|d| d as f32),
+        shortest_path_m: f64::from(plan.path_length_m),
+    };
+    let cfg = EvalConfig {
+        trials,
+        seed,
+        runner: RunnerConfig {
+            subgoal_radius_m: subgoal_radius,
+            budget_per_subgoal: subgoal_budget,
+            ..RunnerConfig::default()
+        },
+        keep_trajectories: false,
+    };
+    let report = py
+        .detach(|| tsd_sim::evaluate(&task, &env_cfg, || model.policy(), &cfg))
+        .map_err(sim_err)?;
+    let mut value = serde_json::to_value(&report)
+        .map_err(|e| ConfigError::new_err(format!("cannot serialise the report: {e}")))?;
+    if !keep_trials {
+        if let Some(obj) = value.as_object_mut() {
+            obj.remove("trial_results");
+        }
+    }
+    let text = value.to_string();
+    let json = py.import("json")?;
+    let out = json.call_method1("loads", (text,))?;
+    if let Ok(d) = out.cast::<PyDict>() {
+        d.set_item("model", model.path.as_ref().map(|p| p.display().to_string()))?;
+    }
+    Ok(out)
+}

@@ -1,0 +1,259 @@
+//! The map evaluation protocol (SPEC section 8, the paper's Tables 4 and 5): `trials` transports
+//! of the box from a map's start to its goal through a list of sub-goals, trial `i` seeded
+//! `seed + i`, run in parallel, summarised like the paper's tables.
+
+use std::collections::BTreeMap;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use tsd_decomp::Map;
+
+use crate::{run_transport, EnvConfig, FailureCause, Policy, PushEnv, Result, RunnerConfig, Vec2};
+
+/// Parameters of [`evaluate`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EvalConfig {
+    /// Number of trials (the paper's 200).
+    pub trials: usize,
+    /// Trial `i` is seeded `seed + i`.
+    pub seed: u64,
+    /// The sub-goal runner's parameters (ε_s, ε_g, budget, trajectory sampling).
+    pub runner: RunnerConfig,
+    /// Keep the box trajectories of the trials (for pictures).
+    pub keep_trajectories: bool,
+}
+
+impl Default for EvalConfig {
+    fn default() -> Self {
+        EvalConfig {
+            trials: 200,
+            seed: 0,
+            runner: RunnerConfig::default(),
+            keep_trajectories: true,
+        }
+    }
+}
+
+/// One trial of an evaluation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrialResult {
+    /// The trial's seed.
+    pub seed: u64,
+    /// Whether the box reached the goal.
+    pub success: bool,
+    /// Why it failed, if it did.
+    pub failure: Option<FailureCause>,
+    /// Steps taken.
+    pub steps: u64,
+    /// Distance travelled by the box's centre, m.
+    pub object_travel_m: f32,
+    /// Distance travelled by the robot's centre, m.
+    pub robot_travel_m: f32,
+    /// Sub-goals reached.
+    pub subgoals_reached: usize,
+    /// The box's centre along the way (empty unless trajectories are kept).
+    #[serde(skip)]
+    pub trajectory: Vec<Vec2>,
+}
+
+/// The summary of an evaluation: one cell of the paper's Table 4 or 5.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalReport {
+    /// The map's name.
+    pub map: String,
+    /// The SLE side of the policy, m.
+    pub sle_size: f32,
+    /// `d_max`, m; `None` without decomposition.
+    pub max_subgoal_distance: Option<f32>,
+    /// Number of trials.
+    pub trials: usize,
+    /// Successful trials.
+    pub successes: usize,
+    /// `successes / trials`.
+    pub success_rate: f64,
+    /// Mean distance travelled by the box over the successful trials, m (`None` if none).
+    pub mean_object_travel_m: Option<f64>,
+    /// Mean distance travelled by the robot over the successful trials, m (`None` if none).
+    pub mean_robot_travel_m: Option<f64>,
+    /// Length of the shortest box path (the midpoint chain), m.
+    pub shortest_path_m: f64,
+    /// Mean steps per trial (all trials).
+    pub mean_steps: f64,
+    /// Mean steps over the successful trials (`None` if none).
+    pub mean_steps_success: Option<f64>,
+    /// The number of sub-goals of the run.
+    pub n_subgoals: usize,
+    /// Failed trials by cause (`collision`, `budget`).
+    pub failures: BTreeMap<String, usize>,
+    /// Wall time of the evaluation, s.
+    pub wall_time_s: f64,
+    /// Every trial, in seed order.
+    pub trial_results: Vec<TrialResult>,
+}
+
+/// What is evaluated: a map, the box's start, the sub-goals (the last is the goal), and the
+/// labels of the report.
+#[derive(Clone, Debug)]
+pub struct EvalTask<'a> {
+    /// The map.
+    pub map: &'a Map,
+    /// The box's nominal start (jittered per trial).
+    pub box_start: Vec2,
+    /// The sub-goals; `[goal]` alone is the paper's "without TSD" baseline.
+    pub subgoals: &'a [Vec2],
+    /// The SLE side of the policy (a label), m.
+    pub sle_size: f32,
+    /// `d_max` (a label), m; `None` without decomposition.
+    pub max_subgoal_distance: Option<f32>,
+    /// The shortest box path (a label), m.
+    pub shortest_path_m: f64,
+}
+
+/// Run the protocol: trial `i` places the box and the robot with
+/// [`PushEnv::place_for_transport`] from seed `cfg.seed + i`, then drives it with a policy
+/// made by `make_policy` (one per worker thread) through the sub-goals.
+pub fn evaluate<P, F>(
+    task: &EvalTask<'_>,
+    env_cfg: &EnvConfig,
+    make_policy: F,
+    cfg: &EvalConfig,
+) -> Result<EvalReport>
+where
+    P: Policy,
+    F: Fn() -> P + Sync,
+{
+    let start_time = std::time::Instant::now();
+    let first = *task.subgoals.first().ok_or_else(|| crate::SimError::BadConfig {
+        name: "subgoals".into(),
+        value: "[]".into(),
+        problem: "an evaluation needs at least one sub-goal".into(),
+    })?;
+    // Fail early, on this thread, on a bad map or configuration.
+    PushEnv::on_map(task.map.clone(), env_cfg.clone())?;
+    let results: Vec<Result<TrialResult>> = (0..cfg.trials)
+        .into_par_iter()
+        .map_init(
+            || {
+                (
+                    PushEnv::on_map(task.map.clone(), env_cfg.clone())
+                        .expect("the env was built once already with the same map and config"),
+                    make_policy(),
+                )
+            },
+            |(env, policy), i| {
+                let seed = cfg.seed + i as u64;
+                env.place_for_transport(task.box_start, first, seed)?;
+                let out = run_transport(env, task.subgoals, policy, &cfg.runner)?;
+                Ok(TrialResult {
+                    seed,
+                    success: out.success,
+                    failure: out.failure,
+                    steps: out.steps,
+                    object_travel_m: out.box_travel_m,
+                    robot_travel_m: out.robot_travel_m,
+                    subgoals_reached: out.subgoals_reached,
+                    trajectory: if cfg.keep_trajectories {
+                        out.box_trajectory
+                    } else {
+                        Vec::new()
+                    },
+                })
+            },
+        )
+        .collect();
+    let trial_results = results.into_iter().collect::<Result<Vec<_>>>()?;
+    Ok(summarise(task, trial_results, start_time.elapsed().as_secs_f64()))
+}
+
+fn mean(xs: impl Iterator<Item = f64>) -> Option<f64> {
+    let (mut s, mut n) = (0.0, 0usize);
+    for x in xs {
+        s += x;
+        n += 1;
+    }
+    (n > 0).then(|| s / n as f64)
+}
+
+fn summarise(task: &EvalTask<'_>, trial_results: Vec<TrialResult>, wall_time_s: f64) -> EvalReport {
+    let trials = trial_results.len();
+    let ok = || trial_results.iter().filter(|t| t.success);
+    let successes = ok().count();
+    let mut failures = BTreeMap::new();
+    failures.insert("collision".to_string(), 0);
+    failures.insert("budget".to_string(), 0);
+    for t in &trial_results {
+        if let Some(c) = t.failure {
+            let key = match c {
+                FailureCause::Collision => "collision",
+                FailureCause::Budget => "budget",
+            };
+            *failures.entry(key.to_string()).or_insert(0) += 1;
+        }
+    }
+    EvalReport {
+        map: task.map.name.clone(),
+        sle_size: task.sle_size,
+        max_subgoal_distance: task.max_subgoal_distance,
+        trials,
+        successes,
+        success_rate: if trials > 0 {
+            successes as f64 / trials as f64
+        } else {
+            0.0
+        },
+        mean_object_travel_m: mean(ok().map(|t| t.object_travel_m as f64)),
+        mean_robot_travel_m: mean(ok().map(|t| t.robot_travel_m as f64)),
+        shortest_path_m: task.shortest_path_m,
+        mean_steps: mean(trial_results.iter().map(|t| t.steps as f64)).unwrap_or(0.0),
+        mean_steps_success: mean(ok().map(|t| t.steps as f64)),
+        n_subgoals: task.subgoals.len(),
+        failures,
+        wall_time_s,
+        trial_results,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::GreedyPusher;
+
+    #[test]
+    fn evaluation_counts_trials_and_is_deterministic() {
+        let map = Map::square(6.0);
+        let subgoals = [Vec2::new(4.5, 3.0)];
+        let task = EvalTask {
+            map: &map,
+            box_start: Vec2::new(2.0, 3.0),
+            subgoals: &subgoals,
+            sle_size: 6.0,
+            max_subgoal_distance: None,
+            shortest_path_m: 2.5,
+        };
+        let env_cfg = EnvConfig::default();
+        let cfg = EvalConfig {
+            trials: 6,
+            seed: 3,
+            ..EvalConfig::default()
+        };
+        let n_rays = env_cfg.n_rays;
+        let a = evaluate(&task, &env_cfg, || GreedyPusher::new(n_rays), &cfg).unwrap();
+        let b = evaluate(&task, &env_cfg, || GreedyPusher::new(n_rays), &cfg).unwrap();
+        assert_eq!(a.trials, 6, "every trial is reported");
+        assert_eq!(
+            a.successes + a.failures.values().sum::<usize>(),
+            6,
+            "each trial is a success or a counted failure"
+        );
+        assert_eq!(
+            a.trial_results, b.trial_results,
+            "the same seeds give the same trials"
+        );
+        assert_eq!(
+            a.trial_results.iter().map(|t| t.seed).collect::<Vec<_>>(),
+            (3..9).collect::<Vec<u64>>(),
+            "trial i is seeded seed + i, in order"
+        );
+    }
+}
