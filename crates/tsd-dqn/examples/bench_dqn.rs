@@ -16,6 +16,9 @@ fn main() -> tsd_dqn::Result<()> {
     let act = tsd_dqn::bench_act(iters * 4, 200)?;
     let parts = tsd_dqn::bench::bench_update_parts(iters)?;
     let json = serde_json::json!({ "update_double_dqn": upd, "update_dqn": single, "act": act, "parts": parts });
-    println!("{}", serde_json::to_string_pretty(&json).unwrap_or_default());
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&json).unwrap_or_default()
+    );
     Ok(())
 }

@@ -110,7 +110,10 @@ mod tests {
             let g: Vec<f32> = p.iter().map(|x| 2.0 * (x - 1.0)).collect();
             adam.step(&mut p, &g);
         }
-        assert!(p.iter().all(|x| (x - 1.0).abs() < 1e-2), "did not converge: {p:?}");
+        assert!(
+            p.iter().all(|x| (x - 1.0).abs() < 1e-2),
+            "did not converge: {p:?}"
+        );
     }
 
     #[test]
@@ -118,6 +121,10 @@ mod tests {
         let mut g = vec![3.0, 4.0];
         let before = clip_grad_norm(&mut g, 1.0);
         assert!((before - 5.0).abs() < 1e-6);
-        assert!((grad_norm(&g) - 1.0).abs() < 1e-4, "norm after clip {}", grad_norm(&g));
+        assert!(
+            (grad_norm(&g) - 1.0).abs() < 1e-4,
+            "norm after clip {}",
+            grad_norm(&g)
+        );
     }
 }

@@ -118,12 +118,11 @@ impl LoadedFile {
 
     /// The string stored under `key` in the header's `__metadata__`.
     pub fn metadata_string(&self, key: &str) -> Result<String> {
-        let (_, meta) = SafeTensors::read_metadata(&self.bytes).map_err(|e| {
-            DqnError::Safetensors {
+        let (_, meta) =
+            SafeTensors::read_metadata(&self.bytes).map_err(|e| DqnError::Safetensors {
                 path: self.path.clone(),
                 problem: e.to_string(),
-            }
-        })?;
+            })?;
         meta.metadata()
             .as_ref()
             .and_then(|m| m.get(key))
@@ -134,7 +133,12 @@ impl LoadedFile {
     }
 
     /// The `f32` tensor `name`, flattened, checked to have `expected` elements.
-    pub fn f32_tensor(&self, st: &SafeTensors<'_>, name: &str, expected: usize) -> Result<Vec<f32>> {
+    pub fn f32_tensor(
+        &self,
+        st: &SafeTensors<'_>,
+        name: &str,
+        expected: usize,
+    ) -> Result<Vec<f32>> {
         let view = st
             .tensor(name)
             .map_err(|_| DqnError::bad_model(&self.path, name, "tensor missing"))?;
@@ -161,7 +165,12 @@ impl LoadedFile {
     }
 
     /// The `u32` tensor `name`, flattened, checked to have `expected` elements.
-    pub fn u32_tensor(&self, st: &SafeTensors<'_>, name: &str, expected: usize) -> Result<Vec<u32>> {
+    pub fn u32_tensor(
+        &self,
+        st: &SafeTensors<'_>,
+        name: &str,
+        expected: usize,
+    ) -> Result<Vec<u32>> {
         let view = st
             .tensor(name)
             .map_err(|_| DqnError::bad_model(&self.path, name, "tensor missing"))?;

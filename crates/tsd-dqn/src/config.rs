@@ -316,7 +316,12 @@ impl DqnConfig {
             self.target_network_frequency,
             "must be > 0",
         )?;
-        check(unit(self.start_e), "start_e", self.start_e, "must be in [0, 1]")?;
+        check(
+            unit(self.start_e),
+            "start_e",
+            self.start_e,
+            "must be in [0, 1]",
+        )?;
         check(unit(self.end_e), "end_e", self.end_e, "must be in [0, 1]")?;
         check(
             unit(self.exploration_fraction),
@@ -405,13 +410,19 @@ mod tests {
     #[test]
     fn out_of_range_value_names_its_field() {
         let err = DqnConfig::from_toml_str("gamma = 1.5").unwrap_err();
-        assert!(matches!(err, DqnError::Config { ref field, .. } if field == "gamma"), "{err}");
+        assert!(
+            matches!(err, DqnError::Config { ref field, .. } if field == "gamma"),
+            "{err}"
+        );
     }
 
     #[test]
     fn partial_toml_keeps_paper_defaults() {
         let cfg = DqnConfig::from_toml_str("batch_size = 64\nbuffer_size = 1000").unwrap();
         assert_eq!(cfg.batch_size, 64);
-        assert_eq!(cfg.gradient_steps, 200, "absent field must keep the paper value");
+        assert_eq!(
+            cfg.gradient_steps, 200,
+            "absent field must keep the paper value"
+        );
     }
 }

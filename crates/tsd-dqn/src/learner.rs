@@ -205,7 +205,9 @@ impl Learner {
         );
         let acts = acts?;
         let (q_next_t, q_next_o) = next?;
-        let q_out = acts.last().expect("forward_train returns at least the output");
+        let q_out = acts
+            .last()
+            .expect("forward_train returns at least the output");
         // The outputs are `batch × n_actions`, small: copying them out is cheaper than holding
         // three storage locks at once.
         let q = with_slice(q_out, <[f32]>::to_vec)?;
@@ -303,7 +305,10 @@ mod tests {
                 analytic[i]
             );
         }
-        assert!(analytic.iter().any(|g| g.abs() > 1e-4), "all gradients vanished");
+        assert!(
+            analytic.iter().any(|g| g.abs() > 1e-4),
+            "all gradients vanished"
+        );
         assert!(worst.is_finite());
     }
 
@@ -350,7 +355,10 @@ mod tests {
         let online = learner.online().params().to_vec();
         learner.sync_target().unwrap();
         for ((t, o), b) in learner.target().params().iter().zip(&online).zip(&before_t) {
-            assert!((t - (0.25 * o + 0.75 * b)).abs() < 1e-6, "soft update is not a blend");
+            assert!(
+                (t - (0.25 * o + 0.75 * b)).abs() < 1e-6,
+                "soft update is not a blend"
+            );
         }
     }
 

@@ -25,7 +25,7 @@ pub use error::{DqnError, Result};
 pub use learner::{Learner, UpdateStats};
 pub use model::{GreedyPolicy, Model, ModelMeta};
 pub use network::QNetwork;
-pub use replay::{Batch, ReplayBuffer};
+pub use replay::{Batch, ReplayBuffer, Transition};
 pub use schedule::linear_schedule;
 pub use train::{
     evaluate_greedy, train, Counters, EvalKind, EvalRecord, EvalResult, NoHooks, Progress,

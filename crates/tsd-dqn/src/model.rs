@@ -109,7 +109,11 @@ impl Model {
             .map_err(|e| DqnError::bad_model(path, MODEL_KEY, e.to_string()))?;
         let sizes = &meta.sizes;
         if sizes.len() < 2 || sizes.contains(&0) {
-            return Err(DqnError::bad_model(path, "sizes", format!("{sizes:?} is not a network")));
+            return Err(DqnError::bad_model(
+                path,
+                "sizes",
+                format!("{sizes:?} is not a network"),
+            ));
         }
         if sizes[0] != meta.obs_dim {
             return Err(DqnError::bad_model(
@@ -137,7 +141,11 @@ impl Model {
             params.extend(file.f32_tensor(&st, &format!("layers.{i}.bias"), n_out)?);
         }
         if params.iter().any(|p| !p.is_finite()) {
-            return Err(DqnError::bad_model(path, "layers", "a weight is not finite"));
+            return Err(DqnError::bad_model(
+                path,
+                "layers",
+                "a weight is not finite",
+            ));
         }
         let network = QNetwork::from_params(sizes, params)?;
         Ok(Model {

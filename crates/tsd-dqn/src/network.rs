@@ -287,7 +287,13 @@ impl QNetwork {
 
     /// One observation through the network with plain loops into `q` (`n_actions` long);
     /// `buf_*` must be at least as long as the widest layer.
-    pub(crate) fn forward_row_into(&self, x: &[f32], buf_a: &mut [f32], buf_b: &mut [f32], q: &mut [f32]) {
+    pub(crate) fn forward_row_into(
+        &self,
+        x: &[f32],
+        buf_a: &mut [f32],
+        buf_b: &mut [f32],
+        q: &mut [f32],
+    ) {
         let (mut cur, mut nxt) = (buf_a, buf_b);
         cur[..x.len()].copy_from_slice(x);
         let last = self.spans.len() - 1;
@@ -490,7 +496,11 @@ impl InplaceOp2 for ReluMask {
         };
         let a = &a[start..end];
         if a.len() != delta.len() {
-            candle_core::bail!("relu-mask: {} activations for {} deltas", a.len(), delta.len())
+            candle_core::bail!(
+                "relu-mask: {} activations for {} deltas",
+                a.len(),
+                delta.len()
+            )
         }
         for (d, &x) in delta.iter_mut().zip(a) {
             if x <= 0.0 {
@@ -532,7 +542,17 @@ mod tests {
     #[test]
     fn wrong_parameter_count_is_refused() {
         let err = QNetwork::from_params(&[2, 3, 1], vec![0.0; 5]).unwrap_err();
-        assert!(matches!(err, DqnError::Shape { expected: 13, got: 5, .. }), "{err}");
+        assert!(
+            matches!(
+                err,
+                DqnError::Shape {
+                    expected: 13,
+                    got: 5,
+                    ..
+                }
+            ),
+            "{err}"
+        );
     }
 
     #[test]

@@ -25,6 +25,30 @@ pub struct Batch {
     pub dones: Vec<f32>,
 }
 
+/// One stored transition, borrowed from a [`ReplayBuffer`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transition<'a> {
+    /// Observation.
+    pub obs: &'a [f32],
+    /// Action taken.
+    pub action: u32,
+    /// Reward received.
+    pub reward: f32,
+    /// Next observation.
+    pub next_obs: &'a [f32],
+    /// The episode terminated (no bootstrap).
+    pub terminated: bool,
+}
+
+/// The raw arrays of a [`ReplayBuffer`], for checkpoints.
+pub(crate) struct ReplayArrays<'a> {
+    pub obs: &'a [f32],
+    pub next_obs: &'a [f32],
+    pub actions: &'a [u32],
+    pub rewards: &'a [f32],
+    pub dones: &'a [f32],
+}
+
 /// A fixed-capacity ring buffer of transitions; the oldest are overwritten first.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReplayBuffer {
@@ -118,19 +142,19 @@ impl ReplayBuffer {
         Ok(())
     }
 
-    /// The transition in slot `i` (`i < len`): (obs, action, reward, next_obs, terminated).
-    pub fn get(&self, i: usize) -> Option<(&[f32], u32, f32, &[f32], bool)> {
+    /// The transition in slot `i` (`i < len`).
+    pub fn get(&self, i: usize) -> Option<Transition<'_>> {
         if i >= self.len {
             return None;
         }
         let d = self.obs_dim;
-        Some((
-            &self.obs[i * d..(i + 1) * d],
-            self.actions[i],
-            self.rewards[i],
-            &self.next_obs[i * d..(i + 1) * d],
-            self.dones[i] != 0.0,
-        ))
+        Some(Transition {
+            obs: &self.obs[i * d..(i + 1) * d],
+            action: self.actions[i],
+            reward: self.rewards[i],
+            next_obs: &self.next_obs[i * d..(i + 1) * d],
+            terminated: self.dones[i] != 0.0,
+        })
     }
 
     /// Fill `batch` with `size` transitions drawn uniformly with replacement.
@@ -157,8 +181,7 @@ impl ReplayBuffer {
         for k in 0..size {
             let i = rng.random_range(0..self.len);
             batch.obs[k * d..(k + 1) * d].copy_from_slice(&self.obs[i * d..(i + 1) * d]);
-            batch.next_obs[k * d..(k + 1) * d]
-                .copy_from_slice(&self.next_obs[i * d..(i + 1) * d]);
+            batch.next_obs[k * d..(k + 1) * d].copy_from_slice(&self.next_obs[i * d..(i + 1) * d]);
             batch.actions[k] = self.actions[i];
             batch.rewards[k] = self.rewards[i];
             batch.dones[k] = self.dones[i];
@@ -166,15 +189,15 @@ impl ReplayBuffer {
         Ok(())
     }
 
-    /// The raw arrays (obs, next_obs, actions, rewards, dones), for checkpoints.
-    pub(crate) fn arrays(&self) -> (&[f32], &[f32], &[u32], &[f32], &[f32]) {
-        (
-            &self.obs,
-            &self.next_obs,
-            &self.actions,
-            &self.rewards,
-            &self.dones,
-        )
+    /// The raw arrays, for checkpoints.
+    pub(crate) fn arrays(&self) -> ReplayArrays<'_> {
+        ReplayArrays {
+            obs: &self.obs,
+            next_obs: &self.next_obs,
+            actions: &self.actions,
+            rewards: &self.rewards,
+            dones: &self.dones,
+        }
     }
 
     /// Rebuild a buffer from checkpointed arrays; sizes are checked.
@@ -223,13 +246,18 @@ mod tests {
     fn replay_buffer_wraps_and_overwrites_the_oldest() {
         let mut rb = ReplayBuffer::new(3, 1).unwrap();
         for k in 0..5 {
-            rb.push(&[k as f32], k, k as f32, &[k as f32 + 0.5], k == 4).unwrap();
+            rb.push(&[k as f32], k, k as f32, &[k as f32 + 0.5], k == 4)
+                .unwrap();
         }
         assert_eq!(rb.len(), 3, "length must stop at capacity");
         assert_eq!(rb.position(), 2, "next slot after 5 pushes into 3");
-        let rewards: Vec<f32> = (0..3).map(|i| rb.get(i).unwrap().2).collect();
-        assert_eq!(rewards, vec![3.0, 4.0, 2.0], "slots 0 and 1 must hold the newest");
-        assert!(rb.get(1).unwrap().4, "termination flag kept");
+        let rewards: Vec<f32> = (0..3).map(|i| rb.get(i).unwrap().reward).collect();
+        assert_eq!(
+            rewards,
+            vec![3.0, 4.0, 2.0],
+            "slots 0 and 1 must hold the newest"
+        );
+        assert!(rb.get(1).unwrap().terminated, "termination flag kept");
         assert!(rb.get(3).is_none());
     }
 
@@ -237,12 +265,20 @@ mod tests {
     fn sampling_is_reproducible_and_only_returns_stored_transitions() {
         let mut rb = ReplayBuffer::new(10, 2).unwrap();
         for k in 0..4 {
-            rb.push(&[k as f32, 0.0], k, 10.0 + k as f32, &[0.0, k as f32], false)
-                .unwrap();
+            rb.push(
+                &[k as f32, 0.0],
+                k,
+                10.0 + k as f32,
+                &[0.0, k as f32],
+                false,
+            )
+            .unwrap();
         }
         let (mut b1, mut b2) = (Batch::default(), Batch::default());
-        rb.sample_into(32, &mut ChaCha8Rng::seed_from_u64(1), &mut b1).unwrap();
-        rb.sample_into(32, &mut ChaCha8Rng::seed_from_u64(1), &mut b2).unwrap();
+        rb.sample_into(32, &mut ChaCha8Rng::seed_from_u64(1), &mut b1)
+            .unwrap();
+        rb.sample_into(32, &mut ChaCha8Rng::seed_from_u64(1), &mut b2)
+            .unwrap();
         assert_eq!(b1, b2, "same seed must give the same batch");
         for k in 0..32 {
             let a = b1.actions[k] as f32;
@@ -257,6 +293,16 @@ mod tests {
     fn pushing_a_wrong_length_observation_is_an_error() {
         let mut rb = ReplayBuffer::new(4, 3).unwrap();
         let err = rb.push(&[0.0; 2], 0, 0.0, &[0.0; 3], false).unwrap_err();
-        assert!(matches!(err, DqnError::Shape { expected: 3, got: 2, .. }), "{err}");
+        assert!(
+            matches!(
+                err,
+                DqnError::Shape {
+                    expected: 3,
+                    got: 2,
+                    ..
+                }
+            ),
+            "{err}"
+        );
     }
 }

@@ -23,6 +23,10 @@ mod tests {
         assert!((linear_schedule(1.0, 0.1, 100.0, 50.0) - 0.55).abs() < 1e-6);
         assert!((linear_schedule(1.0, 0.1, 100.0, 100.0) - 0.1).abs() < 1e-6);
         assert!((linear_schedule(1.0, 0.1, 100.0, 1e9) - 0.1).abs() < 1e-6);
-        assert_eq!(linear_schedule(1.0, 0.1, 0.0, 0.0), 0.1, "zero duration is end_e");
+        assert_eq!(
+            linear_schedule(1.0, 0.1, 0.0, 0.0),
+            0.1,
+            "zero duration is end_e"
+        );
     }
 }

@@ -141,7 +141,10 @@ mod tests {
             let out = env.step(1, &mut obs).unwrap();
             steps += 1;
             if out.terminated {
-                assert!(out.success && out.reward == 1.0, "right end must be a success");
+                assert!(
+                    out.success && out.reward == 1.0,
+                    "right end must be a success"
+                );
                 break;
             }
             assert!(steps < 8, "did not reach the end");
@@ -156,6 +159,9 @@ mod tests {
         let mut obs = vec![0.0; 8];
         env.reset(0, &mut obs).unwrap();
         let outs: Vec<_> = (0..3).map(|_| env.step(0, &mut obs).unwrap()).collect();
-        assert!(outs[2].truncated && !outs[2].terminated, "third step must truncate");
+        assert!(
+            outs[2].truncated && !outs[2].terminated,
+            "third step must truncate"
+        );
     }
 }

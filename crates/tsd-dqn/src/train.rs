@@ -36,8 +36,8 @@ use crate::checkpoint::{save_safetensors, LoadedFile, OwnedTensor};
 use crate::network::argmax;
 use crate::replay::Batch;
 use crate::{
-    linear_schedule, DqnConfig, DqnError, ExplorationUnit, Learner, QNetwork, ReplayBuffer,
-    Result, TrainUnit,
+    linear_schedule, DqnConfig, DqnError, ExplorationUnit, Learner, QNetwork, ReplayBuffer, Result,
+    TrainUnit,
 };
 
 /// First seed of the evaluation episodes.
@@ -272,6 +272,14 @@ struct CheckpointMeta {
     last_mean_q: f32,
 }
 
+/// An episode that ended in a vector step.
+struct Finished {
+    /// (return, success, length).
+    summary: (f64, bool, u64),
+    /// Training episodes finished, this one included.
+    episode: u64,
+}
+
 /// A DQN training run over environments of type `E`.
 pub struct Trainer<E: Environment> {
     cfg: DqnConfig,
@@ -321,7 +329,9 @@ impl<E: Environment> Trainer<E> {
         F: FnMut(usize) -> tsd_sim::Result<E>,
     {
         let n = cfg.num_envs;
-        let envs = (0..n).map(&mut make_env).collect::<tsd_sim::Result<Vec<E>>>()?;
+        let envs = (0..n)
+            .map(&mut make_env)
+            .collect::<tsd_sim::Result<Vec<E>>>()?;
         let eval_envs = (n..2 * n)
             .map(&mut make_env)
             .collect::<tsd_sim::Result<Vec<E>>>()?;
@@ -405,7 +415,11 @@ impl<E: Environment> Trainer<E> {
             return Err(DqnError::bad_model(
                 path,
                 "episode_seeds",
-                format!("{} seeds for {} environments", meta.episode_seeds.len(), t.envs.len()),
+                format!(
+                    "{} seeds for {} environments",
+                    meta.episode_seeds.len(),
+                    t.envs.len()
+                ),
             ));
         }
         let st = file.tensors()?;
@@ -437,8 +451,14 @@ impl<E: Environment> Trainer<E> {
                 t.replay = rb;
             } else {
                 for i in 0..rb.len() {
-                    let (o, a, r, no, d) = rb.get(i).expect("i < len");
-                    t.replay.push(o, a as usize, r, no, d)?;
+                    let tr = rb.get(i).expect("i < len");
+                    t.replay.push(
+                        tr.obs,
+                        tr.action as usize,
+                        tr.reward,
+                        tr.next_obs,
+                        tr.terminated,
+                    )?;
                 }
             }
         }
@@ -524,21 +544,22 @@ impl<E: Environment> Trainer<E> {
     }
 
     fn stop_requested(&self) -> bool {
-        self.stop.as_ref().is_some_and(|f| f.load(Ordering::Relaxed))
+        self.stop
+            .as_ref()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
     }
 
-    /// One step of every training environment; returns the finished episodes'
-    /// ((return, success, length), episode count after it).
-    fn vector_step(&mut self) -> Result<Vec<((f64, bool, u64), u64)>> {
+    /// One step of every training environment; returns the episodes that finished.
+    fn vector_step(&mut self) -> Result<Vec<Finished>> {
         let n = self.envs.len();
         let d = self.obs_dim;
         let eps = self.epsilon();
         let mut greedy = vec![false; n];
-        for i in 0..n {
+        for (g, a) in greedy.iter_mut().zip(self.actions.iter_mut()) {
             if self.act_rng.random::<f32>() < eps {
-                self.actions[i] = self.act_rng.random_range(0..self.n_actions);
+                *a = self.act_rng.random_range(0..self.n_actions);
             } else {
-                greedy[i] = true;
+                *g = true;
             }
         }
         if greedy.iter().any(|&g| g) {
@@ -569,8 +590,7 @@ impl<E: Environment> Trainer<E> {
             self.episode_return[i] += f64::from(out.reward);
             self.episode_length[i] += 1;
             self.counters.env_steps += 1;
-            let truncated =
-                out.truncated || self.episode_length[i] >= self.cfg.max_episode_steps;
+            let truncated = out.truncated || self.episode_length[i] >= self.cfg.max_episode_steps;
             self.replay.push(
                 &self.obs[i * d..(i + 1) * d],
                 self.actions[i],
@@ -580,10 +600,10 @@ impl<E: Environment> Trainer<E> {
             )?;
             if out.terminated || truncated {
                 self.counters.episodes += 1;
-                finished.push((
-                    (self.episode_return[i], out.success, self.episode_length[i]),
-                    self.counters.episodes,
-                ));
+                finished.push(Finished {
+                    summary: (self.episode_return[i], out.success, self.episode_length[i]),
+                    episode: self.counters.episodes,
+                });
                 self.counters.episodes_since_train += 1;
                 self.start_episode(i)?;
             } else {
@@ -607,7 +627,8 @@ impl<E: Environment> Trainer<E> {
     }
 
     fn maybe_train(&mut self) -> Result<()> {
-        let learning = self.counters.env_steps >= self.cfg.learning_starts && !self.replay.is_empty();
+        let learning =
+            self.counters.env_steps >= self.cfg.learning_starts && !self.replay.is_empty();
         match self.cfg.train_unit {
             TrainUnit::Step => {
                 if learning && self.counters.vector_steps % self.cfg.train_frequency == 0 {
@@ -693,7 +714,11 @@ impl<E: Environment> Trainer<E> {
             }
             let finished = self.vector_step()?;
             self.maybe_train()?;
-            for (f, episode) in finished {
+            for Finished {
+                summary: f,
+                episode,
+            } in finished
+            {
                 if self.recent.len() == RECENT_WINDOW {
                     self.recent.pop_front();
                 }
@@ -770,7 +795,8 @@ impl<E: Environment> Trainer<E> {
             OwnedTensor::f32("adam.v", vec![n], &self.learner.adam().v),
         ];
         let replay = if self.cfg.checkpoint_replay {
-            let (o, no, a, r, d) = self.replay.arrays();
+            let arr = self.replay.arrays();
+            let (o, no, a, r, d) = (arr.obs, arr.next_obs, arr.actions, arr.rewards, arr.dones);
             let cap = self.replay.capacity();
             let od = self.replay.obs_dim();
             tensors.push(OwnedTensor::f32("replay.obs", vec![cap, od], o));
@@ -824,7 +850,11 @@ pub fn evaluate_greedy<E: Environment>(
     let d = net.obs_dim();
     let n = envs.len().min(episodes.max(1) as usize);
     if n == 0 {
-        return Err(DqnError::config("num_envs", 0, "evaluation needs an environment"));
+        return Err(DqnError::config(
+            "num_envs",
+            0,
+            "evaluation needs an environment",
+        ));
     }
     let mut obs = vec![0.0f32; n * d];
     let mut slot_ep: Vec<Option<(u64, f64, u64)>> = vec![None; n];

@@ -4,7 +4,7 @@
 mod common_cfg;
 
 use tsd_dqn::toy::ChainEnv;
-use tsd_dqn::{train, DqnConfig, NoHooks, StopReason, TrainHooks, Trainer, TrainUnit};
+use tsd_dqn::{train, DqnConfig, NoHooks, StopReason, TrainHooks, TrainUnit, Trainer};
 
 fn chain(_: usize) -> tsd_sim::Result<ChainEnv> {
     Ok(ChainEnv::new(8, 40))
@@ -20,9 +20,17 @@ fn one_hot(s: usize) -> Vec<f32> {
 fn dqn_learns_to_always_go_right_on_the_chain() {
     let cfg = common_cfg::chain_config(1);
     let report = train(chain, &cfg, &mut NoHooks).expect("training runs");
-    assert_eq!(report.stop_reason, StopReason::Solved, "not solved: {:?}", report.evals);
+    assert_eq!(
+        report.stop_reason,
+        StopReason::Solved,
+        "not solved: {:?}",
+        report.evals
+    );
     let test = report.test.expect("a final test runs after solving");
-    assert_eq!(test.success_rate, 1.0, "greedy test must always succeed: {test:?}");
+    assert_eq!(
+        test.success_rate, 1.0,
+        "greedy test must always succeed: {test:?}"
+    );
     for s in 0..7 {
         let mut q = vec![0.0; 2];
         report.network.q_values(&one_hot(s), &mut q).unwrap();
@@ -31,7 +39,11 @@ fn dqn_learns_to_always_go_right_on_the_chain() {
     // Q*(6, right) = 1 (reward on arrival, terminal).
     let mut q = vec![0.0; 2];
     report.network.q_values(&one_hot(6), &mut q).unwrap();
-    assert!((q[1] - 1.0).abs() < 0.2, "Q(6, right) should be near 1, got {}", q[1]);
+    assert!(
+        (q[1] - 1.0).abs() < 0.2,
+        "Q(6, right) should be near 1, got {}",
+        q[1]
+    );
 }
 
 #[test]
@@ -49,7 +61,12 @@ fn paper_style_episode_loop_learns_the_chain() {
         ..common_cfg::chain_config(2)
     };
     let report = train(chain, &cfg, &mut NoHooks).expect("training runs");
-    assert_eq!(report.stop_reason, StopReason::Solved, "not solved: {:?}", report.evals);
+    assert_eq!(
+        report.stop_reason,
+        StopReason::Solved,
+        "not solved: {:?}",
+        report.evals
+    );
     assert!(report.gradient_steps > 0, "no gradient step ran");
     assert_eq!(
         report.gradient_steps % 20,
@@ -82,7 +99,11 @@ fn same_seed_gives_the_same_network() {
         &mut NoHooks,
     )
     .unwrap();
-    assert_ne!(a.network.params(), c.network.params(), "another seed must differ");
+    assert_ne!(
+        a.network.params(),
+        c.network.params(),
+        "another seed must differ"
+    );
 }
 
 #[derive(Default)]
@@ -114,8 +135,15 @@ fn hooks_see_every_episode_and_epsilon_follows_its_schedule() {
     let mut rec = Recorder::default();
     let report = train(chain, &cfg, &mut rec).unwrap();
     assert_eq!(report.stop_reason, StopReason::Budget);
-    assert_eq!(rec.episodes.len() as u64, report.episodes, "one hook call per episode");
-    assert!(rec.episodes.windows(2).all(|w| w[1] == w[0] + 1), "episodes counted in order");
+    assert_eq!(
+        rec.episodes.len() as u64,
+        report.episodes,
+        "one hook call per episode"
+    );
+    assert!(
+        rec.episodes.windows(2).all(|w| w[1] == w[0] + 1),
+        "episodes counted in order"
+    );
     let duration = 0.3 * 2_000.0;
     for &(steps, eps) in &rec.epsilons {
         let expected = (1.0 - (steps as f32 / duration).min(1.0) * 0.95).max(0.05);
@@ -135,6 +163,9 @@ fn stop_flag_interrupts_training_without_a_test() {
     t.set_stop_flag(flag);
     let report = t.run(&mut NoHooks).unwrap();
     assert_eq!(report.stop_reason, StopReason::Interrupted);
-    assert_eq!(report.env_steps, 0, "a raised flag stops before the first step");
+    assert_eq!(
+        report.env_steps, 0,
+        "a raised flag stops before the first step"
+    );
     assert!(report.test.is_none(), "an interrupted run skips the test");
 }

@@ -5,7 +5,7 @@
 mod common_cfg;
 
 use tsd_dqn::toy::ChainEnv;
-use tsd_dqn::{DqnConfig, DqnError, ExplorationUnit, NoHooks, StopReason, Trainer, TrainUnit};
+use tsd_dqn::{DqnConfig, DqnError, ExplorationUnit, NoHooks, StopReason, TrainUnit, Trainer};
 
 fn chain(_: usize) -> tsd_sim::Result<ChainEnv> {
     Ok(ChainEnv::new(8, 40))
@@ -42,7 +42,11 @@ fn resumed_paper_loop_matches_the_uninterrupted_run_exactly() {
     assert!(ckpt.exists(), "stopping must leave a checkpoint");
 
     let mut resumed = Trainer::resume(chain, &ckpt, Some(&paper_style(60))).unwrap();
-    assert_eq!(resumed.counters(), first.counters(), "counters must survive the checkpoint");
+    assert_eq!(
+        resumed.counters(),
+        first.counters(),
+        "counters must survive the checkpoint"
+    );
     assert_eq!(
         resumed.network().params(),
         first.network().params(),
@@ -53,10 +57,17 @@ fn resumed_paper_loop_matches_the_uninterrupted_run_exactly() {
         first.learner().target().params(),
         "target weights must survive the checkpoint"
     );
-    assert_eq!(resumed.replay(), first.replay(), "replay memory must survive");
+    assert_eq!(
+        resumed.replay(),
+        first.replay(),
+        "replay memory must survive"
+    );
     let rest = resumed.run(&mut NoHooks).unwrap();
     assert_eq!(rest.episodes, 60);
-    assert_eq!(rest.env_steps, full.env_steps, "resumed run took other steps");
+    assert_eq!(
+        rest.env_steps, full.env_steps,
+        "resumed run took other steps"
+    );
     assert_eq!(rest.gradient_steps, full.gradient_steps);
     assert_eq!(
         rest.network.params(),
@@ -79,13 +90,23 @@ fn checkpoint_round_trip_gives_identical_q_values() {
     t.run(&mut NoHooks).unwrap();
     t.save_checkpoint(&ckpt).unwrap();
     let back = Trainer::resume(chain, &ckpt, None).unwrap();
-    let obs: Vec<f32> = (0..8 * 8).map(|i| if i % 9 == 0 { 1.0 } else { 0.0 }).collect();
+    let obs: Vec<f32> = (0..8 * 8)
+        .map(|i| if i % 9 == 0 { 1.0 } else { 0.0 })
+        .collect();
     let (mut qa, mut qb) = (vec![0.0; 16], vec![0.0; 16]);
     t.network().q_values(&obs, &mut qa).unwrap();
     back.network().q_values(&obs, &mut qb).unwrap();
     assert_eq!(qa, qb, "loaded checkpoint must give the same Q-values");
-    assert_eq!(back.counters(), t.counters(), "counters continue from the checkpoint");
-    assert_eq!(back.replay().len(), 0, "replay was not saved, so it restarts empty");
+    assert_eq!(
+        back.counters(),
+        t.counters(),
+        "counters continue from the checkpoint"
+    );
+    assert_eq!(
+        back.replay().len(),
+        0,
+        "replay was not saved, so it restarts empty"
+    );
 }
 
 #[test]
@@ -109,5 +130,8 @@ fn resuming_into_another_network_shape_is_refused() {
         matches!(err, DqnError::BadModel { ref field, .. } if field == "sizes"),
         "wrong error: {err}"
     );
-    assert!(err.to_string().contains("c.safetensors"), "error must name the file: {err}");
+    assert!(
+        err.to_string().contains("c.safetensors"),
+        "error must name the file: {err}"
+    );
 }

@@ -30,7 +30,9 @@ fn model() -> Model {
 }
 
 fn obs_rows(n: usize) -> Vec<f32> {
-    (0..n * 32).map(|i| ((i * 37) % 101) as f32 / 101.0).collect()
+    (0..n * 32)
+        .map(|i| ((i * 37) % 101) as f32 / 101.0)
+        .collect()
 }
 
 #[test]
@@ -47,7 +49,8 @@ fn saved_model_loads_with_identical_q_values_and_metadata() {
     m.network.q_values(&obs, &mut qa).unwrap();
     back.network.q_values(&obs, &mut qb).unwrap();
     assert_eq!(qa, qb, "loaded weights must give identical q-values");
-    back.check_compatible(32, "lidar24,box3,goal3,yaw2", &ACTIONS).unwrap();
+    back.check_compatible(32, "lidar24,box3,goal3,yaw2", &ACTIONS)
+        .unwrap();
 }
 
 #[test]
@@ -70,10 +73,20 @@ fn mismatched_model_is_refused_naming_file_and_field() {
     let path = dir.path().join("l6.safetensors");
     model().save(&path).unwrap();
     let m = Model::load(&path).unwrap();
-    let cases: [(usize, &str, Vec<(f32, f32)>, &str); 3] = [
+    let cases = [
         (36, "lidar24,box3,goal3,yaw2", ACTIONS.to_vec(), "obs_dim"),
-        (32, "lidar36,box3,goal3,yaw2", ACTIONS.to_vec(), "obs_layout"),
-        (32, "lidar24,box3,goal3,yaw2", ACTIONS[..4].to_vec(), "actions"),
+        (
+            32,
+            "lidar36,box3,goal3,yaw2",
+            ACTIONS.to_vec(),
+            "obs_layout",
+        ),
+        (
+            32,
+            "lidar24,box3,goal3,yaw2",
+            ACTIONS[..4].to_vec(),
+            "actions",
+        ),
     ];
     for (dim, layout, actions, field) in cases {
         let err = m.check_compatible(dim, layout, &actions).unwrap_err();
@@ -82,7 +95,10 @@ fn mismatched_model_is_refused_naming_file_and_field() {
             "expected a {field} mismatch, got {err}"
         );
         let msg = err.to_string();
-        assert!(msg.contains("l6.safetensors") && msg.contains(field), "unclear error: {msg}");
+        assert!(
+            msg.contains("l6.safetensors") && msg.contains(field),
+            "unclear error: {msg}"
+        );
     }
 }
 
@@ -93,11 +109,15 @@ fn corrupt_or_missing_model_files_are_errors_not_panics() {
     assert!(matches!(Model::load(&missing), Err(DqnError::Io { .. })));
     let junk = dir.path().join("junk.safetensors");
     std::fs::write(&junk, b"definitely not safetensors").unwrap();
-    assert!(matches!(Model::load(&junk), Err(DqnError::Safetensors { .. })));
+    assert!(matches!(
+        Model::load(&junk),
+        Err(DqnError::Safetensors { .. })
+    ));
     // A valid safetensors file without our metadata.
     let plain = dir.path().join("plain.safetensors");
     let data = [0u8; 8];
-    let view = safetensors::tensor::TensorView::new(safetensors::Dtype::F32, vec![2], &data).unwrap();
+    let view =
+        safetensors::tensor::TensorView::new(safetensors::Dtype::F32, vec![2], &data).unwrap();
     safetensors::serialize_to_file([("x", view)], None, &plain).unwrap();
     let err = Model::load(&plain).unwrap_err();
     assert!(
@@ -114,7 +134,15 @@ fn greedy_policy_batch_agrees_with_single_acts() {
     let mut batch = vec![0usize; 200];
     p.act_batch(&obs, &mut batch);
     for (i, &a) in batch.iter().enumerate() {
-        assert_eq!(p.act(&obs[i * 32..(i + 1) * 32]), a, "row {i}: batch and single differ");
+        assert_eq!(
+            p.act(&obs[i * 32..(i + 1) * 32]),
+            a,
+            "row {i}: batch and single differ"
+        );
     }
-    assert_eq!(p.act(&[0.0; 3]), 0, "a wrong-length observation must not panic");
+    assert_eq!(
+        p.act(&[0.0; 3]),
+        0,
+        "a wrong-length observation must not panic"
+    );
 }

@@ -53,6 +53,19 @@ pub fn checked_action(action: i64, n_actions: usize) -> PyResult<usize> {
     }
 }
 
+/// Copy `obs` into `out`, the cosines and sines (every entry after the lidar but the two
+/// distances) clamped to [-1, 1]: rotating a unit vector in f32 can overshoot by one ulp
+/// (-1.0000001 was seen), which would put the observation outside its declared space.
+pub fn copy_obs(obs: &[f32], out: &mut [f32]) {
+    out.copy_from_slice(obs);
+    let n = obs.len().saturating_sub(8);
+    for (i, x) in out[n..].iter_mut().enumerate() {
+        if i != 0 && i != 3 {
+            *x = x.clamp(-1.0, 1.0);
+        }
+    }
+}
+
 /// The name of an end reason, as `info["end_reason"]` spells it.
 pub fn end_name(end: EndReason) -> &'static str {
     match end {
@@ -158,7 +171,9 @@ impl PyPushEnv {
     }
 
     fn obs_array<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
-        PyArray1::from_slice(py, self.env.obs())
+        let mut out = vec![0.0; self.env.obs().len()];
+        copy_obs(self.env.obs(), &mut out);
+        PyArray1::from_vec(py, out)
     }
 
     fn started(&mut self) {

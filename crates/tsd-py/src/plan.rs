@@ -12,8 +12,8 @@ use crate::map::{finite_point, pairs_array, MapArg};
 
 /// The result of task space decomposition: the midpoint chain, the sub-task spaces (squares and
 /// their free-space polygons) and the sub-goals, the last of which is the goal.
-#[pyclass(name = "Plan", module = "tsd._tsd", frozen)]
-#[derive(Clone)]
+#[pyclass(name = "Plan", module = "tsd._tsd", frozen, eq)]
+#[derive(Clone, PartialEq)]
 pub struct PyPlan {
     /// The Rust plan.
     pub inner: Plan,

@@ -331,7 +331,10 @@ fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, EnvConfig)> 
 /// through the sub-goals of a decomposition with `sle_size` and `max_subgoal_distance`
 /// (None: the goal alone, the "without TSD" baseline). Returns the report as a dict.
 #[pyfunction]
-#[pyo3(signature = (map, model = None, sle_size = None, max_subgoal_distance = Some(2.0), trials = 200, seed = 0, start = None, goal = None, subgoal_radius = 0.5, subgoal_budget = 1000, keep_trials = false))]
+#[pyo3(
+    signature = (map, model = None, sle_size = None, max_subgoal_distance = Some(2.0), trials = 200, seed = 0, start = None, goal = None, subgoal_radius = 0.5, subgoal_budget = 1000, keep_trials = false),
+    text_signature = "(map, model=None, sle_size=None, max_subgoal_distance=2.0, trials=200, seed=0, start=None, goal=None, subgoal_radius=0.5, subgoal_budget=1000, keep_trials=False)"
+)]
 #[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
 pub fn evaluate<'py>(
     py: Python<'py>,

@@ -7,7 +7,7 @@ use pyo3::types::{PyDict, PyString};
 use rayon::prelude::*;
 use tsd_sim::{EndReason, PushEnv, StepInfo};
 
-use crate::env::{end_name, env_config, make_env, render_env};
+use crate::env::{copy_obs, end_name, env_config, make_env, render_env};
 use crate::errors::{config_err, sim_err, ActionError, ConfigError};
 use crate::map::MapArg;
 
@@ -178,7 +178,7 @@ impl PyVectorPushEnv {
                 .zip(seeds.par_iter())
                 .with_min_len(MIN_ENVS_PER_TASK)
                 .try_for_each(|((s, o), seed)| {
-                    o.copy_from_slice(s.env.reset(*seed)?);
+                    copy_obs(s.env.reset(*seed)?, o);
                     s.reward = 0.0;
                     s.terminated = false;
                     s.truncated = false;
@@ -259,7 +259,7 @@ impl PyVectorPushEnv {
                 .try_for_each(|(i, ((s, o), was_reset))| {
                     if s.env.needs_reset() {
                         let seed = seeds.as_ref().map_or(0, |v| v[i]);
-                        o.copy_from_slice(s.env.reset(seed)?);
+                        copy_obs(s.env.reset(seed)?, o);
                         s.reward = 0.0;
                         s.terminated = false;
                         s.truncated = false;
@@ -267,7 +267,7 @@ impl PyVectorPushEnv {
                         *was_reset = true;
                     } else {
                         let r = s.env.step(acts[i])?;
-                        o.copy_from_slice(s.env.obs());
+                        copy_obs(s.env.obs(), o);
                         s.reward = f64::from(r.reward);
                         s.terminated = r.terminated;
                         s.truncated = r.truncated;

@@ -1,5 +1,5 @@
 //! Soak the simulator over the SLE and the bundled maps:
-//! `cargo run --release -p tsd-sim --example soak_sim -- [STEPS] [SUBSTEPS] [SOLVER_ITERATIONS] [PREDICTION_M]`.
+//! `cargo run --release -p tsd-sim --example soak_sim -- [STEPS] [SUBSTEPS] [SOLVER_ITERATIONS] [PREDICTION_M] [CONTACT_HZ] [DAMPING_RATIO]`.
 
 use tsd_decomp::Map;
 use tsd_sim::{soak_with, EnvConfig};
@@ -16,6 +16,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     if let Some(s) = args.get(3) {
         cfg.physics.prediction_distance_m = s.parse()?;
+    }
+    if let Some(s) = args.get(4) {
+        cfg.physics.contact_frequency_hz = s.parse()?;
+    }
+    if let Some(s) = args.get(5) {
+        cfg.physics.contact_damping_ratio = s.parse()?;
     }
     let maps = Map::bundled_names()
         .into_iter()

@@ -719,7 +719,7 @@ trait Canvas {
         style: Style,
         class: &str,
     );
-    /// Segments from `origin` to each end, in one stroke.
+    /// Segments from `origin` to each end (lidar beams), without allocating per beam.
     fn beams(&mut self, origin: Vec2, ends: &[Vec2], stroke: Line);
     /// A short text label (SVG only).
     fn label(&mut self, _at: Vec2, _text: &str) {}

@@ -55,6 +55,10 @@ pub struct PhysicsConfig {
     /// Rapier's contact prediction distance, m: pairs closer than this get speculative
     /// contacts (it covers the box's corners swinging into a wall while it turns).
     pub prediction_distance_m: f32,
+    /// Natural frequency of the soft contact constraints, Hz (contacts with walls use twice it).
+    pub contact_frequency_hz: f32,
+    /// Damping ratio of the soft contact constraints.
+    pub contact_damping_ratio: f32,
 }
 
 impl Default for PhysicsConfig {
@@ -72,6 +76,8 @@ impl Default for PhysicsConfig {
             collision_margin_m: 0.01,
             ccd_prediction_m: 0.1,
             prediction_distance_m: 0.02,
+            contact_frequency_hz: 30.0,
+            contact_damping_ratio: 10.0,
         }
     }
 }
@@ -119,6 +125,8 @@ impl PhysicsConfig {
         check_non_negative("physics.collision_margin_m", self.collision_margin_m)?;
         check_non_negative("physics.ccd_prediction_m", self.ccd_prediction_m)?;
         check_positive("physics.prediction_distance_m", self.prediction_distance_m)?;
+        check_positive("physics.contact_frequency_hz", self.contact_frequency_hz)?;
+        check_non_negative("physics.contact_damping_ratio", self.contact_damping_ratio)?;
         if self.solver_iterations == 0 || self.solver_iterations > 64 {
             return Err(bad(
                 "physics.solver_iterations",
@@ -245,6 +253,13 @@ impl World {
         pw.integration_parameters.dt = self.dt;
         pw.integration_parameters.num_solver_iterations = cfg.solver_iterations;
         pw.integration_parameters.normalized_prediction_distance = cfg.prediction_distance_m;
+        // Recycled contacts may be stale by up to 5 cm: a box turning against a wall would
+        // sink its corner that deep before the pair is recomputed.
+        pw.integration_parameters.contact_recycling = false;
+        pw.integration_parameters.contact_softness =
+            SpringCoefficients::new(cfg.contact_frequency_hz, cfg.contact_damping_ratio);
+        pw.integration_parameters.static_contact_softness =
+            SpringCoefficients::new(2.0 * cfg.contact_frequency_hz, cfg.contact_damping_ratio);
         pw.insert_collider(
             ColliderBuilder::new(self.walls.clone())
                 .friction(cfg.wall_friction)

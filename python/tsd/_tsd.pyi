@@ -1,0 +1,263 @@
+"""Type stubs of the native module ``tsd._tsd`` (hand-written; checked by
+``python -m mypy.stubtest tsd._tsd``)."""
+
+import os
+import pathlib
+from typing import Any, Optional, Union, final
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__version__: str
+__all__ = [
+    "ActionError",
+    "ConfigError",
+    "Map",
+    "MapError",
+    "ModelError",
+    "Plan",
+    "PlanError",
+    "Policy",
+    "PushEnv",
+    "ResetNeeded",
+    "SimError",
+    "TsdError",
+    "VectorPushEnv",
+    "__version__",
+    "decompose",
+    "evaluate",
+    "load_map",
+    "maps",
+]
+
+_Path = Union[str, os.PathLike[str]]
+_MapArg = Union[Map, str, os.PathLike[str]]
+_F32 = NDArray[np.float32]
+
+class TsdError(Exception):
+    """Base class of every error raised by tsd."""
+
+class MapError(TsdError):
+    """A map that cannot be used: bad TOML, an invalid polygon, an unknown bundled name."""
+
+class PlanError(TsdError):
+    """A task that cannot be decomposed."""
+
+class ModelError(TsdError):
+    """A model that cannot be loaded or does not match the environment."""
+
+class ConfigError(TsdError):
+    """An argument or configuration value out of its range (NaN included)."""
+
+class SimError(TsdError):
+    """A failure of the simulator."""
+
+class ActionError(SimError):
+    """An action outside the action space."""
+
+class ResetNeeded(SimError):
+    """A step before the first reset or after the episode ended."""
+
+@final
+class Map:
+    """A map: an outer boundary polygon, obstacle polygons and an optional default task."""
+
+    @staticmethod
+    def load(path: _Path) -> Map: ...
+    @staticmethod
+    def square(size: float) -> Map: ...
+    @staticmethod
+    def from_toml(text: str, origin: str = "<string>") -> Map: ...
+    def to_toml(self) -> str: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def origin(self) -> str: ...
+    @property
+    def boundary(self) -> _F32: ...
+    @property
+    def obstacles(self) -> list[_F32]: ...
+    @property
+    def obstacle_names(self) -> list[str]: ...
+    @property
+    def box_start(self) -> Optional[_F32]: ...
+    @property
+    def goal(self) -> Optional[_F32]: ...
+    @property
+    def bounds(self) -> tuple[_F32, _F32]: ...
+    @property
+    def free_area(self) -> float: ...
+    def is_free(self, x: float, y: float) -> bool: ...
+    def distance_to_walls(self, x: float, y: float) -> float: ...
+    def __reduce__(self) -> tuple[Any, tuple[str, str]]: ...
+
+def maps() -> list[str]:
+    """The names of the bundled maps."""
+
+def load_map(path: _Path) -> Map:
+    """Load a map: a bundled name or a path to a map file (TOML or ROS YAML)."""
+
+@final
+class Plan:
+    """The result of task space decomposition."""
+
+    @staticmethod
+    def from_json(text: str) -> Plan: ...
+    def to_json(self, indent: Optional[int] = None) -> str: ...
+    @property
+    def map(self) -> str: ...
+    @property
+    def sle_size(self) -> float: ...
+    @property
+    def max_subgoal_distance(self) -> float: ...
+    @property
+    def clearance(self) -> float: ...
+    @property
+    def start(self) -> _F32: ...
+    @property
+    def goal(self) -> _F32: ...
+    @property
+    def midpoints(self) -> _F32: ...
+    @property
+    def midpoint_clearance(self) -> _F32: ...
+    @property
+    def subgoals(self) -> _F32: ...
+    @property
+    def squares(self) -> _F32: ...
+    @property
+    def square_centers(self) -> _F32: ...
+    @property
+    def subtask_polygons(self) -> list[list[_F32]]: ...
+    @property
+    def path_length(self) -> float: ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    def __ne__(self, value: object, /) -> bool: ...
+    __hash__: None  # type: ignore[assignment]
+
+def decompose(
+    map: _MapArg,
+    start: Optional[tuple[float, float]] = None,
+    goal: Optional[tuple[float, float]] = None,
+    sle_size: float = 8.0,
+    max_subgoal_distance: float = 2.0,
+    clearance: Optional[float] = None,
+    cell: Optional[float] = None,
+) -> Plan:
+    """Decompose the task start → goal of a map (paper Algorithms 2–4)."""
+
+@final
+class PushEnv:
+    """The native pushing environment."""
+
+    def __new__(
+        cls,
+        sle_size: float = 6.0,
+        map: Optional[_MapArg] = None,
+        config: Optional[str] = None,
+    ) -> PushEnv: ...
+    def reset(self, seed: int) -> _F32: ...
+    def step(self, action: int) -> tuple[_F32, float, bool, bool]: ...
+    def step_info(self, action: int) -> tuple[_F32, float, bool, bool, dict[str, Any]]: ...
+    def info(self) -> dict[str, Any]: ...
+    def observation(self) -> _F32: ...
+    def set_goal(self, x: float, y: float) -> None: ...
+    def set_state(
+        self,
+        box_pos: tuple[float, float],
+        box_yaw_rad: float,
+        robot_pos: tuple[float, float],
+        robot_heading_rad: float,
+        goal: tuple[float, float],
+    ) -> None: ...
+    def place_for_transport(
+        self, box_start: tuple[float, float], first_subgoal: tuple[float, float], seed: int
+    ) -> None: ...
+    def set_step_limit(self, limit: Optional[int]) -> None: ...
+    def render(self, width: int = 480, plan: Optional[Plan] = None) -> NDArray[np.uint8]: ...
+    @property
+    def obs_dim(self) -> int: ...
+    @property
+    def n_actions(self) -> int: ...
+    @property
+    def obs_layout(self) -> str: ...
+    @property
+    def config(self) -> str: ...
+    @property
+    def map(self) -> Map: ...
+    @property
+    def needs_reset(self) -> bool: ...
+    @property
+    def lidar_ranges(self) -> _F32: ...
+    @property
+    def actions(self) -> list[tuple[float, float]]: ...
+
+@final
+class VectorPushEnv:
+    """``num_envs`` native pushing environments stepped together."""
+
+    def __new__(
+        cls,
+        num_envs: int,
+        sle_size: float = 6.0,
+        map: Optional[_MapArg] = None,
+        config: Optional[str] = None,
+    ) -> VectorPushEnv: ...
+    def reset(self, seeds: NDArray[np.uint64]) -> tuple[_F32, dict[str, Any]]: ...
+    def step(
+        self, actions: NDArray[np.int64], reset_seeds: Optional[NDArray[np.uint64]] = None
+    ) -> tuple[
+        _F32, NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]
+    ]: ...
+    def needs_reset(self) -> NDArray[np.bool_]: ...
+    def render(self, index: int, width: int = 480) -> NDArray[np.uint8]: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def obs_dim(self) -> int: ...
+    @property
+    def n_actions(self) -> int: ...
+
+@final
+class Policy:
+    """A trained Q-network acting greedily."""
+
+    @staticmethod
+    def load(path: _Path) -> Policy: ...
+    def act(self, obs: ArrayLike) -> Union[int, NDArray[np.int64]]:
+        """An ``int`` for one observation, an int64 array for a batch ``(n, obs_dim)``."""
+    def q_values(self, obs: ArrayLike) -> _F32: ...
+    def check_compatible(self, env: Any) -> None: ...
+    @property
+    def obs_dim(self) -> int: ...
+    @property
+    def n_actions(self) -> int: ...
+    @property
+    def obs_layout(self) -> str: ...
+    @property
+    def actions(self) -> list[tuple[float, float]]: ...
+    @property
+    def sle_size(self) -> float: ...
+    @property
+    def path(self) -> Optional[pathlib.Path]: ...
+    @property
+    def metadata(self) -> str: ...
+    @property
+    def env_config(self) -> str: ...
+
+def evaluate(
+    map: _MapArg,
+    model: Optional[Union[Policy, _Path]] = None,
+    sle_size: Optional[float] = None,
+    max_subgoal_distance: Optional[float] = 2.0,
+    trials: int = 200,
+    seed: int = 0,
+    start: Optional[tuple[float, float]] = None,
+    goal: Optional[tuple[float, float]] = None,
+    subgoal_radius: float = 0.5,
+    subgoal_budget: int = 1000,
+    keep_trials: bool = False,
+) -> dict[str, Any]:
+    """Run the map evaluation protocol of ``tsd eval``."""

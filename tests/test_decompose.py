@@ -1,0 +1,80 @@
+"""Task space decomposition from Python: maps and plans as numpy arrays, JSON round trips."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import tsd
+
+
+def test_load_map_gives_float32_polygons() -> None:
+    m = tsd.load_map("maze")
+    assert m.name == "maze"
+    assert m.boundary.dtype == np.float32 and m.boundary.shape[1] == 2
+    assert m.box_start is not None and m.goal is not None
+    assert m.is_free(*m.box_start) and not m.is_free(-1.0, -1.0)
+    lo, hi = m.bounds
+    assert np.all(lo <= hi)
+
+
+def test_map_round_trips_through_toml(tmp_path) -> None:
+    m = tsd.load_map("simple_polygon")
+    path = tmp_path / "copy.toml"
+    path.write_text(m.to_toml())
+    m2 = tsd.load_map(path)
+    assert np.array_equal(m.boundary, m2.boundary)
+    assert len(m.obstacles) == len(m2.obstacles)
+
+
+@pytest.mark.parametrize(("sle", "d"), [(6.0, 2.0), (8.0, 4.0), (12.0, 6.0)])
+def test_corridor_plan_ends_at_the_goal_with_short_hops(sle: float, d: float) -> None:
+    m = tsd.load_map("corridor")
+    plan = tsd.decompose(m, sle_size=sle, max_subgoal_distance=d)
+    assert plan.subgoals.dtype == np.float32 and plan.subgoals.shape[1] == 2
+    assert np.allclose(plan.subgoals[-1], m.goal, atol=1e-4), "the last sub-goal is not the goal"
+    assert np.allclose(plan.midpoints[0], m.box_start, atol=1e-4)
+    pts = np.vstack([plan.start, plan.subgoals])
+    hops = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    assert hops.max() <= d + 1e-3, f"a hop of {hops.max():.3f} m exceeds d_max {d}"
+    assert plan.squares.shape == (len(plan.square_centers), 4, 2)
+    side = np.linalg.norm(plan.squares[:, 1] - plan.squares[:, 0], axis=1)
+    assert np.allclose(side, sle, atol=1e-3), "sub-task squares are not L wide"
+    assert 19.0 < plan.path_length < 21.5, f"corridor path {plan.path_length} m, expected ~20"
+    assert len(plan.midpoint_clearance) == len(plan.midpoints)
+    assert len(plan.subtask_polygons) == len(plan.squares)
+
+
+def test_plan_json_round_trips_and_has_the_documented_fields() -> None:
+    plan = tsd.decompose("simple_polygon", sle_size=8.0, max_subgoal_distance=2.0)
+    data = json.loads(plan.to_json())
+    for key in ("map", "sle_size_m", "max_subgoal_distance_m", "midpoints", "subgoals",
+                "subtask_spaces", "path_length_m"):
+        assert key in data, f"plan json lacks {key}"
+    again = tsd.Plan.from_json(plan.to_json(indent=2))
+    assert np.array_equal(again.subgoals, plan.subgoals)
+
+
+def test_explicit_start_and_goal_override_the_task() -> None:
+    plan = tsd.decompose("corridor", start=(2.0, 1.0), goal=(10.0, 1.0), sle_size=8.0,
+                         max_subgoal_distance=2.0)
+    assert np.allclose(plan.subgoals[-1], [10.0, 1.0], atol=1e-4)
+    assert 7.5 < plan.path_length < 8.5
+
+
+def test_decompose_accepts_a_map_object_or_a_path(tmp_path) -> None:
+    m = tsd.load_map("corridor")
+    path = tmp_path / "c.toml"
+    path.write_text(m.to_toml())
+    a = tsd.decompose(m, sle_size=8.0, max_subgoal_distance=2.0)
+    b = tsd.decompose(path, sle_size=8.0, max_subgoal_distance=2.0)
+    assert np.array_equal(a.subgoals, b.subgoals)
+
+
+def test_plan_arrays_are_copies() -> None:
+    plan = tsd.decompose("corridor", sle_size=8.0, max_subgoal_distance=2.0)
+    s = plan.subgoals
+    s[:] = 0
+    assert not np.all(plan.subgoals == 0), "writing to an array changed the plan"

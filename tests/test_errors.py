@@ -1,0 +1,211 @@
+"""Every error path: bad maps, bad arguments, bad actions, stepping before reset, bad models.
+Each raises a specific exception with a message naming the problem; nothing aborts."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import tsd
+from conftest import linear_model, write_model
+
+
+def test_missing_map_file_is_file_not_found(tmp_path: Path) -> None:
+    path = tmp_path / "nope.toml"
+    with pytest.raises(FileNotFoundError) as e:
+        tsd.load_map(path)
+    assert e.value.filename == str(path), "FileNotFoundError.filename is not the map file"
+
+
+def test_unknown_bundled_map_is_map_error_listing_the_names() -> None:
+    with pytest.raises(tsd.MapError, match="corridor"):
+        tsd.load_map("no_such_map")
+
+
+def test_malformed_toml_is_map_error_naming_the_file(tmp_path: Path) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text("name = \n")
+    with pytest.raises(tsd.MapError, match="bad.toml"):
+        tsd.load_map(path)
+
+
+def test_self_intersecting_boundary_is_map_error() -> None:
+    text = 'name = "bow"\nboundary = [[0, 0], [4, 4], [4, 0], [0, 4]]\n'
+    with pytest.raises(tsd.MapError, match="intersects itself"):
+        tsd.Map.from_toml(text)
+
+
+def test_obstacle_outside_the_boundary_is_map_error() -> None:
+    text = (
+        'name = "m"\nboundary = [[0, 0], [4, 0], [4, 4], [0, 4]]\n'
+        "[[obstacles]]\npoints = [[5, 5], [6, 5], [6, 6]]\n"
+    )
+    with pytest.raises(tsd.MapError, match="outside the boundary"):
+        tsd.Map.from_toml(text)
+
+
+@pytest.mark.parametrize("size", [math.nan, math.inf, 2.0, -6.0])
+def test_bad_sle_size_is_config_error(size: float) -> None:
+    with pytest.raises(tsd.ConfigError, match="sle_size"):
+        tsd.PushBoxEnv(sle_size=size)
+    with pytest.raises(tsd.ConfigError, match="sle_size"):
+        tsd.PushBoxVectorEnv(2, sle_size=size)
+
+
+def test_unknown_config_field_is_config_error() -> None:
+    with pytest.raises(tsd.ConfigError, match="no_such_field"):
+        tsd.PushBoxEnv(config={"no_such_field": 1})
+
+
+def test_nan_in_config_is_config_error() -> None:
+    with pytest.raises(tsd.ConfigError):
+        tsd.PushBoxEnv(config={"w_o": math.nan})
+    with pytest.raises(tsd.ConfigError, match="n_rays"):
+        tsd.PushBoxEnv(n_rays=0)
+
+
+def test_bad_render_mode_is_config_error() -> None:
+    with pytest.raises(tsd.ConfigError, match="render_mode"):
+        tsd.PushBoxEnv(render_mode="human")
+
+
+@pytest.mark.parametrize("action", [5, -1, 1.5, "0", None, np.float64(1.0)])
+def test_action_outside_the_space_is_action_error(action: object) -> None:
+    env = tsd.PushBoxEnv()
+    env.reset(seed=0)
+    with pytest.raises(tsd.ActionError):
+        env.step(action)  # type: ignore[arg-type]
+
+
+def test_numpy_integer_actions_are_accepted() -> None:
+    env = tsd.PushBoxEnv()
+    env.reset(seed=0)
+    env.step(np.int64(2))
+    env.step(np.array(3))
+
+
+def test_step_before_reset_raises_gymnasium_reset_needed() -> None:
+    with pytest.raises(gym.error.ResetNeeded):
+        tsd.PushBoxEnv().step(0)
+    with pytest.raises(gym.error.ResetNeeded):
+        tsd.TransportEnv(map="corridor").step(0)
+
+
+def test_step_after_the_episode_ended_raises_reset_needed() -> None:
+    env = tsd.PushBoxEnv(max_steps=2)
+    env.reset(seed=0)
+    env.step(3)
+    _, _, terminated, truncated, _ = env.step(3)
+    assert terminated or truncated, "max_steps=2 should end the episode at step 2"
+    with pytest.raises(gym.error.ResetNeeded):
+        env.step(3)
+
+
+def test_native_step_before_reset_raises_tsd_reset_needed() -> None:
+    with pytest.raises(tsd.ResetNeeded):
+        tsd.PushEnv().step(0)
+
+
+def test_negative_or_huge_seed_is_rejected() -> None:
+    with pytest.raises((tsd.ConfigError, gym.error.Error)):
+        tsd.PushBoxEnv().reset(seed=-1)
+    with pytest.raises(tsd.ConfigError, match="seed"):
+        tsd.PushBoxEnv().reset(seed=2**70)
+
+
+def test_unknown_reset_option_is_config_error() -> None:
+    with pytest.raises(tsd.ConfigError, match="bogus"):
+        tsd.PushBoxEnv().reset(seed=0, options={"bogus": 1})
+
+
+def test_nan_goal_option_is_config_error() -> None:
+    with pytest.raises(tsd.ConfigError, match="goal"):
+        tsd.PushBoxEnv().reset(seed=0, options={"goal": (math.nan, 1.0)})
+
+
+def test_subgoal_distance_above_half_the_sle_is_config_error() -> None:
+    with pytest.raises(tsd.ConfigError, match="half the SLE side"):
+        tsd.decompose("corridor", sle_size=6.0, max_subgoal_distance=4.0)
+    with pytest.raises(tsd.ConfigError, match="half the SLE side"):
+        tsd.TransportEnv(map="corridor", sle_size=6.0, max_subgoal_distance=4.0)
+
+
+def test_start_inside_a_wall_is_plan_error() -> None:
+    with pytest.raises(tsd.PlanError, match="start"):
+        tsd.decompose("corridor", start=(-1.0, 1.0), sle_size=8.0, max_subgoal_distance=2.0)
+
+
+def test_unreachable_goal_is_plan_error() -> None:
+    text = (
+        'name = "two_rooms"\nboundary = [[0, 0], [10, 0], [10, 4], [0, 4]]\n'
+        "[[obstacles]]\npoints = [[4.9, 0.01], [5.1, 0.01], [5.1, 3.99], [4.9, 3.99]]\n"
+    )
+    m = tsd.Map.from_toml(text)
+    with pytest.raises(tsd.PlanError, match="no path"):
+        tsd.decompose(m, start=(2.0, 2.0), goal=(8.0, 2.0), sle_size=8.0, max_subgoal_distance=2.0)
+
+
+def test_nan_start_is_config_error() -> None:
+    with pytest.raises(tsd.ConfigError, match="start"):
+        tsd.decompose("corridor", start=(math.nan, 1.0))
+
+
+def test_map_without_task_needs_start_and_goal() -> None:
+    with pytest.raises(tsd.PlanError, match="no default task"):
+        tsd.decompose(tsd.Map.square(6.0))
+
+
+def test_missing_model_is_file_not_found(tmp_path: Path) -> None:
+    with pytest.raises(FileNotFoundError):
+        tsd.Policy.load(tmp_path / "missing.safetensors")
+    with pytest.raises(FileNotFoundError, match="no model named"):
+        tsd.Policy.load("no_such_model")
+
+
+def test_corrupt_model_is_model_error(tmp_path: Path) -> None:
+    path = tmp_path / "junk.safetensors"
+    path.write_bytes(b"\x00" * 64)
+    with pytest.raises(tsd.ModelError, match="junk.safetensors"):
+        tsd.Policy.load(path)
+
+
+def test_model_of_another_layout_is_model_error(tmp_path: Path) -> None:
+    path, _, _ = linear_model(
+        tmp_path / "m.safetensors", obs_layout="lidar24/3.5m+something_else"
+    )
+    with pytest.raises(tsd.ModelError, match="obs_layout"):
+        tsd.Policy.load(path)
+
+
+def test_model_of_another_dimension_is_refused_by_the_env(tmp_path: Path) -> None:
+    layout = "lidar16/3.5m+box(d/10m,cos,sin)+goal_from_box(d/10m,cos,sin)+yaw4(cos,sin)"
+    path, _, _ = linear_model(
+        tmp_path / "m16.safetensors", obs_dim=24, obs_layout=layout, env_config={"n_rays": 16}
+    )
+    policy = tsd.Policy.load(path)
+    env = tsd.PushBoxEnv()
+    with pytest.raises(tsd.ModelError, match="obs_dim"):
+        policy.check_compatible(env)
+    obs, _ = env.reset(seed=0)
+    with pytest.raises(tsd.ModelError, match="24 floats, got 32"):
+        policy.act(obs)
+    policy.check_compatible(tsd.PushBoxEnv(n_rays=16))
+
+
+def test_model_whose_sizes_do_not_match_its_tensors_is_model_error(tmp_path: Path) -> None:
+    w = np.zeros((32, 5), np.float32)
+    b = np.zeros(5, np.float32)
+    path = write_model(tmp_path / "m.safetensors", [(w, b)], meta_overrides={"sizes": [32, 7]})
+    with pytest.raises(tsd.ModelError):
+        tsd.Policy.load(path)
+
+
+def test_render_width_out_of_range_is_config_error() -> None:
+    env = tsd.PushEnv()
+    env.reset(0)
+    with pytest.raises(tsd.ConfigError, match="width"):
+        env.render(0)
