@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import tsd
-from conftest import linear_model, shipped_model
+from conftest import MODELS, linear_model, shipped_model
 
 
 def test_act_on_one_observation_is_the_argmax_of_the_q_values(linear_policy) -> None:
@@ -96,9 +96,8 @@ def test_without_decomposition_evaluate_uses_the_goal_alone(tmp_path: Path) -> N
 
 
 def test_shipped_sle6_model_reaches_the_goal_in_a_seeded_episode() -> None:
-    path = shipped_model("sle6")
+    shipped_model("sle6")
     policy = tsd.Policy.load("sle6")
-    assert policy.path == path or policy.path.samefile(path)
     env = tsd.PushBoxEnv(sle_size=6.0, config=json.loads(policy.env_config))
     policy.check_compatible(env)
     successes = 0
@@ -111,9 +110,29 @@ def test_shipped_sle6_model_reaches_the_goal_in_a_seeded_episode() -> None:
     assert successes >= 4, f"the shipped sle6 model reached the goal in {successes}/5 episodes"
 
 
+def test_shipped_models_are_built_into_the_extension() -> None:
+    shipped_model("sle6")
+    assert "sle6" in tsd.builtin_models(), (
+        "models/sle6.safetensors exists but the extension was built without it"
+    )
+
+
 @pytest.mark.slow
 def test_shipped_sle8_model_transports_the_box_through_the_corridor() -> None:
     shipped_model("sle8")
     report = tsd.evaluate(map="corridor", model="sle8", sle_size=8.0,
                           max_subgoal_distance=4.0, trials=10, seed=0)
     assert report["success_rate"] >= 0.5, f"sle8 on the corridor: {report['success_rate']}"
+
+
+def test_builtin_model_loads_when_no_models_folder_is_found(monkeypatch, tmp_path) -> None:
+    if "sle6" not in tsd.builtin_models():
+        pytest.skip("the extension was built without models/sle6.safetensors")
+    monkeypatch.delenv("TSD_MODELS_DIR", raising=False)
+    monkeypatch.setattr(tsd, "__file__", str(tmp_path / "site" / "tsd" / "__init__.py"))
+    policy = tsd.Policy.load("sle6")
+    assert str(policy.path) == "<built-in>/sle6.safetensors"
+    on_disk = MODELS / "sle6.safetensors"
+    if on_disk.is_file():
+        obs, _ = tsd.PushBoxEnv().reset(seed=0)
+        assert policy.act(obs) == tsd.Policy.load(on_disk).act(obs)

@@ -24,6 +24,7 @@ __all__ = [
     "TsdError",
     "VectorPushEnv",
     "__version__",
+    "builtin_models",
     "decompose",
     "evaluate",
     "load_map",
@@ -246,6 +247,9 @@ class Policy:
     def metadata(self) -> str: ...
     @property
     def env_config(self) -> str: ...
+
+def builtin_models() -> list[str]:
+    """The names of the models built into the extension (``models/`` at build time)."""
 
 def evaluate(
     map: _MapArg,

@@ -7,7 +7,7 @@ from __future__ import annotations
 import json
 import math
 import operator
-from typing import Any, Optional, SupportsFloat, Union
+from typing import Any, Optional, SupportsFloat, Union, cast
 
 import gymnasium as gym
 import numpy as np
@@ -203,8 +203,8 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
         cfg = _merge_config(config, n_rays, max_steps, lidar_noise_std)
         self._env = _tsd.PushEnv(sle_size=sle_size, config=_config_json(cfg))
         self.sle_size = float(sle_size)
-        self.observation_space = observation_space(
-            self._env.obs_dim - 8, self._env.map.bounds
+        self.observation_space = cast(
+            "spaces.Space[ObsType]", observation_space(self._env.obs_dim - 8, self._env.map.bounds)
         )
         self.action_space = spaces.Discrete(self._env.n_actions)
         self._n_actions = self._env.n_actions
@@ -383,7 +383,9 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         cfg = _merge_config(config, n_rays, None, lidar_noise_std)
         self._env = _tsd.PushEnv(map=the_map, config=_config_json(cfg))
         self._success_radius = float(json.loads(self._env.config)["success_radius_m"])
-        self.observation_space = observation_space(self._env.obs_dim - 8, the_map.bounds)
+        self.observation_space = cast(
+            "spaces.Space[ObsType]", observation_space(self._env.obs_dim - 8, the_map.bounds)
+        )
         self.action_space = spaces.Discrete(self._env.n_actions)
         self._n_actions = self._env.n_actions
         self._k = 0

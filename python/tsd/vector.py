@@ -106,6 +106,10 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
             self._rngs[0] = rng
         return rng
 
+    @np_random.setter
+    def np_random(self, value: np.random.Generator) -> None:
+        self._rngs[0] = value
+
     def _rng(self, i: int) -> np.random.Generator:
         rng = self._rngs[i]
         if rng is None:
@@ -121,9 +125,10 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
         if options:
             raise ConfigError(f"invalid options: unknown keys {sorted(options)} (none known)")
+        seeds: list[Optional[int]]
         if seed is None:
-            seeds: list[Optional[int]] = [None] * self.num_envs
-        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [None] * self.num_envs
+        elif isinstance(seed, (int, np.integer)):
             seeds = [int(seed) + i for i in range(self.num_envs)]
         else:
             seeds = list(seed)

@@ -7,7 +7,7 @@ use clap::Args;
 use tsd_decomp::{decompose, DecompConfig, Vec2};
 use tsd_sim::render::Scene;
 
-use crate::common::{load_map_and_task, parse_point, parse_positive, write_atomic};
+use crate::common::{load_decomp_config, load_map_and_task, parse_point, parse_positive, write_atomic};
 
 /// Arguments of `tsd decompose`.
 #[derive(Args)]
@@ -30,6 +30,9 @@ pub struct DecomposeArgs {
     /// The clearance the box's centre keeps from walls, m (default: half-diagonal + 0.1 m).
     #[arg(long, value_parser = parse_positive)]
     clearance: Option<f32>,
+    /// Decomposition settings (a TOML file of `DecompConfig` fields); the flags override it.
+    #[arg(long)]
+    decomp_config: Option<PathBuf>,
     /// Print the plan as JSON.
     #[arg(long)]
     json: bool,
@@ -47,7 +50,11 @@ pub struct DecomposeArgs {
 /// Run `tsd decompose`.
 pub fn run(args: &DecomposeArgs) -> Result<()> {
     let (map, start, goal) = load_map_and_task(&args.map, args.start, args.goal)?;
-    let mut cfg = DecompConfig::new(args.sle_size, args.max_subgoal_distance);
+    let mut cfg = DecompConfig {
+        sle_size_m: args.sle_size,
+        max_subgoal_distance_m: args.max_subgoal_distance,
+        ..load_decomp_config(args.decomp_config.as_deref())?
+    };
     if let Some(c) = args.clearance {
         cfg.clearance_m = c;
     }

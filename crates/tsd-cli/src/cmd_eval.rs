@@ -10,7 +10,7 @@ use tsd_dqn::{evaluate_greedy, Model};
 use tsd_sim::render::{Scene, Trajectory};
 use tsd_sim::{evaluate, EnvConfig, EvalConfig, EvalReport, EvalTask, PushEnv};
 
-use crate::common::{load_map_and_task, load_model, parse_point, parse_positive};
+use crate::common::{load_decomp_config, load_map_and_task, load_model, parse_point, parse_positive};
 
 /// Arguments of `tsd eval`.
 #[derive(Args)]
@@ -57,6 +57,10 @@ pub struct EvalArgs {
     /// Write no picture.
     #[arg(long)]
     no_picture: bool,
+    /// Decomposition settings (a TOML file of `DecompConfig` fields, e.g. clearance_m,
+    /// margin_m, comfort_clearance_m, visible_subgoals); L and d_max come from the flags.
+    #[arg(long)]
+    decomp_config: Option<PathBuf>,
 }
 
 /// Run `tsd eval`.
@@ -162,12 +166,14 @@ pub fn eval_map(
     } else {
         Some(PathBuf::from(format!("out/eval_{}.png", map.name)))
     };
+    let decomp = load_decomp_config(args.decomp_config.as_deref())?;
     let cell = EvalCell {
         map: &map,
         start,
         goal,
         sle,
         dmax,
+        decomp: &decomp,
     };
     let cfg = EvalConfig {
         trials: args.trials.unwrap_or(200),
@@ -200,6 +206,8 @@ pub struct EvalCell<'a> {
     pub sle: f32,
     /// d_max, m; `None` without decomposition.
     pub dmax: Option<f32>,
+    /// The other decomposition settings.
+    pub decomp: &'a DecompConfig,
 }
 
 /// Decompose (always: the plan gives the shortest path, and the picture) and evaluate.
@@ -210,7 +218,11 @@ pub fn run_cell(
     cfg: &EvalConfig,
 ) -> Result<(EvalReport, Plan)> {
     let dmax_for_plan = cell.dmax.unwrap_or(cell.sle / 2.0);
-    let dcfg = DecompConfig::new(cell.sle, dmax_for_plan);
+    let dcfg = DecompConfig {
+        sle_size_m: cell.sle,
+        max_subgoal_distance_m: dmax_for_plan,
+        ..cell.decomp.clone()
+    };
     let plan = decompose(cell.map, cell.start, cell.goal, &dcfg)
         .with_context(|| format!("decomposing map {}", cell.map.name))?;
     let subgoals: Vec<Vec2> = match cell.dmax {

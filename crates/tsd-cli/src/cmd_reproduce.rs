@@ -9,7 +9,7 @@ use tsd_decomp::Map;
 use tsd_sim::{EvalConfig, EvalReport};
 
 use crate::cmd_eval::{picture_of, run_cell, EvalCell};
-use crate::common::{load_model, write_atomic};
+use crate::common::{load_decomp_config, load_model, write_atomic};
 
 /// Arguments of `tsd reproduce`.
 #[derive(Args)]
@@ -27,6 +27,9 @@ pub struct ReproduceArgs {
     /// Only these maps (comma-separated; default: all four).
     #[arg(long, value_delimiter = ',')]
     maps: Option<Vec<String>>,
+    /// Decomposition settings (a TOML file of `DecompConfig` fields); L and d_max per cell.
+    #[arg(long)]
+    decomp_config: Option<PathBuf>,
 }
 
 /// The paper's six (L, d_max) cells.
@@ -124,6 +127,7 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
         seed: args.seed,
         ..EvalConfig::default()
     };
+    let decomp = load_decomp_config(args.decomp_config.as_deref())?;
     let t0 = std::time::Instant::now();
     std::fs::create_dir_all(args.out.join("img"))
         .with_context(|| format!("creating {}/img", args.out.display()))?;
@@ -147,6 +151,7 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
                 goal: task.goal,
                 sle: *l,
                 dmax: Some(*d),
+                decomp: &decomp,
             };
             let (r, plan) = run_cell(&cell, model, env_cfg, &cfg)?;
             eprintln!(
@@ -194,6 +199,7 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
             goal: task.goal,
             sle: NO_TSD_SLE,
             dmax: None,
+            decomp: &decomp,
         };
         let (r, plan) = run_cell(&cell, model, env_cfg, &cfg)?;
         eprintln!("{name} without TSD: {}/{}", r.successes, r.trials);

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use tsd_decomp::{load_ros_map, Map, RosImportConfig, Vec2};
+use tsd_decomp::{load_ros_map, DecompConfig, Map, RosImportConfig, Vec2};
 use tsd_dqn::Model;
 use tsd_sim::EnvConfig;
 
@@ -123,4 +123,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
     Ok(())
+}
+
+/// The decomposition settings of a TOML file (fields of `DecompConfig`), else the defaults.
+pub fn load_decomp_config(path: Option<&Path>) -> Result<DecompConfig> {
+    let Some(path) = path else {
+        return Ok(DecompConfig::default());
+    };
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading decomposition config {}", path.display()))?;
+    toml::from_str(&text)
+        .with_context(|| format!("decomposition config {}: invalid", path.display()))
 }

@@ -42,6 +42,10 @@ pub struct UpdateBench {
     pub ms_per_sample_median: f64,
     /// Median milliseconds of the backward + loss part alone (gradients, no Adam).
     pub ms_per_gradient_median: f64,
+    /// CPU milliseconds (all threads, sampling included) per update: the work of one update,
+    /// which other load on the machine does not inflate (Linux only; rayon's spinning
+    /// threads count too, so with several threads it is an upper bound).
+    pub cpu_ms_per_update: Option<f64>,
 }
 
 /// Timing of greedy acting.
@@ -57,6 +61,19 @@ pub struct ActBench {
     pub us_per_act_batch: f64,
     /// `us_per_act_batch / batch`.
     pub us_per_obs_in_batch: f64,
+}
+
+/// On-CPU time of every thread of this process so far, in milliseconds (Linux: the sum of
+/// `/proc/self/task/*/schedstat`; `None` elsewhere). Unlike wall time it does not grow when
+/// other processes take the cores, so it measures the work of an update on a shared machine.
+pub fn process_cpu_ms() -> Option<f64> {
+    let dir = std::fs::read_dir("/proc/self/task").ok()?;
+    let mut ns = 0u64;
+    for entry in dir.flatten() {
+        let text = std::fs::read_to_string(entry.path().join("schedstat")).ok()?;
+        ns += text.split_whitespace().next()?.parse::<u64>().ok()?;
+    }
+    Some(ns as f64 / 1e6)
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -110,6 +127,19 @@ pub fn bench_update_with(
     let mut batch = Batch::default();
     let warmup = 5.min(iters);
     let (mut upd, mut smp, mut grad) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..warmup {
+        rb.sample_into(cfg.batch_size, &mut rng, &mut batch)?;
+        learner.update(&batch)?;
+    }
+    let cpu0 = process_cpu_ms();
+    for _ in 0..iters {
+        rb.sample_into(cfg.batch_size, &mut rng, &mut batch)?;
+        learner.update(&batch)?;
+    }
+    let cpu_ms_per_update = match (cpu0, process_cpu_ms()) {
+        (Some(a), Some(b)) => Some((b - a) / iters as f64),
+        _ => None,
+    };
     for k in 0..warmup + iters {
         let t = Instant::now();
         rb.sample_into(cfg.batch_size, &mut rng, &mut batch)?;
@@ -139,6 +169,7 @@ pub fn bench_update_with(
         ms_per_update_min: min,
         ms_per_sample_median: median(smp),
         ms_per_gradient_median: median(grad),
+        cpu_ms_per_update,
     })
 }
 

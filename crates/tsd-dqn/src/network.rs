@@ -15,8 +15,10 @@ use rand::Rng;
 
 use crate::{DqnError, Result};
 
-/// Batches with fewer rows than this are evaluated with plain `f32` loops rather than candle.
-pub const SMALL_BATCH: usize = 8;
+/// Batches with fewer rows than this are evaluated with plain `f32` loops rather than candle:
+/// candle + gemm cost about 200 µs even for one row, the loop about 14 µs per row at the
+/// paper's shape; the two meet near 24–32 rows.
+pub const SMALL_BATCH: usize = 24;
 
 /// Where one layer's parameters sit in the flat buffer.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -1,7 +1,6 @@
 //! The DQN learns the optimal policy of a toy chain MDP, deterministically.
 
-#[path = "common_cfg.rs"]
-mod common_cfg;
+mod common;
 
 use tsd_dqn::toy::ChainEnv;
 use tsd_dqn::{train, DqnConfig, NoHooks, StopReason, TrainHooks, TrainUnit, Trainer};
@@ -18,7 +17,7 @@ fn one_hot(s: usize) -> Vec<f32> {
 
 #[test]
 fn dqn_learns_to_always_go_right_on_the_chain() {
-    let cfg = common_cfg::chain_config(1);
+    let cfg = common::chain_config(1);
     let report = train(chain, &cfg, &mut NoHooks).expect("training runs");
     assert_eq!(
         report.stop_reason,
@@ -58,7 +57,7 @@ fn paper_style_episode_loop_learns_the_chain() {
         max_episodes: 400,
         total_timesteps: 0,
         exploration_fraction: 0.25,
-        ..common_cfg::chain_config(2)
+        ..common::chain_config(2)
     };
     let report = train(chain, &cfg, &mut NoHooks).expect("training runs");
     assert_eq!(
@@ -80,7 +79,7 @@ fn same_seed_gives_the_same_network() {
     let cfg = DqnConfig {
         total_timesteps: 1_500,
         test_episodes: 0,
-        ..common_cfg::chain_config(5)
+        ..common::chain_config(5)
     };
     let a = train(chain, &cfg, &mut NoHooks).unwrap();
     let b = train(chain, &cfg, &mut NoHooks).unwrap();
@@ -130,7 +129,7 @@ fn hooks_see_every_episode_and_epsilon_follows_its_schedule() {
         test_episodes: 0,
         success_threshold: 1.0,
         eval_every_episodes: 10_000,
-        ..common_cfg::chain_config(3)
+        ..common::chain_config(3)
     };
     let mut rec = Recorder::default();
     let report = train(chain, &cfg, &mut rec).unwrap();
@@ -157,7 +156,7 @@ fn hooks_see_every_episode_and_epsilon_follows_its_schedule() {
 
 #[test]
 fn stop_flag_interrupts_training_without_a_test() {
-    let cfg = common_cfg::chain_config(4);
+    let cfg = common::chain_config(4);
     let mut t = Trainer::new(chain, &cfg).unwrap();
     let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
     t.set_stop_flag(flag);

@@ -1,8 +1,7 @@
 //! Checkpoints: resuming continues the run, and for the paper's episode loop it continues it
 //! exactly.
 
-#[path = "common_cfg.rs"]
-mod common_cfg;
+mod common;
 
 use tsd_dqn::toy::ChainEnv;
 use tsd_dqn::{DqnConfig, DqnError, ExplorationUnit, NoHooks, StopReason, TrainUnit, Trainer};
@@ -23,7 +22,7 @@ fn paper_style(max_episodes: u64) -> DqnConfig {
         max_episodes,
         eval_every_episodes: 1_000_000,
         test_episodes: 0,
-        ..common_cfg::chain_config(9)
+        ..common::chain_config(9)
     }
 }
 
@@ -84,7 +83,7 @@ fn checkpoint_round_trip_gives_identical_q_values() {
         total_timesteps: 800,
         test_episodes: 0,
         checkpoint_replay: false,
-        ..common_cfg::chain_config(4)
+        ..common::chain_config(4)
     };
     let mut t = Trainer::new(chain, &cfg).unwrap();
     t.run(&mut NoHooks).unwrap();
@@ -116,7 +115,7 @@ fn resuming_into_another_network_shape_is_refused() {
     let cfg = DqnConfig {
         total_timesteps: 100,
         test_episodes: 0,
-        ..common_cfg::chain_config(4)
+        ..common::chain_config(4)
     };
     let mut t = Trainer::new(chain, &cfg).unwrap();
     t.run(&mut NoHooks).unwrap();

@@ -25,7 +25,7 @@ mod _tsd {
     #[pymodule_export]
     use crate::plan::{decompose, PyPlan};
     #[pymodule_export]
-    use crate::policy::{evaluate, PyPolicy};
+    use crate::policy::{builtin_models, evaluate, PyPolicy};
     #[pymodule_export]
     use crate::vector::PyVectorPushEnv;
 

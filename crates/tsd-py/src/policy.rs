@@ -2,6 +2,7 @@
 //! the map evaluation protocol of `tsd eval`.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -122,11 +123,23 @@ fn model_dirs(py: Python<'_>) -> PyResult<Vec<PathBuf>> {
     Ok(dirs)
 }
 
-/// A path for a model name or path: an existing file as is; a bare name (`sle6`) looked up as
-/// `NAME.safetensors` in [`model_dirs`].
-fn resolve_model(py: Python<'_>, name_or_path: &Path) -> PyResult<PathBuf> {
+mod embedded {
+    include!(concat!(env!("OUT_DIR"), "/embedded_models.rs"));
+}
+
+/// Where a model comes from.
+enum ModelSource {
+    /// A file on disk.
+    File(PathBuf),
+    /// A model embedded in the extension at build time: `(name, bytes)`.
+    Embedded(&'static str, &'static [u8]),
+}
+
+/// A model source for a name or path: an existing file as is; a bare name (`sle6`) looked up
+/// as `NAME.safetensors` in [`model_dirs`], then among the models embedded at build time.
+fn resolve_model(py: Python<'_>, name_or_path: &Path) -> PyResult<ModelSource> {
     if name_or_path.is_file() {
-        return Ok(name_or_path.to_path_buf());
+        return Ok(ModelSource::File(name_or_path.to_path_buf()));
     }
     let text = name_or_path.to_string_lossy().to_string();
     let bare = !text.contains(['/', '\\']) && !text.ends_with(".safetensors");
@@ -140,17 +153,53 @@ fn resolve_model(py: Python<'_>, name_or_path: &Path) -> PyResult<PathBuf> {
     for d in &dirs {
         let p = d.join(format!("{text}.safetensors"));
         if p.is_file() {
-            return Ok(p);
+            return Ok(ModelSource::File(p));
         }
     }
+    if let Some((name, bytes)) = embedded::EMBEDDED_MODELS.iter().find(|(n, _)| *n == text) {
+        return Ok(ModelSource::Embedded(name, bytes));
+    }
     let looked: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
+    let built_in: Vec<&str> = embedded::EMBEDDED_MODELS.iter().map(|(n, _)| *n).collect();
     Err(crate::errors::not_found(
         &text,
         format!(
-            "no model named {text:?}: neither a file nor {text}.safetensors in {} (set TSD_MODELS_DIR, or train one with `tsd train`)",
-            looked.join(", ")
+            "no model named {text:?}: neither a file, nor {text}.safetensors in {}, nor a built-in model ({}); set TSD_MODELS_DIR, or train one with `tsd train`",
+            looked.join(", "),
+            if built_in.is_empty() { "none".to_string() } else { built_in.join(", ") }
         ),
     ))
+}
+
+/// A model from its source. An embedded model goes through a private temporary file (the
+/// loader reads files) and is named `<built-in>/NAME.safetensors` in messages.
+fn load_model(source: ModelSource) -> PyResult<Model> {
+    match source {
+        ModelSource::File(path) => Model::load(&path).map_err(dqn_err),
+        ModelSource::Embedded(name, bytes) => {
+            static COUNTER: AtomicU64 = AtomicU64::new(0);
+            let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+            let tmp = std::env::temp_dir().join(format!(
+                "tsd-built-in-{}-{n}-{name}.safetensors",
+                std::process::id()
+            ));
+            std::fs::write(&tmp, bytes)
+                .map_err(|e| io_error(&e, &tmp.display().to_string(), format!("{}: {e}", tmp.display())))?;
+            let loaded = Model::load(&tmp);
+            // The temporary copy is only a vehicle for the loader; failing to delete it
+            // leaves a stray file in the temp folder, nothing worse.
+            let _ = std::fs::remove_file(&tmp);
+            let mut model = loaded.map_err(dqn_err)?;
+            model.path = Some(PathBuf::from(format!("<built-in>/{name}.safetensors")));
+            Ok(model)
+        }
+    }
+}
+
+/// The names of the models built into the extension (the shipped `models/` at build time).
+#[pyfunction]
+pub fn builtin_models() -> Vec<&'static str> {
+    embedded::EMBEDDED_MODELS.iter().map(|(n, _)| *n).collect()
 }
 
 /// A policy from a model argument: a `Policy`, a name or a path.
@@ -168,8 +217,7 @@ impl PyPolicy {
     /// (`sle6`, `sle8`, `sle12`). A missing file is `FileNotFoundError`, a bad one `ModelError`.
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyPolicy> {
-        let path = resolve_model(py, &path)?;
-        let model = Model::load(&path).map_err(dqn_err)?;
+        let model = load_model(resolve_model(py, &path)?)?;
         let env_config = env_config_of(&model)?;
         Ok(PyPolicy {
             policy: model.policy(),
@@ -318,8 +366,7 @@ fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, EnvConfig)> 
             Ok((p.model.clone(), p.env_config.clone()))
         }
         ModelArg::Path(path) => {
-            let path = resolve_model(py, &path)?;
-            let model = Model::load(&path).map_err(dqn_err)?;
+            let model = load_model(resolve_model(py, &path)?)?;
             let cfg = env_config_of(&model)?;
             Ok((model, cfg))
         }

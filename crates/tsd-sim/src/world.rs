@@ -284,7 +284,10 @@ impl World {
                 .rotation(object.1)
                 .linear_damping(self.box_damping)
                 .angular_damping(self.box_damping)
-                .soft_ccd_prediction(cfg.ccd_prediction_m),
+                .soft_ccd_prediction(cfg.ccd_prediction_m)
+                // A box woken from sleep by the robot sank its corners into walls: its contacts
+                // with the walls were stale. Two bodies never cost much awake.
+                .can_sleep(false),
             ColliderBuilder::cuboid(half, half)
                 .mass(cfg.box_mass_kg)
                 .friction(cfg.box_friction)

@@ -1,4 +1,4 @@
-//! Shared configuration of the toy-MDP integration tests (included with `#[path]`).
+//! Shared configuration of the toy-MDP integration tests.
 
 use tsd_dqn::{DqnConfig, ExplorationUnit, TrainUnit};
 

@@ -1,0 +1,30 @@
+#![allow(missing_docs, clippy::print_stdout)]
+use tsd_decomp::Map;
+use tsd_sim::{PhysicsConfig, Vec2, World};
+fn run(name: &str, cfg: PhysicsConfig, substeps: usize) {
+    let map = Map::bundled("corridor").unwrap();
+    let mut worst = 0.0f32;
+    for k in 0..20 {
+        let mut w = World::new(&map, &cfg, 0.2, substeps).unwrap();
+        w.set_box_pose(Vec2::new(11.4, 1.75), 3.0 + 0.01 * k as f32);
+        w.set_robot_pose(Vec2::new(11.44 + 0.01 * k as f32, 1.40), 1.5);
+        for i in 0..30 {
+            let a = if i < 15 { (0.3, 0.0) } else if (i / 3 + k) % 2 == 0 { (0.3, -1.0) } else { (0.3, 1.0) };
+            w.step(a.0, a.1);
+            let depth = w.box_corners().iter().map(|c| c.y - 2.0).fold(0.0f32, f32::max);
+            worst = worst.max(depth);
+        }
+    }
+    println!("{name:30} worst corner depth {worst:.4}");
+}
+fn main() {
+    run("default", PhysicsConfig::default(), 1);
+    run("2 substeps", PhysicsConfig::default(), 2);
+    run("4 substeps", PhysicsConfig::default(), 4);
+    run("no soft ccd", PhysicsConfig { ccd_prediction_m: 0.0, ..Default::default() }, 1);
+    run("prediction 0.1", PhysicsConfig { prediction_distance_m: 0.1, ..Default::default() }, 1);
+    run("iters 16", PhysicsConfig { solver_iterations: 16, ..Default::default() }, 1);
+    run("friction 0", PhysicsConfig { box_friction: 0.0, wall_friction: 0.0, robot_friction: 0.0, ..Default::default() }, 1);
+    run("robot mass 0.2", PhysicsConfig { robot_mass_kg: 0.2, ..Default::default() }, 1);
+    run("contact 120hz z1", PhysicsConfig { contact_frequency_hz: 120.0, contact_damping_ratio: 1.0, ..Default::default() }, 1);
+}
