@@ -12,9 +12,10 @@
 //! uses seeds `1_000_000 + r·eval_episodes + j`, the final test `2_000_000 + j`, so the three
 //! never overlap and evaluations are always on fresh episodes.
 //!
-//! Determinism: a run is a function of its configuration and seed. The network's arithmetic
-//! (gemm splits rows and columns over threads, never the inner sum) gives bitwise the same
-//! numbers on any thread count that we have tested (1 and 2). A resumed run continues the
+//! Determinism: a run is a function of its configuration and seed: two runs on one machine
+//! give bitwise the same weights (tested, with the environments stepped sequentially or on
+//! the rayon pool). Whether another thread count or CPU gives the same bits is not tested
+//! (gemm picks its kernels at run time). A resumed run continues the
 //! counters, networks, Adam, replay memory and RNG streams; the episodes in flight when the
 //! checkpoint was written restart from their seeds. With one environment and episode-unit
 //! training (the paper preset), checkpoints fall between episodes, so the resumed run is

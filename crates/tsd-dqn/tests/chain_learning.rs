@@ -168,3 +168,32 @@ fn stop_flag_interrupts_training_without_a_test() {
     );
     assert!(report.test.is_none(), "an interrupted run skips the test");
 }
+
+#[test]
+fn parallel_env_stepping_gives_the_same_run_as_sequential() {
+    let cfg = DqnConfig {
+        num_envs: 4,
+        total_timesteps: 1_200,
+        test_episodes: 0,
+        ..common::chain_config(8)
+    };
+    let seq = train(chain, &cfg, &mut NoHooks).unwrap();
+    let par = train(
+        chain,
+        &DqnConfig {
+            parallel_envs: true,
+            ..cfg.clone()
+        },
+        &mut NoHooks,
+    )
+    .unwrap();
+    assert_eq!(
+        seq.episodes, par.episodes,
+        "parallel stepping changed the episodes"
+    );
+    assert_eq!(
+        seq.network.params(),
+        par.network.params(),
+        "parallel stepping must not change the run"
+    );
+}

@@ -1,13 +1,15 @@
 //! The native vector environment (`tsd._tsd.VectorPushEnv`): `num_envs` pushing environments
 //! stepped together in Rust with the GIL released, with Gymnasium's next-step autoreset.
 
-use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1};
+use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use rayon::prelude::*;
 use tsd_sim::{EndReason, PushEnv, StepInfo};
 
-use crate::env::{copy_obs, end_name, env_config, make_env, render_env};
+use crate::env::{copy_obs, env_config, make_env, render_env};
 use crate::errors::{config_err, sim_err, ActionError, ConfigError};
 use crate::map::MapArg;
 
@@ -16,6 +18,10 @@ const MAX_ENVS: usize = 4096;
 
 /// Sub-environments per rayon task: below this, threads cost more than they save.
 const MIN_ENVS_PER_TASK: usize = 4;
+
+/// Batches smaller than this are stepped on the calling thread: handing work to the rayon pool
+/// from a thread outside it costs a wake-up that a few sub-environments do not repay.
+const MIN_PARALLEL_ENVS: usize = 8;
 
 /// One sub-environment and the outcome of its last step.
 struct Slot {
@@ -55,57 +61,109 @@ fn info_arrays<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let n = slots.len();
     let d = PyDict::new(py);
-    let mask = |d: &Bound<'py, PyDict>, key: &str| -> PyResult<()> {
-        d.set_item(format!("_{key}"), PyArray1::from_vec(py, vec![true; n]))
+    // Every key is present for every sub-environment: one all-true mask serves every key.
+    let mask = PyArray1::from_vec(py, vec![true; n]);
+    let put = |key: &Bound<'py, PyString>, v: Bound<'py, PyAny>| -> PyResult<()> {
+        d.set_item(key, v)?;
+        d.set_item(format!("_{key}"), &mask)
     };
-    let pairs = |f: &dyn Fn(&StepInfo) -> [f32; 2]| -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let pairs = |f: fn(&StepInfo) -> [f32; 2]| -> Bound<'py, PyAny> {
         let flat: Vec<f32> = slots.iter().flat_map(|s| f(&s.info)).collect();
-        PyArray1::from_vec(py, flat).reshape([n, 2])
+        Array2::from_shape_vec((n, 2), flat)
+            .expect("n pairs fill an (n, 2) array")
+            .into_pyarray(py)
+            .into_any()
     };
-    let scalars = |f: &dyn Fn(&StepInfo) -> f32| -> Bound<'py, PyArray1<f32>> {
-        PyArray1::from_vec(py, slots.iter().map(|s| f(&s.info)).collect())
+    let scalars = |f: fn(&StepInfo) -> f32| -> Bound<'py, PyAny> {
+        PyArray1::from_vec(py, slots.iter().map(|s| f(&s.info)).collect()).into_any()
     };
-    d.set_item("robot_pos", pairs(&|i| [i.robot_pos.x, i.robot_pos.y])?)?;
-    mask(&d, "robot_pos")?;
-    d.set_item("box_pos", pairs(&|i| [i.box_pos.x, i.box_pos.y])?)?;
-    mask(&d, "box_pos")?;
-    d.set_item("goal", pairs(&|i| [i.goal.x, i.goal.y])?)?;
-    mask(&d, "goal")?;
-    d.set_item("box_goal_distance_m", scalars(&|i| i.d_og_m))?;
-    mask(&d, "box_goal_distance_m")?;
-    d.set_item("box_travel_m", scalars(&|i| i.box_travel_m))?;
-    mask(&d, "box_travel_m")?;
-    d.set_item("robot_travel_m", scalars(&|i| i.robot_travel_m))?;
-    mask(&d, "robot_travel_m")?;
+    put(intern!(py, "robot_pos"), pairs(|i| [i.robot_pos.x, i.robot_pos.y]))?;
+    put(intern!(py, "box_pos"), pairs(|i| [i.box_pos.x, i.box_pos.y]))?;
+    put(intern!(py, "goal"), pairs(|i| [i.goal.x, i.goal.y]))?;
+    put(intern!(py, "box_goal_distance_m"), scalars(|i| i.d_og_m))?;
+    put(intern!(py, "box_travel_m"), scalars(|i| i.box_travel_m))?;
+    put(intern!(py, "robot_travel_m"), scalars(|i| i.robot_travel_m))?;
     let steps: Vec<u32> = slots.iter().map(|s| s.info.steps).collect();
-    d.set_item("steps", PyArray1::from_vec(py, steps))?;
-    mask(&d, "steps")?;
-    let ends: Vec<&str> = slots.iter().map(|s| end_name(s.info.end)).collect();
-    d.set_item("end_reason", numpy_str_array(py, &ends)?)?;
-    mask(&d, "end_reason")?;
+    put(intern!(py, "steps"), PyArray1::from_vec(py, steps).into_any())?;
+    let names = [
+        intern!(py, "none"),
+        intern!(py, "success"),
+        intern!(py, "collision"),
+        intern!(py, "truncated"),
+    ];
+    let ends: Vec<Py<PyAny>> = slots
+        .iter()
+        .map(|s| {
+            let i = match s.info.end {
+                EndReason::None => 0,
+                EndReason::Success => 1,
+                EndReason::Collision => 2,
+                EndReason::Truncated => 3,
+            };
+            names[i].clone().into_any().unbind()
+        })
+        .collect();
+    put(intern!(py, "end_reason"), PyArray1::from_vec(py, ends).into_any())?;
     let success: Vec<bool> = slots
         .iter()
         .map(|s| s.info.end == EndReason::Success)
         .collect();
-    d.set_item("is_success", PyArray1::from_vec(py, success))?;
-    mask(&d, "is_success")?;
-    d.set_item("autoreset", PyArray1::from_slice(py, reset))?;
-    mask(&d, "autoreset")?;
+    put(intern!(py, "is_success"), PyArray1::from_vec(py, success).into_any())?;
+    put(intern!(py, "autoreset"), PyArray1::from_slice(py, reset).into_any())?;
     Ok(d)
 }
 
-/// A numpy array of Python strings (dtype object), as Gymnasium batches string infos.
-fn numpy_str_array<'py>(py: Python<'py>, items: &[&str]) -> PyResult<Bound<'py, PyAny>> {
-    let objs: Vec<Py<PyAny>> = items
-        .iter()
-        .map(|s| PyString::new(py, s).into_any().unbind())
-        .collect();
-    Ok(PyArray1::from_vec(py, objs).into_any())
+/// Reset `s` from `seed` (its first observation into `obs`).
+fn reset_slot(s: &mut Slot, seed: u64, obs: &mut [f32]) -> tsd_sim::Result<()> {
+    copy_obs(s.env.reset(seed)?, obs);
+    s.reward = 0.0;
+    s.terminated = false;
+    s.truncated = false;
+    s.info = s.env.info();
+    Ok(())
+}
+
+/// Step `s` with `action`, or reset it from `seed` when its episode ended; whether it reset.
+fn step_slot(s: &mut Slot, action: usize, seed: u64, obs: &mut [f32]) -> tsd_sim::Result<bool> {
+    if s.env.needs_reset() {
+        reset_slot(s, seed, obs)?;
+        return Ok(true);
+    }
+    let r = s.env.step(action)?;
+    copy_obs(s.env.obs(), obs);
+    s.reward = f64::from(r.reward);
+    s.terminated = r.terminated;
+    s.truncated = r.truncated;
+    s.info = r.info;
+    Ok(false)
+}
+
+/// Run `f(i, slot, obs row, flag)` over every sub-environment, in parallel for large batches.
+fn for_each_slot<F>(slots: &mut [Slot], obs: &mut [f32], flags: &mut [bool], dim: usize, f: F) -> tsd_sim::Result<()>
+where
+    F: Fn(usize, &mut Slot, &mut [f32], &mut bool) -> tsd_sim::Result<()> + Sync,
+{
+    if slots.len() < MIN_PARALLEL_ENVS {
+        for (i, ((s, o), flag)) in slots.iter_mut().zip(obs.chunks_mut(dim)).zip(flags.iter_mut()).enumerate() {
+            f(i, s, o, flag)?;
+        }
+        Ok(())
+    } else {
+        slots
+            .par_iter_mut()
+            .zip(obs.par_chunks_mut(dim))
+            .zip(flags.par_iter_mut())
+            .enumerate()
+            .with_min_len(MIN_ENVS_PER_TASK)
+            .try_for_each(|(i, ((s, o), flag))| f(i, s, o, flag))
+    }
 }
 
 impl PyVectorPushEnv {
     fn obs_array<'py>(&self, py: Python<'py>, obs: Vec<f32>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        PyArray1::from_vec(py, obs).reshape([self.slots.len(), self.obs_dim])
+        let arr = Array2::from_shape_vec((self.slots.len(), self.obs_dim), obs)
+            .map_err(|e| ConfigError::new_err(format!("bad observation buffer: {e}")))?;
+        Ok(arr.into_pyarray(py))
     }
 
     fn check_seeds(&self, seeds: &[u64]) -> PyResult<()> {
@@ -170,21 +228,13 @@ impl PyVectorPushEnv {
         self.check_seeds(&seeds)?;
         let dim = self.obs_dim;
         let slots = &mut self.slots;
-        let result: Result<Vec<f32>, tsd_sim::SimError> = py.detach(|| {
-            let mut obs = vec![0.0f32; slots.len() * dim];
-            slots
-                .par_iter_mut()
-                .zip(obs.par_chunks_mut(dim))
-                .zip(seeds.par_iter())
-                .with_min_len(MIN_ENVS_PER_TASK)
-                .try_for_each(|((s, o), seed)| {
-                    copy_obs(s.env.reset(*seed)?, o);
-                    s.reward = 0.0;
-                    s.terminated = false;
-                    s.truncated = false;
-                    s.info = s.env.info();
-                    Ok::<(), tsd_sim::SimError>(())
-                })?;
+        let n = slots.len();
+        let result: tsd_sim::Result<Vec<f32>> = py.detach(|| {
+            let mut obs = vec![0.0f32; n * dim];
+            let mut flags = vec![true; n];
+            for_each_slot(slots, &mut obs, &mut flags, dim, |i, s, o, _| {
+                reset_slot(s, seeds[i], o)
+            })?;
             Ok(obs)
         });
         let obs = result.map_err(sim_err)?;
@@ -247,34 +297,14 @@ impl PyVectorPushEnv {
         }
         let dim = self.obs_dim;
         let slots = &mut self.slots;
-        let result: Result<BatchOut, tsd_sim::SimError> = py.detach(|| {
+        let result: tsd_sim::Result<BatchOut> = py.detach(|| {
             let mut obs = vec![0.0f32; n * dim];
             let mut reset = vec![false; n];
-            slots
-                .par_iter_mut()
-                .zip(obs.par_chunks_mut(dim))
-                .zip(reset.par_iter_mut())
-                .enumerate()
-                .with_min_len(MIN_ENVS_PER_TASK)
-                .try_for_each(|(i, ((s, o), was_reset))| {
-                    if s.env.needs_reset() {
-                        let seed = seeds.as_ref().map_or(0, |v| v[i]);
-                        copy_obs(s.env.reset(seed)?, o);
-                        s.reward = 0.0;
-                        s.terminated = false;
-                        s.truncated = false;
-                        s.info = s.env.info();
-                        *was_reset = true;
-                    } else {
-                        let r = s.env.step(acts[i])?;
-                        copy_obs(s.env.obs(), o);
-                        s.reward = f64::from(r.reward);
-                        s.terminated = r.terminated;
-                        s.truncated = r.truncated;
-                        s.info = r.info;
-                    }
-                    Ok::<(), tsd_sim::SimError>(())
-                })?;
+            for_each_slot(slots, &mut obs, &mut reset, dim, |i, s, o, was_reset| {
+                let seed = seeds.as_ref().map_or(0, |v| v[i]);
+                *was_reset = step_slot(s, acts[i], seed, o)?;
+                Ok(())
+            })?;
             Ok(BatchOut {
                 obs,
                 reward: slots.iter().map(|s| s.reward).collect(),

@@ -18,13 +18,9 @@ fn run(name: &str, cfg: PhysicsConfig, substeps: usize) {
     println!("{name:30} worst corner depth {worst:.4}");
 }
 fn main() {
-    run("default", PhysicsConfig::default(), 1);
-    run("2 substeps", PhysicsConfig::default(), 2);
-    run("4 substeps", PhysicsConfig::default(), 4);
-    run("no soft ccd", PhysicsConfig { ccd_prediction_m: 0.0, ..Default::default() }, 1);
-    run("prediction 0.1", PhysicsConfig { prediction_distance_m: 0.1, ..Default::default() }, 1);
-    run("iters 16", PhysicsConfig { solver_iterations: 16, ..Default::default() }, 1);
-    run("friction 0", PhysicsConfig { box_friction: 0.0, wall_friction: 0.0, robot_friction: 0.0, ..Default::default() }, 1);
-    run("robot mass 0.2", PhysicsConfig { robot_mass_kg: 0.2, ..Default::default() }, 1);
-    run("contact 120hz z1", PhysicsConfig { contact_frequency_hz: 120.0, contact_damping_ratio: 1.0, ..Default::default() }, 1);
+    for (sub, it) in [(1, 4), (2, 1), (2, 2), (3, 1), (3, 2), (4, 1), (2, 4)] {
+        let t = std::time::Instant::now();
+        run(&format!("substeps {sub} iters {it}"), PhysicsConfig { solver_iterations: it, ..Default::default() }, sub);
+        println!("   {:.2} s", t.elapsed().as_secs_f64());
+    }
 }

@@ -260,12 +260,38 @@ impl World {
             SpringCoefficients::new(cfg.contact_frequency_hz, cfg.contact_damping_ratio);
         pw.integration_parameters.static_contact_softness =
             SpringCoefficients::new(2.0 * cfg.contact_frequency_hz, cfg.contact_damping_ratio);
-        pw.insert_collider(
-            ColliderBuilder::new(self.walls.clone())
-                .friction(cfg.wall_friction)
-                .restitution(0.0),
-            None,
-        );
+        let mode = std::env::var("TSD_WALLS").unwrap_or_default();
+        if mode == "plain" {
+            let pl = self.walls();
+            pw.insert_collider(
+                ColliderBuilder::polyline(pl.vertices().to_vec(), Some(pl.indices().to_vec()))
+                    .friction(cfg.wall_friction)
+                    .restitution(0.0),
+                None,
+            );
+        } else if mode == "thick" {
+            let pl = self.walls().clone();
+            for seg in pl.segments() {
+                let d = seg.b - seg.a;
+                let len = d.length();
+                let n = Vec2::new(d.y, -d.x) / len; // right = free side
+                let c = (seg.a + seg.b) * 0.5 - n * 0.1;
+                pw.insert_collider(
+                    ColliderBuilder::cuboid(len * 0.5, 0.1)
+                        .position(Pose::new(c, d.y.atan2(d.x)))
+                        .friction(cfg.wall_friction)
+                        .restitution(0.0),
+                    None,
+                );
+            }
+        } else {
+            pw.insert_collider(
+                ColliderBuilder::new(self.walls.clone())
+                    .friction(cfg.wall_friction)
+                    .restitution(0.0),
+                None,
+            );
+        }
         let (robot_handle, _) = pw.insert(
             RigidBodyBuilder::dynamic()
                 .translation(robot.0)
