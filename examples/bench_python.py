@@ -19,7 +19,6 @@ import time
 
 import gymnasium as gym
 import numpy as np
-
 import tsd
 
 
@@ -60,7 +59,9 @@ def main() -> None:
     print(f"tsd {tsd.__version__}, SLE {args.sle_size} m")
     print(f"gymnasium.make('tsd/PushBox-v0'): {r1:10,.0f} steps/s  (target >= 20,000)")
     print(f"PushBoxEnv (unwrapped):           {r2:10,.0f} steps/s")
-    print(f"PushBoxVectorEnv({args.num_envs}):             {r3:10,.0f} steps/s  (target >= 150,000)")
+    print(
+        f"PushBoxVectorEnv({args.num_envs}):             {r3:10,.0f} steps/s  (target >= 150,000)"
+    )
 
 
 if __name__ == "__main__":

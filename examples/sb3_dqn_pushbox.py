@@ -15,7 +15,6 @@ import argparse
 
 import gymnasium as gym
 import numpy as np
-
 import tsd  # noqa: F401  (registers tsd/PushBox-v0)
 
 
@@ -32,7 +31,9 @@ def main() -> None:
     args = p.parse_args()
 
     env = make_vec_env(
-        "tsd/PushBox-v0", n_envs=args.num_envs, seed=args.seed,
+        "tsd/PushBox-v0",
+        n_envs=args.num_envs,
+        seed=args.seed,
         env_kwargs={"sle_size": args.sle_size},
     )
     model = DQN(

@@ -10,7 +10,6 @@ from typing import Any, Optional, Sequence
 
 import numpy as np
 import pytest
-
 import tsd
 
 REPO = Path(__file__).resolve().parent.parent
@@ -71,7 +70,9 @@ def write_model(
     return path
 
 
-def linear_model(path: Path, obs_dim: int = 32, n_actions: int = 5, seed: int = 0, **kw: Any) -> tuple[Path, np.ndarray, np.ndarray]:
+def linear_model(
+    path: Path, obs_dim: int = 32, n_actions: int = 5, seed: int = 0, **kw: Any
+) -> tuple[Path, np.ndarray, np.ndarray]:
     """A one-layer model ``Q = obs @ W + b`` with random weights; returns ``(path, W, b)``."""
     rng = np.random.default_rng(seed)
     w = rng.normal(size=(obs_dim, n_actions)).astype(np.float32)

@@ -6,7 +6,6 @@ import json
 
 import numpy as np
 import pytest
-
 import tsd
 
 
@@ -50,16 +49,24 @@ def test_corridor_plan_ends_at_the_goal_with_short_hops(sle: float, d: float) ->
 def test_plan_json_round_trips_and_has_the_documented_fields() -> None:
     plan = tsd.decompose("simple_polygon", sle_size=8.0, max_subgoal_distance=2.0)
     data = json.loads(plan.to_json())
-    for key in ("map", "sle_size_m", "max_subgoal_distance_m", "midpoints", "subgoals",
-                "subtask_spaces", "path_length_m"):
+    for key in (
+        "map",
+        "sle_size_m",
+        "max_subgoal_distance_m",
+        "midpoints",
+        "subgoals",
+        "subtask_spaces",
+        "path_length_m",
+    ):
         assert key in data, f"plan json lacks {key}"
     again = tsd.Plan.from_json(plan.to_json(indent=2))
     assert np.array_equal(again.subgoals, plan.subgoals)
 
 
 def test_explicit_start_and_goal_override_the_task() -> None:
-    plan = tsd.decompose("corridor", start=(2.0, 1.0), goal=(10.0, 1.0), sle_size=8.0,
-                         max_subgoal_distance=2.0)
+    plan = tsd.decompose(
+        "corridor", start=(2.0, 1.0), goal=(10.0, 1.0), sle_size=8.0, max_subgoal_distance=2.0
+    )
     assert np.allclose(plan.subgoals[-1], [10.0, 1.0], atol=1e-4)
     assert 7.5 < plan.path_length < 8.5
 

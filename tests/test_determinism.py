@@ -7,9 +7,8 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium.utils.env_checker import data_equivalence
-
 import tsd
+from gymnasium.utils.env_checker import data_equivalence
 
 
 def rollout(env: gym.Env[Any, Any], seed: int, steps: int, action_seed: int = 7) -> list[Any]:

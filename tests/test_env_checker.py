@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
-from gymnasium.utils.env_checker import check_env
-
 import tsd  # noqa: F401  (registers the ids)
+from gymnasium.utils.env_checker import check_env
 
 
 def test_pushbox_passes_the_gymnasium_env_checker() -> None:

@@ -9,7 +9,6 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
-
 import tsd
 from conftest import linear_model, write_model
 
@@ -174,9 +173,7 @@ def test_corrupt_model_is_model_error(tmp_path: Path) -> None:
 
 
 def test_model_of_another_layout_is_model_error(tmp_path: Path) -> None:
-    path, _, _ = linear_model(
-        tmp_path / "m.safetensors", obs_layout="lidar24/3.5m+something_else"
-    )
+    path, _, _ = linear_model(tmp_path / "m.safetensors", obs_layout="lidar24/3.5m+something_else")
     with pytest.raises(tsd.ModelError, match="obs_layout"):
         tsd.Policy.load(path)
 

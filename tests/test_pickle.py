@@ -7,7 +7,6 @@ import pickle
 
 import gymnasium as gym
 import numpy as np
-
 import tsd
 
 

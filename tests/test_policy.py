@@ -8,7 +8,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import tsd
 from conftest import MODELS, linear_model, shipped_model
 
@@ -56,11 +55,28 @@ def test_named_models_are_found_in_tsd_models_dir(tmp_path: Path, monkeypatch) -
 
 def test_evaluate_reports_the_fields_of_tsd_eval(tmp_path: Path) -> None:
     path, _, _ = linear_model(tmp_path / "m.safetensors")
-    report = tsd.evaluate(map="corridor", model=str(path), sle_size=8.0,
-                          max_subgoal_distance=4.0, trials=3, seed=0, subgoal_budget=50)
-    for key in ("map", "sle_size", "max_subgoal_distance", "trials", "successes",
-                "success_rate", "mean_object_travel_m", "mean_robot_travel_m",
-                "shortest_path_m", "mean_steps", "failures"):
+    report = tsd.evaluate(
+        map="corridor",
+        model=str(path),
+        sle_size=8.0,
+        max_subgoal_distance=4.0,
+        trials=3,
+        seed=0,
+        subgoal_budget=50,
+    )
+    for key in (
+        "map",
+        "sle_size",
+        "max_subgoal_distance",
+        "trials",
+        "successes",
+        "success_rate",
+        "mean_object_travel_m",
+        "mean_robot_travel_m",
+        "shortest_path_m",
+        "mean_steps",
+        "failures",
+    ):
         assert key in report, f"the report lacks {key}"
     assert report["map"] == "corridor" and report["trials"] == 3
     assert report["successes"] + sum(report["failures"].values()) == 3
@@ -70,13 +86,21 @@ def test_evaluate_reports_the_fields_of_tsd_eval(tmp_path: Path) -> None:
 def test_evaluate_is_deterministic_and_matches_the_transport_env(tmp_path: Path) -> None:
     path, _, _ = linear_model(tmp_path / "m.safetensors", seed=3)
     policy = tsd.Policy.load(path)
-    kw = dict(map="corridor", sle_size=8.0, max_subgoal_distance=2.0, trials=3, seed=10,
-              subgoal_budget=40, keep_trials=True)
+    kw = dict(
+        map="corridor",
+        sle_size=8.0,
+        max_subgoal_distance=2.0,
+        trials=3,
+        seed=10,
+        subgoal_budget=40,
+        keep_trials=True,
+    )
     a = tsd.evaluate(model=policy, **kw)
     b = tsd.evaluate(model=policy, **kw)
     assert a["trial_results"] == b["trial_results"], "evaluate is not deterministic"
-    env = tsd.TransportEnv(map="corridor", sle_size=8.0, max_subgoal_distance=2.0,
-                           subgoal_budget=40)
+    env = tsd.TransportEnv(
+        map="corridor", sle_size=8.0, max_subgoal_distance=2.0, subgoal_budget=40
+    )
     for trial in a["trial_results"]:
         obs, info = env.reset(seed=trial["seed"])
         steps, terminated, truncated = 0, False, False
@@ -90,8 +114,14 @@ def test_evaluate_is_deterministic_and_matches_the_transport_env(tmp_path: Path)
 
 def test_without_decomposition_evaluate_uses_the_goal_alone(tmp_path: Path) -> None:
     path, _, _ = linear_model(tmp_path / "m.safetensors")
-    report = tsd.evaluate(map="corridor", model=str(path), sle_size=8.0,
-                          max_subgoal_distance=None, trials=2, subgoal_budget=20)
+    report = tsd.evaluate(
+        map="corridor",
+        model=str(path),
+        sle_size=8.0,
+        max_subgoal_distance=None,
+        trials=2,
+        subgoal_budget=20,
+    )
     assert report["max_subgoal_distance"] is None and report["n_subgoals"] == 1
 
 
@@ -120,8 +150,9 @@ def test_shipped_models_are_built_into_the_extension() -> None:
 @pytest.mark.slow
 def test_shipped_sle8_model_transports_the_box_through_the_corridor() -> None:
     shipped_model("sle8")
-    report = tsd.evaluate(map="corridor", model="sle8", sle_size=8.0,
-                          max_subgoal_distance=4.0, trials=10, seed=0)
+    report = tsd.evaluate(
+        map="corridor", model="sle8", sle_size=8.0, max_subgoal_distance=4.0, trials=10, seed=0
+    )
     assert report["success_rate"] >= 0.5, f"sle8 on the corridor: {report['success_rate']}"
 
 

@@ -6,7 +6,6 @@ import re
 from pathlib import Path
 
 import pytest
-
 import tsd
 from conftest import REPO
 
@@ -26,7 +25,10 @@ def test_readme_has_snippets() -> None:
 def test_readme_snippet_runs(index: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     code = snippets()[index]
     for name in re.findall(r'Policy\.load\("(\w+)"\)', code):
-        if name not in tsd.builtin_models() and not (REPO / "models" / f"{name}.safetensors").exists():
+        if (
+            name not in tsd.builtin_models()
+            and not (REPO / "models" / f"{name}.safetensors").exists()
+        ):
             pytest.skip(f"the snippet needs the shipped model {name}, which does not exist yet")
     monkeypatch.chdir(tmp_path)
     exec(compile(code, f"README_python.md snippet {index}", "exec"), {"__name__": "__readme__"})

@@ -7,7 +7,6 @@ import importlib.metadata
 
 import gymnasium as gym
 import pytest
-
 import tsd
 from tsd import _tsd
 

@@ -7,7 +7,6 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-
 import tsd
 
 
@@ -66,8 +65,9 @@ def test_collision_terminates_the_transport() -> None:
 
 
 def test_custom_start_and_goal_are_used() -> None:
-    env = tsd.TransportEnv(map="corridor", start=(3.0, 1.0), goal=(12.0, 1.0),
-                           max_subgoal_distance=2.0)
+    env = tsd.TransportEnv(
+        map="corridor", start=(3.0, 1.0), goal=(12.0, 1.0), max_subgoal_distance=2.0
+    )
     assert np.allclose(env.subgoals[-1], [12.0, 1.0], atol=1e-4)
     _, info = env.reset(seed=1)
     assert np.linalg.norm(info["box_pos"] - np.array([3.0, 1.0])) <= 0.25 * np.sqrt(2) + 1e-3

@@ -6,9 +6,8 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.vector import AutoresetMode
-
 import tsd
+from gymnasium.vector import AutoresetMode
 
 
 def test_spaces_are_the_single_spaces_batched() -> None:

@@ -17,16 +17,24 @@ fn main() {
             let is_model = path.extension().is_some_and(|e| e == "safetensors");
             if let (true, Some(stem)) = (is_model, path.file_stem().and_then(|s| s.to_str())) {
                 println!("cargo:rerun-if-changed={}", path.display());
-                entries.push((stem.to_string(), path.canonicalize().unwrap_or(path.clone())));
+                entries.push((
+                    stem.to_string(),
+                    path.canonicalize().unwrap_or(path.clone()),
+                ));
             }
         }
     }
     entries.sort();
-    let mut code = String::from("/// The models embedded at build time: `(name, safetensors bytes)`.\n");
+    let mut code =
+        String::from("/// The models embedded at build time: `(name, safetensors bytes)`.\n");
     code.push_str("pub const EMBEDDED_MODELS: &[(&str, &[u8])] = &[\n");
     for (name, path) in &entries {
-        writeln!(code, "    ({name:?}, include_bytes!({:?})),", path.display().to_string())
-            .expect("writing to a string cannot fail");
+        writeln!(
+            code,
+            "    ({name:?}, include_bytes!({:?})),",
+            path.display().to_string()
+        )
+        .expect("writing to a string cannot fail");
     }
     code.push_str("];\n");
     let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets it"));

@@ -231,9 +231,7 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
         self._needs_reset = False
         return obs, self._env.info()
 
-    def step(
-        self, action: ActType
-    ) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, Any]]:
+    def step(self, action: ActType) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, Any]]:
         if self._needs_reset:
             raise gym.error.ResetNeeded(
                 "cannot call step() before reset() or after the episode ended: call reset()"
@@ -356,7 +354,11 @@ class TransportEnv(gym.Env[ObsType, ActType]):
             raise ConfigError(
                 f"invalid subgoal_radius = {subgoal_radius!r}: must be a positive finite number"
             )
-        if isinstance(subgoal_budget, bool) or not isinstance(subgoal_budget, int) or subgoal_budget < 1:
+        if (
+            isinstance(subgoal_budget, bool)
+            or not isinstance(subgoal_budget, int)
+            or subgoal_budget < 1
+        ):
             raise ConfigError(
                 f"invalid subgoal_budget = {subgoal_budget!r}: must be a positive integer"
             )
@@ -452,9 +454,7 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         self._needs_reset = False
         return self._env.observation(), self._info(self._env.info())
 
-    def step(
-        self, action: ActType
-    ) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, Any]]:
+    def step(self, action: ActType) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, Any]]:
         if self._needs_reset:
             raise gym.error.ResetNeeded(
                 "cannot call step() before reset() or after the episode ended: call reset()"

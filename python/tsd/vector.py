@@ -78,7 +78,9 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
         self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_width = int(render_width)
         cfg = _merge_config(config, n_rays, max_steps, lidar_noise_std)
-        self._native = _tsd.VectorPushEnv(int(num_envs), sle_size=sle_size, config=_config_json(cfg))
+        self._native = _tsd.VectorPushEnv(
+            int(num_envs), sle_size=sle_size, config=_config_json(cfg)
+        )
         self.num_envs = int(num_envs)
         self.sle_size = float(sle_size)
         n_rays_used = self._native.obs_dim - 8
@@ -140,9 +142,7 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
         for i, s in enumerate(seeds):
             if s is not None:
                 self._rngs[i], _ = seeding.np_random(int(s))
-        native = np.array(
-            [native_seed(s, self._rng(i)) for i, s in enumerate(seeds)], np.uint64
-        )
+        native = np.array([native_seed(s, self._rng(i)) for i, s in enumerate(seeds)], np.uint64)
         obs, info = self._native.reset(native)
         self._done = np.zeros(self.num_envs, dtype=bool)
         self._reset_called = True
@@ -150,7 +150,13 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
 
     def step(
         self, actions: Any
-    ) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]:
+    ) -> tuple[
+        NDArray[np.float32],
+        NDArray[np.float64],
+        NDArray[np.bool_],
+        NDArray[np.bool_],
+        dict[str, Any],
+    ]:
         if not self._reset_called:
             raise gym.error.ResetNeeded("cannot call step() before reset(): call reset()")
         a = np.asarray(actions)

@@ -53,6 +53,10 @@ pub struct DecompConfig {
     /// not (default true). The policy heads straight for its goal, so a sub-goal behind a wall
     /// would lead it into the wall.
     pub visible_subgoals: bool,
+    /// How much more than `clearance_m` the straight segment between consecutive sub-goals
+    /// keeps from every wall for them to count as in sight, m (default 0.25). The box drifts
+    /// sideways while it is pushed; this keeps its straight-line path off wall tips.
+    pub sight_margin_m: f32,
 }
 
 impl Default for DecompConfig {
@@ -68,6 +72,7 @@ impl Default for DecompConfig {
             comfort_clearance_m: m.comfort_clearance_m,
             clearance_weight: m.clearance_weight,
             visible_subgoals: true,
+            sight_margin_m: 0.25,
         }
     }
 }
@@ -142,6 +147,14 @@ impl DecompConfig {
                 "the margin must be a finite length >= 0".into(),
             ));
         }
+        let sm = self.sight_margin_m;
+        if !sm.is_finite() || sm < 0.0 {
+            return Err(bad(
+                "sight_margin_m",
+                sm,
+                "the sight margin must be a finite length >= 0".into(),
+            ));
+        }
         if l - 2.0 * m < 2.0 * self.spacing_m {
             return Err(bad(
                 "margin_m",
@@ -211,7 +224,14 @@ impl Decomposer {
         let mut s0 = arc[a];
         for s1 in stops {
             if cfg.visible_subgoals {
-                self.split_hidden_hop(points, arc, s0, s1, cfg.clearance_m, &mut out);
+                self.split_hidden_hop(
+                    points,
+                    arc,
+                    s0,
+                    s1,
+                    cfg.clearance_m + cfg.sight_margin_m,
+                    &mut out,
+                );
             } else {
                 out.push(s1);
             }

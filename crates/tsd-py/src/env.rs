@@ -4,8 +4,8 @@
 use numpy::{PyArray1, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use tsd_sim::render::{LiveState, Pose, Scene};
 use tsd_decomp::Map;
+use tsd_sim::render::{LiveState, Pose, Scene};
 use tsd_sim::{EndReason, EnvConfig, PushEnv, StepInfo, Vec2};
 
 use crate::errors::{config_err, sim_err, ActionError, ConfigError};
@@ -221,7 +221,13 @@ impl PyPushEnv {
         &mut self,
         py: Python<'py>,
         action: i64,
-    ) -> PyResult<(Bound<'py, PyArray1<f32>>, f32, bool, bool, Bound<'py, PyDict>)> {
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f32>>,
+        f32,
+        bool,
+        bool,
+        Bound<'py, PyDict>,
+    )> {
         let a = checked_action(action, self.env.config().n_actions())?;
         let r = self.step_raw(a)?;
         Ok((
@@ -296,7 +302,13 @@ impl PyPushEnv {
         width: u32,
         plan: Option<PyRef<'py, PyPlan>>,
     ) -> PyResult<Bound<'py, PyArray3<u8>>> {
-        render_env(py, &self.env, &self.trail, plan.as_ref().map(|p| &p.inner), width)
+        render_env(
+            py,
+            &self.env,
+            &self.trail,
+            plan.as_ref().map(|p| &p.inner),
+            width,
+        )
     }
 
     /// Length of an observation.

@@ -51,12 +51,7 @@ create_exception!(
     TsdError,
     "An argument or configuration value out of its range (NaN included)."
 );
-create_exception!(
-    tsd._tsd,
-    SimError,
-    TsdError,
-    "A failure of the simulator."
-);
+create_exception!(tsd._tsd, SimError, TsdError, "A failure of the simulator.");
 create_exception!(
     tsd._tsd,
     ActionError,
@@ -90,9 +85,7 @@ pub fn not_found(path: &str, message: String) -> PyErr {
 pub fn decomp_err(err: DecompError) -> PyErr {
     let message = err.to_string();
     match &err {
-        DecompError::Io { path, source } => {
-            io_error(source, &path.display().to_string(), message)
-        }
+        DecompError::Io { path, source } => io_error(source, &path.display().to_string(), message),
         DecompError::Parse { .. }
         | DecompError::InvalidMap { .. }
         | DecompError::UnknownMap { .. }

@@ -17,8 +17,7 @@ mod _tsd {
     use crate::env::PyPushEnv;
     #[pymodule_export]
     use crate::errors::{
-        ActionError, ConfigError, MapError, ModelError, PlanError, ResetNeeded, SimError,
-        TsdError,
+        ActionError, ConfigError, MapError, ModelError, PlanError, ResetNeeded, SimError, TsdError,
     };
     #[pymodule_export]
     use crate::map::{load_map, maps, PyMap};

@@ -169,7 +169,10 @@ impl PyMap {
 
     /// Axis-aligned bounds `(min, max)`, each `(2,)` float32.
     #[getter]
-    fn bounds<'py>(&self, py: Python<'py>) -> (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>) {
+    fn bounds<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>) {
         let (min, max) = self.inner.bounds();
         (point_array(py, min), point_array(py, max))
     }

@@ -108,9 +108,8 @@ impl PyPlan {
             .iter()
             .flat_map(|s| s.square.iter().flat_map(|p| *p))
             .collect();
-        let arr = Array3::from_shape_vec((spaces.len(), 4, 2), flat).map_err(|_| {
-            PlanError::new_err("a sub-task space's square does not have 4 corners")
-        })?;
+        let arr = Array3::from_shape_vec((spaces.len(), 4, 2), flat)
+            .map_err(|_| PlanError::new_err("a sub-task space's square does not have 4 corners"))?;
         Ok(arr.into_pyarray(py))
     }
 

@@ -4,7 +4,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use tsd_dqn::{DqnError, GreedyPolicy, Model};
@@ -183,8 +185,13 @@ fn load_model(source: ModelSource) -> PyResult<Model> {
                 "tsd-built-in-{}-{n}-{name}.safetensors",
                 std::process::id()
             ));
-            std::fs::write(&tmp, bytes)
-                .map_err(|e| io_error(&e, &tmp.display().to_string(), format!("{}: {e}", tmp.display())))?;
+            std::fs::write(&tmp, bytes).map_err(|e| {
+                io_error(
+                    &e,
+                    &tmp.display().to_string(),
+                    format!("{}: {e}", tmp.display()),
+                )
+            })?;
             let loaded = Model::load(&tmp);
             // The temporary copy is only a vehicle for the loader; failing to delete it
             // leaves a stray file in the temp folder, nothing worse.
@@ -401,7 +408,11 @@ pub fn evaluate<'py>(
         return Err(config_err("trials", trials, "must be at least 1"));
     }
     if subgoal_budget == 0 {
-        return Err(config_err("subgoal_budget", subgoal_budget, "must be at least 1"));
+        return Err(config_err(
+            "subgoal_budget",
+            subgoal_budget,
+            "must be at least 1",
+        ));
     }
     let subgoal_radius = positive_arg("subgoal_radius", subgoal_radius)?;
     let map = map.into_map()?;
@@ -460,7 +471,10 @@ pub fn evaluate<'py>(
     let json = py.import("json")?;
     let out = json.call_method1("loads", (text,))?;
     if let Ok(d) = out.cast::<PyDict>() {
-        d.set_item("model", model.path.as_ref().map(|p| p.display().to_string()))?;
+        d.set_item(
+            "model",
+            model.path.as_ref().map(|p| p.display().to_string()),
+        )?;
     }
     Ok(out)
 }

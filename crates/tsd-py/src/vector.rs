@@ -2,7 +2,7 @@
 //! stepped together in Rust with the GIL released, with Gymnasium's next-step autoreset.
 
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1};
+use numpy::{PyArray1, PyArray2, PyArray3, PyReadonlyArray1};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
@@ -62,29 +62,37 @@ fn info_arrays<'py>(
     let n = slots.len();
     let d = PyDict::new(py);
     // Every key is present for every sub-environment: one all-true mask serves every key.
-    let mask = PyArray1::from_vec(py, vec![true; n]);
+    let mask = PyArray1::from_slice(py, &vec![true; n]);
     let put = |key: &Bound<'py, PyString>, v: Bound<'py, PyAny>| -> PyResult<()> {
         d.set_item(key, v)?;
         d.set_item(format!("_{key}"), &mask)
     };
     let pairs = |f: fn(&StepInfo) -> [f32; 2]| -> Bound<'py, PyAny> {
         let flat: Vec<f32> = slots.iter().flat_map(|s| f(&s.info)).collect();
-        Array2::from_shape_vec((n, 2), flat)
-            .expect("n pairs fill an (n, 2) array")
-            .into_pyarray(py)
-            .into_any()
+        let arr = Array2::from_shape_vec((n, 2), flat).expect("n pairs fill an (n, 2) array");
+        PyArray2::from_array(py, &arr).into_any()
     };
     let scalars = |f: fn(&StepInfo) -> f32| -> Bound<'py, PyAny> {
-        PyArray1::from_vec(py, slots.iter().map(|s| f(&s.info)).collect()).into_any()
+        let v: Vec<f32> = slots.iter().map(|s| f(&s.info)).collect();
+        PyArray1::from_slice(py, &v).into_any()
     };
-    put(intern!(py, "robot_pos"), pairs(|i| [i.robot_pos.x, i.robot_pos.y]))?;
-    put(intern!(py, "box_pos"), pairs(|i| [i.box_pos.x, i.box_pos.y]))?;
+    put(
+        intern!(py, "robot_pos"),
+        pairs(|i| [i.robot_pos.x, i.robot_pos.y]),
+    )?;
+    put(
+        intern!(py, "box_pos"),
+        pairs(|i| [i.box_pos.x, i.box_pos.y]),
+    )?;
     put(intern!(py, "goal"), pairs(|i| [i.goal.x, i.goal.y]))?;
     put(intern!(py, "box_goal_distance_m"), scalars(|i| i.d_og_m))?;
     put(intern!(py, "box_travel_m"), scalars(|i| i.box_travel_m))?;
     put(intern!(py, "robot_travel_m"), scalars(|i| i.robot_travel_m))?;
     let steps: Vec<u32> = slots.iter().map(|s| s.info.steps).collect();
-    put(intern!(py, "steps"), PyArray1::from_vec(py, steps).into_any())?;
+    put(
+        intern!(py, "steps"),
+        PyArray1::from_slice(py, &steps).into_any(),
+    )?;
     let names = [
         intern!(py, "none"),
         intern!(py, "success"),
@@ -103,13 +111,22 @@ fn info_arrays<'py>(
             names[i].clone().into_any().unbind()
         })
         .collect();
-    put(intern!(py, "end_reason"), PyArray1::from_vec(py, ends).into_any())?;
+    put(
+        intern!(py, "end_reason"),
+        PyArray1::from_vec(py, ends).into_any(),
+    )?;
     let success: Vec<bool> = slots
         .iter()
         .map(|s| s.info.end == EndReason::Success)
         .collect();
-    put(intern!(py, "is_success"), PyArray1::from_vec(py, success).into_any())?;
-    put(intern!(py, "autoreset"), PyArray1::from_slice(py, reset).into_any())?;
+    put(
+        intern!(py, "is_success"),
+        PyArray1::from_slice(py, &success).into_any(),
+    )?;
+    put(
+        intern!(py, "autoreset"),
+        PyArray1::from_slice(py, reset).into_any(),
+    )?;
     Ok(d)
 }
 
@@ -139,12 +156,23 @@ fn step_slot(s: &mut Slot, action: usize, seed: u64, obs: &mut [f32]) -> tsd_sim
 }
 
 /// Run `f(i, slot, obs row, flag)` over every sub-environment, in parallel for large batches.
-fn for_each_slot<F>(slots: &mut [Slot], obs: &mut [f32], flags: &mut [bool], dim: usize, f: F) -> tsd_sim::Result<()>
+fn for_each_slot<F>(
+    slots: &mut [Slot],
+    obs: &mut [f32],
+    flags: &mut [bool],
+    dim: usize,
+    f: F,
+) -> tsd_sim::Result<()>
 where
     F: Fn(usize, &mut Slot, &mut [f32], &mut bool) -> tsd_sim::Result<()> + Sync,
 {
     if slots.len() < MIN_PARALLEL_ENVS {
-        for (i, ((s, o), flag)) in slots.iter_mut().zip(obs.chunks_mut(dim)).zip(flags.iter_mut()).enumerate() {
+        for (i, ((s, o), flag)) in slots
+            .iter_mut()
+            .zip(obs.chunks_mut(dim))
+            .zip(flags.iter_mut())
+            .enumerate()
+        {
             f(i, s, o, flag)?;
         }
         Ok(())
@@ -160,10 +188,14 @@ where
 }
 
 impl PyVectorPushEnv {
-    fn obs_array<'py>(&self, py: Python<'py>, obs: Vec<f32>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    fn obs_array<'py>(
+        &self,
+        py: Python<'py>,
+        obs: Vec<f32>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let arr = Array2::from_shape_vec((self.slots.len(), self.obs_dim), obs)
             .map_err(|e| ConfigError::new_err(format!("bad observation buffer: {e}")))?;
-        Ok(arr.into_pyarray(py))
+        Ok(PyArray2::from_array(py, &arr))
     }
 
     fn check_seeds(&self, seeds: &[u64]) -> PyResult<()> {
@@ -275,9 +307,9 @@ impl PyVectorPushEnv {
                 Ok(a) if a < self.n_actions => acts.push(a),
                 _ => {
                     return Err(ActionError::new_err(format!(
-                        "action {a} of sub-environment {i} is outside the action space Discrete({})",
-                        self.n_actions
-                    )))
+                    "action {a} of sub-environment {i} is outside the action space Discrete({})",
+                    self.n_actions
+                )))
                 }
             }
         }
@@ -317,9 +349,9 @@ impl PyVectorPushEnv {
         let info = info_arrays(py, &self.slots, &out.reset)?;
         Ok((
             self.obs_array(py, out.obs)?,
-            PyArray1::from_vec(py, out.reward),
-            PyArray1::from_vec(py, out.terminated),
-            PyArray1::from_vec(py, out.truncated),
+            PyArray1::from_slice(py, &out.reward),
+            PyArray1::from_slice(py, &out.terminated),
+            PyArray1::from_slice(py, &out.truncated),
             info,
         ))
     }

@@ -55,6 +55,14 @@ pub struct PhysicsConfig {
     /// Rapier's contact prediction distance, m: pairs closer than this get speculative
     /// contacts (it covers the box's corners swinging into a wall while it turns).
     pub prediction_distance_m: f32,
+    /// Rapier steps per control period while the box is near a wall (see the module docs);
+    /// 0: the same as elsewhere.
+    pub wall_substeps: usize,
+    /// Rapier solver iterations per rapier step while the box is near a wall.
+    pub wall_solver_iterations: usize,
+    /// The box is near a wall when its square could come within this distance of one (its
+    /// centre closer than the half diagonal plus this), m.
+    pub wall_zone_m: f32,
     /// Natural frequency of the soft contact constraints, Hz (contacts with walls use twice it).
     pub contact_frequency_hz: f32,
     /// Damping ratio of the soft contact constraints.
@@ -76,6 +84,9 @@ impl Default for PhysicsConfig {
             collision_margin_m: 0.01,
             ccd_prediction_m: 0.1,
             prediction_distance_m: 0.02,
+            wall_substeps: 4,
+            wall_solver_iterations: 1,
+            wall_zone_m: 0.1,
             contact_frequency_hz: 30.0,
             contact_damping_ratio: 10.0,
         }
@@ -125,14 +136,23 @@ impl PhysicsConfig {
         check_non_negative("physics.collision_margin_m", self.collision_margin_m)?;
         check_non_negative("physics.ccd_prediction_m", self.ccd_prediction_m)?;
         check_positive("physics.prediction_distance_m", self.prediction_distance_m)?;
+        check_non_negative("physics.wall_zone_m", self.wall_zone_m)?;
+        if self.wall_substeps > 100 {
+            return Err(bad(
+                "physics.wall_substeps",
+                self.wall_substeps,
+                "must be in 0..=100",
+            ));
+        }
         check_positive("physics.contact_frequency_hz", self.contact_frequency_hz)?;
         check_non_negative("physics.contact_damping_ratio", self.contact_damping_ratio)?;
-        if self.solver_iterations == 0 || self.solver_iterations > 64 {
-            return Err(bad(
-                "physics.solver_iterations",
-                self.solver_iterations,
-                "must be in 1..=64",
-            ));
+        for (name, n) in [
+            ("physics.solver_iterations", self.solver_iterations),
+            ("physics.wall_solver_iterations", self.wall_solver_iterations),
+        ] {
+            if n == 0 || n > 64 {
+                return Err(bad(name, n, "must be in 1..=64"));
+            }
         }
         Ok(())
     }
@@ -167,8 +187,13 @@ pub struct World {
     box_shape: Cuboid,
     cfg: PhysicsConfig,
     substeps: usize,
+    wall_substeps: usize,
     dt: f32,
+    wall_dt: f32,
     box_damping: f32,
+    wall_box_damping: f32,
+    current_dt: f32,
+    last_substeps: usize,
 }
 
 impl std::fmt::Debug for World {
@@ -220,6 +245,13 @@ impl World {
         }
         let dt = control_period_s / substeps as f32;
         let box_damping = cfg.box_damping(dt)?;
+        let wall_substeps = if cfg.wall_substeps == 0 {
+            substeps
+        } else {
+            cfg.wall_substeps
+        };
+        let wall_dt = control_period_s / wall_substeps as f32;
+        let wall_box_damping = cfg.box_damping(wall_dt)?;
         let walls = SharedShape::new(wall_polyline(map));
         let half = cfg.box_side_m * 0.5;
         let (min, max) = map.bounds();
@@ -232,8 +264,13 @@ impl World {
             box_shape: Cuboid::new(Vec2::splat(half)),
             cfg: cfg.clone(),
             substeps,
+            wall_substeps,
             dt,
+            wall_dt,
             box_damping,
+            wall_box_damping,
+            current_dt: dt,
+            last_substeps: substeps,
         };
         world.rebuild(
             (centre - Vec2::new(1.0, 0.0), 0.0),
@@ -260,38 +297,12 @@ impl World {
             SpringCoefficients::new(cfg.contact_frequency_hz, cfg.contact_damping_ratio);
         pw.integration_parameters.static_contact_softness =
             SpringCoefficients::new(2.0 * cfg.contact_frequency_hz, cfg.contact_damping_ratio);
-        let mode = std::env::var("TSD_WALLS").unwrap_or_default();
-        if mode == "plain" {
-            let pl = self.walls();
-            pw.insert_collider(
-                ColliderBuilder::polyline(pl.vertices().to_vec(), Some(pl.indices().to_vec()))
-                    .friction(cfg.wall_friction)
-                    .restitution(0.0),
-                None,
-            );
-        } else if mode == "thick" {
-            let pl = self.walls().clone();
-            for seg in pl.segments() {
-                let d = seg.b - seg.a;
-                let len = d.length();
-                let n = Vec2::new(d.y, -d.x) / len; // right = free side
-                let c = (seg.a + seg.b) * 0.5 - n * 0.1;
-                pw.insert_collider(
-                    ColliderBuilder::cuboid(len * 0.5, 0.1)
-                        .position(Pose::new(c, d.y.atan2(d.x)))
-                        .friction(cfg.wall_friction)
-                        .restitution(0.0),
-                    None,
-                );
-            }
-        } else {
-            pw.insert_collider(
-                ColliderBuilder::new(self.walls.clone())
-                    .friction(cfg.wall_friction)
-                    .restitution(0.0),
-                None,
-            );
-        }
+        pw.insert_collider(
+            ColliderBuilder::new(self.walls.clone())
+                .friction(cfg.wall_friction)
+                .restitution(0.0),
+            None,
+        );
         let (robot_handle, _) = pw.insert(
             RigidBodyBuilder::dynamic()
                 .translation(robot.0)
@@ -322,6 +333,8 @@ impl World {
         self.physics = pw;
         self.robot = robot_handle;
         self.object = box_handle;
+        self.current_dt = self.dt;
+        self.last_substeps = self.substeps;
     }
 
     /// The physical parameters.
@@ -329,12 +342,29 @@ impl World {
         &self.cfg
     }
 
-    /// Rapier steps per control period.
+    /// Rapier steps per control period away from walls.
     pub fn substeps(&self) -> usize {
         self.substeps
     }
 
-    /// Length of one rapier step, s.
+    /// Rapier steps per control period while the box is near a wall.
+    pub fn wall_substeps(&self) -> usize {
+        self.wall_substeps
+    }
+
+    /// Rapier steps taken by the last [`World::step`].
+    pub fn last_substeps(&self) -> usize {
+        self.last_substeps
+    }
+
+    /// Whether the box's square could come within the wall zone of a wall.
+    pub fn box_near_wall(&self) -> bool {
+        let (p, _) = self.box_pose();
+        let reach = self.box_shape.half_extents.length() + self.cfg.wall_zone_m;
+        self.walls().distance_to_local_point(p, false) < reach
+    }
+
+    /// Length of one rapier step away from walls, s.
     pub fn physics_dt(&self) -> f32 {
         self.dt
     }
@@ -360,7 +390,32 @@ impl World {
     /// (rad/s). Returns whether the robot touched a wall after any rapier step.
     pub fn step(&mut self, v: f32, omega: f32) -> bool {
         let mut touched = false;
-        for _ in 0..self.substeps {
+        let near = self.wall_substeps != self.substeps && self.box_near_wall();
+        let (n, dt, damping, iterations) = if near {
+            (
+                self.wall_substeps,
+                self.wall_dt,
+                self.wall_box_damping,
+                self.cfg.wall_solver_iterations,
+            )
+        } else {
+            (
+                self.substeps,
+                self.dt,
+                self.box_damping,
+                self.cfg.solver_iterations,
+            )
+        };
+        if dt != self.current_dt {
+            self.current_dt = dt;
+            self.physics.integration_parameters.dt = dt;
+            self.physics.integration_parameters.num_solver_iterations = iterations;
+            let rb = &mut self.physics.bodies[self.object];
+            rb.set_linear_damping(damping);
+            rb.set_angular_damping(damping);
+        }
+        self.last_substeps = n;
+        for _ in 0..n {
             let rb = &mut self.physics.bodies[self.robot];
             let heading = rb.rotation().angle();
             rb.set_linvel(Vec2::new(heading.cos(), heading.sin()) * v, true);
