@@ -12,6 +12,9 @@ use crate::errors::{config_err, sim_err, ActionError, ConfigError};
 use crate::map::{finite_point, point_array, MapArg, PyMap};
 use crate::plan::PyPlan;
 
+/// What `step_info` returns: Gymnasium's `(obs, reward, terminated, truncated, info)`.
+type StepTuple<'py> = (Bound<'py, PyArray1<f32>>, f32, bool, bool, Bound<'py, PyDict>);
+
 /// The largest raster side `render` accepts, px.
 const MAX_RENDER_PX: u32 = 4096;
 
@@ -221,13 +224,7 @@ impl PyPushEnv {
         &mut self,
         py: Python<'py>,
         action: i64,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f32>>,
-        f32,
-        bool,
-        bool,
-        Bound<'py, PyDict>,
-    )> {
+    ) -> PyResult<StepTuple<'py>> {
         let a = checked_action(action, self.env.config().n_actions())?;
         let r = self.step_raw(a)?;
         Ok((

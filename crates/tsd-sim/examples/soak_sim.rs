@@ -1,5 +1,6 @@
 //! Soak the simulator over the SLE and the bundled maps:
-//! `cargo run --release -p tsd-sim --example soak_sim -- [STEPS] [SUBSTEPS] [SOLVER_ITERATIONS] [PREDICTION_M] [CONTACT_HZ] [DAMPING_RATIO]`.
+//! `cargo run --release -p tsd-sim --example soak_sim -- [STEPS] [SUBSTEPS] [SOLVER_ITERATIONS] [PREDICTION_M] [CONTACT_HZ] [DAMPING_RATIO]
+//! [WALL_ZONE_M] [WALL_SUBSTEPS]`.
 
 use tsd_decomp::Map;
 use tsd_sim::{soak_with, EnvConfig};
@@ -22,6 +23,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     if let Some(s) = args.get(5) {
         cfg.physics.contact_damping_ratio = s.parse()?;
+    }
+    if let Some(s) = args.get(6) {
+        cfg.physics.wall_zone_m = s.parse()?;
+    }
+    if let Some(s) = args.get(7) {
+        cfg.physics.wall_substeps = s.parse()?;
     }
     let maps = Map::bundled_names()
         .into_iter()
