@@ -167,3 +167,21 @@ def test_builtin_model_loads_when_no_models_folder_is_found(monkeypatch, tmp_pat
     if on_disk.is_file():
         obs, _ = tsd.PushBoxEnv().reset(seed=0)
         assert policy.act(obs) == tsd.Policy.load(on_disk).act(obs)
+
+
+def test_transport_env_replays_the_trials_of_evaluate_with_the_shipped_model() -> None:
+    shipped_model("sle8")
+    policy = tsd.Policy.load("sle8")
+    kw = dict(map="simple_polygon", sle_size=8.0, max_subgoal_distance=2.0)
+    report = tsd.evaluate(model=policy, trials=3, seed=0, keep_trials=True, **kw)
+    env = tsd.TransportEnv(**kw)
+    for trial in report["trial_results"]:
+        obs, info = env.reset(seed=trial["seed"])
+        steps, terminated, truncated = 0, False, False
+        while not (terminated or truncated):
+            obs, _, terminated, truncated, info = env.step(policy.act(obs))
+            steps += 1
+        assert steps == trial["steps"], f"trial {trial['seed']}: {steps} vs {trial['steps']}"
+        assert info["is_success"] == trial["success"]
+        reached = info["subgoal_index"] + int(info["is_success"])
+        assert reached == trial["subgoals_reached"], f"trial {trial['seed']} sub-goals differ"

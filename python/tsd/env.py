@@ -363,6 +363,7 @@ class TransportEnv(gym.Env[ObsType, ActType]):
                 f"invalid subgoal_budget = {subgoal_budget!r}: must be a positive integer"
             )
         self.subgoal_radius = float(subgoal_radius)
+        self._subgoal_radius_f32 = float(np.float32(subgoal_radius))
         self.subgoal_budget = subgoal_budget
         the_map = map if isinstance(map, Map) else _tsd.load_map(map)
         self.map = the_map
@@ -424,8 +425,9 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         moved = False
         last = len(self.subgoals) - 1
         while self._k < last:
-            box = self._env.info()["box_pos"]
-            if float(np.hypot(*(box - self.subgoals[self._k]))) > self.subgoal_radius:
+            # The native goal is sub-goal k: compare its f32 distance with ε_s in f32, as the
+            # Rust runner (tsd.evaluate) does.
+            if self._env.info()["box_goal_distance_m"] > self._subgoal_radius_f32:
                 break
             self._k += 1
             x, y = self.subgoals[self._k]

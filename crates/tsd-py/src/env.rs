@@ -13,7 +13,13 @@ use crate::map::{finite_point, point_array, MapArg, PyMap};
 use crate::plan::PyPlan;
 
 /// What `step_info` returns: Gymnasium's `(obs, reward, terminated, truncated, info)`.
-type StepTuple<'py> = (Bound<'py, PyArray1<f32>>, f32, bool, bool, Bound<'py, PyDict>);
+type StepTuple<'py> = (
+    Bound<'py, PyArray1<f32>>,
+    f32,
+    bool,
+    bool,
+    Bound<'py, PyDict>,
+);
 
 /// The largest raster side `render` accepts, px.
 const MAX_RENDER_PX: u32 = 4096;
@@ -220,11 +226,7 @@ impl PyPushEnv {
     }
 
     /// Apply `action`: `(observation, reward, terminated, truncated, info)`.
-    fn step_info<'py>(
-        &mut self,
-        py: Python<'py>,
-        action: i64,
-    ) -> PyResult<StepTuple<'py>> {
+    fn step_info<'py>(&mut self, py: Python<'py>, action: i64) -> PyResult<StepTuple<'py>> {
         let a = checked_action(action, self.env.config().n_actions())?;
         let r = self.step_raw(a)?;
         Ok((
@@ -366,5 +368,34 @@ impl PyPushEnv {
             self.env.config().obs_dim(),
             self.env.config().n_actions()
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::copy_obs;
+
+    #[test]
+    fn copy_obs_clamps_only_the_cosines_and_sines() {
+        let mut obs = vec![1.0f32; 4];
+        obs.extend([
+            2.5,
+            -1.000_000_1,
+            1.000_000_1,
+            3.0,
+            0.5,
+            -0.5,
+            1.000_000_1,
+            -1.0,
+        ]);
+        let mut out = vec![0.0; obs.len()];
+        copy_obs(&obs, &mut out);
+        assert_eq!(&out[..4], &[1.0; 4], "the lidar part was changed");
+        assert_eq!(out[4], 2.5, "the box distance must not be clamped");
+        assert_eq!(out[7], 3.0, "the goal distance must not be clamped");
+        assert_eq!(out[5], -1.0, "a cosine below -1 was not clamped");
+        assert_eq!(out[6], 1.0, "a sine above 1 was not clamped");
+        assert_eq!(out[10], 1.0, "cos 4ψ above 1 was not clamped");
+        assert_eq!(&out[8..10], &[0.5, -0.5]);
     }
 }

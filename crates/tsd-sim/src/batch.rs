@@ -72,7 +72,11 @@ impl<E: Environment> BatchEnv<E> {
         {
             return Err(SimError::BadConfig {
                 name: format!("envs[{i}]"),
-                value: format!("obs_dim {}, n_actions {}", envs[i].obs_dim(), envs[i].n_actions()),
+                value: format!(
+                    "obs_dim {}, n_actions {}",
+                    envs[i].obs_dim(),
+                    envs[i].n_actions()
+                ),
                 problem: format!("differs from envs[0] (obs_dim {dim}, n_actions {n_actions})"),
             });
         }
@@ -146,9 +150,7 @@ impl<E: Environment> BatchEnv<E> {
             .zip(self.obs.par_chunks_mut(dim))
             .enumerate()
             .with_min_len(min_len(n))
-            .try_for_each(|(i, (env, obs))| {
-                env.reset(base_seed.wrapping_add(i as u64), obs)
-            })?;
+            .try_for_each(|(i, (env, obs))| env.reset(base_seed.wrapping_add(i as u64), obs))?;
         for lane in &mut self.lanes {
             *lane = Lane::default();
         }

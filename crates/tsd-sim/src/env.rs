@@ -377,7 +377,10 @@ impl PushEnv {
         let r = self.cfg.physics.robot_radius_m;
         let robot_margin = r + self.cfg.physics.collision_margin_m + 0.02;
         for _ in 0..PLACEMENT_TRIES {
-            let b = Vec2::new(rng.random_range(min.x..max.x), rng.random_range(min.y..max.y));
+            let b = Vec2::new(
+                rng.random_range(min.x..max.x),
+                rng.random_range(min.y..max.y),
+            );
             if !self.map.is_free(b) || self.map.distance_to_walls(b) < BOX_WALL_MARGIN_M {
                 continue;
             }
@@ -396,7 +399,10 @@ impl PushEnv {
             let heading = rng.random_range(-pi..pi);
             let mut goal = None;
             for _ in 0..200 {
-                let g = Vec2::new(rng.random_range(min.x..max.x), rng.random_range(min.y..max.y));
+                let g = Vec2::new(
+                    rng.random_range(min.x..max.x),
+                    rng.random_range(min.y..max.y),
+                );
                 if self.map.is_free(g)
                     && self.map.distance_to_walls(g) >= GOAL_WALL_MARGIN_M
                     && (g - b).length() >= GOAL_BOX_DISTANCE_M
@@ -485,7 +491,12 @@ impl PushEnv {
             });
         }
         let iso = rapier2d::math::Pose::new(box_pos, box_yaw_rad);
-        if self.world.box_shape().distance_to_point(&iso, robot_pos, true) < r {
+        if self
+            .world
+            .box_shape()
+            .distance_to_point(&iso, robot_pos, true)
+            < r
+        {
             return Err(SimError::Placement {
                 what: "robot".into(),
                 problem: format!(
@@ -643,7 +654,8 @@ impl PushEnv {
             truncated = false;
             self.end = EndReason::Success;
         } else {
-            reward = self.cfg.w_o * (self.prev_d_og - d_og) + self.cfg.w_r * (self.prev_d_ro - d_ro);
+            reward =
+                self.cfg.w_o * (self.prev_d_og - d_og) + self.cfg.w_r * (self.prev_d_ro - d_ro);
             terminated = false;
             truncated = self.step_limit.is_some_and(|l| self.steps >= l);
             if truncated {

@@ -124,11 +124,14 @@ where
     F: Fn() -> P + Sync,
 {
     let start_time = std::time::Instant::now();
-    let first = *task.subgoals.first().ok_or_else(|| crate::SimError::BadConfig {
-        name: "subgoals".into(),
-        value: "[]".into(),
-        problem: "an evaluation needs at least one sub-goal".into(),
-    })?;
+    let first = *task
+        .subgoals
+        .first()
+        .ok_or_else(|| crate::SimError::BadConfig {
+            name: "subgoals".into(),
+            value: "[]".into(),
+            problem: "an evaluation needs at least one sub-goal".into(),
+        })?;
     // Fail early, on this thread, on a bad map or configuration.
     PushEnv::on_map(task.map.clone(), env_cfg.clone())?;
     let results: Vec<Result<TrialResult>> = (0..cfg.trials)
@@ -163,7 +166,11 @@ where
         )
         .collect();
     let trial_results = results.into_iter().collect::<Result<Vec<_>>>()?;
-    Ok(summarise(task, trial_results, start_time.elapsed().as_secs_f64()))
+    Ok(summarise(
+        task,
+        trial_results,
+        start_time.elapsed().as_secs_f64(),
+    ))
 }
 
 fn mean(xs: impl Iterator<Item = f64>) -> Option<f64> {

@@ -27,7 +27,12 @@ pub struct Lidar {
 
 impl Lidar {
     /// A lidar of `n_rays` beams with the given range limits and noise standard deviation (m).
-    pub fn new(n_rays: usize, min_range_m: f32, max_range_m: f32, noise_std_m: f32) -> Result<Lidar> {
+    pub fn new(
+        n_rays: usize,
+        min_range_m: f32,
+        max_range_m: f32,
+        noise_std_m: f32,
+    ) -> Result<Lidar> {
         if n_rays == 0 || n_rays > 4096 {
             return Err(SimError::BadConfig {
                 name: "n_rays".into(),
@@ -52,11 +57,13 @@ impl Lidar {
             })
             .collect();
         let noise = if noise_std_m > 0.0 {
-            Some(Normal::new(0.0, noise_std_m).map_err(|e| SimError::BadConfig {
-                name: "lidar_noise_std_m".into(),
-                value: noise_std_m.to_string(),
-                problem: e.to_string(),
-            })?)
+            Some(
+                Normal::new(0.0, noise_std_m).map_err(|e| SimError::BadConfig {
+                    name: "lidar_noise_std_m".into(),
+                    value: noise_std_m.to_string(),
+                    problem: e.to_string(),
+                })?,
+            )
         } else {
             None
         };
@@ -114,7 +121,10 @@ impl Lidar {
             let ray = Ray::new(origin, dir);
             let mut d = walls.cast_local_ray(&ray, max, true).unwrap_or(max);
             // Cheap test: the beam's line passes within the box's circumscribed circle, ahead.
-            if box_in_range && to_box.perp_dot(dir).abs() <= half_diag && to_box.dot(dir) > -half_diag {
+            if box_in_range
+                && to_box.perp_dot(dir).abs() <= half_diag
+                && to_box.dot(dir) > -half_diag
+            {
                 let local = Ray::new(local_origin, box_iso.rotation.inverse_transform_vector(dir));
                 if let Some(t) = cuboid.cast_local_ray(&local, d, true) {
                     d = d.min(t);

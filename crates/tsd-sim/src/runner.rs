@@ -130,7 +130,13 @@ fn run_inner(
     goal_radius: f32,
 ) -> Result<TransportOutcome> {
     let last = subgoals.len() - 1;
-    let radius = |k: usize| if k == last { goal_radius } else { cfg.subgoal_radius_m };
+    let radius = |k: usize| {
+        if k == last {
+            goal_radius
+        } else {
+            cfg.subgoal_radius_m
+        }
+    };
     let start = env.info();
     let mut trajectory = Vec::new();
     if cfg.trajectory_every > 0 {

@@ -156,7 +156,7 @@ fn soak_map(map: &Map, steps: u64, seed: u64, cfg: &EnvConfig) -> (MapSoak, Vec<
             episode_seed = rng.random::<u64>();
             if let Err(e) = env.reset(episode_seed) {
                 record(
-                &mut found,
+                    &mut found,
                     &mut stats,
                     Violation {
                         map: map.name.clone(),
@@ -201,7 +201,10 @@ fn soak_map(map: &Map, steps: u64, seed: u64, cfg: &EnvConfig) -> (MapSoak, Vec<
         }
         let (rp, bp) = (info.robot_pos, info.box_pos);
         if !map.is_free(rp) {
-            problems.push(format!("the robot's centre ({}, {}) left the free space", rp.x, rp.y));
+            problems.push(format!(
+                "the robot's centre ({}, {}) left the free space",
+                rp.x, rp.y
+            ));
         } else {
             let overlap = r - map.distance_to_walls(rp);
             stats.max_robot_overlap_m = stats.max_robot_overlap_m.max(overlap);
@@ -210,7 +213,10 @@ fn soak_map(map: &Map, steps: u64, seed: u64, cfg: &EnvConfig) -> (MapSoak, Vec<
             }
         }
         if !map.is_free(bp) {
-            problems.push(format!("the box's centre ({}, {}) left the free space", bp.x, bp.y));
+            problems.push(format!(
+                "the box's centre ({}, {}) left the free space",
+                bp.x, bp.y
+            ));
         }
         for (ci, c) in env.world().box_corners().iter().enumerate() {
             if !map.is_free(*c) {

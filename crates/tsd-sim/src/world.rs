@@ -5,15 +5,21 @@
 //! obstacles counter-clockwise). A body pushed hard against a wall is always resolved back into
 //! the free space, never through it, which is what keeps thin maze walls tight.
 //!
-//! A control period (0.2 s by default) is split into `substeps` rapier steps (default 1), each of
-//! which runs `solver_iterations` internal TGS substeps (default 4, i.e. 0.05 s each). Before
-//! every rapier step the robot's velocity is set to the command (v along its heading, ω), so the
+//! A control period (0.2 s by default) is split into `substeps` rapier steps (default 1, with
+//! `solver_iterations` = 4 internal TGS substeps of 0.05 s). While the box is near a wall (its
+//! centre closer than its half diagonal plus `wall_zone_m` = 0.1 m), the period is split into
+//! `wall_substeps` = 6 rapier steps of one solver iteration each instead: with a single long step
+//! a box squeezed between the robot and a wall, turning, sank a corner up to 5 cm into the wall
+//! (the contact points are only recomputed between rapier steps); with 6 short ones the soak's
+//! deepest overlap is about 1 cm. Away from walls one step costs a third as much. Before every
+//! rapier step the robot's velocity is set to the command (v along its heading, ω), so the
 //! command is tracked ideally while the solver still stops the robot at walls and lets it push
 //! the box. Nothing tunnels: the robot moves at most 0.3 m/s × 0.2 s = 0.06 m per control period
 //! and the box about as much, far less than the robot's radius (0.105 m) or the box's half side
-//! (0.2 m), and the bodies carry a soft-CCD prediction of 0.1 m so that contacts with walls are
-//! generated before the bodies reach them (speculative contacts), even with one rapier step per
-//! control period. The soak test (`crate::soak`) checks it over all maps.
+//! (0.2 m); the bodies carry a soft-CCD prediction of 0.1 m so that contacts with walls exist
+//! before the bodies reach them (speculative contacts), and the walls are one-sided. The box
+//! never sleeps and contact recycling is off (both left stale box–wall contacts). The soak test
+//! (`crate::soak`) checks all of it over all maps.
 //!
 //! Geometric queries (lidar, robot–wall contact) run directly on the wall polyline (which has its
 //! own BVH) and the box's cuboid with parry, so no query pipeline is rebuilt per step.
@@ -84,7 +90,7 @@ impl Default for PhysicsConfig {
             collision_margin_m: 0.01,
             ccd_prediction_m: 0.1,
             prediction_distance_m: 0.02,
-            wall_substeps: 4,
+            wall_substeps: 6,
             wall_solver_iterations: 1,
             wall_zone_m: 0.1,
             contact_frequency_hz: 30.0,
@@ -148,7 +154,10 @@ impl PhysicsConfig {
         check_non_negative("physics.contact_damping_ratio", self.contact_damping_ratio)?;
         for (name, n) in [
             ("physics.solver_iterations", self.solver_iterations),
-            ("physics.wall_solver_iterations", self.wall_solver_iterations),
+            (
+                "physics.wall_solver_iterations",
+                self.wall_solver_iterations,
+            ),
         ] {
             if n == 0 || n > 64 {
                 return Err(bad(name, n, "must be in 1..=64"));

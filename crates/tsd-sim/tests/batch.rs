@@ -3,7 +3,10 @@
 use tsd_sim::{AutoReset, BatchEnv, EnvConfig, Environment, PushEnv};
 
 fn cfg() -> EnvConfig {
-    EnvConfig { max_steps: 40, ..EnvConfig::default() }
+    EnvConfig {
+        max_steps: 40,
+        ..EnvConfig::default()
+    }
 }
 
 #[test]
@@ -20,7 +23,11 @@ fn a_batch_equals_n_single_envs_with_next_step_autoreset() {
     let mut ended = vec![false; n];
     for (i, e) in singles.iter_mut().enumerate() {
         Environment::reset(e, base + i as u64, &mut obs[i]).unwrap();
-        assert_eq!(batch.obs()[i * dim..(i + 1) * dim], obs[i][..], "env {i}: first observation");
+        assert_eq!(
+            batch.obs()[i * dim..(i + 1) * dim],
+            obs[i][..],
+            "env {i}: first observation"
+        );
     }
     let mut resets_seen = 0;
     for t in 0..150 {
@@ -39,14 +46,21 @@ fn a_batch_equals_n_single_envs_with_next_step_autoreset() {
                 (o.reward, o.terminated, o.truncated, false)
             };
             resets_seen += usize::from(reset);
-            assert_eq!(batch.obs()[i * dim..(i + 1) * dim], obs[i][..], "step {t} env {i}: observation");
+            assert_eq!(
+                batch.obs()[i * dim..(i + 1) * dim],
+                obs[i][..],
+                "step {t} env {i}: observation"
+            );
             assert_eq!(batch.rewards()[i], reward, "step {t} env {i}: reward");
             assert_eq!(batch.terminated()[i], term, "step {t} env {i}: terminated");
             assert_eq!(batch.truncated()[i], trunc, "step {t} env {i}: truncated");
             assert_eq!(batch.was_reset()[i], reset, "step {t} env {i}: was_reset");
         }
     }
-    assert!(resets_seen >= n, "every env was reset at least once ({resets_seen} resets)");
+    assert!(
+        resets_seen >= n,
+        "every env was reset at least once ({resets_seen} resets)"
+    );
 }
 
 #[test]
@@ -55,5 +69,8 @@ fn a_batch_refuses_the_wrong_number_of_actions() {
     let mut batch = BatchEnv::new(envs, AutoReset::Disabled).unwrap();
     batch.reset(0).unwrap();
     assert!(batch.step(&[0]).is_err());
-    assert!(BatchEnv::<PushEnv>::new(vec![], AutoReset::NextStep).is_err(), "an empty batch is refused");
+    assert!(
+        BatchEnv::<PushEnv>::new(vec![], AutoReset::NextStep).is_err(),
+        "an empty batch is refused"
+    );
 }

@@ -44,15 +44,38 @@ fn sle_placements_satisfy_their_constraints_over_many_seeds() {
             env.reset(seed).unwrap();
             let i = env.info();
             let wall = |p: Vec2| p.x.min(p.y).min(size - p.x).min(size - p.y);
-            assert!(wall(i.box_pos) >= 0.6 - 1e-5, "L={size} seed {seed}: box {:?}", i.box_pos);
-            assert!((0.4 - 1e-5..=1.0 + 1e-5).contains(&i.d_ro_m), "L={size} seed {seed}: d_ro {}", i.d_ro_m);
-            assert!(wall(i.robot_pos) >= 0.105, "L={size} seed {seed}: robot {:?} in a wall", i.robot_pos);
-            assert!(wall(i.goal) >= 0.5 - 1e-5, "L={size} seed {seed}: goal {:?}", i.goal);
-            assert!(i.d_og_m >= 1.0 - 1e-5, "L={size} seed {seed}: goal {} m from the box", i.d_og_m);
+            assert!(
+                wall(i.box_pos) >= 0.6 - 1e-5,
+                "L={size} seed {seed}: box {:?}",
+                i.box_pos
+            );
+            assert!(
+                (0.4 - 1e-5..=1.0 + 1e-5).contains(&i.d_ro_m),
+                "L={size} seed {seed}: d_ro {}",
+                i.d_ro_m
+            );
+            assert!(
+                wall(i.robot_pos) >= 0.105,
+                "L={size} seed {seed}: robot {:?} in a wall",
+                i.robot_pos
+            );
+            assert!(
+                wall(i.goal) >= 0.5 - 1e-5,
+                "L={size} seed {seed}: goal {:?}",
+                i.goal
+            );
+            assert!(
+                i.d_og_m >= 1.0 - 1e-5,
+                "L={size} seed {seed}: goal {} m from the box",
+                i.d_og_m
+            );
             assert!(i.box_yaw_rad.abs() <= std::f32::consts::PI + 1e-5);
             min_box = min_box.min(i.box_pos.x);
             max_box = max_box.max(i.box_pos.x);
         }
-        assert!(min_box < 0.8 && max_box > size - 0.8, "L={size}: the box covers the square ({min_box}..{max_box})");
+        assert!(
+            min_box < 0.8 && max_box > size - 0.8,
+            "L={size}: the box covers the square ({min_box}..{max_box})"
+        );
     }
 }

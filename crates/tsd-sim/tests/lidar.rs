@@ -45,7 +45,10 @@ fn lidar_reports_the_walls_of_the_square_at_their_analytic_distance() {
             if to_box.perp_dot(dir).abs() < 0.3 && to_box.dot(dir) > 0.0 && to_box.length() < 3.6 {
                 continue;
             }
-            assert!((got - want).abs() < 1e-3, "from {p:?} heading {heading}, beam {i}: got {got}, want {want}");
+            assert!(
+                (got - want).abs() < 1e-3,
+                "from {p:?} heading {heading}, beam {i}: got {got}, want {want}"
+            );
         }
     }
 }
@@ -70,7 +73,8 @@ fn lidar_sees_the_box_and_not_the_robot() {
 #[test]
 fn lidar_sees_obstacles_and_reports_max_range_when_nothing_is_hit() {
     let mut map = Map::square(20.0);
-    map.obstacles.push(Polygon::rect(Vec2::new(5.0, 9.0), Vec2::new(6.0, 11.0)));
+    map.obstacles
+        .push(Polygon::rect(Vec2::new(5.0, 9.0), Vec2::new(6.0, 11.0)));
     map.obstacle_names.push("pillar".into());
     map.validate().unwrap();
     let mut world = World::new(&map, &PhysicsConfig::default(), 0.2, 1).unwrap();
@@ -78,7 +82,11 @@ fn lidar_sees_obstacles_and_reports_max_range_when_nothing_is_hit() {
     let mut lidar = Lidar::new(4, 0.12, 3.5, 0.0).unwrap();
     let mut out = [0.0; 4];
     lidar.scan_from(&world, Vec2::new(4.0, 10.0), 0.0, &mut out);
-    assert!((out[0] - 1.0).abs() < 1e-3, "the pillar's face is 1 m ahead, got {}", out[0]);
+    assert!(
+        (out[0] - 1.0).abs() < 1e-3,
+        "the pillar's face is 1 m ahead, got {}",
+        out[0]
+    );
     assert_eq!(out[2], 3.5, "nothing within range behind: max range");
     assert_eq!(out[1], 3.5);
     assert_eq!(out[3], 3.5);
@@ -99,5 +107,8 @@ fn lidar_noise_is_seeded_and_off_by_default() {
     clean.scan_from(&world, Vec2::new(1.0, 1.0), 0.0, &mut oc);
     assert_eq!(oa, ob, "same seed, same noise");
     assert_ne!(oa, oc, "noise changes the readings");
-    assert!(oa.iter().all(|r| (0.12..=3.5).contains(r)), "noisy readings stay clamped");
+    assert!(
+        oa.iter().all(|r| (0.12..=3.5).contains(r)),
+        "noisy readings stay clamped"
+    );
 }
