@@ -15,6 +15,7 @@ Build the extension in release mode first (``maturin develop --release`` or the 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import gymnasium as gym
@@ -22,27 +23,30 @@ import numpy as np
 import tsd
 
 
-def bench_single(env: gym.Env, steps: int) -> float:
+def bench_single(env: gym.Env, steps: int) -> tuple[float, float]:
+    """(steps per second of wall time, CPU microseconds per step)."""
     rng = np.random.default_rng(0)
     actions = rng.integers(0, 5, size=steps)
     env.reset(seed=0)
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     for a in actions:
         _, _, terminated, truncated, _ = env.step(a)
         if terminated or truncated:
             env.reset()
-    return steps / (time.perf_counter() - t)
+    return steps / (time.perf_counter() - t), (time.process_time() - c) / steps * 1e6
 
 
-def bench_vector(num_envs: int, steps: int, sle_size: float) -> float:
+def bench_vector(num_envs: int, steps: int, sle_size: float) -> tuple[float, float]:
+    """(sub-steps per second of wall time, CPU microseconds per sub-step, all threads)."""
     env = tsd.PushBoxVectorEnv(num_envs, sle_size=sle_size)
     rng = np.random.default_rng(0)
     actions = rng.integers(0, 5, size=(steps, num_envs))
     env.reset(seed=0)
-    t = time.perf_counter()
+    t, c = time.perf_counter(), time.process_time()
     for a in actions:
         env.step(a)
-    return steps * num_envs / (time.perf_counter() - t)
+    n = steps * num_envs
+    return n / (time.perf_counter() - t), (time.process_time() - c) / n * 1e6
 
 
 def main() -> None:
@@ -56,12 +60,15 @@ def main() -> None:
     r1 = bench_single(made, args.steps)
     r2 = bench_single(made.unwrapped, args.steps)
     r3 = bench_vector(args.num_envs, args.vector_steps, args.sle_size)
-    print(f"tsd {tsd.__version__}, SLE {args.sle_size} m")
-    print(f"gymnasium.make('tsd/PushBox-v0'): {r1:10,.0f} steps/s  (target >= 20,000)")
-    print(f"PushBoxEnv (unwrapped):           {r2:10,.0f} steps/s")
-    print(
-        f"PushBoxVectorEnv({args.num_envs}):             {r3:10,.0f} steps/s  (target >= 150,000)"
-    )
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"tsd {tsd.__version__}, SLE {args.sle_size} m, {os.cpu_count()} cores, load {load:.1f}")
+    rows = [
+        ("gymnasium.make('tsd/PushBox-v0')", r1, "target >= 20,000"),
+        ("PushBoxEnv (unwrapped)", r2, ""),
+        (f"PushBoxVectorEnv({args.num_envs})", r3, "target >= 150,000"),
+    ]
+    for name, (rate, cpu_us), note in rows:
+        print(f"{name:34s} {rate:10,.0f} steps/s  {cpu_us:6.2f} CPU us/step  {note}")
 
 
 if __name__ == "__main__":

@@ -172,7 +172,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                     "ms_min": times[0], "path_length_m": length,
                 }));
             }
-            let out = serde_json::json!({ "sle_size": 12.0, "max_subgoal_distance": 4.0, "maps": rows });
+            let out =
+                serde_json::json!({ "sle_size": 12.0, "max_subgoal_distance": 4.0, "maps": rows });
             if *json {
                 println!("{out}");
             } else {

@@ -7,7 +7,9 @@ use clap::Args;
 use tsd_decomp::{decompose, DecompConfig, Vec2};
 use tsd_sim::render::Scene;
 
-use crate::common::{load_decomp_config, load_map_and_task, parse_point, parse_positive, write_atomic};
+use crate::common::{
+    load_decomp_config, load_map_and_task, parse_point, parse_positive, write_atomic,
+};
 
 /// Arguments of `tsd decompose`.
 #[derive(Args)]

@@ -10,7 +10,9 @@ use tsd_dqn::{evaluate_greedy, Model};
 use tsd_sim::render::{Scene, Trajectory};
 use tsd_sim::{evaluate, EnvConfig, EvalConfig, EvalReport, EvalTask, PushEnv};
 
-use crate::common::{load_decomp_config, load_map_and_task, load_model, parse_point, parse_positive};
+use crate::common::{
+    load_decomp_config, load_map_and_task, load_model, parse_point, parse_positive,
+};
 
 /// Arguments of `tsd eval`.
 #[derive(Args)]
@@ -75,7 +77,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             if args.json {
                 println!("{}", report_json(&report)?);
             } else {
-                print_table(&[report.0.clone()]);
+                print_table(std::slice::from_ref(&report.0));
                 if let Some(p) = &report.1 {
                     println!("picture: {}", p.display());
                 }
@@ -157,7 +159,10 @@ pub fn eval_map(
     let dmax = if args.no_tsd {
         None
     } else {
-        Some(args.max_subgoal_distance.unwrap_or_else(|| default_dmax(sle)))
+        Some(
+            args.max_subgoal_distance
+                .unwrap_or_else(|| default_dmax(sle)),
+        )
     };
     let picture = if args.no_picture {
         None

@@ -42,8 +42,14 @@ pub const CELLS: [(f32, f32); 6] = [
     (12.0, 6.0),
 ];
 
-/// The paper's Table 5: (success rate, object travel m, robot travel m) per map and cell.
-pub const PAPER_TABLE5: [(&str, [(f64, f64, f64); 6]); 4] = [
+/// One cell of the paper's Table 5: (success rate, object travel m, robot travel m).
+pub type PaperCell = (f64, f64, f64);
+
+/// One row of the paper's Table 4: (map, success rate, (object travel m, robot travel m)).
+pub type PaperNoTsdRow = (&'static str, f64, Option<(f64, f64)>);
+
+/// The paper's Table 5 per map, in the order of [`CELLS`].
+pub const PAPER_TABLE5: [(&str, [PaperCell; 6]); 4] = [
     (
         "corridor",
         [
@@ -90,8 +96,8 @@ pub const PAPER_TABLE5: [(&str, [(f64, f64, f64); 6]); 4] = [
     ),
 ];
 
-/// The paper's Table 4 (without TSD): (successes of 200, object travel, robot travel).
-pub const PAPER_TABLE4: [(&str, f64, Option<(f64, f64)>); 4] = [
+/// The paper's Table 4 (without TSD).
+pub const PAPER_TABLE4: [PaperNoTsdRow; 4] = [
     ("corridor", 0.67, Some((23.59, 23.21))),
     ("simple_polygon", 0.0, None),
     ("complex_polygon", 0.0, None),
@@ -178,8 +184,13 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
             let better = match &best {
                 None => true,
                 Some((b, _)) => {
-                    (r.success_rate, -r.mean_object_travel_m.unwrap_or(f64::INFINITY))
-                        > (b.success_rate, -b.mean_object_travel_m.unwrap_or(f64::INFINITY))
+                    (
+                        r.success_rate,
+                        -r.mean_object_travel_m.unwrap_or(f64::INFINITY),
+                    ) > (
+                        b.success_rate,
+                        -b.mean_object_travel_m.unwrap_or(f64::INFINITY),
+                    )
                 }
             };
             if better {
@@ -208,7 +219,8 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
         let p4 = PAPER_TABLE4.iter().find(|(n, _, _)| n == name);
         table4.push_str(&format!(
             "| {name} | {} | {}/{} ({:.3}) | {} | {} / {} | {:.2} | {} / {} |\n",
-            p4.map(|p| format!("{:.2}", p.1)).unwrap_or_else(|| "-".into()),
+            p4.map(|p| format!("{:.2}", p.1))
+                .unwrap_or_else(|| "-".into()),
             r.successes,
             r.trials,
             r.success_rate,

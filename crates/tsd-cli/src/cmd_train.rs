@@ -125,8 +125,8 @@ fn resolve_config(args: &TrainArgs) -> Result<DqnConfig> {
             .with_context(|| format!("reading config {}", path.display()))?;
         // The file overrides the preset field by field.
         let mut base = toml::Value::try_from(&cfg).context("serialising the preset")?;
-        let over: toml::Value = toml::from_str(&text)
-            .with_context(|| format!("parsing config {}", path.display()))?;
+        let over: toml::Value =
+            toml::from_str(&text).with_context(|| format!("parsing config {}", path.display()))?;
         merge(&mut base, over);
         cfg = base
             .try_into()
@@ -144,6 +144,18 @@ fn resolve_config(args: &TrainArgs) -> Result<DqnConfig> {
     cfg.validate()
         .context("the resolved DQN configuration is invalid")?;
     Ok(cfg)
+}
+
+/// TOML has no null: leave unset options out.
+fn strip_nulls(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Object(m) => {
+            m.retain(|_, x| !x.is_null());
+            m.values_mut().for_each(strip_nulls);
+        }
+        serde_json::Value::Array(a) => a.iter_mut().for_each(strip_nulls),
+        _ => {}
+    }
 }
 
 fn merge(base: &mut toml::Value, over: toml::Value) {
@@ -165,7 +177,10 @@ fn merge(base: &mut toml::Value, over: toml::Value) {
 /// Run `tsd train`.
 pub fn run(args: &TrainArgs) -> Result<()> {
     if args.sle_size < 3.0 {
-        bail!("--sle-size {} is too small: the SLE side must be at least 3 m", args.sle_size);
+        bail!(
+            "--sle-size {} is too small: the SLE side must be at least 3 m",
+            args.sle_size
+        );
     }
     let cfg = resolve_config(args)?;
     let env_cfg = EnvConfig::default();
@@ -194,7 +209,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         }
         Trainer::new(make_env, &cfg)?
     };
-    let resolved = serde_json::json!({ "sle_size_m": sle, "dqn": cfg, "env": env_cfg });
+    let mut resolved = serde_json::json!({ "sle_size_m": sle, "dqn": cfg, "env": env_cfg });
+    strip_nulls(&mut resolved);
     let resolved_toml = toml::to_string(&resolved).context("serialising the resolved config")?;
     write_atomic(&args.out.join("config.toml"), resolved_toml.as_bytes())?;
 

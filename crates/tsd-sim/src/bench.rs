@@ -60,6 +60,8 @@ pub struct SimBench {
     pub single_steps: u64,
     /// Episodes of the single run.
     pub single_episodes: u64,
+    /// Fraction of the single run's steps taken with the box near a wall (`wall_substeps`).
+    pub wall_step_fraction: f64,
     /// Env steps of the batch run.
     pub batch_steps: u64,
     /// Lidar beams.
@@ -75,9 +77,11 @@ pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
     let n_actions = cfg.env.n_actions();
     let mut episodes = 1;
     env.reset(cfg.seed)?;
+    let mut wall_steps = 0u64;
     let t = Instant::now();
     for _ in 0..cfg.single_steps {
         let r = env.step(rng.random_range(0..n_actions))?;
+        wall_steps += u64::from(env.world().last_substeps() != env.world().substeps());
         if r.terminated || r.truncated {
             env.reset(cfg.seed.wrapping_add(episodes))?;
             episodes += 1;
@@ -110,6 +114,7 @@ pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
         threads: rayon::current_num_threads(),
         single_steps: cfg.single_steps,
         single_episodes: episodes,
+        wall_step_fraction: wall_steps as f64 / cfg.single_steps.max(1) as f64,
         batch_steps,
         n_rays: cfg.env.n_rays,
         sle_size_m: cfg.sle_size_m,

@@ -700,8 +700,9 @@ impl PushEnv {
                 Vec2::X
             };
             out[0] = len * inv_d;
-            out[1] = dir.x;
-            out[2] = dir.y;
+            // A rotated unit vector can round to 1 + 1 ulp; the observation space says [-1, 1].
+            out[1] = dir.x.clamp(-1.0, 1.0);
+            out[2] = dir.y.clamp(-1.0, 1.0);
         };
         let tail = &mut self.obs[n..];
         polar(bp - rp, &mut tail[0..3]);
