@@ -1,4 +1,4 @@
-"""Every Python snippet of ``python/README_python.md`` runs as written."""
+"""Every Python snippet of the README runs as written."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 import tsd
 from conftest import REPO
 
-README = REPO / "python" / "README_python.md"
+README = REPO / "README.md"
 
 
 def snippets() -> list[str]:
@@ -18,7 +18,7 @@ def snippets() -> list[str]:
 
 
 def test_readme_has_snippets() -> None:
-    assert len(snippets()) >= 4, "python/README_python.md lost its examples"
+    assert len(snippets()) >= 4, "README.md lost its Python examples"
 
 
 @pytest.mark.parametrize("index", range(len(snippets())))
@@ -31,4 +31,4 @@ def test_readme_snippet_runs(index: int, tmp_path: Path, monkeypatch: pytest.Mon
         ):
             pytest.skip(f"the snippet needs the shipped model {name}, which does not exist yet")
     monkeypatch.chdir(tmp_path)
-    exec(compile(code, f"README_python.md snippet {index}", "exec"), {"__name__": "__readme__"})
+    exec(compile(code, f"README.md snippet {index}", "exec"), {"__name__": "__readme__"})

@@ -10,4 +10,4 @@ tsd:
   description: "TurtleBot3 world, SLAM occupancy grid: hexagonal arena about 5.5 m across, nine pillars"
   task:
     box_start: [-2.0, 0.0]
-    goal: [1.75, -0.55]
+    goal: [0.0, 2.0]

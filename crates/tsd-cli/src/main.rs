@@ -43,6 +43,20 @@ enum Command {
 }
 
 fn main() {
+    // `tsd ... | head` closes stdout early: end quietly, as a Unix filter does, instead of
+    // printing the println! panic (Rust ignores SIGPIPE).
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .unwrap_or("");
+        if msg.starts_with("failed printing to stdout") {
+            std::process::exit(141);
+        }
+        default_hook(info);
+    }));
     let cli = Cli::parse();
     let result: Result<()> = match cli.command {
         Command::Train(a) => cmd_train::run(&a),
