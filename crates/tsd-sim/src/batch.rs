@@ -264,7 +264,8 @@ impl<E: Environment> BatchEnv<E> {
     }
 }
 
-/// Items per rayon task: one contiguous chunk of envs per thread.
+/// Items per rayon task: a quarter of a thread's share, so that work stealing evens out
+/// envs whose step is slower (a reset rebuilds the world; a box near a wall takes 6 substeps).
 fn min_len(n: usize) -> usize {
-    n.div_ceil(rayon::current_num_threads().max(1)).max(1)
+    n.div_ceil(4 * rayon::current_num_threads().max(1)).max(1)
 }
