@@ -139,29 +139,7 @@ impl LoadedFile {
         name: &str,
         expected: usize,
     ) -> Result<Vec<f32>> {
-        let view = st
-            .tensor(name)
-            .map_err(|_| DqnError::bad_model(&self.path, name, "tensor missing"))?;
-        if view.dtype() != Dtype::F32 {
-            return Err(DqnError::bad_model(
-                &self.path,
-                name,
-                format!("expected dtype F32, found {:?}", view.dtype()),
-            ));
-        }
-        let data: Vec<f32> = view
-            .data()
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect();
-        if data.len() != expected {
-            return Err(DqnError::bad_model(
-                &self.path,
-                name,
-                format!("expected {expected} values, found {}", data.len()),
-            ));
-        }
-        Ok(data)
+        self.tensor_4byte(st, name, expected, Dtype::F32, f32::from_le_bytes)
     }
 
     /// The `u32` tensor `name`, flattened, checked to have `expected` elements.
@@ -171,20 +149,32 @@ impl LoadedFile {
         name: &str,
         expected: usize,
     ) -> Result<Vec<u32>> {
+        self.tensor_4byte(st, name, expected, Dtype::U32, u32::from_le_bytes)
+    }
+
+    /// A tensor of 4-byte little-endian elements of `dtype`, decoded by `decode`.
+    fn tensor_4byte<T>(
+        &self,
+        st: &SafeTensors<'_>,
+        name: &str,
+        expected: usize,
+        dtype: Dtype,
+        decode: fn([u8; 4]) -> T,
+    ) -> Result<Vec<T>> {
         let view = st
             .tensor(name)
             .map_err(|_| DqnError::bad_model(&self.path, name, "tensor missing"))?;
-        if view.dtype() != Dtype::U32 {
+        if view.dtype() != dtype {
             return Err(DqnError::bad_model(
                 &self.path,
                 name,
-                format!("expected dtype U32, found {:?}", view.dtype()),
+                format!("expected dtype {dtype:?}, found {:?}", view.dtype()),
             ));
         }
-        let data: Vec<u32> = view
+        let data: Vec<T> = view
             .data()
             .chunks_exact(4)
-            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .map(|c| decode([c[0], c[1], c[2], c[3]]))
             .collect();
         if data.len() != expected {
             return Err(DqnError::bad_model(
