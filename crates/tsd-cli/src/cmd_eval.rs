@@ -8,7 +8,7 @@ use clap::Args;
 use tsd_decomp::{decompose, DecompConfig, Map, Plan, Vec2};
 use tsd_dqn::{evaluate_greedy, Model};
 use tsd_sim::render::{Scene, Trajectory};
-use tsd_sim::{evaluate, EnvConfig, EvalConfig, EvalReport, EvalTask, PushEnv};
+use tsd_sim::{evaluate_plan, EnvConfig, EvalConfig, EvalReport, PushEnv};
 
 use crate::common::{
     load_decomp_config, load_map_and_task, load_model, parse_point, parse_positive,
@@ -230,21 +230,12 @@ pub fn run_cell(
     };
     let plan = decompose(cell.map, cell.start, cell.goal, &dcfg)
         .with_context(|| format!("decomposing map {}", cell.map.name))?;
-    let subgoals: Vec<Vec2> = match cell.dmax {
-        Some(_) => plan.subgoal_points(),
-        None => vec![cell.goal],
-    };
-    let task = EvalTask {
-        map: cell.map,
-        box_start: cell.start,
-        subgoals: &subgoals,
-        sle_size: cell.sle,
-        max_subgoal_distance: cell.dmax,
-        shortest_path_m: plan.path_length_m as f64,
-    };
     let net = model.network.clone();
-    let report = evaluate(
-        &task,
+    let report = evaluate_plan(
+        cell.map,
+        &plan,
+        cell.sle,
+        cell.dmax,
         env_cfg,
         || tsd_dqn::GreedyPolicy::new(net.clone()),
         cfg,

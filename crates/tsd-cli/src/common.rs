@@ -109,19 +109,14 @@ fn env_config_of(model: &Model) -> Result<EnvConfig> {
     }
 }
 
-/// Write `text` to `path` atomically (temporary file, then rename), creating parent folders.
+/// Write `bytes` to `path` atomically (tsd-dqn's writer: temporary sibling, fsync, rename),
+/// creating its parent folders first.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent)
             .with_context(|| format!("creating folder {}", parent.display()))?;
     }
-    let tmp = path.with_extension(format!(
-        "{}.tmp{}",
-        path.extension().and_then(|e| e.to_str()).unwrap_or(""),
-        std::process::id()
-    ));
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
+    tsd_dqn::checkpoint::write_atomic(path, bytes)?;
     Ok(())
 }
 

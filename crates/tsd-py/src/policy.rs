@@ -10,7 +10,7 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use tsd_dqn::{DqnError, GreedyPolicy, Model};
-use tsd_sim::{EnvConfig, EvalConfig, EvalTask, Policy, RunnerConfig, Vec2};
+use tsd_sim::{EnvConfig, EvalConfig, Policy, RunnerConfig};
 
 use crate::errors::{config_err, decomp_err, io_error, sim_err, ConfigError, ModelError};
 use crate::map::MapArg;
@@ -435,18 +435,6 @@ pub fn evaluate<'py>(
     let plan = py
         .detach(|| tsd_decomp::decompose(&map, start, goal, &chain_cfg))
         .map_err(decomp_err)?;
-    let subgoals: Vec<Vec2> = match max_subgoal_distance {
-        Some(_) => plan.subgoal_points(),
-        None => vec![goal],
-    };
-    let task = EvalTask {
-        map: &map,
-        box_start: start,
-        subgoals: &subgoals,
-        sle_size: sle as f32,
-        max_subgoal_distance: max_subgoal_distance.map(|d| d as f32),
-        shortest_path_m: f64::from(plan.path_length_m),
-    };
     let cfg = EvalConfig {
         trials,
         seed,
@@ -458,7 +446,17 @@ pub fn evaluate<'py>(
         keep_trajectories: false,
     };
     let report = py
-        .detach(|| tsd_sim::evaluate(&task, &env_cfg, || model.policy(), &cfg))
+        .detach(|| {
+            tsd_sim::evaluate_plan(
+                &map,
+                &plan,
+                sle as f32,
+                max_subgoal_distance.map(|d| d as f32),
+                &env_cfg,
+                || model.policy(),
+                &cfg,
+            )
+        })
         .map_err(sim_err)?;
     let mut value = serde_json::to_value(&report)
         .map_err(|e| ConfigError::new_err(format!("cannot serialise the report: {e}")))?;

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use tsd_decomp::Map;
+use tsd_decomp::{Map, Plan};
 
 use crate::{run_transport, EnvConfig, FailureCause, Policy, PushEnv, Result, RunnerConfig, Vec2};
 
@@ -171,6 +171,38 @@ where
         trial_results,
         start_time.elapsed().as_secs_f64(),
     ))
+}
+
+/// One cell of the paper's tables from its plan: with `max_subgoal_distance` the box goes
+/// through the plan's sub-goals, without it straight to the goal (the "without TSD" baseline,
+/// Table 4); either way the shortest path reported is the plan's midpoint chain.
+pub fn evaluate_plan<P, F>(
+    map: &Map,
+    plan: &Plan,
+    sle_size: f32,
+    max_subgoal_distance: Option<f32>,
+    env_cfg: &EnvConfig,
+    make_policy: F,
+    cfg: &EvalConfig,
+) -> Result<EvalReport>
+where
+    P: Policy,
+    F: Fn() -> P + Sync,
+{
+    let goal = Vec2::new(plan.goal[0], plan.goal[1]);
+    let subgoals = match max_subgoal_distance {
+        Some(_) => plan.subgoal_points(),
+        None => vec![goal],
+    };
+    let task = EvalTask {
+        map,
+        box_start: Vec2::new(plan.start[0], plan.start[1]),
+        subgoals: &subgoals,
+        sle_size,
+        max_subgoal_distance,
+        shortest_path_m: f64::from(plan.path_length_m),
+    };
+    evaluate(&task, env_cfg, make_policy, cfg)
 }
 
 fn mean(xs: impl Iterator<Item = f64>) -> Option<f64> {
