@@ -55,7 +55,7 @@ pub fn run(args: &DecomposeArgs) -> Result<()> {
     let mut cfg = DecompConfig {
         sle_size_m: args.sle_size,
         max_subgoal_distance_m: args.max_subgoal_distance,
-        ..load_decomp_config(args.decomp_config.as_deref())?
+        ..load_decomp_config(args.decomp_config.as_deref(), DecompConfig::default())?
     };
     if let Some(c) = args.clearance {
         cfg.clearance_m = c;

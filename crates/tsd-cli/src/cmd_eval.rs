@@ -8,10 +8,10 @@ use clap::Args;
 use tsd_decomp::{decompose, DecompConfig, Map, Plan, Vec2};
 use tsd_dqn::{evaluate_greedy, Model};
 use tsd_sim::render::{Scene, Trajectory};
-use tsd_sim::{evaluate_plan, EnvConfig, EvalConfig, EvalReport, PushEnv};
+use tsd_sim::{evaluate_plan, EnvConfig, EvalConfig, EvalReport, PushEnv, RunnerConfig};
 
 use crate::common::{
-    load_decomp_config, load_map_and_task, load_model, parse_point, parse_positive,
+    load_decomp_config, load_map_and_task, load_model_of, parse_point, parse_positive,
 };
 
 /// Arguments of `tsd eval`.
@@ -60,15 +60,45 @@ pub struct EvalArgs {
     #[arg(long)]
     no_picture: bool,
     /// Decomposition settings (a TOML file of `DecompConfig` fields, e.g. clearance_m,
-    /// margin_m, comfort_clearance_m, visible_subgoals); L and d_max come from the flags.
+    /// min_clearance_m, margin_m, visible_subgoals) over the defaults (with --paper: over the
+    /// paper's planner); L and d_max come from the flags.
     #[arg(long)]
     decomp_config: Option<PathBuf>,
+    /// The sub-goal runner on a map: `buildings` (default: doorway entries, recovery by
+    /// re-planning, wall-safe actions) or `paper` (Algorithm 5 as published).
+    #[arg(long, value_parser = ["paper", "buildings"])]
+    runner: Option<String>,
+    /// Which shipped models: `buildings` (trained in the SLE's building regime,
+    /// models/buildings<L>.safetensors) or `paper` (the empty SLE, models/sle<L>.safetensors).
+    /// Default: see `tsd eval --help` in the README ("which model by default").
+    #[arg(long, value_parser = ["paper", "buildings"], conflicts_with = "model")]
+    models: Option<String>,
+    /// The paper's pipeline exactly, as `tsd reproduce` runs it: its planner (the clearance
+    /// everywhere), its runner (Algorithm 5) and the empty-SLE models.
+    #[arg(long, conflicts_with_all = ["runner", "models"])]
+    paper: bool,
+    /// In the SLE (no --map): what the resets draw, `empty` or `buildings` (default: the
+    /// regime the model was trained in).
+    #[arg(long, value_parser = crate::cmd_train::parse_regime)]
+    sle_regime: Option<tsd_sim::SleRegime>,
 }
+
+/// The model family `tsd eval` uses on a map when neither --model, --models nor --paper is
+/// given (chosen from the buildings table of docs/results.md).
+pub const DEFAULT_MODEL_FAMILY: &str = "paper";
 
 /// Run `tsd eval`.
 pub fn run(args: &EvalArgs) -> Result<()> {
     let sle_guess = args.sle_size.unwrap_or(12.0);
-    let (model, env_cfg) = load_model(args.model.as_deref(), sle_guess)?;
+    let family = if args.paper {
+        "paper"
+    } else {
+        args.models.as_deref().unwrap_or(DEFAULT_MODEL_FAMILY)
+    };
+    let (model, mut env_cfg) = load_model_of(args.model.as_deref(), family, sle_guess)?;
+    if let Some(r) = args.sle_regime {
+        env_cfg.sle_regime = r;
+    }
     let sle = args.sle_size.unwrap_or(model.meta.sle_size_m);
     match &args.map {
         None => eval_sle(args, &model, &env_cfg, sle),
@@ -118,6 +148,7 @@ fn eval_sle(args: &EvalArgs, model: &Model, env_cfg: &EnvConfig, sle: f32) -> Re
     )?;
     let out = serde_json::json!({
         "sle_size": sle,
+        "sle_regime": env_cfg.sle_regime.name(),
         "model": model.path,
         "trials": r.episodes,
         "successes": r.successes,
@@ -132,11 +163,18 @@ fn eval_sle(args: &EvalArgs, model: &Model, env_cfg: &EnvConfig, sle: f32) -> Re
     if args.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        println!("| SLE | successes / trials | success rate | training episodes | mean steps |");
-        println!("|---|---|---|---|---|");
         println!(
-            "| {sle} m × {sle} m | {}/{} | {:.2} | {} | {:.1} |",
-            r.successes, r.episodes, r.success_rate, model.meta.episodes, r.mean_length
+            "| SLE | regime | successes / trials | success rate | training episodes | mean steps |"
+        );
+        println!("|---|---|---|---|---|---|");
+        println!(
+            "| {sle} m × {sle} m | {} | {}/{} | {:.2} | {} | {:.1} |",
+            env_cfg.sle_regime.name(),
+            r.successes,
+            r.episodes,
+            r.success_rate,
+            model.meta.episodes,
+            r.mean_length
         );
     }
     Ok(())
@@ -171,7 +209,17 @@ pub fn eval_map(
     } else {
         Some(PathBuf::from(format!("out/eval_{}.png", map.name)))
     };
-    let decomp = load_decomp_config(args.decomp_config.as_deref())?;
+    let base = if args.paper {
+        DecompConfig::paper(sle, default_dmax(sle))
+    } else {
+        DecompConfig::default()
+    };
+    let decomp = load_decomp_config(args.decomp_config.as_deref(), base)?;
+    let runner = if args.paper {
+        RunnerConfig::paper()
+    } else {
+        RunnerConfig::named(args.runner.as_deref().unwrap_or("buildings"))?
+    };
     let cell = EvalCell {
         map: &map,
         start,
@@ -179,6 +227,7 @@ pub fn eval_map(
         sle,
         dmax,
         decomp: &decomp,
+        runner: &runner,
     };
     let cfg = EvalConfig {
         trials: args.trials.unwrap_or(200),
@@ -213,6 +262,8 @@ pub struct EvalCell<'a> {
     pub dmax: Option<f32>,
     /// The other decomposition settings.
     pub decomp: &'a DecompConfig,
+    /// The sub-goal runner.
+    pub runner: &'a RunnerConfig,
 }
 
 /// Decompose (always: the plan gives the shortest path, and the picture) and evaluate.
@@ -231,14 +282,19 @@ pub fn run_cell(
     let plan = decompose(cell.map, cell.start, cell.goal, &dcfg)
         .with_context(|| format!("decomposing map {}", cell.map.name))?;
     let net = model.network.clone();
+    let cfg = EvalConfig {
+        runner: cell.runner.clone(),
+        ..cfg.clone()
+    };
     let report = evaluate_plan(
         cell.map,
         &plan,
+        &dcfg,
         cell.sle,
         cell.dmax,
         env_cfg,
         || tsd_dqn::GreedyPolicy::new(net.clone()),
-        cfg,
+        &cfg,
     )
     .with_context(|| format!("evaluating on map {}", cell.map.name))?;
     Ok((report, plan))

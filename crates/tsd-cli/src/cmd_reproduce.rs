@@ -133,7 +133,11 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
         seed: args.seed,
         ..EvalConfig::default()
     };
-    let decomp = load_decomp_config(args.decomp_config.as_deref())?;
+    // The paper's planner (the clearance everywhere, no passage handling); L and d per cell.
+    let decomp = load_decomp_config(
+        args.decomp_config.as_deref(),
+        tsd_decomp::DecompConfig::paper(12.0, 4.0),
+    )?;
     let t0 = std::time::Instant::now();
     std::fs::create_dir_all(args.out.join("img"))
         .with_context(|| format!("creating {}/img", args.out.display()))?;
@@ -158,6 +162,7 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
                 sle: *l,
                 dmax: Some(*d),
                 decomp: &decomp,
+                runner: &tsd_sim::RunnerConfig::paper(),
             };
             let (r, plan) = run_cell(&cell, model, env_cfg, &cfg)?;
             eprintln!(
@@ -211,6 +216,7 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
             sle: NO_TSD_SLE,
             dmax: None,
             decomp: &decomp,
+            runner: &tsd_sim::RunnerConfig::paper(),
         };
         let (r, plan) = run_cell(&cell, model, env_cfg, &cfg)?;
         eprintln!("{name} without TSD: {}/{}", r.successes, r.trials);

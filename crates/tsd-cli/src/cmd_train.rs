@@ -10,7 +10,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use tsd_dqn::{DqnConfig, EvalRecord, Model, ModelMeta, Progress, TrainHooks, Trainer};
-use tsd_sim::{EnvConfig, PushEnv};
+use tsd_sim::{EnvConfig, PushEnv, SleRegime};
 
 use crate::common::{parse_positive, write_atomic};
 
@@ -20,10 +20,15 @@ pub struct TrainArgs {
     /// Side of the standard learning environment, m (the paper's are 6, 8 and 12; at least 3).
     #[arg(long, value_parser = parse_positive)]
     sle_size: f32,
-    /// Training preset: `paper` (Algorithm 1 as published) or `fast` (this project's, tuned for
-    /// two CPU cores).
+    /// Training preset: `paper` (Algorithm 1 as published), `fast` (this project's, tuned for
+    /// two CPU cores) or `buildings` (`fast`'s recipe for the SLE's building regime).
     #[arg(long, default_value = "fast")]
     preset: String,
+    /// What the SLE's resets draw: `empty` (the paper's square) or `buildings` (doors,
+    /// corridors, turns, pillars, walls close to the box). Default: `buildings` with the
+    /// `buildings` preset, else `empty`.
+    #[arg(long, value_parser = parse_regime)]
+    sle_regime: Option<SleRegime>,
     /// A TOML file of DQN settings (cleanrl names) over the preset; flags override it.
     #[arg(long)]
     config: Option<PathBuf>,
@@ -117,6 +122,17 @@ impl TrainHooks for CliHooks {
     }
 }
 
+/// Parse `--sle-regime`.
+pub fn parse_regime(s: &str) -> std::result::Result<SleRegime, String> {
+    match s {
+        "empty" => Ok(SleRegime::Empty),
+        "buildings" => Ok(SleRegime::Buildings),
+        other => Err(format!(
+            "unknown SLE regime {other:?} (expected `empty` or `buildings`)"
+        )),
+    }
+}
+
 /// The resolved configuration: preset, then the file, then the flags.
 fn resolve_config(args: &TrainArgs) -> Result<DqnConfig> {
     let mut cfg = DqnConfig::preset(&args.preset)?;
@@ -183,7 +199,14 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         );
     }
     let cfg = resolve_config(args)?;
-    let env_cfg = EnvConfig::default();
+    let env_cfg = EnvConfig {
+        sle_regime: args.sle_regime.unwrap_or(if args.preset == "buildings" {
+            SleRegime::Buildings
+        } else {
+            SleRegime::Empty
+        }),
+        ..EnvConfig::default()
+    };
     let sle = args.sle_size;
     // Fail early on a bad environment before any folder is touched.
     PushEnv::sle(sle, env_cfg.clone())?;

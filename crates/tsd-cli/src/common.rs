@@ -67,9 +67,32 @@ pub fn models_dir() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models"))
 }
 
-/// The shipped model for SLE side `sle_size`.
+/// The shipped model for SLE side `sle_size` (the paper's regime).
 pub fn default_model_path(sle_size: f32) -> PathBuf {
-    models_dir().join(format!("sle{}.safetensors", sle_size.round() as i64))
+    family_model_path("paper", sle_size)
+}
+
+/// The shipped model of `family` (`paper`: `sle<L>`, `buildings`: `buildings<L>`) for SLE
+/// side `sle_size`.
+pub fn family_model_path(family: &str, sle_size: f32) -> PathBuf {
+    let stem = if family == "buildings" {
+        "buildings"
+    } else {
+        "sle"
+    };
+    models_dir().join(format!("{stem}{}.safetensors", sle_size.round() as i64))
+}
+
+/// [`load_model`] with the shipped model of `family` when no path is given.
+pub fn load_model_of(
+    path: Option<&Path>,
+    family: &str,
+    sle_size: f32,
+) -> Result<(Model, EnvConfig)> {
+    match path {
+        Some(p) => load_model(Some(p), sle_size),
+        None => load_model(Some(&family_model_path(family, sle_size)), sle_size),
+    }
 }
 
 /// Load a model (the given path, or the shipped one for `sle_size`) with the environment
@@ -120,13 +143,20 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
-/// The decomposition settings of a TOML file (fields of `DecompConfig`), else the defaults.
-pub fn load_decomp_config(path: Option<&Path>) -> Result<DecompConfig> {
+/// The decomposition settings of a TOML file (fields of `DecompConfig`) over `base`, else
+/// `base` itself (`DecompConfig::default()` for `tsd eval`, `DecompConfig::paper` for `tsd
+/// reproduce`). Unknown keys are refused.
+pub fn load_decomp_config(path: Option<&Path>, base: DecompConfig) -> Result<DecompConfig> {
     let Some(path) = path else {
-        return Ok(DecompConfig::default());
+        return Ok(base);
     };
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("reading decomposition config {}", path.display()))?;
-    toml::from_str(&text)
+    let over: toml::Table = toml::from_str(&text)
+        .with_context(|| format!("decomposition config {}: invalid", path.display()))?;
+    let mut table = toml::Table::try_from(&base).context("serialising the base settings")?;
+    table.extend(over);
+    table
+        .try_into()
         .with_context(|| format!("decomposition config {}: invalid", path.display()))
 }

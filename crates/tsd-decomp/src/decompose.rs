@@ -23,6 +23,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::map::DEFAULT_CLEARANCE_M;
 use crate::midpoints::{arc_lengths, midpoint_chain, segment_clear, MidpointConfig};
+use crate::passages::{align_doorways, find_passages, SubgoalRole};
 use crate::{ClearanceField, DecompError, Map, Plan, Result, SubTaskSpace, Vec2, WallIndex};
 
 /// Parameters of task space decomposition.
@@ -55,8 +56,24 @@ pub struct DecompConfig {
     pub visible_subgoals: bool,
     /// How much more than `clearance_m` the straight segment between consecutive sub-goals
     /// keeps from every wall for them to count as in sight, m (default 0.25). The box drifts
-    /// sideways while it is pushed; this keeps its straight-line path off wall tips.
+    /// sideways while it is pushed; this keeps its straight-line path off wall tips. Where the
+    /// chain itself keeps less (a narrow passage), a hop counts as in sight when it keeps what
+    /// the chain keeps along it, less 3 cm.
     pub sight_margin_m: f32,
+    /// The least clearance the chain may keep where the free space is narrower than
+    /// `clearance_m` allows, m (default [`crate::MIN_CLEARANCE_M`], the box's half-width plus 5 cm);
+    /// equal to `clearance_m`, narrower passages are closed (the paper's planner,
+    /// [`DecompConfig::paper`]).
+    pub min_clearance_m: f32,
+    /// Extra cost of the chain going below `clearance_m` (see [`MidpointConfig::tight_weight`];
+    /// default 20).
+    pub tight_weight: f32,
+    /// Passages narrower than this (twice the chain's clearance) are reported in the plan, and
+    /// short ones (doorways, gaps between pillars) get sub-goals on their axis before and after
+    /// them, m (default 1.2; 0 turns both off).
+    pub narrow_width_m: f32,
+    /// How far before and after a doorway its axis sub-goals stand, m (default 0.8).
+    pub passage_approach_m: f32,
 }
 
 impl Default for DecompConfig {
@@ -73,6 +90,10 @@ impl Default for DecompConfig {
             clearance_weight: m.clearance_weight,
             visible_subgoals: true,
             sight_margin_m: 0.25,
+            min_clearance_m: m.min_clearance_m,
+            tight_weight: m.tight_weight,
+            narrow_width_m: 1.2,
+            passage_approach_m: 0.8,
         }
     }
 }
@@ -87,6 +108,17 @@ impl DecompConfig {
         }
     }
 
+    /// The planner of the paper's reproduction (`tsd reproduce`): the clearance is kept
+    /// everywhere (`min_clearance_m = clearance_m`, narrower passages closed), no passage
+    /// handling, sub-goals by Algorithm 4 and the sight rule only.
+    pub fn paper(sle_size_m: f32, max_subgoal_distance_m: f32) -> DecompConfig {
+        DecompConfig {
+            min_clearance_m: DEFAULT_CLEARANCE_M,
+            narrow_width_m: 0.0,
+            ..DecompConfig::new(sle_size_m, max_subgoal_distance_m)
+        }
+    }
+
     /// The midpoint generation part of the configuration.
     pub fn midpoint_config(&self) -> MidpointConfig {
         MidpointConfig {
@@ -94,6 +126,8 @@ impl DecompConfig {
             spacing_m: self.spacing_m,
             comfort_clearance_m: self.comfort_clearance_m,
             clearance_weight: self.clearance_weight,
+            min_clearance_m: self.min_clearance_m,
+            tight_weight: self.tight_weight,
         }
     }
 
@@ -146,6 +180,14 @@ impl DecompConfig {
                 m,
                 "the margin must be a finite length >= 0".into(),
             ));
+        }
+        for (name, v) in [
+            ("narrow_width_m", self.narrow_width_m),
+            ("passage_approach_m", self.passage_approach_m),
+        ] {
+            if !v.is_finite() || v < 0.0 {
+                return Err(bad(name, v, "must be a finite length >= 0".into()));
+            }
         }
         let sm = self.sight_margin_m;
         if !sm.is_finite() || sm < 0.0 {
@@ -205,60 +247,86 @@ impl Decomposer {
     }
 
     /// The sub-goals of the piece `[a, b]` of the chain (the previous sub-goal is its first
-    /// midpoint): `n = ceil(ℓ / d_max)` evenly spaced; with `cfg.visible_subgoals`, a hop
-    /// whose end is out of sight of its start is split at the midpoint nearest its middle,
-    /// recursively (a hop along one segment of the chain is always in sight).
+    /// midpoint), with their roles: the piece is split at the axis points (`pins`, arc
+    /// positions) inside it, each part gets `n = ceil(ℓ / d_max)` evenly spaced sub-goals; with
+    /// `cfg.visible_subgoals`, a hop whose end is out of sight of its start is split at the
+    /// midpoint nearest its middle, recursively (a hop along one segment of the chain is always
+    /// in sight). A hop counts as in sight when its straight segment keeps `clearance_m +
+    /// sight_margin_m` from the walls, or, where the chain itself keeps less along the hop, what
+    /// the chain keeps less 3 cm (never less than `min_clearance_m`).
+    #[allow(clippy::too_many_arguments)] // the chain's parallel arrays and the piece's bounds
     fn piece_subgoals(
         &self,
         points: &[Vec2],
+        clearance: &[f32],
         arc: &[f32],
+        pins: &[(f32, SubgoalRole)],
         a: usize,
         b: usize,
         cfg: &DecompConfig,
-    ) -> Vec<Vec2> {
-        let len = arc[b] - arc[a];
-        let n = ((len / cfg.max_subgoal_distance_m) - 1e-5).ceil().max(1.0) as usize;
-        let mut stops: Vec<f32> = (1..n).map(|k| arc[a] + len * k as f32 / n as f32).collect();
-        stops.push(arc[b]);
-        let mut out = Vec::new();
+    ) -> Vec<(Vec2, SubgoalRole)> {
+        let eps = 1e-4;
+        let mut parts: Vec<(f32, SubgoalRole)> = pins
+            .iter()
+            .filter(|(s, _)| *s > arc[a] + eps && *s < arc[b] - eps)
+            .copied()
+            .collect();
+        let end_role = pins
+            .iter()
+            .find(|(s, _)| (*s - arc[b]).abs() <= eps)
+            .map_or(SubgoalRole::Path, |(_, r)| *r);
+        parts.push((arc[b], end_role));
+        let mut stops: Vec<(f32, SubgoalRole)> = Vec::new();
+        let mut s_prev = arc[a];
+        for (s_end, role) in parts {
+            let len = s_end - s_prev;
+            let n = ((len / cfg.max_subgoal_distance_m) - 1e-5).ceil().max(1.0) as usize;
+            stops.extend((1..n).map(|k| (s_prev + len * k as f32 / n as f32, SubgoalRole::Path)));
+            stops.push((s_end, role));
+            s_prev = s_end;
+        }
+        let mut out: Vec<(f32, SubgoalRole)> = Vec::new();
         let mut s0 = arc[a];
-        for s1 in stops {
+        for (s1, role) in stops {
             if cfg.visible_subgoals {
-                self.split_hidden_hop(
-                    points,
-                    arc,
-                    s0,
-                    s1,
-                    cfg.clearance_m + cfg.sight_margin_m,
-                    &mut out,
+                let mut hop = Vec::new();
+                self.split_hidden_hop(points, clearance, arc, s0, s1, cfg, &mut hop);
+                let last = hop.len() - 1;
+                out.extend(
+                    hop.into_iter()
+                        .enumerate()
+                        .map(|(i, s)| (s, if i == last { role } else { SubgoalRole::Path })),
                 );
             } else {
-                out.push(s1);
+                out.push((s1, role));
             }
             s0 = s1;
         }
         let last = out.len() - 1;
         out.iter()
             .enumerate()
-            .map(|(i, s)| {
-                if i == last {
+            .map(|(i, (s, role))| {
+                let p = if i == last {
                     points[b]
                 } else {
                     point_at(points, arc, *s)
-                }
+                };
+                (p, *role)
             })
             .collect()
     }
 
     /// Push the arc positions of the hop `s0 → s1`, split at chain vertices until every part's
     /// end is in sight of its start (`s0` itself is not pushed).
+    #[allow(clippy::too_many_arguments)] // the chain's parallel arrays and the hop's bounds
     fn split_hidden_hop(
         &self,
         points: &[Vec2],
+        chain_clearance: &[f32],
         arc: &[f32],
         s0: f32,
         s1: f32,
-        clearance: f32,
+        cfg: &DecompConfig,
         out: &mut Vec<f32>,
     ) {
         let eps = 1e-5;
@@ -266,6 +334,16 @@ impl Decomposer {
         let hi = arc.partition_point(|s| *s < s1 - eps);
         let (p0, p1) = (point_at(points, arc, s0), point_at(points, arc, s1));
         let step = 0.5 * self.field.cell_m();
+        let mut clearance = cfg.clearance_m + cfg.sight_margin_m;
+        if cfg.narrow_width_m > 0.0 {
+            // What the chain keeps along the hop (its vertices from just before s0 to just
+            // after s1).
+            let kept = chain_clearance[lo.saturating_sub(1)..(hi + 1).min(chain_clearance.len())]
+                .iter()
+                .copied()
+                .fold(f32::INFINITY, f32::min);
+            clearance = clearance.min((kept - 0.03).max(cfg.min_clearance_m));
+        }
         if lo >= hi || segment_clear(&self.walls, p0, p1, clearance, step) {
             out.push(s1);
             return;
@@ -275,8 +353,8 @@ impl Decomposer {
         let v = (lo..hi)
             .min_by(|i, j| (arc[*i] - mid).abs().total_cmp(&(arc[*j] - mid).abs()))
             .expect("a vertex inside the hop");
-        self.split_hidden_hop(points, arc, s0, arc[v], clearance, out);
-        self.split_hidden_hop(points, arc, arc[v], s1, clearance, out);
+        self.split_hidden_hop(points, chain_clearance, arc, s0, arc[v], cfg, out);
+        self.split_hidden_hop(points, chain_clearance, arc, arc[v], s1, cfg, out);
     }
 
     /// Decompose the task `start → goal` (the box's centre) with `cfg`; `cfg.cell_m` must be
@@ -301,9 +379,49 @@ impl Decomposer {
             goal,
             &cfg.midpoint_config(),
         )?;
-        let points = &chain.points;
+        let (points, clearance, roles, aligned_centres) = if cfg.narrow_width_m > 0.0 {
+            let al = align_doorways(
+                &chain.points,
+                &chain.clearance_m,
+                &self.walls,
+                cfg.narrow_width_m,
+                cfg.min_clearance_m,
+                cfg.passage_approach_m,
+                0.5 * self.field.cell_m(),
+            );
+            let (pts, roles) = resample_with_roles(&al.vertices, &al.roles, cfg.spacing_m);
+            let clr: Vec<f32> = pts.iter().map(|p| self.walls.distance(*p)).collect();
+            (pts, clr, roles, al.centres)
+        } else {
+            let n = chain.points.len();
+            (
+                chain.points.clone(),
+                chain.clearance_m.clone(),
+                vec![None; n],
+                Vec::new(),
+            )
+        };
+        let passages = if cfg.narrow_width_m > 0.0 {
+            find_passages(
+                &points,
+                &clearance,
+                &self.walls,
+                cfg.narrow_width_m,
+                cfg.clearance_m,
+                &aligned_centres,
+            )
+        } else {
+            Vec::new()
+        };
+        let points = &points;
         let arc = arc_lengths(points);
+        let pins: Vec<(f32, SubgoalRole)> = roles
+            .iter()
+            .zip(&arc)
+            .filter_map(|(r, s)| r.map(|r| (*s, r)))
+            .collect();
         let pieces = cut_pieces(points, &arc, cfg.sle_size_m - 2.0 * cfg.margin_m);
+        let mut subgoal_roles: Vec<SubgoalRole> = Vec::new();
 
         let mut subgoals: Vec<[f32; 2]> = Vec::new();
         let mut spaces = Vec::with_capacity(pieces.len());
@@ -311,11 +429,10 @@ impl Decomposer {
             let (lo, hi) = bbox(&points[a..=b]);
             let clipped = free_space_in_square(&self.map, (lo + hi) * 0.5, cfg.sle_size_m);
             let first = subgoals.len();
-            subgoals.extend(
-                self.piece_subgoals(points, &arc, a, b, cfg)
-                    .into_iter()
-                    .map(|p| [p.x, p.y]),
-            );
+            for (p, role) in self.piece_subgoals(points, &clearance, &arc, &pins, a, b, cfg) {
+                subgoals.push([p.x, p.y]);
+                subgoal_roles.push(role);
+            }
             if k + 1 == pieces.len() {
                 *subgoals.last_mut().expect("every piece has a sub-goal") = [goal.x, goal.y];
             }
@@ -343,10 +460,12 @@ impl Decomposer {
             start: [start.x, start.y],
             goal: [goal.x, goal.y],
             midpoints: points.iter().map(|p| [p.x, p.y]).collect(),
-            midpoint_clearance_m: chain.clearance_m.clone(),
+            midpoint_clearance_m: clearance,
             subtask_spaces: spaces,
             subgoals,
-            path_length_m: chain.length_m,
+            subgoal_roles,
+            passages,
+            path_length_m: *arc.last().unwrap_or(&0.0),
         })
     }
 }
@@ -372,6 +491,31 @@ fn bbox(points: &[Vec2]) -> (Vec2, Vec2) {
         (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
         |(lo, hi), p| (lo.min(*p), hi.max(*p)),
     )
+}
+
+/// Insert points so that no segment is longer than `spacing`, keeping the vertices and their
+/// roles (inserted points have none).
+fn resample_with_roles(
+    poly: &[Vec2],
+    roles: &[Option<SubgoalRole>],
+    spacing: f32,
+) -> (Vec<Vec2>, Vec<Option<SubgoalRole>>) {
+    let mut out = vec![poly[0]];
+    let mut out_roles = vec![roles[0]];
+    for (w, r) in poly.windows(2).zip(&roles[1..]) {
+        let (a, b) = (w[0], w[1]);
+        if (b - a).length() < 1e-6 {
+            continue;
+        }
+        let k = ((b - a).length() / spacing).ceil().max(1.0) as usize;
+        for s in 1..k {
+            out.push(a.lerp(b, s as f32 / k as f32));
+            out_roles.push(None);
+        }
+        out.push(b);
+        out_roles.push(*r);
+    }
+    (out, out_roles)
 }
 
 /// The point at arc length `s` along the chain.

@@ -70,6 +70,30 @@ pub enum DecompError {
         /// The clearance that was required.
         clearance_m: f32,
     },
+    /// The start and the goal are connected, but only through a gap too narrow for the box.
+    #[error(
+        "no path for the box from ({sx:.2}, {sy:.2}) to ({gx:.2}, {gy:.2}): the widest way passes a gap about {width_m:.2} m wide at ({x:.2}, {y:.2}), and the box needs at least {needed_m:.2} m (min_clearance_m {min_clearance_m:.3} m plus two grid cells on each side)"
+    )]
+    TooNarrow {
+        /// Start x.
+        sx: f32,
+        /// Start y.
+        sy: f32,
+        /// Goal x.
+        gx: f32,
+        /// Goal y.
+        gy: f32,
+        /// The narrowest gap's x, m.
+        x: f32,
+        /// The narrowest gap's y, m.
+        y: f32,
+        /// The gap's width (twice the clearance at its middle), m.
+        width_m: f32,
+        /// The width the planner needs, m.
+        needed_m: f32,
+        /// The minimum clearance in force, m.
+        min_clearance_m: f32,
+    },
     /// A ROS occupancy grid (map_server YAML + image) is invalid, or a point does not fit it.
     #[error("{file}: {field}: {problem}")]
     RosMap {

@@ -9,6 +9,7 @@ pub mod decompose;
 pub mod error;
 pub mod map;
 pub mod midpoints;
+pub mod passages;
 pub mod plan;
 pub mod rosmap;
 
@@ -16,7 +17,8 @@ pub use clearance::{ClearanceField, WallIndex};
 pub use decompose::{decompose, free_space_in_square, ClippedSquare, DecompConfig, Decomposer};
 pub use error::{DecompError, Result};
 pub use map::{Map, Polygon, Task};
-pub use midpoints::{midpoint_chain, MidpointChain, MidpointConfig};
+pub use midpoints::{midpoint_chain, MidpointChain, MidpointConfig, MIN_CLEARANCE_M};
+pub use passages::{Passage, SubgoalRole, DOORWAY_MAX_LENGTH_M};
 pub use plan::{Plan, SubTaskSpace};
 pub use rosmap::{load_ros_map, OccupancyGrid, RosImportConfig};
 

@@ -472,11 +472,12 @@ impl Map {
                     ));
                 }
                 let d = self.distance_to_walls(p);
-                if d < DEFAULT_CLEARANCE_M {
+                let min = crate::MIN_CLEARANCE_M;
+                if d < min {
                     return Err(err(
                         what.into(),
                         format!(
-                            "({}, {}) is {d:.3} m from a wall, closer than the clearance {DEFAULT_CLEARANCE_M:.3} m",
+                            "({}, {}) is {d:.3} m from a wall, closer than the clearance {min:.3} m the box needs (its half-width plus 5 cm)",
                             p.x, p.y
                         ),
                     ));

@@ -45,6 +45,15 @@ pub struct MidpointConfig {
     /// Weight `w` of the low-clearance penalty in the step cost (default 2.0; 0 gives the
     /// plain shortest path with clearance).
     pub clearance_weight: f32,
+    /// The least clearance the chain may keep where the free space is narrower than
+    /// `clearance_m` allows (a doorway, a narrow corridor), m (default [`MIN_CLEARANCE_M`]: the
+    /// box's half-width plus 5 cm). Equal to `clearance_m`, the chain keeps `clearance_m`
+    /// everywhere and narrower passages are closed (the paper's planner).
+    pub min_clearance_m: f32,
+    /// Extra cost factor of a grid step at `min_clearance_m`, falling linearly to 0 at
+    /// `clearance_m` (default 20): the chain goes below the comfortable clearance only where
+    /// it must, or where the way round is more than about this many times longer.
+    pub tight_weight: f32,
 }
 
 impl Default for MidpointConfig {
@@ -54,9 +63,15 @@ impl Default for MidpointConfig {
             spacing_m: 0.25,
             comfort_clearance_m: 1.0,
             clearance_weight: 2.0,
+            min_clearance_m: MIN_CLEARANCE_M,
+            tight_weight: 20.0,
         }
     }
 }
+
+/// The least clearance a plan keeps by default where passages are narrow: the box's half-width
+/// (0.2 m) plus 5 cm, m. Squarely aligned, a box centred this far from a wall does not touch it.
+pub const MIN_CLEARANCE_M: f32 = 0.25;
 
 impl MidpointConfig {
     /// Check every field's range; errors are [`DecompError::BadParameter`].
@@ -92,6 +107,30 @@ impl MidpointConfig {
                 "clearance_weight",
                 self.clearance_weight,
                 "the clearance weight must be finite and >= 0",
+            ));
+        }
+        if !self.min_clearance_m.is_finite() || self.min_clearance_m <= 0.0 {
+            return Err(bad(
+                "min_clearance_m",
+                self.min_clearance_m,
+                "the minimum clearance must be a positive finite distance",
+            ));
+        }
+        if self.min_clearance_m > self.clearance_m {
+            return Err(bad(
+                "min_clearance_m",
+                self.min_clearance_m,
+                &format!(
+                    "the minimum clearance may not exceed clearance_m ({} m); set both",
+                    self.clearance_m
+                ),
+            ));
+        }
+        if !self.tight_weight.is_finite() || self.tight_weight < 0.0 {
+            return Err(bad(
+                "tight_weight",
+                self.tight_weight,
+                "the tight-passage weight must be finite and >= 0",
             ));
         }
         Ok(())
@@ -175,16 +214,12 @@ pub fn midpoint_chain(
     cfg: &MidpointConfig,
 ) -> Result<MidpointChain> {
     cfg.validate()?;
-    let c = cfg.clearance_m;
+    let c = cfg.min_clearance_m;
     check_point(map, walls, "box start", start, c)?;
     check_point(map, walls, "goal", goal, c)?;
-    let raw = grid_path(field, walls, start, goal, cfg).ok_or(DecompError::Unreachable {
-        sx: start.x,
-        sy: start.y,
-        gx: goal.x,
-        gy: goal.y,
-        clearance_m: c,
-    })?;
+    let Some(raw) = grid_path(field, walls, start, goal, cfg) else {
+        return Err(unreachable_error(field, start, goal, cfg));
+    };
     let pulled = string_pull(field, walls, &raw, c);
     let points = resample(&pulled, cfg.spacing_m);
     let clearance_m = points.iter().map(|p| walls.distance(*p)).collect();
@@ -194,6 +229,102 @@ pub fn midpoint_chain(
         clearance_m,
         length_m,
     })
+}
+
+/// The error for a task with no grid path: [`DecompError::TooNarrow`] naming the narrowest gap
+/// of the widest route when the start and the goal are connected at all, else
+/// [`DecompError::Unreachable`].
+fn unreachable_error(
+    field: &ClearanceField,
+    start: Vec2,
+    goal: Vec2,
+    cfg: &MidpointConfig,
+) -> DecompError {
+    let h = field.cell_m();
+    let unreachable = DecompError::Unreachable {
+        sx: start.x,
+        sy: start.y,
+        gx: goal.x,
+        gy: goal.y,
+        clearance_m: cfg.min_clearance_m,
+    };
+    match widest_route_bottleneck(field, start, goal) {
+        Some((at, clearance)) => DecompError::TooNarrow {
+            sx: start.x,
+            sy: start.y,
+            gx: goal.x,
+            gy: goal.y,
+            x: at.x,
+            y: at.y,
+            width_m: 2.0 * clearance,
+            needed_m: 2.0 * (cfg.min_clearance_m + 2.0 * h),
+            min_clearance_m: cfg.min_clearance_m,
+        },
+        None => unreachable,
+    }
+}
+
+/// The narrowest cell (its centre and clearance) on the route from `start` to `goal` whose
+/// narrowest cell is widest (a maximin search over the free cells); `None` when no free route
+/// joins them.
+fn widest_route_bottleneck(field: &ClearanceField, start: Vec2, goal: Vec2) -> Option<(Vec2, f32)> {
+    let (nx, ny) = (field.width(), field.height());
+    let clr = field.clearances();
+    let free = field.free_cells();
+    let (sx, sy) = field.cell_of(start)?;
+    let (gx, gy) = field.cell_of(goal)?;
+    let (s, g) = (sy * nx + sx, gy * nx + gx);
+    if !free[s] || !free[g] {
+        return None;
+    }
+    let mut best = vec![f32::NEG_INFINITY; nx * ny];
+    let mut parent = vec![u32::MAX; nx * ny];
+    let mut heap: BinaryHeap<(u32, u32)> = BinaryHeap::new();
+    best[s] = clr[s];
+    heap.push((clr[s].max(0.0).to_bits(), s as u32));
+    let mut done = vec![false; nx * ny];
+    while let Some((_, id)) = heap.pop() {
+        let id = id as usize;
+        if done[id] {
+            continue;
+        }
+        done[id] = true;
+        if id == g {
+            break;
+        }
+        let (ix, iy) = ((id % nx) as i64, (id / nx) as i64);
+        for (dx, dy) in [(1i64, 0i64), (-1, 0), (0, 1), (0, -1)] {
+            let (jx, jy) = (ix + dx, iy + dy);
+            if jx < 0 || jy < 0 || jx >= nx as i64 || jy >= ny as i64 {
+                continue;
+            }
+            let j = jy as usize * nx + jx as usize;
+            if done[j] || !free[j] {
+                continue;
+            }
+            let b = best[id].min(clr[j]);
+            if b > best[j] {
+                best[j] = b;
+                parent[j] = id as u32;
+                heap.push((b.max(0.0).to_bits(), j as u32));
+            }
+        }
+    }
+    if !done[g] {
+        return None;
+    }
+    let mut cur = g;
+    let mut worst = (cur, clr[cur]);
+    while cur != s {
+        if clr[cur] < worst.1 {
+            worst = (cur, clr[cur]);
+        }
+        cur = parent[cur] as usize;
+    }
+    if clr[s] < worst.1 {
+        worst = (s, clr[s]);
+    }
+    Some((field.cell_center(worst.0 % nx, worst.0 / nx), worst.1))
 }
 
 /// Whether the segment `[a, b]` keeps clearance `c` from the walls (exact, sampled every
@@ -221,18 +352,26 @@ fn grid_path(
     let h = field.cell_m();
     let (nx, ny) = (field.width(), field.height());
     let n = nx * ny;
-    let c = cfg.clearance_m;
+    let c = cfg.min_clearance_m;
     // Two cells of margin make every grid step exactly clear (the field is within
     // [-h/2, +h] of the true distance, a diagonal step passes within 0.71 h of a cell centre).
     let safe_t = c + 2.0 * h;
+    let comfort_t = cfg.clearance_m + 2.0 * h;
     let clr = field.clearances();
     let safe = |i: usize| clr[i] >= safe_t;
     let factor = |g: f32| {
-        if cfg.comfort_clearance_m > 0.0 {
+        let spread = if cfg.comfort_clearance_m > 0.0 {
             1.0 + cfg.clearance_weight * (cfg.comfort_clearance_m / g - 1.0).max(0.0)
         } else {
             1.0
-        }
+        };
+        // Below the comfortable clearance (only reachable when min_clearance_m < clearance_m).
+        let tight = if g < comfort_t {
+            cfg.tight_weight * ((comfort_t - g) / (comfort_t - safe_t)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        spread + tight
     };
     let sample = 0.25 * h;
     let connect_r = 5.0 * h;

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::passages::{Passage, SubgoalRole};
 use crate::Vec2;
 
 /// One sub-task space: an `L × L` square (its pose) intersected with the free space.
@@ -50,6 +51,14 @@ pub struct Plan {
     pub subtask_spaces: Vec<SubTaskSpace>,
     /// The sub-goals, in order; the last is the goal.
     pub subgoals: Vec<[f32; 2]>,
+    /// The role of each sub-goal (same order): on the path, or on a doorway's axis before or
+    /// after it. Empty in plans written before roles existed (read: all `path`).
+    #[serde(default)]
+    pub subgoal_roles: Vec<SubgoalRole>,
+    /// The narrow passages along the chain: where, how narrow, whether below the comfortable
+    /// clearance, doorways and their alignment.
+    #[serde(default)]
+    pub passages: Vec<Passage>,
     /// Arc length of the midpoint chain, m: the shortest box path this plan follows.
     pub path_length_m: f32,
 }
@@ -61,6 +70,11 @@ impl Plan {
             .iter()
             .map(|p| Vec2::new(p[0], p[1]))
             .collect()
+    }
+
+    /// The role of sub-goal `i` ([`SubgoalRole::Path`] where the plan has none).
+    pub fn subgoal_role(&self, i: usize) -> SubgoalRole {
+        self.subgoal_roles.get(i).copied().unwrap_or_default()
     }
 
     /// The midpoint chain as vectors.

@@ -200,15 +200,34 @@ impl DqnConfig {
         }
     }
 
-    /// The preset called `name` (`paper` or `fast`).
+    /// The preset for the SLE's building regime (`tsd_sim::SleRegime::Buildings`: doors,
+    /// corridors, turns, pillars, walls close to the box): `fast`'s recipe with a larger replay
+    /// memory and budget (the regime holds more situations than the empty square), evaluations
+    /// over 100 fresh episodes of the regime every 200 episodes, and a stop at 0.96 (some of
+    /// its episodes, a box pressed against a wall with the goal along it, are hard for any
+    /// pushing policy).
+    pub fn buildings() -> Self {
+        DqnConfig {
+            preset: "buildings".to_string(),
+            buffer_size: 400_000,
+            total_timesteps: 6_000_000,
+            exploration_fraction: 0.15,
+            eval_episodes: 100,
+            success_threshold: 0.96,
+            ..DqnConfig::fast()
+        }
+    }
+
+    /// The preset called `name` (`paper`, `fast` or `buildings`).
     pub fn preset(name: &str) -> Result<Self> {
         match name {
             "paper" => Ok(DqnConfig::paper()),
             "fast" => Ok(DqnConfig::fast()),
+            "buildings" => Ok(DqnConfig::buildings()),
             other => Err(DqnError::config(
                 "preset",
                 other,
-                "unknown preset (expected `paper` or `fast`)",
+                "unknown preset (expected `paper`, `fast` or `buildings`)",
             )),
         }
     }

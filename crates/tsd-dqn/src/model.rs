@@ -258,6 +258,14 @@ impl tsd_sim::Policy for GreedyPolicy {
         argmax(self.q_values(obs))
     }
 
+    fn act_masked(&mut self, obs: &[f32], allowed: &[bool]) -> usize {
+        let q = self.q_values(obs);
+        let best = (0..q.len())
+            .filter(|a| allowed.get(*a).copied().unwrap_or(false))
+            .max_by(|a, b| q[*a].total_cmp(&q[*b]));
+        best.unwrap_or_else(|| argmax(q))
+    }
+
     fn act_batch(&mut self, obs: &[f32], out: &mut [usize]) {
         if self.network.greedy_actions(obs, out).is_err() {
             // Wrong lengths: fall back to row by row, which never panics.

@@ -90,9 +90,9 @@ pub fn decomp_err(err: DecompError) -> PyErr {
         | DecompError::InvalidMap { .. }
         | DecompError::UnknownMap { .. }
         | DecompError::RosMap { .. } => MapError::new_err(message),
-        DecompError::BadPoint { .. } | DecompError::Unreachable { .. } => {
-            PlanError::new_err(message)
-        }
+        DecompError::BadPoint { .. }
+        | DecompError::Unreachable { .. }
+        | DecompError::TooNarrow { .. } => PlanError::new_err(message),
         DecompError::BadParameter { .. } => ConfigError::new_err(message),
     }
 }

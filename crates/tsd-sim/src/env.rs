@@ -24,6 +24,7 @@ use rapier2d::prelude::PointQuery;
 use serde::{Deserialize, Serialize};
 use tsd_decomp::Map;
 
+use crate::building_sle::{self, LayoutKind, SleRegime};
 use crate::world::{check_non_negative, check_positive};
 use crate::{Environment, Lidar, PhysicsConfig, Result, SimError, StepOutcome, Vec2, World};
 
@@ -48,6 +49,8 @@ pub const TRANSPORT_ROBOT_SPREAD_RAD: f32 = std::f32::consts::FRAC_PI_4;
 
 /// Attempts of a rejection sampler before it gives up with [`SimError::Placement`].
 const PLACEMENT_TRIES: usize = 10_000;
+/// Layouts of the building regime drawn before a reset gives up.
+const LAYOUT_TRIES: usize = 20;
 
 /// Configuration of a [`PushEnv`]; part of a model's metadata.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -83,6 +86,10 @@ pub struct EnvConfig {
     pub distance_scale_m: f32,
     /// Physical parameters of the world.
     pub physics: PhysicsConfig,
+    /// What the SLE's resets draw: the paper's empty square (default) or the building regime
+    /// (doors, corridors, turns, pillars; [`crate::building_sle`]). Only SLE environments
+    /// ([`PushEnv::sle`]) use it; an environment on a map keeps its map.
+    pub sle_regime: SleRegime,
 }
 
 impl Default for EnvConfig {
@@ -103,6 +110,7 @@ impl Default for EnvConfig {
             w_r: 0.1,
             distance_scale_m: 10.0,
             physics: PhysicsConfig::default(),
+            sle_regime: SleRegime::Empty,
         }
     }
 }
@@ -258,6 +266,8 @@ pub struct PushEnv {
     robot_travel: f32,
     last_box: Vec2,
     last_robot: Vec2,
+    /// The SLE side when this is an SLE environment (its resets follow `cfg.sle_regime`).
+    sle_size: Option<f32>,
 }
 
 fn wrap_angle(a: f32) -> f32 {
@@ -280,7 +290,9 @@ impl PushEnv {
                 problem: "the SLE side must be finite and at least 3 m".into(),
             });
         }
-        PushEnv::on_map(Map::square(size_m), cfg)
+        let mut env = PushEnv::on_map(Map::square(size_m), cfg)?;
+        env.sle_size = Some(size_m);
+        Ok(env)
     }
 
     /// An environment on any map. Place things with [`PushEnv::set_state`] or
@@ -313,6 +325,7 @@ impl PushEnv {
             robot_travel: 0.0,
             last_box: Vec2::ZERO,
             last_robot: Vec2::ZERO,
+            sle_size: None,
             cfg,
         })
     }
@@ -365,7 +378,12 @@ impl PushEnv {
     /// Start an episode with random placements drawn from `seed`; returns the first observation.
     pub fn reset(&mut self, seed: u64) -> Result<&[f32]> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let (box_pos, box_yaw, robot_pos, heading, goal) = self.sample_placement(&mut rng)?;
+        let (box_pos, box_yaw, robot_pos, heading, goal) = match self.sle_size {
+            Some(size) if self.cfg.sle_regime == SleRegime::Buildings => {
+                self.sample_building_episode(size, &mut rng)?
+            }
+            _ => self.sample_placement(&mut rng)?,
+        };
         self.lidar.reseed(seed ^ 0x9e37_79b9_7f4a_7c15);
         self.start(box_pos, box_yaw, robot_pos, heading, goal);
         Ok(&self.obs)
@@ -421,6 +439,137 @@ impl PushEnv {
                 self.map.name
             ),
         })
+    }
+
+    /// The building regime's reset: draw a layout, rebuild the world on it, place the box, the
+    /// robot and the goal (see [`crate::building_sle`]).
+    fn sample_building_episode(
+        &mut self,
+        size: f32,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<(Vec2, f32, Vec2, f32, Vec2)> {
+        // A layout with no room for a placement (rare: a narrow corridor with a near-wall draw)
+        // is redrawn, from the same stream, so a reset never fails on a drawn layout.
+        let mut last = LayoutKind::Empty;
+        for _ in 0..LAYOUT_TRIES {
+            let layout = building_sle::draw_layout(size, rng);
+            last = layout.kind;
+            if let Some(p) = self.place_in_layout(size, layout, rng)? {
+                return Ok(p);
+            }
+        }
+        Err(SimError::Placement {
+            what: "box".into(),
+            problem: format!(
+                "no placement found in {LAYOUT_TRIES} building layouts of the {size} m SLE (last: {last:?})"
+            ),
+        })
+    }
+
+    /// Rebuild the world on `layout` and place the box, the robot and the goal in it (`None`
+    /// when no placement was found).
+    fn place_in_layout(
+        &mut self,
+        size: f32,
+        layout: building_sle::Layout,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Option<(Vec2, f32, Vec2, f32, Vec2)>> {
+        if layout.kind == LayoutKind::Empty {
+            let (lo, hi) = self.map.bounds();
+            let square = lo == Vec2::ZERO && hi == Vec2::splat(size);
+            if !square || self.map.boundary.points().len() != 4 || !self.map.obstacles.is_empty() {
+                self.map = Map::square(size);
+                self.world = World::new(
+                    &self.map,
+                    &self.cfg.physics,
+                    self.cfg.control_period_s,
+                    self.cfg.substeps,
+                )?;
+            }
+            return self.sample_placement(rng).map(Some);
+        }
+        self.world = World::new(
+            &layout.map,
+            &self.cfg.physics,
+            self.cfg.control_period_s,
+            self.cfg.substeps,
+        )?;
+        self.map = layout.map;
+        let pi = std::f32::consts::PI;
+        let r = self.cfg.physics.robot_radius_m;
+        let robot_margin = r + self.cfg.physics.collision_margin_m + 0.02;
+        let (min, max) = self.map.bounds();
+        let through_door = layout.doorway.filter(|_| rng.random_bool(0.5));
+        let near_wall = rng.random_bool(0.5);
+        // A corridor 1 m wide leaves the box's centre at most 0.5 m from its walls.
+        let far = match layout.kind {
+            LayoutKind::Corridor | LayoutKind::Turn => 0.45,
+            _ => BOX_WALL_MARGIN_M,
+        };
+        for _ in 0..PLACEMENT_TRIES / 5 {
+            let (b, goal) = if let Some(d) = through_door {
+                let n = Vec2::new(-d.axis.y, d.axis.x);
+                let b = d.center - d.axis * rng.random_range(0.6..2.0f32)
+                    + n * rng.random_range(-0.3..0.3f32);
+                let g = d.center
+                    + d.axis * rng.random_range(0.5..2.0f32)
+                    + n * rng.random_range(-0.3..0.3f32);
+                (b, Some(g))
+            } else {
+                let b = Vec2::new(
+                    rng.random_range(min.x..max.x),
+                    rng.random_range(min.y..max.y),
+                );
+                (b, None)
+            };
+            if !self.map.is_free(b) {
+                continue;
+            }
+            let wall_d = self.map.distance_to_walls(b);
+            let ok_margin = if through_door.is_some() {
+                wall_d >= 0.3
+            } else if near_wall {
+                (0.3..far).contains(&wall_d)
+            } else {
+                wall_d >= far
+            };
+            let box_yaw = rng.random_range(-pi..pi);
+            if !ok_margin || !self.box_fits(b, box_yaw) {
+                continue;
+            }
+            let mut robot = None;
+            for _ in 0..50 {
+                let a = rng.random_range(-pi..pi);
+                let d = rng.random_range(ROBOT_BOX_DISTANCE_M.0..ROBOT_BOX_DISTANCE_M.1);
+                let p = b + Vec2::new(a.cos(), a.sin()) * d;
+                if self.robot_fits(p, b, box_yaw, robot_margin) {
+                    robot = Some(p);
+                    break;
+                }
+            }
+            let Some(robot) = robot else { continue };
+            let heading = rng.random_range(-pi..pi);
+            let goal_ok = |g: Vec2| {
+                self.map.is_free(g)
+                    && self.map.distance_to_walls(g) >= 0.35
+                    && (g - b).length() >= GOAL_BOX_DISTANCE_M
+                    && building_sle::segment_clear(&self.map, b, g, 0.25)
+            };
+            let goal = match goal {
+                Some(g) => goal_ok(g).then_some(g),
+                None => (0..200)
+                    .map(|_| {
+                        Vec2::new(
+                            rng.random_range(min.x..max.x),
+                            rng.random_range(min.y..max.y),
+                        )
+                    })
+                    .find(|g| goal_ok(*g)),
+            };
+            let Some(goal) = goal else { continue };
+            return Ok(Some((b, box_yaw, robot, heading, goal)));
+        }
+        Ok(None)
     }
 
     /// Whether a robot at `p` is in the free space, `margin` from the walls, clear of the box.

@@ -8,7 +8,12 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use tsd_decomp::{Map, Plan};
 
-use crate::{run_transport, EnvConfig, FailureCause, Policy, PushEnv, Result, RunnerConfig, Vec2};
+use std::sync::Arc;
+
+use tsd_decomp::{DecompConfig, SubgoalRole};
+
+use crate::runner::{run_transport_with, Replanner};
+use crate::{EnvConfig, FailureCause, Policy, PushEnv, Result, RunnerConfig, Vec2};
 
 /// Parameters of [`evaluate`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -52,6 +57,9 @@ pub struct TrialResult {
     pub robot_travel_m: f32,
     /// Sub-goals reached.
     pub subgoals_reached: usize,
+    /// Plans made after the first (the buildings runner's recovery).
+    #[serde(default)]
+    pub replans: u32,
     /// The box's centre along the way (empty unless trajectories are kept).
     #[serde(skip)]
     pub trajectory: Vec<Vec2>,
@@ -108,6 +116,10 @@ pub struct EvalTask<'a> {
     pub max_subgoal_distance: Option<f32>,
     /// The shortest box path (a label), m.
     pub shortest_path_m: f64,
+    /// The sub-goals' roles (empty: all on the path).
+    pub roles: &'a [SubgoalRole],
+    /// What recovery and safety plan with (`None`: the paper's runner has neither).
+    pub replanner: Option<Arc<Replanner>>,
 }
 
 /// Run the protocol: trial `i` places the box and the robot with
@@ -147,7 +159,14 @@ where
             |(env, policy), i| {
                 let seed = cfg.seed + i as u64;
                 env.place_for_transport(task.box_start, first, seed)?;
-                let out = run_transport(env, task.subgoals, policy, &cfg.runner)?;
+                let out = run_transport_with(
+                    env,
+                    task.subgoals,
+                    task.roles,
+                    task.replanner.clone(),
+                    policy,
+                    &cfg.runner,
+                )?;
                 Ok(TrialResult {
                     seed,
                     success: out.success,
@@ -156,6 +175,7 @@ where
                     object_travel_m: out.box_travel_m,
                     robot_travel_m: out.robot_travel_m,
                     subgoals_reached: out.subgoals_reached,
+                    replans: out.replans,
                     trajectory: if cfg.keep_trajectories {
                         out.box_trajectory
                     } else {
@@ -175,10 +195,15 @@ where
 
 /// One cell of the paper's tables from its plan: with `max_subgoal_distance` the box goes
 /// through the plan's sub-goals, without it straight to the goal (the "without TSD" baseline,
-/// Table 4); either way the shortest path reported is the plan's midpoint chain.
+/// Table 4); either way the shortest path reported is the plan's midpoint chain. `decomp` is
+/// the plan's decomposition settings: a runner with recovery or safety
+/// ([`RunnerConfig::buildings`]) plans again with them (never without TSD, where recovery
+/// would decompose the task after all).
+#[allow(clippy::too_many_arguments)] // one evaluation cell's parts, each named at the call
 pub fn evaluate_plan<P, F>(
     map: &Map,
     plan: &Plan,
+    decomp: &DecompConfig,
     sle_size: f32,
     max_subgoal_distance: Option<f32>,
     env_cfg: &EnvConfig,
@@ -190,9 +215,15 @@ where
     F: Fn() -> P + Sync,
 {
     let goal = Vec2::new(plan.goal[0], plan.goal[1]);
-    let subgoals = match max_subgoal_distance {
-        Some(_) => plan.subgoal_points(),
-        None => vec![goal],
+    let (subgoals, roles) = match max_subgoal_distance {
+        Some(_) => (plan.subgoal_points(), plan.subgoal_roles.clone()),
+        None => (vec![goal], Vec::new()),
+    };
+    let needs_replanner = cfg.runner.recovery || cfg.runner.safety_margin_m.is_some();
+    let replanner = if needs_replanner && max_subgoal_distance.is_some() {
+        Some(Arc::new(Replanner::new(map, decomp, goal)?))
+    } else {
+        None
     };
     let task = EvalTask {
         map,
@@ -201,6 +232,8 @@ where
         sle_size,
         max_subgoal_distance,
         shortest_path_m: f64::from(plan.path_length_m),
+        roles: &roles,
+        replanner,
     };
     evaluate(&task, env_cfg, make_policy, cfg)
 }
@@ -269,6 +302,8 @@ mod tests {
             sle_size: 6.0,
             max_subgoal_distance: None,
             shortest_path_m: 2.5,
+            roles: &[],
+            replanner: None,
         };
         let env_cfg = EnvConfig::default();
         let cfg = EvalConfig {

@@ -5,6 +5,7 @@
 
 pub mod batch;
 pub mod bench;
+pub mod building_sle;
 pub mod env;
 pub mod error;
 pub mod eval;
@@ -17,11 +18,15 @@ pub mod world;
 
 pub use batch::{AutoReset, BatchEnv};
 pub use bench::{bench_sim, SimBench, SimBenchConfig};
+pub use building_sle::SleRegime;
 pub use env::{EndReason, EnvConfig, PushEnv, StepInfo, StepResult, PAPER_ACTIONS};
 pub use error::{Result, SimError};
 pub use eval::{evaluate, evaluate_plan, EvalConfig, EvalReport, EvalTask, TrialResult};
 pub use lidar::Lidar;
-pub use runner::{run_transport, FailureCause, GreedyPusher, RunnerConfig, TransportOutcome};
+pub use runner::{
+    run_transport, run_transport_with, FailureCause, GreedyPusher, Replanner, RunnerConfig,
+    Transport, TransportOutcome, TransportStep,
+};
 pub use soak::{soak, soak_with, SoakReport};
 pub use traits::{Environment, Policy, StepOutcome};
 pub use tsd_decomp::Vec2;

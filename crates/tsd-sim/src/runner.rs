@@ -13,12 +13,31 @@
 //! sub-goal becomes the goal; reaching a sub-goal starts a fresh budget for the next one. The
 //! env's own episode step limit is switched off during a run (and restored afterwards), so the
 //! env never truncates a transport. "Without TSD" is the same runner with `&[goal]`.
+//!
+//! [`Transport`] is the runner one step at a time (what `tsd/Transport-v0` wraps);
+//! [`run_transport`] is a loop over it. With [`RunnerConfig::default`] it is exactly the
+//! paper's Algorithm 5 (what `tsd reproduce` uses). [`RunnerConfig::buildings`] adds what real
+//! floors need, beyond the paper:
+//! - **passage entries**: a sub-goal on a doorway's axis before it
+//!   ([`SubgoalRole::PassageEntry`]) is reached only within `entry_radius_m`, so the box
+//!   enters square;
+//! - **recovery**: when the box stalls (no progress toward the current sub-goal for
+//!   `stall_steps`), leaves the corridor between two sub-goals by more than `off_course_m`,
+//!   or spends a sub-goal's budget, the task is planned again from where the box is (with a
+//!   [`Replanner`]), at most `max_replans` times and within the first plan's total budget;
+//! - **safety**: actions that would bring the robot within `safety_margin_m` of a wall within
+//!   the next control period (predicted from its pose and the command) are masked, and the
+//!   policy picks its best remaining action ([`Policy::act_masked`]); turning in place is never
+//!   masked.
+
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
+use tsd_decomp::{DecompConfig, Decomposer, Map, Plan, SubgoalRole, WallIndex};
 
-use crate::{EndReason, Policy, PushEnv, Result, SimError, Vec2};
+use crate::{EndReason, Policy, PushEnv, Result, SimError, StepInfo, Vec2};
 
-/// Parameters of [`run_transport`].
+/// Parameters of [`run_transport`] and [`Transport`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RunnerConfig {
@@ -31,6 +50,25 @@ pub struct RunnerConfig {
     pub budget_per_subgoal: u32,
     /// Record the box's centre every this many steps (0: no trajectory).
     pub trajectory_every: u32,
+    /// A passage-entry sub-goal is reached this close, m (`None`: `subgoal_radius_m`, as in
+    /// the paper, which has no such sub-goals).
+    pub entry_radius_m: Option<f32>,
+    /// Plan again from the box when it stalls, goes off course or spends a budget (needs a
+    /// [`Replanner`]; off in the paper's runner).
+    pub recovery: bool,
+    /// Recovery: steps without `stall_progress_m` of progress toward the current sub-goal that
+    /// count as a stall.
+    pub stall_steps: u32,
+    /// Recovery: the progress that resets the stall count, m.
+    pub stall_progress_m: f32,
+    /// Recovery: the box is off course when it is farther than this from the straight segment
+    /// between the previous and the current sub-goal, m.
+    pub off_course_m: f32,
+    /// Recovery: the most plans made after the first.
+    pub max_replans: u32,
+    /// Mask actions that would bring the robot this close to a wall (`None`: no masking; the
+    /// robot's own collision margin is added).
+    pub safety_margin_m: Option<f32>,
 }
 
 impl Default for RunnerConfig {
@@ -40,7 +78,97 @@ impl Default for RunnerConfig {
             goal_radius_m: None,
             budget_per_subgoal: 1000,
             trajectory_every: 5,
+            entry_radius_m: None,
+            recovery: false,
+            stall_steps: 200,
+            stall_progress_m: 0.1,
+            off_course_m: 1.0,
+            max_replans: 10,
+            safety_margin_m: None,
         }
+    }
+}
+
+impl RunnerConfig {
+    /// The paper's Algorithm 5 (the default).
+    pub fn paper() -> Self {
+        RunnerConfig::default()
+    }
+
+    /// The runner for building floors: passage entries reached within 0.3 m, recovery by
+    /// re-planning, and actions that would touch a wall masked (3 cm margin).
+    pub fn buildings() -> Self {
+        RunnerConfig {
+            entry_radius_m: Some(0.3),
+            recovery: true,
+            safety_margin_m: Some(0.03),
+            ..RunnerConfig::default()
+        }
+    }
+
+    /// The runner called `name` (`paper` or `buildings`).
+    pub fn named(name: &str) -> Result<Self> {
+        match name {
+            "paper" => Ok(RunnerConfig::paper()),
+            "buildings" => Ok(RunnerConfig::buildings()),
+            other => Err(SimError::BadConfig {
+                name: "runner".into(),
+                value: other.into(),
+                problem: "unknown runner (expected `paper` or `buildings`)".into(),
+            }),
+        }
+    }
+
+    /// Check every field's range.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |name: &str, v: String, problem: &str| SimError::BadConfig {
+            name: name.into(),
+            value: v,
+            problem: problem.into(),
+        };
+        let pos = |x: f32| x.is_finite() && x > 0.0;
+        if !pos(self.subgoal_radius_m) {
+            return Err(bad(
+                "subgoal_radius_m",
+                self.subgoal_radius_m.to_string(),
+                "must be finite and positive",
+            ));
+        }
+        for (name, v) in [
+            ("goal_radius_m", self.goal_radius_m),
+            ("entry_radius_m", self.entry_radius_m),
+        ] {
+            if let Some(r) = v.filter(|r| !pos(*r)) {
+                return Err(bad(name, r.to_string(), "must be finite and positive"));
+            }
+        }
+        if self.budget_per_subgoal == 0 {
+            return Err(bad("budget_per_subgoal", "0".into(), "must be at least 1"));
+        }
+        if self.recovery {
+            if self.stall_steps == 0 {
+                return Err(bad("stall_steps", "0".into(), "must be at least 1"));
+            }
+            for (name, v) in [
+                ("stall_progress_m", self.stall_progress_m),
+                ("off_course_m", self.off_course_m),
+            ] {
+                if !pos(v) {
+                    return Err(bad(name, v.to_string(), "must be finite and positive"));
+                }
+            }
+        }
+        if let Some(m) = self
+            .safety_margin_m
+            .filter(|m| !(m.is_finite() && *m >= 0.0))
+        {
+            return Err(bad(
+                "safety_margin_m",
+                m.to_string(),
+                "must be finite and >= 0",
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -50,7 +178,7 @@ impl Default for RunnerConfig {
 pub enum FailureCause {
     /// The robot touched a wall.
     Collision,
-    /// A sub-goal's step budget was spent.
+    /// A sub-goal's step budget was spent (with recovery: the total budget, or every re-plan).
     Budget,
 }
 
@@ -67,16 +195,488 @@ pub struct TransportOutcome {
     pub box_travel_m: f32,
     /// Distance travelled by the robot's centre, m.
     pub robot_travel_m: f32,
-    /// Sub-goals reached (equal to the number of sub-goals on success).
+    /// Sub-goals reached (of the plan in force at the end; equal to `n_subgoals` on success).
     pub subgoals_reached: usize,
-    /// The number of sub-goals of the run.
+    /// The number of sub-goals of the plan in force at the end.
     pub n_subgoals: usize,
+    /// Plans made after the first (recovery).
+    pub replans: u32,
+    /// Steps at which at least one action was masked (safety).
+    pub masked_steps: u64,
     /// The box's centre at the start, every `trajectory_every` steps and at the end.
     pub box_trajectory: Vec<Vec2>,
 }
 
+/// What a [`Transport`] needs to plan again from where the box is: the map's decomposer, the
+/// settings and the goal.
+#[derive(Debug)]
+pub struct Replanner {
+    decomposer: Decomposer,
+    cfg: DecompConfig,
+    goal: Vec2,
+}
+
+impl Replanner {
+    /// A replanner for the task ending at `goal` on `map` with the decomposition `cfg`.
+    pub fn new(map: &Map, cfg: &DecompConfig, goal: Vec2) -> Result<Replanner> {
+        Ok(Replanner {
+            decomposer: Decomposer::new(map, cfg.cell_m)?,
+            cfg: cfg.clone(),
+            goal,
+        })
+    }
+
+    /// The map's wall index.
+    pub fn walls(&self) -> &WallIndex {
+        self.decomposer.walls()
+    }
+
+    /// A plan from the box at `p` to the goal. A box closer to a wall than the minimum
+    /// clearance is planned from the nearest point (within 0.6 m) that has it.
+    pub fn plan_from(&self, p: Vec2) -> Result<Plan> {
+        let walls = self.decomposer.walls();
+        let need = self.cfg.min_clearance_m + 0.02;
+        let start = if walls.clear_of(p, need) && self.decomposer.map().is_free(p) {
+            p
+        } else {
+            let mut found = None;
+            'rings: for ring in 1..=12 {
+                let r = ring as f32 * 0.05;
+                for k in 0..(8 * ring) {
+                    let a = k as f32 * std::f32::consts::TAU / (8 * ring) as f32;
+                    let q = p + Vec2::from_angle(a) * r;
+                    if self.decomposer.map().is_free(q) && walls.clear_of(q, need) {
+                        found = Some(q);
+                        break 'rings;
+                    }
+                }
+            }
+            found.unwrap_or(p)
+        };
+        Ok(self.decomposer.plan(start, self.goal, &self.cfg)?)
+    }
+}
+
+/// One step of a [`Transport`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct TransportStep {
+    /// The env's reward for the step (toward the sub-goal in force during it).
+    pub reward: f32,
+    /// The env's step information after it.
+    pub info: StepInfo,
+    /// Whether the transport ended with this step.
+    pub done: bool,
+    /// Whether it ended in success.
+    pub success: bool,
+    /// Why it failed, if it did.
+    pub failure: Option<FailureCause>,
+    /// Whether the current sub-goal changed (reached, or a new plan).
+    pub advanced: bool,
+    /// Whether the task was planned again during this step.
+    pub replanned: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Status {
+    Running,
+    Done(Option<FailureCause>),
+}
+
+/// Algorithm 5 one step at a time, on an env the caller owns (see the module documentation).
+///
+/// ```text
+/// let mut t = Transport::new(&mut env, &subgoals, &roles, &cfg)?;
+/// while !t.is_done() { let a = policy.act_masked(env.obs(), t.allowed_actions(&env)); t.step(&mut env, a)?; }
+/// let outcome = t.finish(&mut env);
+/// ```
+#[derive(Clone, Debug)]
+pub struct Transport {
+    subgoals: Vec<Vec2>,
+    roles: Vec<SubgoalRole>,
+    cfg: RunnerConfig,
+    goal_radius: f32,
+    k: usize,
+    steps: u64,
+    budget_used: u32,
+    total_budget: u64,
+    saved_limit: Option<u32>,
+    start: StepInfo,
+    trajectory: Vec<Vec2>,
+    status: Status,
+    replanner: Option<Arc<Replanner>>,
+    replans: u32,
+    masked_steps: u64,
+    stall_best: f32,
+    stall_since: u32,
+    allowed: Vec<bool>,
+    plan: Option<Plan>,
+}
+
+impl Transport {
+    /// Start a transport through `subgoals` (with their `roles`; empty: all on the path) from
+    /// the env's current state (placed with [`PushEnv::place_for_transport`] or
+    /// [`PushEnv::set_state`]). The env's step limit is switched off until [`Transport::finish`].
+    ///
+    /// Errors: an empty sub-goal list, a non-finite sub-goal, `roles` of another length, a bad
+    /// configuration, an env whose episode has ended.
+    pub fn new(
+        env: &mut PushEnv,
+        subgoals: &[Vec2],
+        roles: &[SubgoalRole],
+        cfg: &RunnerConfig,
+    ) -> Result<Transport> {
+        if subgoals.is_empty() {
+            return Err(SimError::BadConfig {
+                name: "subgoals".into(),
+                value: "[]".into(),
+                problem: "a transport needs at least one sub-goal".into(),
+            });
+        }
+        if !roles.is_empty() && roles.len() != subgoals.len() {
+            return Err(SimError::BadLength {
+                what: "sub-goal roles".into(),
+                expected: subgoals.len(),
+                got: roles.len(),
+            });
+        }
+        cfg.validate()?;
+        let goal_radius = cfg.goal_radius_m.unwrap_or(env.config().success_radius_m);
+        if !(goal_radius.is_finite() && goal_radius > 0.0) {
+            return Err(SimError::BadConfig {
+                name: "goal_radius_m".into(),
+                value: goal_radius.to_string(),
+                problem: "must be finite and positive".into(),
+            });
+        }
+        if env.needs_reset() {
+            return Err(SimError::ResetNeeded);
+        }
+        let saved_limit = env.step_limit();
+        env.set_step_limit(None);
+        let start = env.info();
+        let mut t = Transport {
+            subgoals: subgoals.to_vec(),
+            roles: role_list(roles, subgoals.len()),
+            cfg: cfg.clone(),
+            goal_radius,
+            k: 0,
+            steps: 0,
+            budget_used: 0,
+            total_budget: u64::from(cfg.budget_per_subgoal) * subgoals.len() as u64,
+            saved_limit,
+            trajectory: if cfg.trajectory_every > 0 {
+                vec![start.box_pos]
+            } else {
+                Vec::new()
+            },
+            start,
+            status: Status::Running,
+            replanner: None,
+            replans: 0,
+            masked_steps: 0,
+            stall_best: f32::INFINITY,
+            stall_since: 0,
+            allowed: vec![true; env.config().actions.len()],
+            plan: None,
+        };
+        if let Err(e) = env.set_goal(t.subgoals[0]) {
+            env.set_step_limit(saved_limit);
+            return Err(e);
+        }
+        // Sub-goals already reached at the start count as reached.
+        if t.advance(env)? {
+            t.status = Status::Done(None);
+        }
+        t.reset_stall(env);
+        Ok(t)
+    }
+
+    /// Give the transport a replanner (recovery and safety use it).
+    pub fn with_replanner(mut self, replanner: Arc<Replanner>) -> Transport {
+        self.replanner = Some(replanner);
+        self
+    }
+
+    /// Whether the transport has ended.
+    pub fn is_done(&self) -> bool {
+        self.status != Status::Running
+    }
+
+    /// The current sub-goal's index.
+    pub fn subgoal_index(&self) -> usize {
+        self.k.min(self.subgoals.len() - 1)
+    }
+
+    /// The sub-goals in force (they change when the task is planned again).
+    pub fn subgoals(&self) -> &[Vec2] {
+        &self.subgoals
+    }
+
+    /// The latest plan made by recovery (`None` before any).
+    pub fn replan(&self) -> Option<&Plan> {
+        self.plan.as_ref()
+    }
+
+    /// Plans made after the first.
+    pub fn replans(&self) -> u32 {
+        self.replans
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    fn radius(&self, k: usize) -> f32 {
+        if k + 1 == self.subgoals.len() {
+            self.goal_radius
+        } else if self.roles[k] == SubgoalRole::PassageEntry {
+            self.cfg.entry_radius_m.unwrap_or(self.cfg.subgoal_radius_m)
+        } else {
+            self.cfg.subgoal_radius_m
+        }
+    }
+
+    /// Move past every sub-goal the box is within reach of; whether the last was passed.
+    fn advance(&mut self, env: &mut PushEnv) -> Result<bool> {
+        let last = self.subgoals.len() - 1;
+        while self.k <= last && env.info().d_og_m <= self.radius(self.k) {
+            self.k += 1;
+            if self.k <= last {
+                env.set_goal(self.subgoals[self.k])?;
+            }
+        }
+        Ok(self.k > last)
+    }
+
+    fn reset_stall(&mut self, env: &PushEnv) {
+        self.stall_best = env.info().d_og_m;
+        self.stall_since = 0;
+    }
+
+    /// The actions allowed now (all, unless `safety_margin_m` is set and a replanner gives the
+    /// walls): an action is masked when the robot's predicted disc after half and after all of
+    /// the control period comes within the margin of a wall. Turning in place never is.
+    pub fn allowed_actions(&mut self, env: &PushEnv) -> &[bool] {
+        self.allowed.fill(true);
+        let (Some(margin), Some(rp)) = (self.cfg.safety_margin_m, &self.replanner) else {
+            return &self.allowed;
+        };
+        let walls = rp.walls();
+        let cfg = env.config();
+        let r = cfg.physics.robot_radius_m + cfg.physics.collision_margin_m + margin;
+        let (p, th) = env.world().robot_pose();
+        let dt = cfg.control_period_s;
+        for (a, &(v, w)) in cfg.actions.iter().enumerate() {
+            if v == 0.0 {
+                continue;
+            }
+            let at = |t: f32| -> Vec2 {
+                if w.abs() < 1e-6 {
+                    p + Vec2::from_angle(th) * (v * t)
+                } else {
+                    let rad = v / w;
+                    p + Vec2::new(
+                        rad * ((th + w * t).sin() - th.sin()),
+                        rad * (th.cos() - (th + w * t).cos()),
+                    )
+                }
+            };
+            // Allowed when the disc keeps the margin, or at least gains distance (a robot
+            // already close may back off the wall by turning away).
+            let now = walls.distance(p);
+            let ok = [0.5 * dt, dt].iter().all(|t| {
+                let q = at(*t);
+                walls.clear_of(q, r) || walls.distance(q) > now
+            });
+            self.allowed[a] = ok;
+        }
+        if !self.allowed.iter().any(|x| *x) {
+            self.allowed.fill(true);
+        }
+        &self.allowed
+    }
+
+    /// Take one step with `action`. Errors: a transport that has ended, an action outside the
+    /// action set, a failed re-plan that is not a planning failure.
+    pub fn step(&mut self, env: &mut PushEnv, action: usize) -> Result<TransportStep> {
+        if self.is_done() {
+            return Err(SimError::ResetNeeded);
+        }
+        if self.cfg.safety_margin_m.is_some() && self.allowed.iter().any(|x| !*x) {
+            self.masked_steps += 1;
+        }
+        let r = env.step(action)?;
+        self.steps += 1;
+        self.budget_used += 1;
+        let every = u64::from(self.cfg.trajectory_every);
+        if every > 0 && self.steps % every == 0 {
+            self.trajectory.push(r.info.box_pos);
+        }
+        let mut out = TransportStep {
+            reward: r.reward,
+            info: r.info,
+            done: false,
+            success: false,
+            failure: None,
+            advanced: false,
+            replanned: false,
+        };
+        if r.info.end == EndReason::Collision {
+            return Ok(self.end(out, Some(FailureCause::Collision), env));
+        }
+        let before = self.k;
+        let success = self.advance(env)?;
+        if self.k != before {
+            self.budget_used = 0;
+            out.advanced = true;
+            self.reset_stall(env);
+        }
+        if success {
+            out.info = env.info();
+            return Ok(self.end(out, None, env));
+        }
+        // The env ends an episode on a success within its own radius; when the runner's radius
+        // for this sub-goal is smaller, moving the goal (to the same point) continues it.
+        if env.needs_reset() {
+            env.set_goal(self.subgoals[self.k])?;
+        }
+        let budget_spent = self.budget_used >= self.cfg.budget_per_subgoal;
+        if self.cfg.recovery && self.replanner.is_some() {
+            let d = env.info().d_og_m;
+            if d < self.stall_best - self.cfg.stall_progress_m {
+                self.stall_best = d;
+                self.stall_since = 0;
+            } else {
+                self.stall_since += 1;
+            }
+            let stalled = self.stall_since >= self.cfg.stall_steps;
+            let off = self.off_course(env.info().box_pos) > self.cfg.off_course_m;
+            if self.steps >= self.total_budget {
+                return Ok(self.end(out, Some(FailureCause::Budget), env));
+            }
+            if stalled || off || budget_spent {
+                if self.replans >= self.cfg.max_replans {
+                    if budget_spent {
+                        return Ok(self.end(out, Some(FailureCause::Budget), env));
+                    }
+                } else if self.replan_now(env)? {
+                    out.replanned = true;
+                    out.advanced = true;
+                    if self.k >= self.subgoals.len() {
+                        out.info = env.info();
+                        return Ok(self.end(out, None, env));
+                    }
+                } else if budget_spent {
+                    return Ok(self.end(out, Some(FailureCause::Budget), env));
+                }
+            }
+        } else if budget_spent {
+            return Ok(self.end(out, Some(FailureCause::Budget), env));
+        }
+        out.info = env.info();
+        Ok(out)
+    }
+
+    /// The box's distance from the straight segment between the previous sub-goal (the start
+    /// for the first) and the current one.
+    fn off_course(&self, b: Vec2) -> f32 {
+        let k = self.subgoal_index();
+        let a = if k == 0 {
+            self.start.box_pos
+        } else {
+            self.subgoals[k - 1]
+        };
+        let c = self.subgoals[k];
+        let ab = c - a;
+        let t = if ab.length_squared() > 1e-12 {
+            ((b - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (b - (a + ab * t)).length()
+    }
+
+    /// Plan again from the box; whether a new plan is in force (a box from which no plan
+    /// exists keeps the old one).
+    fn replan_now(&mut self, env: &mut PushEnv) -> Result<bool> {
+        let Some(rp) = self.replanner.clone() else {
+            return Ok(false);
+        };
+        self.replans += 1;
+        let plan = match rp.plan_from(env.info().box_pos) {
+            Ok(p) => p,
+            Err(SimError::Decomp(_)) => return Ok(false),
+            Err(e) => return Err(e),
+        };
+        self.subgoals = plan.subgoal_points();
+        self.roles = role_list(&plan.subgoal_roles, self.subgoals.len());
+        self.k = 0;
+        self.budget_used = 0;
+        self.plan = Some(plan);
+        env.set_goal(self.subgoals[0])?;
+        self.advance(env)?;
+        if self.k < self.subgoals.len() {
+            self.reset_stall(env);
+        }
+        Ok(true)
+    }
+
+    fn end(
+        &mut self,
+        mut out: TransportStep,
+        failure: Option<FailureCause>,
+        env: &mut PushEnv,
+    ) -> TransportStep {
+        self.status = Status::Done(failure);
+        out.done = true;
+        out.success = failure.is_none();
+        out.failure = failure;
+        let end = env.info();
+        if self.cfg.trajectory_every > 0 && self.trajectory.last() != Some(&end.box_pos) {
+            self.trajectory.push(end.box_pos);
+        }
+        out
+    }
+
+    /// The outcome so far (final once [`Transport::is_done`]); restores the env's step limit.
+    pub fn finish(self, env: &mut PushEnv) -> TransportOutcome {
+        env.set_step_limit(self.saved_limit);
+        let end = env.info();
+        let mut trajectory = self.trajectory;
+        if self.cfg.trajectory_every > 0 && trajectory.last() != Some(&end.box_pos) {
+            trajectory.push(end.box_pos);
+        }
+        let (success, failure) = match self.status {
+            Status::Done(f) => (f.is_none(), f),
+            Status::Running => (false, None),
+        };
+        TransportOutcome {
+            success,
+            failure,
+            steps: self.steps,
+            box_travel_m: end.box_travel_m - self.start.box_travel_m,
+            robot_travel_m: end.robot_travel_m - self.start.robot_travel_m,
+            subgoals_reached: self.k.min(self.subgoals.len()),
+            n_subgoals: self.subgoals.len(),
+            replans: self.replans,
+            masked_steps: self.masked_steps,
+            box_trajectory: trajectory,
+        }
+    }
+}
+
+fn role_list(roles: &[SubgoalRole], n: usize) -> Vec<SubgoalRole> {
+    if roles.len() == n {
+        roles.to_vec()
+    } else {
+        vec![SubgoalRole::Path; n]
+    }
+}
+
 /// Drive the box through `subgoals` with `policy`, from the env's current state (placed with
-/// [`PushEnv::place_for_transport`] or [`PushEnv::set_state`]).
+/// [`PushEnv::place_for_transport`] or [`PushEnv::set_state`]): the paper's Algorithm 5 with
+/// the default configuration. A loop over [`Transport`].
 ///
 /// Errors: an empty sub-goal list, a non-finite sub-goal, a bad radius, an env whose episode
 /// has ended, a policy action outside the action set.
@@ -86,119 +686,35 @@ pub fn run_transport(
     policy: &mut dyn Policy,
     cfg: &RunnerConfig,
 ) -> Result<TransportOutcome> {
-    if subgoals.is_empty() {
-        return Err(SimError::BadConfig {
-            name: "subgoals".into(),
-            value: "[]".into(),
-            problem: "a transport needs at least one sub-goal".into(),
-        });
-    }
-    let bad_radius = |name: &str, r: f32| SimError::BadConfig {
-        name: name.into(),
-        value: r.to_string(),
-        problem: "must be finite and positive".into(),
-    };
-    if !(cfg.subgoal_radius_m.is_finite() && cfg.subgoal_radius_m > 0.0) {
-        return Err(bad_radius("subgoal_radius_m", cfg.subgoal_radius_m));
-    }
-    let goal_radius = cfg.goal_radius_m.unwrap_or(env.config().success_radius_m);
-    if !(goal_radius.is_finite() && goal_radius > 0.0) {
-        return Err(bad_radius("goal_radius_m", goal_radius));
-    }
-    if cfg.budget_per_subgoal == 0 {
-        return Err(SimError::BadConfig {
-            name: "budget_per_subgoal".into(),
-            value: "0".into(),
-            problem: "must be at least 1".into(),
-        });
-    }
-    if env.needs_reset() {
-        return Err(SimError::ResetNeeded);
-    }
-    let saved_limit = env.step_limit();
-    env.set_step_limit(None);
-    let out = run_inner(env, subgoals, policy, cfg, goal_radius);
-    env.set_step_limit(saved_limit);
-    out
+    run_transport_with(env, subgoals, &[], None, policy, cfg)
 }
 
-fn run_inner(
+/// [`run_transport`] with sub-goal roles and a replanner (for [`RunnerConfig::buildings`]).
+pub fn run_transport_with(
     env: &mut PushEnv,
     subgoals: &[Vec2],
+    roles: &[SubgoalRole],
+    replanner: Option<Arc<Replanner>>,
     policy: &mut dyn Policy,
     cfg: &RunnerConfig,
-    goal_radius: f32,
 ) -> Result<TransportOutcome> {
-    let last = subgoals.len() - 1;
-    let radius = |k: usize| {
-        if k == last {
-            goal_radius
+    let mut t = Transport::new(env, subgoals, roles, cfg)?;
+    if let Some(rp) = replanner {
+        t = t.with_replanner(rp);
+    }
+    while !t.is_done() {
+        let action = if cfg.safety_margin_m.is_some() {
+            let allowed = t.allowed_actions(env).to_vec();
+            policy.act_masked(env.obs(), &allowed)
         } else {
-            cfg.subgoal_radius_m
-        }
-    };
-    let start = env.info();
-    let mut trajectory = Vec::new();
-    if cfg.trajectory_every > 0 {
-        trajectory.push(start.box_pos);
-    }
-    let mut k = 0usize;
-    let mut steps: u64 = 0;
-    let mut budget_used: u32 = 0;
-    env.set_goal(subgoals[0])?;
-    // Sub-goals already reached at the start count as reached.
-    let advance = |env: &mut PushEnv, k: &mut usize| -> Result<bool> {
-        while *k <= last && env.info().d_og_m <= radius(*k) {
-            *k += 1;
-            if *k <= last {
-                env.set_goal(subgoals[*k])?;
-            }
-        }
-        Ok(*k > last)
-    };
-    let mut success = advance(env, &mut k)?;
-    let mut failure = None;
-    while !success {
-        if budget_used >= cfg.budget_per_subgoal {
-            failure = Some(FailureCause::Budget);
-            break;
-        }
-        let action = policy.act(env.obs());
-        let r = env.step(action)?;
-        steps += 1;
-        budget_used += 1;
-        if cfg.trajectory_every > 0 && steps % cfg.trajectory_every as u64 == 0 {
-            trajectory.push(r.info.box_pos);
-        }
-        if r.info.end == EndReason::Collision {
-            failure = Some(FailureCause::Collision);
-            break;
-        }
-        let before = k;
-        success = advance(env, &mut k)?;
-        if k != before {
-            budget_used = 0;
-        }
-        // The env ends an episode on a success within its own radius; when the runner's radius
-        // for this sub-goal is smaller, moving the goal (to the same point) continues it.
-        if !success && env.needs_reset() {
-            env.set_goal(subgoals[k])?;
+            policy.act(env.obs())
+        };
+        if let Err(e) = t.step(env, action) {
+            env.set_step_limit(t.saved_limit);
+            return Err(e);
         }
     }
-    let end = env.info();
-    if cfg.trajectory_every > 0 && trajectory.last() != Some(&end.box_pos) {
-        trajectory.push(end.box_pos);
-    }
-    Ok(TransportOutcome {
-        success,
-        failure,
-        steps,
-        box_travel_m: end.box_travel_m - start.box_travel_m,
-        robot_travel_m: end.robot_travel_m - start.robot_travel_m,
-        subgoals_reached: k.min(subgoals.len()),
-        n_subgoals: subgoals.len(),
-        box_trajectory: trajectory,
-    })
+    Ok(t.finish(env))
 }
 
 /// A hand-written pushing controller for the default action set (a baseline and a test

@@ -34,6 +34,17 @@ pub trait Environment: Send {
 pub trait Policy {
     /// The action for one observation.
     fn act(&mut self, obs: &[f32]) -> usize;
+    /// The action for one observation among the `allowed` ones (`allowed[a]` for action `a`;
+    /// at least one is true). The default takes [`Policy::act`]'s choice when it is allowed,
+    /// else the first allowed action; a value-based policy picks its best allowed action.
+    fn act_masked(&mut self, obs: &[f32], allowed: &[bool]) -> usize {
+        let a = self.act(obs);
+        if allowed.get(a).copied().unwrap_or(false) {
+            a
+        } else {
+            allowed.iter().position(|x| *x).unwrap_or(a)
+        }
+    }
     /// Actions for `out.len()` observations stored row after row in `obs`.
     fn act_batch(&mut self, obs: &[f32], out: &mut [usize]) {
         let dim = obs.len() / out.len().max(1);
