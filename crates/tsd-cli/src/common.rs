@@ -109,15 +109,14 @@ fn env_config_of(model: &Model) -> Result<EnvConfig> {
     }
 }
 
-/// Write `bytes` to `path` atomically (tsd-dqn's writer: temporary sibling, fsync, rename),
+/// Write `bytes` to `path` atomically (the workspace's writer, [`tsd_sim::fsio::write_atomic`]),
 /// creating its parent folders first.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent)
             .with_context(|| format!("creating folder {}", parent.display()))?;
     }
-    tsd_dqn::checkpoint::write_atomic(path, bytes)?;
-    Ok(())
+    tsd_sim::fsio::write_atomic(path, bytes).with_context(|| format!("writing {}", path.display()))
 }
 
 /// The decomposition settings of a TOML file (fields of `DecompConfig`), else the defaults.

@@ -1,9 +1,8 @@
-//! Safetensors plumbing shared by models and checkpoints: atomic writes (a temporary file in
-//! the same directory, synced, then renamed), flat `f32`/`u32` tensors to and from bytes, and
+//! Safetensors plumbing shared by models and checkpoints: atomic writes (tsd-sim's writer),
+//! flat `f32`/`u32` tensors to and from bytes, and
 //! reading one JSON string from the header's `__metadata__`.
 
 use std::collections::HashMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use safetensors::tensor::{Dtype, TensorView};
@@ -41,34 +40,9 @@ impl OwnedTensor {
     }
 }
 
-/// Write `bytes` to `path` atomically: a temporary sibling, `fsync`, then `rename`.
+/// Write `bytes` to `path` with the workspace's atomic writer ([`tsd_sim::fsio::write_atomic`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| {
-            DqnError::io(
-                path,
-                std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file path"),
-            )
-        })?
-        .to_string_lossy()
-        .into_owned();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(DqnError::io(path, e));
-    }
-    Ok(())
+    tsd_sim::fsio::write_atomic(path, bytes).map_err(|e| DqnError::io(path, e))
 }
 
 /// Serialise tensors and a metadata map into safetensors bytes and write them atomically.
@@ -184,21 +158,5 @@ impl LoadedFile {
             ));
         }
         Ok(data)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn atomic_write_replaces_the_file_and_leaves_no_temporary() {
-        let dir = tempfile::tempdir().unwrap();
-        let p = dir.path().join("x.bin");
-        write_atomic(&p, b"one").unwrap();
-        write_atomic(&p, b"two").unwrap();
-        assert_eq!(std::fs::read(&p).unwrap(), b"two");
-        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
-        assert_eq!(names.len(), 1, "a temporary file was left behind");
     }
 }

@@ -5,7 +5,7 @@ use numpy::{PyArray1, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use tsd_decomp::Map;
-use tsd_sim::render::{LiveState, Pose, Scene};
+use tsd_sim::render::{BodySizes, LiveState, Pose, Scene};
 use tsd_sim::{EndReason, EnvConfig, PushEnv, StepInfo, Vec2};
 
 use crate::errors::{config_err, sim_err, ActionError, ConfigError};
@@ -146,7 +146,9 @@ pub fn render_env<'py>(
         lidar_endpoints: &beams,
         box_trail: trail,
     };
-    let mut scene = Scene::new(env.map()).with_state(state);
+    let mut scene = Scene::new(env.map())
+        .with_bodies(BodySizes::from_config(env.config()))
+        .with_state(state);
     if let Some(p) = plan {
         scene = scene.with_plan(p);
     }

@@ -8,6 +8,7 @@ pub mod bench;
 pub mod env;
 pub mod error;
 pub mod eval;
+pub mod fsio;
 pub mod lidar;
 pub mod render;
 pub mod runner;

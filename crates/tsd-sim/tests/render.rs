@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use tsd_decomp::{Map, Plan, SubTaskSpace};
 use tsd_sim::render::{
-    LiveState, Pose, RenderError, RgbImage, Scene, Trajectory, BOX_RGB, FAILURE_RGB, FREE_RGB,
-    MAX_SIDE_PX, ROBOT_RGB, SUBGOAL_RGB, SUCCESS_RGB, WALL_RGB,
+    BodySizes, LiveState, Pose, RenderError, RgbImage, Scene, Trajectory, BOX_RGB, FAILURE_RGB,
+    FREE_RGB, MAX_SIDE_PX, ROBOT_RGB, SUBGOAL_RGB, SUCCESS_RGB, WALL_RGB,
 };
 use tsd_sim::Vec2;
 
@@ -561,4 +561,40 @@ fn every_bundled_map_renders_to_svg_and_png() {
     if keep.is_none() {
         std::fs::remove_dir_all(&dir).ok();
     }
+}
+
+#[test]
+fn body_sizes_come_from_the_environment_config() {
+    let map = Map::square(6.0);
+    let state = LiveState {
+        robot: Pose::new(Vec2::new(4.5, 1.5), 0.0),
+        box_pose: Pose::new(Vec2::new(2.0, 3.0), 0.0),
+        goal: None,
+        lidar_endpoints: &[],
+        box_trail: &[],
+    };
+    let mut config = tsd_sim::EnvConfig::default();
+    config.physics.box_side_m = 1.2;
+    config.physics.robot_radius_m = 0.4;
+    let default = Scene::new(&map).with_state(state);
+    let big = Scene::new(&map)
+        .with_state(state)
+        .with_bodies(BodySizes::from_config(&config));
+    let (img_default, img_big) = (default.to_rgb(600), big.to_rgb(600));
+    // 0.45 m from the box's centre: outside the default 0.4 m box, inside a 1.2 m one.
+    let beside_box = Vec2::new(2.45, 3.0);
+    assert_eq!(pixel_at(&default, &img_default, beside_box), FREE_RGB);
+    assert_eq!(
+        pixel_at(&big, &img_big, beside_box),
+        BOX_RGB,
+        "the box is drawn at the config's side"
+    );
+    // 0.3 m below the robot's centre: outside a 0.105 m disc, inside a 0.4 m one.
+    let below_robot = Vec2::new(4.5, 1.2);
+    assert_eq!(pixel_at(&default, &img_default, below_robot), FREE_RGB);
+    assert_eq!(
+        pixel_at(&big, &img_big, below_robot),
+        ROBOT_RGB,
+        "the robot is drawn at the config's radius"
+    );
 }
