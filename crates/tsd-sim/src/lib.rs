@@ -9,6 +9,7 @@ pub mod building_sle;
 pub mod env;
 pub mod error;
 pub mod eval;
+pub mod fsio;
 pub mod lidar;
 pub mod render;
 pub mod runner;
