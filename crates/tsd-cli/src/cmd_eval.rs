@@ -68,6 +68,10 @@ pub struct EvalArgs {
     /// re-planning, wall-safe actions) or `paper` (Algorithm 5 as published).
     #[arg(long, value_parser = ["paper", "buildings"])]
     runner: Option<String>,
+    /// Runner settings (a TOML file of `RunnerConfig` fields, e.g. entry_radius_m, recovery,
+    /// stall_steps, safety_margin_m) over the chosen runner.
+    #[arg(long)]
+    runner_config: Option<PathBuf>,
     /// Which shipped models: `buildings` (trained in the SLE's building regime,
     /// models/buildings<L>.safetensors) or `paper` (the empty SLE, models/sle<L>.safetensors).
     /// Default: see `tsd eval --help` in the README ("which model by default").
@@ -219,6 +223,23 @@ pub fn eval_map(
         RunnerConfig::paper()
     } else {
         RunnerConfig::named(args.runner.as_deref().unwrap_or("buildings"))?
+    };
+    let runner = match &args.runner_config {
+        None => runner,
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading runner config {}", path.display()))?;
+            let over: toml::Table = toml::from_str(&text)
+                .with_context(|| format!("runner config {}: invalid", path.display()))?;
+            let mut table = toml::Table::try_from(&runner).context("serialising the runner")?;
+            table.extend(over);
+            let r: RunnerConfig = table
+                .try_into()
+                .with_context(|| format!("runner config {}: invalid", path.display()))?;
+            r.validate()
+                .with_context(|| format!("runner config {}", path.display()))?;
+            r
+        }
     };
     let cell = EvalCell {
         map: &map,

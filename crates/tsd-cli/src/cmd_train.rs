@@ -47,6 +47,10 @@ pub struct TrainArgs {
     /// Continue the run in --out from its checkpoint.
     #[arg(long)]
     resume: bool,
+    /// Start from this model's weights (fine-tuning; e.g. the `buildings` preset from
+    /// models/sle12.safetensors). Its network must match the configuration's.
+    #[arg(long, conflicts_with = "resume")]
+    init_model: Option<PathBuf>,
     /// Also copy the trained model to this path (e.g. models/sle6.safetensors).
     #[arg(long)]
     model_out: Option<PathBuf>,
@@ -230,9 +234,24 @@ pub fn run(args: &TrainArgs) -> Result<()> {
                 args.out.display()
             );
         }
-        Trainer::new(make_env, &cfg)?
+        let mut t = Trainer::new(make_env, &cfg)?;
+        if let Some(path) = &args.init_model {
+            let init = Model::load(path)
+                .with_context(|| format!("loading --init-model {}", path.display()))?;
+            init.check_compatible(env_cfg.obs_dim(), &env_cfg.obs_layout(), &env_cfg.actions)
+                .with_context(|| format!("--init-model {}", path.display()))?;
+            t.init_weights(&init.network).with_context(|| {
+                format!("--init-model {}: its network does not fit", path.display())
+            })?;
+        }
+        t
     };
-    let mut resolved = serde_json::json!({ "sle_size_m": sle, "dqn": cfg, "env": env_cfg });
+    let mut resolved = serde_json::json!({
+        "sle_size_m": sle,
+        "init_model": args.init_model.as_ref().map(|p| p.display().to_string()),
+        "dqn": cfg,
+        "env": env_cfg,
+    });
     strip_nulls(&mut resolved);
     let resolved_toml = toml::to_string(&resolved).context("serialising the resolved config")?;
     write_atomic(&args.out.join("config.toml"), resolved_toml.as_bytes())?;

@@ -313,17 +313,23 @@ fn widest_route_bottleneck(field: &ClearanceField, start: Vec2, goal: Vec2) -> O
     if !done[g] {
         return None;
     }
+    // Behind the narrowest gap every cell of the route has more clearance (the route comes
+    // there by wide ways); past it, ties with cells along walls are possible. So the gap is the
+    // first cell from the start whose clearance is the route's bottleneck.
+    let bottleneck = best[g];
+    let mut path = vec![g];
     let mut cur = g;
-    let mut worst = (cur, clr[cur]);
     while cur != s {
-        if clr[cur] < worst.1 {
-            worst = (cur, clr[cur]);
-        }
         cur = parent[cur] as usize;
+        path.push(cur);
     }
-    if clr[s] < worst.1 {
-        worst = (s, clr[s]);
-    }
+    let gap = path
+        .iter()
+        .rev()
+        .copied()
+        .find(|c| clr[*c] <= bottleneck + 1e-6)
+        .unwrap_or(g);
+    let worst = (gap, clr[gap]);
     Some((field.cell_center(worst.0 % nx, worst.0 / nx), worst.1))
 }
 
@@ -703,10 +709,17 @@ mod tests {
         };
         m.validate().unwrap();
         let r = chain(&m, Vec2::new(2.0, 2.0), Vec2::new(7.0, 2.0));
-        assert!(
-            matches!(r, Err(DecompError::Unreachable { .. })),
-            "got {r:?}"
-        );
+        match r {
+            Err(DecompError::TooNarrow { x, y, width_m, .. }) => {
+                assert!(
+                    (4.0..=5.0).contains(&x) && (y - 2.0).abs() < 0.2,
+                    "the narrow gap is reported at ({x}, {y}), not in the slot"
+                );
+                assert!((width_m - 0.6).abs() < 0.1, "the slot is {width_m} m wide?");
+            }
+            other => panic!("expected TooNarrow, got {other:?}"),
+        }
+
         let r = chain(&m, Vec2::new(4.5, 1.0), Vec2::new(7.0, 2.0));
         assert!(matches!(r, Err(DecompError::BadPoint { .. })), "got {r:?}");
         let r = chain(&m, Vec2::new(2.0, 0.2), Vec2::new(2.0, 2.0));

@@ -79,32 +79,20 @@ pub(crate) fn narrow_runs(clearance: &[f32], limit: f32) -> Vec<(usize, usize)> 
     out
 }
 
-/// The unit vector across a passage at `p`: from the nearest wall on one side to the nearest
-/// wall on the other, found by probing the exact distance on a small circle (its
-/// perpendicular is the passage's axis). Symmetric, so a `p` off the passage's middle still
-/// gives the right direction.
+/// The unit vector across a passage at `p` (its perpendicular is the passage's axis): the
+/// direction `θ` whose two opposite probes on a small circle around `p` are together closest
+/// to the walls, `argmin d(p + r·θ) + d(p − r·θ)`. Symmetric, so a `p` off the passage's middle
+/// or at one end of a doorway still gives the right direction.
 fn across_passage(walls: &WallIndex, p: Vec2) -> Vec2 {
-    const N: usize = 180;
-    let r = 0.05;
-    let dirs: Vec<Vec2> = (0..N)
-        .map(|k| Vec2::from_angle(k as f32 * std::f32::consts::TAU / N as f32))
-        .collect();
-    let dist: Vec<f32> = dirs.iter().map(|d| walls.distance(p + *d * r)).collect();
-    let k1 = (0..N)
-        .min_by(|a, b| dist[*a].total_cmp(&dist[*b]))
-        .expect("probes");
-    // The nearest wall on the other side: the least distance among the directions more than
-    // 90° away from the first.
-    let k2 = (0..N)
-        .filter(|k| dirs[*k].dot(dirs[k1]) < 0.0)
-        .min_by(|a, b| dist[*a].total_cmp(&dist[*b]))
-        .expect("probes");
-    let v = dirs[k1] - dirs[k2];
-    if v.length() > 1e-3 {
-        v.normalize()
-    } else {
-        dirs[k1]
-    }
+    const N: usize = 90;
+    let r = 0.1;
+    (0..N)
+        .map(|k| Vec2::from_angle(k as f32 * std::f32::consts::PI / N as f32))
+        .min_by(|a, b| {
+            let s = |d: &Vec2| walls.distance(p + *d * r) + walls.distance(p - *d * r);
+            s(a).total_cmp(&s(b))
+        })
+        .expect("probes")
 }
 
 /// The chain rebuilt through its doorways, and the arc positions of the new axis points.

@@ -434,15 +434,27 @@ fn out_of_range_parameters_are_refused_with_their_name() {
 }
 
 #[test]
-fn a_goal_in_a_disconnected_room_is_unreachable() {
+fn a_goal_behind_a_slot_too_narrow_for_the_box_is_unreachable_and_the_slot_is_named() {
     let map = test_map("two_rooms.toml");
     let t = map.task.unwrap();
-    let r = decompose(&map, t.box_start, t.goal, &DecompConfig::default());
-    match r {
-        Err(e @ DecompError::Unreachable { .. }) => {
-            assert!(e.to_string().contains("no path"), "unexpected message {e}")
+    for cfg in [DecompConfig::default(), DecompConfig::paper(8.0, 2.0)] {
+        let r = decompose(&map, t.box_start, t.goal, &cfg);
+        match r {
+            Err(e @ DecompError::TooNarrow { x, y, width_m, .. }) => {
+                let msg = e.to_string();
+                assert!(msg.contains("no path"), "unexpected message {msg}");
+                // The slot: x in [4, 5], y in [1.7, 2.3], 0.6 m wide (on a 5 cm grid).
+                assert!(
+                    (3.9..=5.1).contains(&x) && (1.7..=2.3).contains(&y),
+                    "the slot is not named: {msg}"
+                );
+                assert!(
+                    (0.5..=0.65).contains(&width_m),
+                    "slot width {width_m}: {msg}"
+                );
+            }
+            other => panic!("two rooms gave {other:?}"),
         }
-        other => panic!("two rooms gave {other:?}"),
     }
 }
 

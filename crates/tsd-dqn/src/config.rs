@@ -108,6 +108,10 @@ pub struct DqnConfig {
     pub checkpoint_every_episodes: u64,
     /// Include the replay memory in checkpoints (about `2 × buffer_size × obs_dim × 4` bytes).
     pub checkpoint_replay: bool,
+    /// Keep the network of the best evaluation so far and end the run with it (its final test
+    /// and model); DQN's greedy success can fall again after a peak. Within one process: a
+    /// resumed run starts a new best.
+    pub keep_best: bool,
 }
 
 impl Default for DqnConfig {
@@ -164,6 +168,7 @@ impl DqnConfig {
             test_episodes: 100,
             checkpoint_every_episodes: 500,
             checkpoint_replay: true,
+            keep_best: false,
         }
     }
 
@@ -201,19 +206,26 @@ impl DqnConfig {
     }
 
     /// The preset for the SLE's building regime (`tsd_sim::SleRegime::Buildings`: doors,
-    /// corridors, turns, pillars, walls close to the box): `fast`'s recipe with a larger replay
-    /// memory and budget (the regime holds more situations than the empty square), evaluations
-    /// over 100 fresh episodes of the regime every 200 episodes, and a stop at 0.96 (some of
-    /// its episodes, a box pressed against a wall with the goal along it, are hard for any
-    /// pushing policy).
+    /// corridors, turns, pillars, walls close to the box), made to **fine-tune** a model of the
+    /// empty SLE (`tsd train --init-model models/sle12.safetensors`): `fast`'s recipe with half
+    /// its learning rate, ε from 0.3 to 0.05 over the first 25 % of 2 million steps,
+    /// evaluations over 100 fresh episodes of the regime every 200 episodes, a stop at 0.95,
+    /// and the best evaluated network kept. (From scratch, `fast`'s recipe in this regime
+    /// peaked at 0.79–0.91 after about a million steps and then fell to 0.26–0.72:
+    /// docs/results.md.)
     pub fn buildings() -> Self {
         DqnConfig {
             preset: "buildings".to_string(),
-            buffer_size: 400_000,
-            total_timesteps: 6_000_000,
-            exploration_fraction: 0.15,
+            learning_rate: 2.5e-4,
+            buffer_size: 300_000,
+            total_timesteps: 2_000_000,
+            start_e: 0.3,
+            end_e: 0.05,
+            exploration_fraction: 0.25,
+            learning_starts: 20_000,
             eval_episodes: 100,
-            success_threshold: 0.96,
+            success_threshold: 0.95,
+            keep_best: true,
             ..DqnConfig::fast()
         }
     }

@@ -71,6 +71,13 @@ impl Learner {
         &self.online
     }
 
+    /// Start from `net`'s weights: the online and the target network both become copies of
+    /// it (fine-tuning a trained model). Errors when the sizes differ.
+    pub fn set_weights(&mut self, net: &QNetwork) -> Result<()> {
+        self.online.copy_from(net)?;
+        self.target.copy_from(net)
+    }
+
     /// The target network.
     pub fn target(&self) -> &QNetwork {
         &self.target

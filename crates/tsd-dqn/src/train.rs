@@ -702,10 +702,17 @@ impl<E: Environment> Trainer<E> {
         rec
     }
 
+    /// Start from `net`'s weights (online and target): fine-tuning a trained model. Call it
+    /// before [`Trainer::run`]; the sizes must match the configuration's.
+    pub fn init_weights(&mut self, net: &QNetwork) -> Result<()> {
+        self.learner.set_weights(net)
+    }
+
     /// Train until solved, out of budget or stopped; then (unless stopped) run the final test.
     pub fn run(&mut self, hooks: &mut dyn TrainHooks) -> Result<TrainReport> {
         let start = Instant::now();
         let steps0 = self.counters.env_steps;
+        let mut best: Option<(f64, QNetwork)> = None;
         let reason = loop {
             if self.stop_requested() {
                 break StopReason::Interrupted;
@@ -738,6 +745,9 @@ impl<E: Environment> Trainer<E> {
                 let base = EVAL_SEED_BASE + round * self.cfg.eval_episodes;
                 let result = self.evaluate(self.cfg.eval_episodes, base)?;
                 solved = result.success_rate >= self.cfg.success_threshold;
+                if self.cfg.keep_best && best.as_ref().is_none_or(|b| result.success_rate > b.0) {
+                    best = Some((result.success_rate, self.learner.online().clone()));
+                }
                 let rec = self.record(EvalKind::Eval, round, result);
                 hooks.on_eval(&rec);
             }
@@ -759,6 +769,11 @@ impl<E: Environment> Trainer<E> {
         if let Some(p) = self.checkpoint_path.clone() {
             self.save_checkpoint(&p)?;
             hooks.on_checkpoint(&p);
+        }
+        if let Some((_, net)) = &best {
+            // The run ends with the best evaluated network (after the checkpoint, which keeps
+            // the latest one so that a resume continues where training was).
+            self.learner.set_weights(net)?;
         }
         let mut test = None;
         if reason != StopReason::Interrupted && self.cfg.test_episodes > 0 {

@@ -63,6 +63,10 @@ const MIDPOINT_RGB: [u8; 3] = [70, 70, 160];
 const BEAM_RGB: [u8; 3] = [230, 50, 50];
 const TRAIL_RGB: [u8; 3] = [120, 70, 20];
 const CURRENT_GOAL_RGB: [u8; 3] = [200, 0, 160];
+/// Colour of a narrow passage's marker (below the comfortable clearance: [`TIGHT_RGB`]).
+const PASSAGE_RGB: [u8; 3] = [230, 150, 0];
+/// Colour of a passage where the plan keeps less than the comfortable clearance.
+const TIGHT_RGB: [u8; 3] = [200, 0, 0];
 /// Outline colours of consecutive sub-task squares (cycled), so that overlaps stay readable.
 const SQUARE_PALETTE: [[u8; 3]; 4] = [[40, 100, 220], [150, 60, 190], [0, 150, 150], [220, 110, 0]];
 

@@ -12,7 +12,8 @@ use super::svg::trim_num;
 use super::{
     is_finite, v2, BodySizes, LiveState, Pose, RenderError, Trajectory, BEAM_RGB, BOX_RGB,
     CURRENT_GOAL_RGB, FAILURE_RGB, FREE_RGB, GOAL_RGB, MAX_SIDE_PX, MIDPOINT_RGB, OUTLINE_RGB,
-    ROBOT_RGB, SQUARE_PALETTE, SUBGOAL_RGB, SUCCESS_RGB, TRAIL_RGB, WALL_RGB,
+    PASSAGE_RGB, ROBOT_RGB, SQUARE_PALETTE, SUBGOAL_RGB, SUCCESS_RGB, TIGHT_RGB, TRAIL_RGB,
+    WALL_RGB,
 };
 use crate::Vec2;
 
@@ -150,6 +151,12 @@ impl<'a> Scene<'a> {
                 ("\u{2014} midpoints".into(), Some(MIDPOINT_RGB)),
                 ("\u{2605} goal".into(), Some([170, 130, 0])),
             ]);
+            if self.plan.is_some_and(|p| !p.passages.is_empty()) {
+                groups.push(vec![
+                    ("\u{2016} narrow passage (width)".into(), Some(PASSAGE_RGB)),
+                    ("\u{2016} below comfort".into(), Some(TIGHT_RGB)),
+                ]);
+            }
         }
         let (ns, nf) = self.outcome_counts();
         if ns + nf > 0 {
@@ -217,6 +224,7 @@ impl<'a> Scene<'a> {
         }
         if let Some(plan) = self.plan {
             // Above the runs, so that the planned path stays readable under a dense bundle.
+            draw_passages(c, plan);
             draw_subgoals(c, plan);
         }
         let (start, goal) = self.start_and_goal();
@@ -449,6 +457,34 @@ fn draw_subgoals<C: Canvas>(c: &mut C, plan: &Plan) {
     c.circles(plan.subgoals.iter().copied().map(v2), r, style, "subgoal");
     for (i, g) in plan.subgoals.iter().enumerate() {
         c.label(v2(*g) + Vec2::new(r * 1.2, r * 1.2), &format!("{}", i + 1));
+    }
+    c.end_group();
+}
+
+/// Each narrow passage of the plan: a bar across it at its narrowest point, as long as the
+/// passage is wide, labelled with the width (red where the plan keeps less than the
+/// comfortable clearance).
+fn draw_passages<C: Canvas>(c: &mut C, plan: &Plan) {
+    let u = c.unit();
+    c.begin_group("passages");
+    for p in &plan.passages {
+        let at = v2(p.at);
+        let axis = v2(p.axis);
+        let across = Vec2::new(-axis.y, axis.x) * (0.5 * p.width_m);
+        let rgb = if p.below_comfort {
+            TIGHT_RGB
+        } else {
+            PASSAGE_RGB
+        };
+        c.polyline(
+            [at - across, at + across],
+            Line::new(rgb, 0.9, (3.0 * u).max(0.04)),
+            "passage",
+        );
+        c.label(
+            at + across + Vec2::new(2.0 * u, 2.0 * u),
+            &format!("{:.2} m", p.width_m),
+        );
     }
     c.end_group();
 }
