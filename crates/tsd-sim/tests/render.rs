@@ -91,6 +91,8 @@ points = [[5.0, 3.0], [7.0, 3.0], [7.0, 3.8], [5.0, 3.8]]
             sts([8.5, 2.0], 0.3, [1, 3], [2, 3]),
         ],
         subgoals: vec![[3.0, 1.5], [5.0, 1.5], [7.0, 1.5], [11.0, 1.5]],
+        subgoal_roles: Vec::new(),
+        passages: Vec::new(),
         path_length_m: 10.0,
     };
     (map, plan)
