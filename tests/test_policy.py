@@ -94,6 +94,7 @@ def test_evaluate_is_deterministic_and_matches_the_transport_env(tmp_path: Path)
         seed=10,
         subgoal_budget=40,
         keep_trials=True,
+        runner="paper",
     )
     a = tsd.evaluate(model=policy, **kw)
     b = tsd.evaluate(model=policy, **kw)
@@ -118,7 +119,7 @@ def test_without_decomposition_evaluate_uses_the_goal_alone(tmp_path: Path) -> N
         map="corridor",
         model=str(path),
         sle_size=8.0,
-        max_subgoal_distance=None,
+        tsd=False,
         trials=2,
         subgoal_budget=20,
     )
@@ -173,7 +174,8 @@ def test_transport_env_replays_the_trials_of_evaluate_with_the_shipped_model() -
     shipped_model("sle8")
     policy = tsd.Policy.load("sle8")
     kw = dict(map="simple_polygon", sle_size=8.0, max_subgoal_distance=2.0)
-    report = tsd.evaluate(model=policy, trials=3, seed=0, keep_trials=True, **kw)
+    # TransportEnv is the paper's runner (Algorithm 5).
+    report = tsd.evaluate(model=policy, trials=3, seed=0, keep_trials=True, runner="paper", **kw)
     env = tsd.TransportEnv(**kw)
     for trial in report["trial_results"]:
         obs, info = env.reset(seed=trial["seed"])

@@ -133,6 +133,10 @@ class Plan:
     def subtask_polygons(self) -> list[list[_F32]]: ...
     @property
     def path_length(self) -> float: ...
+    @property
+    def subgoal_roles(self) -> list[str]: ...
+    @property
+    def passages(self) -> list[dict[str, Any]]: ...
     def __reduce__(self) -> tuple[Any, tuple[str]]: ...
     def __eq__(self, value: object, /) -> bool: ...
     def __ne__(self, value: object, /) -> bool: ...
@@ -253,7 +257,7 @@ def evaluate(
     map: _MapArg,
     model: Optional[Union[Policy, _Path]] = None,
     sle_size: Optional[float] = None,
-    max_subgoal_distance: Optional[float] = 2.0,
+    max_subgoal_distance: Optional[float] = None,
     trials: int = 200,
     seed: int = 0,
     start: Optional[tuple[float, float]] = None,
@@ -261,5 +265,11 @@ def evaluate(
     subgoal_radius: float = 0.5,
     subgoal_budget: int = 1000,
     keep_trials: bool = False,
+    runner: Optional[str] = None,
+    models: Optional[str] = None,
+    paper: bool = False,
+    tsd: bool = True,
 ) -> dict[str, Any]:
-    """Run the map evaluation protocol of ``tsd eval``."""
+    """Run the map evaluation protocol of ``tsd eval`` with its defaults (L = 12 m or the
+    model's, d_max = min(L/2, 4 m), the ``buildings`` runner); ``tsd=False`` is the "without
+    TSD" baseline, ``paper=True`` the paper's pipeline exactly."""

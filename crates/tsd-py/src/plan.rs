@@ -137,6 +137,29 @@ impl PyPlan {
         self.inner.path_length_m
     }
 
+    /// The role of each sub-goal: `"path"`, `"passage_entry"` (on a doorway's axis before it)
+    /// or `"passage_exit"` (past it).
+    #[getter]
+    fn subgoal_roles(&self) -> Vec<&'static str> {
+        (0..self.inner.subgoals.len())
+            .map(|i| match self.inner.subgoal_role(i) {
+                tsd_decomp::SubgoalRole::Path => "path",
+                tsd_decomp::SubgoalRole::PassageEntry => "passage_entry",
+                tsd_decomp::SubgoalRole::PassageExit => "passage_exit",
+            })
+            .collect()
+    }
+
+    /// The narrow passages along the chain, as dicts (the fields of the plan's JSON:
+    /// `at`, `width_m`, `min_clearance_m`, `length_m`, `below_comfort`, `doorway`, `axis`,
+    /// `aligned`, `midpoint_range`).
+    #[getter]
+    fn passages<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let text = serde_json::to_string(&self.inner.passages)
+            .map_err(|e| PlanError::new_err(format!("cannot serialise the passages: {e}")))?;
+        py.import("json")?.call_method1("loads", (text,))
+    }
+
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
         let py = slf.py();
         let ctor = py.get_type::<PyPlan>().getattr("from_json")?;

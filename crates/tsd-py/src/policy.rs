@@ -380,14 +380,25 @@ fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, EnvConfig)> 
     }
 }
 
+/// The default `max_subgoal_distance` for an SLE of side L, the CLI's: L/2 capped at 4 m.
+pub fn default_dmax(sle: f64) -> f64 {
+    (sle / 2.0).min(4.0)
+}
+
+/// The model family `evaluate` uses when no model is given (the CLI's default too).
+pub const DEFAULT_MODEL_FAMILY: &str = "paper";
+
 /// Run the map evaluation protocol (the paper's Tables 4 and 5, `tsd eval --json`): `trials`
 /// transports of the box from the task's start to its goal, trial `i` seeded `seed + i`,
 /// through the sub-goals of a decomposition with `sle_size` and `max_subgoal_distance`
-/// (None: the goal alone, the "without TSD" baseline). Returns the report as a dict.
+/// (`"auto"`: L/2 capped at 4 m, as the CLI; None: the goal alone, the "without TSD"
+/// baseline), driven by the `runner` (`buildings` or `paper`). With `paper=True`, the paper's
+/// pipeline exactly (its planner, its runner, the empty-SLE models), as `tsd reproduce`.
+/// Returns the report as a dict.
 #[pyfunction]
 #[pyo3(
-    signature = (map, model = None, sle_size = None, max_subgoal_distance = Some(2.0), trials = 200, seed = 0, start = None, goal = None, subgoal_radius = 0.5, subgoal_budget = 1000, keep_trials = false),
-    text_signature = "(map, model=None, sle_size=None, max_subgoal_distance=2.0, trials=200, seed=0, start=None, goal=None, subgoal_radius=0.5, subgoal_budget=1000, keep_trials=False)"
+    signature = (map, model = None, sle_size = None, max_subgoal_distance = None, trials = 200, seed = 0, start = None, goal = None, subgoal_radius = 0.5, subgoal_budget = 1000, keep_trials = false, runner = None, models = None, paper = false, tsd = true),
+    text_signature = "(map, model=None, sle_size=None, max_subgoal_distance=None, trials=200, seed=0, start=None, goal=None, subgoal_radius=0.5, subgoal_budget=1000, keep_trials=False, runner=None, models=None, paper=False, tsd=True)"
 )]
 #[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
 pub fn evaluate<'py>(
@@ -403,6 +414,10 @@ pub fn evaluate<'py>(
     subgoal_radius: f64,
     subgoal_budget: u32,
     keep_trials: bool,
+    runner: Option<String>,
+    models: Option<String>,
+    paper: bool,
+    tsd: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     if trials == 0 {
         return Err(config_err("trials", trials, "must be at least 1"));
@@ -414,34 +429,74 @@ pub fn evaluate<'py>(
             "must be at least 1",
         ));
     }
+    if paper && (runner.is_some() || models.is_some()) {
+        return Err(config_err(
+            "paper",
+            paper,
+            "paper=True fixes the runner and the models: drop runner= and models=",
+        ));
+    }
     let subgoal_radius = positive_arg("subgoal_radius", subgoal_radius)?;
     let map = map.into_map()?;
     let sle = match sle_size {
         Some(s) => s,
         None => match &model {
             Some(ModelArg::Policy(p)) => f64::from(p.bind(py).borrow().model.meta.sle_size_m),
-            _ => 8.0,
+            _ => 12.0,
         },
+    };
+    let family = if paper {
+        "paper".to_string()
+    } else {
+        models.unwrap_or_else(|| DEFAULT_MODEL_FAMILY.to_string())
+    };
+    let stem = match family.as_str() {
+        "paper" => "sle",
+        "buildings" => "buildings",
+        other => {
+            return Err(config_err(
+                "models",
+                other,
+                "expected \"paper\" or \"buildings\"",
+            ))
+        }
     };
     let model = match model {
         Some(m) => m,
-        None => ModelArg::Path(PathBuf::from(format!("sle{}", sle.round() as i64))),
+        None => ModelArg::Path(PathBuf::from(format!("{stem}{}", sle.round() as i64))),
     };
     let (model, env_cfg) = load_policy(py, model)?;
     let (start, goal) = task_points(&map, start, goal)?;
+    let dmax = if tsd {
+        Some(max_subgoal_distance.unwrap_or_else(|| default_dmax(sle)))
+    } else {
+        None
+    };
     // The shortest path is the midpoint chain's length; without TSD the chain is computed with
     // the largest admissible sub-goal distance only for that figure.
-    let chain_cfg = decomp_config(sle, max_subgoal_distance.unwrap_or(sle / 2.0), None, None)?;
+    let mut chain_cfg = decomp_config(sle, dmax.unwrap_or(sle / 2.0), None, None)?;
+    if paper {
+        chain_cfg = tsd_decomp::DecompConfig {
+            sle_size_m: chain_cfg.sle_size_m,
+            max_subgoal_distance_m: chain_cfg.max_subgoal_distance_m,
+            ..tsd_decomp::DecompConfig::paper(chain_cfg.sle_size_m, chain_cfg.max_subgoal_distance_m)
+        };
+    }
     let plan = py
         .detach(|| tsd_decomp::decompose(&map, start, goal, &chain_cfg))
         .map_err(decomp_err)?;
+    let base = if paper {
+        RunnerConfig::paper()
+    } else {
+        RunnerConfig::named(runner.as_deref().unwrap_or("buildings")).map_err(sim_err)?
+    };
     let cfg = EvalConfig {
         trials,
         seed,
         runner: RunnerConfig {
             subgoal_radius_m: subgoal_radius,
             budget_per_subgoal: subgoal_budget,
-            ..RunnerConfig::default()
+            ..base
         },
         keep_trajectories: false,
     };
@@ -450,8 +505,9 @@ pub fn evaluate<'py>(
             tsd_sim::evaluate_plan(
                 &map,
                 &plan,
+                &chain_cfg,
                 sle as f32,
-                max_subgoal_distance.map(|d| d as f32),
+                dmax.map(|d| d as f32),
                 &env_cfg,
                 || model.policy(),
                 &cfg,
