@@ -255,7 +255,7 @@ struct MapFile {
     name: String,
     #[serde(default)]
     description: String,
-    boundary: Vec<[f32; 2]>,
+    boundary: Vec<PointFile>,
     #[serde(default)]
     obstacles: Vec<ObstacleFile>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -267,18 +267,57 @@ struct MapFile {
 struct ObstacleFile {
     #[serde(default, skip_serializing_if = "String::is_empty")]
     name: String,
-    points: Vec<[f32; 2]>,
+    points: Vec<PointFile>,
 }
 
 #[derive(Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct TaskFile {
-    box_start: [f32; 2],
-    goal: [f32; 2],
+    box_start: PointFile,
+    goal: PointFile,
 }
 
-fn v(p: [f32; 2]) -> Vec2 {
-    Vec2::new(p[0], p[1])
+/// A point of a map file: exactly two numbers `[x, y]`. A third value (a `z`, a typo, a
+/// string) is an error, not silently dropped as serde's `[f32; 2]` would.
+#[derive(Clone, Copy, Serialize)]
+#[serde(transparent)]
+struct PointFile([f32; 2]);
+
+impl<'de> Deserialize<'de> for PointFile {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = PointFile;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a point: exactly two numbers [x, y]")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> std::result::Result<PointFile, A::Error> {
+                use serde::de::Error;
+                let x: f32 = seq
+                    .next_element()?
+                    .ok_or_else(|| A::Error::invalid_length(0, &self))?;
+                let y: f32 = seq
+                    .next_element()?
+                    .ok_or_else(|| A::Error::invalid_length(1, &self))?;
+                let mut n = 2;
+                while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                    n += 1;
+                }
+                if n != 2 {
+                    return Err(A::Error::invalid_length(n, &self));
+                }
+                Ok(PointFile([x, y]))
+            }
+        }
+        d.deserialize_seq(Visit)
+    }
+}
+
+fn v(p: PointFile) -> Vec2 {
+    Vec2::new(p.0[0], p.0[1])
 }
 
 /// The maps bundled with tsd, embedded in the binary: `(name, TOML text)`.
@@ -383,19 +422,24 @@ impl Map {
         let file = MapFile {
             name: self.name.clone(),
             description: self.description.clone(),
-            boundary: self.boundary.points().iter().map(|p| [p.x, p.y]).collect(),
+            boundary: self
+                .boundary
+                .points()
+                .iter()
+                .map(|p| PointFile([p.x, p.y]))
+                .collect(),
             obstacles: self
                 .obstacles
                 .iter()
                 .zip(&self.obstacle_names)
                 .map(|(o, n)| ObstacleFile {
                     name: n.clone(),
-                    points: o.points().iter().map(|p| [p.x, p.y]).collect(),
+                    points: o.points().iter().map(|p| PointFile([p.x, p.y])).collect(),
                 })
                 .collect(),
             task: self.task.map(|t| TaskFile {
-                box_start: [t.box_start.x, t.box_start.y],
-                goal: [t.goal.x, t.goal.y],
+                box_start: PointFile([t.box_start.x, t.box_start.y]),
+                goal: PointFile([t.goal.x, t.goal.y]),
             }),
         };
         toml::to_string(&file).expect("a map always serialises to TOML")

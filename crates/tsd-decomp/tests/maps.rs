@@ -195,6 +195,42 @@ const INVALID: &[(&str, Kind, &str, &str)] = &[
         "robot_start",
         "unknown field",
     ),
+    (
+        "invalid_point_three_values.toml",
+        Kind::Parse,
+        "boundary",
+        "invalid length 3, expected a point: exactly two numbers [x, y]",
+    ),
+    (
+        "invalid_obstacle_point_three_values.toml",
+        Kind::Parse,
+        "points",
+        "invalid length 3, expected a point: exactly two numbers [x, y]",
+    ),
+    (
+        "invalid_goal_junk.toml",
+        Kind::Parse,
+        "goal",
+        "invalid length 3, expected a point: exactly two numbers [x, y]",
+    ),
+    (
+        "invalid_point_one_value.toml",
+        Kind::Parse,
+        "boundary",
+        "invalid length 1, expected a point: exactly two numbers [x, y]",
+    ),
+    (
+        "invalid_point_string.toml",
+        Kind::Parse,
+        "boundary",
+        "invalid type: string",
+    ),
+    (
+        "invalid_huge_coordinate.toml",
+        Kind::Invalid,
+        "boundary",
+        "point 1 is not finite (inf, 0)",
+    ),
 ];
 
 #[test]
