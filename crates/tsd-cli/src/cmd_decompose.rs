@@ -8,7 +8,8 @@ use tsd_decomp::{decompose, DecompConfig, Vec2};
 use tsd_sim::render::Scene;
 
 use crate::common::{
-    load_decomp_config, load_map_and_task, parse_point, parse_positive, write_atomic,
+    check_output_file, load_decomp_config, load_map_and_task, parse_point, parse_positive,
+    write_atomic,
 };
 
 /// Arguments of `tsd decompose`.
@@ -51,6 +52,15 @@ pub struct DecomposeArgs {
 
 /// Run `tsd decompose`.
 pub fn run(args: &DecomposeArgs) -> Result<()> {
+    for (flag, path) in [
+        ("--out", &args.out),
+        ("--svg", &args.svg),
+        ("--png", &args.png),
+    ] {
+        if let Some(p) = path {
+            check_output_file(flag, p)?;
+        }
+    }
     let (map, start, goal) = load_map_and_task(&args.map, args.start, args.goal)?;
     let mut cfg = DecompConfig {
         sle_size_m: args.sle_size,

@@ -11,7 +11,8 @@ use tsd_sim::render::{Scene, Trajectory};
 use tsd_sim::{evaluate_plan, EnvConfig, EvalConfig, EvalReport, PushEnv};
 
 use crate::common::{
-    load_decomp_config, load_map_and_task, load_model, parse_point, parse_positive,
+    check_output_file, load_decomp_config, load_map_and_task, load_model, parse_point,
+    parse_positive, parse_trials,
 };
 
 /// Arguments of `tsd eval`.
@@ -34,8 +35,8 @@ pub struct EvalArgs {
     /// Drive straight to the goal without decomposition (the paper's Table 4 baseline).
     #[arg(long)]
     no_tsd: bool,
-    /// Trials (map: the paper's 200; SLE: 100 fresh episodes).
-    #[arg(long)]
+    /// Trials (map: the paper's 200; SLE: 100 fresh episodes); at most 100000.
+    #[arg(long, value_parser = parse_trials)]
     trials: Option<usize>,
     /// Seed of the first trial (trial i is seeded seed + i).
     #[arg(long, default_value_t = 0)]
@@ -67,16 +68,26 @@ pub struct EvalArgs {
 
 /// Run `tsd eval`.
 pub fn run(args: &EvalArgs) -> Result<()> {
+    for (flag, path) in [("--svg", &args.svg), ("--png", &args.png)] {
+        if let Some(p) = path {
+            check_output_file(flag, p)?;
+        }
+    }
     let sle_guess = args.sle_size.unwrap_or(12.0);
     let (model, env_cfg) = load_model(args.model.as_deref(), sle_guess)?;
     let sle = args.sle_size.unwrap_or(model.meta.sle_size_m);
+    let warning = sle_warning(&model, sle);
+    if let (Some(w), false) = (&warning, args.json) {
+        eprintln!("warning: {w}");
+    }
     match &args.map {
-        None => eval_sle(args, &model, &env_cfg, sle),
+        None => eval_sle(args, &model, &env_cfg, sle, warning),
         Some(spec) => {
             let report = eval_map(args, spec, &model, &env_cfg, sle)?;
             if args.json {
-                println!("{}", report_json(&report)?);
+                println!("{}", report_json(&report, &model, warning)?);
             } else {
+                println!("model trained for L = {} m", model.meta.sle_size_m);
                 print_table(std::slice::from_ref(&report.0));
                 if let Some(p) = &report.1 {
                     println!("picture: {}", p.display());
@@ -87,10 +98,26 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     }
 }
 
-fn report_json(report: &(EvalReport, Option<PathBuf>)) -> Result<String> {
+/// A model run at an L it was not trained for is a fair experiment, but the output says so.
+fn sle_warning(model: &Model, sle: f32) -> Option<String> {
+    (model.meta.sle_size_m != sle).then(|| {
+        format!(
+            "the model was trained for L = {} m and is run at L = {sle} m",
+            model.meta.sle_size_m
+        )
+    })
+}
+
+fn report_json(
+    report: &(EvalReport, Option<PathBuf>),
+    model: &Model,
+    warning: Option<String>,
+) -> Result<String> {
     let mut v = serde_json::to_value(&report.0)?;
     if let Some(obj) = v.as_object_mut() {
         obj.remove("trial_results");
+        obj.insert("model_sle_size".into(), model.meta.sle_size_m.into());
+        obj.insert("warning".into(), warning.into());
         obj.insert(
             "picture".into(),
             serde_json::to_value(report.1.as_ref().map(|p| p.display().to_string()))?,
@@ -99,14 +126,38 @@ fn report_json(report: &(EvalReport, Option<PathBuf>)) -> Result<String> {
     Ok(serde_json::to_string_pretty(&v)?)
 }
 
-fn eval_sle(args: &EvalArgs, model: &Model, env_cfg: &EnvConfig, sle: f32) -> Result<()> {
+/// The first seed of `tsd eval`'s SLE episodes (plus `--seed`): above the training run's
+/// evaluation and test seeds.
+const SLE_SEED_BASE: u64 = 2_000_000_000;
+
+fn eval_sle(
+    args: &EvalArgs,
+    model: &Model,
+    env_cfg: &EnvConfig,
+    sle: f32,
+    warning: Option<String>,
+) -> Result<()> {
     let trials = args.trials.unwrap_or(100);
+    if env_cfg.max_steps == 0 {
+        anyhow::bail!(
+            "model {}: its env_config has max_steps = 0 (no step limit), which an SLE evaluation needs",
+            model.path.as_deref().map(|p| p.display().to_string()).unwrap_or_default()
+        );
+    }
+    let seed_base = SLE_SEED_BASE
+        .checked_add(args.seed)
+        .filter(|b| b.checked_add(trials as u64 - 1).is_some())
+        .with_context(|| {
+            format!(
+                "--seed {}: SLE episode j is seeded {SLE_SEED_BASE} + seed + j, so with {trials} trials the seed must be at most {}",
+                args.seed,
+                u64::MAX - SLE_SEED_BASE - (trials as u64 - 1)
+            )
+        })?;
     let n = trials.clamp(1, 16);
     let mut envs = (0..n)
         .map(|_| PushEnv::sle(sle, env_cfg.clone()))
         .collect::<Result<Vec<_>, _>>()?;
-    // Held-out seeds: above the training run's evaluation seeds.
-    let seed_base = 2_000_000_000 + args.seed;
     let t0 = std::time::Instant::now();
     let r = evaluate_greedy(
         &model.network,
@@ -118,6 +169,8 @@ fn eval_sle(args: &EvalArgs, model: &Model, env_cfg: &EnvConfig, sle: f32) -> Re
     )?;
     let out = serde_json::json!({
         "sle_size": sle,
+        "model_sle_size": model.meta.sle_size_m,
+        "warning": warning,
         "model": model.path,
         "trials": r.episodes,
         "successes": r.successes,
@@ -132,6 +185,7 @@ fn eval_sle(args: &EvalArgs, model: &Model, env_cfg: &EnvConfig, sle: f32) -> Re
     if args.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
+        println!("model trained for L = {} m", model.meta.sle_size_m);
         println!("| SLE | successes / trials | success rate | training episodes | mean steps |");
         println!("|---|---|---|---|---|");
         println!(
@@ -155,6 +209,7 @@ pub fn eval_map(
     env_cfg: &EnvConfig,
     sle: f32,
 ) -> Result<(EvalReport, Option<PathBuf>)> {
+    tsd_sim::check_trials(args.trials.unwrap_or(200), args.seed).context("--trials / --seed")?;
     let (map, start, goal) = load_map_and_task(spec, args.start, args.goal)?;
     let dmax = if args.no_tsd {
         None
@@ -169,7 +224,21 @@ pub fn eval_map(
     } else if args.png.is_some() || args.svg.is_some() {
         args.png.clone()
     } else {
-        Some(PathBuf::from(format!("out/eval_{}.png", map.name)))
+        // The default picture's folder is tsd's own: it is created, unlike a folder given.
+        std::fs::create_dir_all("out").context("creating the folder out")?;
+        // A map's name is free text: only its letters, digits, '-' and '_' make the file name.
+        let stem: String = map
+            .name
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '-' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        Some(PathBuf::from(format!("out/eval_{stem}.png")))
     };
     let decomp = load_decomp_config(args.decomp_config.as_deref())?;
     let cell = EvalCell {
@@ -303,11 +372,8 @@ impl SceneOwned<'_> {
         Ok(())
     }
 
-    /// Write the PNG.
+    /// Write the PNG (its folder must exist).
     pub fn save_png(&self, path: &Path, width_px: u32) -> Result<()> {
-        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-            std::fs::create_dir_all(parent)?;
-        }
         self.scene().save_png(path, width_px)?;
         Ok(())
     }

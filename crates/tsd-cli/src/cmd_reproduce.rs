@@ -9,13 +9,13 @@ use tsd_decomp::Map;
 use tsd_sim::{EvalConfig, EvalReport};
 
 use crate::cmd_eval::{picture_of, run_cell, EvalCell};
-use crate::common::{load_decomp_config, load_model, write_atomic};
+use crate::common::{load_decomp_config, load_model, parse_trials, write_atomic};
 
 /// Arguments of `tsd reproduce`.
 #[derive(Args)]
 pub struct ReproduceArgs {
-    /// Trials per cell (the paper's 200).
-    #[arg(long, default_value_t = 200)]
+    /// Trials per cell (the paper's 200; at most 100000).
+    #[arg(long, default_value_t = 200, value_parser = parse_trials)]
     trials: usize,
     /// Seed of the first trial of each cell.
     #[arg(long, default_value_t = 0)]
@@ -113,6 +113,7 @@ fn opt(v: Option<f64>) -> String {
 
 /// Run `tsd reproduce`.
 pub fn run(args: &ReproduceArgs) -> Result<()> {
+    tsd_sim::check_trials(args.trials, args.seed).context("--trials / --seed")?;
     let names: Vec<String> = match &args.maps {
         Some(m) => m.clone(),
         None => Map::bundled_names().iter().map(|s| s.to_string()).collect(),

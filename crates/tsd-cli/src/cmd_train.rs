@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use tsd_dqn::{DqnConfig, EvalRecord, Model, ModelMeta, Progress, TrainHooks, Trainer};
 use tsd_sim::{EnvConfig, PushEnv};
 
-use crate::common::{parse_positive, write_atomic};
+use crate::common::{check_output_file, parse_positive, write_atomic};
 
 /// Arguments of `tsd train`.
 #[derive(Args)]
@@ -125,8 +125,13 @@ fn resolve_config(args: &TrainArgs) -> Result<DqnConfig> {
             .with_context(|| format!("reading config {}", path.display()))?;
         // The file overrides the preset field by field.
         let mut base = toml::Value::try_from(&cfg).context("serialising the preset")?;
-        let over: toml::Value =
-            toml::from_str(&text).with_context(|| format!("parsing config {}", path.display()))?;
+        let over: toml::Value = toml::from_str(&text).map_err(|e| {
+            anyhow::anyhow!(
+                "config {}: {}",
+                path.display(),
+                tsd_decomp::toml_error_line(&text, &e)
+            )
+        })?;
         merge(&mut base, over);
         cfg = base
             .try_into()
@@ -174,6 +179,14 @@ fn merge(base: &mut toml::Value, over: toml::Value) {
     }
 }
 
+/// The files of a run folder besides its checkpoint.
+const RUN_FILES: [&str; 4] = [
+    "metrics.jsonl",
+    "config.toml",
+    "model.safetensors",
+    "summary.json",
+];
+
 /// Run `tsd train`.
 pub fn run(args: &TrainArgs) -> Result<()> {
     if args.sle_size < 3.0 {
@@ -181,6 +194,9 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             "--sle-size {} is too small: the SLE side must be at least 3 m",
             args.sle_size
         );
+    }
+    if let Some(dst) = &args.model_out {
+        check_output_file("--model-out", dst)?;
     }
     let cfg = resolve_config(args)?;
     let env_cfg = EnvConfig::default();
@@ -204,6 +220,14 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         if ckpt.exists() {
             bail!(
                 "{} already holds a run (checkpoint.safetensors): pass --resume to continue it or choose another --out",
+                args.out.display()
+            );
+        }
+        // Without a checkpoint there is nothing to resume, and appending a new run's metrics
+        // to an old run's would mix two learning curves in one file.
+        if let Some(f) = RUN_FILES.iter().find(|f| args.out.join(f).exists()) {
+            bail!(
+                "{} holds {f} of an earlier run but no checkpoint to resume: remove the folder or choose another --out",
                 args.out.display()
             );
         }
@@ -273,9 +297,6 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     let model_path = args.out.join("model.safetensors");
     model.save(&model_path)?;
     if let Some(dst) = &args.model_out {
-        if let Some(parent) = dst.parent().filter(|p| !p.as_os_str().is_empty()) {
-            std::fs::create_dir_all(parent)?;
-        }
         model.save(dst)?;
     }
     let summary = serde_json::json!({

@@ -34,6 +34,15 @@ pub fn parse_positive(s: &str) -> Result<f32, String> {
     Ok(v)
 }
 
+/// Parse a trial count: `1..=MAX_TRIALS` (tsd-sim's documented maximum).
+pub fn parse_trials(s: &str) -> Result<usize, String> {
+    let n: usize = s
+        .parse()
+        .map_err(|_| format!("{s:?} is not a whole number of trials"))?;
+    tsd_sim::check_trials(n, 0).map_err(|e| e.to_string())?;
+    Ok(n)
+}
+
 /// A map from a bundled name, a TOML file or a ROS map_server YAML file, with its task:
 /// `start`/`goal` override the map's default task (and are required for a YAML map).
 pub fn load_map_and_task(
@@ -109,14 +118,30 @@ fn env_config_of(model: &Model) -> Result<EnvConfig> {
     }
 }
 
-/// Write `bytes` to `path` atomically (tsd-dqn's writer: temporary sibling, fsync, rename),
-/// creating its parent folders first.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent)
-            .with_context(|| format!("creating folder {}", parent.display()))?;
+/// Check an output file given by `flag` before any work is done: it names a file (not a
+/// folder) in a folder that exists. tsd creates output files, never folder trees: a typo in a
+/// path is an error, not a new directory.
+pub fn check_output_file(flag: &str, path: &Path) -> Result<()> {
+    if path.as_os_str().is_empty() || path.file_name().is_none() || path.is_dir() {
+        bail!("{flag} {}: not a file path", path.display());
     }
-    tsd_dqn::checkpoint::write_atomic(path, bytes)?;
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        if !parent.is_dir() {
+            bail!(
+                "{flag} {}: the folder {} does not exist (tsd does not create folders for output files)",
+                path.display(),
+                parent.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Write `bytes` to `path` atomically (tsd-dqn's writer: temporary sibling, fsync, rename);
+/// its folder must exist.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    tsd_dqn::checkpoint::write_atomic(path, bytes)
+        .with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }
 
@@ -127,6 +152,11 @@ pub fn load_decomp_config(path: Option<&Path>) -> Result<DecompConfig> {
     };
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("reading decomposition config {}", path.display()))?;
-    toml::from_str(&text)
-        .with_context(|| format!("decomposition config {}: invalid", path.display()))
+    toml::from_str(&text).map_err(|e| {
+        anyhow::anyhow!(
+            "decomposition config {}: {}",
+            path.display(),
+            tsd_decomp::toml_error_line(&text, &e)
+        )
+    })
 }

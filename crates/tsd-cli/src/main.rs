@@ -68,7 +68,23 @@ fn main() {
         Command::ImportMap(a) => cmd_import::run(&a),
     };
     if let Err(e) = result {
-        eprintln!("error: {e:#}");
+        eprintln!("error: {}", one_line(&e));
         std::process::exit(1);
     }
+}
+
+/// An error and its causes on one line, each cause once: a cause whose text its parent's
+/// message already holds (`cannot read x: Is a directory`) is not repeated.
+fn one_line(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if !text.contains(c.trim()) {
+            if !text.is_empty() {
+                text.push_str(": ");
+            }
+            text.push_str(&c);
+        }
+    }
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
 }

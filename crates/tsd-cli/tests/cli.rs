@@ -311,3 +311,256 @@ fn import_map_converts_a_ros_grid_into_a_loadable_map_file() {
         "the nine pillars survive the round trip"
     );
 }
+
+/// A refusal: non-zero exit, one `error:` line naming the problem, no panic message.
+fn refused(args: &[&str]) -> String {
+    let out = tsd(args);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(
+        !out.status.success(),
+        "tsd {args:?} should have been refused"
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(if err.contains("For more information") {
+            2
+        } else {
+            1
+        }),
+        "tsd {args:?} ended by a signal or an unexpected code: {err}"
+    );
+    assert!(
+        !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),
+        "tsd {args:?} panicked: {err}"
+    );
+    let error_lines: Vec<&str> = err.lines().filter(|l| l.starts_with("error:")).collect();
+    assert_eq!(
+        error_lines.len(),
+        1,
+        "tsd {args:?}: expected one error line: {err}"
+    );
+    // clap adds a hint line; tsd's own errors are the error line alone.
+    let other: Vec<&str> = err
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with("error:") && !l.starts_with("For more"))
+        .collect();
+    assert!(
+        other.is_empty() || err.contains("Usage:"),
+        "tsd {args:?}: more than the error line: {err}"
+    );
+    err
+}
+
+#[test]
+fn trial_counts_beyond_the_maximum_or_zero_are_refused_in_map_and_sle_mode() {
+    for trials in [
+        "18446744073709551615",
+        "1000000000000",
+        "100001",
+        "0",
+        "-1",
+        "1e12",
+    ] {
+        for map in [Some("maps/test/room.toml"), None] {
+            let flag = format!("--trials={trials}");
+            let mut args = vec!["eval", &flag, "--sle-size", "6"];
+            if let Some(m) = map {
+                args.extend(["--map", m, "--max-subgoal-distance", "2", "--no-picture"]);
+            }
+            let err = refused(&args);
+            assert!(err.contains("--trials"), "the flag is named: {err}");
+        }
+    }
+    let err = refused(&["eval", "--trials", "100001", "--sle-size", "6"]);
+    assert!(
+        err.contains("at most 100000"),
+        "the maximum is stated: {err}"
+    );
+    let err = refused(&["reproduce", "--trials", "0", "--out", "/nonexistent-dir"]);
+    assert!(err.contains("at least 1"), "reproduce too: {err}");
+}
+
+#[test]
+fn seeds_whose_trial_range_overflows_are_refused_not_wrapped() {
+    let err = refused(&[
+        "eval",
+        "--map",
+        "maps/test/room.toml",
+        "--sle-size",
+        "6",
+        "--max-subgoal-distance",
+        "2",
+        "--trials",
+        "2",
+        "--no-picture",
+        "--seed",
+        "18446744073709551615",
+    ]);
+    assert!(
+        err.contains("seed") && err.contains("18446744073709551614"),
+        "map mode states the largest seed for 2 trials: {err}"
+    );
+    let err = refused(&[
+        "eval",
+        "--sle-size",
+        "6",
+        "--trials",
+        "2",
+        "--seed",
+        "18446744073709551615",
+    ]);
+    assert!(
+        err.contains("--seed") && err.contains("18446744071709551614"),
+        "SLE mode states the largest seed for 2 trials: {err}"
+    );
+    // The largest seed that fits is served.
+    let e = json(&ok(&[
+        "eval",
+        "--sle-size",
+        "6",
+        "--trials",
+        "1",
+        "--json",
+        "--seed",
+        "18446744071709551615",
+    ]));
+    assert_eq!(e["seed_base"], u64::MAX, "the last seed is used as given");
+}
+
+#[test]
+fn output_files_in_missing_folders_are_refused_and_no_folder_is_created() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let missing = dir.path().join("no").join("such");
+    let file = |name: &str| missing.join(name).to_str().expect("utf-8").to_string();
+    let decompose = [
+        "decompose",
+        "--map",
+        "corridor",
+        "--sle-size",
+        "8",
+        "--max-subgoal-distance",
+        "4",
+    ];
+    for (flag, name) in [("--png", "x.png"), ("--svg", "x.svg"), ("--out", "x.json")] {
+        let f = file(name);
+        let err = refused(&[&decompose[..], &[flag, &f]].concat());
+        assert!(
+            err.contains(flag) && err.contains("does not exist"),
+            "decompose {flag}: {err}"
+        );
+    }
+    for flag in ["--png", "--svg"] {
+        let f = file("x.png");
+        let err = refused(&[
+            "eval",
+            "--map",
+            "maps/test/room.toml",
+            "--sle-size",
+            "6",
+            "--max-subgoal-distance",
+            "2",
+            "--trials",
+            "1",
+            flag,
+            &f,
+        ]);
+        assert!(
+            err.contains(flag) && err.contains("does not exist"),
+            "eval {flag}: {err}"
+        );
+    }
+    let f = file("x.toml");
+    let err = refused(&["import-map", "maps/ros/turtlebot3_world.yaml", "--out", &f]);
+    assert!(err.contains("--out"), "import-map --out: {err}");
+    let f = file("m.safetensors");
+    let run = dir.path().join("run");
+    let err = refused(&[
+        "train",
+        "--sle-size",
+        "3",
+        "--out",
+        run.to_str().expect("utf-8"),
+        "--model-out",
+        &f,
+    ]);
+    assert!(
+        err.contains("--model-out"),
+        "train --model-out is checked before training: {err}"
+    );
+    assert!(!run.exists(), "the refused training made no run folder");
+    let d = dir.path().to_str().expect("utf-8");
+    let err = refused(&[&decompose[..], &["--png", d]].concat());
+    assert!(
+        err.contains("not a file path"),
+        "a folder is not a file: {err}"
+    );
+    assert!(
+        !dir.path().join("no").exists(),
+        "no folder was created for a refused output"
+    );
+}
+
+#[test]
+fn train_refuses_a_folder_with_stale_metrics_and_no_checkpoint() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let stale = "{\"type\":\"episode\",\"episodes\":1}\n";
+    std::fs::write(dir.path().join("metrics.jsonl"), stale).expect("write");
+    let err = refused(&[
+        "train",
+        "--sle-size",
+        "3",
+        "--out",
+        dir.path().to_str().expect("utf-8"),
+        "--total-timesteps",
+        "100",
+        "--quiet",
+    ]);
+    assert!(
+        err.contains("metrics.jsonl") && err.contains("no checkpoint"),
+        "the stale file is named: {err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("metrics.jsonl")).expect("read"),
+        stale,
+        "the stale metrics were not appended to"
+    );
+}
+
+#[test]
+fn a_model_run_at_another_sle_size_says_which_size_it_was_trained_for() {
+    let args = [
+        "eval",
+        "--model",
+        "models/sle6.safetensors",
+        "--sle-size",
+        "12",
+        "--trials",
+        "1",
+    ];
+    let e = json(&ok(&[&args[..], &["--json"]].concat()));
+    assert_eq!(e["model_sle_size"], 6.0, "JSON names the training L: {e}");
+    assert!(
+        e["warning"].as_str().is_some_and(|w| w.contains("L = 6 m")),
+        "JSON warns: {e}"
+    );
+    let out = tsd(&args);
+    assert!(out.status.success(), "served, not refused");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        text.contains("trained for L = 6 m"),
+        "the table says it: {text}"
+    );
+    assert!(err.contains("warning:"), "stderr warns: {err}");
+    let same = json(&ok(&[
+        "eval",
+        "--model",
+        "models/sle6.safetensors",
+        "--sle-size",
+        "6",
+        "--trials",
+        "1",
+        "--json",
+    ]));
+    assert!(same["warning"].is_null(), "no warning at the model's own L");
+}

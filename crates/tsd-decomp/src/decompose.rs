@@ -25,6 +25,13 @@ use crate::map::DEFAULT_CLEARANCE_M;
 use crate::midpoints::{arc_lengths, midpoint_chain, segment_clear, MidpointConfig};
 use crate::{ClearanceField, DecompError, Map, Plan, Result, SubTaskSpace, Vec2, WallIndex};
 
+/// The smallest `d_max` accepted, m.
+pub const MIN_SUBGOAL_DISTANCE_M: f32 = 0.1;
+
+/// The smallest midpoint spacing accepted, m (a finer chain costs time and memory in
+/// proportion: 0.01 m puts 10,000 midpoints on a 100 m path).
+pub const MIN_SPACING_M: f32 = 0.01;
+
 /// Parameters of task space decomposition.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -120,6 +127,16 @@ impl DecompConfig {
                 "the sub-goal distance must be a positive finite length".into(),
             ));
         }
+        if d < MIN_SUBGOAL_DISTANCE_M {
+            return Err(bad(
+                "max_subgoal_distance_m",
+                d,
+                format!(
+                    "the sub-goal distance must be at least {MIN_SUBGOAL_DISTANCE_M} m (a \
+                     sub-goal is reached within 0.5 m; a tinier one asks for countless sub-goals)"
+                ),
+            ));
+        }
         if d > l / 2.0 {
             return Err(bad(
                 "max_subgoal_distance_m",
@@ -136,6 +153,13 @@ impl DecompConfig {
                 "cell_m",
                 self.cell_m,
                 "the grid cell must be a finite length in (0, 0.5] m".into(),
+            ));
+        }
+        if self.spacing_m < MIN_SPACING_M {
+            return Err(bad(
+                "spacing_m",
+                self.spacing_m,
+                format!("the midpoint spacing must be at least {MIN_SPACING_M} m"),
             ));
         }
         self.midpoint_config().validate()?;

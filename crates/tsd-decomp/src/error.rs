@@ -91,3 +91,38 @@ pub enum DecompError {
         problem: String,
     },
 }
+
+/// A TOML parse error of `text` on one line: `line L, column C: message (in `the line`)`,
+/// instead of the parser's multi-line snippet.
+pub fn toml_error_line(text: &str, e: &toml::de::Error) -> String {
+    let message = e.message().trim();
+    let Some(span) = e.span() else {
+        return message.to_string();
+    };
+    let start = span.start.min(text.len());
+    let before = text.get(..start).unwrap_or("");
+    let line_no = before.matches('\n').count() + 1;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let column = text
+        .get(line_start..start)
+        .map_or(1, |s| s.chars().count() + 1);
+    let line = text[line_start..].lines().next().unwrap_or("").trim();
+    let shown: String = line.chars().take(80).collect();
+    let ellipsis = if line.chars().count() > 80 { "..." } else { "" };
+    format!("line {line_no}, column {column}: {message} (in `{shown}{ellipsis}`)")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn toml_errors_are_reported_on_one_line_with_their_position() {
+        let text = "a = 1\nb = [1, 2\n";
+        let e = toml::from_str::<toml::Value>(text).unwrap_err();
+        let line = toml_error_line(text, &e);
+        assert!(!line.contains('\n'), "one line: {line}");
+        assert!(line.starts_with("line 2, column"), "{line}");
+        assert!(line.contains("(in `b = [1, 2`)"), "{line}");
+    }
+}

@@ -14,7 +14,7 @@ pub mod rosmap;
 
 pub use clearance::{ClearanceField, WallIndex};
 pub use decompose::{decompose, free_space_in_square, ClippedSquare, DecompConfig, Decomposer};
-pub use error::{DecompError, Result};
+pub use error::{toml_error_line, DecompError, Result};
 pub use map::{Map, Polygon, Task};
 pub use midpoints::{midpoint_chain, MidpointChain, MidpointConfig};
 pub use plan::{Plan, SubTaskSpace};

@@ -339,7 +339,7 @@ impl Map {
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Map> {
         let file: MapFile = toml::from_str(text).map_err(|e| DecompError::Parse {
             origin: origin.to_string(),
-            message: e.to_string().trim_end().to_string(),
+            message: crate::toml_error_line(text, &e),
         })?;
         let map = Map {
             name: file.name,

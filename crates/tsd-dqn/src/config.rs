@@ -8,6 +8,30 @@ use serde::{Deserialize, Serialize};
 
 use crate::{DqnError, Result};
 
+/// Upper limits of [`DqnConfig::validate`]: far beyond any useful run on a workstation, low
+/// enough that a typo (an extra zero or ten) is an error instead of an allocation that aborts
+/// the process or a loop that never ends.
+pub mod limits {
+    /// Hidden layers (the paper's network has 4).
+    pub const MAX_HIDDEN_LAYERS: usize = 16;
+    /// Width of one hidden layer (the paper's is 256); a 4096 × 4096 layer with Adam's two
+    /// moments is 200 MB.
+    pub const MAX_HIDDEN_WIDTH: usize = 4096;
+    /// Replay memory capacity, transitions (the presets use 100,000 and 200,000): about
+    /// 1.3 GB at the default observation.
+    pub const MAX_BUFFER_SIZE: usize = 5_000_000;
+    /// Minibatch size.
+    pub const MAX_BATCH_SIZE: usize = 65_536;
+    /// Training environments (each a physics world).
+    pub const MAX_NUM_ENVS: usize = 256;
+    /// Gradient steps per training round (the paper's is 200).
+    pub const MAX_GRADIENT_STEPS: u64 = 100_000;
+    /// Steps of one episode (the paper's is 1000).
+    pub const MAX_EPISODE_STEPS: u64 = 1_000_000;
+    /// Episodes of one evaluation or of the final test (the paper's are 30 and 100).
+    pub const MAX_EVAL_EPISODES: u64 = 100_000;
+}
+
 /// When the ε of ε-greedy decays: over environment steps (cleanrl) or over episodes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -251,8 +275,9 @@ impl DqnConfig {
         }
     }
 
-    /// Check every value's range; the error names the field.
+    /// Check every value's range (upper bounds in [`limits`]); the error names the field.
     pub fn validate(&self) -> Result<()> {
+        use limits::*;
         fn check(ok: bool, field: &str, value: impl ToString, problem: &str) -> Result<()> {
             if ok {
                 Ok(())
@@ -268,10 +293,17 @@ impl DqnConfig {
             "needs at least one layer, every width > 0",
         )?;
         check(
-            self.learning_rate.is_finite() && self.learning_rate > 0.0,
+            self.hidden.len() <= MAX_HIDDEN_LAYERS
+                && self.hidden.iter().all(|&h| h <= MAX_HIDDEN_WIDTH),
+            "hidden",
+            format!("{:?}", self.hidden),
+            &format!("at most {MAX_HIDDEN_LAYERS} layers of at most {MAX_HIDDEN_WIDTH} units"),
+        )?;
+        check(
+            self.learning_rate.is_finite() && self.learning_rate > 0.0 && self.learning_rate <= 1.0,
             "learning_rate",
             self.learning_rate,
-            "must be finite and > 0",
+            "must be in (0, 1]",
         )?;
         check(
             unit(self.adam_beta1) && self.adam_beta1 < 1.0,
@@ -292,10 +324,16 @@ impl DqnConfig {
             "must be finite and > 0",
         )?;
         check(
-            self.batch_size > 0,
+            self.batch_size > 0 && self.batch_size <= MAX_BATCH_SIZE,
             "batch_size",
             self.batch_size,
-            "must be > 0",
+            &format!("must be in 1..={MAX_BATCH_SIZE}"),
+        )?;
+        check(
+            self.buffer_size <= MAX_BUFFER_SIZE,
+            "buffer_size",
+            self.buffer_size,
+            &format!("must be at most {MAX_BUFFER_SIZE} transitions"),
         )?;
         check(
             self.buffer_size >= self.batch_size,
@@ -343,7 +381,18 @@ impl DqnConfig {
                 "must be finite and > 0",
             )?;
         }
-        check(self.num_envs > 0, "num_envs", self.num_envs, "must be > 0")?;
+        check(
+            self.num_envs > 0 && self.num_envs <= MAX_NUM_ENVS,
+            "num_envs",
+            self.num_envs,
+            &format!("must be in 1..={MAX_NUM_ENVS}"),
+        )?;
+        check(
+            self.gradient_steps <= MAX_GRADIENT_STEPS,
+            "gradient_steps",
+            self.gradient_steps,
+            &format!("must be at most {MAX_GRADIENT_STEPS}"),
+        )?;
         check(
             self.total_timesteps > 0 || self.max_episodes > 0,
             "total_timesteps",
@@ -357,10 +406,10 @@ impl DqnConfig {
             "the exploration period is a fraction of a budget that is 0 (unlimited)",
         )?;
         check(
-            self.max_episode_steps > 0,
+            self.max_episode_steps > 0 && self.max_episode_steps <= MAX_EPISODE_STEPS,
             "max_episode_steps",
             self.max_episode_steps,
-            "must be > 0",
+            &format!("must be in 1..={MAX_EPISODE_STEPS}"),
         )?;
         check(
             self.eval_every_episodes > 0,
@@ -369,10 +418,16 @@ impl DqnConfig {
             "must be > 0",
         )?;
         check(
-            self.eval_episodes > 0,
+            self.eval_episodes > 0 && self.eval_episodes <= MAX_EVAL_EPISODES,
             "eval_episodes",
             self.eval_episodes,
-            "must be > 0",
+            &format!("must be in 1..={MAX_EVAL_EPISODES}"),
+        )?;
+        check(
+            self.test_episodes <= MAX_EVAL_EPISODES,
+            "test_episodes",
+            self.test_episodes,
+            &format!("must be at most {MAX_EVAL_EPISODES}"),
         )?;
         check(
             self.success_threshold.is_finite() && (0.0..=1.0).contains(&self.success_threshold),
@@ -414,6 +469,33 @@ mod tests {
             matches!(err, DqnError::Config { ref field, .. } if field == "gamma"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn sizes_that_would_exhaust_memory_are_refused_naming_the_field() {
+        for (text, field) in [
+            ("buffer_size = 10000000000", "buffer_size"),
+            ("hidden = [1000000000]", "hidden"),
+            (
+                "hidden = [8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8]",
+                "hidden",
+            ),
+            (
+                "batch_size = 100000000\nbuffer_size = 100000000",
+                "batch_size",
+            ),
+            ("num_envs = 100000000", "num_envs"),
+            ("gradient_steps = 1000000000", "gradient_steps"),
+            ("max_episode_steps = 1000000000000", "max_episode_steps"),
+            ("eval_episodes = 1000000000000", "eval_episodes"),
+            ("test_episodes = 1000000000000", "test_episodes"),
+            ("learning_rate = 1e38", "learning_rate"),
+        ] {
+            match DqnConfig::from_toml_str(text) {
+                Err(DqnError::Config { field: f, .. }) => assert_eq!(f, field, "{text}"),
+                other => panic!("{text}: expected a config error, got {other:?}"),
+            }
+        }
     }
 
     #[test]

@@ -133,11 +133,25 @@ impl Model {
                 ),
             ));
         }
+        if !(meta.sle_size_m.is_finite() && meta.sle_size_m > 0.0) {
+            return Err(DqnError::bad_model(
+                path,
+                "sle_size_m",
+                format!("{} is not a positive finite length", meta.sle_size_m),
+            ));
+        }
         let st = file.tensors()?;
         let mut params = Vec::new();
         for i in 0..sizes.len() - 1 {
             let (n_in, n_out) = (sizes[i], sizes[i + 1]);
-            params.extend(file.f32_tensor(&st, &format!("layers.{i}.weight"), n_in * n_out)?);
+            let n = n_in.checked_mul(n_out).ok_or_else(|| {
+                DqnError::bad_model(
+                    path,
+                    "sizes",
+                    format!("layer {i} of {n_in} x {n_out} is too large"),
+                )
+            })?;
+            params.extend(file.f32_tensor(&st, &format!("layers.{i}.weight"), n)?);
             params.extend(file.f32_tensor(&st, &format!("layers.{i}.bias"), n_out)?);
         }
         if params.iter().any(|p| !p.is_finite()) {

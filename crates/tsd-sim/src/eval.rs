@@ -10,6 +10,43 @@ use tsd_decomp::{Map, Plan};
 
 use crate::{run_transport, EnvConfig, FailureCause, Policy, PushEnv, Result, RunnerConfig, Vec2};
 
+/// The most trials one evaluation runs: 500 times the paper's 200. At 100,000 trials the
+/// standard error of a success rate is below 0.16 percentage points, so more add nothing a
+/// table can show; such a run already takes hours on two cores, and every trial's result (with
+/// its trajectory, a few kB) is kept in memory for the report and the picture.
+pub const MAX_TRIALS: usize = 100_000;
+
+/// Check a trial count and the seed of the first trial: `1..=MAX_TRIALS` trials, and trial
+/// `trials - 1` seeded `seed + trials - 1` without overflowing `u64`.
+pub fn check_trials(trials: usize, seed: u64) -> Result<()> {
+    let bad = |name: &str, value: String, problem: String| crate::SimError::BadConfig {
+        name: name.into(),
+        value,
+        problem,
+    };
+    if trials == 0 {
+        return Err(bad("trials", "0".into(), "must be at least 1".into()));
+    }
+    if trials > MAX_TRIALS {
+        return Err(bad(
+            "trials",
+            trials.to_string(),
+            format!("at most {MAX_TRIALS} trials (500 times the paper's 200)"),
+        ));
+    }
+    if seed.checked_add(trials as u64 - 1).is_none() {
+        return Err(bad(
+            "seed",
+            seed.to_string(),
+            format!(
+                "trial i is seeded seed + i: with {trials} trials the seed must be at most {}",
+                u64::MAX - (trials as u64 - 1)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Parameters of [`evaluate`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -110,7 +147,7 @@ pub struct EvalTask<'a> {
     pub shortest_path_m: f64,
 }
 
-/// Run the protocol: trial `i` places the box and the robot with
+/// Run the protocol (`cfg.trials` and `cfg.seed` checked by [`check_trials`]): trial `i` places the box and the robot with
 /// [`PushEnv::place_for_transport`] from seed `cfg.seed + i`, then drives it with a policy
 /// made by `make_policy` (one per worker thread) through the sub-goals.
 pub fn evaluate<P, F>(
@@ -123,6 +160,7 @@ where
     P: Policy,
     F: Fn() -> P + Sync,
 {
+    check_trials(cfg.trials, cfg.seed)?;
     let start_time = std::time::Instant::now();
     let first = *task
         .subgoals
@@ -294,5 +332,42 @@ mod tests {
             (3..9).collect::<Vec<u64>>(),
             "trial i is seeded seed + i, in order"
         );
+    }
+
+    #[test]
+    fn trial_counts_out_of_range_and_overflowing_seeds_are_refused() {
+        for (trials, seed, words) in [
+            (0, 0, "at least 1"),
+            (MAX_TRIALS + 1, 0, "at most 100000 trials"),
+            (usize::MAX, 0, "at most 100000 trials"),
+            (2, u64::MAX, "the seed must be at most 18446744073709551614"),
+        ] {
+            let e = check_trials(trials, seed).unwrap_err().to_string();
+            assert!(e.contains(words), "{trials} trials, seed {seed}: {e}");
+        }
+        check_trials(MAX_TRIALS, 0).expect("the maximum itself is allowed");
+        check_trials(1, u64::MAX).expect("one trial may use the last seed");
+    }
+
+    #[test]
+    fn evaluate_refuses_zero_trials_before_running_any() {
+        let map = Map::square(6.0);
+        let subgoals = [Vec2::new(4.5, 3.0)];
+        let task = EvalTask {
+            map: &map,
+            box_start: Vec2::new(2.0, 3.0),
+            subgoals: &subgoals,
+            sle_size: 6.0,
+            max_subgoal_distance: None,
+            shortest_path_m: 2.5,
+        };
+        let env_cfg = EnvConfig::default();
+        let cfg = EvalConfig {
+            trials: 0,
+            ..EvalConfig::default()
+        };
+        let n_rays = env_cfg.n_rays;
+        let e = evaluate(&task, &env_cfg, || GreedyPusher::new(n_rays), &cfg).unwrap_err();
+        assert!(e.to_string().contains("trials"), "{e}");
     }
 }

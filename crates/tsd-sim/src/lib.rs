@@ -19,7 +19,10 @@ pub use batch::{AutoReset, BatchEnv};
 pub use bench::{bench_sim, SimBench, SimBenchConfig};
 pub use env::{EndReason, EnvConfig, PushEnv, StepInfo, StepResult, PAPER_ACTIONS};
 pub use error::{Result, SimError};
-pub use eval::{evaluate, evaluate_plan, EvalConfig, EvalReport, EvalTask, TrialResult};
+pub use eval::{
+    check_trials, evaluate, evaluate_plan, EvalConfig, EvalReport, EvalTask, TrialResult,
+    MAX_TRIALS,
+};
 pub use lidar::Lidar;
 pub use runner::{run_transport, FailureCause, GreedyPusher, RunnerConfig, TransportOutcome};
 pub use soak::{soak, soak_with, SoakReport};
