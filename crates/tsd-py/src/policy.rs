@@ -479,7 +479,10 @@ pub fn evaluate<'py>(
         chain_cfg = tsd_decomp::DecompConfig {
             sle_size_m: chain_cfg.sle_size_m,
             max_subgoal_distance_m: chain_cfg.max_subgoal_distance_m,
-            ..tsd_decomp::DecompConfig::paper(chain_cfg.sle_size_m, chain_cfg.max_subgoal_distance_m)
+            ..tsd_decomp::DecompConfig::paper(
+                chain_cfg.sle_size_m,
+                chain_cfg.max_subgoal_distance_m,
+            )
         };
     }
     let plan = py

@@ -22,7 +22,10 @@ pub use bench::{bench_sim, SimBench, SimBenchConfig};
 pub use building_sle::SleRegime;
 pub use env::{EndReason, EnvConfig, PushEnv, StepInfo, StepResult, PAPER_ACTIONS};
 pub use error::{Result, SimError};
-pub use eval::{evaluate, evaluate_plan, EvalConfig, EvalReport, EvalTask, TrialResult};
+pub use eval::{
+    check_trials, evaluate, evaluate_plan, EvalConfig, EvalReport, EvalTask, TrialResult,
+    MAX_TRIALS,
+};
 pub use lidar::Lidar;
 pub use runner::{
     run_transport, run_transport_with, FailureCause, GreedyPusher, Replanner, RunnerConfig,
