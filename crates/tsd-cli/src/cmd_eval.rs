@@ -90,7 +90,7 @@ pub struct EvalArgs {
 
 /// The model family `tsd eval` uses on a map when neither --model, --models nor --paper is
 /// given (chosen from the buildings table of docs/results.md).
-pub const DEFAULT_MODEL_FAMILY: &str = "paper";
+pub const DEFAULT_MODEL_FAMILY: &str = "buildings";
 
 /// Run `tsd eval`.
 pub fn run(args: &EvalArgs) -> Result<()> {

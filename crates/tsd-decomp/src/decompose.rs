@@ -81,6 +81,10 @@ pub struct DecompConfig {
     pub narrow_width_m: f32,
     /// How far before and after a doorway its axis sub-goals stand, m (default 0.8).
     pub passage_approach_m: f32,
+    /// The largest distance between sub-goals where the chain runs through a narrow passage
+    /// (clearance below `narrow_width_m / 2`), m (default 1.0; at most `d_max` is used): short
+    /// hops keep re-centring a box that drifts toward a wall close by.
+    pub passage_subgoal_distance_m: f32,
 }
 
 impl Default for DecompConfig {
@@ -101,6 +105,7 @@ impl Default for DecompConfig {
             tight_weight: m.tight_weight,
             narrow_width_m: 1.2,
             passage_approach_m: 0.8,
+            passage_subgoal_distance_m: 1.0,
         }
     }
 }
@@ -213,6 +218,14 @@ impl DecompConfig {
                 return Err(bad(name, v, "must be a finite length >= 0".into()));
             }
         }
+        let v = self.passage_subgoal_distance_m;
+        if !v.is_finite() || v < 0.25 {
+            return Err(bad(
+                "passage_subgoal_distance_m",
+                v,
+                "must be a finite length >= 0.25 m".into(),
+            ));
+        }
         let sm = self.sight_margin_m;
         if !sm.is_finite() || sm < 0.0 {
             return Err(bad(
@@ -304,7 +317,19 @@ impl Decomposer {
         let mut s_prev = arc[a];
         for (s_end, role) in parts {
             let len = s_end - s_prev;
-            let n = ((len / cfg.max_subgoal_distance_m) - 1e-5).ceil().max(1.0) as usize;
+            let mut d = cfg.max_subgoal_distance_m;
+            if cfg.narrow_width_m > 0.0 {
+                let lo = arc.partition_point(|s| *s < s_prev);
+                let hi = arc.partition_point(|s| *s <= s_end).min(clearance.len());
+                let kept = clearance[lo.min(hi)..hi]
+                    .iter()
+                    .copied()
+                    .fold(f32::INFINITY, f32::min);
+                if kept < 0.5 * cfg.narrow_width_m {
+                    d = d.min(cfg.passage_subgoal_distance_m);
+                }
+            }
+            let n = ((len / d) - 1e-5).ceil().max(1.0) as usize;
             stops.extend((1..n).map(|k| (s_prev + len * k as f32 / n as f32, SubgoalRole::Path)));
             stops.push((s_end, role));
             s_prev = s_end;
@@ -372,11 +397,32 @@ impl Decomposer {
             out.push(s1);
             return;
         }
-        // The vertex strictly inside (s0, s1) nearest the hop's middle.
+        // The vertex strictly inside (s0, s1) nearest the hop's middle (the paper's planner);
+        // with passage handling, the chain's sharpest corner inside the hop, so that a hop
+        // round a corner is split once, at the corner, not at every resampled midpoint.
         let mid = 0.5 * (s0 + s1);
-        let v = (lo..hi)
-            .min_by(|i, j| (arc[*i] - mid).abs().total_cmp(&(arc[*j] - mid).abs()))
-            .expect("a vertex inside the hop");
+        let nearest_mid = |i: &usize, j: &usize| (arc[*i] - mid).abs().total_cmp(&(arc[*j] - mid).abs());
+        let turn = |i: usize| -> f32 {
+            if i == 0 || i + 1 >= points.len() {
+                return 0.0;
+            }
+            let (a, b) = (points[i] - points[i - 1], points[i + 1] - points[i]);
+            if a.length() < 1e-6 || b.length() < 1e-6 {
+                return 0.0;
+            }
+            a.normalize().dot(b.normalize()).clamp(-1.0, 1.0).acos()
+        };
+        let v = if cfg.narrow_width_m > 0.0 {
+            (lo..hi)
+                .max_by(|i, j| {
+                    turn(*i)
+                        .total_cmp(&turn(*j))
+                        .then_with(|| nearest_mid(j, i))
+                })
+                .expect("a vertex inside the hop")
+        } else {
+            (lo..hi).min_by(nearest_mid).expect("a vertex inside the hop")
+        };
         self.split_hidden_hop(points, chain_clearance, arc, s0, arc[v], cfg, out);
         self.split_hidden_hop(points, chain_clearance, arc, arc[v], s1, cfg, out);
     }

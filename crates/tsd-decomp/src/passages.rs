@@ -95,6 +95,15 @@ fn across_passage(walls: &WallIndex, p: Vec2) -> Vec2 {
         .expect("probes")
 }
 
+/// The middle of the passage across `p` along `n`: the point of the line `p + s·n`,
+/// `|s| ≤ 0.4 m`, farthest from the walls (1 cm steps).
+fn centre_across(walls: &WallIndex, p: Vec2, n: Vec2) -> Vec2 {
+    (-40..=40)
+        .map(|i| p + n * (i as f32 * 0.01))
+        .max_by(|a, b| walls.distance(*a).total_cmp(&walls.distance(*b)))
+        .expect("probes")
+}
+
 /// The chain rebuilt through its doorways, and the arc positions of the new axis points.
 pub(crate) struct Aligned {
     /// The new chain's vertices (not yet resampled).
@@ -128,8 +137,8 @@ pub(crate) fn align_doorways(
         let k = (a..=b)
             .min_by(|i, j| clearance[*i].total_cmp(&clearance[*j]))
             .expect("a run has a point");
-        let c = points[k];
-        let n = across_passage(walls, c);
+        let n = across_passage(walls, points[k]);
+        let c = centre_across(walls, points[k], n);
         let mut u = Vec2::new(-n.y, n.x);
         if u.dot(points[b.min(last)] - points[a]) < 0.0 {
             u = -u;

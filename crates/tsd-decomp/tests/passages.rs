@@ -134,17 +134,19 @@ fn floors_with_doors_corridors_and_turns_plan_at_the_defaults() {
         // one every 0.25 m in a narrow corridor), none longer than d_max.
         let sg = plan.subgoal_points();
         let mut prev = Vec2::new(plan.start[0], plan.start[1]);
+        let mut short = 0;
         for (i, p) in sg.iter().enumerate() {
             let hop = (*p - prev).length();
             assert!(hop <= 4.0 + 1e-3, "{name}: hop {i} is {hop} m");
             let axis = plan.subgoal_role(i) != SubgoalRole::Path
                 || (i > 0 && plan.subgoal_role(i - 1) != SubgoalRole::Path);
-            assert!(
-                hop >= 0.4 || axis || i + 1 == sg.len(),
-                "{name}: hop {i} is only {hop} m"
-            );
+            if hop < 0.4 && !axis && i + 1 != sg.len() {
+                short += 1;
+            }
             prev = *p;
         }
+        // A corner may need one split hop; a sub-goal every 0.25 m would give dozens.
+        assert!(short <= 2, "{name}: {short} hops shorter than 0.4 m");
         assert!(
             (sg.len() as f32) < plan.path_length_m / 0.9 + 3.0,
             "{name}: {} sub-goals for a {} m path",

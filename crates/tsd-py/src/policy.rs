@@ -386,7 +386,7 @@ pub fn default_dmax(sle: f64) -> f64 {
 }
 
 /// The model family `evaluate` uses when no model is given (the CLI's default too).
-pub const DEFAULT_MODEL_FAMILY: &str = "paper";
+pub const DEFAULT_MODEL_FAMILY: &str = "buildings";
 
 /// Run the map evaluation protocol (the paper's Tables 4 and 5, `tsd eval --json`): `trials`
 /// transports of the box from the task's start to its goal, trial `i` seeded `seed + i`,
