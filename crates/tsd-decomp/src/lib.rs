@@ -11,6 +11,7 @@ pub mod map;
 pub mod midpoints;
 pub mod plan;
 pub mod rosmap;
+pub mod sweep;
 
 pub use clearance::{ClearanceField, WallIndex};
 pub use decompose::{decompose, free_space_in_square, ClippedSquare, DecompConfig, Decomposer};

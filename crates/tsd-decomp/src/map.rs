@@ -115,6 +115,75 @@ impl Polygon {
         inside
     }
 
+    /// [`Polygon::contains`] for many points at once: the edges are bucketed into horizontal
+    /// slabs, so each point tests only the edges spanning its `y` (the same test, the same
+    /// answers, in about `O(n + m)` for outlines of short edges instead of `O(n m)`).
+    pub fn contains_all(&self, points: &[Vec2]) -> Vec<bool> {
+        let n = self.points.len();
+        if n < 3 || points.len() < 8 {
+            return points.iter().map(|&p| self.contains(p)).collect();
+        }
+        let (min, max) = self.bounds();
+        let slabs = n.clamp(1, 1 << 16);
+        let height = (max.y - min.y).max(f32::MIN_POSITIVE);
+        let slab_of = |y: f32| (((y - min.y) / height * slabs as f32) as usize).min(slabs - 1);
+        let edge_slabs = |i: usize| {
+            let (a, b) = (self.points[i], self.points[(i + n - 1) % n]);
+            (slab_of(a.y.min(b.y)), slab_of(a.y.max(b.y)))
+        };
+        // Edges spanning many slabs make the index large: then the plain test is cheaper.
+        let total: u64 = (0..n)
+            .map(|i| {
+                let (lo, hi) = edge_slabs(i);
+                (hi - lo + 1) as u64
+            })
+            .sum();
+        if total > 8 * n as u64 + 1024 {
+            return points.iter().map(|&p| self.contains(p)).collect();
+        }
+        let mut start = vec![0u32; slabs + 1];
+        for i in 0..n {
+            let (lo, hi) = edge_slabs(i);
+            for c in &mut start[lo + 1..=hi + 1] {
+                *c += 1;
+            }
+        }
+        for k in 1..=slabs {
+            start[k] += start[k - 1];
+        }
+        let mut fill = start.clone();
+        let mut edges = vec![0u32; total as usize];
+        for i in 0..n {
+            let (lo, hi) = edge_slabs(i);
+            for f in &mut fill[lo..=hi] {
+                edges[*f as usize] = i as u32;
+                *f += 1;
+            }
+        }
+        points
+            .iter()
+            .map(|&p| {
+                if !(p.y >= min.y && p.y <= max.y) {
+                    return false;
+                }
+                let k = slab_of(p.y);
+                let mut inside = false;
+                for &i in &edges[start[k] as usize..start[k + 1] as usize] {
+                    let (a, b) = (
+                        self.points[i as usize],
+                        self.points[(i as usize + n - 1) % n],
+                    );
+                    if (a.y > p.y) != (b.y > p.y)
+                        && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x
+                    {
+                        inside = !inside;
+                    }
+                }
+                inside
+            })
+            .collect()
+    }
+
     /// Distance from `p` to the polygon's boundary (its edges), m.
     pub fn distance_to_edges(&self, p: Vec2) -> f32 {
         self.edges()
@@ -149,20 +218,13 @@ impl Polygon {
             }
         }
         // Crossings first: a symmetric bow tie has zero signed area but is self-intersecting.
-        for i in 0..n {
-            let (a, b) = (self.points[i], self.points[(i + 1) % n]);
-            for j in (i + 1)..n {
-                // Adjacent edges share a vertex; skip them.
-                if j == i + 1 || (i == 0 && j == n - 1) {
-                    continue;
-                }
-                let (c, d) = (self.points[j], self.points[(j + 1) % n]);
-                if segments_intersect(a, b, c, d) {
-                    return Err(err(format!(
-                        "the polygon intersects itself (edge {i} crosses edge {j})"
-                    )));
-                }
-            }
+        // Adjacent edges share a vertex; they are exempt. A sweep: O(n log n).
+        let edges: Vec<(Vec2, Vec2)> = self.edges().collect();
+        let adjacent = |i: usize, j: usize| j == i + 1 || (i == 0 && j == n - 1);
+        if let Some((i, j)) = crate::sweep::find_intersection(&edges, adjacent) {
+            return Err(err(format!(
+                "the polygon intersects itself (edge {i} crosses edge {j})"
+            )));
         }
         if self.area() < 1e-6 {
             return Err(err("the polygon has zero area".to_string()));
@@ -464,9 +526,33 @@ impl Map {
             return Err(err("name".into(), "the map name is empty".into()));
         }
         self.boundary.validate(origin, "boundary")?;
+        // One sweep over every wall: when no two polygons touch, each obstacle is wholly
+        // inside or wholly outside the boundary and every other obstacle, so one vertex
+        // decides. Otherwise the pairwise tests below find and name the culprit.
+        let clean = self.cross_polygon_intersection().is_none();
+        let firsts: Vec<Vec2> = self
+            .obstacles
+            .iter()
+            .filter_map(|o| o.points().first().copied())
+            .collect();
+        let inside = if clean && firsts.len() == self.obstacles.len() {
+            self.boundary.contains_all(&firsts)
+        } else {
+            Vec::new()
+        };
         for (i, o) in self.obstacles.iter().enumerate() {
             let item = self.obstacle_item(i);
             o.validate(origin, &item)?;
+            if clean && !inside.is_empty() {
+                let p = o.points()[0];
+                if !inside[i] {
+                    return Err(err(
+                        item,
+                        format!("point 0 ({}, {}) lies outside the boundary", p.x, p.y),
+                    ));
+                }
+                continue;
+            }
             for (j, p) in o.points().iter().enumerate() {
                 if !self.boundary.contains(*p) {
                     return Err(err(
@@ -483,13 +569,21 @@ impl Map {
                 }
             }
         }
+        let bounds: Vec<(Vec2, Vec2)> = self.obstacles.iter().map(Polygon::bounds).collect();
+        let in_box = |p: Vec2, (min, max): (Vec2, Vec2)| {
+            p.x >= min.x && p.x <= max.x && p.y >= min.y && p.y <= max.y
+        };
         for i in 0..self.obstacles.len() {
             for j in (i + 1)..self.obstacles.len() {
                 let (a, b) = (&self.obstacles[i], &self.obstacles[j]);
-                let crossing = a
-                    .edges()
-                    .any(|(p, q)| b.edges().any(|(r, s)| segments_intersect(p, q, r, s)));
-                let nested = b.contains(a.points()[0]) || a.contains(b.points()[0]);
+                let (a0, b0) = (a.points()[0], b.points()[0]);
+                if clean && !in_box(a0, bounds[j]) && !in_box(b0, bounds[i]) {
+                    continue;
+                }
+                let crossing = !clean
+                    && a.edges()
+                        .any(|(p, q)| b.edges().any(|(r, s)| segments_intersect(p, q, r, s)));
+                let nested = b.contains(a0) || a.contains(b0);
                 if crossing || nested {
                     return Err(err(
                         self.obstacle_item(i),
@@ -528,6 +622,18 @@ impl Map {
             }
         }
         Ok(())
+    }
+
+    /// The first pair of intersecting (or touching) edges of two different polygons of the
+    /// map, as indices into [`Map::wall_segments`]; `None` when no two polygons meet. A sweep,
+    /// `O(n log n)` in the number of edges.
+    fn cross_polygon_intersection(&self) -> Option<(usize, usize)> {
+        let segs = self.wall_segments();
+        let mut owner = vec![0usize; self.boundary.points().len()];
+        for (k, o) in self.obstacles.iter().enumerate() {
+            owner.extend(std::iter::repeat_n(k + 1, o.points().len()));
+        }
+        crate::sweep::find_intersection(&segs, |i, j| owner[i] == owner[j])
     }
 
     /// Whether `p` is in the free space (inside the boundary, outside every obstacle).

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use tsd_decomp::{decompose, DecompConfig, DecompError, Map};
+use tsd_decomp::{decompose, DecompConfig, DecompError, Map, Polygon, Vec2};
 
 fn test_map(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -337,4 +337,175 @@ fn an_empty_boundary_is_an_error_not_a_panic() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("at least 3 points"), "unexpected message: {e}");
+}
+
+/// A star polygon of `n` vertices: sorted angles, radii in `[0.5, 1] × r`, centred on `c`.
+fn star(n: usize, r: f32, c: Vec2, seed: u64) -> Vec<Vec2> {
+    let mut s = seed;
+    let mut next = move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 40) as f32 / (1u64 << 24) as f32
+    };
+    (0..n)
+        .map(|i| {
+            let a = std::f32::consts::TAU * (i as f32 + 0.1 + 0.8 * next()) / n as f32;
+            let rad = r * (0.5 + 0.5 * next());
+            c + Vec2::new(a.cos(), a.sin()) * rad
+        })
+        .collect()
+}
+
+/// The pairwise crossing test the sweep replaced: every pair of non-adjacent edges.
+fn crosses_somewhere(points: &[Vec2]) -> bool {
+    let n = points.len();
+    let e = |i: usize| (points[i], points[(i + 1) % n]);
+    (0..n).any(|i| {
+        ((i + 2)..n).any(|j| {
+            !(i == 0 && j == n - 1) && {
+                let ((a, b), (c, d)) = (e(i), e(j));
+                tsd_decomp::map::segments_intersect(a, b, c, d)
+            }
+        })
+    })
+}
+
+#[test]
+fn random_star_outlines_of_many_points_validate_like_the_pairwise_test() {
+    for seed in 0..20 {
+        let n = 500 + 100 * seed as usize;
+        let mut pts = star(n, 50.0, Vec2::new(60.0, 60.0), seed);
+        assert!(!crosses_somewhere(&pts), "a star polygon is simple");
+        Polygon::new(pts.clone())
+            .validate("<star>", "boundary")
+            .unwrap_or_else(|e| panic!("seed {seed}: a simple star was refused: {e}"));
+        // Swapping two vertices usually makes a bow tie; the answer must match the old test.
+        let k = (seed as usize * 37) % (n - 2);
+        pts.swap(k, k + 1);
+        let refused = Polygon::new(pts.clone()).validate("<star>", "boundary");
+        assert_eq!(
+            refused.is_err(),
+            crosses_somewhere(&pts),
+            "seed {seed}: the sweep and the pairwise test disagree: {refused:?}"
+        );
+    }
+}
+
+#[test]
+fn outlines_touching_themselves_at_a_vertex_or_along_an_edge_are_refused() {
+    // Two non-adjacent vertices at the centre: the outline pinches at one point.
+    let mut pts = star(3000, 50.0, Vec2::ZERO, 3);
+    pts[100] = Vec2::ZERO;
+    pts[2100] = Vec2::ZERO;
+    let e = Polygon::new(pts)
+        .validate("<pinch>", "boundary")
+        .unwrap_err();
+    assert!(e.to_string().contains("intersects itself"), "{e}");
+    // A vertex on a non-adjacent edge (a T-junction) of a 2000-point staircase.
+    let mut stairs = vec![Vec2::new(0.0, 0.0), Vec2::new(1000.0, 0.0)];
+    for i in (0..1000).rev() {
+        let x = i as f32 + 1.0;
+        stairs.push(Vec2::new(x, (i + 1) as f32));
+        stairs.push(Vec2::new(x - 1.0, (i + 1) as f32));
+    }
+    Polygon::new(stairs.clone())
+        .validate("<stairs>", "boundary")
+        .expect("the staircase is simple");
+    let mut t = stairs.clone();
+    t[1000] = Vec2::new(t[1000].x, 0.0);
+    assert!(
+        crosses_somewhere(&t),
+        "the moved vertex touches the bottom edge"
+    );
+    let e = Polygon::new(t).validate("<t>", "boundary").unwrap_err();
+    assert!(e.to_string().contains("intersects itself"), "{e}");
+    // Two non-adjacent edges overlapping along a line: a notch whose floor lies on the
+    // bottom edge.
+    let notch = [
+        (0.0, 0.0),
+        (10.0, 0.0),
+        (10.0, 5.0),
+        (6.0, 5.0),
+        (6.0, 0.0),
+        (4.0, 0.0),
+        (4.0, 5.0),
+        (0.0, 5.0),
+    ];
+    let pts: Vec<Vec2> = notch.iter().map(|&(x, y)| Vec2::new(x, y)).collect();
+    let e = Polygon::new(pts)
+        .validate("<notch>", "boundary")
+        .unwrap_err();
+    assert!(e.to_string().contains("intersects itself"), "{e}");
+}
+
+#[test]
+fn many_obstacles_inside_a_many_point_boundary_validate_and_an_overlap_is_named() {
+    let boundary = star(20_000, 500.0, Vec2::ZERO, 9);
+    let mut text = String::from("name = \"big\"\nboundary = [");
+    for p in &boundary {
+        text.push_str(&format!("[{}, {}],", p.x, p.y));
+    }
+    text.push_str("]\n");
+    let mut squares = Vec::new();
+    for gx in -10..10 {
+        for gy in -10..10 {
+            squares.push((gx as f32 * 12.0, gy as f32 * 12.0));
+        }
+    }
+    for (x, y) in &squares {
+        text.push_str(&format!(
+            "[[obstacles]]\npoints = [[{x}, {y}], [{}, {y}], [{}, {}], [{x}, {}]]\n",
+            x + 4.0,
+            x + 4.0,
+            y + 4.0,
+            y + 4.0
+        ));
+    }
+    let map = Map::from_toml_str(&text, "<big>").expect("400 obstacles in a 20,000-point boundary");
+    assert_eq!(map.obstacles.len(), 400);
+    // A 401st obstacle overlapping obstacle 0 is named.
+    let (x, y) = squares[0];
+    let bad = format!(
+        "{text}[[obstacles]]\npoints = [[{}, {}], [{}, {}], [{}, {}]]\n",
+        x + 2.0,
+        y + 2.0,
+        x + 7.0,
+        y + 2.0,
+        x + 2.0,
+        y + 7.0
+    );
+    let e = Map::from_toml_str(&bad, "<big>").unwrap_err().to_string();
+    assert!(e.contains("obstacle 0: overlaps obstacle 400"), "{e}");
+    // Nested without touching: also an overlap.
+    let nested = format!(
+        "{text}[[obstacles]]\npoints = [[{}, {}], [{}, {}], [{}, {}]]\n",
+        x + 1.0,
+        y + 1.0,
+        x + 2.0,
+        y + 1.0,
+        x + 1.0,
+        y + 2.0
+    );
+    let e = Map::from_toml_str(&nested, "<big>")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("obstacle 0: overlaps obstacle 400"), "{e}");
+}
+
+#[test]
+fn containment_of_many_points_matches_the_single_point_test() {
+    let outline = Polygon::new(star(5000, 100.0, Vec2::ZERO, 5));
+    let pts: Vec<Vec2> = star(4000, 120.0, Vec2::new(3.0, -2.0), 6)
+        .into_iter()
+        .chain(star(4000, 60.0, Vec2::ZERO, 8))
+        .chain([Vec2::new(0.0, 500.0), Vec2::new(f32::NAN, 0.0)])
+        .collect();
+    let all = outline.contains_all(&pts);
+    let one: Vec<bool> = pts.iter().map(|&p| outline.contains(p)).collect();
+    assert_eq!(all, one, "the slab index changed an answer");
+    assert!(
+        all.iter().filter(|&&b| b).count() > 4000,
+        "many points are inside"
+    );
 }
