@@ -168,7 +168,7 @@ struct YamlFile {
     resolution: f64,
     origin: Vec<f64>,
     #[serde(default)]
-    negate: Option<serde_yaml::Value>,
+    negate: Option<yaml_serde::Value>,
     occupied_thresh: f64,
     free_thresh: f64,
     #[serde(default)]
@@ -228,7 +228,7 @@ impl OccupancyGrid {
             path: yaml_path.to_path_buf(),
             source,
         })?;
-        let y: YamlFile = serde_yaml::from_str(&text).map_err(|e| DecompError::Parse {
+        let y: YamlFile = yaml_serde::from_str(&text).map_err(|e| DecompError::Parse {
             origin: file.clone(),
             message: e.to_string(),
         })?;
@@ -267,9 +267,9 @@ impl OccupancyGrid {
         }
         let negate = match &y.negate {
             None => false,
-            Some(serde_yaml::Value::Bool(b)) => *b,
-            Some(serde_yaml::Value::Number(n)) if n.as_i64() == Some(0) => false,
-            Some(serde_yaml::Value::Number(n)) if n.as_i64() == Some(1) => true,
+            Some(yaml_serde::Value::Bool(b)) => *b,
+            Some(yaml_serde::Value::Number(n)) if n.as_i64() == Some(0) => false,
+            Some(yaml_serde::Value::Number(n)) if n.as_i64() == Some(1) => true,
             Some(other) => {
                 return Err(err(
                     "negate",

@@ -804,3 +804,27 @@ fn integer_origin_boolean_negate_and_an_absolute_image_path_are_accepted() {
     assert_eq!(grid.resolution_m(), 1.0);
     assert_eq!(grid.image_path(), Some(image.as_path()));
 }
+
+#[test]
+fn malformed_yaml_documents_are_refused_not_half_read() {
+    let dir = room_dir();
+    let base = yaml_for("room.pgm", 0.25);
+    for (body, words) in [
+        (String::new(), "missing field `image`"),
+        ("- a\n- b\n".to_string(), "invalid type: sequence"),
+        (
+            format!("{base}image: other.pgm\n"),
+            "duplicate field `image`",
+        ),
+        ("a: &a [*a]\n".to_string(), "unknown field `a`"),
+        (
+            format!("{base}tsd:\n  task: {{box_start: [1.0, 1.0, 9.0], goal: [2.0, 2.0]}}\n"),
+            "invalid length 3",
+        ),
+        (base.replace("0.25", "\"0.25\""), "invalid type: string"),
+        ("image: [\n".to_string(), "bad.yaml"),
+    ] {
+        let msg = load_err(dir.path(), &body);
+        assert!(msg.contains(words), "{body:?}: expected {words:?} in {msg}");
+    }
+}
