@@ -19,20 +19,20 @@ enum BenchWhat {
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
-        /// Steps of the single-env run.
-        #[arg(long, default_value_t = 200_000)]
+        /// Steps of the single-env run (1 to 10^9).
+        #[arg(long, default_value_t = 200_000, value_parser = steps)]
         single_steps: u64,
-        /// Steps of the batched run (all envs together).
-        #[arg(long, default_value_t = 800_000)]
+        /// Steps of the batched run, all envs together (1 to 10^9).
+        #[arg(long, default_value_t = 800_000, value_parser = steps)]
         batch_steps: u64,
-        /// Envs in the batch.
-        #[arg(long, default_value_t = 16)]
+        /// Envs in the batch (1 to 256).
+        #[arg(long, default_value_t = 16, value_parser = count::<256>)]
         n_envs: usize,
     },
     /// Random-action soak over the SLE and the four maps: no NaN, no body outside the free space.
     Soak {
-        /// Steps in total (the acceptance run is 1,000,000).
-        #[arg(long, default_value_t = 1_000_000)]
+        /// Steps in total (the acceptance run is 1,000,000; 1 to 10^9).
+        #[arg(long, default_value_t = 1_000_000, value_parser = steps)]
         steps: u64,
         /// Seed.
         #[arg(long, default_value_t = 0)]
@@ -43,8 +43,8 @@ enum BenchWhat {
     },
     /// One DQN gradient update of the paper's network at batch 512 (median over many).
     Dqn {
-        /// Updates to time.
-        #[arg(long, default_value_t = 200)]
+        /// Updates to time (1 to 100,000).
+        #[arg(long, default_value_t = 200, value_parser = count::<100_000>)]
         iters: usize,
         /// Print one JSON object.
         #[arg(long)]
@@ -52,13 +52,30 @@ enum BenchWhat {
     },
     /// Decomposition time of each bundled map's default task (L = 12, d_max = 4).
     Decomp {
-        /// Repetitions per map (the median is reported).
-        #[arg(long, default_value_t = 20)]
+        /// Repetitions per map, the median is reported (1 to 100,000).
+        #[arg(long, default_value_t = 20, value_parser = count::<100_000>)]
         reps: usize,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
     },
+}
+
+/// Parse a count in `1..=MAX`: a benchmark of nothing measures nothing, and a count beyond
+/// the maximum runs for hours.
+fn count<const MAX: usize>(s: &str) -> Result<usize, String> {
+    let n: usize = s
+        .parse()
+        .map_err(|_| format!("{s:?} is not a whole number"))?;
+    if !(1..=MAX).contains(&n) {
+        return Err(format!("{n} is not in 1..={MAX}"));
+    }
+    Ok(n)
+}
+
+/// Parse a step count in `1..=10^9` (about an hour of simulation on one core).
+fn steps(s: &str) -> Result<u64, String> {
+    count::<1_000_000_000>(s).map(|n| n as u64)
 }
 
 /// Run `tsd bench`.

@@ -564,3 +564,259 @@ fn a_model_run_at_another_sle_size_says_which_size_it_was_trained_for() {
     ]));
     assert!(same["warning"].is_null(), "no warning at the model's own L");
 }
+
+/// `models/sle6.safetensors` with its metadata changed by `edit` (the JSON of the `tsd` key).
+fn model_with_metadata(dir: &Path, name: &str, edit: impl Fn(&mut serde_json::Value)) -> PathBuf {
+    let bytes = std::fs::read(repo().join("models/sle6.safetensors")).expect("the shipped model");
+    let n = u64::from_le_bytes(bytes[..8].try_into().expect("8 bytes")) as usize;
+    let mut header: serde_json::Value = serde_json::from_slice(&bytes[8..8 + n]).expect("header");
+    let meta_text = header["__metadata__"]["tsd"]
+        .as_str()
+        .expect("tsd metadata")
+        .to_string();
+    let mut meta: serde_json::Value = serde_json::from_str(&meta_text).expect("metadata JSON");
+    edit(&mut meta);
+    header["__metadata__"]["tsd"] = meta.to_string().into();
+    let h = header.to_string().into_bytes();
+    let mut out = (h.len() as u64).to_le_bytes().to_vec();
+    out.extend_from_slice(&h);
+    out.extend_from_slice(&bytes[8 + n..]);
+    let path = dir.join(name);
+    std::fs::write(&path, out).expect("write model");
+    path
+}
+
+#[test]
+fn every_hostile_input_of_the_corpus_is_refused_with_one_error_line() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let tmp = |name: &str| dir.path().join(name).to_str().expect("utf-8").to_string();
+    let mut cases: Vec<Vec<String>> = Vec::new();
+    let add = |cases: &mut Vec<Vec<String>>, args: &[&str]| {
+        cases.push(args.iter().map(|s| s.to_string()).collect())
+    };
+    let corpus = repo().join("maps/test/corpus");
+    let files = |sub: &str, ext: &str| {
+        let mut v: Vec<String> = std::fs::read_dir(corpus.join(sub))
+            .expect("corpus folder")
+            .map(|e| e.expect("entry").path())
+            .filter(|p| p.extension().is_some_and(|e| e == ext))
+            .map(|p| p.to_str().expect("utf-8").to_string())
+            .collect();
+        v.sort();
+        v
+    };
+    let decompose = [
+        "decompose",
+        "--sle-size",
+        "8",
+        "--max-subgoal-distance",
+        "4",
+    ];
+    // Maps: every invalid test map, an empty file, a folder.
+    let mut maps: Vec<String> = std::fs::read_dir(repo().join("maps/test"))
+        .expect("maps/test")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("invalid_"))
+        })
+        .map(|p| p.to_str().expect("utf-8").to_string())
+        .collect();
+    maps.sort();
+    std::fs::write(tmp("empty.toml"), "").expect("write");
+    maps.extend([
+        tmp("empty.toml"),
+        dir.path().to_str().expect("utf-8").to_string(),
+    ]);
+    for m in &maps {
+        add(&mut cases, &[&decompose[..], &["--map", m]].concat());
+    }
+    for y in files("ros", "yaml") {
+        let out = tmp("imported.toml");
+        add(&mut cases, &["import-map", &y, "--out", &out]);
+    }
+    for c in files("dqn", "toml") {
+        let run = tmp("run");
+        add(
+            &mut cases,
+            &[
+                "train",
+                "--sle-size",
+                "3",
+                "--config",
+                &c,
+                "--out",
+                &run,
+                "--quiet",
+            ],
+        );
+    }
+    for c in files("decomp", "toml") {
+        add(
+            &mut cases,
+            &[
+                &decompose[..],
+                &["--map", "corridor", "--decomp-config", &c],
+            ]
+            .concat(),
+        );
+    }
+    // Damaged models: empty, truncated, the header alone, a folder, text, bad metadata.
+    let shipped = std::fs::read(repo().join("models/sle6.safetensors")).expect("model");
+    std::fs::write(tmp("empty.safetensors"), b"").expect("write");
+    std::fs::write(tmp("half.safetensors"), &shipped[..shipped.len() / 2]).expect("write");
+    std::fs::write(tmp("text.safetensors"), b"hello").expect("write");
+    let mut models = vec![
+        tmp("empty.safetensors"),
+        tmp("half.safetensors"),
+        tmp("text.safetensors"),
+        dir.path().to_str().expect("utf-8").to_string(),
+    ];
+    type Edit = fn(&mut serde_json::Value);
+    let edits: [(&str, Edit); 6] = [
+        ("sle_negative", |m| m["sle_size_m"] = (-6.0).into()),
+        ("sle_string", |m| m["sle_size_m"] = "six".into()),
+        ("max_steps_zero", |m| {
+            m["env_config"]["max_steps"] = 0.into()
+        }),
+        ("period_negative", |m| {
+            m["env_config"]["control_period_s"] = (-1.0).into()
+        }),
+        ("rays_huge", |m| {
+            m["env_config"]["n_rays"] = 1_000_000_000.into()
+        }),
+        ("sizes_overflow", |m| {
+            m["sizes"] = serde_json::json!([32, 1u64 << 33, (1u64 << 31) + 5])
+        }),
+    ];
+    for (name, edit) in edits {
+        models.push(
+            model_with_metadata(dir.path(), &format!("{name}.safetensors"), edit)
+                .to_str()
+                .expect("utf-8")
+                .to_string(),
+        );
+    }
+    for m in &models {
+        add(&mut cases, &["eval", "--model", m, "--trials", "2"]);
+    }
+    // Flags: huge, zero, negative, NaN, overflowing, wrong type.
+    let eval_map = [
+        "eval",
+        "--map",
+        "maps/test/room.toml",
+        "--sle-size",
+        "6",
+        "--no-picture",
+    ];
+    for flags in [
+        &["--trials", "18446744073709551615"][..],
+        &["--trials", "1000000000000"],
+        &["--trials", "0"],
+        &["--trials=-3"],
+        &["--trials", "two"],
+        &["--seed", "18446744073709551615", "--trials", "2"],
+        &["--seed", "18446744073709551616"],
+        &["--max-subgoal-distance", "1e-30", "--trials", "1"],
+        &["--max-subgoal-distance", "NaN", "--trials", "1"],
+        &["--sle-size", "inf", "--trials", "1"],
+        &["--start", "1e39,1", "--trials", "1"],
+        &["--goal", "1,2,3", "--trials", "1"],
+        &["--png", "/nonexistent-dir/x.png", "--trials", "1"],
+    ] {
+        add(&mut cases, &[&eval_map[..], flags].concat());
+    }
+    for flags in [
+        &["--trials", "18446744073709551615"][..],
+        &["--trials", "0"],
+        &["--seed", "18446744073709551615"],
+        &["--sle-size", "-6"],
+        &["--sle-size", "0"],
+    ] {
+        add(&mut cases, &[&["eval"][..], flags].concat());
+    }
+    for flags in [
+        &["--max-subgoal-distance", "1e-30"][..],
+        &["--clearance", "1e30"],
+        &["--start", "1e30,1e30"],
+        &["--out", "/nonexistent-dir/plan.json"],
+    ] {
+        add(
+            &mut cases,
+            &[&decompose[..], &["--map", "corridor"], flags].concat(),
+        );
+    }
+    let run = tmp("run2");
+    for flags in [
+        &["--sle-size", "1e30"][..],
+        &["--sle-size", "2"],
+        &["--sle-size", "NaN"],
+        &["--sle-size", "3", "--preset", "bogus"],
+        &[
+            "--sle-size",
+            "3",
+            "--total-timesteps",
+            "0",
+            "--max-episodes",
+            "0",
+        ],
+        &[
+            "--sle-size",
+            "3",
+            "--model-out",
+            "/nonexistent-dir/m.safetensors",
+        ],
+        &["--sle-size", "3", "--resume"],
+    ] {
+        add(
+            &mut cases,
+            &[&["train", "--quiet", "--out", &run][..], flags].concat(),
+        );
+    }
+    for flags in [
+        &["soak", "--steps", "0"][..],
+        &["soak", "--steps", "18446744073709551615"],
+        &["sim", "--n-envs", "0"],
+        &["sim", "--n-envs", "1000000000"],
+        &["sim", "--single-steps", "0"],
+        &["dqn", "--iters", "0"],
+        &["decomp", "--reps", "0"],
+    ] {
+        add(&mut cases, &[&["bench"][..], flags].concat());
+    }
+    add(&mut cases, &["reproduce", "--trials", "0"]);
+    add(
+        &mut cases,
+        &[
+            "reproduce",
+            "--seed",
+            "18446744073709551615",
+            "--maps",
+            "corridor",
+        ],
+    );
+    add(
+        &mut cases,
+        &["reproduce", "--maps", "no_such_map", "--out", &tmp("rep")],
+    );
+    add(
+        &mut cases,
+        &[
+            "import-map",
+            "maps/ros/turtlebot3_world.yaml",
+            "--out",
+            &tmp("x.toml"),
+            "--start",
+            "1e30,1e30",
+        ],
+    );
+    for case in &cases {
+        let args: Vec<&str> = case.iter().map(String::as_str).collect();
+        refused(&args);
+    }
+    assert!(cases.len() > 130, "the corpus has {} cases", cases.len());
+    assert!(
+        !dir.path().join("run").exists(),
+        "no refused training made a run folder"
+    );
+}

@@ -16,7 +16,8 @@
 //! goal = [21.0, 1.0]
 //! ```
 //!
-//! Polygons are simple (not self-intersecting), of non-zero area, in either winding (they are
+//! Coordinates are finite and within ±[`MAX_COORD_M`] m of the origin. Polygons are simple (not
+//! self-intersecting), of non-zero area, in either winding (they are
 //! stored counter-clockwise). Obstacles may not overlap one another or cross the boundary.
 
 use std::path::Path;
@@ -27,6 +28,9 @@ use crate::{DecompError, Result, Vec2};
 
 /// The default clearance for a map's task: the box's half-diagonal (0.4 m box) plus 0.1 m.
 pub const DEFAULT_CLEARANCE_M: f32 = 0.282_842_7 + 0.1;
+
+/// The largest coordinate of a map, m: beyond it the spacing of `f32` values exceeds 6 cm.
+pub const MAX_COORD_M: f32 = 1_000_000.0;
 
 /// A simple polygon, stored counter-clockwise, without a repeated closing point.
 #[derive(Clone, Debug, PartialEq)]
@@ -208,6 +212,13 @@ impl Polygon {
         for (i, p) in self.points.iter().enumerate() {
             if !p.x.is_finite() || !p.y.is_finite() {
                 return Err(err(format!("point {i} is not finite ({}, {})", p.x, p.y)));
+            }
+            if p.x.abs() > MAX_COORD_M || p.y.abs() > MAX_COORD_M {
+                return Err(err(format!(
+                    "point {i} ({}, {}) is more than {MAX_COORD_M} m from the origin, where \
+                     32-bit coordinates are coarser than 6 cm (shift the map's origin)",
+                    p.x, p.y
+                )));
             }
         }
         let n = self.points.len();

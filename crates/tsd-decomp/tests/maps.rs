@@ -231,6 +231,12 @@ const INVALID: &[(&str, Kind, &str, &str)] = &[
         "boundary",
         "point 1 is not finite (inf, 0)",
     ),
+    (
+        "invalid_far_coordinate.toml",
+        Kind::Invalid,
+        "boundary",
+        "more than 1000000 m from the origin",
+    ),
 ];
 
 #[test]

@@ -1,0 +1,8 @@
+image: free8.pgm
+resolution: 0.5
+origin: [0.0, 0.0, 0.0]
+negate: 0
+occupied_thresh: 0.65
+free_thresh: 0.196
+tsd:
+  task: {box_start: [1.0, 1.0, 9.0], goal: [2.0, 2.0]}
