@@ -179,6 +179,32 @@ fn merge(base: &mut toml::Value, over: toml::Value) {
     }
 }
 
+/// A resumed run keeps its SLE: the checkpoint's replay memory and network were made in the
+/// square its resolved `config.toml` names.
+fn check_resumed_sle(out: &Path, sle: f32) -> Result<()> {
+    let path = out.join("config.toml");
+    let text = std::fs::read_to_string(&path).with_context(|| {
+        format!(
+            "--resume: reading {} to check the run's --sle-size",
+            path.display()
+        )
+    })?;
+    let run_sle = toml::from_str::<toml::Value>(&text)
+        .ok()
+        .and_then(|v| v.get("sle_size_m").and_then(toml::Value::as_float));
+    match run_sle {
+        Some(l) if l as f32 == sle => Ok(()),
+        Some(l) => bail!(
+            "--resume: the run in {} was trained with --sle-size {l}, not {sle}",
+            out.display()
+        ),
+        None => bail!(
+            "--resume: {} has no sle_size_m to check --sle-size {sle} against",
+            path.display()
+        ),
+    }
+}
+
 /// The files of a run folder besides its checkpoint.
 const RUN_FILES: [&str; 4] = [
     "metrics.jsonl",
@@ -214,6 +240,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         if !ckpt.exists() {
             bail!("--resume: no checkpoint at {}", ckpt.display());
         }
+        check_resumed_sle(&args.out, sle)?;
         Trainer::resume(make_env, &ckpt, Some(&cfg))
             .with_context(|| format!("resuming from {}", ckpt.display()))?
     } else {

@@ -268,6 +268,16 @@ fn train_runs_a_few_episodes_end_to_end_then_resumes_and_evaluates() {
         "a second run into the same folder is refused, pointing at --resume: {again}"
     );
 
+    let other_sle: Vec<&str> = base
+        .iter()
+        .map(|&a| if a == "3" { "4" } else { a })
+        .collect();
+    let err = fails(&[&other_sle[..], &["--total-timesteps", "2400", "--resume"]].concat());
+    assert!(
+        err.contains("--sle-size 3, not 4"),
+        "a resumed run keeps its SLE: {err}"
+    );
+
     let second = json(&ok(&[
         &base[..],
         &["--total-timesteps", "2400", "--resume"],
