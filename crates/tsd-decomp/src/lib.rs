@@ -12,6 +12,7 @@ pub mod midpoints;
 pub mod passages;
 pub mod plan;
 pub mod rosmap;
+pub mod sweep;
 
 pub use clearance::{ClearanceField, WallIndex};
 pub use decompose::{decompose, free_space_in_square, ClippedSquare, DecompConfig, Decomposer};
