@@ -14,7 +14,8 @@ pub struct BenchArgs {
 
 #[derive(Subcommand)]
 enum BenchWhat {
-    /// Simulator steps per second: one env on one thread, and a batch on all cores.
+    /// Simulator steps per second: one env, and the trainer's batch stepper on one thread and
+    /// on several (the fastest of a few alternating rounds of each).
     Sim {
         /// Print one JSON object.
         #[arg(long)]
@@ -28,6 +29,13 @@ enum BenchWhat {
         /// Envs in the batch.
         #[arg(long, default_value_t = 16)]
         n_envs: usize,
+        /// Threads of the parallel batch run, the calling thread included (0: rayon's pool
+        /// size, at least 2).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Alternating rounds of the three runs.
+        #[arg(long, default_value_t = 3)]
+        rounds: u32,
     },
     /// Random-action soak over the SLE and the four maps: no NaN, no body outside the free space.
     Soak {
@@ -69,11 +77,15 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             single_steps,
             batch_steps,
             n_envs,
+            threads,
+            rounds,
         } => {
             let cfg = SimBenchConfig {
                 single_steps: *single_steps,
                 batch_steps: *batch_steps,
                 n_envs: *n_envs,
+                threads: *threads,
+                rounds: *rounds,
                 ..SimBenchConfig::default()
             };
             let b = bench_sim(&cfg)?;
@@ -81,8 +93,16 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 println!("{}", serde_json::to_string(&b)?);
             } else {
                 println!(
-                    "single env, 1 thread: {:.0} steps/s ({:.2} µs/step)\nbatch of {} on {} threads: {:.0} steps/s",
-                    b.steps_per_s_single, b.us_per_step_single, b.n_envs, b.threads, b.steps_per_s_batch
+                    "single env, 1 thread:        {:>8.0} steps/s ({:.2} µs/step)",
+                    b.steps_per_s_single, b.us_per_step_single
+                );
+                println!(
+                    "batch of {}, 1 thread:       {:>8.0} steps/s ({:.2} µs/step, {:.2}x the single env)",
+                    b.n_envs, b.steps_per_s_batch_1_thread, b.us_per_step_batch_1_thread, b.ratio_1_thread
+                );
+                println!(
+                    "batch of {}, {} threads:      {:>8.0} steps/s ({:.1} µs per batch step, {:.2}x the single env)",
+                    b.n_envs, b.threads, b.steps_per_s_batch, b.us_per_batch_step, b.speedup
                 );
             }
         }

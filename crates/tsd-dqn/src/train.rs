@@ -2,8 +2,9 @@
 //!
 //! One loop serves both presets. Each iteration is one *vector step*: every training
 //! environment takes one ε-greedy action (one batched forward for the greedy ones), the
-//! environments step (on the rayon pool when `parallel_envs`), the transitions go to the
-//! replay memory in environment order, finished episodes are reset with fresh seeds. Then,
+//! environments step together through [`tsd_sim::BatchEnv`] (on every thread of the rayon
+//! pool when `parallel_envs`, else on the calling thread), the transitions go to the replay
+//! memory in environment order, finished episodes are reset with fresh seeds. Then,
 //! when due ([`crate::TrainUnit`]), `gradient_steps` gradient steps run; every
 //! `eval_every_episodes` finished episodes the greedy policy runs `eval_episodes` fresh
 //! episodes, and training stops once their success rate reaches `success_threshold`.
@@ -29,9 +30,8 @@ use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use tsd_sim::{Environment, StepOutcome};
+use tsd_sim::{AutoReset, BatchEnv, Environment};
 
 use crate::checkpoint::{save_safetensors, LoadedFile, OwnedTensor};
 use crate::network::argmax;
@@ -284,16 +284,17 @@ struct Finished {
 /// A DQN training run over environments of type `E`.
 pub struct Trainer<E: Environment> {
     cfg: DqnConfig,
-    envs: Vec<E>,
+    /// The training environments; ended episodes are reset by the trainer with its seeds.
+    envs: BatchEnv<E>,
     eval_envs: Vec<E>,
     obs_dim: usize,
     n_actions: usize,
+    /// The observations the current actions are chosen from (the batch's before its step).
     obs: Vec<f32>,
-    next_obs: Vec<f32>,
     actions: Vec<usize>,
+    /// Reset seeds of the envs whose episode ended in this vector step.
+    reset_seeds: Vec<Option<u64>>,
     episode_seeds: Vec<u64>,
-    episode_return: Vec<f64>,
-    episode_length: Vec<u64>,
     learner: Learner,
     replay: ReplayBuffer,
     batch: Batch,
@@ -318,9 +319,8 @@ impl<E: Environment> Trainer<E> {
     {
         cfg.validate()?;
         let mut t = Self::build(make_env, cfg)?;
-        for i in 0..t.envs.len() {
-            t.start_episode(i)?;
-        }
+        let seeds: Vec<Option<u64>> = (0..t.envs.len()).map(|_| Some(t.next_seed())).collect();
+        t.start_episodes(&seeds)?;
         Ok(t)
     }
 
@@ -349,6 +349,11 @@ impl<E: Environment> Trainer<E> {
         }
         let mut init_rng = ChaCha8Rng::seed_from_u64(cfg.seed);
         let net = QNetwork::new(obs_dim, &cfg.hidden, n_actions, &mut init_rng)?;
+        let mut envs = BatchEnv::new(envs, AutoReset::Disabled)?;
+        envs.set_step_limit(Some(cfg.max_episode_steps));
+        if !cfg.parallel_envs {
+            envs.set_threads(1);
+        }
         Ok(Trainer {
             learner: Learner::new(net, cfg),
             replay: ReplayBuffer::new(cfg.buffer_size, obs_dim)?,
@@ -361,11 +366,9 @@ impl<E: Environment> Trainer<E> {
                 ..Counters::default()
             },
             obs: vec![0.0; n * obs_dim],
-            next_obs: vec![0.0; n * obs_dim],
             actions: vec![0; n],
+            reset_seeds: vec![None; n],
             episode_seeds: vec![0; n],
-            episode_return: vec![0.0; n],
-            episode_length: vec![0; n],
             recent: VecDeque::with_capacity(RECENT_WINDOW),
             evals: Vec::new(),
             last_loss: 0.0,
@@ -470,12 +473,8 @@ impl<E: Environment> Trainer<E> {
         t.evals = meta.evals;
         t.last_loss = meta.last_loss;
         t.last_mean_q = meta.last_mean_q;
-        let mut obs = vec![0.0f32; t.obs_dim];
-        for (i, &seed) in meta.episode_seeds.iter().enumerate() {
-            t.envs[i].reset(seed, &mut obs)?;
-            t.obs[i * t.obs_dim..(i + 1) * t.obs_dim].copy_from_slice(&obs);
-            t.episode_seeds[i] = seed;
-        }
+        let seeds: Vec<Option<u64>> = meta.episode_seeds.iter().copied().map(Some).collect();
+        t.start_episodes(&seeds)?;
         Ok(t)
     }
 
@@ -526,15 +525,22 @@ impl<E: Environment> Trainer<E> {
         linear_schedule(c.start_e, c.end_e, duration, t as f64)
     }
 
-    /// Reset environment `i` into a new training episode.
-    fn start_episode(&mut self, i: usize) -> Result<()> {
+    /// The seed of the next training episode to start.
+    fn next_seed(&mut self) -> u64 {
         let seed = train_seed(self.cfg.seed, self.counters.episodes_started);
         self.counters.episodes_started += 1;
-        let d = self.obs_dim;
-        self.envs[i].reset(seed, &mut self.obs[i * d..(i + 1) * d])?;
-        self.episode_seeds[i] = seed;
-        self.episode_return[i] = 0.0;
-        self.episode_length[i] = 0;
+        seed
+    }
+
+    /// Reset environment `i` into a new training episode from `seeds[i]` where it is `Some`
+    /// (together, on the batch's threads).
+    fn start_episodes(&mut self, seeds: &[Option<u64>]) -> Result<()> {
+        self.envs.reset_envs(seeds)?;
+        for (kept, seed) in self.episode_seeds.iter_mut().zip(seeds) {
+            if let Some(seed) = seed {
+                *kept = *seed;
+            }
+        }
         Ok(())
     }
 
@@ -555,6 +561,7 @@ impl<E: Environment> Trainer<E> {
         let n = self.envs.len();
         let d = self.obs_dim;
         let eps = self.epsilon();
+        self.obs.copy_from_slice(self.envs.obs());
         let mut greedy = vec![false; n];
         for (g, a) in greedy.iter_mut().zip(self.actions.iter_mut()) {
             if self.act_rng.random::<f32>() < eps {
@@ -570,46 +577,36 @@ impl<E: Environment> Trainer<E> {
                 self.actions[i] = argmax(&q[i * self.n_actions..(i + 1) * self.n_actions]);
             }
         }
-        let outcomes: Vec<tsd_sim::Result<StepOutcome>> = if self.cfg.parallel_envs && n > 1 {
-            self.envs
-                .par_iter_mut()
-                .zip(self.next_obs.par_chunks_mut(d))
-                .zip(self.actions.par_iter())
-                .map(|((e, o), &a)| e.step(a, o))
-                .collect()
-        } else {
-            self.envs
-                .iter_mut()
-                .zip(self.next_obs.chunks_mut(d))
-                .zip(&self.actions)
-                .map(|((e, o), &a)| e.step(a, o))
-                .collect()
-        };
+        self.envs.step(&self.actions)?;
         let mut finished = Vec::new();
-        for (i, out) in outcomes.into_iter().enumerate() {
-            let out = out?;
-            self.episode_return[i] += f64::from(out.reward);
-            self.episode_length[i] += 1;
+        let mut any_ended = false;
+        for i in 0..n {
+            let out = self.envs.outcomes()[i];
             self.counters.env_steps += 1;
-            let truncated = out.truncated || self.episode_length[i] >= self.cfg.max_episode_steps;
             self.replay.push(
                 &self.obs[i * d..(i + 1) * d],
                 self.actions[i],
                 out.reward,
-                &self.next_obs[i * d..(i + 1) * d],
+                &self.envs.obs()[i * d..(i + 1) * d],
                 out.terminated,
             )?;
-            if out.terminated || truncated {
+            self.reset_seeds[i] = None;
+            if out.ended() {
                 self.counters.episodes += 1;
                 finished.push(Finished {
-                    summary: (self.episode_return[i], out.success, self.episode_length[i]),
+                    summary: (out.episode_return, out.success, out.episode_steps),
                     episode: self.counters.episodes,
                 });
                 self.counters.episodes_since_train += 1;
-                self.start_episode(i)?;
-            } else {
-                self.obs[i * d..(i + 1) * d].copy_from_slice(&self.next_obs[i * d..(i + 1) * d]);
+                self.reset_seeds[i] = Some(self.next_seed());
+                any_ended = true;
             }
+        }
+        if any_ended {
+            let seeds = std::mem::take(&mut self.reset_seeds);
+            let started = self.start_episodes(&seeds);
+            self.reset_seeds = seeds;
+            started?;
         }
         self.counters.vector_steps += 1;
         Ok(finished)
@@ -839,7 +836,8 @@ impl<E: Environment> Trainer<E> {
 }
 
 /// Run `episodes` greedy episodes of `net` with seeds `seed_base + j` over `envs` in lockstep
-/// (one batched forward per step); an episode longer than `max_episode_steps` is cut.
+/// (one batched forward per step, the envs stepped through [`BatchEnv`], on every thread of
+/// the rayon pool when `parallel`); an episode longer than `max_episode_steps` is cut.
 pub fn evaluate_greedy<E: Environment>(
     net: &QNetwork,
     envs: &mut [E],
@@ -857,65 +855,53 @@ pub fn evaluate_greedy<E: Environment>(
             "evaluation needs an environment",
         ));
     }
-    let mut obs = vec![0.0f32; n * d];
-    let mut slot_ep: Vec<Option<(u64, f64, u64)>> = vec![None; n];
-    let mut next_ep = 0u64;
-    for (i, e) in envs.iter_mut().enumerate().take(n) {
-        if next_ep < episodes {
-            e.reset(seed_base + next_ep, &mut obs[i * d..(i + 1) * d])?;
-            slot_ep[i] = Some((next_ep, 0.0, 0));
-            next_ep += 1;
-        }
+    let mut batch = BatchEnv::new(envs[..n].iter_mut().collect(), AutoReset::Disabled)?;
+    batch.set_step_limit(Some(max_episode_steps));
+    if !parallel {
+        batch.set_threads(1);
     }
+    let mut next_ep = 0u64;
+    let mut next_seed = || {
+        (next_ep < episodes).then(|| {
+            next_ep += 1;
+            seed_base + next_ep - 1
+        })
+    };
+    let mut seeds: Vec<Option<u64>> = (0..n).map(|_| next_seed()).collect();
+    let mut running: Vec<bool> = seeds.iter().map(Option::is_some).collect();
+    batch.reset_envs(&seeds)?;
     let (mut done, mut successes, mut sum_ret, mut sum_len) = (0u64, 0u64, 0.0f64, 0u64);
     let mut actions = vec![0usize; n];
+    let mut rows = Vec::with_capacity(n * d);
+    let mut acts = Vec::with_capacity(n);
     while done < episodes {
-        let active: Vec<usize> = (0..n).filter(|&i| slot_ep[i].is_some()).collect();
-        let mut rows = Vec::with_capacity(active.len() * d);
-        for &i in &active {
-            rows.extend_from_slice(&obs[i * d..(i + 1) * d]);
+        rows.clear();
+        for i in (0..n).filter(|&i| running[i]) {
+            rows.extend_from_slice(&batch.obs()[i * d..(i + 1) * d]);
         }
-        let mut acts = vec![0usize; active.len()];
+        acts.clear();
+        acts.resize(rows.len() / d.max(1), 0);
         net.greedy_actions(&rows, &mut acts)?;
-        for (k, &i) in active.iter().enumerate() {
-            actions[i] = acts[k];
+        for (i, &a) in (0..n).filter(|&i| running[i]).zip(&acts) {
+            actions[i] = a;
         }
-        let outcomes: Vec<(usize, tsd_sim::Result<StepOutcome>)> = if parallel && active.len() > 1 {
-            envs[..n]
-                .par_iter_mut()
-                .zip(obs.par_chunks_mut(d))
-                .enumerate()
-                .filter(|(i, _)| slot_ep[*i].is_some())
-                .map(|(i, (e, o))| (i, e.step(actions[i], o)))
-                .collect()
-        } else {
-            envs[..n]
-                .iter_mut()
-                .zip(obs.chunks_mut(d))
-                .enumerate()
-                .filter(|(i, _)| slot_ep[*i].is_some())
-                .map(|(i, (e, o))| (i, e.step(actions[i], o)))
-                .collect()
-        };
-        for (i, out) in outcomes {
-            let out = out?;
-            let Some((_, ret, len)) = slot_ep[i].as_mut() else {
+        batch.step(&actions)?;
+        let mut any = false;
+        for (i, out) in batch.outcomes().iter().enumerate() {
+            seeds[i] = None;
+            if !(out.active && out.ended()) {
                 continue;
-            };
-            *ret += f64::from(out.reward);
-            *len += 1;
-            if out.terminated || out.truncated || *len >= max_episode_steps {
-                done += 1;
-                successes += u64::from(out.success);
-                sum_ret += *ret;
-                sum_len += *len;
-                slot_ep[i] = None;
-                if next_ep < episodes {
-                    envs[i].reset(seed_base + next_ep, &mut obs[i * d..(i + 1) * d])?;
-                    slot_ep[i] = Some((next_ep, 0.0, 0));
-                    next_ep += 1;
-                }
             }
+            done += 1;
+            successes += u64::from(out.success);
+            sum_ret += out.episode_return;
+            sum_len += out.episode_steps;
+            seeds[i] = next_seed();
+            running[i] = seeds[i].is_some();
+            any |= running[i];
+        }
+        if any {
+            batch.reset_envs(&seeds)?;
         }
     }
     let k = episodes.max(1) as f64;

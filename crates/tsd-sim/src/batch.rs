@@ -1,22 +1,42 @@
-//! A batch of environments stepped together on all cores with rayon.
+//! The one batch stepper: `n` environments stepped together, on the calling thread and, when
+//! asked for more than one thread, on rayon helpers beside it. The trainer, the greedy
+//! evaluator, the Python vector environment and `tsd bench sim` all step through it.
 //!
-//! Observations are written into one flat buffer `[n_envs * obs_dim]` (row `i` is env `i`), with
-//! rewards, `terminated`, `truncated` and `success` arrays beside it.
+//! Observations are written into one flat buffer `[n_envs * obs_dim]` (row `i` is env `i`);
+//! [`BatchEnv::outcomes`] holds each env's [`EnvStep`] of the last call (reward, flags, episode
+//! length and return), with per-field slices beside it.
 //!
-//! **Seeds.** [`BatchEnv::reset`]`(base)` resets env `i` with seed `base + i`; the `k`-th
-//! automatic reset of env `i` (k = 1, 2, ...) uses seed `base + i + k * n_envs` (wrapping), so
-//! every episode of a batch has its own seed and a batch run is reproducible.
+//! **Resets.** Two modes ([`AutoReset`]):
+//! - `NextStep` follows Gymnasium 1.x's default `AutoresetMode.NEXT_STEP`: the step that ends
+//!   an episode returns its final observation, reward and `terminated`/`truncated` flags; the
+//!   *next* step ignores that env's action, resets it, and returns the first observation of
+//!   the new episode with reward 0 and both flags false, marking it `was_reset`. The reset
+//!   seed is the one the caller passes to [`BatchEnv::step_seeded`], or with
+//!   [`BatchEnv::step`] the batch's own: after [`BatchEnv::reset`]`(base)` (env `i` seeded
+//!   `base + i`) the `k`-th automatic reset of env `i` uses `base + i + k * n_envs` (wrapping).
+//! - `Disabled`: the caller resets ended envs with the seeds it chooses
+//!   ([`BatchEnv::reset_envs`]), right after the step that ended them. An ended env that is not
+//!   reset sits out the following steps (`active` false), which is how an evaluator parks envs
+//!   it has no more episodes for.
 //!
-//! **Autoreset** follows Gymnasium 1.x's default `AutoresetMode.NEXT_STEP`: the step that ends
-//! an episode returns its final observation, reward and `terminated`/`truncated` flags; the
-//! *next* call to [`BatchEnv::step`] ignores that env's action, resets it, and returns the first
-//! observation of the new episode with reward 0 and both flags false, marking it in
-//! [`BatchEnv::was_reset`] (a learner must not store that transition). With
-//! [`AutoReset::Disabled`] an ended env is left as it is and stepping it is an error.
+//! An optional step limit ([`BatchEnv::set_step_limit`]) ends an episode as truncated after
+//! that many steps, whatever the env's own limit.
+//!
+//! **Threads.** With one thread every env steps on the calling thread: no pool, no hand-off,
+//! so a batch costs what its envs cost one by one. With `t > 1` threads the calling thread
+//! and `t - 1` jobs spawned on rayon's current pool take envs one at a time from a shared
+//! queue until none is left, so resets and near-wall steps (slower) balance out by
+//! themselves and the calling thread works instead of waiting; a call with fewer than
+//! [`MIN_ENVS_PER_THREAD`] envs to run per thread uses fewer threads. The results do not depend on
+//! the number of threads: each env's step depends on that env alone.
 
-use rayon::prelude::*;
+use std::sync::{Mutex, PoisonError};
 
 use crate::{Environment, Result, SimError};
+
+/// Envs per thread below which a call uses fewer threads: waking a helper costs about as much
+/// as a few env steps, so a helper is only worth it with this much work for it.
+pub const MIN_ENVS_PER_THREAD: usize = 4;
 
 /// What a batch does with an env whose episode has ended.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -24,26 +44,111 @@ pub enum AutoReset {
     /// Gymnasium's `NEXT_STEP`: reset on the next step (see the module documentation).
     #[default]
     NextStep,
-    /// No automatic reset: the caller resets ended envs with [`BatchEnv::reset_one`].
+    /// No automatic reset: the caller resets ended envs with [`BatchEnv::reset_envs`]; until
+    /// then they sit out.
     Disabled,
 }
 
-#[derive(Clone, Copy, Debug, Default)]
-struct Lane {
-    reward: f32,
-    terminated: bool,
-    truncated: bool,
-    success: bool,
-    was_reset: bool,
-    ended: bool,
-    episode: u64,
+/// One env's outcome of the last call to the batch.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EnvStep {
+    /// The reward of the transition (0 after a reset).
+    pub reward: f32,
+    /// The episode ended in a terminal state (success or collision).
+    pub terminated: bool,
+    /// The episode was cut by the env's step limit or the batch's.
+    pub truncated: bool,
+    /// The episode ended in success.
+    pub success: bool,
+    /// The env was reset (not stepped) by this call.
+    pub was_reset: bool,
+    /// The env took part in this call (it was stepped or reset).
+    pub active: bool,
+    /// Steps of the current episode so far, this one included.
+    pub episode_steps: u64,
+    /// Sum of the episode's rewards so far, this one included.
+    pub episode_return: f64,
 }
 
-/// `n` environments of the same observation and action spaces.
+impl EnvStep {
+    /// Whether the episode ended with this step (terminated or truncated).
+    pub fn ended(&self) -> bool {
+        self.terminated || self.truncated
+    }
+}
+
+/// What one env does in the next call.
+#[derive(Clone, Copy, Debug)]
+enum Op {
+    /// Step with this action.
+    Step(usize),
+    /// Reset with this seed.
+    Reset(u64),
+    /// Sit out a step (an ended env under `Disabled`).
+    Idle,
+    /// Leave everything as it is (an env not reset by [`BatchEnv::reset_envs`]).
+    Keep,
+}
+
+/// An env with its outcome, its episode count and its pending operation.
+struct Slot<E> {
+    env: E,
+    out: EnvStep,
+    /// The current episode needs a reset before it can step.
+    ended: bool,
+    /// Episodes started since the last [`BatchEnv::reset`] (for the batch's own seeds).
+    episode: u64,
+    op: Op,
+}
+
+impl<E: Environment> Slot<E> {
+    /// Carry out the pending operation, writing the observation into `obs`.
+    fn run(&mut self, obs: &mut [f32], step_limit: Option<u64>) -> Result<()> {
+        match self.op {
+            Op::Keep => {}
+            Op::Idle => {
+                self.out = EnvStep {
+                    episode_steps: self.out.episode_steps,
+                    episode_return: self.out.episode_return,
+                    ..EnvStep::default()
+                };
+            }
+            Op::Reset(seed) => {
+                self.env.reset(seed, obs)?;
+                self.ended = false;
+                self.out = EnvStep {
+                    was_reset: true,
+                    active: true,
+                    ..EnvStep::default()
+                };
+            }
+            Op::Step(action) => {
+                let o = self.env.step(action, obs)?;
+                let episode_steps = self.out.episode_steps + 1;
+                let cut = step_limit.is_some_and(|l| episode_steps >= l);
+                let truncated = !o.terminated && (o.truncated || cut);
+                self.ended = o.terminated || truncated;
+                self.out = EnvStep {
+                    reward: o.reward,
+                    terminated: o.terminated,
+                    truncated,
+                    success: o.success,
+                    was_reset: false,
+                    active: true,
+                    episode_steps,
+                    episode_return: self.out.episode_return + f64::from(o.reward),
+                };
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `n` environments of the same observation and action spaces, stepped together.
 pub struct BatchEnv<E> {
-    envs: Vec<E>,
-    lanes: Vec<Lane>,
+    slots: Vec<Slot<E>>,
     obs: Vec<f32>,
+    outcomes: Vec<EnvStep>,
     rewards: Vec<f32>,
     terminated: Vec<bool>,
     truncated: Vec<bool>,
@@ -53,10 +158,13 @@ pub struct BatchEnv<E> {
     n_actions: usize,
     base_seed: u64,
     autoreset: AutoReset,
+    threads: usize,
+    step_limit: Option<u64>,
 }
 
 impl<E: Environment> BatchEnv<E> {
-    /// A batch of `envs` (at least one; all of the same `obs_dim` and `n_actions`).
+    /// A batch of `envs` (at least one; all of the same `obs_dim` and `n_actions`), stepped
+    /// on as many threads as rayon's current pool has (see [`BatchEnv::set_threads`]).
     pub fn new(envs: Vec<E>, autoreset: AutoReset) -> Result<BatchEnv<E>> {
         let Some(first) = envs.first() else {
             return Err(SimError::BadConfig {
@@ -81,16 +189,20 @@ impl<E: Environment> BatchEnv<E> {
             });
         }
         let n = envs.len();
+        let slots = envs
+            .into_iter()
+            .map(|env| Slot {
+                env,
+                out: EnvStep::default(),
+                ended: true,
+                episode: 0,
+                op: Op::Idle,
+            })
+            .collect();
         Ok(BatchEnv {
-            envs,
-            lanes: vec![
-                Lane {
-                    ended: true,
-                    ..Lane::default()
-                };
-                n
-            ],
+            slots,
             obs: vec![0.0; n * dim],
+            outcomes: vec![EnvStep::default(); n],
             rewards: vec![0.0; n],
             terminated: vec![false; n],
             truncated: vec![false; n],
@@ -100,17 +212,36 @@ impl<E: Environment> BatchEnv<E> {
             n_actions,
             base_seed: 0,
             autoreset,
+            threads: rayon::current_num_threads().max(1),
+            step_limit: None,
         })
+    }
+
+    /// Step on `threads` threads: the calling thread and `threads - 1` rayon jobs; 1 steps
+    /// every env on the calling thread. Values below 1 count as 1.
+    pub fn set_threads(&mut self, threads: usize) {
+        self.threads = threads.max(1);
+    }
+
+    /// The threads a call uses at most.
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// End an episode as truncated once it has taken `limit` steps (`None`: only the envs'
+    /// own limits).
+    pub fn set_step_limit(&mut self, limit: Option<u64>) {
+        self.step_limit = limit;
     }
 
     /// Number of environments.
     pub fn len(&self) -> usize {
-        self.envs.len()
+        self.slots.len()
     }
 
     /// Whether the batch is empty (never: a batch has at least one env).
     pub fn is_empty(&self) -> bool {
-        self.envs.is_empty()
+        self.slots.is_empty()
     }
 
     /// Length of one observation.
@@ -123,119 +254,149 @@ impl<E: Environment> BatchEnv<E> {
         self.n_actions
     }
 
-    /// The envs.
-    pub fn envs(&self) -> &[E] {
-        &self.envs
+    /// Env `i`, if there is one (e.g. to read its state for an info dict or a picture).
+    pub fn env(&self, i: usize) -> Option<&E> {
+        self.slots.get(i).map(|s| &s.env)
     }
 
-    /// The envs, mutably (e.g. to move goals).
-    pub fn envs_mut(&mut self) -> &mut [E] {
-        &mut self.envs
+    /// Env `i`, mutably (e.g. to move its goal).
+    pub fn env_mut(&mut self, i: usize) -> Option<&mut E> {
+        self.slots.get_mut(i).map(|s| &mut s.env)
+    }
+
+    /// The envs, in order.
+    pub fn envs(&self) -> impl ExactSizeIterator<Item = &E> + '_ {
+        self.slots.iter().map(|s| &s.env)
+    }
+
+    /// Whether env `i`'s episode has ended (or never started), so that its next step is a
+    /// reset (`NextStep`) or needs [`BatchEnv::reset_envs`] (`Disabled`).
+    pub fn needs_reset(&self, i: usize) -> bool {
+        self.slots.get(i).is_some_and(|s| s.ended)
     }
 
     /// The seed of episode `k` (0-based) of env `i` for the current base seed.
     pub fn episode_seed(&self, i: usize, k: u64) -> u64 {
         self.base_seed
             .wrapping_add(i as u64)
-            .wrapping_add(k.wrapping_mul(self.envs.len() as u64))
+            .wrapping_add(k.wrapping_mul(self.slots.len() as u64))
     }
 
-    /// Reset every env: env `i` with seed `base_seed + i`. Returns the observations.
+    /// Reset every env: env `i` with seed `base_seed + i`; later automatic resets follow from
+    /// it (see the module documentation). Returns the observations.
     pub fn reset(&mut self, base_seed: u64) -> Result<&[f32]> {
         self.base_seed = base_seed;
-        let n = self.envs.len();
-        let dim = self.dim;
-        self.envs
-            .par_iter_mut()
-            .zip(self.obs.par_chunks_mut(dim))
-            .enumerate()
-            .with_min_len(min_len(n))
-            .try_for_each(|(i, (env, obs))| env.reset(base_seed.wrapping_add(i as u64), obs))?;
-        for lane in &mut self.lanes {
-            *lane = Lane::default();
+        for (i, s) in self.slots.iter_mut().enumerate() {
+            s.episode = 0;
+            s.op = Op::Reset(base_seed.wrapping_add(i as u64));
         }
-        self.publish();
+        self.run()?;
         Ok(&self.obs)
     }
 
-    /// Reset env `i` alone with `seed` (for [`AutoReset::Disabled`]).
-    pub fn reset_one(&mut self, i: usize, seed: u64) -> Result<&[f32]> {
-        let dim = self.dim;
-        let Some(env) = self.envs.get_mut(i) else {
-            return Err(SimError::BadLength {
-                what: "env index".into(),
-                expected: self.lanes.len(),
-                got: i,
-            });
-        };
-        env.reset(seed, &mut self.obs[i * dim..(i + 1) * dim])?;
-        self.lanes[i].ended = false;
-        Ok(&self.obs[i * dim..(i + 1) * dim])
+    /// Reset env `i` with `seeds[i]` where it is `Some` (all of them in parallel); the others,
+    /// their observations and outcomes are left as they are. `seeds.len()` must be `len()`.
+    pub fn reset_envs(&mut self, seeds: &[Option<u64>]) -> Result<&[f32]> {
+        self.check_len("reset seeds", seeds.len())?;
+        for (s, seed) in self.slots.iter_mut().zip(seeds) {
+            s.op = match seed {
+                Some(seed) => Op::Reset(*seed),
+                None => Op::Keep,
+            };
+        }
+        self.run()?;
+        Ok(&self.obs)
     }
 
-    /// Step every env with its action (`actions.len() == len()`).
+    /// Step every env with its action (`actions.len() == len()`); with `NextStep`, ended envs
+    /// are reset with the batch's own seeds instead.
     pub fn step(&mut self, actions: &[usize]) -> Result<()> {
-        let n = self.envs.len();
-        if actions.len() != n {
-            return Err(SimError::BadLength {
-                what: "actions".into(),
-                expected: n,
-                got: actions.len(),
-            });
-        }
-        let dim = self.dim;
+        self.step_with(actions, None)
+    }
+
+    /// [`BatchEnv::step`], with `NextStep` resets seeded `reset_seeds[i]` (the caller's seeds;
+    /// entries of envs that do not reset are ignored).
+    pub fn step_seeded(&mut self, actions: &[usize], reset_seeds: &[u64]) -> Result<()> {
+        self.check_len("reset seeds", reset_seeds.len())?;
+        self.step_with(actions, Some(reset_seeds))
+    }
+
+    fn step_with(&mut self, actions: &[usize], reset_seeds: Option<&[u64]>) -> Result<()> {
+        self.check_len("actions", actions.len())?;
+        let n = self.slots.len() as u64;
         let base = self.base_seed;
-        let autoreset = self.autoreset;
-        self.envs
-            .par_iter_mut()
-            .zip(self.obs.par_chunks_mut(dim))
-            .zip(self.lanes.par_iter_mut())
-            .zip(actions.par_iter())
-            .enumerate()
-            .with_min_len(min_len(n))
-            .try_for_each(|(i, (((env, obs), lane), &action))| -> Result<()> {
-                if lane.ended && autoreset == AutoReset::NextStep {
-                    lane.episode += 1;
-                    let seed = base
-                        .wrapping_add(i as u64)
-                        .wrapping_add(lane.episode.wrapping_mul(n as u64));
-                    env.reset(seed, obs)?;
-                    *lane = Lane {
-                        was_reset: true,
-                        episode: lane.episode,
-                        ..Lane::default()
-                    };
-                    return Ok(());
+        for (i, (s, &a)) in self.slots.iter_mut().zip(actions).enumerate() {
+            s.op = match (s.ended, self.autoreset) {
+                (false, _) => Op::Step(a),
+                (true, AutoReset::Disabled) => Op::Idle,
+                (true, AutoReset::NextStep) => {
+                    s.episode += 1;
+                    Op::Reset(match reset_seeds {
+                        Some(seeds) => seeds[i],
+                        None => base
+                            .wrapping_add(i as u64)
+                            .wrapping_add(s.episode.wrapping_mul(n)),
+                    })
                 }
-                let out = env.step(action, obs)?;
-                *lane = Lane {
-                    reward: out.reward,
-                    terminated: out.terminated,
-                    truncated: out.truncated,
-                    success: out.success,
-                    was_reset: false,
-                    ended: out.terminated || out.truncated,
-                    episode: lane.episode,
-                };
-                Ok(())
-            })?;
+            };
+        }
+        self.run()
+    }
+
+    fn check_len(&self, what: &str, got: usize) -> Result<()> {
+        if got == self.slots.len() {
+            Ok(())
+        } else {
+            Err(SimError::BadLength {
+                what: what.into(),
+                expected: self.slots.len(),
+                got,
+            })
+        }
+    }
+
+    /// Carry out every slot's pending operation, then publish the outcomes.
+    fn run(&mut self) -> Result<()> {
+        let dim = self.dim;
+        let limit = self.step_limit;
+        let busy = self
+            .slots
+            .iter()
+            .filter(|s| matches!(s.op, Op::Step(_) | Op::Reset(_)))
+            .count();
+        let threads = self.threads.min(busy / MIN_ENVS_PER_THREAD).max(1);
+        let result = if threads <= 1 {
+            self.slots
+                .iter_mut()
+                .zip(self.obs.chunks_mut(dim))
+                .try_for_each(|(s, o)| s.run(o, limit))
+        } else {
+            run_shared(&mut self.slots, &mut self.obs, dim, limit, threads)
+        };
         self.publish();
-        Ok(())
+        result
     }
 
     fn publish(&mut self) {
-        for (i, lane) in self.lanes.iter().enumerate() {
-            self.rewards[i] = lane.reward;
-            self.terminated[i] = lane.terminated;
-            self.truncated[i] = lane.truncated;
-            self.success[i] = lane.success;
-            self.was_reset[i] = lane.was_reset;
+        for (i, s) in self.slots.iter().enumerate() {
+            let o = s.out;
+            self.outcomes[i] = o;
+            self.rewards[i] = o.reward;
+            self.terminated[i] = o.terminated;
+            self.truncated[i] = o.truncated;
+            self.success[i] = o.success;
+            self.was_reset[i] = o.was_reset;
         }
     }
 
     /// The observations, row after row (`len() * obs_dim()`).
     pub fn obs(&self) -> &[f32] {
         &self.obs
+    }
+
+    /// Each env's outcome of the last call.
+    pub fn outcomes(&self) -> &[EnvStep] {
+        &self.outcomes
     }
 
     /// The rewards of the last step.
@@ -258,14 +419,46 @@ impl<E: Environment> BatchEnv<E> {
         &self.success
     }
 
-    /// Which envs were reset (not stepped) by the last step (NEXT_STEP autoreset).
+    /// Which envs were reset (not stepped) by the last call.
     pub fn was_reset(&self) -> &[bool] {
         &self.was_reset
     }
 }
 
-/// Items per rayon task: a quarter of a thread's share, so that work stealing evens out
-/// envs whose step is slower (a reset rebuilds the world; a box near a wall takes 6 substeps).
-fn min_len(n: usize) -> usize {
-    n.div_ceil(4 * rayon::current_num_threads().max(1)).max(1)
+/// Run every slot's operation on the calling thread and `threads - 1` rayon jobs, each taking
+/// the next slot from one shared queue until it is empty. The first error by env index wins.
+fn run_shared<E: Environment>(
+    slots: &mut [Slot<E>],
+    obs: &mut [f32],
+    dim: usize,
+    limit: Option<u64>,
+    threads: usize,
+) -> Result<()> {
+    let queue = Mutex::new(slots.iter_mut().zip(obs.chunks_mut(dim)).enumerate());
+    let first_error: Mutex<Option<(usize, SimError)>> = Mutex::new(None);
+    let work = || loop {
+        let next = queue.lock().unwrap_or_else(PoisonError::into_inner).next();
+        let Some((i, (slot, o))) = next else {
+            return;
+        };
+        if let Err(e) = slot.run(o, limit) {
+            let mut first = first_error.lock().unwrap_or_else(PoisonError::into_inner);
+            if first.as_ref().is_none_or(|(j, _)| i < *j) {
+                *first = Some((i, e));
+            }
+        }
+    };
+    rayon::in_place_scope(|scope| {
+        for _ in 1..threads {
+            scope.spawn(|_| work());
+        }
+        work();
+    });
+    match first_error
+        .into_inner()
+        .unwrap_or_else(PoisonError::into_inner)
+    {
+        Some((_, e)) => Err(e),
+        None => Ok(()),
+    }
 }

@@ -1,8 +1,12 @@
-//! The simulator benchmark: env steps per second, single-threaded and batched on all cores.
+//! The simulator benchmark: env steps per second of one env, and of the batch stepper the
+//! trainer uses ([`BatchEnv`]) on one thread and on several, measured in the same run.
 //!
-//! Both runs use the SLE, random actions and resets on episode end (their cost is included);
-//! the batch runs `n_envs` envs with NEXT_STEP autoreset through [`BatchEnv`] on rayon's global
-//! pool. A benchmark measures; no test times anything.
+//! Every run uses the SLE and random actions, and resets episodes as they end (their cost is
+//! included). The batch runs are the trainer's loop without the learning: step every env,
+//! then reset the envs whose episode ended with fresh seeds ([`AutoReset::Disabled`] and
+//! [`BatchEnv::reset_envs`]). The three runs alternate for `rounds` rounds and the fastest
+//! round of each is reported, so that a burst of load on a shared machine hits all three
+//! alike. A benchmark measures; no test times anything.
 
 use std::time::Instant;
 
@@ -18,12 +22,17 @@ use crate::{AutoReset, BatchEnv, EnvConfig, PushEnv, Result};
 pub struct SimBenchConfig {
     /// Side of the SLE, m.
     pub sle_size_m: f32,
-    /// Steps of the single-env run.
+    /// Steps of the single-env run, in total over the rounds.
     pub single_steps: u64,
-    /// Envs of the batch run.
+    /// Envs of the batch runs.
     pub n_envs: usize,
-    /// Env steps of the batch run, in total over the envs.
+    /// Env steps of each batch run, in total over the envs and the rounds.
     pub batch_steps: u64,
+    /// Threads of the parallel batch run (the calling thread included); 0: rayon's pool
+    /// size, at least 2.
+    pub threads: usize,
+    /// Rounds of the three runs; the fastest round of each is reported.
+    pub rounds: u32,
     /// The environment.
     pub env: EnvConfig,
     /// Seed of the actions and the episodes.
@@ -37,6 +46,8 @@ impl Default for SimBenchConfig {
             single_steps: 200_000,
             n_envs: 16,
             batch_steps: 400_000,
+            threads: 0,
+            rounds: 3,
             env: EnvConfig::default(),
             seed: 0,
         }
@@ -50,19 +61,31 @@ pub struct SimBench {
     pub steps_per_s_single: f64,
     /// Microseconds per env step, one env on one thread.
     pub us_per_step_single: f64,
-    /// Env steps per second, the batch on all threads.
+    /// Env steps per second, the batch on one thread.
+    pub steps_per_s_batch_1_thread: f64,
+    /// Microseconds per env step, the batch on one thread.
+    pub us_per_step_batch_1_thread: f64,
+    /// Env steps per second, the batch on `threads` threads.
     pub steps_per_s_batch: f64,
+    /// Microseconds per batch step (all envs), the batch on `threads` threads.
+    pub us_per_batch_step: f64,
+    /// The batch on one thread against the single env (1: the same cost per env step).
+    pub ratio_1_thread: f64,
+    /// The batch on `threads` threads against the single env.
+    pub speedup: f64,
     /// Envs in the batch.
     pub n_envs: usize,
-    /// Rayon threads used by the batch.
+    /// Threads of the parallel batch run.
     pub threads: usize,
+    /// Rounds run (the fastest of each run is reported).
+    pub rounds: u32,
     /// Steps of the single run.
     pub single_steps: u64,
     /// Episodes of the single run.
     pub single_episodes: u64,
     /// Fraction of the single run's steps taken with the box near a wall (`wall_substeps`).
     pub wall_step_fraction: f64,
-    /// Env steps of the batch run.
+    /// Env steps of each batch run.
     pub batch_steps: u64,
     /// Lidar beams.
     pub n_rays: usize,
@@ -70,52 +93,130 @@ pub struct SimBench {
     pub sle_size_m: f32,
 }
 
-/// Run the benchmark.
-pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
-    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
-    let mut env = PushEnv::sle(cfg.sle_size_m, cfg.env.clone())?;
-    let n_actions = cfg.env.n_actions();
-    let mut episodes = 1;
-    env.reset(cfg.seed)?;
-    let mut wall_steps = 0u64;
+/// What one single-env round counted.
+struct SingleRound {
+    seconds: f64,
+    episodes: u64,
+    wall_steps: u64,
+}
+
+fn single_round(
+    env: &mut PushEnv,
+    rng: &mut ChaCha8Rng,
+    steps: u64,
+    next_seed: &mut u64,
+) -> Result<SingleRound> {
+    let n_actions = env.config().n_actions();
+    let (mut episodes, mut wall_steps) = (0, 0u64);
+    env.reset(*next_seed)?;
+    *next_seed += 1;
     let t = Instant::now();
-    for _ in 0..cfg.single_steps {
+    for _ in 0..steps {
         let r = env.step(rng.random_range(0..n_actions))?;
         wall_steps += u64::from(env.world().last_substeps() != env.world().substeps());
         if r.terminated || r.truncated {
-            env.reset(cfg.seed.wrapping_add(episodes))?;
+            env.reset(*next_seed)?;
+            *next_seed += 1;
             episodes += 1;
         }
     }
-    let single_s = t.elapsed().as_secs_f64().max(1e-9);
+    Ok(SingleRound {
+        seconds: t.elapsed().as_secs_f64().max(1e-9),
+        episodes,
+        wall_steps,
+    })
+}
 
-    let n_envs = cfg.n_envs.max(1);
-    let envs = (0..n_envs)
-        .map(|_| PushEnv::sle(cfg.sle_size_m, cfg.env.clone()))
-        .collect::<Result<Vec<_>>>()?;
-    let mut batch = BatchEnv::new(envs, AutoReset::NextStep)?;
-    batch.reset(cfg.seed)?;
-    let iterations = cfg.batch_steps.div_ceil(n_envs as u64);
-    let mut actions = vec![0usize; n_envs];
+/// One round of the trainer's loop over `batch` without learning; its seconds.
+fn batch_round(
+    batch: &mut BatchEnv<PushEnv>,
+    rng: &mut ChaCha8Rng,
+    iterations: u64,
+    next_seed: &mut u64,
+) -> Result<f64> {
+    let n = batch.len();
+    let n_actions = batch.n_actions();
+    let mut actions = vec![0usize; n];
+    let mut seeds = vec![None; n];
+    let first: Vec<Option<u64>> = (0..n as u64).map(|i| Some(*next_seed + i)).collect();
+    *next_seed += n as u64;
+    batch.reset_envs(&first)?;
     let t = Instant::now();
     for _ in 0..iterations {
         for a in &mut actions {
             *a = rng.random_range(0..n_actions);
         }
         batch.step(&actions)?;
+        let mut any = false;
+        for (s, o) in seeds.iter_mut().zip(batch.outcomes()) {
+            *s = o.ended().then(|| {
+                *next_seed += 1;
+                *next_seed
+            });
+            any |= s.is_some();
+        }
+        if any {
+            batch.reset_envs(&seeds)?;
+        }
     }
-    let batch_s = t.elapsed().as_secs_f64().max(1e-9);
+    Ok(t.elapsed().as_secs_f64().max(1e-9))
+}
+
+/// Run the benchmark.
+pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
+    let rounds = cfg.rounds.max(1);
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+    let mut env = PushEnv::sle(cfg.sle_size_m, cfg.env.clone())?;
+    let n_envs = cfg.n_envs.max(1);
+    let threads = match cfg.threads {
+        0 => rayon::current_num_threads().max(2),
+        t => t,
+    };
+    let make_batch = |threads: usize| -> Result<BatchEnv<PushEnv>> {
+        let envs = (0..n_envs)
+            .map(|_| PushEnv::sle(cfg.sle_size_m, cfg.env.clone()))
+            .collect::<Result<Vec<_>>>()?;
+        let mut b = BatchEnv::new(envs, AutoReset::Disabled)?;
+        b.set_threads(threads);
+        Ok(b)
+    };
+    let mut serial = make_batch(1)?;
+    let mut parallel = make_batch(threads)?;
+    let single_per_round = cfg.single_steps.div_ceil(u64::from(rounds)).max(1);
+    let iterations = (cfg.batch_steps.div_ceil(n_envs as u64)).div_ceil(u64::from(rounds));
+    let iterations = iterations.max(1);
+    let mut seed = cfg.seed;
+    let (mut single_s, mut serial_s, mut parallel_s) = (f64::MAX, f64::MAX, f64::MAX);
+    let (mut episodes, mut wall_steps) = (0, 0);
+    for _ in 0..rounds {
+        let r = single_round(&mut env, &mut rng, single_per_round, &mut seed)?;
+        single_s = single_s.min(r.seconds);
+        episodes += r.episodes;
+        wall_steps += r.wall_steps;
+        serial_s = serial_s.min(batch_round(&mut serial, &mut rng, iterations, &mut seed)?);
+        parallel_s = parallel_s.min(batch_round(&mut parallel, &mut rng, iterations, &mut seed)?);
+    }
     let batch_steps = iterations * n_envs as u64;
+    let single_rate = single_per_round as f64 / single_s;
+    let serial_rate = batch_steps as f64 / serial_s;
+    let parallel_rate = batch_steps as f64 / parallel_s;
+    let single_steps = single_per_round * u64::from(rounds);
     Ok(SimBench {
-        steps_per_s_single: cfg.single_steps as f64 / single_s,
-        us_per_step_single: single_s * 1e6 / cfg.single_steps.max(1) as f64,
-        steps_per_s_batch: batch_steps as f64 / batch_s,
+        steps_per_s_single: single_rate,
+        us_per_step_single: 1e6 / single_rate,
+        steps_per_s_batch_1_thread: serial_rate,
+        us_per_step_batch_1_thread: 1e6 / serial_rate,
+        steps_per_s_batch: parallel_rate,
+        us_per_batch_step: parallel_s * 1e6 / iterations as f64,
+        ratio_1_thread: serial_rate / single_rate,
+        speedup: parallel_rate / single_rate,
         n_envs,
-        threads: rayon::current_num_threads(),
-        single_steps: cfg.single_steps,
+        threads,
+        rounds,
+        single_steps,
         single_episodes: episodes,
-        wall_step_fraction: wall_steps as f64 / cfg.single_steps.max(1) as f64,
-        batch_steps,
+        wall_step_fraction: wall_steps as f64 / single_steps as f64,
+        batch_steps: batch_steps * u64::from(rounds),
         n_rays: cfg.env.n_rays,
         sle_size_m: cfg.sle_size_m,
     })

@@ -16,7 +16,7 @@ pub mod soak;
 pub mod traits;
 pub mod world;
 
-pub use batch::{AutoReset, BatchEnv};
+pub use batch::{AutoReset, BatchEnv, EnvStep};
 pub use bench::{bench_sim, SimBench, SimBenchConfig};
 pub use env::{EndReason, EnvConfig, PushEnv, StepInfo, StepResult, PAPER_ACTIONS};
 pub use error::{Result, SimError};

@@ -30,6 +30,22 @@ pub trait Environment: Send {
     fn step(&mut self, action: usize, obs: &mut [f32]) -> Result<StepOutcome>;
 }
 
+/// A borrowed environment is an environment (so that a batch can step envs it does not own).
+impl<E: Environment + ?Sized> Environment for &mut E {
+    fn obs_dim(&self) -> usize {
+        (**self).obs_dim()
+    }
+    fn n_actions(&self) -> usize {
+        (**self).n_actions()
+    }
+    fn reset(&mut self, seed: u64, obs: &mut [f32]) -> Result<()> {
+        (**self).reset(seed, obs)
+    }
+    fn step(&mut self, action: usize, obs: &mut [f32]) -> Result<StepOutcome> {
+        (**self).step(action, obs)
+    }
+}
+
 /// Maps an observation to an action.
 pub trait Policy {
     /// The action for one observation.
