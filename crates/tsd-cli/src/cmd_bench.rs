@@ -79,133 +79,149 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             n_envs,
             threads,
             rounds,
-        } => {
-            let cfg = SimBenchConfig {
+        } => bench_sim_cmd(
+            &SimBenchConfig {
                 single_steps: *single_steps,
                 batch_steps: *batch_steps,
                 n_envs: *n_envs,
                 threads: *threads,
                 rounds: *rounds,
                 ..SimBenchConfig::default()
-            };
-            let b = bench_sim(&cfg)?;
-            if *json {
-                println!("{}", serde_json::to_string(&b)?);
-            } else {
-                println!(
-                    "single env, 1 thread:        {:>8.0} steps/s ({:.2} µs/step)",
-                    b.steps_per_s_single, b.us_per_step_single
-                );
-                println!(
-                    "batch of {}, 1 thread:       {:>8.0} steps/s ({:.2} µs/step, {:.2}x the single env)",
-                    b.n_envs, b.steps_per_s_batch_1_thread, b.us_per_step_batch_1_thread, b.ratio_1_thread
-                );
-                println!(
-                    "batch of {}, {} threads:      {:>8.0} steps/s ({:.1} µs per batch step, {:.2}x the single env)",
-                    b.n_envs, b.threads, b.steps_per_s_batch, b.us_per_batch_step, b.speedup
-                );
-            }
-        }
-        BenchWhat::Soak { steps, seed, json } => {
-            let maps = Map::bundled_names()
-                .into_iter()
-                .map(Map::bundled)
-                .collect::<Result<Vec<_>, _>>()?;
+            },
+            *json,
+        ),
+        BenchWhat::Soak { steps, seed, json } => bench_soak(*steps, *seed, *json),
+        BenchWhat::Dqn { iters, json } => bench_dqn(*iters, *json),
+        BenchWhat::Decomp { reps, json } => bench_decomp(*reps, *json),
+    }
+}
+
+/// `tsd bench sim`.
+fn bench_sim_cmd(cfg: &SimBenchConfig, json: bool) -> Result<()> {
+    let b = bench_sim(cfg)?;
+    if json {
+        println!("{}", serde_json::to_string(&b)?);
+    } else {
+        println!(
+            "single env, 1 thread:        {:>8.0} steps/s ({:.2} µs/step)",
+            b.steps_per_s_single, b.us_per_step_single
+        );
+        println!(
+            "batch of {}, 1 thread:       {:>8.0} steps/s ({:.2} µs/step, {:.2}x the single env)",
+            b.n_envs, b.steps_per_s_batch_1_thread, b.us_per_step_batch_1_thread, b.ratio_1_thread
+        );
+        println!(
+            "batch of {}, {} threads:      {:>8.0} steps/s ({:.1} µs per batch step, {:.2}x the single env)",
+            b.n_envs, b.threads, b.steps_per_s_batch, b.us_per_batch_step, b.speedup
+        );
+    }
+    Ok(())
+}
+
+/// `tsd bench soak`.
+fn bench_soak(steps: u64, seed: u64, json: bool) -> Result<()> {
+    let maps = Map::bundled_names()
+        .into_iter()
+        .map(Map::bundled)
+        .collect::<Result<Vec<_>, _>>()?;
+    let t0 = std::time::Instant::now();
+    let r = soak(&maps, steps, seed);
+    let secs = t0.elapsed().as_secs_f64();
+    let per_map: Vec<_> = r
+        .maps
+        .iter()
+        .map(|m| {
+            serde_json::json!({
+                "map": m.map, "steps": m.steps, "episodes": m.episodes,
+                "collisions": m.collisions, "successes": m.successes,
+                "truncations": m.truncations,
+                "max_robot_overlap_m": m.max_robot_overlap_m,
+                "max_box_overlap_m": m.max_box_overlap_m,
+                "violations": m.violations,
+            })
+        })
+        .collect();
+    let violations: Vec<_> = r
+        .violations
+        .iter()
+        .map(|v| {
+            serde_json::json!({
+                "map": v.map, "episode_seed": v.episode_seed, "step": v.step,
+                "what": v.what,
+                "robot": [v.robot_pos.x, v.robot_pos.y],
+                "box": [v.box_pos.x, v.box_pos.y],
+            })
+        })
+        .collect();
+    let out = serde_json::json!({
+        "steps": r.steps, "episodes": r.episodes, "violations": r.violation_count,
+        "passed": r.passed(), "wall_s": secs, "maps": per_map, "first_violations": violations,
+    });
+    if json {
+        println!("{out}");
+    } else {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    }
+    if !r.passed() {
+        bail!("soak found {} violations", r.violation_count);
+    }
+    Ok(())
+}
+
+/// `tsd bench dqn`.
+fn bench_dqn(iters: usize, json: bool) -> Result<()> {
+    let u = tsd_dqn::bench_update(iters)?;
+    let a = tsd_dqn::bench_act(2000, 200)?;
+    let mut v = serde_json::to_value(&u)?;
+    v["ms_per_update"] = u.ms_per_update_median.into();
+    v["us_per_act"] = a.us_per_act.into();
+    v["us_per_obs_in_batch_200"] = a.us_per_obs_in_batch.into();
+    if json {
+        println!("{v}");
+    } else {
+        println!(
+            "gradient update (batch {}, {:?}, {} threads): median {:.2} ms (min {:.2}); act {:.1} µs, batched {:.2} µs/obs",
+            u.batch_size, u.sizes, u.threads, u.ms_per_update_median, u.ms_per_update_min,
+            a.us_per_act, a.us_per_obs_in_batch
+        );
+    }
+    Ok(())
+}
+
+/// `tsd bench decomp`.
+fn bench_decomp(reps: usize, json: bool) -> Result<()> {
+    let mut rows = Vec::new();
+    for name in Map::bundled_names() {
+        let map = Map::bundled(name)?;
+        let task = map
+            .task
+            .expect("every bundled map has a default task (tested)");
+        let cfg = DecompConfig::new(12.0, 4.0);
+        let mut times = Vec::new();
+        let mut length = 0.0;
+        for _ in 0..reps.max(1) {
             let t0 = std::time::Instant::now();
-            let r = soak(&maps, *steps, *seed);
-            let secs = t0.elapsed().as_secs_f64();
-            let per_map: Vec<_> = r
-                .maps
-                .iter()
-                .map(|m| {
-                    serde_json::json!({
-                        "map": m.map, "steps": m.steps, "episodes": m.episodes,
-                        "collisions": m.collisions, "successes": m.successes,
-                        "truncations": m.truncations,
-                        "max_robot_overlap_m": m.max_robot_overlap_m,
-                        "max_box_overlap_m": m.max_box_overlap_m,
-                        "violations": m.violations,
-                    })
-                })
-                .collect();
-            let violations: Vec<_> = r
-                .violations
-                .iter()
-                .map(|v| {
-                    serde_json::json!({
-                        "map": v.map, "episode_seed": v.episode_seed, "step": v.step,
-                        "what": v.what,
-                        "robot": [v.robot_pos.x, v.robot_pos.y],
-                        "box": [v.box_pos.x, v.box_pos.y],
-                    })
-                })
-                .collect();
-            let out = serde_json::json!({
-                "steps": r.steps, "episodes": r.episodes, "violations": r.violation_count,
-                "passed": r.passed(), "wall_s": secs, "maps": per_map, "first_violations": violations,
-            });
-            if *json {
-                println!("{out}");
-            } else {
-                println!("{}", serde_json::to_string_pretty(&out)?);
-            }
-            if !r.passed() {
-                bail!("soak found {} violations", r.violation_count);
-            }
+            let plan = decompose(&map, task.box_start, task.goal, &cfg)?;
+            times.push(t0.elapsed().as_secs_f64() * 1e3);
+            length = plan.path_length_m;
         }
-        BenchWhat::Dqn { iters, json } => {
-            let u = tsd_dqn::bench_update(*iters)?;
-            let a = tsd_dqn::bench_act(2000, 200)?;
-            let mut v = serde_json::to_value(&u)?;
-            v["ms_per_update"] = u.ms_per_update_median.into();
-            v["us_per_act"] = a.us_per_act.into();
-            v["us_per_obs_in_batch_200"] = a.us_per_obs_in_batch.into();
-            if *json {
-                println!("{v}");
-            } else {
-                println!(
-                    "gradient update (batch {}, {:?}, {} threads): median {:.2} ms (min {:.2}); act {:.1} µs, batched {:.2} µs/obs",
-                    u.batch_size, u.sizes, u.threads, u.ms_per_update_median, u.ms_per_update_min,
-                    a.us_per_act, a.us_per_obs_in_batch
-                );
-            }
-        }
-        BenchWhat::Decomp { reps, json } => {
-            let mut rows = Vec::new();
-            for name in Map::bundled_names() {
-                let map = Map::bundled(name)?;
-                let task = map
-                    .task
-                    .expect("every bundled map has a default task (tested)");
-                let cfg = DecompConfig::new(12.0, 4.0);
-                let mut times = Vec::new();
-                let mut length = 0.0;
-                for _ in 0..(*reps).max(1) {
-                    let t0 = std::time::Instant::now();
-                    let plan = decompose(&map, task.box_start, task.goal, &cfg)?;
-                    times.push(t0.elapsed().as_secs_f64() * 1e3);
-                    length = plan.path_length_m;
-                }
-                times.sort_by(f64::total_cmp);
-                rows.push(serde_json::json!({
-                    "map": name, "ms_median": times[times.len() / 2],
-                    "ms_min": times[0], "path_length_m": length,
-                }));
-            }
-            let out =
-                serde_json::json!({ "sle_size": 12.0, "max_subgoal_distance": 4.0, "maps": rows });
-            if *json {
-                println!("{out}");
-            } else {
-                for r in &rows {
-                    println!(
-                        "{:<16} {:>8.2} ms (median of {reps}), path {:.2} m",
-                        r["map"].as_str().unwrap_or(""),
-                        r["ms_median"].as_f64().unwrap_or(0.0),
-                        r["path_length_m"].as_f64().unwrap_or(0.0)
-                    );
-                }
-            }
+        times.sort_by(f64::total_cmp);
+        rows.push(serde_json::json!({
+            "map": name, "ms_median": times[times.len() / 2],
+            "ms_min": times[0], "path_length_m": length,
+        }));
+    }
+    let out = serde_json::json!({ "sle_size": 12.0, "max_subgoal_distance": 4.0, "maps": rows });
+    if json {
+        println!("{out}");
+    } else {
+        for r in &rows {
+            println!(
+                "{:<16} {:>8.2} ms (median of {reps}), path {:.2} m",
+                r["map"].as_str().unwrap_or(""),
+                r["ms_median"].as_f64().unwrap_or(0.0),
+                r["path_length_m"].as_f64().unwrap_or(0.0)
+            );
         }
     }
     Ok(())

@@ -435,36 +435,7 @@ impl<E: Environment> Trainer<E> {
         t.learner
             .restore(&online, &target, m, v, meta.adam_t, meta.gradient_steps)?;
         if let Some(r) = &meta.replay {
-            let cap_d = r.capacity * r.obs_dim;
-            let rb = ReplayBuffer::from_arrays(
-                r.capacity,
-                r.obs_dim,
-                r.pos,
-                r.len,
-                file.f32_tensor(&st, "replay.obs", cap_d)?,
-                file.f32_tensor(&st, "replay.next_obs", cap_d)?,
-                file.u32_tensor(&st, "replay.actions", r.capacity)?,
-                file.f32_tensor(&st, "replay.rewards", r.capacity)?,
-                file.f32_tensor(&st, "replay.dones", r.capacity)?,
-            )
-            .ok_or_else(|| DqnError::bad_model(path, "replay", "inconsistent ring state"))?;
-            if rb.obs_dim() != t.obs_dim {
-                return Err(DqnError::bad_model(path, "replay", "obs_dim differs"));
-            }
-            if rb.capacity() == cfg.buffer_size {
-                t.replay = rb;
-            } else {
-                for i in 0..rb.len() {
-                    let tr = rb.get(i).expect("i < len");
-                    t.replay.push(
-                        tr.obs,
-                        tr.action as usize,
-                        tr.reward,
-                        tr.next_obs,
-                        tr.terminated,
-                    )?;
-                }
-            }
+            t.restore_replay(&file, &st, r)?;
         }
         t.act_rng = meta.act_rng.restore(path, "act_rng")?;
         t.replay_rng = meta.replay_rng.restore(path, "replay_rng")?;
@@ -476,6 +447,47 @@ impl<E: Environment> Trainer<E> {
         let seeds: Vec<Option<u64>> = meta.episode_seeds.iter().copied().map(Some).collect();
         t.start_episodes(&seeds)?;
         Ok(t)
+    }
+
+    /// Put the checkpoint's replay memory `r` into the trainer (copied transition by
+    /// transition when the run continues with another `buffer_size`).
+    fn restore_replay(
+        &mut self,
+        file: &LoadedFile,
+        st: &safetensors::SafeTensors<'_>,
+        r: &ReplayMeta,
+    ) -> Result<()> {
+        let cap_d = r.capacity * r.obs_dim;
+        let rb = ReplayBuffer::from_arrays(
+            r.capacity,
+            r.obs_dim,
+            r.pos,
+            r.len,
+            file.f32_tensor(st, "replay.obs", cap_d)?,
+            file.f32_tensor(st, "replay.next_obs", cap_d)?,
+            file.u32_tensor(st, "replay.actions", r.capacity)?,
+            file.f32_tensor(st, "replay.rewards", r.capacity)?,
+            file.f32_tensor(st, "replay.dones", r.capacity)?,
+        )
+        .ok_or_else(|| DqnError::bad_model(&file.path, "replay", "inconsistent ring state"))?;
+        if rb.obs_dim() != self.obs_dim {
+            return Err(DqnError::bad_model(&file.path, "replay", "obs_dim differs"));
+        }
+        if rb.capacity() == self.cfg.buffer_size {
+            self.replay = rb;
+        } else {
+            for i in 0..rb.len() {
+                let tr = rb.get(i).expect("i < len");
+                self.replay.push(
+                    tr.obs,
+                    tr.action as usize,
+                    tr.reward,
+                    tr.next_obs,
+                    tr.terminated,
+                )?;
+            }
+        }
+        Ok(())
     }
 
     /// Raise this flag (e.g. from a Ctrl-C handler) to stop at the end of the current vector

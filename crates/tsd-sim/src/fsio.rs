@@ -11,7 +11,8 @@ use std::path::Path;
 /// Write `bytes` to `path` atomically and durably: a temporary sibling (through `tempfile`),
 /// `fsync` of the file, `rename` onto `path`, then `fsync` of the folder (on Unix).
 ///
-/// The parent folder must exist. A path without a file name (`""`, `/`, `..`) is an
+/// The file gets the permissions `File::create` gives (0o666 less the umask on Unix). The
+/// parent folder must exist. A path without a file name (`""`, `/`, `..`) is an
 /// [`std::io::ErrorKind::InvalidInput`] error. On failure the temporary file is removed and
 /// `path` is left as it was.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
@@ -25,10 +26,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".tsd-")
-        .suffix(".tmp")
-        .tempfile_in(dir)?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".tsd-").suffix(".tmp");
+    // As `File::create` would: 0o666 less the umask, not tempfile's private 0o600.
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    let mut tmp = builder.tempfile_in(dir)?;
     tmp.write_all(bytes)?;
     tmp.as_file().sync_all()?;
     tmp.persist(path).map_err(|e| e.error)?;
@@ -60,6 +63,22 @@ mod tests {
         assert_eq!(std::fs::read(&p).unwrap(), b"two");
         let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
         assert_eq!(names.len(), 1, "a temporary file was left behind");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn written_files_get_the_permissions_of_file_create() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let (ours, plain) = (dir.path().join("a"), dir.path().join("b"));
+        write_atomic(&ours, b"x").unwrap();
+        std::fs::write(&plain, b"x").unwrap();
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(
+            mode(&ours),
+            mode(&plain),
+            "not the private 0o600 of a temporary file"
+        );
     }
 
     #[test]

@@ -24,37 +24,8 @@ impl Scene<'_> {
         let band = font * (0.6 + 1.3 * lines);
         // The viewBox in SVG coordinates (x, -y): the view plus the text band above it.
         let (vx, vy, vw, vh) = (min.x, -max.y - band, span.x, span.y + band);
-        let mut svg = String::with_capacity(16 * 1024);
-        let _ = write!(
-            svg,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="{} {} {} {}" width="{}" height="{}">"#,
-            trim_num(vx),
-            trim_num(vy),
-            trim_num(vw),
-            trim_num(vh),
-            SVG_WIDTH_PX,
-            (SVG_WIDTH_PX * vh / vw).round()
-        );
-        svg.push('\n');
-        let _ = writeln!(svg, "<title>{}</title>", xml_escape(&title));
-        let _ = writeln!(
-            svg,
-            r#"<rect x="{}" y="{}" width="{}" height="{}" fill="white"/>"#,
-            trim_num(vx),
-            trim_num(vy),
-            trim_num(vw),
-            trim_num(vh)
-        );
-        // Everything but the text is clipped to the view, away from the text band.
-        let _ = writeln!(
-            svg,
-            r#"<clipPath id="view"><rect x="{}" y="{}" width="{}" height="{}"/></clipPath>"#,
-            trim_num(min.x),
-            trim_num(-max.y),
-            trim_num(span.x),
-            trim_num(span.y)
-        );
-        svg.push_str("<g clip-path=\"url(#view)\">\n");
+        let view_box = [vx, vy, vw, vh];
+        let svg = svg_open(&title, view_box, (min, max));
         let mut canvas = SvgCanvas {
             out: svg,
             unit,
@@ -64,34 +35,76 @@ impl Scene<'_> {
         let mut svg = canvas.out;
         svg.push_str("</g>\n");
         let x = min.x + font * 0.3;
-        text_open(&mut svg, "title", Vec2::new(x, vy + font * 1.2), font, unit);
+        let text = |svg: &mut String, class: &str, line: f32| {
+            text_open(svg, class, Vec2::new(x, vy + font * line), font, unit);
+        };
+        text(&mut svg, "title", 1.2);
         svg.push_str(&xml_escape(&title));
         svg.push_str("</text>\n");
         if !legend.is_empty() {
-            text_open(
-                &mut svg,
-                "legend",
-                Vec2::new(x, vy + font * 2.5),
-                font,
-                unit,
-            );
-            for (text, colour) in &legend {
-                match colour {
-                    Some(rgb) => {
-                        let _ = write!(
-                            svg,
-                            r#"<tspan fill="{}">{}</tspan>"#,
-                            hex(*rgb),
-                            xml_escape(text)
-                        );
-                    }
-                    None => svg.push_str(&xml_escape(text)),
-                }
-            }
+            text(&mut svg, "legend", 2.5);
+            write_legend(&mut svg, &legend);
             svg.push_str("</text>\n");
         }
         svg.push_str("</svg>\n");
         svg
+    }
+}
+
+/// The start of the document: the root element with its `viewBox` (`[x, y, w, h]` in SVG
+/// coordinates), the title, a white background, and the group clipped to the view
+/// `(min, max)` (world coordinates) that the drawing goes into.
+fn svg_open(title: &str, view_box: [f32; 4], (min, max): (Vec2, Vec2)) -> String {
+    let [vx, vy, vw, vh] = view_box;
+    let span = max - min;
+    let mut svg = String::with_capacity(16 * 1024);
+    let _ = write!(
+        svg,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="{} {} {} {}" width="{}" height="{}">"#,
+        trim_num(vx),
+        trim_num(vy),
+        trim_num(vw),
+        trim_num(vh),
+        SVG_WIDTH_PX,
+        (SVG_WIDTH_PX * vh / vw).round()
+    );
+    svg.push('\n');
+    let _ = writeln!(svg, "<title>{}</title>", xml_escape(title));
+    let _ = writeln!(
+        svg,
+        r#"<rect x="{}" y="{}" width="{}" height="{}" fill="white"/>"#,
+        trim_num(vx),
+        trim_num(vy),
+        trim_num(vw),
+        trim_num(vh)
+    );
+    // Everything but the text is clipped to the view, away from the text band.
+    let _ = writeln!(
+        svg,
+        r#"<clipPath id="view"><rect x="{}" y="{}" width="{}" height="{}"/></clipPath>"#,
+        trim_num(min.x),
+        trim_num(-max.y),
+        trim_num(span.x),
+        trim_num(span.y)
+    );
+    svg.push_str("<g clip-path=\"url(#view)\">\n");
+    svg
+}
+
+/// The legend's pieces, each in its colour (a `tspan`) or in the line's black.
+fn write_legend(svg: &mut String, legend: &[(String, Option<[u8; 3]>)]) {
+    for (text, colour) in legend {
+        match colour {
+            Some(rgb) => {
+                let _ = write!(
+                    svg,
+                    r#"<tspan fill="{}">{}</tspan>"#,
+                    hex(*rgb),
+                    xml_escape(text)
+                );
+            }
+            None => svg.push_str(&xml_escape(text)),
+        }
     }
 }
 
