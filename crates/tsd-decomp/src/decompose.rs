@@ -401,7 +401,8 @@ impl Decomposer {
         // with passage handling, the chain's sharpest corner inside the hop, so that a hop
         // round a corner is split once, at the corner, not at every resampled midpoint.
         let mid = 0.5 * (s0 + s1);
-        let nearest_mid = |i: &usize, j: &usize| (arc[*i] - mid).abs().total_cmp(&(arc[*j] - mid).abs());
+        let nearest_mid =
+            |i: &usize, j: &usize| (arc[*i] - mid).abs().total_cmp(&(arc[*j] - mid).abs());
         let turn = |i: usize| -> f32 {
             if i == 0 || i + 1 >= points.len() {
                 return 0.0;
@@ -421,7 +422,9 @@ impl Decomposer {
                 })
                 .expect("a vertex inside the hop")
         } else {
-            (lo..hi).min_by(nearest_mid).expect("a vertex inside the hop")
+            (lo..hi)
+                .min_by(nearest_mid)
+                .expect("a vertex inside the hop")
         };
         self.split_hidden_hop(points, chain_clearance, arc, s0, arc[v], cfg, out);
         self.split_hidden_hop(points, chain_clearance, arc, arc[v], s1, cfg, out);
