@@ -30,7 +30,9 @@ pub struct DecomposeArgs {
     /// The goal (X,Y in metres) instead of the map's default task.
     #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
     goal: Option<Vec2>,
-    /// The clearance the box's centre keeps from walls, m (default: half-diagonal + 0.1 m).
+    /// The comfortable clearance the box's centre keeps from walls where there is room, m
+    /// (default: half-diagonal + 0.1 m); below `min_clearance_m` (0.25 m) it is the minimum
+    /// too, so the plan keeps it everywhere.
     #[arg(long, value_parser = parse_positive)]
     clearance: Option<f32>,
     /// Decomposition settings (a TOML file of `DecompConfig` fields); the flags override it.
@@ -69,6 +71,9 @@ pub fn run(args: &DecomposeArgs) -> Result<()> {
     };
     if let Some(c) = args.clearance {
         cfg.clearance_m = c;
+        if c < cfg.min_clearance_m {
+            cfg.min_clearance_m = c;
+        }
     }
     let t0 = std::time::Instant::now();
     let plan = decompose(&map, start, goal, &cfg)

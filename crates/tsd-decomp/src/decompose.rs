@@ -325,7 +325,8 @@ impl Decomposer {
                     .iter()
                     .copied()
                     .fold(f32::INFINITY, f32::min);
-                if kept < 0.5 * cfg.narrow_width_m {
+                // The hop from a doorway's entry to its exit stays one hop.
+                if kept < 0.5 * cfg.narrow_width_m && role != SubgoalRole::PassageExit {
                     d = d.min(cfg.passage_subgoal_distance_m);
                 }
             }
@@ -403,16 +404,7 @@ impl Decomposer {
         let mid = 0.5 * (s0 + s1);
         let nearest_mid =
             |i: &usize, j: &usize| (arc[*i] - mid).abs().total_cmp(&(arc[*j] - mid).abs());
-        let turn = |i: usize| -> f32 {
-            if i == 0 || i + 1 >= points.len() {
-                return 0.0;
-            }
-            let (a, b) = (points[i] - points[i - 1], points[i + 1] - points[i]);
-            if a.length() < 1e-6 || b.length() < 1e-6 {
-                return 0.0;
-            }
-            a.normalize().dot(b.normalize()).clamp(-1.0, 1.0).acos()
-        };
+        let turn = |i: usize| turn_at(points, i);
         let v = if cfg.narrow_width_m > 0.0 {
             (lo..hi)
                 .max_by(|i, j| {
@@ -488,11 +480,34 @@ impl Decomposer {
         };
         let points = &points;
         let arc = arc_lengths(points);
-        let pins: Vec<(f32, SubgoalRole)> = roles
+        let mut pins: Vec<(f32, SubgoalRole)> = roles
             .iter()
             .zip(&arc)
             .filter_map(|(r, s)| r.map(|r| (*s, r)))
             .collect();
+        if cfg.narrow_width_m > 0.0 {
+            // In a narrow passage a sub-goal stands at each corner of the chain (a turn of
+            // 30° or more), so that hops run along its straight stretches.
+            // A corner the chain cuts has several vertices close together: one sub-goal for
+            // each cluster (vertices less than 0.6 m apart), at its middle vertex.
+            let corners: Vec<usize> = (1..points.len().saturating_sub(1))
+                .filter(|&i| clearance[i] < 0.5 * cfg.narrow_width_m && turn_at(points, i) >= 0.3)
+                .collect();
+            let mut clusters: Vec<Vec<usize>> = Vec::new();
+            for i in corners {
+                match clusters.last_mut() {
+                    Some(c) if arc[i] - arc[*c.last().expect("non-empty")] < 0.6 => c.push(i),
+                    _ => clusters.push(vec![i]),
+                }
+            }
+            for c in clusters {
+                let s = arc[c[c.len() / 2]];
+                if pins.iter().all(|(p, _)| (p - s).abs() > 0.5) {
+                    pins.push((s, SubgoalRole::Path));
+                }
+            }
+            pins.sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
         let pieces = cut_pieces(points, &arc, cfg.sle_size_m - 2.0 * cfg.margin_m);
         let mut subgoal_roles: Vec<SubgoalRole> = Vec::new();
 
@@ -589,6 +604,18 @@ fn resample_with_roles(
         out_roles.push(*r);
     }
     (out, out_roles)
+}
+
+/// The chain's turning angle at vertex `i`, rad (0 at the ends).
+fn turn_at(points: &[Vec2], i: usize) -> f32 {
+    if i == 0 || i + 1 >= points.len() {
+        return 0.0;
+    }
+    let (a, b) = (points[i] - points[i - 1], points[i + 1] - points[i]);
+    if a.length() < 1e-6 || b.length() < 1e-6 {
+        return 0.0;
+    }
+    a.normalize().dot(b.normalize()).clamp(-1.0, 1.0).acos()
 }
 
 /// The point at arc length `s` along the chain.

@@ -81,11 +81,11 @@ impl MidpointConfig {
             value: value as f64,
             problem: problem.into(),
         };
-        if !self.clearance_m.is_finite() || self.clearance_m <= 0.0 {
+        if !self.clearance_m.is_finite() || self.clearance_m <= 0.0 || self.clearance_m > 100.0 {
             return Err(bad(
                 "clearance_m",
                 self.clearance_m,
-                "the clearance must be a positive finite distance",
+                "the clearance must be a positive finite distance of at most 100 m",
             ));
         }
         if !self.spacing_m.is_finite() || self.spacing_m <= 0.0 {

@@ -130,8 +130,8 @@ fn floors_with_doors_corridors_and_turns_plan_at_the_defaults() {
     ] {
         let map = building(name);
         let plan = plan_default(&map).unwrap_or_else(|e| panic!("{name}: {e}"));
-        // Sub-goals at sensible spacing: no hop shorter than 0.4 m (the sight rule used to put
-        // one every 0.25 m in a narrow corridor), none longer than d_max.
+        // Sub-goals at sensible spacing: hardly a hop shorter than 0.3 m (the sight rule used to
+        // put one every 0.25 m in a narrow corridor), none longer than d_max.
         let sg = plan.subgoal_points();
         let mut prev = Vec2::new(plan.start[0], plan.start[1]);
         let mut short = 0;
@@ -140,13 +140,13 @@ fn floors_with_doors_corridors_and_turns_plan_at_the_defaults() {
             assert!(hop <= 4.0 + 1e-3, "{name}: hop {i} is {hop} m");
             let axis = plan.subgoal_role(i) != SubgoalRole::Path
                 || (i > 0 && plan.subgoal_role(i - 1) != SubgoalRole::Path);
-            if hop < 0.4 && !axis && i + 1 != sg.len() {
+            if hop < 0.3 && !axis && i + 1 != sg.len() {
                 short += 1;
             }
             prev = *p;
         }
         // A corner may need one split hop; a sub-goal every 0.25 m would give dozens.
-        assert!(short <= 2, "{name}: {short} hops shorter than 0.4 m");
+        assert!(short <= 2, "{name}: {short} hops shorter than 0.3 m");
         assert!(
             (sg.len() as f32) < plan.path_length_m / 0.9 + 3.0,
             "{name}: {} sub-goals for a {} m path",

@@ -49,6 +49,9 @@ pub const TRANSPORT_ROBOT_SPREAD_RAD: f32 = std::f32::consts::FRAC_PI_4;
 
 /// Attempts of a rejection sampler before it gives up with [`SimError::Placement`].
 const PLACEMENT_TRIES: usize = 10_000;
+/// A reset's placement: box centre, box yaw, robot centre, robot heading, goal.
+type Placement = (Vec2, f32, Vec2, f32, Vec2);
+
 /// Layouts of the building regime drawn before a reset gives up.
 const LAYOUT_TRIES: usize = 20;
 
@@ -443,11 +446,7 @@ impl PushEnv {
 
     /// The building regime's reset: draw a layout, rebuild the world on it, place the box, the
     /// robot and the goal (see [`crate::building_sle`]).
-    fn sample_building_episode(
-        &mut self,
-        size: f32,
-        rng: &mut ChaCha8Rng,
-    ) -> Result<(Vec2, f32, Vec2, f32, Vec2)> {
+    fn sample_building_episode(&mut self, size: f32, rng: &mut ChaCha8Rng) -> Result<Placement> {
         // A layout with no room for a placement (rare: a narrow corridor with a near-wall draw)
         // is redrawn, from the same stream, so a reset never fails on a drawn layout.
         let mut last = LayoutKind::Empty;
@@ -473,7 +472,7 @@ impl PushEnv {
         size: f32,
         layout: building_sle::Layout,
         rng: &mut ChaCha8Rng,
-    ) -> Result<Option<(Vec2, f32, Vec2, f32, Vec2)>> {
+    ) -> Result<Option<Placement>> {
         if layout.kind == LayoutKind::Empty {
             let (lo, hi) = self.map.bounds();
             let square = lo == Vec2::ZERO && hi == Vec2::splat(size);
