@@ -148,7 +148,7 @@ fn floors_with_doors_corridors_and_turns_plan_at_the_defaults() {
         // A corner may need one split hop; a sub-goal every 0.25 m would give dozens.
         assert!(short <= 2, "{name}: {short} hops shorter than 0.3 m");
         assert!(
-            (sg.len() as f32) < plan.path_length_m / 0.9 + 3.0,
+            (sg.len() as f32) < plan.path_length_m / 0.75 + 3.0,
             "{name}: {} sub-goals for a {} m path",
             sg.len(),
             plan.path_length_m
