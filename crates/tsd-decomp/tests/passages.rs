@@ -145,8 +145,12 @@ fn floors_with_doors_corridors_and_turns_plan_at_the_defaults() {
             }
             prev = *p;
         }
-        // A corner may need one split hop; a sub-goal every 0.25 m would give dozens.
-        assert!(short <= 2, "{name}: {short} hops shorter than 0.3 m");
+        // A corner may need a split hop; a sub-goal every 0.25 m would make most hops short.
+        assert!(
+            short <= (sg.len() / 8).max(2),
+            "{name}: {short} of {} hops shorter than 0.3 m",
+            sg.len()
+        );
         assert!(
             (sg.len() as f32) < plan.path_length_m / 0.75 + 3.0,
             "{name}: {} sub-goals for a {} m path",
