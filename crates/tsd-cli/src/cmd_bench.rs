@@ -58,11 +58,16 @@ enum BenchWhat {
         #[arg(long)]
         json: bool,
     },
-    /// Decomposition time of each bundled map's default task (L = 12, d_max = 4).
+    /// Decomposition time of each bundled map's default task (L = 12, d_max = 4), and of the
+    /// building floors of maps/buildings/ (or the --map files given).
     Decomp {
         /// Repetitions per map, the median is reported (1 to 100,000).
         #[arg(long, default_value_t = 20, value_parser = count::<100_000>)]
         reps: usize,
+        /// Maps with a default task to time instead (bundled names, TOML or ROS YAML files;
+        /// repeatable).
+        #[arg(long)]
+        map: Vec<String>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -109,7 +114,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         ),
         BenchWhat::Soak { steps, seed, json } => bench_soak(*steps, *seed, *json),
         BenchWhat::Dqn { iters, json } => bench_dqn(*iters, *json),
-        BenchWhat::Decomp { reps, json } => bench_decomp(*reps, *json),
+        BenchWhat::Decomp { reps, map, json } => bench_decomp(*reps, map, *json),
     }
 }
 
@@ -206,21 +211,55 @@ fn bench_dqn(iters: usize, json: bool) -> Result<()> {
 }
 
 /// `tsd bench decomp`.
-fn bench_decomp(reps: usize, json: bool) -> Result<()> {
+fn bench_decomp(reps: usize, maps: &[String], json: bool) -> Result<()> {
     let mut rows = Vec::new();
-    for name in Map::bundled_names() {
-        let map = Map::bundled(name)?;
-        let task = map
-            .task
-            .expect("every bundled map has a default task (tested)");
+    let mut specs: Vec<String> = maps.to_vec();
+    if specs.is_empty() {
+        specs = Map::bundled_names().iter().map(|s| s.to_string()).collect();
+        let floors = crate::common::models_dir().join("../maps/buildings");
+        if let Ok(dir) = std::fs::read_dir(&floors) {
+            let mut found: Vec<String> = dir
+                .flatten()
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|e| e == "yaml"))
+                .map(|p| p.display().to_string())
+                .collect();
+            found.sort();
+            specs.extend(found);
+        }
+    }
+    for spec in &specs {
+        let (map, start, goal) = match crate::common::load_map_and_task(spec, None, None) {
+            Ok(t) => t,
+            Err(e) if maps.is_empty() => {
+                eprintln!("skipping {spec}: {e:#}");
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
+        let name = map.name.clone();
+        let task = tsd_decomp::Task {
+            box_start: start,
+            goal,
+        };
         let cfg = DecompConfig::new(12.0, 4.0);
         let mut times = Vec::new();
         let mut length = 0.0;
         for _ in 0..reps.max(1) {
             let t0 = std::time::Instant::now();
-            let plan = decompose(&map, task.box_start, task.goal, &cfg)?;
+            let plan = match decompose(&map, task.box_start, task.goal, &cfg) {
+                Ok(p) => p,
+                Err(e) if maps.is_empty() => {
+                    eprintln!("skipping {spec}: {e}");
+                    break;
+                }
+                Err(e) => return Err(e.into()),
+            };
             times.push(t0.elapsed().as_secs_f64() * 1e3);
             length = plan.path_length_m;
+        }
+        if times.is_empty() {
+            continue;
         }
         times.sort_by(f64::total_cmp);
         rows.push(serde_json::json!({
