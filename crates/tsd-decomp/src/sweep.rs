@@ -12,11 +12,10 @@
 //! along each other break the order: test for those separately). Orientation tests are exact for `f32` inputs evaluated in `f64`, so the
 //! order is decided without tolerances.
 //!
-//! The sorted set is a `Vec` searched by bisection: inserting shifts the segments above,
-//! a `memmove` of 4 bytes per segment the sweep line cuts. For traced outlines that is a few
-//! hundred; the worst case (a comb of `n` long teeth, all cut at once) is `O(n²)` bytes moved:
-//! 0.8 s for a comb of 200,000 points (`examples/validate_speed.rs`), still far from the
-//! `O(n²)` segment tests it replaces.
+//! The sorted set is a list of chunks of at most 512 segments, searched by bisection over the
+//! chunks and then within one: an insertion or removal moves at most 512 entries however many
+//! segments the sweep line cuts (a comb of `n` long teeth, all cut at once, is the worst case:
+//! `O(n log n + n²/256)` pointer moves, a few hundred milliseconds for a million points).
 
 use std::cmp::Ordering;
 
@@ -57,6 +56,100 @@ fn side_of(a: Vec2, b: Vec2, p: Vec2) -> Ordering {
     }
 }
 
+/// The segments the sweep line cuts, bottom to top, in chunks of at most `2 × CHUNK`: an
+/// insertion or removal moves at most that many entries (plus one pointer per chunk when a
+/// chunk splits or empties), however many segments are cut at once.
+#[derive(Default)]
+struct Active {
+    chunks: Vec<Vec<u32>>,
+}
+
+/// Half the largest chunk of [`Active`].
+const CHUNK: usize = 256;
+
+/// A place in [`Active`]: chunk, index in it (`(chunks.len(), 0)` is the end).
+type At = (usize, usize);
+
+impl Active {
+    /// The first place whose segment fails `below` (which holds for a prefix).
+    fn lower(&self, below: impl Fn(u32) -> bool) -> At {
+        let ci = self
+            .chunks
+            .partition_point(|c| below(*c.last().expect("chunks are never empty")));
+        match self.chunks.get(ci) {
+            Some(c) => (ci, c.partition_point(|&t| below(t))),
+            None => (ci, 0),
+        }
+    }
+
+    fn neighbours(&self, ci: usize, k: usize, after: usize) -> (Option<u32>, Option<u32>) {
+        let c = &self.chunks[ci];
+        let prev = match k {
+            0 => ci
+                .checked_sub(1)
+                .and_then(|p| self.chunks[p].last().copied()),
+            _ => Some(c[k - 1]),
+        };
+        let next = match c.get(after) {
+            Some(&t) => Some(t),
+            None => self.chunks.get(ci + 1).and_then(|n| n.first().copied()),
+        };
+        (prev, next)
+    }
+
+    /// Insert `s` at `at`; its neighbours below and above.
+    fn insert(&mut self, at: At, s: u32) -> (Option<u32>, Option<u32>) {
+        if self.chunks.is_empty() {
+            self.chunks.push(vec![s]);
+            return (None, None);
+        }
+        let (ci, k) = if at.0 == self.chunks.len() {
+            let last = self.chunks.len() - 1;
+            (last, self.chunks[last].len())
+        } else {
+            at
+        };
+        self.chunks[ci].insert(k, s);
+        let around = self.neighbours(ci, k, k + 1);
+        if self.chunks[ci].len() > 2 * CHUNK {
+            let tail = self.chunks[ci].split_off(CHUNK);
+            self.chunks.insert(ci + 1, tail);
+        }
+        around
+    }
+
+    /// Where `s` is, searching on from `from`, then everywhere.
+    fn find(&self, from: At, s: u32) -> Option<At> {
+        let (mut ci, mut k) = from;
+        while let Some(c) = self.chunks.get(ci) {
+            if let Some(i) = c[k.min(c.len())..].iter().position(|&t| t == s) {
+                return Some((ci, k + i));
+            }
+            (ci, k) = (ci + 1, 0);
+        }
+        self.chunks
+            .iter()
+            .enumerate()
+            .find_map(|(ci, c)| c.iter().position(|&t| t == s).map(|k| (ci, k)))
+    }
+
+    /// Remove the segment at `at`; the neighbours that meet in its place.
+    fn remove(&mut self, (ci, k): At) -> (Option<u32>, Option<u32>) {
+        self.chunks[ci].remove(k);
+        let around = if self.chunks[ci].is_empty() {
+            let prev = ci
+                .checked_sub(1)
+                .and_then(|p| self.chunks[p].last().copied());
+            let next = self.chunks.get(ci + 1).and_then(|n| n.first().copied());
+            self.chunks.remove(ci);
+            (prev, next)
+        } else {
+            self.neighbours(ci, k, k)
+        };
+        around
+    }
+}
+
 /// The first intersecting pair `(i, j)`, `i < j`, of `segments` that `exempt(i, j)` does not
 /// excuse, or `None` when no two intersect. Endpoints must be finite.
 pub fn find_intersection(
@@ -91,12 +184,12 @@ pub fn find_intersection(
         let (c, d) = segs[j];
         segments_intersect(a, b, c, d).then_some((i, j))
     };
-    let mut active: Vec<u32> = Vec::new();
+    let mut active = Active::default();
     for &(p, kind, s) in &events {
         if kind == 0 {
             let sb = segs[s as usize].1;
             // Segments below the new one: below p, or through p and below its direction.
-            let k = active.partition_point(|&t| {
+            let at = active.lower(|t| {
                 let (ta, tb) = segs[t as usize];
                 match side_of(ta, tb, p) {
                     Ordering::Less => true,
@@ -115,41 +208,30 @@ pub fn find_intersection(
                     }
                 }
             });
-            active.insert(k, s);
-            if k > 0 {
-                if let Some(hit) = test(active[k - 1], s) {
-                    return Some(hit);
-                }
-            }
-            if k + 1 < active.len() {
-                if let Some(hit) = test(s, active[k + 1]) {
+            let (below, above) = active.insert(at, s);
+            for t in [below, above].into_iter().flatten() {
+                if let Some(hit) = test(t, s) {
                     return Some(hit);
                 }
             }
         } else {
             // The segments through p form a run; s is in it (else search everything).
-            let lo = active.partition_point(|&t| {
+            let lo = active.lower(|t| {
                 let (ta, tb) = segs[t as usize];
                 side_of(ta, tb, p) == Ordering::Less
             });
-            let k = active[lo..]
-                .iter()
-                .position(|&t| t == s)
-                .map(|i| lo + i)
-                .or_else(|| active.iter().position(|&t| t == s));
-            let Some(k) = k else {
+            let Some(at) = active.find(lo, s) else {
                 // The order broke down, which only an intersection already passed can do:
                 // decide by testing the segment against everything still cut.
-                for &t in &active {
-                    if let Some(hit) = test(t, s) {
+                for t in active.chunks.iter().flatten() {
+                    if let Some(hit) = test(*t, s) {
                         return Some(hit);
                     }
                 }
                 continue;
             };
-            active.remove(k);
-            if k > 0 && k < active.len() {
-                if let Some(hit) = test(active[k - 1], active[k]) {
+            if let (Some(t), Some(u)) = active.remove(at) {
+                if let Some(hit) = test(t, u) {
                     return Some(hit);
                 }
             }
@@ -210,6 +292,46 @@ mod tests {
             }
         }
         assert!(found > 1000, "the cases include intersections ({found})");
+    }
+
+    #[test]
+    fn the_sweep_agrees_with_testing_every_pair_when_thousands_are_cut_at_once() {
+        // Nearly horizontal segments, one per row, with ragged ends: the sweep line cuts up to
+        // all of them, so chunks split and empty; half the cases add one crossing segment.
+        let mut rng = Lcg(5);
+        for case in 0..12 {
+            let n = 1500 + 100 * case;
+            let mut segs: Vec<(Vec2, Vec2)> = (0..n)
+                .map(|i| {
+                    let y = i as f32;
+                    let a = Vec2::new(rng.next(50) as f32, y + 0.01 * rng.next(40) as f32);
+                    let b = Vec2::new(100.0 + rng.next(50) as f32, y + 0.01 * rng.next(40) as f32);
+                    (a, b)
+                })
+                .collect();
+            if case % 2 == 1 {
+                let r = 10 + rng.next(n as u32 - 20) as usize;
+                let x = 60.0 + rng.next(30) as f32;
+                segs.insert(
+                    r,
+                    (
+                        Vec2::new(x, r as f32 - 2.5),
+                        Vec2::new(x + 1.0, r as f32 + 2.5),
+                    ),
+                );
+            }
+            let expected = brute(&segs, |_, _| false);
+            assert_eq!(
+                expected,
+                case % 2 == 1,
+                "case {case}: the generator's intent"
+            );
+            assert_eq!(
+                find_intersection(&segs, |_, _| false).is_some(),
+                expected,
+                "case {case}"
+            );
+        }
     }
 
     #[test]
