@@ -32,43 +32,85 @@ pub(crate) struct RegionMask {
     pub removed_cells: usize,
 }
 
-/// Labels of the 4-connected components of `mask` (0 outside the mask, components from 1) and
-/// their sizes (`sizes[label]`, `sizes[0] == 0`).
+/// Labels of the 4-connected components of `mask` (0 outside the mask, components from 1,
+/// numbered in the raster order of their first cell) and their sizes (`sizes[label]`,
+/// `sizes[0] == 0`).
+///
+/// Two passes over horizontal runs of mask cells: runs overlapping a run of the row below are
+/// joined (union-find over runs, the root the earliest run), then each component is numbered
+/// at its first run. Sequential in memory, no per-cell division: a 10,000 × 10,000 grid takes
+/// well under a second.
 pub(crate) fn label4(mask: &[bool], w: usize, h: usize) -> (Vec<u32>, Vec<usize>) {
-    let mut labels = vec![0u32; w * h];
-    let mut sizes = vec![0usize];
-    let mut stack: Vec<usize> = Vec::new();
-    for seed in 0..w * h {
-        if !mask[seed] || labels[seed] != 0 {
-            continue;
-        }
-        let label = sizes.len() as u32;
-        let mut size = 0;
-        labels[seed] = label;
-        stack.push(seed);
-        while let Some(i) = stack.pop() {
-            size += 1;
-            let (c, r) = (i % w, i / w);
-            let mut visit = |j: usize| {
-                if mask[j] && labels[j] == 0 {
-                    labels[j] = label;
-                    stack.push(j);
+    // Runs of each row: (start column, end column), and where each row's runs begin.
+    let mut runs: Vec<(u32, u32)> = Vec::new();
+    let mut row_start: Vec<usize> = Vec::with_capacity(h + 1);
+    for r in 0..h {
+        row_start.push(runs.len());
+        let row = &mask[r * w..(r + 1) * w];
+        let mut c = 0;
+        while c < w {
+            if row[c] {
+                let c0 = c;
+                while c < w && row[c] {
+                    c += 1;
                 }
-            };
-            if c > 0 {
-                visit(i - 1);
-            }
-            if c + 1 < w {
-                visit(i + 1);
-            }
-            if r > 0 {
-                visit(i - w);
-            }
-            if r + 1 < h {
-                visit(i + w);
+                runs.push((c0 as u32, c as u32));
+            } else {
+                c += 1;
             }
         }
-        sizes.push(size);
+    }
+    row_start.push(runs.len());
+    let mut parent: Vec<u32> = (0..runs.len() as u32).collect();
+    fn find(parent: &mut [u32], mut i: u32) -> u32 {
+        while parent[i as usize] != i {
+            let p = parent[i as usize];
+            parent[i as usize] = parent[p as usize];
+            i = p;
+        }
+        i
+    }
+    for r in 1..h {
+        let (below, here) = (
+            row_start[r - 1]..row_start[r],
+            row_start[r]..row_start[r + 1],
+        );
+        let (mut i, mut j) = (below.start, here.start);
+        while i < below.end && j < here.end {
+            let ((b0, b1), (h0, h1)) = (runs[i], runs[j]);
+            if b0 < h1 && h0 < b1 {
+                let (x, y) = (find(&mut parent, i as u32), find(&mut parent, j as u32));
+                if x != y {
+                    let (lo, hi) = (x.min(y), x.max(y));
+                    parent[hi as usize] = lo;
+                }
+            }
+            if b1 < h1 {
+                i += 1;
+            } else {
+                j += 1;
+            }
+        }
+    }
+    // A component's root is its earliest run, so numbering roots in run order numbers the
+    // components in the raster order of their first cell.
+    let mut label_of = vec![0u32; runs.len()];
+    let mut sizes = vec![0usize];
+    let mut labels = vec![0u32; w * h];
+    for r in 0..h {
+        for k in row_start[r]..row_start[r + 1] {
+            let root = find(&mut parent, k as u32) as usize;
+            if root == k {
+                label_of[k] = sizes.len() as u32;
+                sizes.push(0);
+            } else {
+                label_of[k] = label_of[root];
+            }
+            let (c0, c1) = runs[k];
+            let l = label_of[k];
+            sizes[l as usize] += (c1 - c0) as usize;
+            labels[r * w + c0 as usize..r * w + c1 as usize].fill(l);
+        }
     }
     (labels, sizes)
 }
@@ -230,6 +272,68 @@ pub(crate) fn build_region(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The flood fill `label4` replaced: the oracle of its test.
+    fn label4_flood(mask: &[bool], w: usize, h: usize) -> (Vec<u32>, Vec<usize>) {
+        let mut labels = vec![0u32; w * h];
+        let mut sizes = vec![0usize];
+        let mut stack: Vec<usize> = Vec::new();
+        for seed in 0..w * h {
+            if !mask[seed] || labels[seed] != 0 {
+                continue;
+            }
+            let label = sizes.len() as u32;
+            let mut size = 0;
+            labels[seed] = label;
+            stack.push(seed);
+            while let Some(i) = stack.pop() {
+                size += 1;
+                let (c, r) = (i % w, i / w);
+                let mut visit = |j: usize| {
+                    if mask[j] && labels[j] == 0 {
+                        labels[j] = label;
+                        stack.push(j);
+                    }
+                };
+                if c > 0 {
+                    visit(i - 1);
+                }
+                if c + 1 < w {
+                    visit(i + 1);
+                }
+                if r > 0 {
+                    visit(i - w);
+                }
+                if r + 1 < h {
+                    visit(i + w);
+                }
+            }
+            sizes.push(size);
+        }
+        (labels, sizes)
+    }
+
+    #[test]
+    fn run_labelling_matches_the_flood_fill_on_random_masks() {
+        let mut state = 99u64;
+        for case in 0..300 {
+            let (w, h) = (1 + case % 37, 1 + (case * 7) % 29);
+            let density = 30 + (case % 5) * 15;
+            let m: Vec<bool> = (0..w * h)
+                .map(|_| {
+                    state = state
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    ((state >> 33) % 100) < density as u64
+                })
+                .collect();
+            assert_eq!(
+                label4(&m, w, h),
+                label4_flood(&m, w, h),
+                "case {case}: {w} x {h}"
+            );
+        }
+    }
 
     fn mask(rows: &[&str]) -> (Vec<bool>, usize, usize) {
         // Rows are given top first, as in an image; the mask is bottom row first.
