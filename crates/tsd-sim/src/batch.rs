@@ -25,7 +25,8 @@
 //! **Threads.** With one thread every env steps on the calling thread: no pool, no hand-off,
 //! so a batch costs what its envs cost one by one. With `t > 1` threads the calling thread
 //! and `t - 1` jobs spawned on rayon's current pool take envs one at a time from a shared
-//! queue until none is left, so resets and near-wall steps (slower) balance out by
+//! queue until none is left (the caller from its front, the helpers from its back, so that an
+//! env tends to stay on one core), so resets and near-wall steps (slower) balance out by
 //! themselves and the calling thread works instead of waiting; a call with fewer than
 //! [`MIN_ENVS_PER_THREAD`] envs to run per thread uses fewer threads. The results do not depend on
 //! the number of threads: each env's step depends on that env alone.
@@ -426,7 +427,8 @@ impl<E: Environment> BatchEnv<E> {
 }
 
 /// Run every slot's operation on the calling thread and `threads - 1` rayon jobs, each taking
-/// the next slot from one shared queue until it is empty. The first error by env index wins.
+/// the next slot from one shared queue until it is empty (the caller from the front, the
+/// helpers from the back). The first error by env index wins.
 fn run_shared<E: Environment>(
     slots: &mut [Slot<E>],
     obs: &mut [f32],
@@ -436,8 +438,17 @@ fn run_shared<E: Environment>(
 ) -> Result<()> {
     let queue = Mutex::new(slots.iter_mut().zip(obs.chunks_mut(dim)).enumerate());
     let first_error: Mutex<Option<(usize, SimError)>> = Mutex::new(None);
-    let work = || loop {
-        let next = queue.lock().unwrap_or_else(PoisonError::into_inner).next();
+    // The calling thread takes envs from the front, the helpers from the back: an env then
+    // mostly steps on the same core as last time, its world still in that core's cache.
+    let work = |from_front: bool| loop {
+        let next = {
+            let mut q = queue.lock().unwrap_or_else(PoisonError::into_inner);
+            if from_front {
+                q.next()
+            } else {
+                q.next_back()
+            }
+        };
         let Some((i, (slot, o))) = next else {
             return;
         };
@@ -450,9 +461,9 @@ fn run_shared<E: Environment>(
     };
     rayon::in_place_scope(|scope| {
         for _ in 1..threads {
-            scope.spawn(|_| work());
+            scope.spawn(|_| work(false));
         }
-        work();
+        work(true);
     });
     match first_error
         .into_inner()
