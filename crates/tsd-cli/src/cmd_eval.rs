@@ -293,23 +293,11 @@ pub fn eval_map(
     } else {
         RunnerConfig::named(args.runner.as_deref().unwrap_or("buildings"))?
     };
-    let runner = match &args.runner_config {
-        None => runner,
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading runner config {}", path.display()))?;
-            let over: toml::Table = toml::from_str(&text)
-                .with_context(|| format!("runner config {}: invalid", path.display()))?;
-            let mut table = toml::Table::try_from(&runner).context("serialising the runner")?;
-            table.extend(over);
-            let r: RunnerConfig = table
-                .try_into()
-                .with_context(|| format!("runner config {}: invalid", path.display()))?;
-            r.validate()
-                .with_context(|| format!("runner config {}", path.display()))?;
-            r
-        }
-    };
+    let runner: RunnerConfig =
+        crate::common::overlay_toml(args.runner_config.as_deref(), runner, "runner config")?;
+    runner
+        .validate()
+        .context("the runner settings are invalid")?;
     let cell = EvalCell {
         map: &map,
         start,

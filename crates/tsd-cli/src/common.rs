@@ -170,14 +170,24 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// `base` itself (`DecompConfig::default()` for `tsd eval`, `DecompConfig::paper` for `tsd
 /// reproduce`). Unknown keys are refused.
 pub fn load_decomp_config(path: Option<&Path>, base: DecompConfig) -> Result<DecompConfig> {
+    overlay_toml(path, base, "decomposition config")
+}
+
+/// The fields of the TOML file at `path` over those of `base` (`what` names the file in
+/// errors: `decomposition config`, `runner config`), else `base` itself. Unknown keys are
+/// refused by `T`'s deserialiser.
+pub fn overlay_toml<T>(path: Option<&Path>, base: T, what: &str) -> Result<T>
+where
+    T: serde::Serialize + serde::de::DeserializeOwned,
+{
     let Some(path) = path else {
         return Ok(base);
     };
     let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading decomposition config {}", path.display()))?;
+        .with_context(|| format!("reading {what} {}", path.display()))?;
     let over: toml::Table = toml::from_str(&text).map_err(|e| {
         anyhow::anyhow!(
-            "decomposition config {}: {}",
+            "{what} {}: {}",
             path.display(),
             tsd_decomp::toml_error_line(&text, &e)
         )
@@ -186,5 +196,5 @@ pub fn load_decomp_config(path: Option<&Path>, base: DecompConfig) -> Result<Dec
     table.extend(over);
     table
         .try_into()
-        .with_context(|| format!("decomposition config {}: invalid", path.display()))
+        .with_context(|| format!("{what} {}: invalid", path.display()))
 }

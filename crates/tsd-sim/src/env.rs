@@ -406,17 +406,9 @@ impl PushEnv {
                 continue;
             }
             let box_yaw = rng.random_range(-pi..pi);
-            let mut robot = None;
-            for _ in 0..50 {
-                let a = rng.random_range(-pi..pi);
-                let d = rng.random_range(ROBOT_BOX_DISTANCE_M.0..ROBOT_BOX_DISTANCE_M.1);
-                let p = b + Vec2::new(a.cos(), a.sin()) * d;
-                if self.robot_fits(p, b, box_yaw, robot_margin) {
-                    robot = Some(p);
-                    break;
-                }
-            }
-            let Some(robot) = robot else { continue };
+            let Some(robot) = self.draw_robot_near(b, box_yaw, robot_margin, rng) else {
+                continue;
+            };
             let heading = rng.random_range(-pi..pi);
             let mut goal = None;
             for _ in 0..200 {
@@ -536,17 +528,9 @@ impl PushEnv {
             if !ok_margin || !self.box_fits(b, box_yaw) {
                 continue;
             }
-            let mut robot = None;
-            for _ in 0..50 {
-                let a = rng.random_range(-pi..pi);
-                let d = rng.random_range(ROBOT_BOX_DISTANCE_M.0..ROBOT_BOX_DISTANCE_M.1);
-                let p = b + Vec2::new(a.cos(), a.sin()) * d;
-                if self.robot_fits(p, b, box_yaw, robot_margin) {
-                    robot = Some(p);
-                    break;
-                }
-            }
-            let Some(robot) = robot else { continue };
+            let Some(robot) = self.draw_robot_near(b, box_yaw, robot_margin, rng) else {
+                continue;
+            };
             let heading = rng.random_range(-pi..pi);
             let goal_ok = |g: Vec2| {
                 self.map.is_free(g)
@@ -569,6 +553,24 @@ impl PushEnv {
             return Ok(Some((b, box_yaw, robot, heading, goal)));
         }
         Ok(None)
+    }
+
+    /// The reset rule's robot: 0.4–1.0 m from the box at `b` in a uniform direction, clear of
+    /// the walls by `margin` and of the box (at most 50 draws).
+    fn draw_robot_near(
+        &self,
+        b: Vec2,
+        box_yaw: f32,
+        margin: f32,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Vec2> {
+        let pi = std::f32::consts::PI;
+        (0..50).find_map(|_| {
+            let a = rng.random_range(-pi..pi);
+            let d = rng.random_range(ROBOT_BOX_DISTANCE_M.0..ROBOT_BOX_DISTANCE_M.1);
+            let p = b + Vec2::new(a.cos(), a.sin()) * d;
+            self.robot_fits(p, b, box_yaw, margin).then_some(p)
+        })
     }
 
     /// Whether a robot at `p` is in the free space, `margin` from the walls, clear of the box.
