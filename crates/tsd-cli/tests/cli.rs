@@ -830,3 +830,87 @@ fn every_hostile_input_of_the_corpus_is_refused_with_one_error_line() {
         "no refused training made a run folder"
     );
 }
+
+#[test]
+fn a_building_floor_with_a_door_is_served_at_the_defaults_and_the_paper_pipeline_refuses_it() {
+    let out = ok(&[
+        "eval",
+        "--map",
+        "maps/buildings/door080.yaml",
+        "--trials",
+        "4",
+        "--json",
+        "--no-picture",
+    ]);
+    let r = json(&out);
+    assert_eq!(r["map"], "door080");
+    assert_eq!(r["trials"], 4);
+    assert!(
+        r["successes"].as_u64().unwrap() >= 3,
+        "the building model at the defaults failed a 0.8 m door: {out}"
+    );
+    let err = fails(&[
+        "eval",
+        "--map",
+        "maps/buildings/door080.yaml",
+        "--trials",
+        "4",
+        "--paper",
+        "--no-picture",
+    ]);
+    assert!(
+        err.contains("no path"),
+        "the paper's planner passed the door: {err}"
+    );
+    let plan = json(&ok(&[
+        "decompose",
+        "--map",
+        "maps/buildings/door080.yaml",
+        "--sle-size",
+        "12",
+        "--max-subgoal-distance",
+        "4",
+        "--json",
+    ]));
+    let passages = plan["passages"]
+        .as_array()
+        .expect("passages in the plan's JSON");
+    assert!(
+        passages
+            .iter()
+            .any(|p| p["doorway"] == true && p["aligned"] == true),
+        "no aligned doorway in {passages:?}"
+    );
+}
+
+#[test]
+fn a_gap_too_narrow_for_the_box_and_a_bad_runner_config_are_refused_clearly() {
+    let err = fails(&[
+        "eval",
+        "--map",
+        "maps/buildings/too_narrow.yaml",
+        "--trials",
+        "2",
+    ]);
+    assert!(
+        err.contains("gap about") && err.contains("wide at ("),
+        "the narrow gap is not named: {err}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("runner.toml");
+    std::fs::write(&bad, "stall_steps = 0\n").unwrap();
+    let err = fails(&[
+        "eval",
+        "--map",
+        "corridor",
+        "--trials",
+        "2",
+        "--no-picture",
+        "--runner-config",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains("stall_steps"),
+        "a zero stall_steps was accepted: {err}"
+    );
+}
