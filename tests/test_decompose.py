@@ -85,3 +85,18 @@ def test_plan_arrays_are_copies() -> None:
     s = plan.subgoals
     s[:] = 0
     assert not np.all(plan.subgoals == 0), "writing to an array changed the plan"
+
+
+def test_a_doorway_plan_lists_its_passage_and_axis_subgoals() -> None:
+    from pathlib import Path
+
+    floor = Path(__file__).resolve().parent.parent / "maps" / "buildings" / "door080.yaml"
+    m = tsd.load_map(str(floor))
+    plan = tsd.decompose(m, sle_size=12.0, max_subgoal_distance=4.0)
+    doors = [p for p in plan.passages if p["doorway"]]
+    assert doors and doors[0]["aligned"], f"no aligned doorway in {plan.passages}"
+    assert 0.6 < doors[0]["width_m"] < 0.9
+    roles = plan.subgoal_roles
+    assert len(roles) == len(plan.subgoals)
+    assert "passage_entry" in roles and roles[roles.index("passage_entry") + 1] == "passage_exit"
+    assert json.loads(plan.to_json())["passages"] == plan.passages
