@@ -71,3 +71,28 @@ def test_custom_start_and_goal_are_used() -> None:
     assert np.allclose(env.subgoals[-1], [12.0, 1.0], atol=1e-4)
     _, info = env.reset(seed=1)
     assert np.linalg.norm(info["box_pos"] - np.array([3.0, 1.0])) <= 0.25 * np.sqrt(2) + 1e-3
+
+
+def test_the_buildings_runner_carries_the_box_through_a_doorway_from_python() -> None:
+    from pathlib import Path
+
+    floor = Path(__file__).resolve().parent.parent / "maps" / "buildings" / "door080.yaml"
+    env = tsd.TransportEnv(
+        map=str(floor), sle_size=12.0, max_subgoal_distance=4.0, runner="buildings"
+    )
+    assert "passage_entry" in env.plan.subgoal_roles
+    policy = tsd.Policy.load("buildings12")
+    successes = 0
+    for seed in range(3):
+        obs, info = env.reset(seed=seed)
+        terminated = truncated = False
+        while not (terminated or truncated):
+            obs, _, terminated, truncated, info = env.step(policy.act(obs))
+        assert "replans" in info and info["subgoal_index"] < info["num_subgoals"]
+        successes += info["is_success"]
+    assert successes >= 2, f"the buildings runner passed the door in {successes}/3 episodes"
+
+
+def test_an_unknown_runner_is_refused() -> None:
+    with pytest.raises(tsd.ConfigError, match="runner"):
+        tsd.TransportEnv(map="corridor", runner="fast")

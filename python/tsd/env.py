@@ -312,6 +312,10 @@ class TransportEnv(gym.Env[ObsType, ActType]):
       most ``sle_size / 2``; None for no decomposition).
     - ``start``, ``goal``: the task, default the map's own.
     - ``subgoal_radius``, ``subgoal_budget``: ε_s and the step budget per sub-goal.
+    - ``runner``: ``"paper"`` (Algorithm 5, the default) or ``"buildings"`` (doorway entries
+      within 0.3 m, re-planning from the box when it stalls, and actions that would touch a
+      wall replaced by the first allowed one; ``native.transport_allowed_actions()`` lists
+      them). Both are the native runner, ``tsd_sim::Transport``.
     - ``n_rays``, ``lidar_noise_std``, ``config``: the native configuration, as in PushBox.
     - ``render_mode``: ``None`` or ``"rgb_array"``; ``render_width``: frame width, px.
     """
@@ -333,6 +337,7 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         lidar_noise_std: Optional[float] = None,
         config: Optional[dict[str, Any]] = None,
         render_width: int = 640,
+        runner: str = "paper",
     ) -> None:
         self._init_args: dict[str, Any] = dict(
             render_mode=render_mode,
@@ -347,7 +352,11 @@ class TransportEnv(gym.Env[ObsType, ActType]):
             lidar_noise_std=lidar_noise_std,
             config=config,
             render_width=render_width,
+            runner=runner,
         )
+        if runner not in ("paper", "buildings"):
+            raise ConfigError(f"invalid runner = {runner!r}: expected 'paper' or 'buildings'")
+        self.runner = runner
         self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_width = int(render_width)
         if not (isinstance(subgoal_radius, (int, float)) and 0 < subgoal_radius < math.inf):
@@ -392,8 +401,14 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         self.action_space = spaces.Discrete(self._env.n_actions)
         self._n_actions = self._env.n_actions
         self._k = 0
-        self._since_advance = 0
         self._needs_reset = True
+        self._sle_size = float(sle_size)
+        self._max_subgoal_distance = (
+            None if max_subgoal_distance is None else float(max_subgoal_distance)
+        )
+        self._roles: Optional[list[str]] = (
+            None if self.plan is None else list(self.plan.subgoal_roles)
+        )
 
     @property
     def native(self) -> _tsd.PushEnv:
@@ -412,78 +427,52 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         info["plan"] = self.plan
         return info
 
-    def _final_reached(self, info: dict[str, Any]) -> bool:
-        """Whether the current sub-goal is the goal and the box is within ε_g of it."""
-        return (
-            self._k == len(self.subgoals) - 1
-            and info["box_goal_distance_m"] <= self._success_radius
-        )
-
-    def _advance(self) -> bool:
-        """Move to the next sub-goal while the box is within ε_s of the current one (never past
-        the last); whether the sub-goal changed."""
-        moved = False
-        last = len(self.subgoals) - 1
-        while self._k < last:
-            # The native goal is sub-goal k: compare its f32 distance with ε_s in f32, as the
-            # Rust runner (tsd.evaluate) does.
-            if self._env.info()["box_goal_distance_m"] > self._subgoal_radius_f32:
-                break
-            self._k += 1
-            x, y = self.subgoals[self._k]
-            self._env.set_goal(float(x), float(y))
-            moved = True
-        if moved:
-            self._since_advance = 0
-        return moved
-
     def reset(
         self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
     ) -> tuple[ObsType, dict[str, Any]]:
         super().reset(seed=seed)
         if options:
             raise ConfigError(f"invalid options: unknown keys {sorted(options)} (none known)")
-        self._k = 0
-        self._since_advance = 0
         first = self.subgoals[0]
         self._env.place_for_transport(
             (float(self.start[0]), float(self.start[1])),
             (float(first[0]), float(first[1])),
             native_seed(seed, self.np_random),
         )
-        self._env.set_step_limit(None)
-        self._advance()
+        # Algorithm 5's bookkeeping is the native runner's (tsd_sim::Transport).
+        self._env.transport_start(
+            [(float(x), float(y)) for x, y in self.subgoals],
+            roles=self._roles,
+            runner=self.runner,
+            sle_size=self._sle_size,
+            max_subgoal_distance=self._max_subgoal_distance,
+            subgoal_radius=self._subgoal_radius_f32,
+            subgoal_budget=self.subgoal_budget,
+        )
+        self._k = self._subgoal_index_now()
         self._needs_reset = False
         return self._env.observation(), self._info(self._env.info())
+
+    def _subgoal_index_now(self) -> int:
+        """The index of the sub-goal the native goal is set to."""
+        goal = self._env.info()["goal"]
+        subgoals = self._env.transport_subgoals()
+        for i, (x, y) in enumerate(subgoals):
+            if abs(goal[0] - x) < 1e-6 and abs(goal[1] - y) < 1e-6:
+                return i
+        return 0
 
     def step(self, action: ActType) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, Any]]:
         if self._needs_reset:
             raise gym.error.ResetNeeded(
                 "cannot call step() before reset() or after the episode ended: call reset()"
             )
-        obs, reward, terminated, truncated, info = self._env.step_info(
+        obs, reward, terminated, truncated, info = self._env.transport_step(
             _action(action, self._n_actions)
         )
-        self._since_advance += 1
-        if info["end_reason"] != "collision" and self._k < len(self.subgoals) - 1:
-            moved = self._advance()
-            if terminated:
-                # The native success radius (ε_g) was met at an intermediate sub-goal: that
-                # ends no transport; setting the goal again continues the native episode.
-                terminated = False
-                if not moved:
-                    x, y = self.subgoals[self._k]
-                    self._env.set_goal(float(x), float(y))
-                moved = True
-            if moved:
-                obs = self._env.observation()
-                info = self._env.info()
-                if self._final_reached(info):
-                    terminated = True
-                    info["end_reason"] = "success"
-                    info["is_success"] = True
-        if not terminated and self._since_advance >= self.subgoal_budget:
-            truncated = True
+        self._k = int(info.pop("subgoal_index"))
+        if info.get("replanned"):
+            self.subgoals = np.asarray(self._env.transport_subgoals(), np.float32)
         if terminated or truncated:
             self._needs_reset = True
         return obs, reward, terminated, truncated, self._info(info)

@@ -167,6 +167,8 @@ pub fn render_env<'py>(
 pub struct PyPushEnv {
     env: PushEnv,
     trail: Vec<Vec2>,
+    /// The transport in progress (`transport_start` … `transport_step`).
+    transport: Option<tsd_sim::Transport>,
 }
 
 impl PyPushEnv {
@@ -206,6 +208,7 @@ impl PyPushEnv {
         Ok(PyPushEnv {
             env: make_env(sle_size, map, cfg)?,
             trail: Vec::new(),
+            transport: None,
         })
     }
 
@@ -288,6 +291,118 @@ impl PyPushEnv {
         self.env.place_for_transport(b, g, seed).map_err(sim_err)?;
         self.started();
         Ok(())
+    }
+
+    /// Start a transport (Algorithm 5, one step at a time: `tsd_sim::Transport`) through
+    /// `subgoals` from the current state (after `place_for_transport`). `roles` are the plan's
+    /// sub-goal roles (None: all on the path); `runner` is `paper` (Algorithm 5) or
+    /// `buildings` (entry radius, recovery by re-planning with `sle_size` and
+    /// `max_subgoal_distance`, wall-safe actions); `subgoal_radius` is ε_s and `subgoal_budget`
+    /// the step budget of each sub-goal.
+    #[pyo3(signature = (subgoals, roles = None, runner = "paper", sle_size = 8.0, max_subgoal_distance = None, subgoal_radius = 0.5, subgoal_budget = 1000))]
+    #[allow(clippy::too_many_arguments)] // keyword arguments of a Python method
+    fn transport_start(
+        &mut self,
+        subgoals: Vec<(f64, f64)>,
+        roles: Option<Vec<String>>,
+        runner: &str,
+        sle_size: f64,
+        max_subgoal_distance: Option<f64>,
+        subgoal_radius: f64,
+        subgoal_budget: u32,
+    ) -> PyResult<()> {
+        let pts = subgoals
+            .iter()
+            .map(|p| finite_point("subgoal", *p))
+            .collect::<PyResult<Vec<_>>>()?;
+        let roles = roles
+            .unwrap_or_default()
+            .iter()
+            .map(|r| match r.as_str() {
+                "path" => Ok(tsd_decomp::SubgoalRole::Path),
+                "passage_entry" => Ok(tsd_decomp::SubgoalRole::PassageEntry),
+                "passage_exit" => Ok(tsd_decomp::SubgoalRole::PassageExit),
+                other => Err(config_err(
+                    "roles",
+                    other,
+                    "expected \"path\", \"passage_entry\" or \"passage_exit\"",
+                )),
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        let base = tsd_sim::RunnerConfig::named(runner).map_err(sim_err)?;
+        let cfg = tsd_sim::RunnerConfig {
+            subgoal_radius_m: subgoal_radius as f32,
+            budget_per_subgoal: subgoal_budget,
+            trajectory_every: 0,
+            ..base
+        };
+        let mut t = tsd_sim::Transport::new(&mut self.env, &pts, &roles, &cfg).map_err(sim_err)?;
+        if let (true, Some(d), Some(goal)) = (
+            cfg.recovery || cfg.safety_margin_m.is_some(),
+            max_subgoal_distance,
+            pts.last(),
+        ) {
+            let dcfg = tsd_decomp::DecompConfig::new(sle_size as f32, d as f32);
+            let rp = tsd_sim::Replanner::new(self.env.map(), &dcfg, *goal).map_err(sim_err)?;
+            t = t.with_replanner(std::sync::Arc::new(rp));
+        }
+        self.transport = Some(t);
+        Ok(())
+    }
+
+    /// One step of the transport: `(observation, reward, terminated, truncated, info)`, with
+    /// `subgoal_index`, `replans` and `replanned` in `info`; terminated on success or
+    /// collision, truncated when a budget is spent.
+    fn transport_step<'py>(&mut self, py: Python<'py>, action: i64) -> PyResult<StepTuple<'py>> {
+        let a = checked_action(action, self.env.config().n_actions())?;
+        let Some(t) = self.transport.as_mut() else {
+            return Err(crate::errors::ResetNeeded::new_err(
+                "no transport in progress: call transport_start after place_for_transport",
+            ));
+        };
+        if t.is_done() {
+            return Err(crate::errors::ResetNeeded::new_err(
+                "the transport has ended: start another",
+            ));
+        }
+        // With the buildings runner's safety mask, a masked action becomes the first allowed
+        // one (a policy that can rank its actions asks `transport_allowed_actions` first).
+        let allowed = t.allowed_actions(&self.env);
+        let a = if allowed[a] {
+            a
+        } else {
+            allowed.iter().position(|x| *x).unwrap_or(a)
+        };
+        let s = t.step(&mut self.env, a).map_err(sim_err)?;
+        self.trail.push(s.info.box_pos);
+        let info = info_dict(py, &s.info)?;
+        info.set_item("subgoal_index", t.subgoal_index())?;
+        info.set_item("replans", t.replans())?;
+        info.set_item("replanned", s.replanned)?;
+        if s.success {
+            info.set_item("end_reason", "success")?;
+            info.set_item("is_success", true)?;
+        }
+        let terminated =
+            s.done && (s.success || s.failure == Some(tsd_sim::FailureCause::Collision));
+        let truncated = s.done && s.failure == Some(tsd_sim::FailureCause::Budget);
+        Ok((self.obs_array(py), s.reward, terminated, truncated, info))
+    }
+
+    /// The actions the transport's safety mask allows now (all with the paper's runner).
+    fn transport_allowed_actions(&mut self) -> Vec<bool> {
+        match self.transport.as_mut() {
+            Some(t) => t.allowed_actions(&self.env).to_vec(),
+            None => vec![true; self.env.config().n_actions()],
+        }
+    }
+
+    /// The transport's current sub-goals (they change when the buildings runner re-plans).
+    fn transport_subgoals(&self) -> Vec<(f32, f32)> {
+        self.transport
+            .as_ref()
+            .map(|t| t.subgoals().iter().map(|p| (p.x, p.y)).collect())
+            .unwrap_or_default()
     }
 
     /// Override the step limit (None: unlimited) until the next reset.
