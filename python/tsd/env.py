@@ -394,7 +394,6 @@ class TransportEnv(gym.Env[ObsType, ActType]):
             self.subgoals = self.plan.subgoals
         cfg = _merge_config(config, n_rays, None, lidar_noise_std)
         self._env = _tsd.PushEnv(map=the_map, config=_config_json(cfg))
-        self._success_radius = float(json.loads(self._env.config)["success_radius_m"])
         self.observation_space = cast(
             "spaces.Space[ObsType]", observation_space(self._env.obs_dim - 8, the_map.bounds)
         )
