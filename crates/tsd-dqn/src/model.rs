@@ -103,7 +103,20 @@ impl Model {
 
     /// Read a model written by [`Model::save`].
     pub fn load(path: &Path) -> Result<Self> {
-        let file = LoadedFile::read(path)?;
+        Model::from_file(&LoadedFile::read(path)?)
+    }
+
+    /// A model from the bytes of a safetensors file written by [`Model::save`] (e.g. one
+    /// embedded in a binary); `name` stands for its path in errors and in [`Model::path`].
+    pub fn from_bytes(bytes: Vec<u8>, name: &str) -> Result<Self> {
+        Model::from_file(&LoadedFile {
+            path: std::path::PathBuf::from(name),
+            bytes,
+        })
+    }
+
+    fn from_file(file: &LoadedFile) -> Result<Self> {
+        let path = file.path.as_path();
         let text = file.metadata_string(MODEL_KEY)?;
         let meta: ModelMeta = serde_json::from_str(&text)
             .map_err(|e| DqnError::bad_model(path, MODEL_KEY, e.to_string()))?;

@@ -146,3 +146,24 @@ fn greedy_policy_batch_agrees_with_single_acts() {
         "a wrong-length observation must not panic"
     );
 }
+
+#[test]
+fn a_model_from_bytes_equals_the_model_from_its_file_and_bad_bytes_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("m.safetensors");
+    let mut m = model();
+    m.save(&path).unwrap();
+    let from_file = Model::load(&path).unwrap();
+    let from_bytes = Model::from_bytes(std::fs::read(&path).unwrap(), "<built-in>/m").unwrap();
+    assert_eq!(from_file.network.params(), from_bytes.network.params());
+    assert_eq!(from_file.meta, from_bytes.meta);
+    assert_eq!(
+        from_bytes.path.as_deref(),
+        Some(std::path::Path::new("<built-in>/m"))
+    );
+    let err = Model::from_bytes(b"not a model".to_vec(), "<built-in>/junk").unwrap_err();
+    assert!(
+        err.to_string().contains("<built-in>/junk"),
+        "the error does not name the model: {err}"
+    );
+}

@@ -2,7 +2,6 @@
 //! the map evaluation protocol of `tsd eval`.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use numpy::{
     PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
@@ -173,32 +172,14 @@ fn resolve_model(py: Python<'_>, name_or_path: &Path) -> PyResult<ModelSource> {
     ))
 }
 
-/// A model from its source. An embedded model goes through a private temporary file (the
-/// loader reads files) and is named `<built-in>/NAME.safetensors` in messages.
+/// A model from its source; an embedded model is read from the extension's bytes
+/// (`Model::from_bytes`) and named `<built-in>/NAME.safetensors` in messages.
 fn load_model(source: ModelSource) -> PyResult<Model> {
     match source {
         ModelSource::File(path) => Model::load(&path).map_err(dqn_err),
         ModelSource::Embedded(name, bytes) => {
-            static COUNTER: AtomicU64 = AtomicU64::new(0);
-            let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-            let tmp = std::env::temp_dir().join(format!(
-                "tsd-built-in-{}-{n}-{name}.safetensors",
-                std::process::id()
-            ));
-            std::fs::write(&tmp, bytes).map_err(|e| {
-                io_error(
-                    &e,
-                    &tmp.display().to_string(),
-                    format!("{}: {e}", tmp.display()),
-                )
-            })?;
-            let loaded = Model::load(&tmp);
-            // The temporary copy is only a vehicle for the loader; failing to delete it
-            // leaves a stray file in the temp folder, nothing worse.
-            let _ = std::fs::remove_file(&tmp);
-            let mut model = loaded.map_err(dqn_err)?;
-            model.path = Some(PathBuf::from(format!("<built-in>/{name}.safetensors")));
-            Ok(model)
+            Model::from_bytes(bytes.to_vec(), &format!("<built-in>/{name}.safetensors"))
+                .map_err(dqn_err)
         }
     }
 }
