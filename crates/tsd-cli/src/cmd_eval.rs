@@ -7,6 +7,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use tsd_decomp::{decompose, DecompConfig, Map, Plan, Vec2};
 use tsd_dqn::{evaluate_greedy, Model};
+use tsd_sim::eval::defaults;
 use tsd_sim::render::{Scene, Trajectory};
 use tsd_sim::{evaluate_plan, EnvConfig, EvalConfig, EvalReport, PushEnv, RunnerConfig};
 
@@ -88,10 +89,6 @@ pub struct EvalArgs {
     sle_regime: Option<tsd_sim::SleRegime>,
 }
 
-/// The model family `tsd eval` uses on a map when neither --model, --models nor --paper is
-/// given (chosen from the buildings table of docs/results.md).
-pub const DEFAULT_MODEL_FAMILY: &str = "buildings";
-
 /// Run `tsd eval`.
 pub fn run(args: &EvalArgs) -> Result<()> {
     for (flag, path) in [("--svg", &args.svg), ("--png", &args.png)] {
@@ -99,11 +96,11 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             check_output_file(flag, p)?;
         }
     }
-    let sle_guess = args.sle_size.unwrap_or(12.0);
+    let sle_guess = args.sle_size.unwrap_or(defaults::SLE_SIZE_M);
     let family = if args.paper {
         "paper"
     } else {
-        args.models.as_deref().unwrap_or(DEFAULT_MODEL_FAMILY)
+        args.models.as_deref().unwrap_or(defaults::MODEL_FAMILY)
     };
     let (model, mut env_cfg) = load_model_of(args.model.as_deref(), family, sle_guess)?;
     if let Some(r) = args.sle_regime {
@@ -238,11 +235,6 @@ fn eval_sle(
     Ok(())
 }
 
-/// The default d_max for an SLE of side L: L/2, capped at 4 m.
-pub fn default_dmax(sle: f32) -> f32 {
-    (sle / 2.0).min(4.0)
-}
-
 /// Evaluate on a map; returns the report and the picture written, if any.
 pub fn eval_map(
     args: &EvalArgs,
@@ -258,7 +250,7 @@ pub fn eval_map(
     } else {
         Some(
             args.max_subgoal_distance
-                .unwrap_or_else(|| default_dmax(sle)),
+                .unwrap_or_else(|| defaults::max_subgoal_distance(sle)),
         )
     };
     let picture = if args.no_picture {
@@ -283,7 +275,7 @@ pub fn eval_map(
         Some(PathBuf::from(format!("out/eval_{stem}.png")))
     };
     let base = if args.paper {
-        DecompConfig::paper(sle, default_dmax(sle))
+        DecompConfig::paper(sle, defaults::max_subgoal_distance(sle))
     } else {
         DecompConfig::default()
     };

@@ -84,12 +84,9 @@ pub fn default_model_path(sle_size: f32) -> PathBuf {
 /// The shipped model of `family` (`paper`: `sle<L>`, `buildings`: `buildings<L>`) for SLE
 /// side `sle_size`.
 pub fn family_model_path(family: &str, sle_size: f32) -> PathBuf {
-    let stem = if family == "buildings" {
-        "buildings"
-    } else {
-        "sle"
-    };
-    models_dir().join(format!("{stem}{}.safetensors", sle_size.round() as i64))
+    let name = tsd_sim::eval::defaults::model_name(family, sle_size)
+        .expect("the family is one of clap's choices");
+    models_dir().join(format!("{name}.safetensors"))
 }
 
 /// [`load_model`] with the shipped model of `family` when no path is given.

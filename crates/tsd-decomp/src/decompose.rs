@@ -22,7 +22,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::map::DEFAULT_CLEARANCE_M;
-use crate::midpoints::{arc_lengths, midpoint_chain, segment_clear, MidpointConfig};
+use crate::midpoints::{arc_lengths, fill_segment, midpoint_chain, segment_clear, MidpointConfig};
 use crate::passages::{align_doorways, find_passages, SubgoalRole};
 use crate::{ClearanceField, DecompError, Map, Plan, Result, SubTaskSpace, Vec2, WallIndex};
 
@@ -595,11 +595,9 @@ fn resample_with_roles(
         if (b - a).length() < 1e-6 {
             continue;
         }
-        let k = ((b - a).length() / spacing).ceil().max(1.0) as usize;
-        for s in 1..k {
-            out.push(a.lerp(b, s as f32 / k as f32));
-            out_roles.push(None);
-        }
+        let before = out.len();
+        fill_segment(a, b, spacing, &mut out);
+        out_roles.resize(out_roles.len() + out.len() - before, None);
         out.push(b);
         out_roles.push(*r);
     }

@@ -587,17 +587,17 @@ fn resample(poly: &[Vec2], spacing: f32) -> Vec<Vec2> {
     let mut out = Vec::with_capacity(poly.len());
     out.push(poly[0]);
     for w in poly.windows(2) {
-        let (a, b) = (w[0], w[1]);
-        let k = ((b - a).length() / spacing).ceil().max(1.0) as usize;
-        for s in 1..=k {
-            out.push(if s == k {
-                b
-            } else {
-                a.lerp(b, s as f32 / k as f32)
-            });
-        }
+        fill_segment(w[0], w[1], spacing, &mut out);
+        out.push(w[1]);
     }
     out
+}
+
+/// Push the points strictly inside `a → b` that split it evenly into parts of at most
+/// `spacing` (the ends are not pushed).
+pub(crate) fn fill_segment(a: Vec2, b: Vec2, spacing: f32, out: &mut Vec<Vec2>) {
+    let k = ((b - a).length() / spacing).ceil().max(1.0) as usize;
+    out.extend((1..k).map(|s| a.lerp(b, s as f32 / k as f32)));
 }
 
 #[cfg(test)]

@@ -9,6 +9,7 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use tsd_dqn::{DqnError, GreedyPolicy, Model};
+use tsd_sim::eval::defaults;
 use tsd_sim::{EnvConfig, EvalConfig, Policy, RunnerConfig};
 
 use crate::errors::{config_err, decomp_err, io_error, sim_err, ConfigError, ModelError};
@@ -361,14 +362,6 @@ fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, EnvConfig)> 
     }
 }
 
-/// The default `max_subgoal_distance` for an SLE of side L, the CLI's: L/2 capped at 4 m.
-pub fn default_dmax(sle: f64) -> f64 {
-    (sle / 2.0).min(4.0)
-}
-
-/// The model family `evaluate` uses when no model is given (the CLI's default too).
-pub const DEFAULT_MODEL_FAMILY: &str = "buildings";
-
 /// Run the map evaluation protocol (the paper's Tables 4 and 5, `tsd eval --json`): `trials`
 /// transports of the box from the task's start to its goal, trial `i` seeded `seed + i`,
 /// through the sub-goals of a decomposition with `sle_size` and `max_subgoal_distance`
@@ -423,33 +416,29 @@ pub fn evaluate<'py>(
         Some(s) => s,
         None => match &model {
             Some(ModelArg::Policy(p)) => f64::from(p.bind(py).borrow().model.meta.sle_size_m),
-            _ => 12.0,
+            _ => f64::from(defaults::SLE_SIZE_M),
         },
     };
     let family = if paper {
         "paper".to_string()
     } else {
-        models.unwrap_or_else(|| DEFAULT_MODEL_FAMILY.to_string())
+        models.unwrap_or_else(|| defaults::MODEL_FAMILY.to_string())
     };
-    let stem = match family.as_str() {
-        "paper" => "sle",
-        "buildings" => "buildings",
-        other => {
-            return Err(config_err(
-                "models",
-                other,
-                "expected \"paper\" or \"buildings\"",
-            ))
-        }
+    let Some(name) = defaults::model_name(&family, sle as f32) else {
+        return Err(config_err(
+            "models",
+            family,
+            "expected \"paper\" or \"buildings\"",
+        ));
     };
-    let model = match model {
-        Some(m) => m,
-        None => ModelArg::Path(PathBuf::from(format!("{stem}{}", sle.round() as i64))),
-    };
+    let model = model.unwrap_or_else(|| ModelArg::Path(PathBuf::from(name)));
     let (model, env_cfg) = load_policy(py, model)?;
     let (start, goal) = task_points(&map, start, goal)?;
     let dmax = if tsd {
-        Some(max_subgoal_distance.unwrap_or_else(|| default_dmax(sle)))
+        Some(
+            max_subgoal_distance
+                .unwrap_or_else(|| f64::from(defaults::max_subgoal_distance(sle as f32))),
+        )
     } else {
         None
     };

@@ -6,14 +6,37 @@ use std::collections::BTreeMap;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use tsd_decomp::{Map, Plan};
-
 use std::sync::Arc;
 
-use tsd_decomp::{DecompConfig, SubgoalRole};
+use tsd_decomp::{DecompConfig, Map, Plan, SubgoalRole};
 
 use crate::runner::{run_transport_with, Replanner};
 use crate::{EnvConfig, FailureCause, Policy, PushEnv, Result, RunnerConfig, Vec2};
+
+/// The evaluation defaults of `tsd eval` and `tsd.evaluate` on a map, one table for both.
+pub mod defaults {
+    /// The SLE side when neither the caller nor the model gives one, m.
+    pub const SLE_SIZE_M: f32 = 12.0;
+    /// The shipped model family used on a map (`buildings`: `buildings<L>`; `paper`: `sle<L>`),
+    /// chosen from the buildings table of docs/results.md.
+    pub const MODEL_FAMILY: &str = "buildings";
+
+    /// The default `d_max` for an SLE of side `sle_m`: L/2, capped at 4 m.
+    pub fn max_subgoal_distance(sle_m: f32) -> f32 {
+        (sle_m / 2.0).min(4.0)
+    }
+
+    /// The shipped model's name (file stem) of `family` for SLE side `sle_m`, e.g.
+    /// `buildings12`, `sle6`; `None` for an unknown family.
+    pub fn model_name(family: &str, sle_m: f32) -> Option<String> {
+        let stem = match family {
+            "paper" => "sle",
+            "buildings" => "buildings",
+            _ => return None,
+        };
+        Some(format!("{stem}{}", sle_m.round() as i64))
+    }
+}
 
 /// The most trials one evaluation runs: 500 times the paper's 200. At 100,000 trials the
 /// standard error of a success rate is below 0.16 percentage points, so more add nothing a

@@ -467,6 +467,7 @@ impl Transport {
         let r = cfg.physics.robot_radius_m + cfg.physics.collision_margin_m + margin;
         let (p, th) = env.world().robot_pose();
         let dt = cfg.control_period_s;
+        let now = walls.distance(p);
         for (a, &(v, w)) in cfg.actions.iter().enumerate() {
             if v == 0.0 {
                 continue;
@@ -484,7 +485,6 @@ impl Transport {
             };
             // Allowed when the disc keeps the margin, or at least gains distance (a robot
             // already close may back off the wall by turning away).
-            let now = walls.distance(p);
             let ok = [0.5 * dt, dt].iter().all(|t| {
                 let q = at(*t);
                 walls.clear_of(q, r) || walls.distance(q) > now
@@ -523,7 +523,7 @@ impl Transport {
             replanned: false,
         };
         if r.info.end == EndReason::Collision {
-            return Ok(self.end(out, Some(FailureCause::Collision), env));
+            return Ok(self.end(out, Some(FailureCause::Collision)));
         }
         let before = self.k;
         let success = self.advance(env)?;
@@ -534,7 +534,7 @@ impl Transport {
         }
         if success {
             out.info = env.info();
-            return Ok(self.end(out, None, env));
+            return Ok(self.end(out, None));
         }
         // The env ends an episode on a success within its own radius; when the runner's radius
         // for this sub-goal is smaller, moving the goal (to the same point) continues it.
@@ -553,26 +553,26 @@ impl Transport {
             let stalled = self.stall_since >= self.cfg.stall_steps;
             let off = self.off_course(env.info().box_pos) > self.cfg.off_course_m;
             if self.steps >= self.total_budget {
-                return Ok(self.end(out, Some(FailureCause::Budget), env));
+                return Ok(self.end(out, Some(FailureCause::Budget)));
             }
             if stalled || off || budget_spent {
                 if self.replans >= self.cfg.max_replans {
                     if budget_spent {
-                        return Ok(self.end(out, Some(FailureCause::Budget), env));
+                        return Ok(self.end(out, Some(FailureCause::Budget)));
                     }
                 } else if self.replan_now(env)? {
                     out.replanned = true;
                     out.advanced = true;
                     if self.k >= self.subgoals.len() {
                         out.info = env.info();
-                        return Ok(self.end(out, None, env));
+                        return Ok(self.end(out, None));
                     }
                 } else if budget_spent {
-                    return Ok(self.end(out, Some(FailureCause::Budget), env));
+                    return Ok(self.end(out, Some(FailureCause::Budget)));
                 }
             }
         } else if budget_spent {
-            return Ok(self.end(out, Some(FailureCause::Budget), env));
+            return Ok(self.end(out, Some(FailureCause::Budget)));
         }
         out.info = env.info();
         Ok(out)
@@ -622,20 +622,11 @@ impl Transport {
         Ok(true)
     }
 
-    fn end(
-        &mut self,
-        mut out: TransportStep,
-        failure: Option<FailureCause>,
-        env: &mut PushEnv,
-    ) -> TransportStep {
+    fn end(&mut self, mut out: TransportStep, failure: Option<FailureCause>) -> TransportStep {
         self.status = Status::Done(failure);
         out.done = true;
         out.success = failure.is_none();
         out.failure = failure;
-        let end = env.info();
-        if self.cfg.trajectory_every > 0 && self.trajectory.last() != Some(&end.box_pos) {
-            self.trajectory.push(end.box_pos);
-        }
         out
     }
 
@@ -704,8 +695,8 @@ pub fn run_transport_with(
     }
     while !t.is_done() {
         let action = if cfg.safety_margin_m.is_some() {
-            let allowed = t.allowed_actions(env).to_vec();
-            policy.act_masked(env.obs(), &allowed)
+            let allowed = t.allowed_actions(env);
+            policy.act_masked(env.obs(), allowed)
         } else {
             policy.act(env.obs())
         };
