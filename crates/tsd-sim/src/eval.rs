@@ -352,20 +352,25 @@ mod tests {
     use super::*;
     use crate::GreedyPusher;
 
-    #[test]
-    fn evaluation_counts_trials_and_is_deterministic() {
-        let map = Map::square(6.0);
-        let subgoals = [Vec2::new(4.5, 3.0)];
-        let task = EvalTask {
-            map: &map,
+    /// A one-hop task across the 6 m square `map`.
+    fn square_task<'a>(map: &'a Map, subgoals: &'a [Vec2]) -> EvalTask<'a> {
+        EvalTask {
+            map,
             box_start: Vec2::new(2.0, 3.0),
-            subgoals: &subgoals,
+            subgoals,
             sle_size: 6.0,
             max_subgoal_distance: None,
             shortest_path_m: 2.5,
             roles: &[],
             replanner: None,
-        };
+        }
+    }
+
+    #[test]
+    fn evaluation_counts_trials_and_is_deterministic() {
+        let map = Map::square(6.0);
+        let subgoals = [Vec2::new(4.5, 3.0)];
+        let task = square_task(&map, &subgoals);
         let env_cfg = EnvConfig::default();
         let cfg = EvalConfig {
             trials: 6,
@@ -411,16 +416,7 @@ mod tests {
     fn evaluate_refuses_zero_trials_before_running_any() {
         let map = Map::square(6.0);
         let subgoals = [Vec2::new(4.5, 3.0)];
-        let task = EvalTask {
-            map: &map,
-            box_start: Vec2::new(2.0, 3.0),
-            subgoals: &subgoals,
-            sle_size: 6.0,
-            max_subgoal_distance: None,
-            shortest_path_m: 2.5,
-            roles: &[],
-            replanner: None,
-        };
+        let task = square_task(&map, &subgoals);
         let env_cfg = EnvConfig::default();
         let cfg = EvalConfig {
             trials: 0,
