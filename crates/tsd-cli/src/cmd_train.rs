@@ -346,6 +346,14 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     if let Some(bar) = &hooks.bar {
         bar.finish_and_clear();
     }
+    let mut line = serde_json::to_value(&report.timings)?;
+    line["type"] = "timings".into();
+    line["episodes"] = report.episodes.into();
+    line["env_steps"] = report.env_steps.into();
+    line["gradient_steps"] = report.gradient_steps.into();
+    writeln!(hooks.metrics, "{line}")
+        .with_context(|| format!("writing {}/metrics.jsonl", args.out.display()))?;
+    eprintln!("where the time went:\n{}", report.timings.table());
     let meta = ModelMeta {
         obs_layout: env_cfg.obs_layout(),
         obs_dim: env_cfg.obs_dim(),
@@ -376,6 +384,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         "wall_s": report.wall_s,
         "final_eval": report.final_eval,
         "test": report.test,
+        "timings": report.timings,
         "model": model_path,
     });
     write_atomic(

@@ -147,12 +147,14 @@ impl Default for DqnConfig {
 impl DqnConfig {
     /// The paper's Algorithm 1: one environment; collect one episode (at most 1000 steps)
     /// ε-greedily, then 200 gradient iterations on minibatches of 512; the target network is
-    /// copied every 32 gradient iterations; every 500 episodes the greedy policy runs 30 fresh
+    /// copied every 32 episodes (6400 gradient iterations); every 500 episodes the greedy policy runs 30 fresh
     /// episodes and training stops at a success rate of at least 0.98.
     ///
-    /// Choices the paper leaves open: the target period counts gradient iterations (32
-    /// episodes would be 6400 gradient steps between syncs, so slow that bootstrapped values
-    /// barely move; 32 iterations gives about six syncs per episode); ε falls linearly from 1.0
+    /// Choices the paper leaves open: the target period counts **episodes**, as Algorithm 1's
+    /// loop reads: the target network is copied after every 32 training rounds of 200
+    /// iterations, i.e. every 6400 gradient steps (a period of 32 *iterations* makes the
+    /// bootstrapped values grow without bound — mean Q 3e3 after 4400 steps at L = 6, with
+    /// rewards below 1.1 per step: docs/results.md, "The paper preset"); ε falls linearly from 1.0
     /// to 0.1 over the first 10% of `max_episodes` = 20000 episodes (2000 episodes, the number
     /// the paper needed for L = 6); the squared TD error (no Huber), no double DQN, no clipping;
     /// a replay memory of 100 000 transitions.
@@ -168,7 +170,7 @@ impl DqnConfig {
             buffer_size: 100_000,
             gamma: 0.99,
             tau: 1.0,
-            target_network_frequency: 32,
+            target_network_frequency: 32 * 200,
             batch_size: 512,
             start_e: 1.0,
             end_e: 0.1,

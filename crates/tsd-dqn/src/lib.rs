@@ -29,5 +29,5 @@ pub use replay::{Batch, ReplayBuffer, Transition};
 pub use schedule::linear_schedule;
 pub use train::{
     evaluate_greedy, train, Counters, EvalKind, EvalRecord, EvalResult, NoHooks, Progress,
-    StopReason, TrainHooks, TrainReport, Trainer,
+    StopReason, Timings, TrainHooks, TrainReport, Trainer,
 };

@@ -175,6 +175,72 @@ pub struct TrainReport {
     pub test: Option<EvalResult>,
     /// The trained online network.
     pub network: QNetwork,
+    /// Where this run's wall time went.
+    pub timings: Timings,
+}
+
+/// Where a run's wall time went, in seconds (since the start or resume of this run). The
+/// parts are measured around the loop's phases; `other` is the rest of the wall time (hooks,
+/// metrics, bookkeeping).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Timings {
+    /// Stepping the training environments (the physics) and resetting ended episodes.
+    pub env_step_s: f64,
+    /// Choosing actions: ε draws and the online network's forward pass.
+    pub act_s: f64,
+    /// Writing transitions into the replay memory.
+    pub replay_push_s: f64,
+    /// Drawing minibatches from the replay memory.
+    pub replay_sample_s: f64,
+    /// Gradient steps (forward, backward, Adam, target copies).
+    pub update_s: f64,
+    /// Periodic evaluations and the final test.
+    pub eval_s: f64,
+    /// Writing checkpoints.
+    pub checkpoint_s: f64,
+    /// The rest of the wall time.
+    pub other_s: f64,
+    /// Wall time of the run.
+    pub wall_s: f64,
+}
+
+impl Timings {
+    /// `other_s` and `wall_s` from the run's total wall time.
+    fn close(&mut self, wall_s: f64) {
+        let parts = self.env_step_s
+            + self.act_s
+            + self.replay_push_s
+            + self.replay_sample_s
+            + self.update_s
+            + self.eval_s
+            + self.checkpoint_s;
+        self.wall_s = wall_s;
+        self.other_s = (wall_s - parts).max(0.0);
+    }
+
+    /// One line per part with its share of the wall time, for people.
+    pub fn table(&self) -> String {
+        let w = self.wall_s.max(1e-9);
+        let rows = [
+            ("env stepping", self.env_step_s),
+            ("action selection", self.act_s),
+            ("replay push", self.replay_push_s),
+            ("replay sampling", self.replay_sample_s),
+            ("gradient steps", self.update_s),
+            ("evaluations", self.eval_s),
+            ("checkpoints", self.checkpoint_s),
+            ("other", self.other_s),
+        ];
+        let mut out = String::new();
+        for (name, v) in rows {
+            out.push_str(&format!(
+                "{name:>17}: {v:9.2} s ({:5.1} %)\n",
+                100.0 * v / w
+            ));
+        }
+        out.push_str(&format!("{:>17}: {:9.2} s", "wall", self.wall_s));
+        out
+    }
 }
 
 /// Callbacks of the training loop (progress bars, metrics files). Every method has an empty
@@ -307,6 +373,7 @@ pub struct Trainer<E: Environment> {
     last_mean_q: f32,
     stop: Option<Arc<AtomicBool>>,
     checkpoint_path: Option<PathBuf>,
+    timings: Timings,
 }
 
 impl<E: Environment> Trainer<E> {
@@ -375,6 +442,7 @@ impl<E: Environment> Trainer<E> {
             last_mean_q: 0.0,
             stop: None,
             checkpoint_path: None,
+            timings: Timings::default(),
             cfg: cfg.clone(),
             envs,
             eval_envs,
@@ -572,6 +640,7 @@ impl<E: Environment> Trainer<E> {
     fn vector_step(&mut self) -> Result<Vec<Finished>> {
         let n = self.envs.len();
         let d = self.obs_dim;
+        let t0 = Instant::now();
         let eps = self.epsilon();
         self.obs.copy_from_slice(self.envs.obs());
         let mut greedy = vec![false; n];
@@ -589,7 +658,9 @@ impl<E: Environment> Trainer<E> {
                 self.actions[i] = argmax(&q[i * self.n_actions..(i + 1) * self.n_actions]);
             }
         }
+        let t1 = Instant::now();
         self.envs.step(&self.actions)?;
+        let t2 = Instant::now();
         let mut finished = Vec::new();
         let mut any_ended = false;
         for i in 0..n {
@@ -614,12 +685,17 @@ impl<E: Environment> Trainer<E> {
                 any_ended = true;
             }
         }
+        let t3 = Instant::now();
         if any_ended {
             let seeds = std::mem::take(&mut self.reset_seeds);
             let started = self.start_episodes(&seeds);
             self.reset_seeds = seeds;
             started?;
         }
+        let t4 = Instant::now();
+        self.timings.act_s += (t1 - t0).as_secs_f64();
+        self.timings.env_step_s += ((t2 - t1) + (t4 - t3)).as_secs_f64();
+        self.timings.replay_push_s += (t3 - t2).as_secs_f64();
         self.counters.vector_steps += 1;
         Ok(finished)
     }
@@ -627,9 +703,13 @@ impl<E: Environment> Trainer<E> {
     /// `k` gradient steps.
     fn train_steps(&mut self, k: u64) -> Result<()> {
         for _ in 0..k {
+            let t0 = Instant::now();
             self.replay
                 .sample_into(self.cfg.batch_size, &mut self.replay_rng, &mut self.batch)?;
+            let t1 = Instant::now();
             let stats = self.learner.update(&self.batch)?;
+            self.timings.replay_sample_s += (t1 - t0).as_secs_f64();
+            self.timings.update_s += t1.elapsed().as_secs_f64();
             self.last_loss = stats.loss;
             self.last_mean_q = stats.mean_q;
         }
@@ -661,14 +741,23 @@ impl<E: Environment> Trainer<E> {
     /// Run `episodes` greedy episodes with seeds `seed_base + j` on the evaluation
     /// environments (in lockstep, one batched forward per step).
     pub fn evaluate(&mut self, episodes: u64, seed_base: u64) -> Result<EvalResult> {
-        evaluate_greedy(
+        let t0 = Instant::now();
+        let result = evaluate_greedy(
             self.learner.online(),
             &mut self.eval_envs,
             episodes,
             seed_base,
             self.cfg.max_episode_steps,
             self.cfg.parallel_envs,
-        )
+        );
+        self.timings.eval_s += t0.elapsed().as_secs_f64();
+        result
+    }
+
+    /// Where this run's wall time went so far (`other_s` and `wall_s` are filled in at the
+    /// end of [`Trainer::run`]).
+    pub fn timings(&self) -> &Timings {
+        &self.timings
     }
 
     fn progress(&self, last: (f64, bool, u64), start: &Instant, steps0: u64) -> Progress {
@@ -720,6 +809,7 @@ impl<E: Environment> Trainer<E> {
     /// Train until solved, out of budget or stopped; then (unless stopped) run the final test.
     pub fn run(&mut self, hooks: &mut dyn TrainHooks) -> Result<TrainReport> {
         let start = Instant::now();
+        self.timings = Timings::default();
         let steps0 = self.counters.env_steps;
         let mut best: Option<(f64, QNetwork)> = None;
         let reason = loop {
@@ -767,7 +857,7 @@ impl<E: Environment> Trainer<E> {
                     self.counters.next_checkpoint_at += self.cfg.checkpoint_every_episodes;
                 }
                 if let Some(p) = self.checkpoint_path.clone() {
-                    self.save_checkpoint(&p)?;
+                    self.timed_checkpoint(&p)?;
                     hooks.on_checkpoint(&p);
                 }
             }
@@ -776,7 +866,7 @@ impl<E: Environment> Trainer<E> {
             }
         };
         if let Some(p) = self.checkpoint_path.clone() {
-            self.save_checkpoint(&p)?;
+            self.timed_checkpoint(&p)?;
             hooks.on_checkpoint(&p);
         }
         if let Some((_, net)) = &best {
@@ -791,7 +881,9 @@ impl<E: Environment> Trainer<E> {
             hooks.on_eval(&rec);
             test = Some(result);
         }
+        self.timings.close(start.elapsed().as_secs_f64());
         Ok(TrainReport {
+            timings: self.timings.clone(),
             stop_reason: reason,
             episodes: self.counters.episodes,
             env_steps: self.counters.env_steps,
@@ -807,6 +899,13 @@ impl<E: Environment> Trainer<E> {
             evals: self.evals.clone(),
             network: self.learner.online().clone(),
         })
+    }
+
+    fn timed_checkpoint(&mut self, path: &Path) -> Result<()> {
+        let t0 = Instant::now();
+        let r = self.save_checkpoint(path);
+        self.timings.checkpoint_s += t0.elapsed().as_secs_f64();
+        r
     }
 
     /// Write a checkpoint to `path` atomically: online and target weights, Adam's moments,
