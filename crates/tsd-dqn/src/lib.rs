@@ -13,6 +13,7 @@ pub mod error;
 pub mod learner;
 pub mod model;
 pub mod network;
+pub mod onnx;
 pub mod replay;
 pub mod schedule;
 pub mod toy;
