@@ -1,4 +1,4 @@
-//! `tsd`: train, evaluate, decompose, reproduce, benchmark.
+//! `tsd`: train, evaluate, decompose, reproduce, benchmark, export.
 
 // The CLI's output is its purpose.
 #![allow(clippy::print_stdout)]
@@ -6,6 +6,7 @@
 mod cmd_bench;
 mod cmd_decompose;
 mod cmd_eval;
+mod cmd_export;
 mod cmd_import;
 mod cmd_maps;
 mod cmd_reproduce;
@@ -40,6 +41,8 @@ enum Command {
     Maps(cmd_maps::MapsArgs),
     /// Convert a ROS map_server occupancy grid (YAML + PGM/PNG) into a map file.
     ImportMap(cmd_import::ImportArgs),
+    /// Export a model's Q-network as an ONNX file (docs/deploy.md).
+    Export(cmd_export::ExportArgs),
 }
 
 fn main() {
@@ -66,6 +69,7 @@ fn main() {
         Command::Bench(a) => cmd_bench::run(&a),
         Command::Maps(a) => cmd_maps::run(&a),
         Command::ImportMap(a) => cmd_import::run(&a),
+        Command::Export(a) => cmd_export::run(&a),
     };
     if let Err(e) = result {
         eprintln!("error: {}", one_line(&e));

@@ -294,6 +294,12 @@ pub fn observation_elements(cfg: &EnvConfig) -> Vec<ObsElement> {
     out
 }
 
+/// `x` as the `f64` of its shortest decimal form (`0.3f32` → `0.3`, not `0.30000001192092896`),
+/// so that JSON built with `json!` reads as the configuration was written.
+fn dec(x: f32) -> f64 {
+    x.to_string().parse().unwrap_or(f64::from(x))
+}
+
 /// The environment configuration a model was trained with (its metadata), else the default.
 pub fn env_config_of(model: &Model) -> Result<EnvConfig> {
     match &model.meta.env_config {
@@ -320,57 +326,53 @@ fn model_name(model: &Model) -> std::path::PathBuf {
 /// `tsd.obs_layout` (the descriptor the model was trained on), `tsd.obs_dim`,
 /// `tsd.observation` (JSON: [`observation_elements`]), `tsd.lidar` (JSON: beams, angles,
 /// ranges), `tsd.actions` (JSON: index → `v_mps`, `omega_radps`), `tsd.n_actions`,
-/// `tsd.control_period_s`, `tsd.sle_size_m`, `tsd.preset`, `tsd.sle_regime`,
+/// `tsd.control_period_s`, `tsd.sle_size_m`, `tsd.preset`, `tsd.sle_regime` (`empty` or
+/// `buildings`),
 /// `tsd.distance_scale_m`, `tsd.sizes` (JSON), `tsd.io` (JSON: input and output names),
 /// `tsd.env_config` (JSON: the full environment configuration), `tsd.model_meta` (JSON: the
 /// model file's own metadata).
 pub fn metadata(model: &Model, cfg: &EnvConfig) -> Result<Vec<(String, String)>> {
     let meta = &model.meta;
     let js = |v: serde_json::Value| v.to_string();
+    let text = |what: &str, r: serde_json::Result<String>| {
+        r.map_err(|e| {
+            DqnError::bad_model(model_name(model), what, format!("cannot serialise: {e}"))
+        })
+    };
     let actions: Vec<serde_json::Value> = meta
         .actions
         .iter()
         .enumerate()
-        .map(|(i, (v, w))| json!({"index": i, "v_mps": v, "omega_radps": w}))
+        .map(|(i, (v, w))| json!({"index": i, "v_mps": dec(*v), "omega_radps": dec(*w)}))
         .collect();
     let n = cfg.n_rays;
-    let angles: Vec<f32> = (0..n).map(|i| beam_angle_rad(i, n)).collect();
+    let angles: Vec<f64> = (0..n).map(|i| dec(beam_angle_rad(i, n))).collect();
     let lidar = json!({
         "n_beams": n,
         "obs_indices": [0, n],
         "angles_rad": angles,
         "angle_min_rad": 0.0,
-        "angle_increment_rad": beam_angle_rad(1, n),
+        "angle_increment_rad": dec(beam_angle_rad(1, n)),
         "direction": "counter-clockwise from the robot's heading (x forward, y left); beam 0 straight ahead; 360 deg",
         "origin": "the robot's centre",
-        "max_range_m": cfg.lidar_range_m,
-        "min_range_m": cfg.lidar_min_range_m,
+        "max_range_m": dec(cfg.lidar_range_m),
+        "min_range_m": dec(cfg.lidar_min_range_m),
         "obs_value": "range_m / max_range_m, the range clamped to [min_range_m, max_range_m]; no return reads as max_range_m",
-        "trained_noise_std_m": cfg.lidar_noise_std_m,
+        "trained_noise_std_m": dec(cfg.lidar_noise_std_m),
     });
-    let env_json = serde_json::to_value(cfg).map_err(|e| {
-        DqnError::bad_model(
-            model_name(model),
-            "env_config",
-            format!("cannot serialise: {e}"),
-        )
-    })?;
-    let meta_json = serde_json::to_value(meta).map_err(|e| {
-        DqnError::bad_model(model_name(model), "tsd", format!("cannot serialise: {e}"))
-    })?;
-    let observation = serde_json::to_value(observation_elements(cfg)).map_err(|e| {
-        DqnError::bad_model(
-            model_name(model),
-            "obs_layout",
-            format!("cannot serialise: {e}"),
-        )
-    })?;
+    // Serialised as text directly: f32 fields print in their shortest form.
+    let env_json = text("env_config", serde_json::to_string(cfg))?;
+    let meta_json = text("tsd", serde_json::to_string(meta))?;
+    let observation = text(
+        "obs_layout",
+        serde_json::to_string(&observation_elements(cfg)),
+    )?;
     Ok(vec![
         ("tsd.version".into(), env!("CARGO_PKG_VERSION").into()),
         ("tsd.model_version".into(), meta.version.clone()),
         ("tsd.obs_layout".into(), meta.obs_layout.clone()),
         ("tsd.obs_dim".into(), meta.obs_dim.to_string()),
-        ("tsd.observation".into(), js(observation)),
+        ("tsd.observation".into(), observation),
         ("tsd.lidar".into(), js(lidar)),
         ("tsd.actions".into(), js(json!(actions))),
         ("tsd.n_actions".into(), meta.actions.len().to_string()),
@@ -380,10 +382,7 @@ pub fn metadata(model: &Model, cfg: &EnvConfig) -> Result<Vec<(String, String)>>
         ),
         ("tsd.sle_size_m".into(), meta.sle_size_m.to_string()),
         ("tsd.preset".into(), meta.preset.clone()),
-        (
-            "tsd.sle_regime".into(),
-            js(serde_json::to_value(cfg.sle_regime).unwrap_or_default()),
-        ),
+        ("tsd.sle_regime".into(), cfg.sle_regime.name().to_string()),
         (
             "tsd.distance_scale_m".into(),
             cfg.distance_scale_m.to_string(),
@@ -399,8 +398,8 @@ pub fn metadata(model: &Model, cfg: &EnvConfig) -> Result<Vec<(String, String)>>
                 "greedy_action": "argmax over the last axis of q (ties: the lowest index)",
             })),
         ),
-        ("tsd.env_config".into(), js(env_json)),
-        ("tsd.model_meta".into(), js(meta_json)),
+        ("tsd.env_config".into(), env_json),
+        ("tsd.model_meta".into(), meta_json),
     ])
 }
 
