@@ -32,6 +32,7 @@ from tsd._tsd import (
     builtin_models,
     decompose,
     evaluate,
+    export_onnx,
     load_map,
     maps,
 )
@@ -59,6 +60,7 @@ __all__ = [
     "builtin_models",
     "decompose",
     "evaluate",
+    "export_onnx",
     "load_map",
     "maps",
 ]

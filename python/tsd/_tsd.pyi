@@ -27,6 +27,7 @@ __all__ = [
     "builtin_models",
     "decompose",
     "evaluate",
+    "export_onnx",
     "load_map",
     "maps",
 ]
@@ -246,6 +247,10 @@ class Policy:
         """An ``int`` for one observation, an int64 array for a batch ``(n, obs_dim)``."""
     def q_values(self, obs: ArrayLike) -> _F32: ...
     def check_compatible(self, env: Any) -> None: ...
+    def export_onnx(self, path: _Path) -> None:
+        """Write the Q-network as an ONNX file (input ``obs`` float32 ``[N, obs_dim]``, output
+        ``q`` float32 ``[N, n_actions]``, opset 13) with the observation layout, the action
+        table and the training facts in its ``metadata_props``; see docs/deploy.md."""
     @property
     def obs_dim(self) -> int: ...
     @property
@@ -262,6 +267,9 @@ class Policy:
     def metadata(self) -> str: ...
     @property
     def env_config(self) -> str: ...
+
+def export_onnx(model: Union[Policy, _Path], path: _Path) -> None:
+    """Write a model's Q-network (a ``Policy``, a model name or a path) as an ONNX file."""
 
 def builtin_models() -> list[str]:
     """The names of the models built into the extension (``models/`` at build time)."""

@@ -47,8 +47,10 @@ pub fn run(args: &ExportArgs) -> Result<()> {
     let path = resolve_model(&args.model);
     if !path.exists() {
         bail!(
-            "--model {}: no such model file (give a .safetensors file or a shipped model's name: sle6, sle8, sle12, buildings6, buildings8, buildings12)",
-            args.model.display()
+            "--model {}: no such model file (give a .safetensors file or the name of a model in {}: {})",
+            args.model.display(),
+            models_dir().display(),
+            shipped_names().join(", ")
         );
     }
     if path.is_dir() {
@@ -117,6 +119,21 @@ pub fn run(args: &ExportArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The names of the models in [`models_dir`] (`sle6`, …), sorted.
+fn shipped_names() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(models_dir())
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().to_string();
+            name.strip_suffix(".safetensors").map(str::to_string)
+        })
+        .collect();
+    names.sort();
+    names
 }
 
 /// Whether `a` and `b` name the same existing file.

@@ -24,7 +24,7 @@ mod _tsd {
     #[pymodule_export]
     use crate::plan::{decompose, PyPlan};
     #[pymodule_export]
-    use crate::policy::{builtin_models, evaluate, PyPolicy};
+    use crate::policy::{builtin_models, evaluate, export_onnx, PyPolicy};
     #[pymodule_export]
     use crate::vector::PyVectorPushEnv;
 

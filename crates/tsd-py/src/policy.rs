@@ -337,6 +337,14 @@ impl PyPolicy {
             .map_err(|e| ModelError::new_err(format!("cannot serialise the config: {e}")))
     }
 
+    /// Write the Q-network as an ONNX file at `path` (input `obs` float32 `[N, obs_dim]`,
+    /// output `q` float32 `[N, n_actions]`, opset 13; the observation layout, the action table
+    /// and the training facts in its `metadata_props`); written atomically, the folder must
+    /// exist. See docs/deploy.md.
+    fn export_onnx(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        write_onnx(py, &self.model, &self.env_config, &path)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Policy(path={:?}, sle_size={}, obs_dim={}, n_actions={})",
@@ -346,6 +354,31 @@ impl PyPolicy {
             self.model.meta.actions.len()
         )
     }
+}
+
+/// `model`'s ONNX file at `path` (`tsd_dqn::onnx`), the GIL released while it is written.
+fn write_onnx(py: Python<'_>, model: &Model, cfg: &EnvConfig, path: &Path) -> PyResult<()> {
+    if path.as_os_str().is_empty() || path.file_name().is_none() || path.is_dir() {
+        return Err(config_err(
+            "path",
+            path.display(),
+            "must name a file (not a folder)",
+        ));
+    }
+    let bytes = tsd_dqn::onnx::to_onnx(model, cfg).map_err(dqn_err)?;
+    py.detach(|| tsd_sim::fsio::write_atomic(path, &bytes))
+        .map_err(|e| {
+            let p = path.display().to_string();
+            io_error(&e, &p, format!("{p}: cannot write the ONNX file: {e}"))
+        })
+}
+
+/// Write a model's Q-network as an ONNX file at `path` (see `Policy.export_onnx`); `model` is
+/// a `Policy`, a model name (`sle6`) or a path.
+#[pyfunction]
+pub fn export_onnx(py: Python<'_>, model: ModelArg, path: PathBuf) -> PyResult<()> {
+    let (model, cfg) = load_policy(py, model)?;
+    write_onnx(py, &model, &cfg, &path)
 }
 
 fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, EnvConfig)> {
