@@ -200,3 +200,99 @@ def test_the_file_passes_the_onnx_checker(tmp_path: Path) -> None:
     assert model.ir_version == 8
     assert [(o.domain, o.version) for o in model.opset_import] == [("", 13)]
     assert {n.op_type for n in model.graph.node} == {"Gemm", "Relu"}
+
+
+def deploy_lidar(
+    ranges: np.ndarray,
+    angle_min: float,
+    angle_increment: float,
+    beams: np.ndarray,
+    r_min: float,
+    r_max: float,
+    tol_rad: float,
+) -> np.ndarray:
+    """docs/deploy.md's resampling of a scan (laser frame = the robot's centre here): the
+    minimum range within ``tol_rad`` of each model beam, no return as the maximum range."""
+    a = angle_min + angle_increment * np.arange(len(ranges))
+    ok = np.isfinite(ranges)
+    rb, ab = ranges[ok], a[ok]
+    out = np.full(len(beams), r_max)
+    for i, th in enumerate(beams):
+        d = np.abs((ab - th + np.pi) % (2 * np.pi) - np.pi)
+        hits = rb[d <= tol_rad]
+        if hits.size:
+            out[i] = hits.min()
+    return np.clip(out, r_min, r_max) / r_max
+
+
+def deploy_tail(info: dict[str, Any], d_scale: float) -> list[float]:
+    """docs/deploy.md's box, goal and yaw elements from the poses."""
+    (rx, ry), ryaw = info["robot_pos"], info["robot_heading_rad"]
+    (bx, by), byaw = info["box_pos"], info["box_yaw_rad"]
+    gx, gy = info["goal"]
+
+    def polar(vx: float, vy: float) -> list[float]:
+        n = math.hypot(vx, vy)
+        if n < 1e-9:
+            return [n / d_scale, 1.0, 0.0]
+        ux, uy = vx / n, vy / n
+        c, s = math.cos(ryaw), math.sin(ryaw)
+        return [n / d_scale, ux * c + uy * s, -ux * s + uy * c]
+
+    psi4 = 4.0 * (byaw - ryaw)
+    return polar(bx - rx, by - ry) + polar(gx - bx, gy - by) + [math.cos(psi4), math.sin(psi4)]
+
+
+def test_the_deploy_recipe_rebuilds_the_observation() -> None:
+    """The observation of docs/deploy.md, built from the poses and a dense 360-sample scan (a
+    second environment with 360 beams set to the same state, as a LaserScan of 1 deg from the
+    robot's centre), is the environment's."""
+    policy = tsd.Policy.load(SHIPPED[0])
+    # The empty SLE: the two environments share their walls (a building layout is drawn per
+    # reset).
+    cfg = {**json.loads(policy.env_config), "sle_regime": "empty"}
+    env = tsd.PushEnv(sle_size=policy.sle_size, config=json.dumps(cfg))
+    dense = tsd.PushEnv(sle_size=policy.sle_size, config=json.dumps({**cfg, "n_rays": 360}))
+    beams = 2 * np.pi * np.arange(cfg["n_rays"]) / cfg["n_rays"]
+    rng = np.random.default_rng(0)
+    checked = skipped = 0
+    obs = env.reset(7)
+    for _ in range(300):
+        info = env.info()
+        try:
+            dense.set_state(
+                tuple(info["box_pos"]),
+                info["box_yaw_rad"],
+                tuple(info["robot_pos"]),
+                info["robot_heading_rad"],
+                tuple(info["goal"]),
+            )
+        except tsd.SimError:
+            # The robot in contact with the box: set_state refuses overlapping placements.
+            skipped += 1
+        else:
+            check_deploy_observation(dense, info, obs, cfg, beams)
+            checked += 1
+        action = policy.act(obs) if rng.random() > 0.3 else int(rng.integers(policy.n_actions))
+        obs, _, terminated, truncated = env.step(action)
+        if terminated or truncated:
+            obs = env.reset(int(rng.integers(1 << 30)))
+    assert checked >= 200, f"only {checked} states checked ({skipped} refused by set_state)"
+
+
+def check_deploy_observation(
+    dense: tsd.PushEnv,
+    info: dict[str, Any],
+    obs: np.ndarray,
+    cfg: dict[str, Any],
+    beams: np.ndarray,
+) -> None:
+    """The recipe's observation for the state of ``info`` (``dense`` set to it) is ``obs``."""
+    r_min, r_max = cfg["lidar_min_range_m"], cfg["lidar_range_m"]
+    scan = np.asarray(dense.lidar_ranges, dtype=np.float64)
+    n = cfg["n_rays"]
+    nearest = deploy_lidar(scan, 0.0, np.deg2rad(1.0), beams, r_min, r_max, np.deg2rad(0.5))
+    window = deploy_lidar(scan, 0.0, np.deg2rad(1.0), beams, r_min, r_max, np.deg2rad(1.5))
+    np.testing.assert_allclose(nearest, obs[:n], atol=1e-5)
+    assert (window <= obs[:n] + 1e-6).all(), "the window minimum is never farther"
+    np.testing.assert_allclose(deploy_tail(info, cfg["distance_scale_m"]), obs[n:], atol=1e-5)
