@@ -2,8 +2,9 @@
 onnxruntime on observations of real episodes, gives the Q-values and the greedy actions of
 ``tsd.Policy``; the file's metadata describes the observation, the actions and the training.
 
-Tolerance: ``|ΔQ| ≤ 1e-5`` absolute (the shipped models' Q-values are of order 0.1-1, so this
-is also about 1e-5 relative to their scale); the greedy action must agree on every observation.
+Tolerance: ``|ΔQ| ≤ 1e-5`` absolute (the shipped models' |Q| reach 1-3 on these observations,
+so this is also at most 1e-5 relative to their scale; measured: below 1e-6); the greedy action
+must agree on every observation.
 """
 
 from __future__ import annotations
