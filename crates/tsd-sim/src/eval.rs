@@ -275,28 +275,70 @@ where
     P: Policy,
     F: Fn() -> P + Sync,
 {
-    let goal = Vec2::new(plan.goal[0], plan.goal[1]);
-    let (subgoals, roles) = match max_subgoal_distance {
-        Some(_) => (plan.subgoal_points(), plan.subgoal_roles.clone()),
-        None => (vec![goal], Vec::new()),
-    };
-    let needs_replanner = cfg.runner.recovery || cfg.runner.safety_margin_m.is_some();
-    let replanner = if needs_replanner && max_subgoal_distance.is_some() {
-        Some(Arc::new(Replanner::new(map, decomp, goal)?))
-    } else {
-        None
-    };
-    let task = EvalTask {
-        map,
-        box_start: Vec2::new(plan.start[0], plan.start[1]),
-        subgoals: &subgoals,
-        sle_size,
-        max_subgoal_distance,
-        shortest_path_m: f64::from(plan.path_length_m),
-        roles: &roles,
-        replanner,
-    };
-    evaluate(&task, env_cfg, make_policy, cfg)
+    let parts = PlanTask::new(map, plan, decomp, max_subgoal_distance, &cfg.runner)?;
+    evaluate(
+        &parts.task(map, plan, sle_size, max_subgoal_distance),
+        env_cfg,
+        make_policy,
+        cfg,
+    )
+}
+
+/// The owned pieces of the [`EvalTask`] that [`evaluate_plan`] runs (shared with the replay of
+/// one of its trials, [`crate::replay::replay_plan_trial`]).
+pub(crate) struct PlanTask {
+    subgoals: Vec<Vec2>,
+    roles: Vec<SubgoalRole>,
+    replanner: Option<Arc<Replanner>>,
+}
+
+impl PlanTask {
+    /// The sub-goals (the plan's with `max_subgoal_distance`, else the goal alone), their
+    /// roles, and a replanner when the runner recovers or masks actions (with TSD only).
+    pub(crate) fn new(
+        map: &Map,
+        plan: &Plan,
+        decomp: &DecompConfig,
+        max_subgoal_distance: Option<f32>,
+        runner: &RunnerConfig,
+    ) -> Result<PlanTask> {
+        let goal = Vec2::new(plan.goal[0], plan.goal[1]);
+        let (subgoals, roles) = match max_subgoal_distance {
+            Some(_) => (plan.subgoal_points(), plan.subgoal_roles.clone()),
+            None => (vec![goal], Vec::new()),
+        };
+        let needs_replanner = runner.recovery || runner.safety_margin_m.is_some();
+        let replanner = if needs_replanner && max_subgoal_distance.is_some() {
+            Some(Arc::new(Replanner::new(map, decomp, goal)?))
+        } else {
+            None
+        };
+        Ok(PlanTask {
+            subgoals,
+            roles,
+            replanner,
+        })
+    }
+
+    /// The task these pieces make on `map` from `plan`'s start.
+    pub(crate) fn task<'a>(
+        &'a self,
+        map: &'a Map,
+        plan: &Plan,
+        sle_size: f32,
+        max_subgoal_distance: Option<f32>,
+    ) -> EvalTask<'a> {
+        EvalTask {
+            map,
+            box_start: Vec2::new(plan.start[0], plan.start[1]),
+            subgoals: &self.subgoals,
+            sle_size,
+            max_subgoal_distance,
+            shortest_path_m: f64::from(plan.path_length_m),
+            roles: &self.roles,
+            replanner: self.replanner.clone(),
+        }
+    }
 }
 
 fn mean(xs: impl Iterator<Item = f64>) -> Option<f64> {

@@ -12,6 +12,7 @@ pub mod eval;
 pub mod fsio;
 pub mod lidar;
 pub mod render;
+pub mod replay;
 pub mod runner;
 pub mod soak;
 pub mod traits;
@@ -28,8 +29,8 @@ pub use eval::{
 };
 pub use lidar::Lidar;
 pub use runner::{
-    run_transport, run_transport_with, FailureCause, GreedyPusher, Replanner, RunnerConfig,
-    Transport, TransportOutcome, TransportStep,
+    run_transport, run_transport_observed, run_transport_with, FailureCause, GreedyPusher,
+    Replanner, RunnerConfig, Transport, TransportOutcome, TransportStep,
 };
 pub use soak::{soak, soak_with, SoakReport};
 pub use traits::{Environment, Policy, StepOutcome};

@@ -689,10 +689,34 @@ pub fn run_transport_with(
     policy: &mut dyn Policy,
     cfg: &RunnerConfig,
 ) -> Result<TransportOutcome> {
+    run_transport_observed(
+        env,
+        subgoals,
+        roles,
+        replanner,
+        policy,
+        cfg,
+        &mut |_, _, _| {},
+    )
+}
+
+/// [`run_transport_with`] calling `observe(env, transport, step)` after the start (`step`:
+/// `None`) and after every step: the same loop, so that an observed run (a replay recorded
+/// for an animation) takes exactly the steps of an unobserved one.
+pub fn run_transport_observed(
+    env: &mut PushEnv,
+    subgoals: &[Vec2],
+    roles: &[SubgoalRole],
+    replanner: Option<Arc<Replanner>>,
+    policy: &mut dyn Policy,
+    cfg: &RunnerConfig,
+    observe: &mut dyn FnMut(&PushEnv, &Transport, Option<&TransportStep>),
+) -> Result<TransportOutcome> {
     let mut t = Transport::new(env, subgoals, roles, cfg)?;
     if let Some(rp) = replanner {
         t = t.with_replanner(rp);
     }
+    observe(env, &t, None);
     while !t.is_done() {
         let action = if cfg.safety_margin_m.is_some() {
             let allowed = t.allowed_actions(env);
@@ -700,9 +724,12 @@ pub fn run_transport_with(
         } else {
             policy.act(env.obs())
         };
-        if let Err(e) = t.step(env, action) {
-            env.set_step_limit(t.saved_limit);
-            return Err(e);
+        match t.step(env, action) {
+            Ok(step) => observe(env, &t, Some(&step)),
+            Err(e) => {
+                env.set_step_limit(t.saved_limit);
+                return Err(e);
+            }
         }
     }
     Ok(t.finish(env))

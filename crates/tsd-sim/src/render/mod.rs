@@ -23,8 +23,10 @@
 //! on big maps.
 //!
 //! The module is split by concern: `scene` holds what is drawn and in which order, `canvas` the
-//! drawing surface both back ends implement, `svg` and `raster` the two back ends.
+//! drawing surface both back ends implement, `svg` and `raster` the two back ends, and `anim`
+//! the animated GIF of a recorded run ([`save_gif`]: raster frames on a fixed palette).
 
+mod anim;
 mod canvas;
 mod raster;
 mod scene;
@@ -34,6 +36,7 @@ use std::path::PathBuf;
 
 use crate::{EnvConfig, Vec2};
 
+pub use anim::{auto_every, frame_steps, gif_bytes, save_gif, GifOptions, GifSummary};
 pub use scene::Scene;
 
 /// The largest side of a raster image, px; larger requests are scaled down to fit.
@@ -89,8 +92,18 @@ pub enum RenderError {
         /// What is wrong with it.
         problem: String,
     },
-    /// The PNG encoder failed.
-    #[error("cannot encode the png image for {path}: {message}")]
+    /// An option of a picture is out of its range.
+    #[error("invalid {name} = {value}: {problem}")]
+    BadOption {
+        /// The option's name.
+        name: String,
+        /// The value, as text.
+        value: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// The PNG or GIF encoder failed.
+    #[error("cannot encode the image for {path}: {message}")]
     Encode {
         /// The file asked for.
         path: PathBuf,

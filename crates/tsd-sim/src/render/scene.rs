@@ -502,7 +502,7 @@ fn draw_lidar<C: Canvas>(c: &mut C, robot: Vec2, ends: &[Vec2]) {
 }
 
 /// Write through the workspace's atomic writer, with this module's errors.
-fn write_file(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
+pub(super) fn write_file(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
     if path.file_name().is_none() {
         return Err(RenderError::BadPath {
             path: path.to_path_buf(),
