@@ -9,12 +9,14 @@ use tsd_decomp::{decompose, DecompConfig, Map, Plan, Vec2};
 use tsd_dqn::{evaluate_greedy, Model};
 use tsd_sim::eval::defaults;
 use tsd_sim::render::{Scene, Trajectory};
+use tsd_sim::replay::SleWatch;
 use tsd_sim::{evaluate_plan, EnvConfig, EvalConfig, EvalReport, PushEnv, RunnerConfig};
 
 use crate::common::{
     check_output_file, load_decomp_config, load_map_and_task, load_model_of, parse_point,
     parse_positive, parse_trials,
 };
+use crate::eval_gif::{map_gif, sle_gif, sle_watch_seed, GifArgs, GifNote};
 
 /// Arguments of `tsd eval`.
 #[derive(Args)]
@@ -87,6 +89,8 @@ pub struct EvalArgs {
     /// regime the model was trained in).
     #[arg(long, value_parser = crate::cmd_train::parse_regime)]
     sle_regime: Option<tsd_sim::SleRegime>,
+    #[command(flatten)]
+    gif: GifArgs,
 }
 
 /// Run `tsd eval`.
@@ -96,6 +100,8 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             check_output_file(flag, p)?;
         }
     }
+    let default_trials = if args.map.is_some() { 200 } else { 100 };
+    args.gif.check(args.trials.unwrap_or(default_trials))?;
     let sle_guess = args.sle_size.unwrap_or(defaults::SLE_SIZE_M);
     let family = if args.paper {
         "paper"
@@ -123,8 +129,11 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 if let Some(p) = &report.1 {
                     println!("picture: {}", p.display());
                 }
+                if let Some(g) = &report.2 {
+                    println!("{}", g.line());
+                }
             }
-            Ok(())
+            report.2.as_ref().map_or(Ok(()), GifNote::ensure_matches)
         }
     }
 }
@@ -139,11 +148,7 @@ fn sle_warning(model: &Model, sle: f32) -> Option<String> {
     })
 }
 
-fn report_json(
-    report: &(EvalReport, Option<PathBuf>),
-    model: &Model,
-    warning: Option<String>,
-) -> Result<String> {
+fn report_json(report: &MapEval, model: &Model, warning: Option<String>) -> Result<String> {
     let mut v = serde_json::to_value(&report.0)?;
     if let Some(obj) = v.as_object_mut() {
         obj.remove("trial_results");
@@ -153,6 +158,9 @@ fn report_json(
             "picture".into(),
             serde_json::to_value(report.1.as_ref().map(|p| p.display().to_string()))?,
         );
+        if let Some(g) = &report.2 {
+            obj.insert("gif".into(), g.json());
+        }
     }
     Ok(serde_json::to_string_pretty(&v)?)
 }
@@ -186,8 +194,9 @@ fn eval_sle(
             )
         })?;
     let n = trials.clamp(1, 16);
+    let watch = sle_watch_seed(&args.gif, seed_base);
     let mut envs = (0..n)
-        .map(|_| PushEnv::sle(sle, env_cfg.clone()))
+        .map(|_| PushEnv::sle(sle, env_cfg.clone()).map(|e| SleWatch::new(e, watch, false)))
         .collect::<Result<Vec<_>, _>>()?;
     let t0 = std::time::Instant::now();
     let r = evaluate_greedy(
@@ -198,7 +207,10 @@ fn eval_sle(
         env_cfg.max_steps as u64,
         true,
     )?;
-    let out = serde_json::json!({
+    let wall_time_s = t0.elapsed().as_secs_f64();
+    let evaluated = envs.iter().find_map(SleWatch::outcome);
+    let gif = sle_gif(&args.gif, model, env_cfg, sle, seed_base, evaluated)?;
+    let mut out = serde_json::json!({
         "sle_size": sle,
         "sle_regime": env_cfg.sle_regime.name(),
         "model_sle_size": model.meta.sle_size_m,
@@ -212,8 +224,11 @@ fn eval_sle(
         "seed_base": seed_base,
         "training_episodes": model.meta.episodes,
         "training_env_steps": model.meta.env_steps,
-        "wall_time_s": t0.elapsed().as_secs_f64(),
+        "wall_time_s": wall_time_s,
     });
+    if let (Some(g), Some(obj)) = (&gif, out.as_object_mut()) {
+        obj.insert("gif".into(), g.json());
+    }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
@@ -231,18 +246,24 @@ fn eval_sle(
             model.meta.episodes,
             r.mean_length
         );
+        if let Some(g) = &gif {
+            println!("{}", g.line());
+        }
     }
-    Ok(())
+    gif.as_ref().map_or(Ok(()), GifNote::ensure_matches)
 }
 
-/// Evaluate on a map; returns the report and the picture written, if any.
+/// A map evaluation's report, the picture written (if any) and the GIF (with `--gif`).
+pub type MapEval = (EvalReport, Option<PathBuf>, Option<GifNote>);
+
+/// Evaluate on a map; returns the report, the picture written and the GIF, if any.
 pub fn eval_map(
     args: &EvalArgs,
     spec: &str,
     model: &Model,
     env_cfg: &EnvConfig,
     sle: f32,
-) -> Result<(EvalReport, Option<PathBuf>)> {
+) -> Result<MapEval> {
     tsd_sim::check_trials(args.trials.unwrap_or(200), args.seed).context("--trials / --seed")?;
     let (map, start, goal) = load_map_and_task(spec, args.start, args.goal)?;
     let dmax = if args.no_tsd {
@@ -315,7 +336,8 @@ pub fn eval_map(
             .save_png(png, 1400)
             .with_context(|| format!("writing {}", png.display()))?;
     }
-    Ok((report, picture))
+    let gif = map_gif(&args.gif, &cell, &plan, model, env_cfg, &cfg, &report)?;
+    Ok((report, picture, gif))
 }
 
 /// One cell of the paper's tables: a map and task, L, and d_max (`None`: without TSD).
@@ -343,12 +365,7 @@ pub fn run_cell(
     env_cfg: &EnvConfig,
     cfg: &EvalConfig,
 ) -> Result<(EvalReport, Plan)> {
-    let dmax_for_plan = cell.dmax.unwrap_or(cell.sle / 2.0);
-    let dcfg = DecompConfig {
-        sle_size_m: cell.sle,
-        max_subgoal_distance_m: dmax_for_plan,
-        ..cell.decomp.clone()
-    };
+    let dcfg = cell_decomp(cell);
     let plan = decompose(cell.map, cell.start, cell.goal, &dcfg)
         .with_context(|| format!("decomposing map {}", cell.map.name))?;
     let net = model.network.clone();
@@ -368,6 +385,16 @@ pub fn run_cell(
     )
     .with_context(|| format!("evaluating on map {}", cell.map.name))?;
     Ok((report, plan))
+}
+
+/// The decomposition settings of a cell: its L and d_max (L/2 without TSD, for the plan that
+/// gives the shortest path and the picture) over its other settings.
+pub fn cell_decomp(cell: &EvalCell<'_>) -> DecompConfig {
+    DecompConfig {
+        sle_size_m: cell.sle,
+        max_subgoal_distance_m: cell.dmax.unwrap_or(cell.sle / 2.0),
+        ..cell.decomp.clone()
+    }
 }
 
 /// The picture of an evaluation: the map, the plan (with TSD), the box's trajectories.

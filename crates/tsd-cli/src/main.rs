@@ -11,6 +11,7 @@ mod cmd_maps;
 mod cmd_reproduce;
 mod cmd_train;
 mod common;
+mod eval_gif;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
