@@ -16,7 +16,7 @@ use crate::cmd_eval::{cell_decomp, EvalCell};
 use crate::common::check_output_file;
 
 /// The `--gif` flags of `tsd eval`.
-#[derive(Args, Clone, Debug, Default)]
+#[derive(Args, Clone, Debug)]
 pub struct GifArgs {
     /// Write an animated GIF of one trial: the map, the plan's sub-task squares and sub-goals,
     /// the robot, the box and its trail, the lidar beams and the current sub-goal; the trial
@@ -30,6 +30,10 @@ pub struct GifArgs {
     /// 241 frames); the last step is always drawn.
     #[arg(long, value_parser = parse_every, requires = "gif")]
     pub gif_every: Option<u32>,
+    /// The GIF's width, px (16..=4096); the height follows the map's aspect ratio.
+    #[arg(long, default_value_t = GifOptions::default().width_px, requires = "gif",
+          value_parser = clap::value_parser!(u32).range(16..=4096))]
+    pub gif_width: u32,
 }
 
 /// Parse `--gif-every`: a whole number of control steps, at least 1.
@@ -63,6 +67,7 @@ impl GifArgs {
     fn options(&self) -> GifOptions {
         GifOptions {
             every: self.gif_every,
+            width_px: self.gif_width,
             ..GifOptions::default()
         }
     }

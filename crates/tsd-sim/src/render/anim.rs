@@ -309,16 +309,34 @@ impl Palette {
         ];
         bases.extend(SQUARE_PALETTE);
         let mut colours = bases.clone();
-        for t in [0.1f32, 0.2, 0.35, 0.5, 0.7, 0.85] {
-            for under in [FREE_RGB, WALL_RGB] {
+        let mut add = |c: [u8; 3]| {
+            if !colours.contains(&c) {
+                colours.push(c);
+            }
+        };
+        // The sub-task spaces' fills (10% over the free space) and where two or three overlap.
+        let tints: Vec<[u8; 3]> = SQUARE_PALETTE
+            .iter()
+            .map(|c| mix(*c, FREE_RGB, 0.1))
+            .collect();
+        for (i, t) in tints.iter().enumerate() {
+            add(*t);
+            for (j, c) in SQUARE_PALETTE.iter().enumerate().skip(i + 1) {
+                let two = mix(*c, *t, 0.1);
+                add(two);
+                for c3 in SQUARE_PALETTE.iter().skip(j + 1) {
+                    add(mix(*c3, two, 0.1));
+                }
+            }
+        }
+        // Anti-aliased edges and translucent strokes over the free space and over the walls.
+        for (under, levels) in [
+            (FREE_RGB, &[0.1f32, 0.2, 0.35, 0.5, 0.7, 0.85][..]),
+            (WALL_RGB, &[0.25, 0.5, 0.75][..]),
+        ] {
+            for t in levels {
                 for b in &bases {
-                    let mix = |i: usize| {
-                        (under[i] as f32 + (b[i] as f32 - under[i] as f32) * t).round() as u8
-                    };
-                    let c = [mix(0), mix(1), mix(2)];
-                    if !colours.contains(&c) {
-                        colours.push(c);
-                    }
+                    add(mix(*b, under, *t));
                 }
             }
         }
@@ -358,6 +376,12 @@ impl Palette {
     }
 }
 
+/// `over` at opacity `t` over `under`, rounded.
+fn mix(over: [u8; 3], under: [u8; 3], t: f32) -> [u8; 3] {
+    let m = |i: usize| (under[i] as f32 + (over[i] as f32 - under[i] as f32) * t).round() as u8;
+    [m(0), m(1), m(2)]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -386,7 +410,11 @@ mod tests {
     #[test]
     fn the_palette_holds_the_renderers_colours_exactly() {
         let p = Palette::new();
-        assert!(p.colours.len() <= TRANSPARENT as usize);
+        assert!(
+            p.colours.len() < TRANSPARENT as usize,
+            "{} colours, none cut off",
+            p.colours.len()
+        );
         let mut lut = vec![u16::MAX; 1 << 18];
         for c in [
             FREE_RGB,
