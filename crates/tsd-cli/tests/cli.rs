@@ -914,3 +914,108 @@ fn a_gap_too_narrow_for_the_box_and_a_bad_runner_config_are_refused_clearly() {
         "a zero stall_steps was accepted: {err}"
     );
 }
+
+/// The frames of the GIF at `path`, each composited onto the canvas (palette indices), and
+/// the canvas size.
+fn gif_frames(path: &Path) -> (Vec<Vec<u8>>, (usize, usize)) {
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::Indexed);
+    let file = std::fs::File::open(path).expect("the gif exists");
+    let mut d = opts.read_info(file).expect("a gif header");
+    let (w, h) = (d.width() as usize, d.height() as usize);
+    let mut canvas = vec![0u8; w * h];
+    let mut frames = Vec::new();
+    while let Some(f) = d.read_next_frame().expect("a frame decodes") {
+        let fw = f.width as usize;
+        for (i, &px) in f.buffer.iter().enumerate() {
+            if Some(px) != f.transparent {
+                canvas[(f.top as usize + i / fw) * w + f.left as usize + i % fw] = px;
+            }
+        }
+        frames.push(canvas.clone());
+    }
+    (frames, (w, h))
+}
+
+#[test]
+fn eval_gif_replays_trial_zero_and_writes_ceil_steps_over_every_plus_one_frames() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("corridor.gif");
+    let p = path.to_str().unwrap();
+    let out = ok(&[
+        "eval",
+        "--map",
+        "corridor",
+        "--trials",
+        "1",
+        "--json",
+        "--no-picture",
+        "--gif",
+        p,
+        "--gif-every",
+        "40",
+        "--gif-width",
+        "320",
+    ]);
+    let v = json(&out);
+    let steps = v["mean_steps"].as_f64().unwrap() as usize;
+    let g = &v["gif"];
+    assert_eq!(g["replay_matches_evaluation"], true, "{g}");
+    assert_eq!(g["trial"], 0);
+    let expected = steps.div_ceil(40) + 1;
+    assert_eq!(g["frames"].as_u64(), Some(expected as u64), "{g}");
+    let (frames, (w, h)) = gif_frames(&path);
+    assert_eq!(frames.len(), expected, "ceil({steps} / 40) + 1 frames");
+    assert_eq!((w as u64, h as u64), (320, g["height"].as_u64().unwrap()));
+    assert!(
+        h > 0 && h < w,
+        "the corridor is wider than it is tall: {w}×{h}"
+    );
+    assert_ne!(frames[0], frames[1], "the robot moves between frames");
+    let text = ok(&[
+        "eval",
+        "--map",
+        "corridor",
+        "--trials",
+        "1",
+        "--no-picture",
+        "--gif",
+        p,
+    ]);
+    assert!(
+        text.contains("the same outcome as in the evaluation"),
+        "the output says the replay matched: {text}"
+    );
+}
+
+#[test]
+fn eval_gif_refuses_bad_inputs_before_evaluating() {
+    let e = fails(&[
+        "eval",
+        "--map",
+        "corridor",
+        "--trials",
+        "2",
+        "--gif",
+        "x.gif",
+        "--gif-every",
+        "0",
+    ]);
+    assert!(e.contains("at least 1"), "{e}");
+    let e = fails(&[
+        "eval",
+        "--map",
+        "corridor",
+        "--trials",
+        "2",
+        "--gif",
+        "x.gif",
+        "--gif-trial",
+        "2",
+    ]);
+    assert!(e.contains("--gif-trial 2: there are 2 trials"), "{e}");
+    let e = fails(&["eval", "--map", "corridor", "--gif", "no-such-folder/x.gif"]);
+    assert!(e.contains("does not exist"), "{e}");
+    let e = fails(&["eval", "--map", "corridor", "--gif-trial", "1"]);
+    assert!(e.contains("--gif"), "{e}");
+}

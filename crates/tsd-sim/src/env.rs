@@ -358,6 +358,11 @@ impl PushEnv {
         &self.ranges
     }
 
+    /// The SLE's side, m, for an env made by [`PushEnv::sle`] (`None` on a map).
+    pub fn sle_size(&self) -> Option<f32> {
+        self.sle_size
+    }
+
     /// The current goal.
     pub fn goal(&self) -> Vec2 {
         self.goal

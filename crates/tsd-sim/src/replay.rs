@@ -50,6 +50,9 @@ pub struct Recording {
     pub replans: Vec<Plan>,
     /// Whether the run succeeded, once it has ended (`None` while it runs).
     pub success: Option<bool>,
+    /// The world rectangle `(min, max)` an animation shows (`None`: the map's bounds; in the
+    /// SLE, whose layouts differ in size, [`SleWatch`] sets the whole square).
+    pub view: Option<(Vec2, Vec2)>,
 }
 
 impl Recording {
@@ -63,6 +66,7 @@ impl Recording {
             lidar: Vec::new(),
             replans: Vec::new(),
             success: None,
+            view: None,
         }
     }
 
@@ -274,7 +278,12 @@ impl Environment for SleWatch {
         self.watching = self.watch == Some(seed);
         if self.watching {
             if self.record {
-                self.recording = Some(Recording::new(&self.env));
+                let mut rec = Recording::new(&self.env);
+                rec.view = self.env.sle_size().map(|l| {
+                    let m = (0.03 * l).max(0.2);
+                    (Vec2::splat(-m), Vec2::splat(l + m))
+                });
+                self.recording = Some(rec);
             }
             self.note();
         }

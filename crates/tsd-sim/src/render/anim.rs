@@ -209,9 +209,12 @@ fn frame_scene<'a>(
         lidar_endpoints: rec.lidar_at(s),
         box_trail: &trail[..=s],
     };
-    let scene = Scene::new(&rec.map)
+    let mut scene = Scene::new(&rec.map)
         .with_bodies(rec.bodies)
         .with_state(state);
+    if let Some((min, max)) = rec.view {
+        scene = scene.with_view(min, max);
+    }
     match plan {
         Some(p) => scene.with_plan(p),
         None => scene,
