@@ -282,7 +282,11 @@ def evaluate(
     models: Optional[str] = None,
     paper: bool = False,
     tsd: bool = True,
+    gif: Optional[_Path] = None,
+    gif_trial: int = 0,
+    gif_every: Optional[int] = None,
 ) -> dict[str, Any]:
     """Run the map evaluation protocol of ``tsd eval`` with its defaults (L = 12 m or the
     model's, d_max = min(L/2, 4 m), the ``buildings`` runner); ``tsd=False`` is the "without
-    TSD" baseline, ``paper=True`` the paper's pipeline exactly."""
+    TSD" baseline, ``paper=True`` the paper's pipeline exactly. With ``gif``, trial
+    ``gif_trial`` is replayed and written there as an animated GIF (``tsd eval --gif``)."""

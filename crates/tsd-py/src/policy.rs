@@ -368,11 +368,13 @@ fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, EnvConfig)> 
 /// (`"auto"`: L/2 capped at 4 m, as the CLI; None: the goal alone, the "without TSD"
 /// baseline), driven by the `runner` (`buildings` or `paper`). With `paper=True`, the paper's
 /// pipeline exactly (its planner, its runner, the empty-SLE models), as `tsd reproduce`.
-/// Returns the report as a dict.
+/// With `gif`, trial `gif_trial` is replayed from its seed and written there as an animated
+/// GIF (a frame every `gif_every` steps; `tsd eval --gif`), the report's `gif` entry saying
+/// whether the replay ended as the evaluated trial. Returns the report as a dict.
 #[pyfunction]
 #[pyo3(
-    signature = (map, model = None, sle_size = None, max_subgoal_distance = None, trials = 200, seed = 0, start = None, goal = None, subgoal_radius = 0.5, subgoal_budget = 1000, keep_trials = false, runner = None, models = None, paper = false, tsd = true),
-    text_signature = "(map, model=None, sle_size=None, max_subgoal_distance=None, trials=200, seed=0, start=None, goal=None, subgoal_radius=0.5, subgoal_budget=1000, keep_trials=False, runner=None, models=None, paper=False, tsd=True)"
+    signature = (map, model = None, sle_size = None, max_subgoal_distance = None, trials = 200, seed = 0, start = None, goal = None, subgoal_radius = 0.5, subgoal_budget = 1000, keep_trials = false, runner = None, models = None, paper = false, tsd = true, gif = None, gif_trial = 0, gif_every = None),
+    text_signature = "(map, model=None, sle_size=None, max_subgoal_distance=None, trials=200, seed=0, start=None, goal=None, subgoal_radius=0.5, subgoal_budget=1000, keep_trials=False, runner=None, models=None, paper=False, tsd=True, gif=None, gif_trial=0, gif_every=None)"
 )]
 #[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
 pub fn evaluate<'py>(
@@ -392,10 +394,14 @@ pub fn evaluate<'py>(
     models: Option<String>,
     paper: bool,
     tsd: bool,
+    gif: Option<PathBuf>,
+    gif_trial: usize,
+    gif_every: Option<u32>,
 ) -> PyResult<Bound<'py, PyAny>> {
     if trials == 0 {
         return Err(config_err("trials", trials, "must be at least 1"));
     }
+    check_gif_args(gif.as_deref(), gif_trial, gif_every, trials)?;
     if subgoal_budget == 0 {
         return Err(config_err(
             "subgoal_budget",
@@ -489,6 +495,42 @@ pub fn evaluate<'py>(
         .map_err(sim_err)?;
     let mut value = serde_json::to_value(&report)
         .map_err(|e| ConfigError::new_err(format!("cannot serialise the report: {e}")))?;
+    if let Some(path) = &gif {
+        let opts = tsd_sim::render::GifOptions {
+            every: gif_every,
+            ..Default::default()
+        };
+        let entry = py.detach(|| -> PyResult<serde_json::Value> {
+            let mut policy = model.policy();
+            let r = tsd_sim::replay::replay_plan_trial(
+                &map,
+                &plan,
+                &chain_cfg,
+                dmax.map(|d| d as f32),
+                &env_cfg,
+                &mut policy,
+                &cfg,
+                gif_trial,
+            )
+            .map_err(sim_err)?;
+            let s = tsd_sim::render::save_gif(
+                path,
+                &r.recording,
+                dmax.is_some().then_some(&plan),
+                &opts,
+            )
+            .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))?;
+            Ok(serde_json::json!({
+                "path": path.display().to_string(), "frames": s.frames, "every": s.every,
+                "width": s.width, "height": s.height, "bytes": s.bytes, "trial": gif_trial,
+                "seed": r.seed, "steps": r.outcome.steps, "success": r.outcome.success,
+                "replay_matches_evaluation": r.matches(&report.trial_results[gif_trial]),
+            }))
+        })?;
+        if let Some(obj) = value.as_object_mut() {
+            obj.insert("gif".into(), entry);
+        }
+    }
     if !keep_trials {
         if let Some(obj) = value.as_object_mut() {
             obj.remove("trial_results");
@@ -504,4 +546,40 @@ pub fn evaluate<'py>(
         )?;
     }
     Ok(out)
+}
+
+/// `evaluate`'s GIF arguments, checked before anything runs: a file in an existing folder, a
+/// trial below `trials`, a frame interval of at least 1.
+fn check_gif_args(
+    gif: Option<&Path>,
+    trial: usize,
+    every: Option<u32>,
+    trials: usize,
+) -> PyResult<()> {
+    let Some(path) = gif else {
+        return Ok(());
+    };
+    if path.file_name().is_none() || path.is_dir() {
+        return Err(config_err("gif", path.display(), "not a file path"));
+    }
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            return Err(config_err(
+                "gif",
+                path.display(),
+                "its folder does not exist",
+            ));
+        }
+    }
+    if trial >= trials {
+        return Err(config_err(
+            "gif_trial",
+            trial,
+            &format!("must be below trials = {trials}"),
+        ));
+    }
+    if every == Some(0) {
+        return Err(config_err("gif_every", 0, "must be at least 1"));
+    }
+    Ok(())
 }

@@ -103,6 +103,7 @@ fn a_replayed_trial_ends_as_the_evaluated_one_and_its_gif_has_the_documented_fra
         "one entry per step after the start"
     );
     assert_eq!(rec.lidar.len(), (n + 1) * rec.n_rays, "a scan per entry");
+    assert!(n > 50, "a run long enough for several frames: {n} steps");
     let dir = temp_dir("frames");
     let path = dir.join("run.gif");
     let every = 25;
