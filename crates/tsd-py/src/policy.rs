@@ -496,37 +496,15 @@ pub fn evaluate<'py>(
     let mut value = serde_json::to_value(&report)
         .map_err(|e| ConfigError::new_err(format!("cannot serialise the report: {e}")))?;
     if let Some(path) = &gif {
-        let opts = tsd_sim::render::GifOptions {
-            every: gif_every,
-            ..Default::default()
+        let cell = GifCell {
+            map: &map,
+            plan: &plan,
+            decomp: &chain_cfg,
+            dmax: dmax.map(|d| d as f32),
+            env_cfg: &env_cfg,
+            cfg: &cfg,
         };
-        let entry = py.detach(|| -> PyResult<serde_json::Value> {
-            let mut policy = model.policy();
-            let r = tsd_sim::replay::replay_plan_trial(
-                &map,
-                &plan,
-                &chain_cfg,
-                dmax.map(|d| d as f32),
-                &env_cfg,
-                &mut policy,
-                &cfg,
-                gif_trial,
-            )
-            .map_err(sim_err)?;
-            let s = tsd_sim::render::save_gif(
-                path,
-                &r.recording,
-                dmax.is_some().then_some(&plan),
-                &opts,
-            )
-            .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))?;
-            Ok(serde_json::json!({
-                "path": path.display().to_string(), "frames": s.frames, "every": s.every,
-                "width": s.width, "height": s.height, "bytes": s.bytes, "trial": gif_trial,
-                "seed": r.seed, "steps": r.outcome.steps, "success": r.outcome.success,
-                "replay_matches_evaluation": r.matches(&report.trial_results[gif_trial]),
-            }))
-        })?;
+        let entry = py.detach(|| gif_entry(&cell, &model, &report, path, gif_trial, gif_every))?;
         if let Some(obj) = value.as_object_mut() {
             obj.insert("gif".into(), entry);
         }
@@ -582,4 +560,51 @@ fn check_gif_args(
         return Err(config_err("gif_every", 0, "must be at least 1"));
     }
     Ok(())
+}
+
+/// What `evaluate(gif=...)` replays: the evaluation's map, plan, settings.
+struct GifCell<'a> {
+    map: &'a tsd_decomp::Map,
+    plan: &'a tsd_decomp::Plan,
+    decomp: &'a tsd_decomp::DecompConfig,
+    dmax: Option<f32>,
+    env_cfg: &'a EnvConfig,
+    cfg: &'a EvalConfig,
+}
+
+/// Replay trial `trial` of the evaluation `report` of `cell`, write its GIF to `path` (a frame
+/// every `every` steps), and describe it (the report's `gif` entry).
+fn gif_entry(
+    cell: &GifCell<'_>,
+    model: &Model,
+    report: &tsd_sim::EvalReport,
+    path: &Path,
+    trial: usize,
+    every: Option<u32>,
+) -> PyResult<serde_json::Value> {
+    let opts = tsd_sim::render::GifOptions {
+        every,
+        ..Default::default()
+    };
+    let mut policy = model.policy();
+    let r = tsd_sim::replay::replay_plan_trial(
+        cell.map,
+        cell.plan,
+        cell.decomp,
+        cell.dmax,
+        cell.env_cfg,
+        &mut policy,
+        cell.cfg,
+        trial,
+    )
+    .map_err(sim_err)?;
+    let drawn = cell.dmax.is_some().then_some(cell.plan);
+    let s = tsd_sim::render::save_gif(path, &r.recording, drawn, &opts)
+        .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))?;
+    Ok(serde_json::json!({
+        "path": path.display().to_string(), "frames": s.frames, "every": s.every,
+        "width": s.width, "height": s.height, "bytes": s.bytes, "trial": trial,
+        "seed": r.seed, "steps": r.outcome.steps, "success": r.outcome.success,
+        "replay_matches_evaluation": r.matches(&report.trial_results[trial]),
+    }))
 }
