@@ -401,11 +401,13 @@ fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, EnvConfig)> 
 /// (`"auto"`: L/2 capped at 4 m, as the CLI; None: the goal alone, the "without TSD"
 /// baseline), driven by the `runner` (`buildings` or `paper`). With `paper=True`, the paper's
 /// pipeline exactly (its planner, its runner, the empty-SLE models), as `tsd reproduce`.
-/// Returns the report as a dict.
+/// With `gif`, trial `gif_trial` is replayed from its seed and written there as an animated
+/// GIF (a frame every `gif_every` steps; `tsd eval --gif`), the report's `gif` entry saying
+/// whether the replay ended as the evaluated trial. Returns the report as a dict.
 #[pyfunction]
 #[pyo3(
-    signature = (map, model = None, sle_size = None, max_subgoal_distance = None, trials = 200, seed = 0, start = None, goal = None, subgoal_radius = 0.5, subgoal_budget = 1000, keep_trials = false, runner = None, models = None, paper = false, tsd = true),
-    text_signature = "(map, model=None, sle_size=None, max_subgoal_distance=None, trials=200, seed=0, start=None, goal=None, subgoal_radius=0.5, subgoal_budget=1000, keep_trials=False, runner=None, models=None, paper=False, tsd=True)"
+    signature = (map, model = None, sle_size = None, max_subgoal_distance = None, trials = 200, seed = 0, start = None, goal = None, subgoal_radius = 0.5, subgoal_budget = 1000, keep_trials = false, runner = None, models = None, paper = false, tsd = true, gif = None, gif_trial = 0, gif_every = None),
+    text_signature = "(map, model=None, sle_size=None, max_subgoal_distance=None, trials=200, seed=0, start=None, goal=None, subgoal_radius=0.5, subgoal_budget=1000, keep_trials=False, runner=None, models=None, paper=False, tsd=True, gif=None, gif_trial=0, gif_every=None)"
 )]
 #[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
 pub fn evaluate<'py>(
@@ -425,10 +427,14 @@ pub fn evaluate<'py>(
     models: Option<String>,
     paper: bool,
     tsd: bool,
+    gif: Option<PathBuf>,
+    gif_trial: usize,
+    gif_every: Option<u32>,
 ) -> PyResult<Bound<'py, PyAny>> {
     if trials == 0 {
         return Err(config_err("trials", trials, "must be at least 1"));
     }
+    check_gif_args(gif.as_deref(), gif_trial, gif_every, trials)?;
     if subgoal_budget == 0 {
         return Err(config_err(
             "subgoal_budget",
@@ -522,6 +528,20 @@ pub fn evaluate<'py>(
         .map_err(sim_err)?;
     let mut value = serde_json::to_value(&report)
         .map_err(|e| ConfigError::new_err(format!("cannot serialise the report: {e}")))?;
+    if let Some(path) = &gif {
+        let cell = GifCell {
+            map: &map,
+            plan: &plan,
+            decomp: &chain_cfg,
+            dmax: dmax.map(|d| d as f32),
+            env_cfg: &env_cfg,
+            cfg: &cfg,
+        };
+        let entry = py.detach(|| gif_entry(&cell, &model, &report, path, gif_trial, gif_every))?;
+        if let Some(obj) = value.as_object_mut() {
+            obj.insert("gif".into(), entry);
+        }
+    }
     if !keep_trials {
         if let Some(obj) = value.as_object_mut() {
             obj.remove("trial_results");
@@ -537,4 +557,87 @@ pub fn evaluate<'py>(
         )?;
     }
     Ok(out)
+}
+
+/// `evaluate`'s GIF arguments, checked before anything runs: a file in an existing folder, a
+/// trial below `trials`, a frame interval of at least 1.
+fn check_gif_args(
+    gif: Option<&Path>,
+    trial: usize,
+    every: Option<u32>,
+    trials: usize,
+) -> PyResult<()> {
+    let Some(path) = gif else {
+        return Ok(());
+    };
+    if path.file_name().is_none() || path.is_dir() {
+        return Err(config_err("gif", path.display(), "not a file path"));
+    }
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            return Err(config_err(
+                "gif",
+                path.display(),
+                "its folder does not exist",
+            ));
+        }
+    }
+    if trial >= trials {
+        return Err(config_err(
+            "gif_trial",
+            trial,
+            &format!("must be below trials = {trials}"),
+        ));
+    }
+    if every == Some(0) {
+        return Err(config_err("gif_every", 0, "must be at least 1"));
+    }
+    Ok(())
+}
+
+/// What `evaluate(gif=...)` replays: the evaluation's map, plan, settings.
+struct GifCell<'a> {
+    map: &'a tsd_decomp::Map,
+    plan: &'a tsd_decomp::Plan,
+    decomp: &'a tsd_decomp::DecompConfig,
+    dmax: Option<f32>,
+    env_cfg: &'a EnvConfig,
+    cfg: &'a EvalConfig,
+}
+
+/// Replay trial `trial` of the evaluation `report` of `cell`, write its GIF to `path` (a frame
+/// every `every` steps), and describe it (the report's `gif` entry).
+fn gif_entry(
+    cell: &GifCell<'_>,
+    model: &Model,
+    report: &tsd_sim::EvalReport,
+    path: &Path,
+    trial: usize,
+    every: Option<u32>,
+) -> PyResult<serde_json::Value> {
+    let opts = tsd_sim::render::GifOptions {
+        every,
+        ..Default::default()
+    };
+    let mut policy = model.policy();
+    let r = tsd_sim::replay::replay_plan_trial(
+        cell.map,
+        cell.plan,
+        cell.decomp,
+        cell.dmax,
+        cell.env_cfg,
+        &mut policy,
+        cell.cfg,
+        trial,
+    )
+    .map_err(sim_err)?;
+    let drawn = cell.dmax.is_some().then_some(cell.plan);
+    let s = tsd_sim::render::save_gif(path, &r.recording, drawn, &opts)
+        .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))?;
+    Ok(serde_json::json!({
+        "path": path.display().to_string(), "frames": s.frames, "every": s.every,
+        "width": s.width, "height": s.height, "bytes": s.bytes, "trial": trial,
+        "seed": r.seed, "steps": r.outcome.steps, "success": r.outcome.success,
+        "replay_matches_evaluation": r.matches(&report.trial_results[trial]),
+    }))
 }
