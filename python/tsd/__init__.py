@@ -7,7 +7,11 @@ maps into sub-task spaces and runs trained policies; this package adds the Gymna
   empty walled square in which a policy learns to push the box to a goal;
 - ``tsd/Transport-v0`` (:class:`tsd.TransportEnv`): a whole map, the goal replaced by the
   sub-goals of a decomposition, advanced as the paper's Algorithm 5;
-- :class:`tsd.PushBoxVectorEnv`: ``num_envs`` SLEs stepped together in Rust.
+- :class:`tsd.PushBoxVectorEnv`: ``num_envs`` SLEs stepped together in Rust;
+- :func:`tsd.train`: the native DQN trainer of ``tsd train`` (run folder, resume, Ctrl-C).
+
+``tsd.ray`` (``pip install tsd[ray]``, never imported here) runs Ray Tune sweeps of training
+runs and fans evaluation cells out as Ray tasks.
 """
 
 from __future__ import annotations
@@ -36,11 +40,14 @@ from tsd._tsd import (
     maps,
 )
 from tsd.env import PushBoxEnv, TransportEnv
+from tsd.training import EvalRecord, EvalResult, TrainReport, train, train_config
 from tsd.vector import PushBoxVectorEnv
 
 __all__ = [
     "ActionError",
     "ConfigError",
+    "EvalRecord",
+    "EvalResult",
     "Map",
     "MapError",
     "ModelError",
@@ -52,6 +59,7 @@ __all__ = [
     "PushEnv",
     "ResetNeeded",
     "SimError",
+    "TrainReport",
     "TransportEnv",
     "TsdError",
     "VectorPushEnv",
@@ -61,6 +69,8 @@ __all__ = [
     "evaluate",
     "load_map",
     "maps",
+    "train",
+    "train_config",
 ]
 
 

@@ -3,7 +3,7 @@
 
 import os
 import pathlib
-from typing import Any, Optional, Union, final
+from typing import Any, Callable, Optional, Union, final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -29,6 +29,8 @@ __all__ = [
     "evaluate",
     "load_map",
     "maps",
+    "train",
+    "train_config",
 ]
 
 _Path = Union[str, os.PathLike[str]]
@@ -262,6 +264,9 @@ class Policy:
     def metadata(self) -> str: ...
     @property
     def env_config(self) -> str: ...
+    def __reduce__(self) -> tuple[Any, tuple[str, bytes, Optional[str]]]: ...
+    @staticmethod
+    def _from_state(metadata: str, params: bytes, path: Optional[_Path]) -> Policy: ...
 
 def builtin_models() -> list[str]:
     """The names of the models built into the extension (``models/`` at build time)."""
@@ -286,3 +291,28 @@ def evaluate(
     """Run the map evaluation protocol of ``tsd eval`` with its defaults (L = 12 m or the
     model's, d_max = min(L/2, 4 m), the ``buildings`` runner); ``tsd=False`` is the "without
     TSD" baseline, ``paper=True`` the paper's pipeline exactly."""
+
+def train(
+    sle_size: float,
+    preset: str = "fast",
+    config: Union[None, dict[str, Any], str, os.PathLike[str]] = None,
+    seed: Optional[int] = None,
+    total_timesteps: Optional[int] = None,
+    max_episodes: Optional[int] = None,
+    out: Optional[_Path] = None,
+    resume: bool = False,
+    init_model: Optional[Union[Policy, _Path]] = None,
+    sle_regime: Optional[str] = None,
+    callback: Optional[Callable[[dict[str, Any]], Any]] = None,
+) -> tuple[Policy, dict[str, Any]]:
+    """Train a DQN in the SLE as ``tsd train`` (the GIL released); the report as a dict. See
+    ``tsd.train`` for the arguments."""
+
+def train_config(
+    preset: str = "fast",
+    config: Union[None, dict[str, Any], str, os.PathLike[str]] = None,
+    seed: Optional[int] = None,
+    total_timesteps: Optional[int] = None,
+    max_episodes: Optional[int] = None,
+) -> dict[str, Any]:
+    """The resolved, validated DQN configuration ``train`` would run with."""

@@ -6,6 +6,7 @@ mod errors;
 mod map;
 mod plan;
 mod policy;
+mod train;
 mod vector;
 
 /// Native core of the `tsd` package: maps, decomposition, the pushing environments and policies.
@@ -25,6 +26,8 @@ mod _tsd {
     use crate::plan::{decompose, PyPlan};
     #[pymodule_export]
     use crate::policy::{builtin_models, evaluate, PyPolicy};
+    #[pymodule_export]
+    use crate::train::{train, train_config};
     #[pymodule_export]
     use crate::vector::PyVectorPushEnv;
 

@@ -7,7 +7,7 @@ use numpy::{
     PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBytes, PyDict, PyTuple};
 use tsd_dqn::{DqnError, GreedyPolicy, Model};
 use tsd_sim::eval::defaults;
 use tsd_sim::{EnvConfig, EvalConfig, Policy, RunnerConfig};
@@ -86,6 +86,16 @@ fn extract_obs<'py>(obs: &Bound<'py, PyAny>) -> PyResult<Obs<'py>> {
 }
 
 impl PyPolicy {
+    /// The policy of a model built in memory (e.g. by `tsd.train`).
+    pub(crate) fn from_model(model: Model) -> PyResult<PyPolicy> {
+        let env_config = env_config_of(&model)?;
+        Ok(PyPolicy {
+            policy: model.policy(),
+            model,
+            env_config,
+        })
+    }
+
     fn check_dim(&self, got: usize) -> PyResult<()> {
         let want = self.model.meta.obs_dim;
         if got != want {
@@ -337,6 +347,45 @@ impl PyPolicy {
             .map_err(|e| ModelError::new_err(format!("cannot serialise the config: {e}")))
     }
 
+    /// Pickling: the metadata (JSON), the weights (little-endian float32 bytes) and the path;
+    /// the policy travels without its file (e.g. to Ray workers).
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let this = slf.borrow();
+        let meta = this.metadata()?;
+        let params: Vec<u8> = this
+            .model
+            .network
+            .params()
+            .iter()
+            .flat_map(|x| x.to_le_bytes())
+            .collect();
+        let path = this.model.path.as_ref().map(|p| p.display().to_string());
+        let ctor = py.get_type::<PyPolicy>().getattr("_from_state")?;
+        let args = (meta, PyBytes::new(py, &params), path).into_pyobject(py)?;
+        PyTuple::new(py, [ctor.into_any(), args.into_any()])
+    }
+
+    /// The inverse of `__reduce__`.
+    #[staticmethod]
+    fn _from_state(metadata: &str, params: &[u8], path: Option<PathBuf>) -> PyResult<PyPolicy> {
+        let meta: tsd_dqn::ModelMeta = serde_json::from_str(metadata)
+            .map_err(|e| ModelError::new_err(format!("unpickling a Policy: metadata: {e}")))?;
+        if params.len() % 4 != 0 {
+            return Err(ModelError::new_err(
+                "unpickling a Policy: the weights are not float32",
+            ));
+        }
+        let params: Vec<f32> = params
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        let network = tsd_dqn::QNetwork::from_params(&meta.sizes, params).map_err(dqn_err)?;
+        let mut model = Model::new(network, meta).map_err(dqn_err)?;
+        model.path = path;
+        PyPolicy::from_model(model)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Policy(path={:?}, sle_size={}, obs_dim={}, n_actions={})",
@@ -348,7 +397,7 @@ impl PyPolicy {
     }
 }
 
-fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, EnvConfig)> {
+pub(crate) fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, EnvConfig)> {
     match model {
         ModelArg::Policy(p) => {
             let p = p.bind(py).borrow();

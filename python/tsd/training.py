@@ -1,0 +1,239 @@
+"""``tsd.train``: train a DQN in the standard learning environment from Python, as ``tsd train``.
+
+The training itself is native (``tsd._tsd.train``, the trainer of ``tsd-dqn``) and runs with
+the GIL released; this module adds the typed report and the progress display.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping, Optional, Union
+
+from tsd import _tsd
+
+__all__ = ["EvalRecord", "EvalResult", "TrainReport", "train", "train_config"]
+
+train_config = _tsd.train_config
+
+
+@dataclass(frozen=True)
+class EvalResult:
+    """The outcome of a batch of greedy episodes."""
+
+    episodes: int
+    successes: int
+    success_rate: float
+    mean_return: float
+    mean_length: float
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "EvalResult":
+        return cls(
+            episodes=int(d["episodes"]),
+            successes=int(d["successes"]),
+            success_rate=float(d["success_rate"]),
+            mean_return=float(d["mean_return"]),
+            mean_length=float(d["mean_length"]),
+        )
+
+
+@dataclass(frozen=True)
+class EvalRecord:
+    """One periodic evaluation (``kind == "eval"``) or the final test (``kind == "test"``), with
+    the training counters at the time."""
+
+    kind: str
+    round: int
+    episodes: int
+    env_steps: int
+    gradient_steps: int
+    result: EvalResult
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "EvalRecord":
+        return cls(
+            kind=str(d["kind"]),
+            round=int(d["round"]),
+            episodes=int(d["episodes"]),
+            env_steps=int(d["env_steps"]),
+            gradient_steps=int(d["gradient_steps"]),
+            result=EvalResult.from_dict(d["result"]),
+        )
+
+
+@dataclass(frozen=True)
+class TrainReport:
+    """What a training run produced (the fields of the CLI's ``summary.json`` and more).
+
+    ``stop_reason`` is ``"solved"`` (an evaluation reached ``success_threshold``), ``"budget"``
+    (``total_timesteps`` or ``max_episodes`` spent) or ``"interrupted"`` (Ctrl-C, or a
+    ``KeyboardInterrupt`` raised by the callback). Counters are those of the whole run (a
+    resumed run continues them); ``wall_s`` is this call's wall time. ``evals`` holds every
+    evaluation of the run (and of the runs it resumed), the final test last.
+    """
+
+    stop_reason: str
+    episodes: int
+    env_steps: int
+    gradient_steps: int
+    wall_s: float
+    evals: list[EvalRecord]
+    final_eval: Optional[EvalResult]
+    test: Optional[EvalResult]
+    config: dict[str, Any] = field(default_factory=dict)
+    run_dir: Optional[Path] = None
+    model_path: Optional[Path] = None
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> "TrainReport":
+        return cls(
+            stop_reason=str(d["stop_reason"]),
+            episodes=int(d["episodes"]),
+            env_steps=int(d["env_steps"]),
+            gradient_steps=int(d["gradient_steps"]),
+            wall_s=float(d["wall_s"]),
+            evals=[EvalRecord.from_dict(e) for e in d.get("evals", [])],
+            final_eval=EvalResult.from_dict(d["final_eval"]) if d.get("final_eval") else None,
+            test=EvalResult.from_dict(d["test"]) if d.get("test") else None,
+            config=dict(d.get("config") or {}),
+            run_dir=Path(d["run_dir"]) if d.get("run_dir") else None,
+            model_path=Path(d["model"]) if d.get("model") else None,
+        )
+
+
+class _TextBar:
+    """A one-line progress display on stderr: a bar in a terminal (redrawn at most ten times a
+    second), else a log line every ten seconds (as ``tsd train --quiet``)."""
+
+    def __init__(self, total: int) -> None:
+        self.total = total
+        self.tty = sys.stderr.isatty()
+        self.start = time.monotonic()
+        self.last = 0.0
+        self.period = 0.1 if self.tty else 10.0
+        self.drawn = False
+
+    def __call__(self, event: dict[str, Any]) -> None:
+        if event.get("type") == "eval":
+            r = event["result"]
+            self._line(
+                f"{event['kind']} round {event['round']} after {event['episodes']} episodes / "
+                f"{event['env_steps']} steps: {r['successes']}/{r['episodes']} successes "
+                f"({r['success_rate']:.2f})"
+            )
+            return
+        now = time.monotonic()
+        if now - self.last < self.period:
+            return
+        self.last = now
+        ev = event.get("last_eval_success")
+        msg = (
+            f"ep {event['episodes']} | steps {event['env_steps']} | ε {event['epsilon']:.3f} | "
+            f"return {event['recent_return']:.3f} | succ {event['recent_success']:.2f} | "
+            f"eval {'-' if ev is None else f'{ev:.2f}'} | {event['steps_per_s']:.0f} steps/s"
+        )
+        if not self.tty:
+            print(msg, file=sys.stderr, flush=True)
+            return
+        frac = min(1.0, event["env_steps"] / self.total) if self.total > 0 else 0.0
+        filled = int(frac * 30)
+        bar = "=" * filled + (">" if filled < 30 else "") + " " * max(0, 29 - filled)
+        el = int(now - self.start)
+        sys.stderr.write(f"\r{el // 3600:02}:{el // 60 % 60:02}:{el % 60:02} [{bar}] {msg}\x1b[K")
+        sys.stderr.flush()
+        self.drawn = True
+
+    def _line(self, text: str) -> None:
+        if self.tty and self.drawn:
+            sys.stderr.write("\r\x1b[K")
+        print(text, file=sys.stderr, flush=True)
+        self.last = 0.0
+
+    def close(self) -> None:
+        if self.tty and self.drawn:
+            sys.stderr.write("\r\x1b[K")
+            sys.stderr.flush()
+
+
+def _budget_steps(config: Mapping[str, Any]) -> int:
+    if config.get("total_timesteps"):
+        return int(config["total_timesteps"])
+    return int(config.get("max_episodes", 0)) * int(config.get("max_episode_steps", 0))
+
+
+def train(
+    sle_size: float,
+    preset: str = "fast",
+    config: Union[None, Mapping[str, Any], str, "os.PathLike[str]"] = None,
+    *,
+    seed: Optional[int] = None,
+    total_timesteps: Optional[int] = None,
+    max_episodes: Optional[int] = None,
+    out: Union[None, str, "os.PathLike[str]"] = None,
+    resume: bool = False,
+    init_model: Union[None, "_tsd.Policy", str, "os.PathLike[str]"] = None,
+    sle_regime: Optional[str] = None,
+    progress: Union[bool, Callable[[dict[str, Any]], Any]] = True,
+) -> tuple["_tsd.Policy", TrainReport]:
+    """Train a DQN in the standard learning environment of side ``sle_size`` m, as
+    ``tsd train``; returns ``(policy, report)``.
+
+    - ``preset``: ``"fast"`` (default), ``"paper"`` or ``"buildings"``.
+    - ``config``: DQN settings over the preset (cleanrl names, as the CLI's ``--config``): a
+      dict, a path to a TOML file, or TOML text. ``seed``, ``total_timesteps`` and
+      ``max_episodes`` override it (0 = unlimited).
+    - ``out``: the run folder (``config.toml``, ``metrics.jsonl``, ``checkpoint.safetensors``,
+      ``model.safetensors``, ``summary.json``; the CLI's layout). ``None``: nothing is written
+      (and no checkpoint is kept). ``resume=True`` continues the run in ``out`` from its
+      checkpoint (its counters, networks, replay memory and RNG streams).
+    - ``init_model``: start from a model's weights (a ``Policy``, a path or a shipped name).
+    - ``sle_regime``: ``"empty"`` or ``"buildings"`` (default: ``buildings`` with the
+      ``buildings`` preset, else ``empty``).
+    - ``progress``: ``True`` shows a bar on stderr (a log line every 10 s when stderr is not a
+      terminal), ``False`` nothing; a callable is called with every metrics line as a dict:
+      ``type == "episode"`` (the ``Progress`` fields: episodes, env_steps, gradient_steps,
+      epsilon, episode_return, recent_success, loss, last_eval_success, steps_per_s, …) after
+      each finished episode, ``type == "eval"`` (kind, round, episodes, env_steps,
+      gradient_steps, result) after each evaluation and the final test.
+
+    The GIL is released while training. **Ctrl-C** (or a ``KeyboardInterrupt`` raised by the
+    callback) stops the run at the next episode boundary: the checkpoint and the model are
+    written, and the call *returns* normally with ``report.stop_reason == "interrupted"`` (no
+    final test); ``resume=True`` continues it. Any other exception raised by the callback also
+    stops the run (checkpoint written) and is then re-raised. Bad arguments raise
+    ``tsd.ConfigError`` (or ``FileNotFoundError`` / ``FileExistsError`` for the run folder,
+    ``tsd.ModelError`` for an unusable ``init_model``).
+    """
+    bar: Optional[_TextBar] = None
+    callback: Optional[Callable[[dict[str, Any]], Any]]
+    if callable(progress):
+        callback = progress
+    elif progress:
+        resolved = _tsd.train_config(preset, config, seed, total_timesteps, max_episodes)
+        bar = _TextBar(_budget_steps(resolved))
+        callback = bar
+    else:
+        callback = None
+    try:
+        policy, raw = _tsd.train(
+            sle_size,
+            preset,
+            config,
+            seed,
+            total_timesteps,
+            max_episodes,
+            out,
+            resume,
+            init_model,
+            sle_regime,
+            callback,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    report = TrainReport.from_dict(raw)
+    return policy, report
