@@ -212,6 +212,10 @@ def train(
     callback: Optional[Callable[[dict[str, Any]], Any]]
     if callable(progress):
         callback = progress
+    elif not isinstance(progress, bool):
+        raise _tsd.ConfigError(
+            f"invalid callback = {progress!r}: progress must be True, False or a callable"
+        )
     elif progress:
         resolved = _tsd.train_config(preset, config, seed, total_timesteps, max_episodes)
         bar = _TextBar(_budget_steps(resolved))

@@ -1,0 +1,307 @@
+"""``tsd.train``: a tiny run learns (beats a random policy), resumes from its run folder, stops
+cleanly on Ctrl-C, refuses bad input with Python exceptions, and gives the CLI's report for the
+same seed and configuration."""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import signal
+import subprocess
+import threading
+import time
+from pathlib import Path
+from typing import Any, Optional
+
+import numpy as np
+import pytest
+
+import tsd
+
+ROOT = Path(__file__).resolve().parent.parent
+CLI = ROOT / "target" / "release" / "tsd"
+
+#: A toy-sized run: the `fast` recipe with a small network and frequent updates. At 100k steps
+#: (about 5–9 s on two cores) the greedy test success was 0.47–1.0 on seeds 0–4 (mean return
+#: 2.4–3.7), against 0/30 successes and a mean return of −0.18 for random actions.
+TINY: dict[str, Any] = {
+    "hidden": [64, 64],
+    "learning_starts": 1000,
+    "train_frequency": 1,
+    "batch_size": 64,
+    "target_network_frequency": 100,
+    "exploration_fraction": 0.5,
+    "learning_rate": 0.001,
+    "eval_every_episodes": 200,
+    "eval_episodes": 10,
+    "test_episodes": 20,
+    "checkpoint_every_episodes": 0,
+}
+TINY_STEPS = 100_000
+RUN_FILES = ("config.toml", "metrics.jsonl", "checkpoint.safetensors", "model.safetensors")
+
+
+def rollouts(policy: Optional[tsd.Policy], seeds: range, rng_seed: int = 0) -> tuple[float, float]:
+    """(mean return, success rate) of `policy` (None: uniform random actions) in the 6 m SLE."""
+    env = tsd.PushBoxEnv(sle_size=6.0)
+    rng = np.random.default_rng(rng_seed)
+    returns, successes = [], 0
+    for s in seeds:
+        obs, _ = env.reset(seed=s)
+        done, total = False, 0.0
+        info: dict[str, Any] = {}
+        while not done:
+            a = int(rng.integers(env.action_space.n)) if policy is None else int(policy.act(obs))
+            obs, r, term, trunc, info = env.step(a)
+            total += float(r)
+            done = term or trunc
+        returns.append(total)
+        successes += bool(info.get("is_success"))
+    return float(np.mean(returns)), successes / len(seeds)
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[tsd.Policy, tsd.TrainReport, Path]:
+    out = tmp_path_factory.mktemp("tiny") / "run"
+    policy, report = tsd.train(
+        6.0, "fast", TINY, seed=0, total_timesteps=TINY_STEPS, out=out, progress=False
+    )
+    return policy, report, out
+
+
+def test_tiny_run_beats_a_random_policy(tiny_run: tuple[tsd.Policy, tsd.TrainReport, Path]) -> None:
+    policy, report, out = tiny_run
+    assert report.stop_reason in ("budget", "solved")
+    assert report.env_steps >= TINY_STEPS or report.stop_reason == "solved"
+    assert report.test is not None and report.test.episodes == 20
+    assert [e.kind for e in report.evals][-1] == "test"
+    for f in RUN_FILES + ("summary.json",):
+        assert (out / f).is_file(), f"{f} is missing from the run folder"
+    assert report.model_path == out / "model.safetensors"
+    seeds = range(5000, 5020)
+    trained = rollouts(policy, seeds)
+    random = rollouts(None, seeds)
+    assert trained[1] >= 0.25 and trained[1] > random[1], (trained, random)
+    assert trained[0] > random[0] + 1.0, (trained, random)
+    # The returned policy is the saved model.
+    saved = tsd.Policy.load(out / "model.safetensors")
+    obs, _ = tsd.PushBoxEnv(sle_size=6.0).reset(seed=1)
+    assert np.array_equal(saved.q_values(obs), policy.q_values(obs))
+    meta = json.loads(policy.metadata)
+    assert meta["env_steps"] == report.env_steps and meta["config"]["hidden"] == [64, 64]
+
+
+def test_policy_pickles(tiny_run: tuple[tsd.Policy, tsd.TrainReport, Path]) -> None:
+    policy = tiny_run[0]
+    clone = pickle.loads(pickle.dumps(policy))
+    obs = np.random.default_rng(0).normal(size=(8, policy.obs_dim)).astype(np.float32)
+    assert np.array_equal(clone.act(obs), policy.act(obs))
+    assert np.array_equal(clone.q_values(obs[0]), policy.q_values(obs[0]))
+    assert clone.path == policy.path
+    # serde_json (without its `float_roundtrip` feature) may parse a float of the metadata to a
+    # neighbouring double, as `Policy.load` does: the metadata agree up to that.
+    assert _close(json.loads(clone.metadata), json.loads(policy.metadata))
+
+
+def _close(a: Any, b: Any) -> bool:
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_close(a[k], b[k]) for k in a)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_close(x, y) for x, y in zip(a, b))
+    if isinstance(a, float) or isinstance(b, float):
+        return bool(np.isclose(a, b, rtol=1e-12, atol=0.0))
+    return bool(a == b)
+
+
+def test_resume_continues_the_counters(
+    tiny_run: tuple[tsd.Policy, tsd.TrainReport, Path], tmp_path: Path
+) -> None:
+    _, first, out = tiny_run
+    lines_before = (out / "metrics.jsonl").read_text().count("\n")
+    # A run with a summary.json and a checkpoint is refused without resume=True.
+    with pytest.raises(FileExistsError, match="resume=True"):
+        tsd.train(6.0, "fast", TINY, seed=0, total_timesteps=TINY_STEPS, out=out, progress=False)
+    _, second = tsd.train(
+        6.0, "fast", TINY, seed=0, total_timesteps=TINY_STEPS + 5000, out=out, resume=True,
+        progress=False,
+    )
+    assert second.env_steps >= TINY_STEPS + 5000
+    assert second.episodes > first.episodes
+    assert second.gradient_steps > first.gradient_steps
+    # The earlier evaluations are kept; the metrics file is appended to.
+    evals_before = [e for e in first.evals if e.kind == "eval"]
+    assert second.evals[: len(evals_before)] == evals_before
+    assert (out / "metrics.jsonl").read_text().count("\n") > lines_before
+    with pytest.raises(tsd.ConfigError, match="sle_size"):
+        tsd.train(8.0, "fast", TINY, out=out, resume=True, progress=False)
+
+
+def test_ctrl_c_stops_with_a_checkpoint_and_resumes(tmp_path: Path) -> None:
+    """SIGINT from another thread (as Ctrl-C): the hooks' `check_signals` turns it into the
+    trainer's stop flag; the call returns with stop reason `interrupted`."""
+    out = tmp_path / "run"
+    timer = threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        _, report = tsd.train(
+            6.0, "fast", TINY, seed=1, total_timesteps=5_000_000, out=out, progress=False
+        )
+    finally:
+        timer.cancel()
+    assert report.stop_reason == "interrupted"
+    assert report.test is None and 0 < report.env_steps < 5_000_000
+    assert (out / "checkpoint.safetensors").is_file() and (out / "model.safetensors").is_file()
+    assert json.loads((out / "summary.json").read_text())["stop_reason"] == "interrupted"
+    _, resumed = tsd.train(
+        6.0, "fast", TINY, seed=1, total_timesteps=report.env_steps + 2000, out=out,
+        resume=True, progress=False,
+    )
+    assert resumed.stop_reason == "budget" and resumed.env_steps >= report.env_steps + 2000
+
+
+def test_callback_gets_progress_and_can_interrupt(tmp_path: Path) -> None:
+    events: list[dict[str, Any]] = []
+
+    def callback(event: dict[str, Any]) -> None:
+        events.append(event)
+        if event["type"] == "episode" and event["episodes"] >= 30:
+            signal.raise_signal(signal.SIGINT)
+
+    _, report = tsd.train(
+        6.0, "fast", {**TINY, "eval_every_episodes": 10}, seed=2, total_timesteps=1_000_000,
+        out=tmp_path / "run", progress=callback,
+    )
+    assert report.stop_reason == "interrupted"
+    assert (tmp_path / "run" / "checkpoint.safetensors").is_file()
+    episodes = [e for e in events if e["type"] == "episode"]
+    evals = [e for e in events if e["type"] == "eval"]
+    assert [e["episodes"] for e in episodes][:3] == [1, 2, 3]
+    for key in ("env_steps", "gradient_steps", "epsilon", "recent_success", "loss", "steps_per_s"):
+        assert key in episodes[-1]
+    assert evals and evals[0]["kind"] == "eval" and "success_rate" in evals[0]["result"]
+    # Nothing is called once the run is stopping.
+    assert episodes[-1]["episodes"] == 30
+
+
+def test_callback_exception_is_raised_after_the_checkpoint(tmp_path: Path) -> None:
+    def callback(event: dict[str, Any]) -> None:
+        if event["type"] == "episode" and event["episodes"] == 5:
+            raise ValueError("stop here")
+
+    with pytest.raises(ValueError, match="stop here"):
+        tsd.train(6.0, "fast", TINY, seed=3, total_timesteps=1_000_000, out=tmp_path / "r",
+                  progress=callback)
+    assert (tmp_path / "r" / "checkpoint.safetensors").is_file()
+
+
+def test_gil_is_released_while_training() -> None:
+    ticks = 0
+    stop = threading.Event()
+
+    def count() -> None:
+        nonlocal ticks
+        while not stop.is_set():
+            ticks += 1
+            time.sleep(0.001)
+
+    t = threading.Thread(target=count)
+    t.start()
+    t0 = time.monotonic()
+    tsd.train(6.0, "fast", {**TINY, "test_episodes": 0}, total_timesteps=20_000, progress=False)
+    wall = time.monotonic() - t0
+    stop.set()
+    t.join()
+    # The counter ticks about every millisecond when it can run; with the GIL held by the
+    # trainer it would barely run at all.
+    assert ticks >= 20 * wall, (ticks, wall)
+
+
+def test_text_progress_on_stderr(capsys: pytest.CaptureFixture[str]) -> None:
+    tsd.train(6.0, "fast", {**TINY, "test_episodes": 2}, total_timesteps=3000)
+    err = capsys.readouterr().err
+    assert "ep " in err and "steps/s" in err and "test round 0" in err
+
+
+@pytest.mark.parametrize(
+    "kwargs, exc, match",
+    [
+        (dict(sle_size=2.0), tsd.ConfigError, "sle_size"),
+        (dict(sle_size=float("nan")), tsd.ConfigError, "sle_size"),
+        (dict(preset="slow"), tsd.ConfigError, "preset"),
+        (dict(config={"no_such_key": 1}), tsd.ConfigError, "no_such_key"),
+        (dict(config={"hidden": []}), tsd.ConfigError, "hidden"),
+        (dict(config="learning_rate = "), tsd.ConfigError, "config"),
+        (dict(config="missing.toml"), FileNotFoundError, "missing.toml"),
+        (dict(config=3), tsd.ConfigError, "config"),
+        (dict(sle_regime="forest"), tsd.ConfigError, "sle_regime"),
+        (dict(resume=True), tsd.ConfigError, "out="),
+        (dict(progress=3), tsd.ConfigError, "callback"),
+        (dict(init_model="no_such_model"), FileNotFoundError, "no_such_model"),
+        (dict(seed=-1), OverflowError, "negative"),
+    ],
+)
+def test_bad_input_is_a_python_exception(kwargs: dict[str, Any], exc: type, match: str) -> None:
+    args: dict[str, Any] = dict(sle_size=6.0, total_timesteps=100, progress=False)
+    args.update(kwargs)
+    with pytest.raises(exc, match=match):
+        tsd.train(**args)
+
+
+def test_resume_without_a_checkpoint(tmp_path: Path) -> None:
+    with pytest.raises(FileNotFoundError, match="no checkpoint"):
+        tsd.train(6.0, out=tmp_path, resume=True, progress=False)
+
+
+def test_toml_config_equals_the_dict(tmp_path: Path) -> None:
+    path = tmp_path / "c.toml"
+    path.write_text('hidden = [64, 64]\nlearning_rate = 0.001\nmax_grad_norm = 5.0\n')
+    a = tsd.train_config("fast", path)
+    b = tsd.train_config("fast", path.read_text())
+    c = tsd.train_config("fast", {"hidden": [64, 64], "learning_rate": 0.001, "max_grad_norm": 5})
+    assert a == b == c and a["preset"] == "fast" and a["num_envs"] == 16
+
+
+# --- the CLI gives the same report -----------------------------------------------------------
+
+PARITY = {**TINY, "eval_every_episodes": 40, "eval_episodes": 10, "test_episodes": 10}
+
+
+def test_report_matches_the_cli(tmp_path: Path) -> None:
+    """Same seed and configuration (a TOML file for both), same machine and thread count (the
+    rayon default of both processes): the same counters, evaluations and weights."""
+    if not CLI.is_file():
+        pytest.skip(f"{CLI} is not built (cargo build --release -p tsd-cli)")
+    cfg = tmp_path / "tiny.toml"
+    lines = []
+    for k, v in PARITY.items():
+        lines.append(f"{k} = {json.dumps(v)}")
+    cfg.write_text("\n".join(lines) + "\n")
+    steps = 30_000
+    cli_out, py_out = tmp_path / "cli", tmp_path / "py"
+    env = {k: v for k, v in os.environ.items() if k != "RAYON_NUM_THREADS"}
+    subprocess.run(
+        [str(CLI), "train", "--sle-size", "6", "--config", str(cfg), "--seed", "7",
+         "--total-timesteps", str(steps), "--out", str(cli_out), "--quiet"],
+        check=True, capture_output=True, text=True, cwd=ROOT, env=env,
+    )
+    _, report = tsd.train(6.0, "fast", cfg, seed=7, total_timesteps=steps, out=py_out,
+                          progress=False)
+    cli = json.loads((cli_out / "summary.json").read_text())
+    py = json.loads((py_out / "summary.json").read_text())
+    for key in ("stop_reason", "episodes", "env_steps", "gradient_steps", "final_eval", "test"):
+        assert cli[key] == py[key], f"{key}: CLI {cli[key]!r}, Python {py[key]!r}"
+    assert report.episodes == cli["episodes"] and report.env_steps == cli["env_steps"]
+    assert report.gradient_steps == cli["gradient_steps"] and report.stop_reason == cli["stop_reason"]
+
+    def evals(folder: Path) -> list[dict[str, Any]]:
+        rows = [json.loads(x) for x in (folder / "metrics.jsonl").read_text().splitlines()]
+        return [r for r in rows if r["type"] == "eval"]
+
+    cli_evals = evals(cli_out)
+    assert cli_evals == evals(py_out) and len(cli_evals) >= 2
+    assert [dict(kind=e.kind, round=e.round, episodes=e.episodes, env_steps=e.env_steps,
+                 gradient_steps=e.gradient_steps, result=e.result.__dict__, type="eval")
+            for e in report.evals] == cli_evals
+    assert (cli_out / "config.toml").read_text() == (py_out / "config.toml").read_text()
+    assert (cli_out / "model.safetensors").read_bytes() == (py_out / "model.safetensors").read_bytes()
