@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import re
 from pathlib import Path
 
@@ -30,5 +31,7 @@ def test_readme_snippet_runs(index: int, tmp_path: Path, monkeypatch: pytest.Mon
             and not (REPO / "models" / f"{name}.safetensors").exists()
         ):
             pytest.skip(f"the snippet needs the shipped model {name}, which does not exist yet")
+    if "tsd.ray" in code and importlib.util.find_spec("ray") is None:
+        pytest.skip("the snippet needs Ray (pip install 'tsd[ray]')")
     monkeypatch.chdir(tmp_path)
     exec(compile(code, f"README.md snippet {index}", "exec"), {"__name__": "__readme__"})
