@@ -12,7 +12,7 @@ import subprocess
 import threading
 import time
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Iterator, Optional
 
 import numpy as np
 import pytest
@@ -137,6 +137,18 @@ def test_resume_continues_the_counters(
         tsd.train(8.0, "fast", TINY, out=out, resume=True, progress=False)
 
 
+@pytest.fixture
+def default_sigint() -> Iterator[None]:
+    """Python's own SIGINT handler (KeyboardInterrupt) for the test: another library in the
+    process (Ray Tune's `Tuner.fit`, tests/test_ray.py) may have installed its own."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@pytest.mark.usefixtures("default_sigint")
 def test_ctrl_c_stops_with_a_checkpoint_and_resumes(tmp_path: Path) -> None:
     """SIGINT from another thread (as Ctrl-C): the hooks' `check_signals` turns it into the
     trainer's stop flag; the call returns with stop reason `interrupted`."""
@@ -145,12 +157,12 @@ def test_ctrl_c_stops_with_a_checkpoint_and_resumes(tmp_path: Path) -> None:
     timer.start()
     try:
         _, report = tsd.train(
-            6.0, "fast", TINY, seed=1, total_timesteps=5_000_000, out=out, progress=False
+            6.0, "fast", TINY, seed=1, total_timesteps=400_000, out=out, progress=False
         )
     finally:
         timer.cancel()
     assert report.stop_reason == "interrupted"
-    assert report.test is None and 0 < report.env_steps < 5_000_000
+    assert report.test is None and 0 < report.env_steps < 400_000
     assert (out / "checkpoint.safetensors").is_file() and (out / "model.safetensors").is_file()
     assert json.loads((out / "summary.json").read_text())["stop_reason"] == "interrupted"
     _, resumed = tsd.train(
@@ -160,6 +172,7 @@ def test_ctrl_c_stops_with_a_checkpoint_and_resumes(tmp_path: Path) -> None:
     assert resumed.stop_reason == "budget" and resumed.env_steps >= report.env_steps + 2000
 
 
+@pytest.mark.usefixtures("default_sigint")
 def test_callback_gets_progress_and_can_interrupt(tmp_path: Path) -> None:
     events: list[dict[str, Any]] = []
 

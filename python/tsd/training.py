@@ -204,7 +204,9 @@ def train(
     callback) stops the run at the next episode boundary: the checkpoint and the model are
     written, and the call *returns* normally with ``report.stop_reason == "interrupted"`` (no
     final test); ``resume=True`` continues it. Any other exception raised by the callback also
-    stops the run (checkpoint written) and is then re-raised. Bad arguments raise
+    stops the run (checkpoint written) and is then re-raised. (Ctrl-C is seen through Python's
+    SIGINT handler: one installed by another library, e.g. Ray Tune's, acts instead.) Bad
+    arguments raise
     ``tsd.ConfigError`` (or ``FileNotFoundError`` / ``FileExistsError`` for the run folder,
     ``tsd.ModelError`` for an unusable ``init_model``).
     """
