@@ -184,7 +184,8 @@ def train(
 
     - ``preset``: ``"fast"`` (default), ``"paper"`` or ``"buildings"``.
     - ``config``: DQN settings over the preset (cleanrl names, as the CLI's ``--config``): a
-      dict, a path to a TOML file, or TOML text. ``seed``, ``total_timesteps`` and
+      dict, a path to a TOML file (a ``str`` or ``os.PathLike``), or TOML text (a ``str``
+      holding ``=`` or a newline); unknown keys are refused. ``seed``, ``total_timesteps`` and
       ``max_episodes`` override it (0 = unlimited).
     - ``out``: the run folder (``config.toml``, ``metrics.jsonl``, ``checkpoint.safetensors``,
       ``model.safetensors``, ``summary.json``; the CLI's layout). ``None``: nothing is written
