@@ -293,11 +293,12 @@ def test_report_matches_the_cli(tmp_path: Path) -> None:
     cfg.write_text("\n".join(lines) + "\n")
     steps = 30_000
     cli_out, py_out = tmp_path / "cli", tmp_path / "py"
-    env = {k: v for k, v in os.environ.items() if k != "RAYON_NUM_THREADS"}
+    # The CLI inherits this process's environment, RAYON_NUM_THREADS included: the same
+    # thread count on both sides (rayon's default, one per core, when it is unset).
     subprocess.run(
         [str(CLI), "train", "--sle-size", "6", "--config", str(cfg), "--seed", "7",
          "--total-timesteps", str(steps), "--out", str(cli_out), "--quiet"],
-        check=True, capture_output=True, text=True, cwd=ROOT, env=env,
+        check=True, capture_output=True, text=True, cwd=ROOT,
     )
     _, report = tsd.train(6.0, "fast", cfg, seed=7, total_timesteps=steps, out=py_out,
                           progress=False)
