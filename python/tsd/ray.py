@@ -51,8 +51,13 @@ _TRAIN_KEYS = ("sle_size", "preset", "seed", "total_timesteps", "max_episodes", 
 
 def _set_threads(num_cpus: Optional[int]) -> None:
     """Size the native thread pool of this worker (before its first native call)."""
-    if num_cpus and "RAYON_NUM_THREADS" not in os.environ:
+    # `import tsd` pins RAYON_NUM_THREADS to its default and marks it as such; a worker
+    # inherits both, and the pinned default gives way to num_cpus. A user's own setting stays.
+    current = os.environ.get("RAYON_NUM_THREADS")
+    pinned = current is not None and current == os.environ.get("TSD_PINNED_RAYON_NUM_THREADS")
+    if num_cpus and (current is None or pinned):
         os.environ["RAYON_NUM_THREADS"] = str(int(num_cpus))
+        os.environ["TSD_PINNED_RAYON_NUM_THREADS"] = ""
 
 
 def _eval_metrics(event: Mapping[str, Any]) -> dict[str, Any]:

@@ -198,13 +198,14 @@ fn bench_dqn(iters: usize, json: bool) -> Result<()> {
     v["ms_per_update"] = u.ms_per_update_median.into();
     v["us_per_act"] = a.us_per_act.into();
     v["us_per_obs_in_batch_200"] = a.us_per_obs_in_batch.into();
+    v["gemm_kernels"] = tsd_dqn::network::gemm_kernels().into();
     if json {
         println!("{v}");
     } else {
         println!(
-            "gradient update (batch {}, {:?}, {} threads): median {:.2} ms (min {:.2}); act {:.1} µs, batched {:.2} µs/obs",
-            u.batch_size, u.sizes, u.threads, u.ms_per_update_median, u.ms_per_update_min,
-            a.us_per_act, a.us_per_obs_in_batch
+            "gradient update (batch {}, {:?}, {} threads, {} kernels): median {:.2} ms (min {:.2}); act {:.1} µs, batched {:.2} µs/obs",
+            u.batch_size, u.sizes, u.threads, tsd_dqn::network::gemm_kernels(),
+            u.ms_per_update_median, u.ms_per_update_min, a.us_per_act, a.us_per_obs_in_batch
         );
     }
     Ok(())

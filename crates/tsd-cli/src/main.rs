@@ -61,6 +61,7 @@ fn main() {
         }
         default_hook(info);
     }));
+    tsd_dqn::pin_matmul_threads(true);
     let cli = Cli::parse();
     let result: Result<()> = match cli.command {
         Command::Train(a) => cmd_train::run(&a),

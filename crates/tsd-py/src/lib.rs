@@ -33,6 +33,7 @@ mod _tsd {
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
+        tsd_dqn::pin_matmul_threads(false);
         m.add("__version__", env!("CARGO_PKG_VERSION"))
     }
 }
