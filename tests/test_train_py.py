@@ -91,6 +91,16 @@ def test_tiny_run_beats_a_random_policy(tiny_run: tuple[tsd.Policy, tsd.TrainRep
     assert np.array_equal(saved.q_values(obs), policy.q_values(obs))
     meta = json.loads(policy.metadata)
     assert meta["env_steps"] == report.env_steps and meta["config"]["hidden"] == [64, 64]
+    # Where the time went: every part measured, none negative, together at most the wall time.
+    t = report.timings
+    parts = ("env_step_s", "act_s", "replay_push_s", "replay_sample_s", "update_s", "eval_s",
+             "checkpoint_s", "other_s")
+    assert set(parts) <= set(t) and all(t[k] >= 0.0 for k in parts), t
+    assert t["env_step_s"] > 0 and t["update_s"] > 0 and t["eval_s"] > 0, t
+    assert sum(t[k] for k in parts) == pytest.approx(t["wall_s"], rel=1e-6), t
+    lines = [json.loads(x) for x in (out / "metrics.jsonl").read_text().splitlines()]
+    assert lines[-1]["type"] == "timings" and lines[-1]["env_steps"] == report.env_steps
+    assert json.loads((out / "summary.json").read_text())["timings"]["wall_s"] == t["wall_s"]
 
 
 def test_policy_pickles(tiny_run: tuple[tsd.Policy, tsd.TrainReport, Path]) -> None:

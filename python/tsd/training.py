@@ -87,6 +87,10 @@ class TrainReport:
     config: dict[str, Any] = field(default_factory=dict)
     run_dir: Optional[Path] = None
     model_path: Optional[Path] = None
+    #: Where the run's wall time went, in seconds (``env_step_s``, ``act_s``,
+    #: ``replay_push_s``, ``replay_sample_s``, ``update_s``, ``eval_s``, ``checkpoint_s``,
+    #: ``other_s``, ``wall_s``), as ``tsd train`` prints it.
+    timings: dict[str, float] = field(default_factory=dict)
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "TrainReport":
@@ -102,6 +106,7 @@ class TrainReport:
             config=dict(d.get("config") or {}),
             run_dir=Path(d["run_dir"]) if d.get("run_dir") else None,
             model_path=Path(d["model"]) if d.get("model") else None,
+            timings={k: float(v) for k, v in (d.get("timings") or {}).items()},
         )
 
 
@@ -118,6 +123,8 @@ class _TextBar:
         self.drawn = False
 
     def __call__(self, event: dict[str, Any]) -> None:
+        if event.get("type") == "timings":
+            return
         if event.get("type") == "eval":
             r = event["result"]
             self._line(
@@ -199,7 +206,8 @@ def train(
       ``type == "episode"`` (the ``Progress`` fields: episodes, env_steps, gradient_steps,
       epsilon, episode_return, recent_success, loss, last_eval_success, steps_per_s, …) after
       each finished episode, ``type == "eval"`` (kind, round, episodes, env_steps,
-      gradient_steps, result) after each evaluation and the final test.
+      gradient_steps, result) after each evaluation and the final test, and one
+      ``type == "timings"`` line at the end (where the wall time went, as ``report.timings``).
 
     The GIL is released while training. **Ctrl-C** (or a ``KeyboardInterrupt`` raised by the
     callback) stops the run at the next episode boundary: the checkpoint and the model are

@@ -261,6 +261,32 @@ fn train_runs_a_few_episodes_end_to_end_then_resumes_and_evaluates() {
         metrics.lines().all(|l| json(l).get("type").is_some()),
         "every metrics line is a typed JSON object"
     );
+    let timings = json(metrics.lines().last().expect("a metrics line"));
+    assert_eq!(
+        timings["type"], "timings",
+        "the run's last line is its timings"
+    );
+    let wall = first["timings"]["wall_s"]
+        .as_f64()
+        .expect("summary timings");
+    let parts: f64 = [
+        "env_step_s",
+        "act_s",
+        "replay_push_s",
+        "replay_sample_s",
+        "update_s",
+        "eval_s",
+        "checkpoint_s",
+        "other_s",
+    ]
+    .iter()
+    .map(|k| timings[*k].as_f64().unwrap_or(-1.0))
+    .inspect(|&v| assert!(v >= 0.0, "every part of the timings is measured: {timings}"))
+    .sum();
+    assert!(
+        (parts - wall).abs() <= 1e-6 * wall.max(1.0) && timings["update_s"].as_f64() > Some(0.0),
+        "the parts add up to the wall time and gradient steps were timed: {timings}"
+    );
 
     let again = fails(&[&base[..], &["--total-timesteps", "1200"]].concat());
     assert!(

@@ -405,6 +405,12 @@ pub fn train<'py>(
         error: None,
     };
     let report = py.detach(|| trainer.run(&mut hooks)).map_err(dqn_err)?;
+    let mut line = serde_json::to_value(&report.timings).unwrap_or_default();
+    line["type"] = "timings".into();
+    line["episodes"] = report.episodes.into();
+    line["env_steps"] = report.env_steps.into();
+    line["gradient_steps"] = report.gradient_steps.into();
+    hooks.event(line, true);
     let meta = ModelMeta {
         obs_layout: env_cfg.obs_layout(),
         obs_dim: env_cfg.obs_dim(),
@@ -434,6 +440,7 @@ pub fn train<'py>(
         "wall_s": report.wall_s,
         "final_eval": report.final_eval,
         "test": report.test,
+        "timings": report.timings,
         "model": model_path,
     });
     if let (Some(out), Some(mp)) = (&out, &model_path) {
