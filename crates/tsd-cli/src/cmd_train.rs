@@ -9,7 +9,8 @@ use std::sync::Arc;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use tsd_dqn::{DqnConfig, EvalRecord, Model, ModelMeta, Progress, TrainHooks, Trainer};
+use tsd_dqn::run_folder::{self, FolderInUse};
+use tsd_dqn::{DqnConfig, EvalRecord, Model, Progress, TrainHooks, Trainer};
 use tsd_sim::{EnvConfig, PushEnv, SleRegime};
 
 use crate::common::{check_output_file, parse_positive, write_atomic};
@@ -144,7 +145,6 @@ fn resolve_config(args: &TrainArgs) -> Result<DqnConfig> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("reading config {}", path.display()))?;
         // The file overrides the preset field by field.
-        let mut base = toml::Value::try_from(&cfg).context("serialising the preset")?;
         let over: toml::Value = toml::from_str(&text).map_err(|e| {
             anyhow::anyhow!(
                 "config {}: {}",
@@ -152,10 +152,9 @@ fn resolve_config(args: &TrainArgs) -> Result<DqnConfig> {
                 tsd_decomp::toml_error_line(&text, &e)
             )
         })?;
-        merge(&mut base, over);
-        cfg = base
-            .try_into()
-            .with_context(|| format!("config {}: not a valid DQN configuration", path.display()))?;
+        let over = serde_json::to_value(over).context("reading the config's table")?;
+        let origin = path.display().to_string();
+        cfg = run_folder::layered_config(&args.preset, Some((over, &origin)))?;
     }
     if let Some(s) = args.seed {
         cfg.seed = s;
@@ -171,34 +170,6 @@ fn resolve_config(args: &TrainArgs) -> Result<DqnConfig> {
     Ok(cfg)
 }
 
-/// TOML has no null: leave unset options out.
-fn strip_nulls(v: &mut serde_json::Value) {
-    match v {
-        serde_json::Value::Object(m) => {
-            m.retain(|_, x| !x.is_null());
-            m.values_mut().for_each(strip_nulls);
-        }
-        serde_json::Value::Array(a) => a.iter_mut().for_each(strip_nulls),
-        _ => {}
-    }
-}
-
-fn merge(base: &mut toml::Value, over: toml::Value) {
-    match (base, over) {
-        (toml::Value::Table(b), toml::Value::Table(o)) => {
-            for (k, v) in o {
-                match b.get_mut(&k) {
-                    Some(slot) => merge(slot, v),
-                    None => {
-                        b.insert(k, v);
-                    }
-                }
-            }
-        }
-        (slot, v) => *slot = v,
-    }
-}
-
 /// A resumed run keeps its SLE: the checkpoint's replay memory and network were made in the
 /// square its resolved `config.toml` names.
 fn check_resumed_sle(out: &Path, sle: f32) -> Result<()> {
@@ -209,10 +180,7 @@ fn check_resumed_sle(out: &Path, sle: f32) -> Result<()> {
             path.display()
         )
     })?;
-    let run_sle = toml::from_str::<toml::Value>(&text)
-        .ok()
-        .and_then(|v| v.get("sle_size_m").and_then(toml::Value::as_float));
-    match run_sle {
+    match run_folder::run_sle_size(&text) {
         Some(l) if l as f32 == sle => Ok(()),
         Some(l) => bail!(
             "--resume: the run in {} was trained with --sle-size {l}, not {sle}",
@@ -224,14 +192,6 @@ fn check_resumed_sle(out: &Path, sle: f32) -> Result<()> {
         ),
     }
 }
-
-/// The files of a run folder besides its checkpoint.
-const RUN_FILES: [&str; 4] = [
-    "metrics.jsonl",
-    "config.toml",
-    "model.safetensors",
-    "summary.json",
-];
 
 /// Run `tsd train`.
 pub fn run(args: &TrainArgs) -> Result<()> {
@@ -258,7 +218,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     PushEnv::sle(sle, env_cfg.clone())?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating run folder {}", args.out.display()))?;
-    let ckpt = args.out.join("checkpoint.safetensors");
+    let ckpt = args.out.join(run_folder::CHECKPOINT_FILE);
     let make_env = {
         let env_cfg = env_cfg.clone();
         move |_i: usize| PushEnv::sle(sle, env_cfg.clone())
@@ -271,19 +231,16 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         Trainer::resume(make_env, &ckpt, Some(&cfg))
             .with_context(|| format!("resuming from {}", ckpt.display()))?
     } else {
-        if ckpt.exists() {
-            bail!(
+        match run_folder::check_fresh(&args.out) {
+            Ok(()) => {}
+            Err(FolderInUse::Checkpoint) => bail!(
                 "{} already holds a run (checkpoint.safetensors): pass --resume to continue it or choose another --out",
                 args.out.display()
-            );
-        }
-        // Without a checkpoint there is nothing to resume, and appending a new run's metrics
-        // to an old run's would mix two learning curves in one file.
-        if let Some(f) = RUN_FILES.iter().find(|f| args.out.join(f).exists()) {
-            bail!(
+            ),
+            Err(FolderInUse::Stale(f)) => bail!(
                 "{} holds {f} of an earlier run but no checkpoint to resume: remove the folder or choose another --out",
                 args.out.display()
-            );
+            ),
         }
         let mut t = Trainer::new(make_env, &cfg)?;
         if let Some(path) = &args.init_model {
@@ -297,14 +254,12 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         }
         t
     };
-    let mut resolved = serde_json::json!({
-        "sle_size_m": sle,
-        "init_model": args.init_model.as_ref().map(|p| p.display().to_string()),
-        "dqn": cfg,
-        "env": env_cfg,
-    });
-    strip_nulls(&mut resolved);
-    let resolved_toml = toml::to_string(&resolved).context("serialising the resolved config")?;
+    let resolved_toml = run_folder::resolved_config_toml(
+        sle,
+        args.init_model.as_ref().map(|p| p.display().to_string()),
+        &cfg,
+        &env_cfg,
+    )?;
     write_atomic(&args.out.join("config.toml"), resolved_toml.as_bytes())?;
 
     let stop = Arc::new(AtomicBool::new(false));
@@ -346,47 +301,18 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     if let Some(bar) = &hooks.bar {
         bar.finish_and_clear();
     }
-    let mut line = serde_json::to_value(&report.timings)?;
-    line["type"] = "timings".into();
-    line["episodes"] = report.episodes.into();
-    line["env_steps"] = report.env_steps.into();
-    line["gradient_steps"] = report.gradient_steps.into();
+    let line = run_folder::timings_line(&report);
     writeln!(hooks.metrics, "{line}")
         .with_context(|| format!("writing {}/metrics.jsonl", args.out.display()))?;
     eprintln!("where the time went:\n{}", report.timings.table());
-    let meta = ModelMeta {
-        obs_layout: env_cfg.obs_layout(),
-        obs_dim: env_cfg.obs_dim(),
-        actions: env_cfg.actions.clone(),
-        sle_size_m: sle,
-        preset: cfg.preset.clone(),
-        config: cfg.clone(),
-        seed: cfg.seed,
-        episodes: report.episodes,
-        env_steps: report.env_steps,
-        eval_success_rate: report.final_eval.as_ref().map(|e| e.success_rate),
-        test_success_rate: report.test.as_ref().map(|e| e.success_rate),
-        version: env!("CARGO_PKG_VERSION").to_string(),
-        env_config: Some(serde_json::to_value(&env_cfg)?),
-        sizes: Vec::new(),
-    };
+    let meta = run_folder::model_meta(sle, &cfg, &env_cfg, &report)?;
     let mut model = Model::new(report.network.clone(), meta)?;
     let model_path = args.out.join("model.safetensors");
     model.save(&model_path)?;
     if let Some(dst) = &args.model_out {
         model.save(dst)?;
     }
-    let summary = serde_json::json!({
-        "stop_reason": report.stop_reason,
-        "episodes": report.episodes,
-        "env_steps": report.env_steps,
-        "gradient_steps": report.gradient_steps,
-        "wall_s": report.wall_s,
-        "final_eval": report.final_eval,
-        "test": report.test,
-        "timings": report.timings,
-        "model": model_path,
-    });
+    let summary = run_folder::summary(&report, Some(&model_path));
     write_atomic(
         &args.out.join("summary.json"),
         serde_json::to_string_pretty(&summary)?.as_bytes(),

@@ -20,19 +20,12 @@ use std::sync::Arc;
 use pyo3::exceptions::{PyFileExistsError, PyKeyboardInterrupt};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
-use tsd_dqn::{DqnConfig, EvalRecord, Model, ModelMeta, Progress, TrainHooks, Trainer};
+use tsd_dqn::run_folder::{self, FolderInUse};
+use tsd_dqn::{DqnConfig, EvalRecord, Model, Progress, TrainHooks, Trainer};
 use tsd_sim::{EnvConfig, PushEnv, SleRegime};
 
 use crate::errors::{config_err, io_error, not_found, sim_err, ConfigError};
 use crate::policy::{dqn_err, load_policy, ModelArg, PyPolicy};
-
-/// The files of a run folder besides its checkpoint (as the CLI's).
-const RUN_FILES: [&str; 4] = [
-    "metrics.jsonl",
-    "config.toml",
-    "model.safetensors",
-    "summary.json",
-];
 
 /// The `config=` argument: a dict of DQN settings, or TOML (a path, or the text itself).
 fn config_overrides(py: Python<'_>, config: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
@@ -79,35 +72,6 @@ fn read_config_file(path: &Path) -> PyResult<(String, String)> {
     }
 }
 
-/// `over` into `base`, table by table (the CLI's TOML merge).
-fn merge(base: &mut serde_json::Value, over: serde_json::Value) {
-    match (base, over) {
-        (serde_json::Value::Object(b), serde_json::Value::Object(o)) => {
-            for (k, v) in o {
-                match b.get_mut(&k) {
-                    Some(slot) => merge(slot, v),
-                    None => {
-                        b.insert(k, v);
-                    }
-                }
-            }
-        }
-        (slot, v) => *slot = v,
-    }
-}
-
-/// TOML has no null: leave unset options out.
-fn strip_nulls(v: &mut serde_json::Value) {
-    match v {
-        serde_json::Value::Object(m) => {
-            m.retain(|_, x| !x.is_null());
-            m.values_mut().for_each(strip_nulls);
-        }
-        serde_json::Value::Array(a) => a.iter_mut().for_each(strip_nulls),
-        _ => {}
-    }
-}
-
 /// The resolved configuration: preset, then `config`, then the keyword arguments.
 fn resolve_config(
     py: Python<'_>,
@@ -117,21 +81,12 @@ fn resolve_config(
     total_timesteps: Option<u64>,
     max_episodes: Option<u64>,
 ) -> PyResult<DqnConfig> {
-    let mut cfg = DqnConfig::preset(preset).map_err(dqn_err)?;
-    if let Some(config) = config {
-        let over = config_overrides(py, config)?;
-        if !over.is_object() {
-            return Err(ConfigError::new_err(
-                "config: expected a table of DQN settings",
-            ));
-        }
-        let mut base = serde_json::to_value(&cfg)
-            .map_err(|e| ConfigError::new_err(format!("serialising the preset: {e}")))?;
-        merge(&mut base, over);
-        cfg = serde_json::from_value(base).map_err(|e| {
-            ConfigError::new_err(format!("config: not a valid DQN configuration: {e}"))
-        })?;
-    }
+    let over = match config {
+        Some(config) => Some(config_overrides(py, config)?),
+        None => None,
+    };
+    let mut cfg =
+        run_folder::layered_config(preset, over.map(|o| (o, "config"))).map_err(dqn_err)?;
     if let Some(s) = seed {
         cfg.seed = s;
     }
@@ -168,10 +123,7 @@ fn check_resumed_sle(out: &Path, sle: f32) -> PyResult<()> {
             format!("resume: reading {shown} to check the run's sle_size: {e}"),
         )
     })?;
-    let run_sle = toml::from_str::<toml::Value>(&text)
-        .ok()
-        .and_then(|v| v.get("sle_size_m").and_then(toml::Value::as_float));
-    match run_sle {
+    match run_folder::run_sle_size(&text) {
         Some(l) if l as f32 == sle => Ok(()),
         Some(l) => Err(ConfigError::new_err(format!(
             "resume: the run in {} was trained with sle_size {l}, not {sle}",
@@ -328,7 +280,7 @@ pub fn train<'py>(
             "needs out=, the run folder to continue",
         ));
     }
-    let ckpt = out.as_ref().map(|o| o.join("checkpoint.safetensors"));
+    let ckpt = out.as_ref().map(|o| o.join(run_folder::CHECKPOINT_FILE));
     if let Some(out) = &out {
         let shown = out.display().to_string();
         if resume {
@@ -338,18 +290,15 @@ pub fn train<'py>(
                 return Err(not_found(&c, format!("resume: no checkpoint at {c}")));
             }
             check_resumed_sle(out, sle)?;
-        } else if ckpt.as_ref().is_some_and(|c| c.exists()) {
-            return Err(PyFileExistsError::new_err((
-                17,
-                format!("{shown} already holds a run (checkpoint.safetensors): pass resume=True to continue it or choose another out"),
-                shown.clone(),
-            )));
-        } else if let Some(f) = RUN_FILES.iter().find(|f| out.join(f).exists()) {
-            return Err(PyFileExistsError::new_err((
-                17,
-                format!("{shown} holds {f} of an earlier run but no checkpoint to resume: remove the folder or choose another out"),
-                shown.clone(),
-            )));
+        } else {
+            let problem = match run_folder::check_fresh(out) {
+                Ok(()) => None,
+                Err(FolderInUse::Checkpoint) => Some(format!("{shown} already holds a run (checkpoint.safetensors): pass resume=True to continue it or choose another out")),
+                Err(FolderInUse::Stale(f)) => Some(format!("{shown} holds {f} of an earlier run but no checkpoint to resume: remove the folder or choose another out")),
+            };
+            if let Some(problem) = problem {
+                return Err(PyFileExistsError::new_err((17, problem, shown.clone())));
+            }
         }
         std::fs::create_dir_all(out)
             .map_err(|e| io_error(&e, &shown, format!("creating run folder {shown}: {e}")))?;
@@ -375,15 +324,8 @@ pub fn train<'py>(
         .and_then(|m| m.path.as_ref().map(|p| p.display().to_string()));
     let mut metrics = None;
     if let Some(out) = &out {
-        let mut resolved = serde_json::json!({
-            "sle_size_m": sle,
-            "init_model": init_path,
-            "dqn": cfg,
-            "env": env_cfg,
-        });
-        strip_nulls(&mut resolved);
-        let text = toml::to_string(&resolved)
-            .map_err(|e| ConfigError::new_err(format!("serialising the resolved config: {e}")))?;
+        let text =
+            run_folder::resolved_config_toml(sle, init_path, &cfg, &env_cfg).map_err(dqn_err)?;
         write_file(&out.join("config.toml"), text.as_bytes())?;
         let path = out.join("metrics.jsonl");
         let shown = path.display().to_string();
@@ -405,44 +347,12 @@ pub fn train<'py>(
         error: None,
     };
     let report = py.detach(|| trainer.run(&mut hooks)).map_err(dqn_err)?;
-    let mut line = serde_json::to_value(&report.timings).unwrap_or_default();
-    line["type"] = "timings".into();
-    line["episodes"] = report.episodes.into();
-    line["env_steps"] = report.env_steps.into();
-    line["gradient_steps"] = report.gradient_steps.into();
+    let line = run_folder::timings_line(&report);
     hooks.event(line, true);
-    let meta = ModelMeta {
-        obs_layout: env_cfg.obs_layout(),
-        obs_dim: env_cfg.obs_dim(),
-        actions: env_cfg.actions.clone(),
-        sle_size_m: sle,
-        preset: cfg.preset.clone(),
-        config: cfg.clone(),
-        seed: cfg.seed,
-        episodes: report.episodes,
-        env_steps: report.env_steps,
-        eval_success_rate: report.final_eval.as_ref().map(|e| e.success_rate),
-        test_success_rate: report.test.as_ref().map(|e| e.success_rate),
-        version: env!("CARGO_PKG_VERSION").to_string(),
-        env_config: Some(
-            serde_json::to_value(&env_cfg)
-                .map_err(|e| ConfigError::new_err(format!("serialising the env config: {e}")))?,
-        ),
-        sizes: Vec::new(),
-    };
+    let meta = run_folder::model_meta(sle, &cfg, &env_cfg, &report).map_err(dqn_err)?;
     let mut model = Model::new(report.network.clone(), meta).map_err(dqn_err)?;
     let model_path = out.as_ref().map(|o| o.join("model.safetensors"));
-    let mut summary = serde_json::json!({
-        "stop_reason": report.stop_reason,
-        "episodes": report.episodes,
-        "env_steps": report.env_steps,
-        "gradient_steps": report.gradient_steps,
-        "wall_s": report.wall_s,
-        "final_eval": report.final_eval,
-        "test": report.test,
-        "timings": report.timings,
-        "model": model_path,
-    });
+    let mut summary = run_folder::summary(&report, model_path.as_deref());
     if let (Some(out), Some(mp)) = (&out, &model_path) {
         model.save(mp).map_err(dqn_err)?;
         let text = serde_json::to_string_pretty(&summary)
