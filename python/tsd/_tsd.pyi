@@ -30,6 +30,7 @@ __all__ = [
     "export_onnx",
     "load_map",
     "maps",
+    "observation_elements",
     "train",
     "train_config",
 ]
@@ -303,6 +304,11 @@ def evaluate(
     model's, d_max = min(L/2, 4 m), the ``buildings`` runner); ``tsd=False`` is the "without
     TSD" baseline, ``paper=True`` the paper's pipeline exactly. With ``gif``, trial
     ``gif_trial`` is replayed and written there as an animated GIF (``tsd eval --gif``)."""
+
+def observation_elements(config: Optional[str] = None) -> str:
+    """The observation of an environment of configuration ``config`` (JSON of ``EnvConfig``
+    fields), element by element, as JSON text: objects with ``index``, ``name``, ``meaning``,
+    ``scale_m``, ``min`` and ``max`` (``null``: unbounded)."""
 
 def train(
     sle_size: float,

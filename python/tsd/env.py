@@ -19,8 +19,6 @@ from tsd._tsd import ActionError, ConfigError, Map, Plan
 
 __all__ = ["PushBoxEnv", "TransportEnv", "observation_space", "native_seed"]
 
-#: The distance scale D of the observation, m (a constant of the observation layout).
-DISTANCE_SCALE_M = 10.0
 #: Sub-goal tolerance ε_s of Algorithm 5, m.
 SUBGOAL_RADIUS_M = 0.5
 #: Step budget per sub-goal of Algorithm 5.
@@ -71,18 +69,26 @@ def _config_json(cfg: dict[str, Any]) -> str:
         raise ConfigError(f"invalid config = {cfg!r}: {e}") from None
 
 
-def observation_space(n_rays: int, map_bounds: tuple[Any, Any]) -> spaces.Box:
-    """The observation space for ``n_rays`` beams on a map with bounds ``(min, max)``.
+def observation_space(config_json: Optional[str], map_bounds: tuple[Any, Any]) -> spaces.Box:
+    """The observation space of an environment of configuration ``config_json`` (JSON of its
+    native configuration) on a map with bounds ``(min, max)``.
 
-    Bounds that hold: lidar ranges over the maximum range in [0, 1]; distances over D = 10 m
-    in [0, map diagonal / D] (the robot, the box and the goal are all inside the map); every
-    cosine and sine in [-1, 1].
+    The bounds come from the native side's description of the observation
+    (``_tsd.observation_elements``): each element's smallest and largest value; an unbounded
+    length (the distances, which are not clipped) is bounded by the map's diagonal over its
+    scale (the robot, the box and the goal are all inside the map).
     """
+    elements = json.loads(_tsd.observation_elements(config_json))
     lo, hi = np.asarray(map_bounds[0], np.float64), np.asarray(map_bounds[1], np.float64)
-    d_max = math.ceil(float(np.linalg.norm(hi - lo)) / DISTANCE_SCALE_M * 1000.0 + 1.0) / 1000.0
-    low = np.concatenate([np.zeros(n_rays), [0.0, -1, -1, 0.0, -1, -1, -1, -1]])
-    high = np.concatenate([np.ones(n_rays), [d_max, 1, 1, d_max, 1, 1, 1, 1]])
-    return spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+    diagonal = float(np.linalg.norm(hi - lo))
+    low, high = [], []
+    for e in elements:
+        low.append(e["min"])
+        if e["max"] is not None:
+            high.append(e["max"])
+        else:
+            high.append(math.ceil(diagonal / e["scale_m"] * 1000.0 + 1.0) / 1000.0)
+    return spaces.Box(np.asarray(low, np.float32), np.asarray(high, np.float32), dtype=np.float32)
 
 
 def _action(action: Any, n: int) -> int:
@@ -204,7 +210,7 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
         self._env = _tsd.PushEnv(sle_size=sle_size, config=_config_json(cfg))
         self.sle_size = float(sle_size)
         self.observation_space = cast(
-            "spaces.Space[ObsType]", observation_space(self._env.obs_dim - 8, self._env.map.bounds)
+            "spaces.Space[ObsType]", observation_space(self._env.config, self._env.map.bounds)
         )
         self.action_space = spaces.Discrete(self._env.n_actions)
         self._n_actions = self._env.n_actions
@@ -395,7 +401,7 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         cfg = _merge_config(config, n_rays, None, lidar_noise_std)
         self._env = _tsd.PushEnv(map=the_map, config=_config_json(cfg))
         self.observation_space = cast(
-            "spaces.Space[ObsType]", observation_space(self._env.obs_dim - 8, the_map.bounds)
+            "spaces.Space[ObsType]", observation_space(self._env.config, the_map.bounds)
         )
         self.action_space = spaces.Discrete(self._env.n_actions)
         self._n_actions = self._env.n_actions

@@ -83,9 +83,8 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
         )
         self.num_envs = int(num_envs)
         self.sle_size = float(sle_size)
-        n_rays_used = self._native.obs_dim - 8
         bounds = _tsd.Map.square(float(sle_size)).bounds
-        self.single_observation_space = observation_space(n_rays_used, bounds)
+        self.single_observation_space = observation_space(_config_json(cfg), bounds)
         self.single_action_space = spaces.Discrete(self._native.n_actions)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)

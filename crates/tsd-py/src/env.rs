@@ -35,6 +35,18 @@ pub fn env_config(config_json: Option<&str>) -> PyResult<EnvConfig> {
     Ok(cfg)
 }
 
+/// The observation of an environment of configuration `config` (JSON of `EnvConfig` fields, as
+/// `PushEnv(config=...)` takes), element by element, as JSON text: a list of objects with
+/// `index`, `name`, `meaning`, `scale_m` (the divisor of a length, or null), `min` and `max`
+/// (null: unbounded, distances are not clipped). The Gymnasium spaces are built from it.
+#[pyfunction]
+#[pyo3(signature = (config=None))]
+pub fn observation_elements(config: Option<&str>) -> PyResult<String> {
+    let cfg = env_config(config)?;
+    serde_json::to_string(&tsd_sim::obs::observation_elements(&cfg))
+        .map_err(|e| ConfigError::new_err(format!("the observation's elements: {e}")))
+}
+
 /// A new environment on `map`, or on the SLE of side `sle_size` when `map` is None.
 pub fn make_env(sle_size: f64, map: Option<Map>, cfg: EnvConfig) -> PyResult<PushEnv> {
     match map {

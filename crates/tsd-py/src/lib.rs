@@ -15,7 +15,7 @@ mod _tsd {
     use pyo3::prelude::*;
 
     #[pymodule_export]
-    use crate::env::PyPushEnv;
+    use crate::env::{observation_elements, PyPushEnv};
     #[pymodule_export]
     use crate::errors::{
         ActionError, ConfigError, MapError, ModelError, PlanError, ResetNeeded, SimError, TsdError,

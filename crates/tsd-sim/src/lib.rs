@@ -11,6 +11,7 @@ pub mod error;
 pub mod eval;
 pub mod fsio;
 pub mod lidar;
+pub mod obs;
 pub mod render;
 pub mod replay;
 pub mod runner;
