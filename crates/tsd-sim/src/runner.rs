@@ -747,14 +747,53 @@ pub fn run_transport_observed(
 pub struct GreedyPusher {
     /// Index of the first lidar-free observation entry (`n_rays`).
     pub n_rays: usize,
+    /// The observation's distance scale D, m (`EnvConfig::distance_scale_m`).
+    pub distance_scale_m: f32,
     /// Steering gain on the push-line error.
     pub gain: f32,
+    /// Indices of the actions it uses: forward, forward-left, forward-right, turn left, turn
+    /// right (found by their (v, ω) in the action table).
+    pub actions: [usize; 5],
 }
 
 impl GreedyPusher {
-    /// A controller for observations with `n_rays` lidar beams.
+    /// A controller for the default configuration with `n_rays` lidar beams.
     pub fn new(n_rays: usize) -> Self {
-        GreedyPusher { n_rays, gain: 0.8 }
+        let cfg = crate::EnvConfig {
+            n_rays,
+            ..crate::EnvConfig::default()
+        };
+        Self::for_config(&cfg).expect("the default action set has the five pushing motions")
+    }
+
+    /// A controller for observations of configuration `cfg`: its lidar count, its distance
+    /// scale and, from its action table, the actions that drive forward (ω = 0), forward while
+    /// turning left and right, and turn on the spot left and right. Errors when the table
+    /// lacks one of them.
+    pub fn for_config(cfg: &crate::EnvConfig) -> Result<Self> {
+        let find = |what: &str, f: &dyn Fn(f32, f32) -> bool| {
+            cfg.actions
+                .iter()
+                .position(|&(v, w)| f(v, w))
+                .ok_or_else(|| SimError::BadConfig {
+                    name: "actions".into(),
+                    value: format!("{:?}", cfg.actions),
+                    problem: format!("the greedy pusher needs an action that {what}"),
+                })
+        };
+        let actions = [
+            find("drives forward (v > 0, ω = 0)", &|v, w| v > 0.0 && w == 0.0)?,
+            find("drives forward turning left (v > 0, ω > 0)", &|v, w| v > 0.0 && w > 0.0)?,
+            find("drives forward turning right (v > 0, ω < 0)", &|v, w| v > 0.0 && w < 0.0)?,
+            find("turns left on the spot (v = 0, ω > 0)", &|v, w| v == 0.0 && w > 0.0)?,
+            find("turns right on the spot (v = 0, ω < 0)", &|v, w| v == 0.0 && w < 0.0)?,
+        ];
+        Ok(GreedyPusher {
+            n_rays: cfg.n_rays,
+            distance_scale_m: cfg.distance_scale_m,
+            gain: 0.8,
+            actions,
+        })
     }
 }
 
@@ -763,7 +802,7 @@ impl crate::Policy for GreedyPusher {
         let t = &obs[self.n_rays..];
         let bearing_box = t[2].atan2(t[1]);
         let bearing_goal = t[5].atan2(t[4]);
-        let d_ro = t[0] * 10.0;
+        let d_ro = t[0] * self.distance_scale_m;
         let mut err = bearing_goal - bearing_box;
         err = (err + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI;
         let target = if d_ro > 0.8 {
@@ -771,18 +810,19 @@ impl crate::Policy for GreedyPusher {
         } else {
             bearing_box - self.gain * err.clamp(-1.2, 1.2)
         };
+        let [forward, forward_left, forward_right, left, right] = self.actions;
         if target.abs() > 0.7 {
             if target > 0.0 {
-                3
+                left
             } else {
-                4
+                right
             }
         } else if target > 0.12 {
-            1
+            forward_left
         } else if target < -0.12 {
-            2
+            forward_right
         } else {
-            0
+            forward
         }
     }
 }
