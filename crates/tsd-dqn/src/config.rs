@@ -30,6 +30,8 @@ pub mod limits {
     pub const MAX_EPISODE_STEPS: u64 = 1_000_000;
     /// Episodes of one evaluation or of the final test (the paper's are 30 and 100).
     pub const MAX_EVAL_EPISODES: u64 = 100_000;
+    /// Steps of an n-step return.
+    pub const MAX_N_STEP: u64 = 100;
 }
 
 /// When the ε of ε-greedy decays: over environment steps (cleanrl) or over episodes.
@@ -79,6 +81,10 @@ pub struct DqnConfig {
     pub buffer_size: usize,
     /// Discount factor γ.
     pub gamma: f32,
+    /// n-step returns: a transition's reward is the discounted sum of the next `n_step`
+    /// rewards (fewer at the episode's end) and its bootstrap is discounted by γ^`n_step`; 1 is
+    /// the one-step DQN.
+    pub n_step: u64,
     /// Target network update rate: 1.0 copies the online network, less than 1 blends
     /// `target ← τ·online + (1 − τ)·target` (cleanrl).
     pub tau: f32,
@@ -113,6 +119,14 @@ pub struct DqnConfig {
     pub num_envs: usize,
     /// Step the training environments on the rayon pool (worth it when a step is expensive).
     pub parallel_envs: bool,
+    /// Overlap collection and learning (`train_unit = "step"` only): each round of
+    /// `train_frequency` vector steps is collected with a copy of the online network from the
+    /// round's start while the learner takes the round's `gradient_steps` on the replay memory
+    /// as it was at the round's start; the round's transitions enter the memory after both.
+    /// Still deterministic (a function of the configuration, bit for bit on one machine), but
+    /// not the same run as `false` (the synchronous loop, whose gradient steps also see the
+    /// round's own transitions).
+    pub async_actor: bool,
     /// Budget in environment steps (0: unlimited).
     pub total_timesteps: u64,
     /// Budget in training episodes (0: unlimited).
@@ -169,6 +183,7 @@ impl DqnConfig {
             adam_eps: 1e-8,
             buffer_size: 100_000,
             gamma: 0.99,
+            n_step: 1,
             tau: 1.0,
             target_network_frequency: 32 * 200,
             batch_size: 512,
@@ -185,6 +200,7 @@ impl DqnConfig {
             max_grad_norm: None,
             num_envs: 1,
             parallel_envs: false,
+            async_actor: false,
             total_timesteps: 0,
             max_episodes: 20_000,
             max_episode_steps: 1000,
@@ -376,6 +392,12 @@ impl DqnConfig {
         )?;
         check(unit(self.gamma), "gamma", self.gamma, "must be in [0, 1]")?;
         check(
+            (1..=MAX_N_STEP).contains(&self.n_step),
+            "n_step",
+            self.n_step,
+            &format!("must be in 1..={MAX_N_STEP}"),
+        )?;
+        check(
             unit(self.tau) && self.tau > 0.0,
             "tau",
             self.tau,
@@ -419,6 +441,12 @@ impl DqnConfig {
             "num_envs",
             self.num_envs,
             &format!("must be in 1..={MAX_NUM_ENVS}"),
+        )?;
+        check(
+            !self.async_actor || self.train_unit == TrainUnit::Step,
+            "async_actor",
+            self.async_actor,
+            "overlapped collection needs train_unit = \"step\"",
         )?;
         check(
             self.gradient_steps <= MAX_GRADIENT_STEPS,

@@ -38,7 +38,7 @@ use crate::network::argmax;
 use crate::replay::Batch;
 use crate::{
     linear_schedule, DqnConfig, DqnError, ExplorationUnit, Learner, QNetwork, ReplayBuffer, Result,
-    TrainUnit,
+    TrainUnit, UpdateStats,
 };
 
 /// First seed of the evaluation episodes.
@@ -202,6 +202,17 @@ pub struct Timings {
     pub other_s: f64,
     /// Wall time of the run.
     pub wall_s: f64,
+    /// Overlapped mode (`async_actor`): wall time of the rounds in which the actor (acting,
+    /// stepping, staging; counted above) and the learner (sampling, gradient steps; counted
+    /// above) ran side by side. The parts above then add up to more than the wall time.
+    #[serde(default)]
+    pub overlapped_s: f64,
+    /// Overlapped mode: the actor's busy time within the overlapped rounds.
+    #[serde(default)]
+    pub actor_busy_s: f64,
+    /// Overlapped mode: the learner's busy time within the overlapped rounds.
+    #[serde(default)]
+    pub learner_busy_s: f64,
 }
 
 impl Timings {
@@ -214,8 +225,21 @@ impl Timings {
             + self.update_s
             + self.eval_s
             + self.checkpoint_s;
+        // Time the two halves of an overlapped round spent side by side counts once.
+        let serial = parts - self.actor_busy_s - self.learner_busy_s + self.overlapped_s;
         self.wall_s = wall_s;
-        self.other_s = (wall_s - parts).max(0.0);
+        self.other_s = (wall_s - serial).max(0.0);
+    }
+
+    /// Add `other`'s measured parts (not `other_s`, `wall_s` or the overlap fields).
+    fn add(&mut self, other: &Timings) {
+        self.env_step_s += other.env_step_s;
+        self.act_s += other.act_s;
+        self.replay_push_s += other.replay_push_s;
+        self.replay_sample_s += other.replay_sample_s;
+        self.update_s += other.update_s;
+        self.eval_s += other.eval_s;
+        self.checkpoint_s += other.checkpoint_s;
     }
 
     /// One line per part with its share of the wall time, for people.
@@ -236,6 +260,16 @@ impl Timings {
             out.push_str(&format!(
                 "{name:>17}: {v:9.2} s ({:5.1} %)\n",
                 100.0 * v / w
+            ));
+        }
+        if self.overlapped_s > 0.0 {
+            out.push_str(&format!(
+                "{:>17}: {:9.2} s ({:5.1} %) of rounds with the actor (busy {:.2} s) beside the learner (busy {:.2} s)\n",
+                "overlapped",
+                self.overlapped_s,
+                100.0 * self.overlapped_s / w,
+                self.actor_busy_s,
+                self.learner_busy_s
             ));
         }
         out.push_str(&format!("{:>17}: {:9.2} s", "wall", self.wall_s));
@@ -374,6 +408,10 @@ pub struct Trainer<E: Environment> {
     stop: Option<Arc<AtomicBool>>,
     checkpoint_path: Option<PathBuf>,
     timings: Timings,
+    /// The transitions of the current overlapped round (`async_actor`).
+    staged: Staged,
+    /// The n-step returns in the making (`n_step`).
+    nstep: NStep,
 }
 
 impl<E: Environment> Trainer<E> {
@@ -422,7 +460,14 @@ impl<E: Environment> Trainer<E> {
             envs.set_threads(1);
         }
         Ok(Trainer {
-            learner: Learner::new(net, cfg),
+            // With n-step returns the bootstrap is discounted by γⁿ.
+            learner: Learner::new(
+                net,
+                &DqnConfig {
+                    gamma: cfg.gamma.powi(cfg.n_step as i32),
+                    ..cfg.clone()
+                },
+            ),
             replay: ReplayBuffer::new(cfg.buffer_size, obs_dim)?,
             batch: Batch::default(),
             act_rng: ChaCha8Rng::seed_from_u64(splitmix64(cfg.seed ^ 0xA5A5_0001)),
@@ -443,6 +488,8 @@ impl<E: Environment> Trainer<E> {
             stop: None,
             checkpoint_path: None,
             timings: Timings::default(),
+            staged: Staged::default(),
+            nstep: NStep::new(cfg.n_step, cfg.gamma, n),
             cfg: cfg.clone(),
             envs,
             eval_envs,
@@ -596,32 +643,18 @@ impl<E: Environment> Trainer<E> {
 
     /// ε now.
     pub fn epsilon(&self) -> f32 {
-        let c = &self.cfg;
-        let duration = f64::from(c.exploration_fraction) * c.exploration_budget() as f64;
-        let t = match c.exploration_unit {
-            ExplorationUnit::Steps => self.counters.env_steps,
-            ExplorationUnit::Episodes => self.counters.episodes,
-        };
-        linear_schedule(c.start_e, c.end_e, duration, t as f64)
+        epsilon_at(&self.cfg, &self.counters)
     }
 
     /// The seed of the next training episode to start.
     fn next_seed(&mut self) -> u64 {
-        let seed = train_seed(self.cfg.seed, self.counters.episodes_started);
-        self.counters.episodes_started += 1;
-        seed
+        next_train_seed(&self.cfg, &mut self.counters)
     }
 
     /// Reset environment `i` into a new training episode from `seeds[i]` where it is `Some`
     /// (together, on the batch's threads).
     fn start_episodes(&mut self, seeds: &[Option<u64>]) -> Result<()> {
-        self.envs.reset_envs(seeds)?;
-        for (kept, seed) in self.episode_seeds.iter_mut().zip(seeds) {
-            if let Some(seed) = seed {
-                *kept = *seed;
-            }
-        }
-        Ok(())
+        start_episodes(&mut self.envs, &mut self.episode_seeds, seeds)
     }
 
     fn budget_spent(&self) -> bool {
@@ -636,84 +669,148 @@ impl<E: Environment> Trainer<E> {
             .is_some_and(|f| f.load(Ordering::Relaxed))
     }
 
-    /// One step of every training environment; returns the episodes that finished.
+    /// One step of every training environment, its transitions pushed straight into the
+    /// replay memory; returns the episodes that finished.
     fn vector_step(&mut self) -> Result<Vec<Finished>> {
-        let n = self.envs.len();
-        let d = self.obs_dim;
-        let t0 = Instant::now();
-        let eps = self.epsilon();
-        self.obs.copy_from_slice(self.envs.obs());
-        let mut greedy = vec![false; n];
-        for (g, a) in greedy.iter_mut().zip(self.actions.iter_mut()) {
-            if self.act_rng.random::<f32>() < eps {
-                *a = self.act_rng.random_range(0..self.n_actions);
-            } else {
-                *g = true;
-            }
-        }
-        if greedy.iter().any(|&g| g) {
-            let mut q = vec![0.0f32; n * self.n_actions];
-            self.learner.online().q_values(&self.obs, &mut q)?;
-            for i in (0..n).filter(|&i| greedy[i]) {
-                self.actions[i] = argmax(&q[i * self.n_actions..(i + 1) * self.n_actions]);
-            }
-        }
-        let t1 = Instant::now();
-        self.envs.step(&self.actions)?;
-        let t2 = Instant::now();
-        let mut finished = Vec::new();
-        let mut any_ended = false;
-        for i in 0..n {
-            let out = self.envs.outcomes()[i];
-            self.counters.env_steps += 1;
-            self.replay.push(
-                &self.obs[i * d..(i + 1) * d],
-                self.actions[i],
-                out.reward,
-                &self.envs.obs()[i * d..(i + 1) * d],
-                out.terminated,
-            )?;
-            self.reset_seeds[i] = None;
-            if out.ended() {
-                self.counters.episodes += 1;
-                finished.push(Finished {
-                    summary: (out.episode_return, out.success, out.episode_steps),
-                    episode: self.counters.episodes,
-                });
-                self.counters.episodes_since_train += 1;
-                self.reset_seeds[i] = Some(self.next_seed());
-                any_ended = true;
-            }
-        }
-        let t3 = Instant::now();
-        if any_ended {
-            let seeds = std::mem::take(&mut self.reset_seeds);
-            let started = self.start_episodes(&seeds);
-            self.reset_seeds = seeds;
-            started?;
-        }
-        let t4 = Instant::now();
-        self.timings.act_s += (t1 - t0).as_secs_f64();
-        self.timings.env_step_s += ((t2 - t1) + (t4 - t3)).as_secs_f64();
-        self.timings.replay_push_s += (t3 - t2).as_secs_f64();
-        self.counters.vector_steps += 1;
-        Ok(finished)
+        let (mut actor, mut sink) = self.split_actor();
+        actor.step(&mut sink)
+    }
+
+    /// The actor's half of the trainer (and the replay memory as its sink).
+    fn split_actor(&mut self) -> (Actor<'_, E>, Sink<'_>) {
+        (
+            Actor {
+                cfg: &self.cfg,
+                envs: &mut self.envs,
+                obs: &mut self.obs,
+                actions: &mut self.actions,
+                reset_seeds: &mut self.reset_seeds,
+                episode_seeds: &mut self.episode_seeds,
+                act_rng: &mut self.act_rng,
+                counters: &mut self.counters,
+                timings: &mut self.timings,
+                obs_dim: self.obs_dim,
+                n_actions: self.n_actions,
+                net: self.learner.online(),
+                nstep: &mut self.nstep,
+            },
+            Sink::Replay(&mut self.replay),
+        )
     }
 
     /// `k` gradient steps.
     fn train_steps(&mut self, k: u64) -> Result<()> {
-        for _ in 0..k {
-            let t0 = Instant::now();
-            self.replay
-                .sample_into(self.cfg.batch_size, &mut self.replay_rng, &mut self.batch)?;
-            let t1 = Instant::now();
-            let stats = self.learner.update(&self.batch)?;
-            self.timings.replay_sample_s += (t1 - t0).as_secs_f64();
-            self.timings.update_s += t1.elapsed().as_secs_f64();
+        if let Some(stats) = learn_steps(
+            &mut self.learner,
+            &self.replay,
+            &mut self.replay_rng,
+            &mut self.batch,
+            self.cfg.batch_size,
+            k,
+            &mut self.timings,
+        )? {
             self.last_loss = stats.loss;
             self.last_mean_q = stats.mean_q;
         }
         Ok(())
+    }
+
+    /// One round of the overlapped mode (`async_actor`): the vector steps up to the next
+    /// training step (`train_frequency`, fewer when the budget ends first) collected with a
+    /// copy of the online network as it is now, while the learner takes the round's
+    /// `gradient_steps` on the replay memory as it is now (when learning has started); then
+    /// the round's transitions enter the replay memory in order. Both halves are functions of
+    /// the state at the start of the round, so the run does not depend on which half finishes
+    /// first.
+    fn overlapped_round(&mut self) -> Result<Vec<Finished>> {
+        let c = &self.cfg;
+        let learning = self.counters.env_steps >= c.learning_starts && !self.replay.is_empty();
+        let k = if learning { c.gradient_steps } else { 0 };
+        let mut steps = c.train_frequency - self.counters.vector_steps % c.train_frequency;
+        if c.total_timesteps > 0 {
+            let n = self.envs.len() as u64;
+            let left = c.total_timesteps.saturating_sub(self.counters.env_steps);
+            steps = steps.min(left.div_ceil(n).max(1));
+        }
+        let net = self.learner.online().clone();
+        let mut actor_t = Timings::default();
+        let mut learner_t = Timings::default();
+        let Trainer {
+            cfg,
+            envs,
+            obs,
+            actions,
+            reset_seeds,
+            episode_seeds,
+            act_rng,
+            counters,
+            learner,
+            replay,
+            batch,
+            replay_rng,
+            staged,
+            nstep,
+            obs_dim,
+            n_actions,
+            ..
+        } = self;
+        let mut actor = Actor {
+            cfg,
+            envs,
+            obs,
+            actions,
+            reset_seeds,
+            episode_seeds,
+            act_rng,
+            counters,
+            timings: &mut actor_t,
+            obs_dim: *obs_dim,
+            n_actions: *n_actions,
+            net: &net,
+            nstep,
+        };
+        let t0 = Instant::now();
+        let (collected, learned) = rayon::join(
+            || {
+                let t = Instant::now();
+                let mut sink = Sink::Stage(staged);
+                let mut finished = Vec::new();
+                for _ in 0..steps {
+                    finished.extend(actor.step(&mut sink)?);
+                }
+                Ok::<_, DqnError>((finished, t.elapsed().as_secs_f64()))
+            },
+            || {
+                let t = Instant::now();
+                let stats = learn_steps(
+                    learner,
+                    replay,
+                    replay_rng,
+                    batch,
+                    cfg.batch_size,
+                    k,
+                    &mut learner_t,
+                )?;
+                Ok::<_, DqnError>((stats, t.elapsed().as_secs_f64()))
+            },
+        );
+        let wall = t0.elapsed().as_secs_f64();
+        let (finished, actor_s) = collected?;
+        let (stats, learner_s) = learned?;
+        let t1 = Instant::now();
+        self.staged.drain_into(&mut self.replay, self.obs_dim)?;
+        let tm = &mut self.timings;
+        tm.replay_push_s += t1.elapsed().as_secs_f64();
+        tm.add(&actor_t);
+        tm.add(&learner_t);
+        tm.actor_busy_s += actor_s;
+        tm.learner_busy_s += learner_s;
+        tm.overlapped_s += wall;
+        if let Some(stats) = stats {
+            self.last_loss = stats.loss;
+            self.last_mean_q = stats.mean_q;
+        }
+        Ok(finished)
     }
 
     fn maybe_train(&mut self) -> Result<()> {
@@ -819,8 +916,13 @@ impl<E: Environment> Trainer<E> {
             if self.budget_spent() {
                 break StopReason::Budget;
             }
-            let finished = self.vector_step()?;
-            self.maybe_train()?;
+            let finished = if self.cfg.async_actor {
+                self.overlapped_round()?
+            } else {
+                let finished = self.vector_step()?;
+                self.maybe_train()?;
+                finished
+            };
             for Finished {
                 summary: f,
                 episode,
@@ -958,6 +1060,282 @@ impl<E: Environment> Trainer<E> {
         let mut md = HashMap::new();
         md.insert(CHECKPOINT_KEY.to_string(), json);
         save_safetensors(path, &tensors, md)
+    }
+}
+
+/// ε of the configuration `c` at the counters `k`.
+fn epsilon_at(c: &DqnConfig, k: &Counters) -> f32 {
+    let duration = f64::from(c.exploration_fraction) * c.exploration_budget() as f64;
+    let t = match c.exploration_unit {
+        ExplorationUnit::Steps => k.env_steps,
+        ExplorationUnit::Episodes => k.episodes,
+    };
+    linear_schedule(c.start_e, c.end_e, duration, t as f64)
+}
+
+/// The seed of the next training episode to start (and count it as started).
+fn next_train_seed(c: &DqnConfig, k: &mut Counters) -> u64 {
+    let seed = train_seed(c.seed, k.episodes_started);
+    k.episodes_started += 1;
+    seed
+}
+
+/// Reset environment `i` of `envs` into a new training episode from `seeds[i]` where it is
+/// `Some`, and remember the seed.
+fn start_episodes<E: Environment>(
+    envs: &mut BatchEnv<E>,
+    episode_seeds: &mut [u64],
+    seeds: &[Option<u64>],
+) -> Result<()> {
+    envs.reset_envs(seeds)?;
+    for (kept, seed) in episode_seeds.iter_mut().zip(seeds) {
+        if let Some(seed) = seed {
+            *kept = *seed;
+        }
+    }
+    Ok(())
+}
+
+/// `k` gradient steps of `learner` on minibatches of `batch_size` from `replay`; the stats of
+/// the last one (`None` when `k = 0`).
+fn learn_steps(
+    learner: &mut Learner,
+    replay: &ReplayBuffer,
+    rng: &mut ChaCha8Rng,
+    batch: &mut Batch,
+    batch_size: usize,
+    k: u64,
+    timings: &mut Timings,
+) -> Result<Option<UpdateStats>> {
+    let mut last = None;
+    for _ in 0..k {
+        let t0 = Instant::now();
+        replay.sample_into(batch_size, rng, batch)?;
+        let t1 = Instant::now();
+        let stats = learner.update(batch)?;
+        timings.replay_sample_s += (t1 - t0).as_secs_f64();
+        timings.update_s += t1.elapsed().as_secs_f64();
+        last = Some(stats);
+    }
+    Ok(last)
+}
+
+/// Transitions of an overlapped round, held until the round's gradient steps are done (they
+/// sample the replay memory as it was when the round began).
+#[derive(Debug, Default)]
+struct Staged {
+    obs: Vec<f32>,
+    next_obs: Vec<f32>,
+    actions: Vec<usize>,
+    rewards: Vec<f32>,
+    terminated: Vec<bool>,
+}
+
+impl Staged {
+    fn clear(&mut self) {
+        self.obs.clear();
+        self.next_obs.clear();
+        self.actions.clear();
+        self.rewards.clear();
+        self.terminated.clear();
+    }
+
+    /// Push every staged transition into `replay`, in order, and empty the stage.
+    fn drain_into(&mut self, replay: &mut ReplayBuffer, d: usize) -> Result<()> {
+        for (i, &a) in self.actions.iter().enumerate() {
+            replay.push(
+                &self.obs[i * d..(i + 1) * d],
+                a,
+                self.rewards[i],
+                &self.next_obs[i * d..(i + 1) * d],
+                self.terminated[i],
+            )?;
+        }
+        self.clear();
+        Ok(())
+    }
+}
+
+/// n-step returns (`n_step`): each environment's last `n - 1` steps wait until the n-th
+/// step or the episode's end, then leave as transitions `(s_t, a_t, Σ_{j<m} γʲ r_{t+j},
+/// s_{t+m}, terminated)` with m = n, or m < n at the episode's end. The learner bootstraps
+/// with γⁿ: exact for m = n and for terminated episodes (no bootstrap); an episode cut by its
+/// step limit bootstraps its last m < n transitions with γⁿ instead of γᵐ. With n = 1 the
+/// transitions pass straight through.
+#[derive(Debug)]
+struct NStep {
+    n: usize,
+    gamma: f32,
+    /// Per environment: (observation, action, reward) of the waiting steps, oldest first.
+    pending: Vec<VecDeque<(Vec<f32>, usize, f32)>>,
+}
+
+impl NStep {
+    fn new(n: u64, gamma: f32, envs: usize) -> Self {
+        NStep {
+            n: n.max(1) as usize,
+            gamma,
+            pending: (0..envs).map(|_| VecDeque::new()).collect(),
+        }
+    }
+
+    /// The discounted sum of env `i`'s waiting rewards.
+    fn ret(&self, i: usize) -> f32 {
+        let mut g = 0.0f32;
+        for &(_, _, r) in self.pending[i].iter().rev() {
+            g = r + self.gamma * g;
+        }
+        g
+    }
+
+    /// Environment `i` took `action` in `obs`, got `reward` and `next_obs`; `ended` when its
+    /// episode ended (terminated or cut).
+    #[allow(clippy::too_many_arguments)]
+    fn push(
+        &mut self,
+        i: usize,
+        obs: &[f32],
+        action: usize,
+        reward: f32,
+        next_obs: &[f32],
+        terminated: bool,
+        ended: bool,
+        sink: &mut Sink<'_>,
+    ) -> Result<()> {
+        if self.n == 1 {
+            return sink.push(obs, action, reward, next_obs, terminated);
+        }
+        self.pending[i].push_back((obs.to_vec(), action, reward));
+        if self.pending[i].len() == self.n || ended {
+            while !self.pending[i].is_empty() {
+                let g = self.ret(i);
+                let (o, a, _) = self.pending[i].pop_front().expect("not empty");
+                sink.push(&o, a, g, next_obs, terminated)?;
+                if !ended {
+                    break;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Where a vector step's transitions go.
+enum Sink<'a> {
+    /// Straight into the replay memory (synchronous mode).
+    Replay(&'a mut ReplayBuffer),
+    /// Onto the stage of an overlapped round.
+    Stage(&'a mut Staged),
+}
+
+impl Sink<'_> {
+    fn push(
+        &mut self,
+        obs: &[f32],
+        action: usize,
+        reward: f32,
+        next_obs: &[f32],
+        terminated: bool,
+    ) -> Result<()> {
+        match self {
+            Sink::Replay(r) => r.push(obs, action, reward, next_obs, terminated),
+            Sink::Stage(s) => {
+                s.obs.extend_from_slice(obs);
+                s.next_obs.extend_from_slice(next_obs);
+                s.actions.push(action);
+                s.rewards.push(reward);
+                s.terminated.push(terminated);
+                Ok(())
+            }
+        }
+    }
+}
+
+/// The acting half of a trainer: the training environments, the exploration stream and the
+/// counters, borrowed so that it can run beside the learner.
+struct Actor<'a, E: Environment> {
+    cfg: &'a DqnConfig,
+    envs: &'a mut BatchEnv<E>,
+    obs: &'a mut Vec<f32>,
+    actions: &'a mut Vec<usize>,
+    reset_seeds: &'a mut Vec<Option<u64>>,
+    episode_seeds: &'a mut Vec<u64>,
+    act_rng: &'a mut ChaCha8Rng,
+    counters: &'a mut Counters,
+    timings: &'a mut Timings,
+    obs_dim: usize,
+    n_actions: usize,
+    /// The network acting (the online network, or in overlapped mode its copy from the
+    /// start of the round).
+    net: &'a QNetwork,
+    /// The n-step returns in the making.
+    nstep: &'a mut NStep,
+}
+
+impl<E: Environment> Actor<'_, E> {
+    /// One step of every training environment with the ε-greedy actions of `self.net`; the transitions
+    /// go to `sink` in environment order; returns the episodes that finished.
+    fn step(&mut self, sink: &mut Sink<'_>) -> Result<Vec<Finished>> {
+        let n = self.envs.len();
+        let d = self.obs_dim;
+        let t0 = Instant::now();
+        let eps = epsilon_at(self.cfg, self.counters);
+        self.obs.copy_from_slice(self.envs.obs());
+        let mut greedy = vec![false; n];
+        for (g, a) in greedy.iter_mut().zip(self.actions.iter_mut()) {
+            if self.act_rng.random::<f32>() < eps {
+                *a = self.act_rng.random_range(0..self.n_actions);
+            } else {
+                *g = true;
+            }
+        }
+        if greedy.iter().any(|&g| g) {
+            let mut q = vec![0.0f32; n * self.n_actions];
+            self.net.q_values(self.obs, &mut q)?;
+            for i in (0..n).filter(|&i| greedy[i]) {
+                self.actions[i] = argmax(&q[i * self.n_actions..(i + 1) * self.n_actions]);
+            }
+        }
+        let t1 = Instant::now();
+        self.envs.step(self.actions)?;
+        let t2 = Instant::now();
+        let mut finished = Vec::new();
+        let mut any_ended = false;
+        for i in 0..n {
+            let out = self.envs.outcomes()[i];
+            self.counters.env_steps += 1;
+            self.nstep.push(
+                i,
+                &self.obs[i * d..(i + 1) * d],
+                self.actions[i],
+                out.reward,
+                &self.envs.obs()[i * d..(i + 1) * d],
+                out.terminated,
+                out.ended(),
+                sink,
+            )?;
+            self.reset_seeds[i] = None;
+            if out.ended() {
+                self.counters.episodes += 1;
+                finished.push(Finished {
+                    summary: (out.episode_return, out.success, out.episode_steps),
+                    episode: self.counters.episodes,
+                });
+                self.counters.episodes_since_train += 1;
+                self.reset_seeds[i] = Some(next_train_seed(self.cfg, self.counters));
+                any_ended = true;
+            }
+        }
+        let t3 = Instant::now();
+        if any_ended {
+            start_episodes(self.envs, self.episode_seeds, self.reset_seeds)?;
+        }
+        let t4 = Instant::now();
+        self.timings.act_s += (t1 - t0).as_secs_f64();
+        self.timings.env_step_s += ((t2 - t1) + (t4 - t3)).as_secs_f64();
+        self.timings.replay_push_s += (t3 - t2).as_secs_f64();
+        self.counters.vector_steps += 1;
+        Ok(finished)
     }
 }
 
