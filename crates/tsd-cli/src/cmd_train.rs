@@ -342,7 +342,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         metrics,
         last_log: std::time::Instant::now(),
     };
-    let report = trainer.run(&mut hooks)?;
+    // On a thread of the rayon pool: the update's parallel parts then start from inside it.
+    let report = trainer.run_in_pool(&mut hooks)?;
     if let Some(bar) = &hooks.bar {
         bar.finish_and_clear();
     }

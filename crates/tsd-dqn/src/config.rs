@@ -216,18 +216,22 @@ impl DqnConfig {
 
     /// This project's preset for wall time on two cores: the same network, 16 environments
     /// stepped together, one gradient step (batch 256) every 4 vector steps (a replay ratio of
-    /// one gradient step per 64 environment steps, so a minibatch sample sees each transition
-    /// about 4 times), double DQN, Huber loss, gradient clipping at 10, a hard target
-    /// copy every 250 gradient steps, ε over the first 20% of 4 million environment steps, and
-    /// an evaluation every 200 episodes with the same 30-episode, ≥ 0.98 criterion.
+    /// one gradient step per 64 environment steps), collected beside the learner
+    /// (`async_actor`), 3-step returns, double DQN, Huber loss, gradient clipping at 10, a hard
+    /// target copy every 100 gradient steps, ε from 1 to 0.1 over the first 2.5 % of 4 million
+    /// environment steps (100,000), and an evaluation every 200 episodes with the same
+    /// 30-episode, ≥ 0.98 criterion. (Issue 14's ablation, docs/results.md "Training speed":
+    /// the 3-step returns and the target period of 100 instead of 250 cut the 6 m run from
+    /// about 480,000 steps and 80 s to about 140,000 steps and 20 s.)
     pub fn fast() -> Self {
         DqnConfig {
             preset: "fast".to_string(),
             learning_rate: 5e-4,
             buffer_size: 200_000,
-            target_network_frequency: 250,
+            n_step: 3,
+            target_network_frequency: 100,
             batch_size: 256,
-            exploration_fraction: 0.2,
+            exploration_fraction: 0.025,
             exploration_unit: ExplorationUnit::Steps,
             learning_starts: 5_000,
             train_frequency: 4,
@@ -238,6 +242,7 @@ impl DqnConfig {
             max_grad_norm: Some(10.0),
             num_envs: 16,
             parallel_envs: true,
+            async_actor: true,
             total_timesteps: 4_000_000,
             max_episodes: 0,
             eval_every_episodes: 200,
@@ -254,10 +259,15 @@ impl DqnConfig {
     /// evaluations over 100 fresh episodes of the regime every 200 episodes, a stop at 0.95,
     /// and the best evaluated network kept. (From scratch, `fast`'s recipe in this regime
     /// peaked at 0.79–0.91 after about a million steps and then fell to 0.26–0.72:
-    /// docs/results.md.)
+    /// docs/results.md.) It keeps the recipe `fast` had before issue 14 (one-step returns, a
+    /// target copy every 250 gradient steps, the synchronous loop): the faster recipe was not
+    /// measured in this regime.
     pub fn buildings() -> Self {
         DqnConfig {
             preset: "buildings".to_string(),
+            n_step: 1,
+            target_network_frequency: 250,
+            async_actor: false,
             learning_rate: 2.5e-4,
             buffer_size: 300_000,
             total_timesteps: 2_000_000,
@@ -506,12 +516,28 @@ mod tests {
 
     #[test]
     fn presets_are_valid_and_round_trip_through_toml() {
-        for cfg in [DqnConfig::paper(), DqnConfig::fast()] {
+        for cfg in [
+            DqnConfig::paper(),
+            DqnConfig::fast(),
+            DqnConfig::buildings(),
+        ] {
             cfg.validate().expect("preset must validate");
             let text = cfg.to_toml_string().expect("serialise");
             let back = DqnConfig::from_toml_str(&text).expect("parse back");
             assert_eq!(back, cfg, "toml round trip changed preset {}", cfg.preset);
         }
+    }
+
+    #[test]
+    fn issue_14_options_leave_paper_and_buildings_as_they_were() {
+        for cfg in [DqnConfig::paper(), DqnConfig::buildings()] {
+            assert_eq!(cfg.n_step, 1, "{}", cfg.preset);
+            assert!(!cfg.async_actor, "{}", cfg.preset);
+        }
+        assert_eq!(DqnConfig::paper().target_network_frequency, 32 * 200);
+        assert_eq!(DqnConfig::buildings().target_network_frequency, 250);
+        let fast = DqnConfig::fast();
+        assert!(fast.async_actor && fast.n_step == 3 && fast.target_network_frequency == 100);
     }
 
     #[test]

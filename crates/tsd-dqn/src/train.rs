@@ -9,16 +9,29 @@
 //! `eval_every_episodes` finished episodes the greedy policy runs `eval_episodes` fresh
 //! episodes, and training stops once their success rate reaches `success_threshold`.
 //!
+//! With `async_actor` (the `fast` preset) collection and learning overlap: the loop runs in
+//! *rounds* of `train_frequency` vector steps; the round's vector steps act with a copy of the
+//! online network taken at the round's start, while, side by side (`rayon::join`), the
+//! learner takes the round's `gradient_steps` on the replay memory as it was at the round's
+//! start; the round's transitions then enter the memory in order, and episodes, evaluations
+//! and checkpoints are handled at the round's end. The policy lag is the synchronous loop's
+//! (a round acts with the weights of the previous round's gradient steps); the gradient steps
+//! miss the current round's transitions. `n_step` > 1 turns the transitions into n-step
+//! returns (see `NStep`) before they reach the memory.
+//!
 //! Seeds: training episode k uses `train_seed(seed, k)` (top bit set); evaluation round r
 //! uses seeds `1_000_000 + r·eval_episodes + j`, the final test `2_000_000 + j`, so the three
 //! never overlap and evaluations are always on fresh episodes.
 //!
 //! Determinism: a run is a function of its configuration and seed: two runs on one machine
 //! give bitwise the same weights (tested, with the environments stepped sequentially or on
-//! the rayon pool). Whether another thread count or CPU gives the same bits is not tested
+//! the rayon pool, synchronous or overlapped: both halves of an overlapped round read only
+//! the state at the round's start, so which finishes first does not matter). The overlapped
+//! run is not the synchronous run of the same configuration (its gradient steps see one round
+//! less of data). Whether another thread count or CPU gives the same bits is not tested
 //! (gemm picks its kernels at run time). A resumed run continues the
 //! counters, networks, Adam, replay memory and RNG streams; the episodes in flight when the
-//! checkpoint was written restart from their seeds. With one environment and episode-unit
+//! checkpoint was written restart from their seeds (their pending n-step steps are dropped). With one environment and episode-unit
 //! training (the paper preset), checkpoints fall between episodes, so the resumed run is
 //! step for step the uninterrupted one.
 
@@ -1001,6 +1014,17 @@ impl<E: Environment> Trainer<E> {
             evals: self.evals.clone(),
             network: self.learner.online().clone(),
         })
+    }
+
+    /// [`Trainer::run`] on a thread of rayon's global pool rather than the calling thread:
+    /// the gradient step's parallel matmuls and the batch stepper then split their work from
+    /// inside the pool instead of handing every call over from outside it (a wake-up and a
+    /// blocking wait each time). Same run, bit for bit; the hooks must be [`Send`].
+    pub fn run_in_pool(&mut self, hooks: &mut (dyn TrainHooks + Send)) -> Result<TrainReport>
+    where
+        E: Send,
+    {
+        rayon::scope(|_| self.run(hooks))
     }
 
     fn timed_checkpoint(&mut self, path: &Path) -> Result<()> {
