@@ -30,6 +30,8 @@ pub mod limits {
     pub const MAX_EPISODE_STEPS: u64 = 1_000_000;
     /// Episodes of one evaluation or of the final test (the paper's are 30 and 100).
     pub const MAX_EVAL_EPISODES: u64 = 100_000;
+    /// Steps of an n-step return.
+    pub const MAX_N_STEP: u64 = 100;
 }
 
 /// When the ε of ε-greedy decays: over environment steps (cleanrl) or over episodes.
@@ -79,6 +81,10 @@ pub struct DqnConfig {
     pub buffer_size: usize,
     /// Discount factor γ.
     pub gamma: f32,
+    /// n-step returns: a transition's reward is the discounted sum of the next `n_step`
+    /// rewards (fewer at the episode's end) and its bootstrap is discounted by γ^`n_step`; 1 is
+    /// the one-step DQN.
+    pub n_step: u64,
     /// Target network update rate: 1.0 copies the online network, less than 1 blends
     /// `target ← τ·online + (1 − τ)·target` (cleanrl).
     pub tau: f32,
@@ -113,6 +119,14 @@ pub struct DqnConfig {
     pub num_envs: usize,
     /// Step the training environments on the rayon pool (worth it when a step is expensive).
     pub parallel_envs: bool,
+    /// Overlap collection and learning (`train_unit = "step"` only): each round of
+    /// `train_frequency` vector steps is collected with a copy of the online network from the
+    /// round's start while the learner takes the round's `gradient_steps` on the replay memory
+    /// as it was at the round's start; the round's transitions enter the memory after both.
+    /// Still deterministic (a function of the configuration, bit for bit on one machine), but
+    /// not the same run as `false` (the synchronous loop, whose gradient steps also see the
+    /// round's own transitions).
+    pub async_actor: bool,
     /// Budget in environment steps (0: unlimited).
     pub total_timesteps: u64,
     /// Budget in training episodes (0: unlimited).
@@ -169,6 +183,7 @@ impl DqnConfig {
             adam_eps: 1e-8,
             buffer_size: 100_000,
             gamma: 0.99,
+            n_step: 1,
             tau: 1.0,
             target_network_frequency: 32 * 200,
             batch_size: 512,
@@ -185,6 +200,7 @@ impl DqnConfig {
             max_grad_norm: None,
             num_envs: 1,
             parallel_envs: false,
+            async_actor: false,
             total_timesteps: 0,
             max_episodes: 20_000,
             max_episode_steps: 1000,
@@ -200,18 +216,22 @@ impl DqnConfig {
 
     /// This project's preset for wall time on two cores: the same network, 16 environments
     /// stepped together, one gradient step (batch 256) every 4 vector steps (a replay ratio of
-    /// one gradient step per 64 environment steps, so a minibatch sample sees each transition
-    /// about 4 times), double DQN, Huber loss, gradient clipping at 10, a hard target
-    /// copy every 250 gradient steps, ε over the first 20% of 4 million environment steps, and
-    /// an evaluation every 200 episodes with the same 30-episode, ≥ 0.98 criterion.
+    /// one gradient step per 64 environment steps), collected beside the learner
+    /// (`async_actor`), 3-step returns, double DQN, Huber loss, gradient clipping at 10, a hard
+    /// target copy every 100 gradient steps, ε from 1 to 0.1 over the first 2.5 % of 4 million
+    /// environment steps (100,000), and an evaluation every 200 episodes with the same
+    /// 30-episode, ≥ 0.98 criterion. (Issue 14's ablation, docs/results.md "Training speed":
+    /// the 3-step returns and the target period of 100 instead of 250 cut the 6 m run from
+    /// about 480,000 steps and 80 s to about 140,000 steps and 20 s.)
     pub fn fast() -> Self {
         DqnConfig {
             preset: "fast".to_string(),
             learning_rate: 5e-4,
             buffer_size: 200_000,
-            target_network_frequency: 250,
+            n_step: 3,
+            target_network_frequency: 100,
             batch_size: 256,
-            exploration_fraction: 0.2,
+            exploration_fraction: 0.025,
             exploration_unit: ExplorationUnit::Steps,
             learning_starts: 5_000,
             train_frequency: 4,
@@ -222,6 +242,7 @@ impl DqnConfig {
             max_grad_norm: Some(10.0),
             num_envs: 16,
             parallel_envs: true,
+            async_actor: true,
             total_timesteps: 4_000_000,
             max_episodes: 0,
             eval_every_episodes: 200,
@@ -238,10 +259,15 @@ impl DqnConfig {
     /// evaluations over 100 fresh episodes of the regime every 200 episodes, a stop at 0.95,
     /// and the best evaluated network kept. (From scratch, `fast`'s recipe in this regime
     /// peaked at 0.79–0.91 after about a million steps and then fell to 0.26–0.72:
-    /// docs/results.md.)
+    /// docs/results.md.) It keeps the recipe `fast` had before issue 14 (one-step returns, a
+    /// target copy every 250 gradient steps, the synchronous loop): the faster recipe was not
+    /// measured in this regime.
     pub fn buildings() -> Self {
         DqnConfig {
             preset: "buildings".to_string(),
+            n_step: 1,
+            target_network_frequency: 250,
+            async_actor: false,
             learning_rate: 2.5e-4,
             buffer_size: 300_000,
             total_timesteps: 2_000_000,
@@ -376,6 +402,12 @@ impl DqnConfig {
         )?;
         check(unit(self.gamma), "gamma", self.gamma, "must be in [0, 1]")?;
         check(
+            (1..=MAX_N_STEP).contains(&self.n_step),
+            "n_step",
+            self.n_step,
+            &format!("must be in 1..={MAX_N_STEP}"),
+        )?;
+        check(
             unit(self.tau) && self.tau > 0.0,
             "tau",
             self.tau,
@@ -419,6 +451,12 @@ impl DqnConfig {
             "num_envs",
             self.num_envs,
             &format!("must be in 1..={MAX_NUM_ENVS}"),
+        )?;
+        check(
+            !self.async_actor || self.train_unit == TrainUnit::Step,
+            "async_actor",
+            self.async_actor,
+            "overlapped collection needs train_unit = \"step\"",
         )?;
         check(
             self.gradient_steps <= MAX_GRADIENT_STEPS,
@@ -478,12 +516,28 @@ mod tests {
 
     #[test]
     fn presets_are_valid_and_round_trip_through_toml() {
-        for cfg in [DqnConfig::paper(), DqnConfig::fast()] {
+        for cfg in [
+            DqnConfig::paper(),
+            DqnConfig::fast(),
+            DqnConfig::buildings(),
+        ] {
             cfg.validate().expect("preset must validate");
             let text = cfg.to_toml_string().expect("serialise");
             let back = DqnConfig::from_toml_str(&text).expect("parse back");
             assert_eq!(back, cfg, "toml round trip changed preset {}", cfg.preset);
         }
+    }
+
+    #[test]
+    fn issue_14_options_leave_paper_and_buildings_as_they_were() {
+        for cfg in [DqnConfig::paper(), DqnConfig::buildings()] {
+            assert_eq!(cfg.n_step, 1, "{}", cfg.preset);
+            assert!(!cfg.async_actor, "{}", cfg.preset);
+        }
+        assert_eq!(DqnConfig::paper().target_network_frequency, 32 * 200);
+        assert_eq!(DqnConfig::buildings().target_network_frequency, 250);
+        let fast = DqnConfig::fast();
+        assert!(fast.async_actor && fast.n_step == 3 && fast.target_network_frequency == 100);
     }
 
     #[test]
