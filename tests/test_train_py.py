@@ -97,7 +97,9 @@ def test_tiny_run_beats_a_random_policy(tiny_run: tuple[tsd.Policy, tsd.TrainRep
              "checkpoint_s", "other_s")
     assert set(parts) <= set(t) and all(t[k] >= 0.0 for k in parts), t
     assert t["env_step_s"] > 0 and t["update_s"] > 0 and t["eval_s"] > 0, t
-    assert sum(t[k] for k in parts) == pytest.approx(t["wall_s"], rel=1e-6), t
+    # Overlapped rounds (async_actor) count the actor's and the learner's parts once.
+    serial = sum(t[k] for k in parts) - t["actor_busy_s"] - t["learner_busy_s"] + t["overlapped_s"]
+    assert serial == pytest.approx(t["wall_s"], rel=1e-6), t
     lines = [json.loads(x) for x in (out / "metrics.jsonl").read_text().splitlines()]
     assert lines[-1]["type"] == "timings" and lines[-1]["env_steps"] == report.env_steps
     assert json.loads((out / "summary.json").read_text())["timings"]["wall_s"] == t["wall_s"]

@@ -282,9 +282,14 @@ fn train_runs_a_few_episodes_end_to_end_then_resumes_and_evaluates() {
     .iter()
     .map(|k| timings[*k].as_f64().unwrap_or(-1.0))
     .inspect(|&v| assert!(v >= 0.0, "every part of the timings is measured: {timings}"))
-    .sum();
+    .sum::<f64>();
+    // Overlapped rounds (`async_actor`) run the actor's and the learner's parts side by side:
+    // their busy times are replaced by the rounds' wall time.
+    let overlap = |k: &str| timings[k].as_f64().unwrap_or(0.0);
+    let serial =
+        parts - overlap("actor_busy_s") - overlap("learner_busy_s") + overlap("overlapped_s");
     assert!(
-        (parts - wall).abs() <= 1e-6 * wall.max(1.0) && timings["update_s"].as_f64() > Some(0.0),
+        (serial - wall).abs() <= 1e-6 * wall.max(1.0) && timings["update_s"].as_f64() > Some(0.0),
         "the parts add up to the wall time and gradient steps were timed: {timings}"
     );
 

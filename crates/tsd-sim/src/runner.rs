@@ -782,11 +782,21 @@ impl GreedyPusher {
                 })
         };
         let actions = [
-            find("drives forward (v > 0, ω = 0)", &|v, w| v > 0.0 && w == 0.0)?,
-            find("drives forward turning left (v > 0, ω > 0)", &|v, w| v > 0.0 && w > 0.0)?,
-            find("drives forward turning right (v > 0, ω < 0)", &|v, w| v > 0.0 && w < 0.0)?,
-            find("turns left on the spot (v = 0, ω > 0)", &|v, w| v == 0.0 && w > 0.0)?,
-            find("turns right on the spot (v = 0, ω < 0)", &|v, w| v == 0.0 && w < 0.0)?,
+            find("drives forward (v > 0, ω = 0)", &|v, w| {
+                v > 0.0 && w == 0.0
+            })?,
+            find("drives forward turning left (v > 0, ω > 0)", &|v, w| {
+                v > 0.0 && w > 0.0
+            })?,
+            find("drives forward turning right (v > 0, ω < 0)", &|v, w| {
+                v > 0.0 && w < 0.0
+            })?,
+            find("turns left on the spot (v = 0, ω > 0)", &|v, w| {
+                v == 0.0 && w > 0.0
+            })?,
+            find("turns right on the spot (v = 0, ω < 0)", &|v, w| {
+                v == 0.0 && w < 0.0
+            })?,
         ];
         Ok(GreedyPusher {
             n_rays: cfg.n_rays,
