@@ -66,7 +66,7 @@ impl ClearanceField {
         }
         let (nx, ny) = (nx_f as usize, ny_f as usize);
         let origin = min - Vec2::splat(cell_m);
-        let free = rasterise(map, origin, cell_m, nx, ny);
+        let free = rasterise(map.wall_segments(), origin, cell_m, nx, ny);
         let clearance = distance_transform(&free, nx, ny, cell_m);
         Ok(ClearanceField {
             origin,
@@ -76,6 +76,48 @@ impl ClearanceField {
             free,
             clearance,
         })
+    }
+
+    /// The field of the `nx × ny` cells of side `cell_m` from `origin` (a window of a map),
+    /// rasterised from the map's wall segments `segments` (for the even-odd rule every segment
+    /// that spans one of the window's rows, wherever it is in x). The window's outermost cells
+    /// are occupied, so the window's edge acts as a wall. With `conservative`, every cell a
+    /// segment passes through is occupied as well (so that walls thinner than a cell still
+    /// block; used for the coarse raster of [`crate::coarse`]).
+    pub(crate) fn from_segments(
+        segments: Vec<(Vec2, Vec2)>,
+        origin: Vec2,
+        cell_m: f32,
+        nx: usize,
+        ny: usize,
+        conservative: bool,
+    ) -> ClearanceField {
+        let mark: Vec<(Vec2, Vec2)> = if conservative {
+            segments.clone()
+        } else {
+            Vec::new()
+        };
+        let mut free = rasterise(segments, origin, cell_m, nx, ny);
+        for (a, b) in mark {
+            mark_segment(&mut free, origin, cell_m, nx, ny, a, b);
+        }
+        if nx > 0 && ny > 0 {
+            free[..nx].fill(false);
+            free[(ny - 1) * nx..].fill(false);
+            for iy in 0..ny {
+                free[iy * nx] = false;
+                free[iy * nx + nx - 1] = false;
+            }
+        }
+        let clearance = distance_transform(&free, nx, ny, cell_m);
+        ClearanceField {
+            origin,
+            cell_m,
+            nx,
+            ny,
+            free,
+            clearance,
+        }
     }
 
     /// The side of a cell, m.
@@ -162,9 +204,14 @@ impl ClearanceField {
 }
 
 /// Scanline fill: a cell is free when its centre is inside an odd number of the map's rings.
-fn rasterise(map: &Map, origin: Vec2, cell: f32, nx: usize, ny: usize) -> Vec<bool> {
+fn rasterise(
+    mut edges: Vec<(Vec2, Vec2)>,
+    origin: Vec2,
+    cell: f32,
+    nx: usize,
+    ny: usize,
+) -> Vec<bool> {
     let mut free = vec![false; nx * ny];
-    let mut edges: Vec<(Vec2, Vec2)> = map.wall_segments();
     // Horizontal edges never cross a scanline.
     edges.retain(|(a, b)| a.y != b.y);
     // Sort by lower end so each row only looks at edges that can reach it.
@@ -200,6 +247,40 @@ fn rasterise(map: &Map, origin: Vec2, cell: f32, nx: usize, ny: usize) -> Vec<bo
         }
     }
     free
+}
+
+/// Mark every cell that the segment `a → b` passes through (or touches) as occupied: the
+/// cells of the segment's bounding box within half a diagonal of the segment... tested exactly
+/// against the cell square by separating axes.
+fn mark_segment(
+    free: &mut [bool],
+    origin: Vec2,
+    cell: f32,
+    nx: usize,
+    ny: usize,
+    a: Vec2,
+    b: Vec2,
+) {
+    let lo = ((a.min(b) - origin) / cell).floor();
+    let hi = ((a.max(b) - origin) / cell).floor();
+    if hi.x < 0.0 || hi.y < 0.0 || lo.x >= nx as f32 || lo.y >= ny as f32 {
+        return;
+    }
+    let (x0, y0) = (lo.x.max(0.0) as usize, lo.y.max(0.0) as usize);
+    let (x1, y1) = ((hi.x as usize).min(nx - 1), (hi.y as usize).min(ny - 1));
+    let d = b - a;
+    // The segment's normal: a cell is touched when its corners are not all strictly on one
+    // side of the segment's line (the bounding box test is the other axis pair).
+    let n = Vec2::new(-d.y, d.x);
+    let half = 0.5 * cell * (n.x.abs() + n.y.abs());
+    for iy in y0..=y1 {
+        for ix in x0..=x1 {
+            let c = origin + Vec2::new(ix as f32 + 0.5, iy as f32 + 0.5) * cell;
+            if (n.dot(c - a)).abs() <= half {
+                free[iy * nx + ix] = false;
+            }
+        }
+    }
 }
 
 /// Exact Euclidean distance from each free cell centre to the nearest occupied cell centre,

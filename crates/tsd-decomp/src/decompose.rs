@@ -256,16 +256,42 @@ pub struct Decomposer {
     map: Map,
     field: ClearanceField,
     walls: WallIndex,
+    /// The fine cell, m (the field's own cell unless `coarse`).
+    cell_m: f32,
+    /// Whether the map is too large for one fine grid: `field` is then the coarse field and
+    /// the chain is planned coarse-to-fine ([`crate::coarse`]).
+    coarse: bool,
 }
 
 impl Decomposer {
-    /// Rasterise `map` with cells of `cell_m` and index its walls.
+    /// Rasterise `map` with cells of `cell_m` and index its walls. A map whose grid at
+    /// `cell_m` would exceed [`crate::clearance::MAX_CELLS`] is rasterised coarsely instead
+    /// and planned coarse-to-fine ([`crate::coarse`]); errors when even the coarsest grid
+    /// of [`crate::coarse::COARSE_CELLS_M`] is too large.
     pub fn new(map: &Map, cell_m: f32) -> Result<Decomposer> {
+        if crate::coarse::needs_coarse(map, cell_m) {
+            if let Some(coarse_m) = crate::coarse::coarse_cell_m(map) {
+                return Ok(Decomposer {
+                    map: map.clone(),
+                    field: crate::coarse::coarse_field(map, coarse_m),
+                    walls: WallIndex::new(map),
+                    cell_m,
+                    coarse: true,
+                });
+            }
+        }
         Ok(Decomposer {
             map: map.clone(),
             field: ClearanceField::new(map, cell_m)?,
             walls: WallIndex::new(map),
+            cell_m,
+            coarse: false,
         })
+    }
+
+    /// Whether this map is planned coarse-to-fine (its fine grid would be too large).
+    pub fn is_coarse(&self) -> bool {
+        self.coarse
     }
 
     /// The map.
@@ -273,7 +299,7 @@ impl Decomposer {
         &self.map
     }
 
-    /// The clearance field.
+    /// The clearance field (the coarse one when [`Decomposer::is_coarse`]).
     pub fn field(&self) -> &ClearanceField {
         &self.field
     }
@@ -383,7 +409,7 @@ impl Decomposer {
         let lo = arc.partition_point(|s| *s <= s0 + eps);
         let hi = arc.partition_point(|s| *s < s1 - eps);
         let (p0, p1) = (point_at(points, arc, s0), point_at(points, arc, s1));
-        let step = 0.5 * self.field.cell_m();
+        let step = 0.5 * self.cell_m;
         let mut clearance = cfg.clearance_m + cfg.sight_margin_m;
         if cfg.narrow_width_m > 0.0 {
             // What the chain keeps along the hop (its vertices from just before s0 to just
@@ -426,24 +452,36 @@ impl Decomposer {
     /// the decomposer's cell. Errors as [`decompose`].
     pub fn plan(&self, start: Vec2, goal: Vec2, cfg: &DecompConfig) -> Result<Plan> {
         cfg.validate()?;
-        if cfg.cell_m != self.field.cell_m() {
+        if cfg.cell_m != self.cell_m {
             return Err(DecompError::BadParameter {
                 name: "cell_m".into(),
                 value: cfg.cell_m as f64,
                 problem: format!(
                     "this decomposer's grid has {} m cells; build one with the new cell",
-                    self.field.cell_m()
+                    self.cell_m
                 ),
             });
         }
-        let chain = midpoint_chain(
-            &self.map,
-            &self.field,
-            &self.walls,
-            start,
-            goal,
-            &cfg.midpoint_config(),
-        )?;
+        let chain = if self.coarse {
+            crate::coarse::coarse_chain(
+                &self.map,
+                &self.field,
+                &self.walls,
+                self.cell_m,
+                start,
+                goal,
+                &cfg.midpoint_config(),
+            )?
+        } else {
+            midpoint_chain(
+                &self.map,
+                &self.field,
+                &self.walls,
+                start,
+                goal,
+                &cfg.midpoint_config(),
+            )?
+        };
         let (points, clearance, roles, aligned_centres) = if cfg.narrow_width_m > 0.0 {
             let al = align_doorways(
                 &chain.points,
@@ -452,7 +490,7 @@ impl Decomposer {
                 cfg.narrow_width_m,
                 cfg.min_clearance_m,
                 cfg.passage_approach_m,
-                0.5 * self.field.cell_m(),
+                0.5 * self.cell_m,
             );
             let (pts, roles) = resample_with_roles(&al.vertices, &al.roles, cfg.spacing_m);
             let clr: Vec<f32> = pts.iter().map(|p| self.walls.distance(*p)).collect();

@@ -5,6 +5,7 @@
 //! parry2d): the one math type of the project's public API.
 
 pub mod clearance;
+pub mod coarse;
 pub mod decompose;
 pub mod error;
 pub mod map;
