@@ -261,7 +261,12 @@ fn cut_route(route: &[Vec2], walls: &WallIndex, keep: f32) -> Vec<usize> {
     cuts
 }
 
-/// The coarse route from `start` to `goal`: 8-connected A* over the free cells of the coarse
+/// The weight of the coarse A*'s distance heuristic: above 1 the search is greedier (the route
+/// may be up to this factor costlier than the best, in exchange for far fewer cells expanded on
+/// a large floor; the route only guides the fine windows).
+const HEURISTIC_WEIGHT: f32 = 2.0;
+
+/// The coarse route from `start` to `goal`: weighted A* ([`HEURISTIC_WEIGHT`]), 8-connected, over the free cells of the coarse
 /// field, with the fine planner's step cost; the start, the cell centres, the goal.
 fn coarse_route(
     field: &ClearanceField,
@@ -316,7 +321,10 @@ fn coarse_route(
     let mut heap: BinaryHeap<Reverse<(u32, u32)>> = BinaryHeap::new();
     let key = |f: f32| f.max(0.0).to_bits();
     g[s] = 0.0;
-    heap.push(Reverse((key((goal - centre(s)).length()), s as u32)));
+    heap.push(Reverse((
+        key(HEURISTIC_WEIGHT * (goal - centre(s)).length()),
+        s as u32,
+    )));
     let mut found = false;
     while let Some(Reverse((_, id))) = heap.pop() {
         let id = id as usize;
@@ -363,7 +371,10 @@ fn coarse_route(
             if cost < g[j] {
                 g[j] = cost;
                 parent[j] = id as u32;
-                heap.push(Reverse((key(cost + (goal - centre(j)).length()), j as u32)));
+                heap.push(Reverse((
+                    key(cost + HEURISTIC_WEIGHT * (goal - centre(j)).length()),
+                    j as u32,
+                )));
             }
         }
     }
