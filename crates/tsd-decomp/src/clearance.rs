@@ -249,9 +249,9 @@ fn rasterise(
     free
 }
 
-/// Mark every cell that the segment `a → b` passes through (or touches) as occupied: the
-/// cells of the segment's bounding box within half a diagonal of the segment... tested exactly
-/// against the cell square by separating axes.
+/// Mark every cell that the segment `a → b` passes through (or touches) as occupied: the cells
+/// of the segment's bounding box that its line meets (separating axes: the box's two, then the
+/// line's normal).
 fn mark_segment(
     free: &mut [bool],
     origin: Vec2,
@@ -269,8 +269,7 @@ fn mark_segment(
     let (x0, y0) = (lo.x.max(0.0) as usize, lo.y.max(0.0) as usize);
     let (x1, y1) = ((hi.x as usize).min(nx - 1), (hi.y as usize).min(ny - 1));
     let d = b - a;
-    // The segment's normal: a cell is touched when its corners are not all strictly on one
-    // side of the segment's line (the bounding box test is the other axis pair).
+    // A cell is touched when its corners are not all strictly on one side of the line.
     let n = Vec2::new(-d.y, d.x);
     let half = 0.5 * cell * (n.x.abs() + n.y.abs());
     for iy in y0..=y1 {

@@ -394,3 +394,43 @@ fn coarse_route(
     route.push(goal);
     Some(route)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Polygon;
+
+    #[test]
+    fn the_coarse_field_keeps_walls_thinner_than_a_cell() {
+        // A 4 cm wall across a 10 x 4 m room, off the cell centres of a 0.2 m grid.
+        let mut m = Map::square(10.0);
+        m.obstacles
+            .push(Polygon::rect(Vec2::new(5.03, 0.3), Vec2::new(5.07, 9.7)));
+        m.obstacle_names.push("thin".into());
+        m.validate().expect("the test map is valid");
+        let f = coarse_field(&m, 0.2);
+        let (ix, _) = f.cell_of(Vec2::new(5.05, 5.0)).expect("on the grid");
+        for y in [0.4f32, 2.0, 5.0, 9.6] {
+            let (_, iy) = f.cell_of(Vec2::new(5.05, y)).expect("on the grid");
+            assert!(!f.is_free_cell(ix, iy), "the thin wall vanished at y = {y}");
+        }
+        let (jx, jy) = f.cell_of(Vec2::new(2.0, 5.0)).expect("on the grid");
+        assert!(f.is_free_cell(jx, jy), "the room is not free");
+    }
+
+    #[test]
+    fn only_grids_over_the_budget_go_coarse() {
+        let small = Map::square(100.0);
+        assert!(!needs_coarse(&small, 0.05), "a 100 m square fits one grid");
+        let big = Map::square(300.0);
+        assert!(
+            needs_coarse(&big, 0.05),
+            "a 300 m square does not fit one grid"
+        );
+        assert!(
+            !needs_coarse(&big, 0.01),
+            "too fine a cell is refused as before"
+        );
+        assert_eq!(coarse_cell_m(&big), Some(0.125));
+    }
+}
