@@ -1045,3 +1045,45 @@ fn eval_gif_refuses_bad_inputs_before_evaluating() {
     let e = fails(&["eval", "--map", "corridor", "--gif-trial", "1"]);
     assert!(e.contains("--gif"), "{e}");
 }
+
+#[test]
+fn decompose_plans_a_floor_too_large_for_one_grid_through_a_080_m_door() {
+    use tsd_decomp::{Map, Polygon, Vec2};
+    // 260 m x 260 m (27 M cells at 0.05 m, over the one-grid budget), split by a wall whose only
+    // opening is a 0.8 m door.
+    let mut map = Map::square(260.0);
+    map.name = "big_hall".into();
+    map.obstacles = vec![
+        Polygon::rect(Vec2::new(129.9, 0.3), Vec2::new(130.1, 129.6)),
+        Polygon::rect(Vec2::new(129.9, 130.4), Vec2::new(130.1, 259.7)),
+    ];
+    map.obstacle_names = vec!["wall_south".into(), "wall_north".into()];
+    map.validate().expect("the test map is valid");
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("big_hall.toml");
+    std::fs::write(&path, map.to_toml_string()).expect("the map is written");
+    let plan = json(&ok(&[
+        "decompose",
+        "--map",
+        path.to_str().expect("utf-8 path"),
+        "--sle-size",
+        "12",
+        "--max-subgoal-distance",
+        "4",
+        "--start",
+        "20,40",
+        "--goal",
+        "240,220",
+        "--json",
+    ]));
+    let length = plan["path_length_m"].as_f64().expect("a path length");
+    assert!(
+        (250.0..300.0).contains(&length),
+        "the path through the door is {length} m"
+    );
+    let passages = plan["passages"].as_array().expect("passages");
+    assert!(
+        !passages.is_empty(),
+        "the plan names no narrow passage though it goes through the 0.8 m door"
+    );
+}
