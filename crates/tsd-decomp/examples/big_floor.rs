@@ -20,7 +20,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let rooms: usize = args.next().ok_or("ROOMS needed")?.parse()?;
     let out = args.next().ok_or("OUT.toml needed")?;
-    let map = floor::synthetic_floor(rooms, &[1.0, 0.8, 1.2, 0.9], 1);
+    // TSD_FLOOR_DOORS=0.45 (comma-separated widths, m) overrides the door widths.
+    let doors: Vec<f32> = match std::env::var("TSD_FLOOR_DOORS") {
+        Ok(v) => v
+            .split(',')
+            .map(|d| d.trim().parse())
+            .collect::<Result<_, _>>()?,
+        Err(_) => vec![1.0, 0.8, 1.2, 0.9],
+    };
+    let map = floor::synthetic_floor(rooms, &doors, 1);
     map.validate()?;
     std::fs::write(&out, map.to_toml_string())?;
     let t = map.task.ok_or("no task")?;

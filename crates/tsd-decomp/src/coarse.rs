@@ -16,8 +16,9 @@
 //!    fine cell (its edge acts as a wall). Today's midpoint chain (Algorithm 2, unchanged) runs
 //!    in each window between consecutive cut points, and the chains are joined. Where a window
 //!    has no way (the coarse route went through a gap that is too narrow), it is retried once
-//!    with a margin three times as wide; the error that remains is reported with the task's own
-//!    start and goal.
+//!    with a margin three times as wide; if that fails too, the coarse cells around the gap the
+//!    window names are closed and a new coarse route is sought (at most [`MAX_REROUTES`]
+//!    times). The error that remains is reported with the task's own start and goal.
 //!
 //! So the clearance semantics are the fine planner's (a 0.8 m door passes, a 0.45 m gap is
 //! refused), memory is bounded by the coarse grid plus one window per thread, and the rest of the
@@ -26,6 +27,7 @@
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use crate::clearance::{ClearanceField, MAX_CELLS};
 use crate::midpoints::{arc_lengths, check_point, midpoint_chain, MidpointChain, MidpointConfig};
@@ -110,11 +112,86 @@ pub fn coarse_chain(
         gy: goal.y,
         clearance_m: c,
     };
-    let Some(route) = coarse_route(coarse, start, goal, cfg) else {
-        return Err(unreachable);
-    };
-    let cuts = cut_route(&route, walls, cfg.clearance_m.max(c) + 0.1);
     let segments = map.wall_segments();
+    let mut blocked: Vec<bool> = Vec::new();
+    let mut attempt = 0;
+    let results = loop {
+        let Some(route) = coarse_route(coarse, &blocked, start, goal, cfg) else {
+            return Err(unreachable);
+        };
+        let cuts = cut_route(&route, walls, cfg.clearance_m.max(c) + 0.1);
+        let results = plan_windows(map, walls, &segments, fine_cell_m, &route, &cuts, cfg);
+        // A window with no way: the coarse route went through a gap too narrow for the fine
+        // planner. Close the coarse cells around the gap and look for another route.
+        let gap = match results.last() {
+            Some(Err(DecompError::TooNarrow { x, y, .. })) => Some(Vec2::new(*x, *y)),
+            _ => None,
+        };
+        match gap {
+            Some(at) if attempt < MAX_REROUTES => {
+                if blocked.is_empty() {
+                    blocked = vec![false; coarse.width() * coarse.height()];
+                }
+                block_around(coarse, &mut blocked, at, GAP_BLOCK_M);
+                attempt += 1;
+            }
+            _ => break results,
+        }
+    };
+    let mut points: Vec<Vec2> = Vec::new();
+    let mut clearance_m: Vec<f32> = Vec::new();
+    for r in results {
+        let chain = match r {
+            Ok(chain) => chain,
+            Err(e) => return Err(with_task(e, start, goal)),
+        };
+        let skip = usize::from(!points.is_empty());
+        points.extend_from_slice(&chain.points[skip..]);
+        clearance_m.extend_from_slice(&chain.clearance_m[skip..]);
+    }
+    let length_m = *arc_lengths(&points).last().unwrap_or(&0.0);
+    Ok(MidpointChain {
+        points,
+        clearance_m,
+        length_m,
+    })
+}
+
+/// How many times a coarse route is replaced after a window found its gap too narrow.
+pub const MAX_REROUTES: usize = 8;
+
+/// The radius around a too-narrow gap whose coarse cells are closed before rerouting, m.
+const GAP_BLOCK_M: f32 = 0.5;
+
+/// Close the coarse cells whose centre is within `r` of `at`.
+fn block_around(field: &ClearanceField, blocked: &mut [bool], at: Vec2, r: f32) {
+    let h = field.cell_m();
+    let k = (r / h).ceil() as usize + 1;
+    let Some((cx, cy)) = field.cell_of(at) else {
+        return;
+    };
+    let (nx, ny) = (field.width(), field.height());
+    for iy in cy.saturating_sub(k)..=(cy + k).min(ny - 1) {
+        for ix in cx.saturating_sub(k)..=(cx + k).min(nx - 1) {
+            if (field.cell_center(ix, iy) - at).length() <= r {
+                blocked[iy * nx + ix] = true;
+            }
+        }
+    }
+}
+
+/// The fine chain of each stretch of `route` between consecutive `cuts`, each in its window
+/// (retried once with a wider margin), on up to 8 threads: in order, up to the first failure
+/// (the last element then).
+fn plan_windows(
+    map: &Map,
+    walls: &WallIndex,
+    segments: &[(Vec2, Vec2)],
+    fine_cell_m: f32,
+    route: &[Vec2],
+    cuts: &[usize],
+    cfg: &MidpointConfig,
+) -> Vec<Result<MidpointChain>> {
     let (lo_map, hi_map) = map.bounds();
     let window_chain = |k: usize, margin: f32| -> Result<MidpointChain> {
         let (i, j) = (cuts[k], cuts[k + 1]);
@@ -160,42 +237,49 @@ pub fn coarse_chain(
         .map_or(1, |t| t.get())
         .clamp(1, 8)
         .min(n);
+    // Workers take the windows in order and stop taking new ones after a failure, so every
+    // window before the first failing one is planned (the outcome does not depend on timing).
+    let next = AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
     let mut results: Vec<Option<Result<MidpointChain>>> = (0..n).map(|_| None).collect();
     std::thread::scope(|s| {
-        let chunks: Vec<_> = (0..threads)
-            .map(|t| {
-                let plan_window = &plan_window;
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                let (plan_window, next, failed) = (&plan_window, &next, &failed);
                 s.spawn(move || {
-                    (t..n)
-                        .step_by(threads)
-                        .map(|k| (k, plan_window(k)))
-                        .collect::<Vec<_>>()
+                    let mut done = Vec::new();
+                    while !failed.load(Ordering::SeqCst) {
+                        let k = next.fetch_add(1, Ordering::SeqCst);
+                        if k >= n {
+                            break;
+                        }
+                        let r = plan_window(k);
+                        if r.is_err() {
+                            failed.store(true, Ordering::SeqCst);
+                        }
+                        done.push((k, r));
+                    }
+                    done
                 })
             })
             .collect();
-        for h in chunks {
-            for (k, r) in h.join().expect("a window's planner panicked") {
+        for w in workers {
+            for (k, r) in w.join().expect("a window's planner panicked") {
                 results[k] = Some(r);
             }
         }
     });
-    let mut points: Vec<Vec2> = Vec::new();
-    let mut clearance_m: Vec<f32> = Vec::new();
+    // In order, up to and including the first failure.
+    let mut out = Vec::with_capacity(n);
     for r in results {
-        let chain = match r.expect("every window planned") {
-            Ok(chain) => chain,
-            Err(e) => return Err(with_task(e, start, goal)),
-        };
-        let skip = usize::from(!points.is_empty());
-        points.extend_from_slice(&chain.points[skip..]);
-        clearance_m.extend_from_slice(&chain.clearance_m[skip..]);
+        let Some(r) = r else { break };
+        let stop = r.is_err();
+        out.push(r);
+        if stop {
+            break;
+        }
     }
-    let length_m = *arc_lengths(&points).last().unwrap_or(&0.0);
-    Ok(MidpointChain {
-        points,
-        clearance_m,
-        length_m,
-    })
+    out
 }
 
 /// A window's error restated for the whole task (its start and goal).
@@ -270,6 +354,7 @@ const HEURISTIC_WEIGHT: f32 = 2.0;
 /// field, with the fine planner's step cost; the start, the cell centres, the goal.
 fn coarse_route(
     field: &ClearanceField,
+    blocked: &[bool],
     start: Vec2,
     goal: Vec2,
     cfg: &MidpointConfig,
@@ -281,7 +366,11 @@ fn coarse_route(
     let free = field.free_cells();
     // A free cell's wall may be up to about 1.2 cells farther than its field value says; a cell
     // is passable when the fine planner might find the clearance there.
-    let passable = |i: usize| free[i] && clr[i] + 1.2 * h >= cfg.min_clearance_m;
+    let passable = |i: usize| {
+        free[i]
+            && clr[i] + 1.2 * h >= cfg.min_clearance_m
+            && !blocked.get(i).copied().unwrap_or(false)
+    };
     let (safe_t, comfort_t) = (cfg.min_clearance_m, cfg.clearance_m);
     let factor = |g: f32| {
         let g = g.max(0.5 * h);

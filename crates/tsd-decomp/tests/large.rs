@@ -112,3 +112,32 @@ fn on_a_coarse_to_fine_floor_a_080_m_door_passes_and_a_045_m_gap_does_not() {
         ),
     }
 }
+
+#[test]
+fn a_coarse_route_through_a_too_narrow_gap_is_replaced_by_one_through_a_door() {
+    use tsd_decomp::{Polygon, Vec2};
+    // A 260 m hall split by a wall with a 0.45 m gap on the straight line from the start to the
+    // goal and a 1.0 m door 40 m away (beyond any window of the straight route).
+    let mut map = Map::square(260.0);
+    map.name = "gap_and_door".into();
+    map.obstacles = vec![
+        Polygon::rect(Vec2::new(129.9, 0.3), Vec2::new(130.1, 129.775)),
+        Polygon::rect(Vec2::new(129.9, 130.225), Vec2::new(130.1, 169.5)),
+        Polygon::rect(Vec2::new(129.9, 170.5), Vec2::new(130.1, 259.7)),
+    ];
+    map.obstacle_names = vec!["a".into(), "b".into(), "c".into()];
+    map.validate().expect("the test map is valid");
+    let (start, goal) = (Vec2::new(20.0, 130.0), Vec2::new(240.0, 130.0));
+    let plan = decompose(&map, start, goal, &DecompConfig::new(12.0, 4.0))
+        .expect("the door 40 m away is found");
+    let door = plan
+        .midpoints
+        .iter()
+        .find(|p| (p[0] - 130.0).abs() < 0.2)
+        .expect("the chain crosses the wall");
+    assert!(
+        (door[1] - 170.0).abs() < 0.4,
+        "the chain crosses the wall at y = {}, not through the door",
+        door[1]
+    );
+}
