@@ -1091,4 +1091,22 @@ fn decompose_plans_a_floor_too_large_for_one_grid_through_a_080_m_door() {
         !passages.is_empty(),
         "the plan names no narrow passage though it goes through the 0.8 m door"
     );
+    // And the box is carried through the door on the floor too large for one grid: a 24 m
+    // transport across the wall (the simulator holds the whole 260 m floor).
+    let report = json(&ok(&[
+        "eval",
+        "--map",
+        path.to_str().expect("utf-8 path"),
+        "--start",
+        "120,128",
+        "--goal",
+        "140,134",
+        "--trials",
+        "2",
+        "--json",
+    ]));
+    assert_eq!(
+        report["successes"], 2,
+        "both transports through the door succeed: {report}"
+    );
 }
