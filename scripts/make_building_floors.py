@@ -96,6 +96,24 @@ def switchback():
            (1.0, 1.0), (1.3, 7.0))
 
 
+def pillar_lane():
+    # A 10.5 m hall with three rows of six 0.4 m square pillars (a 1.3 m pitch along the rows,
+    # 0.8 m apart across them) and walls 0.3 m outside the outer rows, so the only way through
+    # is one of the two 0.8 m lanes between the rows, with 0.9 m gaps between the pillars on
+    # both sides (the TurtleBot3 world's layout, longer). Made after the lane layout of the
+    # SLE's building regime, as a floor of that class it was not trained on.
+    f = Floor(10.5, 5.6)
+    f.rect(0.15, 1.1, 10.35, 4.5)
+    half = 0.2
+    for i in range(6):
+        x = 1.9 + 1.3 * i
+        for y in (1.6, 2.8, 4.0):
+            a, b = f._px(x - half, y + half), f._px(x + half, y - half)
+            f.d.rectangle([round(a[0]), round(a[1]), round(b[0]) - 1, round(b[1]) - 1], fill=0)
+    f.save("pillar_lane", "a hall with three rows of pillars; the box goes along a 0.8 m lane",
+           (0.8, 2.35), (9.6, 2.1))
+
+
 def too_narrow():
     f = Floor(9.45, 4.30)
     f.rect(0.15, 0.15, 4.15, 4.15)
@@ -106,6 +124,6 @@ def too_narrow():
 
 
 if __name__ == "__main__":
-    for make in (door_turn, door080, corridor_1m, spiral, switchback, too_narrow):
+    for make in (door_turn, door080, corridor_1m, spiral, switchback, pillar_lane, too_narrow):
         make()
     print("wrote", sorted(os.listdir(OUT)))

@@ -39,6 +39,7 @@ from tsd._tsd import (
     export_onnx,
     load_map,
     maps,
+    soup,
 )
 from tsd.env import PushBoxEnv, TransportEnv
 from tsd.training import EvalRecord, EvalResult, TrainReport, train, train_config
@@ -71,6 +72,7 @@ __all__ = [
     "export_onnx",
     "load_map",
     "maps",
+    "soup",
     "train",
     "train_config",
 ]

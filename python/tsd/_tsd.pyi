@@ -3,7 +3,7 @@
 
 import os
 import pathlib
-from typing import Any, Callable, Optional, Union, final
+from typing import Any, Callable, Optional, Sequence, Union, final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,6 +28,7 @@ __all__ = [
     "decompose",
     "evaluate",
     "export_onnx",
+    "soup",
     "load_map",
     "maps",
     "observation_elements",
@@ -276,6 +277,10 @@ class Policy:
 
 def export_onnx(model: Union[Policy, _Path], path: _Path) -> None:
     """Write a model's Q-network (a ``Policy``, a model name or a path) as an ONNX file."""
+
+def soup(models: Sequence[Union[Policy, _Path]], path: _Path) -> Policy:
+    """The weight average of models fine-tuned from one model (``tsd soup``), written to
+    ``path``."""
 
 def builtin_models() -> list[str]:
     """The names of the models built into the extension (``models/`` at build time)."""

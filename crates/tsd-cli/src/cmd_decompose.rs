@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use tsd_decomp::{decompose, DecompConfig, Vec2};
+use tsd_sim::eval::defaults;
 use tsd_sim::render::Scene;
 
 use crate::common::{
@@ -18,12 +19,13 @@ pub struct DecomposeArgs {
     /// A bundled map name, a map file (TOML) or a ROS map_server YAML.
     #[arg(long)]
     map: String,
-    /// SLE side L, m: the size of the sub-task squares.
+    /// SLE side L, m: the size of the sub-task squares (default: `tsd eval`'s, 12 m).
     #[arg(long, value_parser = parse_positive)]
-    sle_size: f32,
-    /// Maximum distance between consecutive sub-goals d_max, m (at most L/2).
+    sle_size: Option<f32>,
+    /// Maximum distance between consecutive sub-goals d_max, m (at most L/2; default:
+    /// `tsd eval`'s, min(L/2, 4)).
     #[arg(long, value_parser = parse_positive)]
-    max_subgoal_distance: f32,
+    max_subgoal_distance: Option<f32>,
     /// The box's start (X,Y in metres) instead of the map's default task.
     #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
     start: Option<Vec2>,
@@ -64,9 +66,13 @@ pub fn run(args: &DecomposeArgs) -> Result<()> {
         }
     }
     let (map, start, goal) = load_map_and_task(&args.map, args.start, args.goal)?;
+    let sle = args.sle_size.unwrap_or(defaults::SLE_SIZE_M);
+    let d_max = args
+        .max_subgoal_distance
+        .unwrap_or_else(|| defaults::max_subgoal_distance(sle));
     let mut cfg = DecompConfig {
-        sle_size_m: args.sle_size,
-        max_subgoal_distance_m: args.max_subgoal_distance,
+        sle_size_m: sle,
+        max_subgoal_distance_m: d_max,
         ..load_decomp_config(args.decomp_config.as_deref(), DecompConfig::default())?
     };
     if let Some(c) = args.clearance {
@@ -86,8 +92,8 @@ pub fn run(args: &DecomposeArgs) -> Result<()> {
     let scene = Scene::new(&map).with_plan(&plan).with_title(format!(
         "{}: L = {} m, d_max = {} m, {} sub-task spaces, {} sub-goals, path {:.1} m",
         map.name,
-        args.sle_size,
-        args.max_subgoal_distance,
+        sle,
+        d_max,
         plan.subtask_spaces.len(),
         plan.subgoals.len(),
         plan.path_length_m
@@ -116,8 +122,8 @@ pub fn run(args: &DecomposeArgs) -> Result<()> {
             plan.midpoints.len(),
             plan.subtask_spaces.len(),
             plan.subgoals.len(),
-            args.max_subgoal_distance,
-            args.sle_size,
+            d_max,
+            sle,
             ms
         );
         for (i, g) in plan.subgoals.iter().enumerate() {

@@ -1,13 +1,13 @@
 //! `tsd export`: a model's Q-network as a standard ONNX file (`tsd_dqn::onnx`), for running
 //! the policy outside tsd (onnxruntime, a ROS 2 node; see docs/deploy.md).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use tsd_dqn::onnx;
 
-use crate::common::{check_output_file, load_model, models_dir, write_atomic};
+use crate::common::{check_output_file, load_model, resolve_model_arg, same_file, write_atomic};
 
 /// Arguments of `tsd export`.
 #[derive(Args)]
@@ -24,38 +24,10 @@ pub struct ExportArgs {
     json: bool,
 }
 
-/// The model file of a `--model` value: an existing path as is; a bare name (`sle6`) as
-/// `models/<NAME>.safetensors`.
-fn resolve_model(spec: &Path) -> PathBuf {
-    if spec.exists() {
-        return spec.to_path_buf();
-    }
-    let text = spec.to_string_lossy();
-    let bare = !text.contains(['/', '\\']) && spec.extension().is_none();
-    if bare {
-        let shipped = models_dir().join(format!("{text}.safetensors"));
-        if shipped.is_file() {
-            return shipped;
-        }
-    }
-    spec.to_path_buf()
-}
-
 /// Run `tsd export`.
 pub fn run(args: &ExportArgs) -> Result<()> {
     check_output_file("--onnx", &args.onnx)?;
-    let path = resolve_model(&args.model);
-    if !path.exists() {
-        bail!(
-            "--model {}: no such model file (give a .safetensors file or the name of a model in {}: {})",
-            args.model.display(),
-            models_dir().display(),
-            shipped_names().join(", ")
-        );
-    }
-    if path.is_dir() {
-        bail!("--model {}: a folder, not a model file", path.display());
-    }
+    let path = resolve_model_arg("--model", &args.model)?;
     if same_file(&path, &args.onnx) {
         bail!(
             "--onnx {} is the model file itself: choose another output path",
@@ -119,27 +91,4 @@ pub fn run(args: &ExportArgs) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// The names of the models in [`models_dir`] (`sle6`, …), sorted.
-fn shipped_names() -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(models_dir())
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter_map(|e| {
-            let name = e.file_name().to_string_lossy().to_string();
-            name.strip_suffix(".safetensors").map(str::to_string)
-        })
-        .collect();
-    names.sort();
-    names
-}
-
-/// Whether `a` and `b` name the same existing file.
-fn same_file(a: &Path, b: &Path) -> bool {
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
-    }
 }

@@ -49,7 +49,8 @@ pub struct TrainArgs {
     #[arg(long)]
     resume: bool,
     /// Start from this model's weights (fine-tuning; e.g. the `buildings` preset from
-    /// models/sle12.safetensors). Its network must match the configuration's.
+    /// models/sle12.safetensors, or the shipped model's name `sle12`). Its network must match
+    /// the configuration's.
     #[arg(long, conflicts_with = "resume")]
     init_model: Option<PathBuf>,
     /// Also copy the trained model to this path (e.g. models/sle6.safetensors).
@@ -243,7 +244,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             ),
         }
         let mut t = Trainer::new(make_env, &cfg)?;
-        if let Some(path) = &args.init_model {
+        if let Some(spec) = &args.init_model {
+            let path = &crate::common::resolve_model_arg("--init-model", spec)?;
             let init = Model::load(path)
                 .with_context(|| format!("loading --init-model {}", path.display()))?;
             init.check_compatible(env_cfg.obs_dim(), &env_cfg.obs_layout(), &env_cfg.actions)

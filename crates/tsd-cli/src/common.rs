@@ -89,14 +89,15 @@ pub fn family_model_path(family: &str, sle_size: f32) -> PathBuf {
     models_dir().join(format!("{name}.safetensors"))
 }
 
-/// [`load_model`] with the shipped model of `family` when no path is given.
+/// [`load_model`] with the shipped model of `family` when no `--model` is given; a given one
+/// is a path or a shipped model's name ([`resolve_model_arg`]).
 pub fn load_model_of(
     path: Option<&Path>,
     family: &str,
     sle_size: f32,
 ) -> Result<(Model, EnvConfig)> {
     match path {
-        Some(p) => load_model(Some(p), sle_size),
+        Some(p) => load_model(Some(&resolve_model_arg("--model", p)?), sle_size),
         None => load_model(Some(&family_model_path(family, sle_size)), sle_size),
     }
 }
@@ -194,4 +195,54 @@ where
     table
         .try_into()
         .with_context(|| format!("{what} {}: invalid", path.display()))
+}
+
+/// The model file of a `--model` value: an existing path as is; a bare name (`sle6`) as
+/// `models/<NAME>.safetensors`. A missing file or a folder is an error naming `flag` and the
+/// shipped models.
+pub fn resolve_model_arg(flag: &str, spec: &Path) -> Result<PathBuf> {
+    let path = if spec.exists() {
+        spec.to_path_buf()
+    } else {
+        let text = spec.to_string_lossy();
+        let bare = !text.contains(['/', '\\']) && spec.extension().is_none();
+        let shipped = models_dir().join(format!("{text}.safetensors"));
+        if bare && shipped.is_file() {
+            shipped
+        } else {
+            bail!(
+                "{flag} {}: no such model file (give a .safetensors file or the name of a model in {}: {})",
+                spec.display(),
+                models_dir().display(),
+                shipped_names().join(", ")
+            );
+        }
+    };
+    if path.is_dir() {
+        bail!("{flag} {}: a folder, not a model file", path.display());
+    }
+    Ok(path)
+}
+
+/// The names of the models in [`models_dir`] (`sle6`, …), sorted.
+pub fn shipped_names() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(models_dir())
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().to_string();
+            name.strip_suffix(".safetensors").map(str::to_string)
+        })
+        .collect();
+    names.sort();
+    names
+}
+
+/// Whether `a` and `b` name the same existing file.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
 }

@@ -10,6 +10,7 @@ mod cmd_export;
 mod cmd_import;
 mod cmd_maps;
 mod cmd_reproduce;
+mod cmd_soup;
 mod cmd_train;
 mod common;
 mod eval_gif;
@@ -44,6 +45,8 @@ enum Command {
     ImportMap(cmd_import::ImportArgs),
     /// Export a model's Q-network as an ONNX file (docs/deploy.md).
     Export(cmd_export::ExportArgs),
+    /// Average the weights of models fine-tuned from one model (a model soup).
+    Soup(cmd_soup::SoupArgs),
 }
 
 fn main() {
@@ -72,6 +75,7 @@ fn main() {
         Command::Maps(a) => cmd_maps::run(&a),
         Command::ImportMap(a) => cmd_import::run(&a),
         Command::Export(a) => cmd_export::run(&a),
+        Command::Soup(a) => cmd_soup::run(&a),
     };
     if let Err(e) = result {
         eprintln!("error: {}", one_line(&e));

@@ -82,6 +82,34 @@ fn decompose_prints_a_plan_whose_last_subgoal_is_the_goal() {
 }
 
 #[test]
+fn decompose_defaults_l_and_d_max_as_eval_does() {
+    let plan = json(&ok(&["decompose", "--map", "corridor", "--json"]));
+    assert_eq!(
+        plan["sle_size_m"].as_f64(),
+        Some(12.0),
+        "L defaults to 12 m"
+    );
+    assert_eq!(
+        plan["max_subgoal_distance_m"].as_f64(),
+        Some(4.0),
+        "d_max defaults to min(L/2, 4)"
+    );
+    let plan = json(&ok(&[
+        "decompose",
+        "--map",
+        "corridor",
+        "--sle-size",
+        "6",
+        "--json",
+    ]));
+    assert_eq!(
+        plan["max_subgoal_distance_m"].as_f64(),
+        Some(3.0),
+        "d_max follows L"
+    );
+}
+
+#[test]
 fn decompose_refuses_a_subgoal_distance_beyond_half_the_sle() {
     let err = fails(&[
         "decompose",
@@ -1109,4 +1137,57 @@ fn decompose_plans_a_floor_too_large_for_one_grid_through_a_080_m_door() {
         report["successes"], 2,
         "both transports through the door succeed: {report}"
     );
+}
+
+#[test]
+fn soup_averages_compatible_models_and_refuses_others() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("soup.safetensors");
+    let out_s = out.to_str().unwrap();
+    let report = json(&ok(&[
+        "soup",
+        "--model",
+        "sle6",
+        "--model",
+        "models/sle6.safetensors",
+        "--out",
+        out_s,
+        "--json",
+    ]));
+    let members = report["soup_of"].as_array().expect("soup_of");
+    assert_eq!(members.len(), 2, "{report}");
+    assert_eq!(report["sle_size_m"].as_f64(), Some(6.0));
+    // The average of a model with itself acts as the model does.
+    let eval3 = |model: &str| {
+        json(&ok(&[
+            "eval",
+            "--sle-size",
+            "6",
+            "--trials",
+            "3",
+            "--model",
+            model,
+            "--json",
+        ]))
+    };
+    let (a, b) = (eval3("sle6"), eval3(out_s));
+    assert_eq!(a["successes"], b["successes"]);
+    assert_eq!(a["mean_steps"], b["mean_steps"]);
+    let err = fails(&["soup", "--model", "sle6", "--model", "sle8", "--out", out_s]);
+    assert!(
+        err.contains("sle_size_m"),
+        "the refusal names the field: {err}"
+    );
+    let err = fails(&["soup", "--model", "sle6", "--out", out_s]);
+    assert!(err.contains("at least two"), "{err}");
+    let err = fails(&[
+        "soup",
+        "--model",
+        "sle6",
+        "--model",
+        "no_such_model",
+        "--out",
+        out_s,
+    ]);
+    assert!(err.contains("no such model file"), "{err}");
 }

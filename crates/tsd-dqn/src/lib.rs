@@ -25,7 +25,7 @@ pub use bench::{bench_act, bench_update, bench_update_with, ActBench, UpdateBenc
 pub use config::{DqnConfig, ExplorationUnit, TrainUnit};
 pub use error::{DqnError, Result};
 pub use learner::{Learner, UpdateStats};
-pub use model::{GreedyPolicy, Model, ModelMeta};
+pub use model::{GreedyPolicy, Model, ModelMeta, SoupMember};
 pub use network::QNetwork;
 pub use replay::{Batch, ReplayBuffer, Transition};
 pub use schedule::linear_schedule;

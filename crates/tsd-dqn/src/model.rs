@@ -47,6 +47,29 @@ pub struct ModelMeta {
     pub env_config: Option<serde_json::Value>,
     /// Layer sizes `[obs_dim, hidden…, n_actions]`.
     pub sizes: Vec<usize>,
+    /// The models this one is the weight average of ([`Model::average`], `tsd soup`); empty
+    /// for a trained model.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub soup_of: Vec<SoupMember>,
+}
+
+/// One model of a weight average ("model soup", [`Model::average`]): where it came from and
+/// what its training said of it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SoupMember {
+    /// The member's file, as given.
+    pub file: String,
+    /// Its training preset.
+    pub preset: String,
+    /// Its run's seed.
+    pub seed: u64,
+    /// Its training episodes.
+    pub episodes: u64,
+    /// Its training environment steps.
+    pub env_steps: u64,
+    /// The success rate of its last periodic evaluation.
+    pub eval_success_rate: Option<f64>,
 }
 
 /// A Q-network with its metadata.
@@ -180,6 +203,134 @@ impl Model {
             meta,
             path: Some(path.to_path_buf()),
         })
+    }
+
+    /// The uniform average of the weights of `models` (a "model soup", Wortsman et al. 2022):
+    /// meant for networks fine-tuned from one initial model, whose weights stay in one basin,
+    /// where the average is often better than each member. Every member must have the same
+    /// layer sizes, observation layout, action set, SLE side and environment configuration;
+    /// the error names the first member that differs and how. The result takes the first
+    /// member's metadata, with `soup_of` listing the members, `episodes` and `env_steps`
+    /// summed over them, and no evaluation figures (the average was not evaluated in training).
+    pub fn average(models: &[Model]) -> Result<Model> {
+        let name = |m: &Model| {
+            m.path
+                .as_ref()
+                .map(|p| p.display().to_string())
+                .unwrap_or_else(|| "<unsaved model>".into())
+        };
+        let Some(first) = models.first() else {
+            return Err(DqnError::config(
+                "models",
+                "[]",
+                "a weight average needs at least two models",
+            ));
+        };
+        if models.len() < 2 {
+            return Err(DqnError::config(
+                "models",
+                name(first),
+                "a weight average needs at least two models",
+            ));
+        }
+        let m0 = &first.meta;
+        for m in &models[1..] {
+            let path = m
+                .path
+                .clone()
+                .unwrap_or_else(|| PathBuf::from("<unsaved model>"));
+            let differs = |field: &str, a: String, b: String| {
+                Err(DqnError::bad_model(
+                    &path,
+                    field,
+                    format!("{b} where {} has {a}: only models of one network and one environment can be averaged", name(first)),
+                ))
+            };
+            // Shown as text: equal text is equal value for these fields.
+            let checks = [
+                (
+                    "sizes",
+                    format!("{:?}", m0.sizes),
+                    format!("{:?}", m.meta.sizes),
+                ),
+                (
+                    "obs_layout",
+                    m0.obs_layout.clone(),
+                    m.meta.obs_layout.clone(),
+                ),
+                (
+                    "actions",
+                    format!("{:?}", m0.actions),
+                    format!("{:?}", m.meta.actions),
+                ),
+                (
+                    "sle_size_m",
+                    format!("{} m", m0.sle_size_m),
+                    format!("{} m", m.meta.sle_size_m),
+                ),
+            ];
+            if let Some((field, a, b)) = checks.into_iter().find(|(_, a, b)| a != b) {
+                return differs(field, a, b);
+            }
+            if m.meta.env_config != m0.env_config {
+                let (a, b) = (m0.env_config.as_ref(), m.meta.env_config.as_ref());
+                let show = |v: Option<&serde_json::Value>| {
+                    v.map(|v| v.to_string()).unwrap_or_else(|| "none".into())
+                };
+                // Name the first setting that differs.
+                let key = match (a.and_then(|v| v.as_object()), b.and_then(|v| v.as_object())) {
+                    (Some(x), Some(y)) => x
+                        .keys()
+                        .chain(y.keys())
+                        .find(|k| x.get(*k) != y.get(*k))
+                        .cloned(),
+                    _ => None,
+                };
+                return match key {
+                    Some(k) => differs(
+                        &format!("env_config.{k}"),
+                        show(a.and_then(|v| v.get(&k))),
+                        show(b.and_then(|v| v.get(&k))),
+                    ),
+                    None => differs("env_config", show(a), show(b)),
+                };
+            }
+        }
+        let n = first.network.num_params();
+        let mut sum = vec![0f64; n];
+        for m in models {
+            for (s, p) in sum.iter_mut().zip(m.network.params()) {
+                *s += f64::from(*p);
+            }
+        }
+        let k = models.len() as f64;
+        let params: Vec<f32> = sum.iter().map(|s| (s / k) as f32).collect();
+        let network = QNetwork::from_params(&m0.sizes, params)?;
+        let mut meta = m0.clone();
+        meta.episodes = models.iter().map(|m| m.meta.episodes).sum();
+        meta.env_steps = models.iter().map(|m| m.meta.env_steps).sum();
+        meta.eval_success_rate = None;
+        meta.test_success_rate = None;
+        meta.version = env!("CARGO_PKG_VERSION").to_string();
+        meta.soup_of = models
+            .iter()
+            .flat_map(|m| {
+                // A soup of soups lists the original members.
+                if m.meta.soup_of.is_empty() {
+                    vec![SoupMember {
+                        file: name(m),
+                        preset: m.meta.preset.clone(),
+                        seed: m.meta.seed,
+                        episodes: m.meta.episodes,
+                        env_steps: m.meta.env_steps,
+                        eval_success_rate: m.meta.eval_success_rate,
+                    }]
+                } else {
+                    m.meta.soup_of.clone()
+                }
+            })
+            .collect();
+        Model::new(network, meta)
     }
 
     /// Refuse the model unless it was trained on this observation dimension, layout and action

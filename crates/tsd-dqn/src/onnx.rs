@@ -495,6 +495,7 @@ mod tests {
             version: "0.1.0".into(),
             env_config: Some(serde_json::to_value(&cfg).unwrap()),
             sizes: Vec::new(),
+            soup_of: Vec::new(),
         };
         Model::new(net, meta).unwrap()
     }

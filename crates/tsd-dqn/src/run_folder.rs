@@ -156,6 +156,7 @@ pub fn model_meta(
                 .map_err(|e| DqnError::config("env", "the env config", e.to_string()))?,
         ),
         sizes: Vec::new(),
+        soup_of: Vec::new(),
     })
 }
 

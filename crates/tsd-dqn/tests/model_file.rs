@@ -25,6 +25,7 @@ fn model() -> Model {
         version: "0.1.0".into(),
         env_config: Some(serde_json::json!({"sle_size_m": 6.0})),
         sizes: vec![],
+        soup_of: Vec::new(),
     };
     Model::new(net, meta).unwrap()
 }
@@ -166,4 +167,76 @@ fn a_model_from_bytes_equals_the_model_from_its_file_and_bad_bytes_are_named() {
         err.to_string().contains("<built-in>/junk"),
         "the error does not name the model: {err}"
     );
+}
+
+fn model_seeded(seed: u64) -> Model {
+    let mut m = model();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    m.network = QNetwork::new(32, &[64, 64], 5, &mut rng).unwrap();
+    m.meta.seed = seed;
+    m
+}
+
+#[test]
+fn a_soup_is_the_mean_of_its_members_weights_and_lists_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut members = Vec::new();
+    for seed in [1u64, 2, 3] {
+        let mut m = model_seeded(seed);
+        m.save(&dir.path().join(format!("m{seed}.safetensors")))
+            .unwrap();
+        members.push(m);
+    }
+    let mut soup = Model::average(&members).unwrap();
+    let n = members[0].network.num_params();
+    for i in (0..n).step_by(97) {
+        let mean = members.iter().map(|m| m.network.params()[i]).sum::<f32>() / 3.0;
+        let got = soup.network.params()[i];
+        assert!(
+            (got - mean).abs() <= 1e-6 * (1.0 + mean.abs()),
+            "parameter {i}: {got} is not the members' mean {mean}"
+        );
+    }
+    assert_eq!(soup.meta.soup_of.len(), 3);
+    assert_eq!(
+        soup.meta.soup_of.iter().map(|m| m.seed).collect::<Vec<_>>(),
+        [1, 2, 3]
+    );
+    assert!(soup.meta.soup_of[0].file.ends_with("m1.safetensors"));
+    assert_eq!(soup.meta.episodes, 3 * members[0].meta.episodes);
+    assert_eq!(
+        soup.meta.eval_success_rate, None,
+        "the soup was not evaluated"
+    );
+    // The metadata survives a round trip, and a soup of soups lists the original members.
+    let path = dir.path().join("soup.safetensors");
+    soup.save(&path).unwrap();
+    let back = Model::load(&path).unwrap();
+    assert_eq!(back.meta, soup.meta);
+    let again = Model::average(&[back, members[0].clone()]).unwrap();
+    assert_eq!(again.meta.soup_of.len(), 4);
+}
+
+#[test]
+fn a_soup_of_models_that_differ_is_refused_naming_the_difference() {
+    let a = model_seeded(1);
+    let mut b = model_seeded(2);
+    b.meta.sle_size_m = 8.0;
+    let err = Model::average(&[a.clone(), b]).unwrap_err().to_string();
+    assert!(err.contains("sle_size_m") && err.contains("8 m"), "{err}");
+    let mut c = model_seeded(3);
+    c.meta.env_config = Some(serde_json::json!({"sle_size_m": 6.0, "sle_regime": "buildings"}));
+    let err = Model::average(&[a.clone(), c]).unwrap_err().to_string();
+    assert!(err.contains("env_config.sle_regime"), "{err}");
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let mut d = model();
+    d.network = QNetwork::new(32, &[64, 32], 5, &mut rng).unwrap();
+    d.meta.sizes = d.network.sizes().to_vec();
+    let err = Model::average(&[a.clone(), d]).unwrap_err().to_string();
+    assert!(err.contains("sizes"), "{err}");
+    let err = Model::average(std::slice::from_ref(&a))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("at least two"), "{err}");
+    assert!(Model::average(&[]).is_err());
 }

@@ -25,7 +25,7 @@ mod _tsd {
     #[pymodule_export]
     use crate::plan::{decompose, PyPlan};
     #[pymodule_export]
-    use crate::policy::{builtin_models, evaluate, export_onnx, PyPolicy};
+    use crate::policy::{builtin_models, evaluate, export_onnx, soup, PyPolicy};
     #[pymodule_export]
     use crate::train::{train, train_config};
     #[pymodule_export]

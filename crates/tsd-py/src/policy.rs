@@ -430,6 +430,26 @@ pub fn export_onnx(py: Python<'_>, model: ModelArg, path: PathBuf) -> PyResult<(
     write_onnx(py, &model, &cfg, &path)
 }
 
+/// The weight average of two or more models fine-tuned from one model (a "model soup",
+/// `tsd soup`): written to `path` and returned as a `Policy`. The members (each a `Policy`, a
+/// model name or a path) must share the network, the observation, the actions, the SLE side
+/// and the environment configuration (else `ModelError`, naming the field).
+#[pyfunction]
+pub fn soup(py: Python<'_>, models: Vec<ModelArg>, path: PathBuf) -> PyResult<PyPolicy> {
+    let members = models
+        .into_iter()
+        .map(|m| load_policy(py, m).map(|(model, _)| model))
+        .collect::<PyResult<Vec<_>>>()?;
+    let mut model = Model::average(&members).map_err(dqn_err)?;
+    py.detach(|| model.save(&path)).map_err(dqn_err)?;
+    let env_config = env_config_of(&model)?;
+    Ok(PyPolicy {
+        policy: model.policy(),
+        model,
+        env_config,
+    })
+}
+
 pub(crate) fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, EnvConfig)> {
     match model {
         ModelArg::Policy(p) => {

@@ -11,12 +11,16 @@
 //! | `corridor` | a straight corridor 1.0–2.0 m wide and `L` long |
 //! | `turn` | an L-shaped corridor 1.0–2.0 m wide with a 90° turn |
 //! | `pillars` | the square with 2–6 pillars 0.3–0.6 m across, at least 0.75 m apart |
+//! | `lane` | a lane 0.65–1.0 m wide between two rows of 2–4 square pillars 0.3–0.5 m across, 0.5–1.0 m apart along the row (the aisle between pillar rows of a hall) |
 //!
 //! Every layout is rotated by a random multiple of 90° about the square's centre. The box, the
 //! robot and the goal are then placed from the same seed:
 //! - in half of the `door` episodes *through the door*: the box 0.6–2.0 m before the doorway and
 //!   at most 0.3 m off its axis, the goal 0.5–2.0 m past it and at most 0.3 m off the axis (what
 //!   the sub-goals of a plan ask at a door);
+//! - in half of the `lane` episodes *along the lane*: the box 0.6–2.0 m before its entrance and
+//!   at most 0.15 m off its axis, the goal from 0.5 m into the lane to 1.5 m past its end and at
+//!   most `min(0.3, w/2 − 0.3)` m off the axis;
 //! - otherwise anywhere: the box's centre at least 0.6 m from the walls in half of the episodes
 //!   and 0.3–0.6 m (a wall close by) in the other half, its square clear of every wall; the goal
 //!   at least 0.35 m from the walls, at least 1 m from the box, and in sight of it (the straight
@@ -67,18 +71,22 @@ pub enum LayoutKind {
     Turn,
     /// Pillars in the square.
     Pillars,
+    /// A lane between two rows of pillars.
+    Lane,
 }
 
 /// Relative weights of the layouts, in the order of [`LayoutKind`].
-pub const LAYOUT_WEIGHTS: [(LayoutKind, f32); 5] = [
-    (LayoutKind::Empty, 0.25),
-    (LayoutKind::Door, 0.30),
+pub const LAYOUT_WEIGHTS: [(LayoutKind, f32); 6] = [
+    (LayoutKind::Empty, 0.20),
+    (LayoutKind::Door, 0.25),
     (LayoutKind::Corridor, 0.10),
     (LayoutKind::Turn, 0.15),
-    (LayoutKind::Pillars, 0.20),
+    (LayoutKind::Pillars, 0.15),
+    (LayoutKind::Lane, 0.15),
 ];
 
-/// A doorway: its centre, the unit vector across the wall (the passage's axis) and its width.
+/// A doorway (or a lane's entrance): its centre, the unit vector across the wall (the passage's
+/// axis) and its width.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Doorway {
     /// The doorway's centre, m.
@@ -87,6 +95,9 @@ pub struct Doorway {
     pub axis: Vec2,
     /// Width of the opening, m.
     pub width_m: f32,
+    /// Length of the passage along its axis from the centre, m (a door's: 0; a lane's: from its
+    /// entrance to its end).
+    pub length_m: f32,
 }
 
 /// One drawn layout.
@@ -96,7 +107,7 @@ pub struct Layout {
     pub kind: LayoutKind,
     /// The map (valid; its boundary inside `[0, L]²`).
     pub map: Map,
-    /// The doorway of a `door` layout.
+    /// The doorway of a `door` layout, the entrance of a `lane` layout.
     pub doorway: Option<Doorway>,
 }
 
@@ -171,6 +182,7 @@ pub fn draw_layout(size: f32, rng: &mut ChaCha8Rng) -> Layout {
                 center,
                 axis,
                 width_m: w,
+                length_m: 0.0,
             });
         }
         LayoutKind::Corridor => {
@@ -223,6 +235,38 @@ pub fn draw_layout(size: f32, rng: &mut ChaCha8Rng) -> Layout {
                 map.obstacle_names.push(format!("pillar {i}"));
             }
         }
+        LayoutKind::Lane => {
+            let w = rng.random_range(0.65..1.0f32);
+            let half = 0.5 * rng.random_range(0.3..0.5f32);
+            let gap = rng.random_range(0.5..1.0f32);
+            let pitch = 2.0 * half + gap;
+            let cy = rng.random_range(0.35 * l..0.65 * l);
+            let x0 = rng.random_range(0.3 * l..0.45 * l);
+            // 2 to 4 pillars per row, as many as fit 0.3 m inside the square (in a small square
+            // one pair: a gap between two pillars).
+            let fit = ((l - 0.3 - x0 + gap) / pitch).floor() as usize;
+            let n = rng.random_range(2..=4usize).min(fit).max(1);
+            for k in 0..n {
+                let x = x0 + half + k as f32 * pitch;
+                for (side, y) in [
+                    ("left", cy + 0.5 * w + half),
+                    ("right", cy - 0.5 * w - half),
+                ] {
+                    let p = rot(Vec2::new(x, y), c, quarter);
+                    map.obstacles
+                        .push(Polygon::rect(p - Vec2::splat(half), p + Vec2::splat(half)));
+                    map.obstacle_names.push(format!("pillar {side} {k}"));
+                }
+            }
+            let center = rot(Vec2::new(x0 + half, cy), c, quarter);
+            let axis = rot(Vec2::new(1.0, 0.0), Vec2::ZERO, quarter);
+            doorway = Some(Doorway {
+                center,
+                axis,
+                width_m: w,
+                length_m: (n - 1) as f32 * pitch,
+            });
+        }
     }
     Layout { kind, map, doorway }
 }
@@ -247,7 +291,7 @@ mod tests {
         let mut seen = std::collections::HashSet::new();
         for seed in 0..400u64 {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            for size in [6.0f32, 8.0, 12.0] {
+            for size in [3.0f32, 6.0, 8.0, 12.0] {
                 let lay = draw_layout(size, &mut rng);
                 lay.map
                     .validate()
@@ -272,6 +316,6 @@ mod tests {
                 seen.insert(format!("{:?}", lay.kind));
             }
         }
-        assert_eq!(seen.len(), 5, "not every layout kind was drawn: {seen:?}");
+        assert_eq!(seen.len(), 6, "not every layout kind was drawn: {seen:?}");
     }
 }

@@ -505,11 +505,20 @@ impl PushEnv {
         for _ in 0..PLACEMENT_TRIES / 5 {
             let (b, goal) = if let Some(d) = through_door {
                 let n = Vec2::new(-d.axis.y, d.axis.x);
+                // A door: the box and the goal up to 0.3 m off its axis, the goal up to 2 m
+                // past it. A lane: the box on its axis (0.15 m), the goal inside the lane or
+                // up to 1.5 m past its end, as far off the axis as the lane leaves room for.
+                let (box_off, goal_off, goal_far) = if layout.kind == LayoutKind::Lane {
+                    let off = (0.5 * d.width_m - 0.3).clamp(0.01, 0.3);
+                    (0.15, off, d.length_m + 1.5)
+                } else {
+                    (0.3, 0.3, 2.0)
+                };
                 let b = d.center - d.axis * rng.random_range(0.6..2.0f32)
-                    + n * rng.random_range(-0.3..0.3f32);
+                    + n * rng.random_range(-box_off..box_off);
                 let g = d.center
-                    + d.axis * rng.random_range(0.5..2.0f32)
-                    + n * rng.random_range(-0.3..0.3f32);
+                    + d.axis * rng.random_range(0.5..goal_far)
+                    + n * rng.random_range(-goal_off..goal_off);
                 (b, Some(g))
             } else {
                 let b = Vec2::new(

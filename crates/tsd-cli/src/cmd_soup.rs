@@ -1,0 +1,86 @@
+//! `tsd soup`: the weight average of models fine-tuned from one initial model (a "model
+//! soup", `tsd_dqn::Model::average`), e.g. the shipped `buildings12` (models/README.md).
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use tsd_dqn::Model;
+
+use crate::common::{check_output_file, resolve_model_arg, same_file};
+
+/// Arguments of `tsd soup`.
+#[derive(Args)]
+pub struct SoupArgs {
+    /// A member: a .safetensors file or the name of a shipped model; give it two or more
+    /// times. The members must share the network, the observation, the actions, the SLE side
+    /// and the environment configuration.
+    #[arg(long = "model", required = true)]
+    models: Vec<PathBuf>,
+    /// The model file to write (its folder must exist; an existing file is replaced
+    /// atomically; it may not be one of the members).
+    #[arg(long)]
+    out: PathBuf,
+    /// Print one JSON object (the file and its members) instead of the summary.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Run `tsd soup`.
+pub fn run(args: &SoupArgs) -> Result<()> {
+    check_output_file("--out", &args.out)?;
+    if args.models.len() < 2 {
+        bail!(
+            "--model: a weight average needs at least two models, got {}",
+            args.models.len()
+        );
+    }
+    let mut models = Vec::with_capacity(args.models.len());
+    for spec in &args.models {
+        let path = resolve_model_arg("--model", spec)?;
+        if same_file(&path, &args.out) {
+            bail!(
+                "--out {} is the member {} itself: choose another output path",
+                args.out.display(),
+                path.display()
+            );
+        }
+        models
+            .push(Model::load(&path).with_context(|| format!("loading model {}", path.display()))?);
+    }
+    let mut soup = Model::average(&models).context("averaging the models")?;
+    soup.save(&args.out)
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    if args.json {
+        let out = serde_json::json!({
+            "out": args.out.display().to_string(),
+            "sizes": soup.meta.sizes,
+            "sle_size_m": soup.meta.sle_size_m,
+            "preset": soup.meta.preset,
+            "soup_of": soup.meta.soup_of,
+        });
+        println!("{out}");
+    } else {
+        println!(
+            "wrote {}: the average of {} models (L = {} m, layers {:?})",
+            args.out.display(),
+            soup.meta.soup_of.len(),
+            soup.meta.sle_size_m,
+            soup.meta.sizes
+        );
+        for m in &soup.meta.soup_of {
+            println!(
+                "  {} (preset {}, seed {}, {} episodes, {} env steps, last evaluation {})",
+                m.file,
+                m.preset,
+                m.seed,
+                m.episodes,
+                m.env_steps,
+                m.eval_success_rate
+                    .map(|r| format!("{r:.2}"))
+                    .unwrap_or_else(|| "none".into())
+            );
+        }
+    }
+    Ok(())
+}

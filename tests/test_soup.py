@@ -1,0 +1,38 @@
+"""``tsd.soup``: the weight average of models (``tsd soup``) from Python."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import tsd
+from conftest import linear_model
+
+
+def test_a_soup_averages_the_weights_and_lists_its_members(tmp_path: Path) -> None:
+    pa, wa, ba = linear_model(
+        tmp_path / "a.safetensors", seed=1, meta_overrides={"seed": 1}
+    )
+    pb, wb, bb = linear_model(
+        tmp_path / "b.safetensors", seed=2, meta_overrides={"seed": 2}
+    )
+    out = tmp_path / "soup.safetensors"
+    soup = tsd.soup([pa, tsd.Policy.load(pb)], out)
+    assert out.is_file()
+    obs = np.random.default_rng(0).random((16, 32), dtype=np.float32)
+    want = obs @ ((wa + wb) / 2) + (ba + bb) / 2
+    np.testing.assert_allclose(soup.q_values(obs), want, rtol=1e-5, atol=1e-5)
+    meta = json.loads(tsd.Policy.load(out).metadata)
+    assert [m["seed"] for m in meta["soup_of"]] == [1, 2]
+
+
+def test_a_soup_of_different_models_is_refused(tmp_path: Path) -> None:
+    pa, _, _ = linear_model(tmp_path / "a.safetensors", seed=1)
+    pb, _, _ = linear_model(tmp_path / "b.safetensors", obs_dim=16, seed=2)
+    with pytest.raises(tsd.ModelError, match="sizes|obs_dim"):
+        tsd.soup([pa, pb], tmp_path / "soup.safetensors")
+    with pytest.raises(tsd.ModelError, match="at least two"):
+        tsd.soup([pa], tmp_path / "soup.safetensors")
+    assert not (tmp_path / "soup.safetensors").exists()
