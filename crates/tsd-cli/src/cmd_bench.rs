@@ -1,9 +1,9 @@
 //! `tsd bench`: the simulator, the soak test, the DQN update and the decomposer, measured.
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use tsd_decomp::{decompose, DecompConfig, Map};
-use tsd_sim::{bench_sim, soak, SimBenchConfig};
+use tsd_sim::{bench_sim, soak, EnvConfig, PushEnv, SimBenchConfig};
 
 /// Arguments of `tsd bench`.
 #[derive(Args)]
@@ -15,8 +15,14 @@ pub struct BenchArgs {
 #[derive(Subcommand)]
 enum BenchWhat {
     /// Simulator steps per second: one env, and the trainer's batch stepper on one thread and
-    /// on several (the fastest of a few alternating rounds of each).
+    /// on several (the fastest of a few alternating rounds of each); the cost of building an
+    /// env and of a reset. In the 6 m SLE, or on a map (--map).
     Sim {
+        /// A map to run on instead of the SLE: a bundled name, a map file (TOML) or a ROS
+        /// map_server YAML. Episodes are placed at random over the whole map, as the soak's,
+        /// so no task is needed.
+        #[arg(long)]
+        map: Option<String>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -36,9 +42,17 @@ enum BenchWhat {
         /// Alternating rounds of the three runs.
         #[arg(long, default_value_t = 3)]
         rounds: u32,
+        /// Resets timed one by one (1 to 10^6).
+        #[arg(long, default_value_t = 1000, value_parser = count::<1_000_000>)]
+        resets: usize,
     },
-    /// Random-action soak over the SLE and the four maps: no NaN, no body outside the free space.
+    /// Random-action soak over the SLE and the four maps (or the --map files given): no NaN,
+    /// no body outside the free space.
     Soak {
+        /// Maps to soak instead of the four bundled ones (bundled names, TOML or ROS YAML files;
+        /// repeatable). Episodes are placed at random over the whole map: no task is needed.
+        #[arg(long)]
+        map: Vec<String>,
         /// Steps in total (the acceptance run is 1,000,000; 1 to 10^9).
         #[arg(long, default_value_t = 1_000_000, value_parser = steps)]
         steps: u64,
@@ -95,24 +109,39 @@ fn steps(s: &str) -> Result<u64, String> {
 pub fn run(args: &BenchArgs) -> Result<()> {
     match &args.what {
         BenchWhat::Sim {
+            map,
             json,
             single_steps,
             batch_steps,
             n_envs,
             threads,
             rounds,
-        } => bench_sim_cmd(
-            &SimBenchConfig {
-                single_steps: *single_steps,
-                batch_steps: *batch_steps,
-                n_envs: *n_envs,
-                threads: *threads,
-                rounds: *rounds,
-                ..SimBenchConfig::default()
-            },
-            *json,
-        ),
-        BenchWhat::Soak { steps, seed, json } => bench_soak(*steps, *seed, *json),
+            resets,
+        } => {
+            let map = map
+                .as_deref()
+                .map(|spec| crate::common::load_map(spec, None))
+                .transpose()?;
+            bench_sim_cmd(
+                &SimBenchConfig {
+                    map,
+                    single_steps: *single_steps,
+                    batch_steps: *batch_steps,
+                    n_envs: *n_envs,
+                    threads: *threads,
+                    rounds: *rounds,
+                    resets: *resets as u64,
+                    ..SimBenchConfig::default()
+                },
+                *json,
+            )
+        }
+        BenchWhat::Soak {
+            map,
+            steps,
+            seed,
+            json,
+        } => bench_soak(map, *steps, *seed, *json),
         BenchWhat::Dqn { iters, json } => bench_dqn(*iters, *json),
         BenchWhat::Decomp { reps, map, json } => bench_decomp(*reps, map, *json),
     }
@@ -120,10 +149,23 @@ pub fn run(args: &BenchArgs) -> Result<()> {
 
 /// `tsd bench sim`.
 fn bench_sim_cmd(cfg: &SimBenchConfig, json: bool) -> Result<()> {
-    let b = bench_sim(cfg)?;
+    let what = cfg.map.as_ref().map_or_else(
+        || format!("the {} m SLE", cfg.sle_size_m),
+        |m| format!("map {}", m.name),
+    );
+    let b = bench_sim(cfg).with_context(|| format!("benchmarking the simulator on {what}"))?;
     if json {
         println!("{}", serde_json::to_string(&b)?);
     } else {
+        println!(
+            "map {}: {} wall segments, env built in {:.2} ms",
+            b.map, b.wall_segments, b.ms_env_build
+        );
+        println!(
+            "reset ({} timed):            {:>8.1} µs median, {:.1} µs mean, {:.1} µs max (world rebuild alone {:.1} µs)",
+            b.resets, b.us_per_reset_median, b.us_per_reset_mean, b.us_per_reset_max,
+            b.us_per_world_rebuild_median
+        );
         println!(
             "single env, 1 thread:        {:>8.0} steps/s ({:.2} µs/step)",
             b.steps_per_s_single, b.us_per_step_single
@@ -140,12 +182,25 @@ fn bench_sim_cmd(cfg: &SimBenchConfig, json: bool) -> Result<()> {
     Ok(())
 }
 
-/// `tsd bench soak`.
-fn bench_soak(steps: u64, seed: u64, json: bool) -> Result<()> {
-    let maps = Map::bundled_names()
-        .into_iter()
-        .map(Map::bundled)
-        .collect::<Result<Vec<_>, _>>()?;
+/// `tsd bench soak`: over the SLE and `specs` (the bundled maps when empty).
+fn bench_soak(specs: &[String], steps: u64, seed: u64, json: bool) -> Result<()> {
+    let maps = if specs.is_empty() {
+        Map::bundled_names()
+            .into_iter()
+            .map(Map::bundled)
+            .collect::<Result<Vec<_>, _>>()?
+    } else {
+        specs
+            .iter()
+            .map(|spec| crate::common::load_map(spec, None))
+            .collect::<Result<Vec<_>>>()?
+    };
+    // A map that cannot host an episode is bad input, not a finding of the soak.
+    for (map, spec) in maps.iter().zip(specs) {
+        PushEnv::on_map(map.clone(), EnvConfig::default())
+            .and_then(|mut env| env.reset(seed).map(|_| ()))
+            .with_context(|| format!("map {spec} cannot host the soak's episodes"))?;
+    }
     let t0 = std::time::Instant::now();
     let r = soak(&maps, steps, seed);
     let secs = t0.elapsed().as_secs_f64();

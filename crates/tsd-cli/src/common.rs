@@ -43,6 +43,18 @@ pub fn parse_trials(s: &str) -> Result<usize, String> {
     Ok(n)
 }
 
+/// A map from a bundled name, a TOML file or a ROS map_server YAML file (whose free region
+/// is the one holding `start`, when given; else the importer's choice).
+pub fn load_map(spec: &str, start: Option<Vec2>) -> Result<Map> {
+    let is_yaml = spec.ends_with(".yaml") || spec.ends_with(".yml");
+    if is_yaml {
+        load_ros_map(Path::new(spec), &RosImportConfig::default(), start)
+            .with_context(|| format!("importing the ROS map {spec}"))
+    } else {
+        Map::resolve(spec).with_context(|| format!("loading map {spec}"))
+    }
+}
+
 /// A map from a bundled name, a TOML file or a ROS map_server YAML file, with its task:
 /// `start`/`goal` override the map's default task (and are required for a YAML map).
 pub fn load_map_and_task(
@@ -50,13 +62,7 @@ pub fn load_map_and_task(
     start: Option<Vec2>,
     goal: Option<Vec2>,
 ) -> Result<(Map, Vec2, Vec2)> {
-    let is_yaml = spec.ends_with(".yaml") || spec.ends_with(".yml");
-    let map = if is_yaml {
-        load_ros_map(Path::new(spec), &RosImportConfig::default(), start)
-            .with_context(|| format!("importing the ROS map {spec}"))?
-    } else {
-        Map::resolve(spec).with_context(|| format!("loading map {spec}"))?
-    };
+    let map = load_map(spec, start)?;
     let start = start.or(map.task.map(|t| t.box_start));
     let goal = goal.or(map.task.map(|t| t.goal));
     match (start, goal) {

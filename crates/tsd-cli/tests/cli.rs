@@ -1110,3 +1110,173 @@ fn decompose_plans_a_floor_too_large_for_one_grid_through_a_080_m_door() {
         "both transports through the door succeed: {report}"
     );
 }
+
+/// The fields of a `tsd bench sim --json` report that must be finite and greater than 0.
+const SIM_RATES: [&str; 7] = [
+    "steps_per_s_single",
+    "steps_per_s_batch_1_thread",
+    "steps_per_s_batch",
+    "ms_env_build",
+    "us_per_reset_median",
+    "us_per_reset_mean",
+    "us_per_world_rebuild_median",
+];
+
+#[test]
+fn bench_sim_on_a_map_names_the_map_and_reports_its_rates_and_reset_cost() {
+    let out = ok(&[
+        "bench",
+        "sim",
+        "--map",
+        "maps/test/room.toml",
+        "--single-steps",
+        "300",
+        "--batch-steps",
+        "200",
+        "--n-envs",
+        "2",
+        "--threads",
+        "2",
+        "--rounds",
+        "1",
+        "--resets",
+        "5",
+        "--json",
+    ]);
+    let b = json(&out);
+    assert_eq!(b["map"], "room", "the report names the map: {b}");
+    assert_eq!(
+        b["wall_segments"], 8,
+        "the room's square and its pillar have 8 edges: {b}"
+    );
+    assert_eq!(b["single_steps"], 300, "{b}");
+    assert_eq!(b["resets"], 5, "{b}");
+    for k in SIM_RATES {
+        let v = b[k].as_f64().unwrap_or(f64::NAN);
+        assert!(v.is_finite() && v > 0.0, "{k} = {v} is not a positive figure: {b}");
+    }
+    assert!(
+        b["us_per_reset_max"].as_f64() >= b["us_per_reset_median"].as_f64(),
+        "the slowest reset is at least the median: {b}"
+    );
+    let text = ok(&[
+        "bench",
+        "sim",
+        "--map",
+        "maps/buildings/door080.yaml",
+        "--single-steps",
+        "100",
+        "--batch-steps",
+        "100",
+        "--n-envs",
+        "1",
+        "--threads",
+        "1",
+        "--rounds",
+        "1",
+        "--resets",
+        "2",
+    ]);
+    assert!(
+        text.starts_with("map ") && text.contains("wall segments") && text.contains("reset"),
+        "the text report names the ROS map and its reset cost: {text}"
+    );
+}
+
+#[test]
+fn bench_sim_without_a_map_still_runs_the_sle() {
+    let b = json(&ok(&[
+        "bench",
+        "sim",
+        "--single-steps",
+        "100",
+        "--batch-steps",
+        "100",
+        "--n-envs",
+        "1",
+        "--threads",
+        "1",
+        "--rounds",
+        "1",
+        "--resets",
+        "2",
+        "--json",
+    ]));
+    assert_eq!(b["map"], "sle6", "{b}");
+    assert_eq!(b["wall_segments"], 4, "{b}");
+}
+
+#[test]
+fn bench_soak_on_given_maps_soaks_the_sle_and_those_maps_only() {
+    let b = json(&ok(&[
+        "bench",
+        "soak",
+        "--map",
+        "maps/test/room.toml",
+        "--map",
+        "maps/buildings/door080.yaml",
+        "--steps",
+        "900",
+        "--json",
+    ]));
+    let names: Vec<&str> = b["maps"]
+        .as_array()
+        .expect("a list of maps")
+        .iter()
+        .map(|m| m["map"].as_str().unwrap_or(""))
+        .collect();
+    assert_eq!(names.len(), 3, "the SLE and the two maps: {b}");
+    assert_eq!(names[..2], ["sle6", "room"], "{b}");
+    assert!(!names[2].is_empty(), "the ROS map is named: {b}");
+    assert_eq!(b["steps"], 900, "{b}");
+    assert_eq!(b["passed"], true, "{b}");
+    for m in b["maps"].as_array().expect("a list of maps") {
+        assert_eq!(m["steps"], 300, "an equal share per map: {m}");
+        assert!(m["episodes"].as_u64() >= Some(1), "{m}");
+        let overlap = m["max_robot_overlap_m"].as_f64().unwrap_or(f64::NAN);
+        assert!(overlap.is_finite() && overlap < 0.02, "{m}");
+    }
+}
+
+#[test]
+fn bench_sim_and_soak_refuse_bad_maps_with_one_error_line() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let cramped = dir.path().join("cramped.toml");
+    std::fs::write(
+        &cramped,
+        "name = \"cramped\"\nboundary = [[0.0, 0.0], [1.2, 0.0], [1.2, 1.2], [0.0, 1.2]]\n",
+    )
+    .expect("write the map");
+    let cramped = cramped.to_str().expect("utf-8 path");
+    let short = ["--single-steps", "10", "--batch-steps", "10", "--rounds", "1"];
+    for (args, expect) in [
+        (
+            vec!["sim", "--map", "/nonexistent/floor.toml"],
+            "/nonexistent/floor.toml",
+        ),
+        (
+            vec!["soak", "--map", "/nonexistent/floor.yaml", "--steps", "10"],
+            "/nonexistent/floor.yaml",
+        ),
+        (
+            vec!["sim", "--map", "maps/test/invalid_self_intersection.toml"],
+            "invalid_self_intersection",
+        ),
+        (vec!["sim", "--map", "no_such_bundled_map"], "no_such_bundled_map"),
+        (vec!["sim", "--map", cramped], "cramped"),
+        (vec!["soak", "--map", cramped, "--steps", "10"], "cramped"),
+    ] {
+        let mut all = vec!["bench"];
+        all.extend(&args);
+        if args[0] == "sim" {
+            all.extend(short);
+        }
+        let err = fails(&all);
+        assert!(
+            err.starts_with("error: ") && err.trim_end().lines().count() == 1,
+            "tsd {all:?}: one error line expected, got {err:?}"
+        );
+        assert!(err.contains(expect), "tsd {all:?}: {err:?} names {expect}");
+        assert!(!err.contains("panicked"), "tsd {all:?} panicked: {err}");
+    }
+}

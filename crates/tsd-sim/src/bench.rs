@@ -1,12 +1,16 @@
 //! The simulator benchmark: env steps per second of one env, and of the batch stepper the
-//! trainer uses ([`BatchEnv`]) on one thread and on several, measured in the same run.
+//! trainer uses ([`BatchEnv`]) on one thread and on several, measured in the same run; and what
+//! building an env and resetting it cost.
 //!
-//! Every run uses the SLE and random actions, and resets episodes as they end (their cost is
-//! included). The batch runs are the trainer's loop without the learning: step every env,
-//! then reset the envs whose episode ended with fresh seeds ([`AutoReset::Disabled`] and
-//! [`BatchEnv::reset_envs`]). The three runs alternate for `rounds` rounds and the fastest
-//! round of each is reported, so that a burst of load on a shared machine hits all three
-//! alike. A benchmark measures; no test times anything.
+//! Every run uses the SLE (or the given map: random placements over the whole map, as the
+//! soak's) and random actions, and resets episodes as they end (their cost is included). The
+//! batch runs are the trainer's loop without the learning: step every env, then reset the envs
+//! whose episode ended with fresh seeds ([`AutoReset::Disabled`] and [`BatchEnv::reset_envs`]).
+//! The three runs alternate for `rounds` rounds and the fastest round of each is reported, so
+//! that a burst of load on a shared machine hits all three alike. Resets are also timed on
+//! their own, one by one on the single env: a reset draws a placement (with the map's
+//! geometry) and rebuilds the rapier world, whose rebuild alone is timed too. A benchmark
+//! measures; no test times anything.
 
 use std::time::Instant;
 
@@ -14,14 +18,20 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::{AutoReset, BatchEnv, EnvConfig, PushEnv, Result};
+use tsd_decomp::Map;
+
+use crate::{AutoReset, BatchEnv, EnvConfig, PushEnv, Result, World};
 
 /// Parameters of [`bench_sim`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimBenchConfig {
-    /// Side of the SLE, m.
+    /// Side of the SLE, m (when no map is given).
     pub sle_size_m: f32,
+    /// The map the envs run on instead of the SLE (not part of the serialised form: a map is
+    /// given by the caller, e.g. `tsd bench sim --map`).
+    #[serde(skip)]
+    pub map: Option<Map>,
     /// Steps of the single-env run, in total over the rounds.
     pub single_steps: u64,
     /// Envs of the batch runs.
@@ -33,6 +43,8 @@ pub struct SimBenchConfig {
     pub threads: usize,
     /// Rounds of the three runs; the fastest round of each is reported.
     pub rounds: u32,
+    /// Resets timed on their own (and as many world rebuilds).
+    pub resets: u64,
     /// The environment.
     pub env: EnvConfig,
     /// Seed of the actions and the episodes.
@@ -43,11 +55,13 @@ impl Default for SimBenchConfig {
     fn default() -> Self {
         SimBenchConfig {
             sle_size_m: 6.0,
+            map: None,
             single_steps: 200_000,
             n_envs: 16,
             batch_steps: 400_000,
             threads: 0,
             rounds: 3,
+            resets: 1000,
             env: EnvConfig::default(),
             seed: 0,
         }
@@ -57,6 +71,24 @@ impl Default for SimBenchConfig {
 /// The figures of [`bench_sim`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SimBench {
+    /// The map the envs ran on (`sle6` for the 6 m SLE).
+    pub map: String,
+    /// Wall segments of the map (the edges of its boundary and obstacles).
+    pub wall_segments: usize,
+    /// Milliseconds to build one env on the map (map validation, the wall polyline and its
+    /// tree, the rapier world).
+    pub ms_env_build: f64,
+    /// Resets timed on their own.
+    pub resets: u64,
+    /// Mean microseconds per reset (placement drawn, world rebuilt, first observation).
+    pub us_per_reset_mean: f64,
+    /// Median microseconds per reset.
+    pub us_per_reset_median: f64,
+    /// The slowest reset, microseconds.
+    pub us_per_reset_max: f64,
+    /// Median microseconds of a rapier world rebuild alone (what every reset does after its
+    /// placement is drawn).
+    pub us_per_world_rebuild_median: f64,
     /// Env steps per second, one env on one thread.
     pub steps_per_s_single: f64,
     /// Microseconds per env step, one env on one thread.
@@ -89,9 +121,55 @@ pub struct SimBench {
     pub batch_steps: u64,
     /// Lidar beams.
     pub n_rays: usize,
-    /// SLE side, m.
+    /// SLE side, m (the configuration's; unused when the envs ran on a map).
     pub sle_size_m: f32,
 }
+
+/// What the reset round measured, microseconds.
+struct ResetTimes {
+    mean: f64,
+    median: f64,
+    max: f64,
+    rebuild_median: f64,
+}
+
+fn median(xs: &mut [f64]) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    xs.get(xs.len() / 2).copied().unwrap_or(0.0)
+}
+
+/// Time `n` resets of `env` one by one, then `n` rebuilds of a world of the same map with the
+/// bodies where the last reset put them.
+fn reset_round(env: &mut PushEnv, n: u64, next_seed: &mut u64) -> Result<ResetTimes> {
+    let n = n.max(1);
+    let mut times = Vec::with_capacity(n as usize);
+    for _ in 0..n {
+        let t = Instant::now();
+        env.reset(*next_seed)?;
+        times.push(t.elapsed().as_secs_f64() * 1e6);
+        *next_seed += 1;
+    }
+    let mean = times.iter().sum::<f64>() / times.len() as f64;
+    let max = times.iter().copied().fold(0.0, f64::max);
+    let median_reset = median(&mut times);
+    let cfg = env.config();
+    let mut world = World::new(env.map(), &cfg.physics, cfg.control_period_s, cfg.substeps)?;
+    let robot = env.world().robot_pose();
+    let object = env.world().box_pose();
+    let mut rebuilds = Vec::with_capacity(n as usize);
+    for _ in 0..n {
+        let t = Instant::now();
+        world.rebuild(robot, object);
+        rebuilds.push(t.elapsed().as_secs_f64() * 1e6);
+    }
+    Ok(ResetTimes {
+        mean,
+        median: median_reset,
+        max,
+        rebuild_median: median(&mut rebuilds),
+    })
+}
+
 
 /// What one single-env round counted.
 struct SingleRound {
@@ -166,7 +244,13 @@ fn batch_round(
 pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
     let rounds = cfg.rounds.max(1);
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
-    let mut env = PushEnv::sle(cfg.sle_size_m, cfg.env.clone())?;
+    let make_env = || match &cfg.map {
+        Some(map) => PushEnv::on_map(map.clone(), cfg.env.clone()),
+        None => PushEnv::sle(cfg.sle_size_m, cfg.env.clone()),
+    };
+    let t = Instant::now();
+    let mut env = make_env()?;
+    let ms_env_build = t.elapsed().as_secs_f64() * 1e3;
     let n_envs = cfg.n_envs.max(1);
     let threads = match cfg.threads {
         0 => rayon::current_num_threads().max(2),
@@ -174,7 +258,7 @@ pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
     };
     let make_batch = |threads: usize| -> Result<BatchEnv<PushEnv>> {
         let envs = (0..n_envs)
-            .map(|_| PushEnv::sle(cfg.sle_size_m, cfg.env.clone()))
+            .map(|_| make_env())
             .collect::<Result<Vec<_>>>()?;
         let mut b = BatchEnv::new(envs, AutoReset::Disabled)?;
         b.set_threads(threads);
@@ -186,6 +270,7 @@ pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
     let iterations = (cfg.batch_steps.div_ceil(n_envs as u64)).div_ceil(u64::from(rounds));
     let iterations = iterations.max(1);
     let mut seed = cfg.seed;
+    let resets = reset_round(&mut env, cfg.resets, &mut seed)?;
     let (mut single_s, mut serial_s, mut parallel_s) = (f64::MAX, f64::MAX, f64::MAX);
     let (mut episodes, mut wall_steps) = (0, 0);
     for _ in 0..rounds {
@@ -202,6 +287,14 @@ pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
     let parallel_rate = batch_steps as f64 / parallel_s;
     let single_steps = single_per_round * u64::from(rounds);
     Ok(SimBench {
+        map: env.map().name.clone(),
+        wall_segments: env.map().wall_segments().len(),
+        ms_env_build,
+        resets: cfg.resets.max(1),
+        us_per_reset_mean: resets.mean,
+        us_per_reset_median: resets.median,
+        us_per_reset_max: resets.max,
+        us_per_world_rebuild_median: resets.rebuild_median,
         steps_per_s_single: single_rate,
         us_per_step_single: 1e6 / single_rate,
         steps_per_s_batch_1_thread: serial_rate,
