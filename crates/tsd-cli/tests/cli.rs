@@ -1153,7 +1153,10 @@ fn bench_sim_on_a_map_names_the_map_and_reports_its_rates_and_reset_cost() {
     assert_eq!(b["resets"], 5, "{b}");
     for k in SIM_RATES {
         let v = b[k].as_f64().unwrap_or(f64::NAN);
-        assert!(v.is_finite() && v > 0.0, "{k} = {v} is not a positive figure: {b}");
+        assert!(
+            v.is_finite() && v > 0.0,
+            "{k} = {v} is not a positive figure: {b}"
+        );
     }
     assert!(
         b["us_per_reset_max"].as_f64() >= b["us_per_reset_median"].as_f64(),
@@ -1248,7 +1251,14 @@ fn bench_sim_and_soak_refuse_bad_maps_with_one_error_line() {
     )
     .expect("write the map");
     let cramped = cramped.to_str().expect("utf-8 path");
-    let short = ["--single-steps", "10", "--batch-steps", "10", "--rounds", "1"];
+    let short = [
+        "--single-steps",
+        "10",
+        "--batch-steps",
+        "10",
+        "--rounds",
+        "1",
+    ];
     for (args, expect) in [
         (
             vec!["sim", "--map", "/nonexistent/floor.toml"],
@@ -1262,7 +1272,10 @@ fn bench_sim_and_soak_refuse_bad_maps_with_one_error_line() {
             vec!["sim", "--map", "maps/test/invalid_self_intersection.toml"],
             "invalid_self_intersection",
         ),
-        (vec!["sim", "--map", "no_such_bundled_map"], "no_such_bundled_map"),
+        (
+            vec!["sim", "--map", "no_such_bundled_map"],
+            "no_such_bundled_map",
+        ),
         (vec!["sim", "--map", cramped], "cramped"),
         (vec!["soak", "--map", cramped, "--steps", "10"], "cramped"),
     ] {

@@ -170,7 +170,6 @@ fn reset_round(env: &mut PushEnv, n: u64, next_seed: &mut u64) -> Result<ResetTi
     })
 }
 
-
 /// What one single-env round counted.
 struct SingleRound {
     seconds: f64,
