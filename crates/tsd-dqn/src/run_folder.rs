@@ -94,6 +94,22 @@ pub fn layered_config(preset: &str, over: Option<(Value, &str)>) -> Result<DqnCo
             "expected a table of DQN settings",
         ));
     }
+    // A `preset` key names the base, it does not choose it: a file saying another preset than
+    // the one it is layered over would silently train with the other preset's values.
+    if let Some(named) = over.get("preset") {
+        if named.as_str() != Some(cfg.preset.as_str()) {
+            return Err(DqnError::config(
+                "preset",
+                named,
+                format!(
+                    "{origin} is layered over the preset {:?}, so its values would be trained \
+                     under another name: choose the preset with --preset (Python: preset=) or \
+                     remove the key",
+                    cfg.preset
+                ),
+            ));
+        }
+    }
     let mut base = serde_json::to_value(&cfg)
         .map_err(|e| DqnError::config("config", origin, e.to_string()))?;
     merge(&mut base, over);
@@ -189,6 +205,25 @@ pub fn timings_line(report: &TrainReport) -> Value {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_file_naming_another_preset_is_refused() {
+        let over = serde_json::json!({ "preset": "paper", "exploration_fraction": 0.025 });
+        let err = layered_config("fast", Some((over, "eps.toml"))).unwrap_err();
+        let msg = err.to_string();
+        assert!(
+            msg.contains("eps.toml") && msg.contains("paper") && msg.contains("--preset"),
+            "{msg}"
+        );
+        let same = serde_json::json!({ "preset": "paper", "exploration_fraction": 0.025 });
+        let cfg = layered_config("paper", Some((same, "eps.toml"))).unwrap();
+        assert_eq!(cfg.preset, "paper");
+        assert_eq!(cfg.exploration_fraction, 0.025);
+        assert_eq!(
+            cfg.batch_size,
+            DqnConfig::preset("paper").unwrap().batch_size
+        );
+    }
 
     #[test]
     fn a_table_overrides_the_preset_field_by_field() {
