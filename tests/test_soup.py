@@ -23,7 +23,8 @@ def test_a_soup_averages_the_weights_and_lists_its_members(tmp_path: Path) -> No
     assert out.is_file()
     obs = np.random.default_rng(0).random((16, 32), dtype=np.float32)
     want = obs @ ((wa + wb) / 2) + (ba + bb) / 2
-    np.testing.assert_allclose(soup.q_values(obs), want, rtol=1e-5, atol=1e-5)
+    got = np.stack([soup.q_values(o) for o in obs])
+    np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-5)
     meta = json.loads(tsd.Policy.load(out).metadata)
     assert [m["seed"] for m in meta["soup_of"]] == [1, 2]
 
@@ -33,6 +34,6 @@ def test_a_soup_of_different_models_is_refused(tmp_path: Path) -> None:
     pb, _, _ = linear_model(tmp_path / "b.safetensors", obs_dim=16, seed=2)
     with pytest.raises(tsd.ModelError, match="sizes|obs_dim"):
         tsd.soup([pa, pb], tmp_path / "soup.safetensors")
-    with pytest.raises(tsd.ModelError, match="at least two"):
+    with pytest.raises(tsd.ConfigError, match="at least two"):
         tsd.soup([pa], tmp_path / "soup.safetensors")
     assert not (tmp_path / "soup.safetensors").exists()
