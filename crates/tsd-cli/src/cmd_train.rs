@@ -263,6 +263,9 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         &env_cfg,
     )?;
     write_atomic(&args.out.join("config.toml"), resolved_toml.as_bytes())?;
+    if !args.quiet {
+        eprintln!("{}", cfg.exploration_summary());
+    }
 
     let stop = Arc::new(AtomicBool::new(false));
     {

@@ -334,6 +334,25 @@ impl DqnConfig {
         }
     }
 
+    /// The ε schedule in words, e.g. `ε 1 → 0.1 over the first 500 episodes (exploration_fraction
+    /// 0.025 of max_episodes 20000)`: the period is a fraction of a budget, so a changed budget
+    /// (`--max-episodes`) changes it; `tsd train` prints this line.
+    pub fn exploration_summary(&self) -> String {
+        let (unit, budget_name) = match self.exploration_unit {
+            ExplorationUnit::Steps => ("env steps", "total_timesteps"),
+            ExplorationUnit::Episodes => ("episodes", "max_episodes"),
+        };
+        let period = (f64::from(self.exploration_fraction) * self.exploration_budget() as f64)
+            .round() as u64;
+        format!(
+            "ε {} → {} over the first {period} {unit} (exploration_fraction {} of {budget_name} {})",
+            self.start_e,
+            self.end_e,
+            self.exploration_fraction,
+            self.exploration_budget()
+        )
+    }
+
     /// Check every value's range (upper bounds in [`limits`]); the error names the field.
     pub fn validate(&self) -> Result<()> {
         use limits::*;
@@ -513,6 +532,25 @@ impl DqnConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_exploration_summary_names_the_period_and_its_budget() {
+        let mut c = DqnConfig::paper();
+        assert_eq!(
+            c.exploration_summary(),
+            "ε 1 → 0.1 over the first 2000 episodes (exploration_fraction 0.1 of max_episodes 20000)"
+        );
+        c.max_episodes = 1000;
+        assert!(c
+            .exploration_summary()
+            .contains("over the first 100 episodes"));
+        let f = DqnConfig::fast();
+        assert!(
+            f.exploration_summary().contains("env steps"),
+            "{}",
+            f.exploration_summary()
+        );
+    }
 
     #[test]
     fn presets_are_valid_and_round_trip_through_toml() {
