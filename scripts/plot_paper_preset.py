@@ -17,7 +17,9 @@ OUT = Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "docs" / "img" / "paper
 RUNS = [
     ("target every 32 iterations (diverges)", ROOT / "docs/data/paper_preset/iter32.jsonl", "#d62728"),
     ("target every 32 iterations, learning from 50k steps", ROOT / "docs/data/paper_preset/iter32_start50k.jsonl", "#ff7f0e"),
-    ("target every 32 episodes (the preset)", ROOT / "models/paper6-run/metrics.jsonl", "#1f77b4"),
+    ("target every 32 episodes (the preset), ε over 2000 episodes", ROOT / "models/paper6-run/metrics.jsonl", "#1f77b4"),
+    ("the preset, ε over 500 episodes", ROOT / "docs/data/paper_preset/eps500_seed0.jsonl", "#2ca02c"),
+    ("the preset, ε over 500 episodes, double DQN", ROOT / "docs/data/paper_preset/eps500_ddqn_seed0.jsonl", "#9467bd"),
 ]
 W, PH, ML, MR, MT, GAP = 760, 170, 70, 20, 40, 45
 
