@@ -29,12 +29,6 @@ pub struct SoupArgs {
 /// Run `tsd soup`.
 pub fn run(args: &SoupArgs) -> Result<()> {
     check_output_file("--out", &args.out)?;
-    if args.models.len() < 2 {
-        bail!(
-            "--model: a weight average needs at least two models, got {}",
-            args.models.len()
-        );
-    }
     let mut models = Vec::with_capacity(args.models.len());
     for spec in &args.models {
         let path = resolve_model_arg("--model", spec)?;

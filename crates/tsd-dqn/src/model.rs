@@ -205,6 +205,13 @@ impl Model {
         })
     }
 
+    /// The model's file for messages (`<unsaved model>` when it has none).
+    fn shown_path(&self) -> PathBuf {
+        self.path
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("<unsaved model>"))
+    }
+
     /// The uniform average of the weights of `models` (a "model soup", Wortsman et al. 2022):
     /// meant for networks fine-tuned from one initial model, whose weights stay in one basin,
     /// where the average is often better than each member. Every member must have the same
@@ -213,32 +220,20 @@ impl Model {
     /// member's metadata, with `soup_of` listing the members, `episodes` and `env_steps`
     /// summed over them, and no evaluation figures (the average was not evaluated in training).
     pub fn average(models: &[Model]) -> Result<Model> {
-        let name = |m: &Model| {
-            m.path
-                .as_ref()
-                .map(|p| p.display().to_string())
-                .unwrap_or_else(|| "<unsaved model>".into())
+        let name = |m: &Model| m.shown_path().display().to_string();
+        let first = match models {
+            [first, _, ..] => first,
+            _ => {
+                return Err(DqnError::config(
+                    "models",
+                    models.first().map_or_else(|| "[]".into(), name),
+                    "a weight average needs at least two models",
+                ))
+            }
         };
-        let Some(first) = models.first() else {
-            return Err(DqnError::config(
-                "models",
-                "[]",
-                "a weight average needs at least two models",
-            ));
-        };
-        if models.len() < 2 {
-            return Err(DqnError::config(
-                "models",
-                name(first),
-                "a weight average needs at least two models",
-            ));
-        }
         let m0 = &first.meta;
         for m in &models[1..] {
-            let path = m
-                .path
-                .clone()
-                .unwrap_or_else(|| PathBuf::from("<unsaved model>"));
+            let path = m.shown_path();
             let differs = |field: &str, a: String, b: String| {
                 Err(DqnError::bad_model(
                     &path,
@@ -341,10 +336,7 @@ impl Model {
         obs_layout: &str,
         actions: &[(f32, f32)],
     ) -> Result<()> {
-        let path = self
-            .path
-            .clone()
-            .unwrap_or_else(|| PathBuf::from("<unsaved model>"));
+        let path = self.shown_path();
         let bad = |field: &str, problem: String| Err(DqnError::bad_model(&path, field, problem));
         if self.meta.obs_dim != obs_dim {
             return bad(
