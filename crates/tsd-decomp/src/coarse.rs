@@ -25,11 +25,10 @@
 //! decomposition (doorways, sub-task spaces, sub-goals) runs on the joined chain as usual. Maps
 //! whose fine grid fits are not affected: they never come here.
 
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use crate::clearance::{ClearanceField, MAX_CELLS};
+use crate::grid_astar::{grid_astar, Goal};
 use crate::midpoints::{arc_lengths, check_point, midpoint_chain, MidpointChain, MidpointConfig};
 use crate::{DecompError, Map, Result, Vec2, WallIndex};
 
@@ -361,7 +360,6 @@ fn coarse_route(
 ) -> Option<Vec<Vec2>> {
     let h = field.cell_m();
     let (nx, ny) = (field.width(), field.height());
-    let n = nx * ny;
     let clr = field.clearances();
     let free = field.free_cells();
     // A free cell's wall may be up to about 1.2 cells farther than its field value says; a cell
@@ -404,79 +402,14 @@ fn coarse_route(
     let s = anchor(start)?;
     let t = anchor(goal)?;
     let centre = |i: usize| field.cell_center(i % nx, i / nx);
-    let mut g = vec![f32::INFINITY; n];
-    let mut parent = vec![u32::MAX; n];
-    let mut closed = vec![false; n];
-    let mut heap: BinaryHeap<Reverse<(u32, u32)>> = BinaryHeap::new();
-    let key = |f: f32| f.max(0.0).to_bits();
-    g[s] = 0.0;
-    heap.push(Reverse((
-        key(HEURISTIC_WEIGHT * (goal - centre(s)).length()),
-        s as u32,
-    )));
-    let mut found = false;
-    while let Some(Reverse((_, id))) = heap.pop() {
-        let id = id as usize;
-        if closed[id] {
-            continue;
-        }
-        closed[id] = true;
-        if id == t {
-            found = true;
-            break;
-        }
-        let (ix, iy) = ((id % nx) as i64, (id / nx) as i64);
-        for (dx, dy) in [
-            (1i64, 0i64),
-            (-1, 0),
-            (0, 1),
-            (0, -1),
-            (1, 1),
-            (1, -1),
-            (-1, 1),
-            (-1, -1),
-        ] {
-            let (jx, jy) = (ix + dx, iy + dy);
-            if jx < 0 || jy < 0 || jx >= nx as i64 || jy >= ny as i64 {
-                continue;
-            }
-            let j = jy as usize * nx + jx as usize;
-            if closed[j] || !passable(j) {
-                continue;
-            }
-            let diagonal = dx != 0 && dy != 0;
-            if diagonal
-                && !(passable(iy as usize * nx + jx as usize)
-                    && passable(jy as usize * nx + ix as usize))
-            {
-                continue;
-            }
-            let len = if diagonal {
-                h * std::f32::consts::SQRT_2
-            } else {
-                h
-            };
-            let cost = g[id] + len * factor(clr[j]);
-            if cost < g[j] {
-                g[j] = cost;
-                parent[j] = id as u32;
-                heap.push(Reverse((
-                    key(cost + HEURISTIC_WEIGHT * (goal - centre(j)).length()),
-                    j as u32,
-                )));
-            }
-        }
-    }
-    if !found {
-        return None;
-    }
-    let mut cells = vec![t];
-    let mut cur = t;
-    while cur != s {
-        cur = parent[cur] as usize;
-        cells.push(cur);
-    }
-    cells.reverse();
+    let cells = grid_astar(
+        field,
+        passable,
+        |j| factor(clr[j]),
+        |j| HEURISTIC_WEIGHT * (goal - centre(j)).length(),
+        &[(s, 0.0)],
+        Goal::Cell(t),
+    )?;
     let mut route = Vec::with_capacity(cells.len() + 2);
     route.push(start);
     route.extend(cells.iter().map(|i| centre(*i)));

@@ -22,11 +22,11 @@
 //! [`MidpointConfig::spacing_m`] apart. Every point of the resulting polyline is in the free
 //! space with at least `clearance_m` to every wall.
 
-use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 
 use serde::{Deserialize, Serialize};
 
+use crate::grid_astar::{grid_astar, Goal};
 use crate::map::DEFAULT_CLEARANCE_M;
 use crate::{ClearanceField, DecompError, Map, Result, Vec2, WallIndex};
 
@@ -357,7 +357,6 @@ fn grid_path(
 ) -> Option<Vec<RawPoint>> {
     let h = field.cell_m();
     let (nx, ny) = (field.width(), field.height());
-    let n = nx * ny;
     let c = cfg.min_clearance_m;
     // Two cells of margin make every grid step exactly clear (the field is within
     // [-h/2, +h] of the true distance, a diagonal step passes within 0.71 h of a cell centre).
@@ -399,126 +398,38 @@ fn grid_path(
         }
         out
     };
-    let start_links = connectors(start);
+    let start_links: Vec<(usize, f32)> = connectors(start)
+        .into_iter()
+        .map(|(i, d)| (i, d * factor(clr[i])))
+        .collect();
     let goal_links: HashMap<usize, f32> = connectors(goal).into_iter().collect();
-
-    let start_id = n;
-    let goal_id = n + 1;
-    let mut g = vec![f32::INFINITY; n + 2];
-    let mut parent = vec![u32::MAX; n + 2];
-    let mut closed = vec![false; n + 2];
-    let mut heap: BinaryHeap<Reverse<(u32, u32)>> = BinaryHeap::new();
-    let heuristic = |p: Vec2| (goal - p).length();
-    // f32 bit patterns of non-negative floats sort like the floats.
-    let key = |f: f32| f.max(0.0).to_bits();
-    g[start_id] = 0.0;
     let direct = (goal - start).length();
-    if direct <= connect_r && segment_clear(walls, start, goal, c, sample) {
-        g[goal_id] = direct;
-        parent[goal_id] = start_id as u32;
-        heap.push(Reverse((key(direct), goal_id as u32)));
-    }
-    for &(i, d) in &start_links {
-        let cost = d * factor(clr[i]);
-        if cost < g[i] {
-            g[i] = cost;
-            parent[i] = start_id as u32;
-            let q = field.cell_center(i % nx, i / nx);
-            heap.push(Reverse((key(cost + heuristic(q)), i as u32)));
-        }
-    }
-    const STEPS: [(i64, i64); 8] = [
-        (1, 0),
-        (-1, 0),
-        (0, 1),
-        (0, -1),
-        (1, 1),
-        (1, -1),
-        (-1, 1),
-        (-1, -1),
-    ];
-    let mut found = false;
-    while let Some(Reverse((_, id))) = heap.pop() {
-        let id = id as usize;
-        if closed[id] {
-            continue;
-        }
-        closed[id] = true;
-        if id == goal_id {
-            found = true;
-            break;
-        }
-        let (ix, iy) = ((id % nx) as i64, (id / nx) as i64);
-        let gi = g[id];
-        if let Some(&d) = goal_links.get(&id) {
-            let cost = gi + d * factor(clr[id]);
-            if cost < g[goal_id] {
-                g[goal_id] = cost;
-                parent[goal_id] = id as u32;
-                heap.push(Reverse((key(cost), goal_id as u32)));
-            }
-        }
-        for (dx, dy) in STEPS {
-            let (jx, jy) = (ix + dx, iy + dy);
-            if jx < 0 || jy < 0 || jx >= nx as i64 || jy >= ny as i64 {
-                continue;
-            }
-            let j = jy as usize * nx + jx as usize;
-            if closed[j] || !safe(j) {
-                continue;
-            }
-            let diagonal = dx != 0 && dy != 0;
-            if diagonal
-                && !(safe(iy as usize * nx + jx as usize) && safe(jy as usize * nx + ix as usize))
-            {
-                continue;
-            }
-            let len = if diagonal {
-                h * std::f32::consts::SQRT_2
-            } else {
-                h
-            };
-            let cost = gi + len * factor(clr[j]);
-            if cost < g[j] {
-                g[j] = cost;
-                parent[j] = id as u32;
-                let q = field.cell_center(jx as usize, jy as usize);
-                heap.push(Reverse((key(cost + heuristic(q)), j as u32)));
-            }
-        }
-    }
-    if !found {
-        return None;
-    }
-    let mut ids = vec![goal_id];
-    let mut cur = goal_id;
-    while cur != start_id {
-        cur = parent[cur] as usize;
-        ids.push(cur);
-    }
-    ids.reverse();
-    Some(
-        ids.into_iter()
-            .map(|id| {
-                if id == start_id {
-                    RawPoint {
-                        p: start,
-                        clearance: walls.distance(start),
-                    }
-                } else if id == goal_id {
-                    RawPoint {
-                        p: goal,
-                        clearance: walls.distance(goal),
-                    }
-                } else {
-                    RawPoint {
-                        p: field.cell_center(id % nx, id / nx),
-                        clearance: clr[id],
-                    }
-                }
-            })
-            .collect(),
-    )
+    let direct =
+        (direct <= connect_r && segment_clear(walls, start, goal, c, sample)).then_some(direct);
+    let centre = |i: usize| field.cell_center(i % nx, i / nx);
+    let cells = grid_astar(
+        field,
+        safe,
+        |i| factor(clr[i]),
+        |i| (goal - centre(i)).length(),
+        &start_links,
+        Goal::Linked {
+            links: &goal_links,
+            direct,
+        },
+    )?;
+    let end = |p: Vec2| RawPoint {
+        p,
+        clearance: walls.distance(p),
+    };
+    let mut raw = Vec::with_capacity(cells.len() + 2);
+    raw.push(end(start));
+    raw.extend(cells.into_iter().map(|i| RawPoint {
+        p: centre(i),
+        clearance: clr[i],
+    }));
+    raw.push(end(goal));
+    Some(raw)
 }
 
 /// Shorten the grid path: from each kept point, jump to the farthest later point reachable by
