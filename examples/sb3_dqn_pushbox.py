@@ -12,10 +12,26 @@ trained agent is evaluated on 100 fresh seeded episodes (seeds 10_000 + i).
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import tsd  # noqa: F401  (registers tsd/PushBox-v0)
+
+
+def greedy_successes(model: Any, sle_size: float, seed_base: int, episodes: int = 100) -> int:
+    """Successes of ``model.predict(obs, deterministic=True)`` over ``episodes`` fresh
+    ``tsd/PushBox-v0`` episodes of the ``sle_size`` SLE, seeded ``seed_base + i``."""
+    test = gym.make("tsd/PushBox-v0", sle_size=sle_size)
+    successes = 0
+    for i in range(episodes):
+        obs, info = test.reset(seed=seed_base + i)
+        terminated = truncated = False
+        while not (terminated or truncated):
+            action, _ = model.predict(obs, deterministic=True)
+            obs, _, terminated, truncated, info = test.step(int(np.asarray(action)))
+        successes += bool(info["is_success"])
+    return successes
 
 
 def main() -> None:
@@ -56,15 +72,7 @@ def main() -> None:
     model.learn(total_timesteps=args.timesteps, progress_bar=False)
     model.save(args.out)
 
-    test = gym.make("tsd/PushBox-v0", sle_size=args.sle_size)
-    successes = 0
-    for i in range(100):
-        obs, info = test.reset(seed=10_000 + i)
-        terminated = truncated = False
-        while not (terminated or truncated):
-            action, _ = model.predict(obs, deterministic=True)
-            obs, _, terminated, truncated, info = test.step(int(np.asarray(action)))
-        successes += bool(info["is_success"])
+    successes = greedy_successes(model, args.sle_size, seed_base=10_000)
     print(f"greedy success over 100 fresh episodes: {successes}/100 (model saved to {args.out})")
 
 

@@ -218,7 +218,7 @@ pub fn sle_gif(
     let evaluated =
         evaluated.context("the evaluation did not run the episode --gif-trial picks")?;
     let env = PushEnv::sle(sle, env_cfg.clone())?;
-    let mut watch = [SleWatch::new(env, Some(seed), true)];
+    let mut watch = vec![SleWatch::new(env, Some(seed), true)];
     evaluate_greedy(
         &model.network,
         &mut watch,
@@ -227,7 +227,9 @@ pub fn sle_gif(
         env_cfg.max_steps as u64,
         false,
     )?;
-    let [watch] = watch;
+    let watch = watch
+        .pop()
+        .context("the replayed episode's environment did not come back")?;
     let replayed = watch
         .outcome()
         .context("the replay did not run the episode")?;

@@ -219,10 +219,11 @@ impl DqnConfig {
     /// one gradient step per 64 environment steps), collected beside the learner
     /// (`async_actor`), 3-step returns, double DQN, Huber loss, gradient clipping at 10, a hard
     /// target copy every 100 gradient steps, ε from 1 to 0.1 over the first 2.5 % of 4 million
-    /// environment steps (100,000), and an evaluation every 200 episodes with the same
-    /// 30-episode, ≥ 0.98 criterion. (Issue 14's ablation, docs/results.md "Training speed":
-    /// the 3-step returns and the target period of 100 instead of 250 cut the 6 m run from
-    /// about 480,000 steps and 80 s to about 140,000 steps and 20 s.)
+    /// environment steps (100,000), and an evaluation every 200 episodes over **100** fresh
+    /// greedy episodes with the paper's ≥ 0.98 threshold (the paper's 30 episodes let models
+    /// of 93–97/100 through: docs/results.md, "Training speed"). (Issue 14's ablation: the
+    /// 3-step returns and the target period of 100 instead of 250 cut the 6 m run from about
+    /// 480,000 steps and 80 s to about 140,000 steps and 20 s.)
     pub fn fast() -> Self {
         DqnConfig {
             preset: "fast".to_string(),
@@ -246,6 +247,7 @@ impl DqnConfig {
             total_timesteps: 4_000_000,
             max_episodes: 0,
             eval_every_episodes: 200,
+            eval_episodes: 100,
             checkpoint_every_episodes: 1000,
             checkpoint_replay: false,
             ..DqnConfig::paper()

@@ -395,7 +395,7 @@ struct Finished {
 }
 
 /// A DQN training run over environments of type `E`.
-pub struct Trainer<E: Environment> {
+pub struct Trainer<E: Environment + 'static> {
     cfg: DqnConfig,
     /// The training environments; ended episodes are reset by the trainer with its seeds.
     envs: BatchEnv<E>,
@@ -427,7 +427,7 @@ pub struct Trainer<E: Environment> {
     nstep: NStep,
 }
 
-impl<E: Environment> Trainer<E> {
+impl<E: Environment + 'static> Trainer<E> {
     /// A fresh run: `num_envs` training environments `make_env(0..num_envs)` and as many
     /// evaluation environments `make_env(num_envs..2·num_envs)`; the network is initialised
     /// from `cfg.seed`.
@@ -469,7 +469,9 @@ impl<E: Environment> Trainer<E> {
         let net = QNetwork::new(obs_dim, &cfg.hidden, n_actions, &mut init_rng)?;
         let mut envs = BatchEnv::new(envs, AutoReset::Disabled)?;
         envs.set_step_limit(Some(cfg.max_episode_steps));
-        if !cfg.parallel_envs {
+        // Overlapped, the actor's envs step on its own thread: the learner keeps the other
+        // core (a batch helper beside the learner's matmul threads only slowed both).
+        if !cfg.parallel_envs || cfg.async_actor {
             envs.set_threads(1);
         }
         Ok(Trainer {
@@ -1106,7 +1108,7 @@ fn next_train_seed(c: &DqnConfig, k: &mut Counters) -> u64 {
 
 /// Reset environment `i` of `envs` into a new training episode from `seeds[i]` where it is
 /// `Some`, and remember the seed.
-fn start_episodes<E: Environment>(
+fn start_episodes<E: Environment + 'static>(
     envs: &mut BatchEnv<E>,
     episode_seeds: &mut [u64],
     seeds: &[Option<u64>],
@@ -1277,7 +1279,7 @@ impl Sink<'_> {
 
 /// The acting half of a trainer: the training environments, the exploration stream and the
 /// counters, borrowed so that it can run beside the learner.
-struct Actor<'a, E: Environment> {
+struct Actor<'a, E: Environment + 'static> {
     cfg: &'a DqnConfig,
     envs: &'a mut BatchEnv<E>,
     obs: &'a mut Vec<f32>,
@@ -1296,7 +1298,7 @@ struct Actor<'a, E: Environment> {
     nstep: &'a mut NStep,
 }
 
-impl<E: Environment> Actor<'_, E> {
+impl<E: Environment + 'static> Actor<'_, E> {
     /// One step of every training environment with the ε-greedy actions of `self.net`; the transitions
     /// go to `sink` in environment order; returns the episodes that finished.
     fn step(&mut self, sink: &mut Sink<'_>) -> Result<Vec<Finished>> {
@@ -1366,9 +1368,9 @@ impl<E: Environment> Actor<'_, E> {
 /// Run `episodes` greedy episodes of `net` with seeds `seed_base + j` over `envs` in lockstep
 /// (one batched forward per step, the envs stepped through [`BatchEnv`], on every thread of
 /// the rayon pool when `parallel`); an episode longer than `max_episode_steps` is cut.
-pub fn evaluate_greedy<E: Environment>(
+pub fn evaluate_greedy<E: Environment + 'static>(
     net: &QNetwork,
-    envs: &mut [E],
+    envs: &mut Vec<E>,
     episodes: u64,
     seed_base: u64,
     max_episode_steps: u64,
@@ -1383,11 +1385,40 @@ pub fn evaluate_greedy<E: Environment>(
             "evaluation needs an environment",
         ));
     }
-    let mut batch = BatchEnv::new(envs[..n].iter_mut().collect(), AutoReset::Disabled)?;
+    let a = envs[0].n_actions();
+    if let Some(i) = envs[..n]
+        .iter()
+        .position(|e| e.obs_dim() != d || e.n_actions() != a)
+    {
+        return Err(DqnError::config(
+            "envs",
+            i,
+            "an evaluation env differs from the network in obs_dim or from envs[0] in n_actions",
+        ));
+    }
+    // The batch owns the envs while it runs (it moves them between threads); they go back
+    // into `envs`, in order, whatever happens.
+    let rest = envs.split_off(n);
+    let mut batch = BatchEnv::new(std::mem::take(envs), AutoReset::Disabled)?;
     batch.set_step_limit(Some(max_episode_steps));
     if !parallel {
         batch.set_threads(1);
     }
+    let result = run_greedy(net, &mut batch, episodes, seed_base);
+    envs.extend(batch.into_envs());
+    envs.extend(rest);
+    result
+}
+
+/// [`evaluate_greedy`]'s episodes on a batch of `n ≤ episodes` envs.
+fn run_greedy<E: Environment + 'static>(
+    net: &QNetwork,
+    batch: &mut BatchEnv<E>,
+    episodes: u64,
+    seed_base: u64,
+) -> Result<EvalResult> {
+    let d = net.obs_dim();
+    let n = batch.len();
     let mut next_ep = 0u64;
     let mut next_seed = || {
         (next_ep < episodes).then(|| {
@@ -1445,7 +1476,7 @@ pub fn evaluate_greedy<E: Environment>(
 /// Train a fresh run of `cfg` on environments `make_env(i)` (see [`Trainer::new`]) to the end.
 pub fn train<E, F>(make_env: F, cfg: &DqnConfig, hooks: &mut dyn TrainHooks) -> Result<TrainReport>
 where
-    E: Environment,
+    E: Environment + 'static,
     F: FnMut(usize) -> tsd_sim::Result<E>,
 {
     Trainer::new(make_env, cfg)?.run(hooks)

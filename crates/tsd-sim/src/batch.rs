@@ -24,15 +24,17 @@
 //!
 //! **Threads.** With one thread every env steps on the calling thread: no pool, no hand-off,
 //! so a batch costs what its envs cost one by one. With `t > 1` threads the calling thread
-//! and `t - 1` jobs spawned on rayon's current pool take envs one at a time from a shared
+//! and the batch's own `t - 1` helper threads (`crew::Crew`, started at the first
+//! call that uses them; between calls they spin briefly, then park, so back-to-back steps
+//! cost no context switch) take envs one at a time from a shared
 //! queue until none is left (the caller from its front, the helpers from its back, so that an
 //! env tends to stay on one core), so resets and near-wall steps (slower) balance out by
 //! themselves and the calling thread works instead of waiting; a call with fewer than
 //! [`MIN_ENVS_PER_THREAD`] envs to run per thread uses fewer threads. The results do not depend on
-//! the number of threads: each env's step depends on that env alone.
+//! the number of threads: each env's step depends on that env alone. The envs move between
+//! the threads (boxed, with their own observation row), so a batch's envs are `'static`.
 
-use std::sync::{Mutex, PoisonError};
-
+use crate::crew::Crew;
 use crate::{Environment, Result, SimError};
 
 /// Envs per thread below which a call uses fewer threads: waking a helper costs about as much
@@ -91,9 +93,13 @@ enum Op {
     Keep,
 }
 
-/// An env with its outcome, its episode count and its pending operation.
+/// An env with its outcome, its episode count, its pending operation and its observation.
 struct Slot<E> {
     env: E,
+    /// The env's latest observation.
+    row: Vec<f32>,
+    /// The batch's step limit, for the next operation.
+    limit: Option<u64>,
     out: EnvStep,
     /// The current episode needs a reset before it can step.
     ended: bool,
@@ -103,8 +109,9 @@ struct Slot<E> {
 }
 
 impl<E: Environment> Slot<E> {
-    /// Carry out the pending operation, writing the observation into `obs`.
-    fn run(&mut self, obs: &mut [f32], step_limit: Option<u64>) -> Result<()> {
+    /// Carry out the pending operation, writing the observation into `row`.
+    fn run(&mut self) -> Result<()> {
+        let (obs, step_limit) = (&mut self.row, self.limit);
         match self.op {
             Op::Keep => {}
             Op::Idle => {
@@ -147,7 +154,7 @@ impl<E: Environment> Slot<E> {
 
 /// `n` environments of the same observation and action spaces, stepped together.
 pub struct BatchEnv<E> {
-    slots: Vec<Slot<E>>,
+    slots: Vec<Box<Slot<E>>>,
     obs: Vec<f32>,
     outcomes: Vec<EnvStep>,
     rewards: Vec<f32>,
@@ -161,9 +168,11 @@ pub struct BatchEnv<E> {
     autoreset: AutoReset,
     threads: usize,
     step_limit: Option<u64>,
+    /// The helper threads (`threads - 1` of them), started by the first call that uses them.
+    crew: Option<Crew<Slot<E>, Result<()>>>,
 }
 
-impl<E: Environment> BatchEnv<E> {
+impl<E: Environment + 'static> BatchEnv<E> {
     /// A batch of `envs` (at least one; all of the same `obs_dim` and `n_actions`), stepped
     /// on as many threads as rayon's current pool has (see [`BatchEnv::set_threads`]).
     pub fn new(envs: Vec<E>, autoreset: AutoReset) -> Result<BatchEnv<E>> {
@@ -192,12 +201,16 @@ impl<E: Environment> BatchEnv<E> {
         let n = envs.len();
         let slots = envs
             .into_iter()
-            .map(|env| Slot {
-                env,
-                out: EnvStep::default(),
-                ended: true,
-                episode: 0,
-                op: Op::Idle,
+            .map(|env| {
+                Box::new(Slot {
+                    env,
+                    row: vec![0.0; dim],
+                    limit: None,
+                    out: EnvStep::default(),
+                    ended: true,
+                    episode: 0,
+                    op: Op::Idle,
+                })
             })
             .collect();
         Ok(BatchEnv {
@@ -215,13 +228,21 @@ impl<E: Environment> BatchEnv<E> {
             autoreset,
             threads: rayon::current_num_threads().max(1),
             step_limit: None,
+            crew: None,
         })
     }
 
-    /// Step on `threads` threads: the calling thread and `threads - 1` rayon jobs; 1 steps
-    /// every env on the calling thread. Values below 1 count as 1.
+    /// Step on `threads` threads: the calling thread and `threads - 1` helper threads of the
+    /// batch's own; 1 steps every env on the calling thread. Values below 1 count as 1.
     pub fn set_threads(&mut self, threads: usize) {
         self.threads = threads.max(1);
+        if self
+            .crew
+            .as_ref()
+            .is_some_and(|c| c.helpers() + 1 != self.threads)
+        {
+            self.crew = None;
+        }
     }
 
     /// The threads a call uses at most.
@@ -263,6 +284,11 @@ impl<E: Environment> BatchEnv<E> {
     /// Env `i`, mutably (e.g. to move its goal).
     pub fn env_mut(&mut self, i: usize) -> Option<&mut E> {
         self.slots.get_mut(i).map(|s| &mut s.env)
+    }
+
+    /// The envs back, in order (their episodes as they are).
+    pub fn into_envs(self) -> Vec<E> {
+        self.slots.into_iter().map(|s| s.env).collect()
     }
 
     /// The envs, in order.
@@ -358,28 +384,40 @@ impl<E: Environment> BatchEnv<E> {
 
     /// Carry out every slot's pending operation, then publish the outcomes.
     fn run(&mut self) -> Result<()> {
-        let dim = self.dim;
-        let limit = self.step_limit;
-        let busy = self
-            .slots
-            .iter()
-            .filter(|s| matches!(s.op, Op::Step(_) | Op::Reset(_)))
-            .count();
+        let mut busy = 0;
+        for s in &mut self.slots {
+            s.limit = self.step_limit;
+            busy += usize::from(matches!(s.op, Op::Step(_) | Op::Reset(_)));
+        }
         let threads = self.threads.min(busy / MIN_ENVS_PER_THREAD).max(1);
         let result = if threads <= 1 {
-            self.slots
-                .iter_mut()
-                .zip(self.obs.chunks_mut(dim))
-                .try_for_each(|(s, o)| s.run(o, limit))
+            self.slots.iter_mut().try_for_each(|s| s.run())
         } else {
-            run_shared(&mut self.slots, &mut self.obs, dim, limit, threads)
+            let crew = match &mut self.crew {
+                Some(c) => c,
+                None => self
+                    .crew
+                    .insert(Crew::new(self.threads - 1, Slot::run).map_err(|e| {
+                        SimError::BadConfig {
+                            name: "threads".into(),
+                            value: self.threads.to_string(),
+                            problem: format!("could not start a batch helper thread: {e}"),
+                        }
+                    })?),
+            };
+            // The first error by env index wins.
+            crew.run(threads - 1, &mut self.slots)
+                .into_iter()
+                .collect::<Result<()>>()
         };
         self.publish();
         result
     }
 
     fn publish(&mut self) {
+        let dim = self.dim;
         for (i, s) in self.slots.iter().enumerate() {
+            self.obs[i * dim..(i + 1) * dim].copy_from_slice(&s.row);
             let o = s.out;
             self.outcomes[i] = o;
             self.rewards[i] = o.reward;
@@ -423,53 +461,5 @@ impl<E: Environment> BatchEnv<E> {
     /// Which envs were reset (not stepped) by the last call.
     pub fn was_reset(&self) -> &[bool] {
         &self.was_reset
-    }
-}
-
-/// Run every slot's operation on the calling thread and `threads - 1` rayon jobs, each taking
-/// the next slot from one shared queue until it is empty (the caller from the front, the
-/// helpers from the back). The first error by env index wins.
-fn run_shared<E: Environment>(
-    slots: &mut [Slot<E>],
-    obs: &mut [f32],
-    dim: usize,
-    limit: Option<u64>,
-    threads: usize,
-) -> Result<()> {
-    let queue = Mutex::new(slots.iter_mut().zip(obs.chunks_mut(dim)).enumerate());
-    let first_error: Mutex<Option<(usize, SimError)>> = Mutex::new(None);
-    // The calling thread takes envs from the front, the helpers from the back: an env then
-    // mostly steps on the same core as last time, its world still in that core's cache.
-    let work = |from_front: bool| loop {
-        let next = {
-            let mut q = queue.lock().unwrap_or_else(PoisonError::into_inner);
-            if from_front {
-                q.next()
-            } else {
-                q.next_back()
-            }
-        };
-        let Some((i, (slot, o))) = next else {
-            return;
-        };
-        if let Err(e) = slot.run(o, limit) {
-            let mut first = first_error.lock().unwrap_or_else(PoisonError::into_inner);
-            if first.as_ref().is_none_or(|(j, _)| i < *j) {
-                *first = Some((i, e));
-            }
-        }
-    };
-    rayon::in_place_scope(|scope| {
-        for _ in 1..threads {
-            scope.spawn(|_| work(false));
-        }
-        work(true);
-    });
-    match first_error
-        .into_inner()
-        .unwrap_or_else(PoisonError::into_inner)
-    {
-        Some((_, e)) => Err(e),
-        None => Ok(()),
     }
 }

@@ -6,6 +6,7 @@
 pub mod batch;
 pub mod bench;
 pub mod building_sle;
+mod crew;
 pub mod env;
 pub mod error;
 pub mod eval;
