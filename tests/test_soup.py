@@ -37,3 +37,15 @@ def test_a_soup_of_different_models_is_refused(tmp_path: Path) -> None:
     with pytest.raises(tsd.ConfigError, match="at least two"):
         tsd.soup([pa], tmp_path / "soup.safetensors")
     assert not (tmp_path / "soup.safetensors").exists()
+
+
+def test_a_soup_is_not_written_over_one_of_its_members(tmp_path: Path) -> None:
+    pa, _, _ = linear_model(tmp_path / "a.safetensors", seed=1)
+    pb, _, _ = linear_model(tmp_path / "b.safetensors", seed=2)
+    before = Path(pb).read_bytes()
+    (tmp_path / "sub").mkdir()
+    # the member given as a path, and as a policy loaded from that file
+    for member in (pb, tsd.Policy.load(pb)):
+        with pytest.raises(tsd.ConfigError, match="is the member"):
+            tsd.soup([pa, member], tmp_path / "sub" / ".." / "b.safetensors")
+    assert Path(pb).read_bytes() == before

@@ -245,10 +245,4 @@ pub fn shipped_names() -> Vec<String> {
     names
 }
 
-/// Whether `a` and `b` name the same existing file.
-pub fn same_file(a: &Path, b: &Path) -> bool {
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
-    }
-}
+pub use tsd_sim::fsio::same_file;

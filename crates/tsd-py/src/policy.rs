@@ -440,6 +440,17 @@ pub fn soup(py: Python<'_>, models: Vec<ModelArg>, path: PathBuf) -> PyResult<Py
         .into_iter()
         .map(|m| load_policy(py, m).map(|(model, _)| model))
         .collect::<PyResult<Vec<_>>>()?;
+    if let Some(member) = members
+        .iter()
+        .filter_map(|m| m.path.as_deref())
+        .find(|p| tsd_sim::fsio::same_file(p, &path))
+    {
+        return Err(ConfigError::new_err(format!(
+            "path {} is the member {} itself: choose another output path",
+            path.display(),
+            member.display()
+        )));
+    }
     let mut model = Model::average(&members).map_err(dqn_err)?;
     py.detach(|| model.save(&path)).map_err(dqn_err)?;
     let env_config = env_config_of(&model)?;

@@ -26,9 +26,9 @@
 //! so a batch costs what its envs cost one by one. With `t > 1` threads the calling thread
 //! and the batch's own `t - 1` helper threads (`crew::Crew`, started at the first
 //! call that uses them; between calls they spin briefly, then park, so back-to-back steps
-//! cost no context switch) take envs one at a time from a shared
-//! queue until none is left (the caller from its front, the helpers from its back, so that an
-//! env tends to stay on one core), so resets and near-wall steps (slower) balance out by
+//! cost no context switch) take envs one at a time, each first from its own queue (the envs it
+//! stepped last time, so that an env stays on one core) and then from the back of another's,
+//! so resets and near-wall steps (slower) balance out by
 //! themselves and the calling thread works instead of waiting; a call with fewer than
 //! [`MIN_ENVS_PER_THREAD`] envs to run per thread uses fewer threads. The results do not depend on
 //! the number of threads: each env's step depends on that env alone. The envs move between

@@ -9,9 +9,12 @@
 //! spinning for [`SPIN`] before they park, and the caller waits for the end of the helpers'
 //! last items by spinning too, so back-to-back batch steps cost no context switch.
 //!
-//! The items are moved (boxed) into the queue and back, so no thread borrows another's data
-//! and no `unsafe` is needed; the price is that items must be `'static`. The caller takes
-//! items from the queue's front, the helpers from its back. A panic while working on an item
+//! The items are moved (boxed) into the queues and back, so no thread borrows another's data
+//! and no `unsafe` is needed; the price is that items must be `'static`. Every thread has its
+//! own queue, filled with the items it worked on in the previous call (an env's world is then
+//! still in that core's cache), and takes from its front; a thread whose queue is empty takes
+//! from the back of another's, so slow items (resets, near-wall steps) still balance out. A
+//! panic while working on an item
 //! is caught where it happens, the item is handed back with it, and [`Crew::run`] raises it
 //! again on the calling thread once every item is back.
 
@@ -44,8 +47,10 @@ struct Shared<T, R> {
     shutdown: AtomicBool,
     /// Helper `i` is parked, or about to park, and needs an unpark for the next call.
     sleeping: Vec<AtomicBool>,
-    queue: Mutex<VecDeque<(usize, Box<T>)>>,
-    finished: Mutex<Vec<Done<T, R>>>,
+    /// Queue `0` is the caller's, queue `1 + i` helper `i`'s.
+    queues: Vec<Mutex<VecDeque<(usize, Box<T>)>>>,
+    /// What the helpers did: each item with the queue of the thread that worked on it.
+    finished: Mutex<Vec<(Done<T, R>, usize)>>,
     work: Work<T, R>,
 }
 
@@ -58,6 +63,8 @@ fn lock<X>(m: &Mutex<X>) -> MutexGuard<'_, X> {
 pub struct Crew<T, R> {
     shared: Arc<Shared<T, R>>,
     threads: Vec<JoinHandle<()>>,
+    /// The thread (queue) that worked on item `i` in the last call.
+    home: Vec<usize>,
 }
 
 impl<T: Send + 'static, R: Send + 'static> Crew<T, R> {
@@ -69,13 +76,14 @@ impl<T: Send + 'static, R: Send + 'static> Crew<T, R> {
             participants: AtomicUsize::new(0),
             shutdown: AtomicBool::new(false),
             sleeping: (0..helpers).map(|_| AtomicBool::new(false)).collect(),
-            queue: Mutex::new(VecDeque::new()),
+            queues: (0..=helpers).map(|_| Mutex::new(VecDeque::new())).collect(),
             finished: Mutex::new(Vec::new()),
             work,
         });
         let mut crew = Crew {
             shared,
             threads: Vec::with_capacity(helpers),
+            home: Vec::new(),
         };
         for i in 0..helpers {
             let s = Arc::clone(&crew.shared);
@@ -109,7 +117,14 @@ impl<T: Send + 'static, R: Send + 'static> Crew<T, R> {
                 mine.push((i, item, r));
             }
         } else {
-            lock(&s.queue).extend(items.drain(..).enumerate());
+            let queues = participants + 1;
+            if self.home.len() != count || self.home.iter().any(|&q| q >= queues) {
+                // Contiguous shares to start with.
+                self.home = (0..count).map(|i| i * queues / count.max(1)).collect();
+            }
+            for (i, item) in items.drain(..).enumerate() {
+                lock(&s.queues[self.home[i]]).push_back((i, item));
+            }
             s.done.store(0, Ordering::Relaxed);
             s.participants.store(participants, Ordering::Relaxed);
             s.epoch.fetch_add(1, Ordering::SeqCst);
@@ -118,14 +133,16 @@ impl<T: Send + 'static, R: Send + 'static> Crew<T, R> {
                     t.thread().unpark();
                 }
             }
-            loop {
-                let next = lock(&s.queue).pop_front();
-                let Some((i, mut item)) = next else { break };
+            while let Some((i, mut item)) = take(s, 0, queues) {
                 let r = catch_unwind(AssertUnwindSafe(|| work(&mut item)));
+                self.home[i] = 0;
                 mine.push((i, item, r));
             }
             wait_for(|| s.done.load(Ordering::Acquire) >= n);
-            mine.append(&mut lock(&s.finished));
+            for (done, q) in lock(&s.finished).drain(..) {
+                self.home[done.0] = q;
+                mine.push(done);
+            }
         }
         mine.sort_unstable_by_key(|(i, _, _)| *i);
         let mut results = Vec::with_capacity(count);
@@ -156,6 +173,15 @@ impl<T, R> Drop for Crew<T, R> {
             let _ = t.join();
         }
     }
+}
+
+/// The next item for the thread of queue `own`: the front of its own queue, else the back of
+/// another's (of `queues` in use).
+fn take<T, R>(s: &Shared<T, R>, own: usize, queues: usize) -> Option<(usize, Box<T>)> {
+    if let Some(x) = lock(&s.queues[own]).pop_front() {
+        return Some(x);
+    }
+    (1..queues).find_map(|k| lock(&s.queues[(own + k) % queues]).pop_back())
 }
 
 /// Spin until `ready()`, yielding the core now and then (the wait is microseconds).
@@ -199,13 +225,12 @@ fn helper_loop<T, R>(s: &Shared<T, R>, i: usize) {
         if s.shutdown.load(Ordering::SeqCst) {
             return;
         }
-        if i < s.participants.load(Ordering::Relaxed) {
+        let participants = s.participants.load(Ordering::Relaxed);
+        if i < participants {
             let mut done = Vec::new();
-            loop {
-                let next = lock(&s.queue).pop_back();
-                let Some((k, mut item)) = next else { break };
+            while let Some((k, mut item)) = take(s, 1 + i, participants + 1) {
                 let r = catch_unwind(AssertUnwindSafe(|| (s.work)(&mut item)));
-                done.push((k, item, r));
+                done.push(((k, item, r), 1 + i));
             }
             lock(&s.finished).append(&mut done);
         }

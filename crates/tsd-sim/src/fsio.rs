@@ -96,3 +96,12 @@ mod tests {
         assert!(!p.exists());
     }
 }
+
+/// Whether `a` and `b` name the same existing file (after resolving links and `..`); false
+/// when either does not exist.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
+}
