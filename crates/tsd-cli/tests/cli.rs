@@ -1203,6 +1203,28 @@ const SIM_RATES: [&str; 7] = [
     "us_per_world_rebuild_median",
 ];
 
+/// `tsd bench sim` with `extra` arguments and the smallest run: 100 steps of one env on one
+/// thread, one round, two timed resets.
+fn tiny_bench_sim(extra: &[&str]) -> String {
+    let mut args = vec!["bench", "sim"];
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&[
+        "--single-steps",
+        "100",
+        "--batch-steps",
+        "100",
+        "--n-envs",
+        "1",
+        "--threads",
+        "1",
+        "--rounds",
+        "1",
+        "--resets",
+        "2",
+    ]);
+    ok(&args)
+}
+
 #[test]
 fn bench_sim_on_a_map_names_the_map_and_reports_its_rates_and_reset_cost() {
     let out = ok(&[
@@ -1243,24 +1265,7 @@ fn bench_sim_on_a_map_names_the_map_and_reports_its_rates_and_reset_cost() {
         b["us_per_reset_max"].as_f64() >= b["us_per_reset_median"].as_f64(),
         "the slowest reset is at least the median: {b}"
     );
-    let text = ok(&[
-        "bench",
-        "sim",
-        "--map",
-        "maps/buildings/door080.yaml",
-        "--single-steps",
-        "100",
-        "--batch-steps",
-        "100",
-        "--n-envs",
-        "1",
-        "--threads",
-        "1",
-        "--rounds",
-        "1",
-        "--resets",
-        "2",
-    ]);
+    let text = tiny_bench_sim(&["--map", "maps/buildings/door080.yaml"]);
     assert!(
         text.starts_with("map ") && text.contains("wall segments") && text.contains("reset"),
         "the text report names the ROS map and its reset cost: {text}"
@@ -1269,23 +1274,7 @@ fn bench_sim_on_a_map_names_the_map_and_reports_its_rates_and_reset_cost() {
 
 #[test]
 fn bench_sim_without_a_map_still_runs_the_sle() {
-    let b = json(&ok(&[
-        "bench",
-        "sim",
-        "--single-steps",
-        "100",
-        "--batch-steps",
-        "100",
-        "--n-envs",
-        "1",
-        "--threads",
-        "1",
-        "--rounds",
-        "1",
-        "--resets",
-        "2",
-        "--json",
-    ]));
+    let b = json(&tiny_bench_sim(&["--json"]));
     assert_eq!(b["map"], "sle6", "{b}");
     assert_eq!(b["wall_segments"], 4, "{b}");
 }
