@@ -37,6 +37,9 @@ pub type Work<T, R> = fn(&mut T) -> R;
 /// panic it raised).
 type Done<T, R> = (usize, Box<T>, thread::Result<R>);
 
+/// A thread's queue of items, each with its index.
+type Queue<T> = Mutex<VecDeque<(usize, Box<T>)>>;
+
 struct Shared<T, R> {
     /// Incremented by the caller for every call (and for shutdown).
     epoch: AtomicU64,
@@ -48,7 +51,7 @@ struct Shared<T, R> {
     /// Helper `i` is parked, or about to park, and needs an unpark for the next call.
     sleeping: Vec<AtomicBool>,
     /// Queue `0` is the caller's, queue `1 + i` helper `i`'s.
-    queues: Vec<Mutex<VecDeque<(usize, Box<T>)>>>,
+    queues: Vec<Queue<T>>,
     /// What the helpers did: each item with the queue of the thread that worked on it.
     finished: Mutex<Vec<(Done<T, R>, usize)>>,
     work: Work<T, R>,

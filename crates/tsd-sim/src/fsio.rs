@@ -50,6 +50,15 @@ fn sync_dir(_dir: &Path) -> std::io::Result<()> {
     Ok(())
 }
 
+/// Whether `a` and `b` name the same existing file (after resolving links and `..`); false
+/// when either does not exist.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -94,14 +103,5 @@ mod tests {
         let err = write_atomic(&p, b"x").unwrap_err();
         assert_eq!(err.kind(), std::io::ErrorKind::NotFound, "{err}");
         assert!(!p.exists());
-    }
-}
-
-/// Whether `a` and `b` name the same existing file (after resolving links and `..`); false
-/// when either does not exist.
-pub fn same_file(a: &Path, b: &Path) -> bool {
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
     }
 }
