@@ -2,8 +2,9 @@
 //!
 //! One loop serves both presets. Each iteration is one *vector step*: every training
 //! environment takes one ε-greedy action (one batched forward for the greedy ones), the
-//! environments step together through [`tsd_sim::BatchEnv`] (on every thread of the rayon
-//! pool when `parallel_envs`, else on the calling thread), the transitions go to the replay
+//! environments step together through [`tsd_sim::BatchEnv`] (on the calling thread and the
+//! batch's helper threads when `parallel_envs` and not `async_actor`, else on the calling
+//! thread alone), the transitions go to the replay
 //! memory in environment order, finished episodes are reset with fresh seeds. Then,
 //! when due ([`crate::TrainUnit`]), `gradient_steps` gradient steps run; every
 //! `eval_every_episodes` finished episodes the greedy policy runs `eval_episodes` fresh
@@ -25,7 +26,7 @@
 //!
 //! Determinism: a run is a function of its configuration and seed: two runs on one machine
 //! give bitwise the same weights (tested, with the environments stepped sequentially or on
-//! the rayon pool, synchronous or overlapped: both halves of an overlapped round read only
+//! several threads, synchronous or overlapped: both halves of an overlapped round read only
 //! the state at the round's start, so which finishes first does not matter). The overlapped
 //! run is not the synchronous run of the same configuration (its gradient steps see one round
 //! less of data). Whether another thread count or CPU gives the same bits is not tested
@@ -1366,8 +1367,9 @@ impl<E: Environment + 'static> Actor<'_, E> {
 }
 
 /// Run `episodes` greedy episodes of `net` with seeds `seed_base + j` over `envs` in lockstep
-/// (one batched forward per step, the envs stepped through [`BatchEnv`], on every thread of
-/// the rayon pool when `parallel`); an episode longer than `max_episode_steps` is cut.
+/// (one batched forward per step, the envs stepped through [`BatchEnv`], with its helper
+/// threads when `parallel`); an episode longer than `max_episode_steps` is cut. The envs are
+/// lent to the batch and come back into `envs` in their order.
 pub fn evaluate_greedy<E: Environment + 'static>(
     net: &QNetwork,
     envs: &mut Vec<E>,

@@ -1,5 +1,5 @@
 //! The one batch stepper: `n` environments stepped together, on the calling thread and, when
-//! asked for more than one thread, on rayon helpers beside it. The trainer, the greedy
+//! asked for more than one thread, on helper threads of its own beside it. The trainer, the greedy
 //! evaluator, the Python vector environment and `tsd bench sim` all step through it.
 //!
 //! Observations are written into one flat buffer `[n_envs * obs_dim]` (row `i` is env `i`);
@@ -174,7 +174,8 @@ pub struct BatchEnv<E> {
 
 impl<E: Environment + 'static> BatchEnv<E> {
     /// A batch of `envs` (at least one; all of the same `obs_dim` and `n_actions`), stepped
-    /// on as many threads as rayon's current pool has (see [`BatchEnv::set_threads`]).
+    /// on as many threads as rayon's current pool has (the calling thread and that many less
+    /// one helpers of the batch's own; see [`BatchEnv::set_threads`]).
     pub fn new(envs: Vec<E>, autoreset: AutoReset) -> Result<BatchEnv<E>> {
         let Some(first) = envs.first() else {
             return Err(SimError::BadConfig {
