@@ -179,6 +179,10 @@ fn bench_sim_cmd(cfg: &SimBenchConfig, map_spec: Option<&str>, json: bool) -> Re
             "batch of {}, {} threads:      {:>8.0} steps/s ({:.1} µs per batch step, {:.2}x the single env)",
             b.n_envs, b.threads, b.steps_per_s_batch, b.us_per_batch_step, b.speedup
         );
+        println!(
+            "{} single envs, own threads: {:>8.0} steps/s ({:.2}x the single env: the cores' ceiling now; the batch reaches {:.0} % of it)",
+            b.threads, b.steps_per_s_independent, b.speedup_independent, 100.0 * b.batch_efficiency
+        );
     }
     Ok(())
 }

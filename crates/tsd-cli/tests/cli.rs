@@ -1193,10 +1193,13 @@ fn soup_averages_compatible_models_and_refuses_others() {
 }
 
 /// The fields of a `tsd bench sim --json` report that must be finite and greater than 0.
-const SIM_RATES: [&str; 7] = [
+const SIM_RATES: [&str; 10] = [
     "steps_per_s_single",
     "steps_per_s_batch_1_thread",
     "steps_per_s_batch",
+    "steps_per_s_independent",
+    "speedup_independent",
+    "batch_efficiency",
     "ms_env_build",
     "us_per_reset_median",
     "us_per_reset_mean",

@@ -2,12 +2,13 @@
 //! (`scripts/dqn_reference.py` does the same in PyTorch).
 //!
 //! ```sh
-//! cargo run --release -p tsd-dqn --example fixed_replay -- CHECKPOINT STEPS TARGET_PERIOD
+//! cargo run --release -p tsd-dqn --example fixed_replay -- CHECKPOINT STEPS TARGET_PERIOD [huber]
 //! ```
 //!
 //! Reads a training checkpoint (its online network and replay memory), then runs `STEPS`
 //! gradient steps of the `paper` preset's update (batch 512, MSE, lr 1e-3, γ 0.99, no double
-//! DQN) with the target copied every `TARGET_PERIOD` steps. Minibatch row `k` of step `t` is
+//! DQN) with the target copied every `TARGET_PERIOD` steps; a fourth argument `huber` uses the
+//! Huber loss (the Nature DQN's error clipping) instead of MSE. Minibatch row `k` of step `t` is
 //! replay row `splitmix64(t · 512 + k) mod len`, so both frameworks see the same minibatches.
 //! Prints one JSON line every 100 steps: step, loss, mean Q, and the parameters' sum and norm.
 #![allow(clippy::print_stdout)]
@@ -33,8 +34,8 @@ fn f32s(st: &SafeTensors<'_>, name: &str) -> Vec<f32> {
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     assert!(
-        args.len() == 4,
-        "usage: fixed_replay CHECKPOINT STEPS TARGET_PERIOD"
+        args.len() == 4 || (args.len() == 5 && args[4] == "huber"),
+        "usage: fixed_replay CHECKPOINT STEPS TARGET_PERIOD [huber]"
     );
     let bytes = std::fs::read(&args[1]).expect("read the checkpoint");
     let steps: u64 = args[2].parse().expect("STEPS");
@@ -58,6 +59,7 @@ fn main() {
     let online = QNetwork::from_params(&sizes, f32s(&st, "online")).expect("network");
     let cfg = DqnConfig {
         target_network_frequency: period,
+        huber: args.len() == 5,
         ..DqnConfig::paper()
     };
     let mut learner = Learner::new(online, &cfg);

@@ -6,8 +6,11 @@
 //! soak's) and random actions, and resets episodes as they end (their cost is included). The
 //! batch runs are the trainer's loop without the learning: step every env, then reset the envs
 //! whose episode ended with fresh seeds ([`AutoReset::Disabled`] and [`BatchEnv::reset_envs`]).
-//! The three runs alternate for `rounds` rounds and the fastest round of each is reported, so
-//! that a burst of load on a shared machine hits all three alike. Resets are also timed on
+//! A fourth run gives the machine's ceiling in the same sitting: `threads` single envs, each
+//! stepped by its own thread with no hand-off between them (what independent processes get;
+//! on a shared VM the second vCPU is not always a whole core). The four runs alternate for
+//! `rounds` rounds and the fastest round of each is reported, so that a burst of load on a
+//! shared machine hits all four alike. Resets are also timed on
 //! their own, one by one on the single env: a reset draws a placement (with the map's
 //! geometry) and rebuilds the rapier world, whose rebuild alone is timed too. A benchmark
 //! measures; no test times anything.
@@ -105,6 +108,14 @@ pub struct SimBench {
     pub ratio_1_thread: f64,
     /// The batch on `threads` threads against the single env.
     pub speedup: f64,
+    /// Env steps per second of `threads` single envs stepped by as many threads at once, with
+    /// no hand-off between them: the ceiling the cores give right now.
+    pub steps_per_s_independent: f64,
+    /// That ceiling against the single env (2.0 on two whole cores).
+    pub speedup_independent: f64,
+    /// The batch on `threads` threads against the ceiling (`speedup / speedup_independent`):
+    /// what the batch's hand-offs and its last env's wait cost.
+    pub batch_efficiency: f64,
     /// Envs in the batch.
     pub n_envs: usize,
     /// Threads of the parallel batch run.
@@ -204,6 +215,35 @@ fn single_round(
     })
 }
 
+/// One round of `envs.len()` single envs stepped `steps` times each, every env on its own
+/// thread, started together; the seconds until the last one is done.
+fn independent_round(envs: &mut [PushEnv], seed: u64, steps: u64) -> Result<f64> {
+    let t = Instant::now();
+    let results: Vec<Result<SingleRound>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = envs
+            .iter_mut()
+            .enumerate()
+            .map(|(k, env)| {
+                scope.spawn(move || {
+                    let stream = seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(k as u64 + 1));
+                    let mut rng = ChaCha8Rng::seed_from_u64(stream);
+                    let mut next_seed = stream;
+                    single_round(env, &mut rng, steps, &mut next_seed)
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+            .collect()
+    });
+    let elapsed = t.elapsed().as_secs_f64().max(1e-9);
+    for r in results {
+        r?;
+    }
+    Ok(elapsed)
+}
+
 /// One round of the trainer's loop over `batch` without learning; its seconds.
 fn batch_round(
     batch: &mut BatchEnv<PushEnv>,
@@ -263,6 +303,9 @@ pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
         b.set_threads(threads);
         Ok(b)
     };
+    let mut lone = (0..threads)
+        .map(|_| make_env())
+        .collect::<Result<Vec<_>>>()?;
     let mut serial = make_batch(1)?;
     let mut parallel = make_batch(threads)?;
     let single_per_round = cfg.single_steps.div_ceil(u64::from(rounds)).max(1);
@@ -271,6 +314,7 @@ pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
     let mut seed = cfg.seed;
     let resets = reset_round(&mut env, cfg.resets, &mut seed)?;
     let (mut single_s, mut serial_s, mut parallel_s) = (f64::MAX, f64::MAX, f64::MAX);
+    let mut independent_s = f64::MAX;
     let (mut episodes, mut wall_steps) = (0, 0);
     for _ in 0..rounds {
         let r = single_round(&mut env, &mut rng, single_per_round, &mut seed)?;
@@ -279,11 +323,15 @@ pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
         wall_steps += r.wall_steps;
         serial_s = serial_s.min(batch_round(&mut serial, &mut rng, iterations, &mut seed)?);
         parallel_s = parallel_s.min(batch_round(&mut parallel, &mut rng, iterations, &mut seed)?);
+        let round_seed = rng.random::<u64>();
+        independent_s =
+            independent_s.min(independent_round(&mut lone, round_seed, single_per_round)?);
     }
     let batch_steps = iterations * n_envs as u64;
     let single_rate = single_per_round as f64 / single_s;
     let serial_rate = batch_steps as f64 / serial_s;
     let parallel_rate = batch_steps as f64 / parallel_s;
+    let independent_rate = (single_per_round * threads as u64) as f64 / independent_s;
     let single_steps = single_per_round * u64::from(rounds);
     Ok(SimBench {
         map: env.map().name.clone(),
@@ -302,6 +350,9 @@ pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
         us_per_batch_step: parallel_s * 1e6 / iterations as f64,
         ratio_1_thread: serial_rate / single_rate,
         speedup: parallel_rate / single_rate,
+        steps_per_s_independent: independent_rate,
+        speedup_independent: independent_rate / single_rate,
+        batch_efficiency: parallel_rate / independent_rate,
         n_envs,
         threads,
         rounds,

@@ -53,6 +53,8 @@ fn the_sim_bench_on_a_map_names_it_and_counts_its_walls_and_resets() {
     for (name, v) in [
         ("steps_per_s_single", b.steps_per_s_single),
         ("steps_per_s_batch", b.steps_per_s_batch),
+        ("steps_per_s_independent", b.steps_per_s_independent),
+        ("batch_efficiency", b.batch_efficiency),
         ("us_per_reset_median", b.us_per_reset_median),
         ("us_per_world_rebuild_median", b.us_per_world_rebuild_median),
         ("ms_env_build", b.ms_env_build),
