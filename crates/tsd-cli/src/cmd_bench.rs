@@ -180,8 +180,8 @@ fn bench_sim_cmd(cfg: &SimBenchConfig, map_spec: Option<&str>, json: bool) -> Re
             b.n_envs, b.threads, b.steps_per_s_batch, b.us_per_batch_step, b.speedup
         );
         println!(
-            "{} single envs, own threads: {:>8.0} steps/s ({:.2}x the single env: the cores' ceiling now; the batch reaches {:.0} % of it)",
-            b.threads, b.steps_per_s_independent, b.speedup_independent, 100.0 * b.batch_efficiency
+            "{} envs, {} free threads:    {:>8.0} steps/s ({:.2}x the single env, no lockstep: the batch's ceiling now; the batch reaches {:.0} % of it)",
+            b.n_envs, b.threads, b.steps_per_s_independent, b.speedup_independent, 100.0 * b.batch_efficiency
         );
     }
     Ok(())

@@ -183,7 +183,8 @@ pub struct TrainReport {
     pub wall_s: f64,
     /// Every evaluation of the run (and of the runs it resumed), the test last.
     pub evals: Vec<EvalRecord>,
-    /// The last periodic evaluation.
+    /// The periodic evaluation of the network the run ends with: the last one, or with
+    /// `keep_best` the best one (whose network is kept).
     pub final_eval: Option<EvalResult>,
     /// The final test over `test_episodes` fresh episodes (skipped when interrupted).
     pub test: Option<EvalResult>,
@@ -924,7 +925,7 @@ impl<E: Environment + 'static> Trainer<E> {
         let start = Instant::now();
         self.timings = Timings::default();
         let steps0 = self.counters.env_steps;
-        let mut best: Option<(f64, QNetwork)> = None;
+        let mut best: Option<(EvalResult, QNetwork)> = None;
         let reason = loop {
             if self.stop_requested() {
                 break StopReason::Interrupted;
@@ -962,8 +963,12 @@ impl<E: Environment + 'static> Trainer<E> {
                 let base = EVAL_SEED_BASE + round * self.cfg.eval_episodes;
                 let result = self.evaluate(self.cfg.eval_episodes, base)?;
                 solved = result.success_rate >= self.cfg.success_threshold;
-                if self.cfg.keep_best && best.as_ref().is_none_or(|b| result.success_rate > b.0) {
-                    best = Some((result.success_rate, self.learner.online().clone()));
+                if self.cfg.keep_best
+                    && best
+                        .as_ref()
+                        .is_none_or(|b| result.success_rate > b.0.success_rate)
+                {
+                    best = Some((result.clone(), self.learner.online().clone()));
                 }
                 let rec = self.record(EvalKind::Eval, round, result);
                 hooks.on_eval(&rec);
@@ -1007,12 +1012,15 @@ impl<E: Environment + 'static> Trainer<E> {
             env_steps: self.counters.env_steps,
             gradient_steps: self.learner.gradient_steps(),
             wall_s: start.elapsed().as_secs_f64(),
-            final_eval: self
-                .evals
-                .iter()
-                .rev()
-                .find(|e| e.kind == EvalKind::Eval)
-                .map(|e| e.result.clone()),
+            final_eval: match best {
+                Some((result, _)) => Some(result),
+                None => self
+                    .evals
+                    .iter()
+                    .rev()
+                    .find(|e| e.kind == EvalKind::Eval)
+                    .map(|e| e.result.clone()),
+            },
             test,
             evals: self.evals.clone(),
             network: self.learner.online().clone(),

@@ -2,6 +2,9 @@
 
 mod common;
 
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
 use tsd_dqn::toy::ChainEnv;
 use tsd_dqn::{train, DqnConfig, NoHooks, StopReason, TrainHooks, TrainUnit, Trainer};
 
@@ -195,5 +198,82 @@ fn parallel_env_stepping_gives_the_same_run_as_sequential() {
         seq.network.params(),
         par.network.params(),
         "parallel stepping must not change the run"
+    );
+}
+
+/// The chain, whose successes do not count (the reward and the end stay) in episodes with a
+/// seed divisible by 10 (so that no evaluation of 10 episodes reaches the 1.0 threshold and
+/// the run goes on) and in every episode once all envs together have started `until`
+/// (so that later evaluations report 0 and the run ends below its best).
+struct Fading {
+    inner: ChainEnv,
+    seed: u64,
+    started: Arc<AtomicU64>,
+    until: u64,
+}
+
+impl tsd_sim::Environment for Fading {
+    fn obs_dim(&self) -> usize {
+        self.inner.obs_dim()
+    }
+    fn n_actions(&self) -> usize {
+        self.inner.n_actions()
+    }
+    fn reset(&mut self, seed: u64, obs: &mut [f32]) -> tsd_sim::Result<()> {
+        self.started.fetch_add(1, Ordering::Relaxed);
+        self.seed = seed;
+        self.inner.reset(seed, obs)
+    }
+    fn step(&mut self, action: usize, obs: &mut [f32]) -> tsd_sim::Result<tsd_sim::StepOutcome> {
+        let mut o = self.inner.step(action, obs)?;
+        o.success &= self.seed % 10 != 0 && self.started.load(Ordering::Relaxed) < self.until;
+        Ok(o)
+    }
+}
+
+#[test]
+fn with_keep_best_the_report_names_the_evaluation_of_the_kept_network() {
+    let started = Arc::new(AtomicU64::new(0));
+    let cfg = DqnConfig {
+        keep_best: true,
+        total_timesteps: 4_000,
+        eval_every_episodes: 20,
+        test_episodes: 0,
+        ..common::chain_config(0)
+    };
+    let make = |_| {
+        Ok(Fading {
+            inner: ChainEnv::new(8, 40),
+            seed: 0,
+            started: Arc::clone(&started),
+            until: 150,
+        })
+    };
+    let report = train(make, &cfg, &mut NoHooks).expect("training runs");
+    let evals: Vec<_> = report
+        .evals
+        .iter()
+        .filter(|e| e.kind == tsd_dqn::EvalKind::Eval)
+        .map(|e| e.result.clone())
+        .collect();
+    // The kept network is the first one with the best success rate (a later tie does not
+    // replace it).
+    let best = evals
+        .iter()
+        .fold(None::<&tsd_dqn::EvalResult>, |b, e| match b {
+            Some(b) if b.success_rate >= e.success_rate => Some(b),
+            _ => Some(e),
+        })
+        .expect("evaluations ran");
+    assert!(best.success_rate > 0.0, "nothing to keep: {evals:?}");
+    assert_eq!(
+        evals.last().map(|e| e.success_rate),
+        Some(0.0),
+        "the last evaluation must be below the best for the test to mean anything: {evals:?}"
+    );
+    assert_eq!(
+        report.final_eval.as_ref(),
+        Some(best),
+        "all evaluations: {evals:?}"
     );
 }

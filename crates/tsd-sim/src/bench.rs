@@ -6,9 +6,11 @@
 //! soak's) and random actions, and resets episodes as they end (their cost is included). The
 //! batch runs are the trainer's loop without the learning: step every env, then reset the envs
 //! whose episode ended with fresh seeds ([`AutoReset::Disabled`] and [`BatchEnv::reset_envs`]).
-//! A fourth run gives the machine's ceiling in the same sitting: `threads` single envs, each
-//! stepped by its own thread with no hand-off between them (what independent processes get;
-//! on a shared VM the second vCPU is not always a whole core). The four runs alternate for
+//! A fourth run gives the ceiling of the batch in the same sitting: the same number of envs,
+//! split into `threads` groups, each group stepped by its own thread with no hand-off and no
+//! wait between the threads (what independent processes get; on a shared VM the second vCPU
+//! is not always a whole core). With `n_envs == threads` it is one env per thread, the
+//! cores' own ceiling; with more envs per thread it also holds their caches' share. The four runs alternate for
 //! `rounds` rounds and the fastest round of each is reported, so that a burst of load on a
 //! shared machine hits all four alike. Resets are also timed on
 //! their own, one by one on the single env: a reset draws a placement (with the map's
@@ -108,13 +110,13 @@ pub struct SimBench {
     pub ratio_1_thread: f64,
     /// The batch on `threads` threads against the single env.
     pub speedup: f64,
-    /// Env steps per second of `threads` single envs stepped by as many threads at once, with
-    /// no hand-off between them: the ceiling the cores give right now.
+    /// Env steps per second of the batch's envs split into `threads` groups, each stepped by
+    /// its own thread with no hand-off or wait between them: the ceiling of the batch now.
     pub steps_per_s_independent: f64,
-    /// That ceiling against the single env (2.0 on two whole cores).
+    /// That ceiling against the single env (2.0 on two whole cores with one env each).
     pub speedup_independent: f64,
-    /// The batch on `threads` threads against the ceiling (`speedup / speedup_independent`):
-    /// what the batch's hand-offs and its last env's wait cost.
+    /// The batch on `threads` threads against that ceiling (`speedup / speedup_independent`):
+    /// what stepping in lockstep costs (the hand-offs, and the wait for the last env).
     pub batch_efficiency: f64,
     /// Envs in the batch.
     pub n_envs: usize,
@@ -215,20 +217,51 @@ fn single_round(
     })
 }
 
-/// One round of `envs.len()` single envs stepped `steps` times each, every env on its own
-/// thread, started together; the seconds until the last one is done.
-fn independent_round(envs: &mut [PushEnv], seed: u64, steps: u64) -> Result<f64> {
+/// `sweeps` steps of every env of `envs` in turn (random actions, resets as episodes end) on
+/// the calling thread, with no batch code; the seconds.
+fn group_round(
+    envs: &mut [PushEnv],
+    rng: &mut ChaCha8Rng,
+    sweeps: u64,
+    next_seed: &mut u64,
+) -> Result<f64> {
+    let n_actions = envs.first().map_or(1, |e| e.config().n_actions());
+    for env in envs.iter_mut() {
+        env.reset(*next_seed)?;
+        *next_seed += 1;
+    }
     let t = Instant::now();
-    let results: Vec<Result<SingleRound>> = std::thread::scope(|scope| {
+    for _ in 0..sweeps {
+        for env in envs.iter_mut() {
+            let r = env.step(rng.random_range(0..n_actions))?;
+            if r.terminated || r.truncated {
+                env.reset(*next_seed)?;
+                *next_seed += 1;
+            }
+        }
+    }
+    Ok(t.elapsed().as_secs_f64().max(1e-9))
+}
+
+/// The batch's envs split into `threads` groups, each stepped by its own thread for `sweeps`
+/// sweeps with no hand-off or wait between the threads, started together; the env steps per
+/// second of all of them, each thread's steps over its own time (so a slower core counts for
+/// what it did, as with independent processes).
+fn independent_round(envs: &mut [PushEnv], threads: usize, seed: u64, sweeps: u64) -> Result<f64> {
+    let per = envs.len().div_ceil(threads.max(1)).max(1);
+    let results: Vec<(usize, Result<f64>)> = std::thread::scope(|scope| {
         let handles: Vec<_> = envs
-            .iter_mut()
+            .chunks_mut(per)
             .enumerate()
-            .map(|(k, env)| {
+            .map(|(k, group)| {
                 scope.spawn(move || {
-                    let stream = seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(k as u64 + 1));
+                    let stream = seed ^ 0x9E37_79B9_7F4A_7C15u64.wrapping_mul(k as u64 + 1);
                     let mut rng = ChaCha8Rng::seed_from_u64(stream);
                     let mut next_seed = stream;
-                    single_round(env, &mut rng, steps, &mut next_seed)
+                    (
+                        group.len(),
+                        group_round(group, &mut rng, sweeps, &mut next_seed),
+                    )
                 })
             })
             .collect();
@@ -237,11 +270,11 @@ fn independent_round(envs: &mut [PushEnv], seed: u64, steps: u64) -> Result<f64>
             .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
             .collect()
     });
-    let elapsed = t.elapsed().as_secs_f64().max(1e-9);
-    for r in results {
-        r?;
+    let mut rate = 0.0;
+    for (n, r) in results {
+        rate += (n as u64 * sweeps) as f64 / r?;
     }
-    Ok(elapsed)
+    Ok(rate)
 }
 
 /// One round of the trainer's loop over `batch` without learning; its seconds.
@@ -303,7 +336,7 @@ pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
         b.set_threads(threads);
         Ok(b)
     };
-    let mut lone = (0..threads)
+    let mut lone = (0..n_envs)
         .map(|_| make_env())
         .collect::<Result<Vec<_>>>()?;
     let mut serial = make_batch(1)?;
@@ -314,7 +347,7 @@ pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
     let mut seed = cfg.seed;
     let resets = reset_round(&mut env, cfg.resets, &mut seed)?;
     let (mut single_s, mut serial_s, mut parallel_s) = (f64::MAX, f64::MAX, f64::MAX);
-    let mut independent_s = f64::MAX;
+    let mut independent_rate = 0.0f64;
     let (mut episodes, mut wall_steps) = (0, 0);
     for _ in 0..rounds {
         let r = single_round(&mut env, &mut rng, single_per_round, &mut seed)?;
@@ -324,14 +357,14 @@ pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
         serial_s = serial_s.min(batch_round(&mut serial, &mut rng, iterations, &mut seed)?);
         parallel_s = parallel_s.min(batch_round(&mut parallel, &mut rng, iterations, &mut seed)?);
         let round_seed = rng.random::<u64>();
-        independent_s =
-            independent_s.min(independent_round(&mut lone, round_seed, single_per_round)?);
+        independent_rate = independent_rate.max(independent_round(
+            &mut lone, threads, round_seed, iterations,
+        )?);
     }
     let batch_steps = iterations * n_envs as u64;
     let single_rate = single_per_round as f64 / single_s;
     let serial_rate = batch_steps as f64 / serial_s;
     let parallel_rate = batch_steps as f64 / parallel_s;
-    let independent_rate = (single_per_round * threads as u64) as f64 / independent_s;
     let single_steps = single_per_round * u64::from(rounds);
     Ok(SimBench {
         map: env.map().name.clone(),
