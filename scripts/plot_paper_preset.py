@@ -20,6 +20,9 @@ RUNS = [
     ("target every 32 episodes (the preset), ε over 2000 episodes", ROOT / "models/paper6-run/metrics.jsonl", "#1f77b4"),
     ("the preset, ε over 500 episodes", ROOT / "docs/data/paper_preset/eps500_seed0.jsonl", "#2ca02c"),
     ("the preset, ε over 500 episodes, double DQN", ROOT / "docs/data/paper_preset/eps500_ddqn_seed0.jsonl", "#9467bd"),
+    ("ε over 500, target every round, Huber (diverges)", ROOT / "docs/data/paper_preset/eps500_target200_huber_seed0.jsonl", "#8c564b"),
+    ("ε over 500, double DQN + 3-step", ROOT / "docs/data/paper_preset/eps500_ddqn_nstep3_seed0.jsonl", "#e377c2"),
+    ("ε over 1000, 20 iterations per episode", ROOT / "docs/data/paper_preset/eps1000_iters20_seed0.jsonl", "#17becf"),
 ]
 W, PH, ML, MR, MT, GAP = 760, 170, 70, 20, 40, 45
 
@@ -43,7 +46,8 @@ def main():
         ("mean Q of the chosen actions", lambda d: d["mean_q"], True, None),
         ("TD loss", lambda d: d["loss"], True, None),
     ]
-    H = MT + len(panels) * (PH + GAP) + 40
+    legend_rows = (len(data) + 1) // 2
+    H = MT + len(panels) * (PH + GAP) + 40 + 16 * legend_rows
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" font-family="sans-serif" font-size="11">',
            f'<rect width="{W}" height="{H}" fill="white"/>']
     x = lambda e: ML + (W - ML - MR) * e / max_ep
@@ -76,9 +80,12 @@ def main():
     for e in range(0, max_ep + 1, max(100, (max_ep // 8) // 100 * 100)):
         out.append(f'<text x="{x(e):.1f}" y="{base}" text-anchor="middle">{e}</text>')
     out.append(f'<text x="{(W + ML) / 2}" y="{base + 16}" text-anchor="middle">training episodes (L = 6 m, seed 0)</text>')
+    # The legend: two columns, as many rows as needed, below the axis label.
     for i, (name, _, _, c) in enumerate(data):
-        out.append(f'<rect x="{ML + i * 230}" y="{H - 14}" width="10" height="10" fill="{c}"/>')
-        out.append(f'<text x="{ML + i * 230 + 14}" y="{H - 5}">{name}</text>')
+        lx = 10 + (i % 2) * (W // 2)
+        ly = base + 26 + (i // 2) * 16
+        out.append(f'<rect x="{lx}" y="{ly}" width="10" height="10" fill="{c}"/>')
+        out.append(f'<text x="{lx + 14}" y="{ly + 9}">{name}</text>')
     out.append("</svg>")
     OUT.write_text("\n".join(out))
     print(OUT)
