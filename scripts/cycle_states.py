@@ -12,37 +12,21 @@ the goal, the share with the robot touching the box) and a few states with their
 
 from __future__ import annotations
 
-import sys
-
-import gymnasium as gym
 import numpy as np
-import tsd
+from greedy_cycles import HELD_OUT, episode, setup
 
 CYCLES = ([3, 4, 3, 4, 3, 4], [4, 3, 4, 3, 4, 3])
 
 
 def main() -> None:
-    model = sys.argv[1]
-    size = float(sys.argv[2]) if len(sys.argv) > 2 else 6.0
-    episodes = int(sys.argv[3]) if len(sys.argv) > 3 else 100
-    policy = tsd.Policy.load(model)
-    env = gym.make("tsd/PushBox-v0", sle_size=size)
+    policy, env, episodes = setup(100)
+    rng = np.random.default_rng(0)
     # The observation's tail (SPEC §3): d_ro/D, cos, sin θ_ro, d_og/D, cos, sin θ_og, cos, sin 4ψ.
     scale = 10.0
     rows = []
     for j in range(episodes):
-        obs, _ = env.reset(seed=2_000_000_000 + j)
-        actions: list[int] = []
-        last = obs
-        terminated = False
-        for _ in range(1000):
-            a = policy.act(obs)
-            actions.append(a)
-            last = obs
-            obs, _, terminated, truncated, _ = env.step(a)
-            if terminated or truncated:
-                break
-        if not terminated and actions[-6:] in CYCLES:
+        actions, success, last = episode(env, policy, HELD_OUT + j, 0.0, rng)
+        if not success and actions[-6:] in CYCLES:
             t = last[-8:]
             rows.append(
                 (

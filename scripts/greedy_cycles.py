@@ -19,26 +19,44 @@ import numpy as np
 import tsd
 
 
-def main() -> None:
-    model = sys.argv[1]
+HELD_OUT = 2_000_000_000
+
+
+def setup(default_episodes: int) -> tuple[tsd.Policy, gym.Env, int]:
+    """The policy, the SLE env and the episode count from ``MODEL [SLE_SIZE] [EPISODES]``."""
+    policy = tsd.Policy.load(sys.argv[1])
     size = float(sys.argv[2]) if len(sys.argv) > 2 else 6.0
-    episodes = int(sys.argv[3]) if len(sys.argv) > 3 else 50
-    policy = tsd.Policy.load(model)
-    env = gym.make("tsd/PushBox-v0", sle_size=size)
+    episodes = int(sys.argv[3]) if len(sys.argv) > 3 else default_episodes
+    return policy, gym.make("tsd/PushBox-v0", sle_size=size), episodes
+
+
+def episode(
+    env: gym.Env, policy: tsd.Policy, seed: int, eps: float, rng: np.random.Generator
+) -> tuple[list[int], bool, np.ndarray]:
+    """One episode acted ε-greedily (one draw of ``rng`` per step, whatever ε): its actions,
+    whether it succeeded, and the observation its last action was chosen in."""
+    obs, _ = env.reset(seed=seed)
+    actions: list[int] = []
+    last = obs
+    success = False
+    for _ in range(1000):
+        a = int(rng.integers(5)) if rng.random() < eps else policy.act(obs)
+        actions.append(a)
+        last = obs
+        obs, reward, terminated, truncated, _ = env.step(a)
+        if terminated or truncated:
+            success = terminated and reward > 0.5
+            break
+    return actions, success, last
+
+
+def main() -> None:
+    policy, env, episodes = setup(50)
     rng = np.random.default_rng(0)
     for eps in (0.0, 0.02, 0.05, 0.1):
         wins, lengths, tails = 0, [], collections.Counter()
         for j in range(episodes):
-            obs, _ = env.reset(seed=2_000_000_000 + j)
-            actions: list[int] = []
-            success = False
-            for _ in range(1000):
-                a = int(rng.integers(5)) if rng.random() < eps else policy.act(obs)
-                actions.append(a)
-                obs, reward, terminated, truncated, _ = env.step(a)
-                if terminated or truncated:
-                    success = terminated and reward > 0.5
-                    break
+            actions, success, _ = episode(env, policy, HELD_OUT + j, eps, rng)
             wins += success
             lengths.append(len(actions))
             if not success:

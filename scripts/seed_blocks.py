@@ -12,25 +12,20 @@ from __future__ import annotations
 import sys
 
 import gymnasium as gym
+import numpy as np
 import tsd
+from greedy_cycles import HELD_OUT, episode
 
-BASES = (1_000_000, 2_000_000, 3_000_000, 4_000_000, 2_000_000_000)
+BASES = (1_000_000, 2_000_000, 3_000_000, 4_000_000, HELD_OUT)
 
 
 def main() -> None:
     policy = tsd.Policy.load(sys.argv[1])
     size = float(sys.argv[2]) if len(sys.argv) > 2 else 6.0
     env = gym.make("tsd/PushBox-v0", sle_size=size)
+    rng = np.random.default_rng(0)
     for base in BASES:
-        wins = 0
-        for j in range(100):
-            obs, _ = env.reset(seed=base + j)
-            terminated, reward = False, 0.0
-            for _ in range(1000):
-                obs, reward, terminated, truncated, _ = env.step(policy.act(obs))
-                if terminated or truncated:
-                    break
-            wins += bool(terminated and reward > 0.5)
+        wins = sum(episode(env, policy, base + j, 0.0, rng)[1] for j in range(100))
         print(f"seeds {base}..{base + 99}: {wins}/100")
 
 

@@ -183,49 +183,23 @@ fn reset_round(env: &mut PushEnv, n: u64, next_seed: &mut u64) -> Result<ResetTi
     })
 }
 
-/// What one single-env round counted.
+/// What one round of single envs counted.
 struct SingleRound {
     seconds: f64,
     episodes: u64,
     wall_steps: u64,
 }
 
-fn single_round(
-    env: &mut PushEnv,
-    rng: &mut ChaCha8Rng,
-    steps: u64,
-    next_seed: &mut u64,
-) -> Result<SingleRound> {
-    let n_actions = env.config().n_actions();
-    let (mut episodes, mut wall_steps) = (0, 0u64);
-    env.reset(*next_seed)?;
-    *next_seed += 1;
-    let t = Instant::now();
-    for _ in 0..steps {
-        let r = env.step(rng.random_range(0..n_actions))?;
-        wall_steps += u64::from(env.world().last_substeps() != env.world().substeps());
-        if r.terminated || r.truncated {
-            env.reset(*next_seed)?;
-            *next_seed += 1;
-            episodes += 1;
-        }
-    }
-    Ok(SingleRound {
-        seconds: t.elapsed().as_secs_f64().max(1e-9),
-        episodes,
-        wall_steps,
-    })
-}
-
 /// `sweeps` steps of every env of `envs` in turn (random actions, resets as episodes end) on
-/// the calling thread, with no batch code; the seconds.
-fn group_round(
+/// the calling thread, with no batch code: the single-env run is this with one env.
+fn single_round(
     envs: &mut [PushEnv],
     rng: &mut ChaCha8Rng,
     sweeps: u64,
     next_seed: &mut u64,
-) -> Result<f64> {
+) -> Result<SingleRound> {
     let n_actions = envs.first().map_or(1, |e| e.config().n_actions());
+    let (mut episodes, mut wall_steps) = (0, 0u64);
     for env in envs.iter_mut() {
         env.reset(*next_seed)?;
         *next_seed += 1;
@@ -234,13 +208,19 @@ fn group_round(
     for _ in 0..sweeps {
         for env in envs.iter_mut() {
             let r = env.step(rng.random_range(0..n_actions))?;
+            wall_steps += u64::from(env.world().last_substeps() != env.world().substeps());
             if r.terminated || r.truncated {
                 env.reset(*next_seed)?;
                 *next_seed += 1;
+                episodes += 1;
             }
         }
     }
-    Ok(t.elapsed().as_secs_f64().max(1e-9))
+    Ok(SingleRound {
+        seconds: t.elapsed().as_secs_f64().max(1e-9),
+        episodes,
+        wall_steps,
+    })
 }
 
 /// The batch's envs split into `threads` groups, each stepped by its own thread for `sweeps`
@@ -258,10 +238,8 @@ fn independent_round(envs: &mut [PushEnv], threads: usize, seed: u64, sweeps: u6
                     let stream = seed ^ 0x9E37_79B9_7F4A_7C15u64.wrapping_mul(k as u64 + 1);
                     let mut rng = ChaCha8Rng::seed_from_u64(stream);
                     let mut next_seed = stream;
-                    (
-                        group.len(),
-                        group_round(group, &mut rng, sweeps, &mut next_seed),
-                    )
+                    let round = single_round(group, &mut rng, sweeps, &mut next_seed);
+                    (group.len(), round.map(|r| r.seconds))
                 })
             })
             .collect();
@@ -350,7 +328,12 @@ pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
     let mut independent_rate = 0.0f64;
     let (mut episodes, mut wall_steps) = (0, 0);
     for _ in 0..rounds {
-        let r = single_round(&mut env, &mut rng, single_per_round, &mut seed)?;
+        let r = single_round(
+            std::slice::from_mut(&mut env),
+            &mut rng,
+            single_per_round,
+            &mut seed,
+        )?;
         single_s = single_s.min(r.seconds);
         episodes += r.episodes;
         wall_steps += r.wall_steps;
