@@ -206,3 +206,10 @@ def test_render_width_out_of_range_is_config_error() -> None:
     env.reset(0)
     with pytest.raises(tsd.ConfigError, match="width"):
         env.render(0)
+
+
+@pytest.mark.parametrize("side", [math.nan, math.inf, -6.0, 2.5])
+def test_evaluate_refuses_a_bad_sle_size_before_it_names_a_model(side: float) -> None:
+    # NaN once rounded to the shipped name `buildings0` and surfaced as a missing file.
+    with pytest.raises(tsd.ConfigError, match="sle_size"):
+        tsd.evaluate(map="corridor", sle_size=side, trials=1)

@@ -36,12 +36,12 @@ enum BenchWhat {
         #[arg(long, default_value_t = 16, value_parser = count::<256>)]
         n_envs: usize,
         /// Threads of the parallel batch run, the calling thread included (0: rayon's pool
-        /// size, at least 2).
-        #[arg(long, default_value_t = 0)]
+        /// size, at least 2; at most 256).
+        #[arg(long, default_value_t = 0, value_parser = threads)]
         threads: usize,
-        /// Alternating rounds of the three runs.
-        #[arg(long, default_value_t = 3)]
-        rounds: u32,
+        /// Alternating rounds of the four runs (1 to 1000).
+        #[arg(long, default_value_t = 3, value_parser = count::<1000>)]
+        rounds: usize,
         /// Resets timed one by one (1 to 10^6).
         #[arg(long, default_value_t = 1000, value_parser = count::<1_000_000>)]
         resets: usize,
@@ -100,6 +100,16 @@ fn count<const MAX: usize>(s: &str) -> Result<usize, String> {
     Ok(n)
 }
 
+/// Parse a thread count in `0..=256` (0: rayon's pool size).
+fn threads(s: &str) -> Result<usize, String> {
+    const MAX: usize = tsd_sim::bench::MAX_BENCH_THREADS;
+    match s.parse::<usize>() {
+        Ok(n) if n <= MAX => Ok(n),
+        Ok(n) => Err(format!("{n} is not in 0..={MAX} (0: rayon's pool size)")),
+        Err(_) => Err(format!("{s:?} is not a whole number")),
+    }
+}
+
 /// Parse a step count in `1..=10^9` (about an hour of simulation on one core).
 fn steps(s: &str) -> Result<u64, String> {
     count::<1_000_000_000>(s).map(|n| n as u64)
@@ -129,7 +139,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                     batch_steps: *batch_steps,
                     n_envs: *n_envs,
                     threads: *threads,
-                    rounds: *rounds,
+                    rounds: *rounds as u32,
                     resets: *resets as u64,
                     ..SimBenchConfig::default()
                 },

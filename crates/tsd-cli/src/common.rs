@@ -116,8 +116,10 @@ pub fn load_model(path: Option<&Path>, sle_size: f32) -> Result<(Model, EnvConfi
         .unwrap_or_else(|| default_model_path(sle_size));
     if !path.exists() {
         bail!(
-            "model file {} does not exist (train one with `tsd train --sle-size {sle_size}`)",
-            path.display()
+            "model file {} does not exist: no shipped model for an SLE of {sle_size} m (shipped in {}: {}); give one with --model, or train one with `tsd train --sle-size {sle_size}`",
+            path.display(),
+            models_dir().display(),
+            shipped_names().join(", ")
         );
     }
     let model = Model::load(&path).with_context(|| format!("loading model {}", path.display()))?;

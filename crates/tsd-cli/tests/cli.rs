@@ -848,6 +848,8 @@ fn every_hostile_input_of_the_corpus_is_refused_with_one_error_line() {
         &["sim", "--n-envs", "0"],
         &["sim", "--n-envs", "1000000000"],
         &["sim", "--single-steps", "0"],
+        &["sim", "--rounds", "0"],
+        &["sim", "--threads", "100000"],
         &["dqn", "--iters", "0"],
         &["decomp", "--reps", "0"],
     ] {

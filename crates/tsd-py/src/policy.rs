@@ -532,6 +532,14 @@ pub fn evaluate<'py>(
     let subgoal_radius = positive_arg("subgoal_radius", subgoal_radius)?;
     let map = map.into_map()?;
     let sle = match sle_size {
+        // Checked before it names a shipped model (NaN would round to `buildings0`).
+        Some(s) if !s.is_finite() || s < 3.0 => {
+            return Err(config_err(
+                "sle_size",
+                s,
+                "the SLE side must be a finite number of metres >= 3",
+            ))
+        }
         Some(s) => s,
         None => match &model {
             Some(ModelArg::Policy(p)) => f64::from(p.bind(py).borrow().model.meta.sle_size_m),

@@ -46,7 +46,7 @@ pub struct SimBenchConfig {
     /// Threads of the parallel batch run (the calling thread included); 0: rayon's pool
     /// size, at least 2.
     pub threads: usize,
-    /// Rounds of the three runs; the fastest round of each is reported.
+    /// Rounds of the four runs (at least 1); the fastest round of each is reported.
     pub rounds: u32,
     /// Resets timed on their own (and as many world rebuilds).
     pub resets: u64,
@@ -290,9 +290,43 @@ fn batch_round(
     Ok(t.elapsed().as_secs_f64().max(1e-9))
 }
 
-/// Run the benchmark.
+/// The most threads [`bench_sim`] starts (the calling thread included).
+pub const MAX_BENCH_THREADS: usize = 256;
+
+/// Run the benchmark. A zero round, env or step count, or more than [`MAX_BENCH_THREADS`]
+/// threads, is a [`crate::SimError::BadConfig`].
 pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
-    let rounds = cfg.rounds.max(1);
+    let bad = |name: &str, value: String, problem: &str| crate::SimError::BadConfig {
+        name: name.into(),
+        value,
+        problem: problem.into(),
+    };
+    if cfg.rounds == 0 {
+        return Err(bad("rounds", "0".into(), "at least one round"));
+    }
+    if cfg.n_envs == 0 {
+        return Err(bad(
+            "n_envs",
+            "0".into(),
+            "the batch needs at least one env",
+        ));
+    }
+    if cfg.single_steps == 0 || cfg.batch_steps == 0 {
+        let (name, v) = if cfg.single_steps == 0 {
+            ("single_steps", cfg.single_steps)
+        } else {
+            ("batch_steps", cfg.batch_steps)
+        };
+        return Err(bad(name, v.to_string(), "at least one step"));
+    }
+    if cfg.threads > MAX_BENCH_THREADS {
+        return Err(bad(
+            "threads",
+            cfg.threads.to_string(),
+            "at most 256 threads (0: rayon's pool size)",
+        ));
+    }
+    let rounds = cfg.rounds;
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
     let make_env = || match &cfg.map {
         Some(map) => PushEnv::on_map(map.clone(), cfg.env.clone()),
@@ -301,7 +335,7 @@ pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
     let t = Instant::now();
     let mut env = make_env()?;
     let ms_env_build = t.elapsed().as_secs_f64() * 1e3;
-    let n_envs = cfg.n_envs.max(1);
+    let n_envs = cfg.n_envs;
     let threads = match cfg.threads {
         0 => rayon::current_num_threads().max(2),
         t => t,
@@ -379,4 +413,57 @@ pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
         n_rays: cfg.env.n_rays,
         sle_size_m: cfg.sle_size_m,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each bad count is refused by name before any env is built; none is clamped.
+    #[test]
+    fn zero_counts_and_too_many_threads_are_refused_by_name() {
+        let cases: [(&str, SimBenchConfig); 5] = [
+            (
+                "rounds",
+                SimBenchConfig {
+                    rounds: 0,
+                    ..SimBenchConfig::default()
+                },
+            ),
+            (
+                "n_envs",
+                SimBenchConfig {
+                    n_envs: 0,
+                    ..SimBenchConfig::default()
+                },
+            ),
+            (
+                "single_steps",
+                SimBenchConfig {
+                    single_steps: 0,
+                    ..SimBenchConfig::default()
+                },
+            ),
+            (
+                "batch_steps",
+                SimBenchConfig {
+                    batch_steps: 0,
+                    ..SimBenchConfig::default()
+                },
+            ),
+            (
+                "threads",
+                SimBenchConfig {
+                    threads: MAX_BENCH_THREADS + 1,
+                    ..SimBenchConfig::default()
+                },
+            ),
+        ];
+        for (name, cfg) in cases {
+            match bench_sim(&cfg) {
+                Err(crate::SimError::BadConfig { name: got, .. }) => assert_eq!(got, name),
+                other => panic!("{name}: expected a BadConfig error, got {other:?}"),
+            }
+        }
+    }
 }
