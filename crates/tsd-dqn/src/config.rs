@@ -150,6 +150,19 @@ pub struct DqnConfig {
     /// and model); DQN's greedy success can fall again after a peak. Within one process: a
     /// resumed run starts a new best.
     pub keep_best: bool,
+    /// The share of training episodes that act greedily (ε = 0) instead of ε-greedily, in
+    /// [0, 1); 0 (every preset): none. Which episodes is a function of the episode's seed, so
+    /// a resumed run keeps it. An ablation of the greedy policy's own states in the memory
+    /// (docs/results.md, "The paper preset"): the ε-greedy data rarely holds the greedy
+    /// policy's loops. Left out of the serialised form when 0, so that models and run
+    /// folders of the presets read the same as before the field existed.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub greedy_episodes: f32,
+}
+
+/// Whether `x` is 0 (serde's `skip_serializing_if`).
+fn is_zero(x: &f32) -> bool {
+    *x == 0.0
 }
 
 impl Default for DqnConfig {
@@ -211,6 +224,7 @@ impl DqnConfig {
             checkpoint_every_episodes: 500,
             checkpoint_replay: true,
             keep_best: false,
+            greedy_episodes: 0.0,
         }
     }
 
@@ -378,6 +392,12 @@ impl DqnConfig {
             "hidden",
             format!("{:?}", self.hidden),
             &format!("at most {MAX_HIDDEN_LAYERS} layers of at most {MAX_HIDDEN_WIDTH} units"),
+        )?;
+        check(
+            self.greedy_episodes.is_finite() && (0.0..1.0).contains(&self.greedy_episodes),
+            "greedy_episodes",
+            self.greedy_episodes,
+            "must be in [0, 1): the share of training episodes acted greedily",
         )?;
         check(
             self.learning_rate.is_finite() && self.learning_rate > 0.0 && self.learning_rate <= 1.0,

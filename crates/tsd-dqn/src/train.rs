@@ -1108,6 +1108,13 @@ fn epsilon_at(c: &DqnConfig, k: &Counters) -> f32 {
     linear_schedule(c.start_e, c.end_e, duration, t as f64)
 }
 
+/// Whether the training episode of seed `seed` acts greedily, for a share `share` of the
+/// episodes (`DqnConfig::greedy_episodes`): a function of the seed alone, so resuming keeps it.
+fn greedy_episode(share: f32, seed: u64) -> bool {
+    let unit = (splitmix64(seed ^ 0x6772_6565_6479_2121) >> 11) as f64 / ((1u64 << 53) as f64);
+    share > 0.0 && unit < f64::from(share)
+}
+
 /// The seed of the next training episode to start (and count it as started).
 fn next_train_seed(c: &DqnConfig, k: &mut Counters) -> u64 {
     let seed = train_seed(c.seed, k.episodes_started);
@@ -1317,7 +1324,16 @@ impl<E: Environment + 'static> Actor<'_, E> {
         let eps = epsilon_at(self.cfg, self.counters);
         self.obs.copy_from_slice(self.envs.obs());
         let mut greedy = vec![false; n];
-        for (g, a) in greedy.iter_mut().zip(self.actions.iter_mut()) {
+        for ((g, a), &seed) in greedy
+            .iter_mut()
+            .zip(self.actions.iter_mut())
+            .zip(self.episode_seeds.iter())
+        {
+            let eps = if greedy_episode(self.cfg.greedy_episodes, seed) {
+                0.0
+            } else {
+                eps
+            };
             if self.act_rng.random::<f32>() < eps {
                 *a = self.act_rng.random_range(0..self.n_actions);
             } else {
@@ -1490,4 +1506,24 @@ where
     F: FnMut(usize) -> tsd_sim::Result<E>,
 {
     Trainer::new(make_env, cfg)?.run(hooks)
+}
+
+#[cfg(test)]
+mod greedy_episode_tests {
+    use super::greedy_episode;
+
+    #[test]
+    fn the_greedy_share_of_training_episodes_is_the_configured_one() {
+        for share in [0.0f32, 0.1, 0.25, 0.5, 0.9] {
+            let n = 100_000u64;
+            let greedy = (0..n)
+                .filter(|&k| greedy_episode(share, super::train_seed(7, k)))
+                .count() as f64;
+            let got = greedy / n as f64;
+            assert!(
+                (got - f64::from(share)).abs() < 0.01,
+                "share {share}: {got} of the episodes acted greedily"
+            );
+        }
+    }
 }

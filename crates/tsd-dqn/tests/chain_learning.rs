@@ -277,3 +277,78 @@ fn with_keep_best_the_report_names_the_evaluation_of_the_kept_network() {
         "all evaluations: {evals:?}"
     );
 }
+
+/// One constant observation; action 0 ends the episode, action 1 goes on (to the step limit).
+/// A fixed network acting greedily therefore gives every episode the same length (1 or the
+/// limit), where random actions give lengths 1, 2, 3, … with probabilities ½, ¼, ⅛, …
+struct StopOrGo;
+
+impl tsd_sim::Environment for StopOrGo {
+    fn obs_dim(&self) -> usize {
+        1
+    }
+    fn n_actions(&self) -> usize {
+        2
+    }
+    fn reset(&mut self, _seed: u64, obs: &mut [f32]) -> tsd_sim::Result<()> {
+        obs[0] = 1.0;
+        Ok(())
+    }
+    fn step(&mut self, action: usize, obs: &mut [f32]) -> tsd_sim::Result<tsd_sim::StepOutcome> {
+        obs[0] = 1.0;
+        Ok(tsd_sim::StepOutcome {
+            reward: 0.0,
+            terminated: action == 0,
+            truncated: false,
+            success: false,
+        })
+    }
+}
+
+#[derive(Default)]
+struct Lengths(Vec<u64>);
+
+impl TrainHooks for Lengths {
+    fn on_episode(&mut self, p: &tsd_dqn::Progress) {
+        self.0.push(p.episode_length);
+    }
+}
+
+#[test]
+fn greedy_episodes_act_greedily_where_the_rest_explore() {
+    // ε = 1 throughout and no learning (the memory never reaches `learning_starts`): only the
+    // greedy episodes follow the (fixed) network.
+    let modal_share = |share: f32| {
+        let cfg = DqnConfig {
+            start_e: 1.0,
+            end_e: 1.0,
+            learning_starts: 1_000_000,
+            max_episode_steps: 20,
+            exploration_unit: tsd_dqn::ExplorationUnit::Episodes,
+            total_timesteps: 0,
+            max_episodes: 400,
+            eval_every_episodes: 100_000,
+            test_episodes: 0,
+            num_envs: 1,
+            greedy_episodes: share,
+            ..common::chain_config(5)
+        };
+        let mut lengths = Lengths::default();
+        train(|_| Ok(StopOrGo), &cfg, &mut lengths).expect("training runs");
+        assert_eq!(lengths.0.len(), 400);
+        let mut counts = std::collections::BTreeMap::new();
+        for l in &lengths.0 {
+            *counts.entry(*l).or_insert(0usize) += 1;
+        }
+        *counts.values().max().unwrap() as f64 / 400.0
+    };
+    let (none, most) = (modal_share(0.0), modal_share(0.95));
+    assert!(
+        none < 0.7,
+        "without greedy episodes the lengths vary: modal share {none}"
+    );
+    assert!(
+        most > 0.9,
+        "with 95 % greedy episodes they repeat: modal share {most}"
+    );
+}
