@@ -23,6 +23,7 @@ RUNS = [
     ("ε over 500, target every round, Huber (diverges)", ROOT / "docs/data/paper_preset/eps500_target200_huber_seed0.jsonl", "#8c564b"),
     ("ε over 500, double DQN + 3-step", ROOT / "docs/data/paper_preset/eps500_ddqn_nstep3_seed0.jsonl", "#e377c2"),
     ("ε over 1000, 20 iterations per episode", ROOT / "docs/data/paper_preset/eps1000_iters20_seed0.jsonl", "#17becf"),
+    ("the preset with half the episodes greedy", ROOT / "docs/data/paper_preset/greedy50_seed0.jsonl", "#bcbd22"),
 ]
 W, PH, ML, MR, MT, GAP = 760, 170, 70, 20, 40, 45
 
