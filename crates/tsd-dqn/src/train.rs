@@ -1111,8 +1111,10 @@ fn epsilon_at(c: &DqnConfig, k: &Counters) -> f32 {
 /// Whether the training episode of seed `seed` acts greedily, for a share `share` of the
 /// episodes (`DqnConfig::greedy_episodes`): a function of the seed alone, so resuming keeps it.
 fn greedy_episode(share: f32, seed: u64) -> bool {
-    let unit = (splitmix64(seed ^ 0x6772_6565_6479_2121) >> 11) as f64 / ((1u64 << 53) as f64);
-    share > 0.0 && unit < f64::from(share)
+    // Uniform in [0, 1) from the seed's hash; not computed at all when the share is 0.
+    share > 0.0
+        && ((splitmix64(seed ^ 0x6772_6565_6479_2121) >> 11) as f64 / (1u64 << 53) as f64)
+            < f64::from(share)
 }
 
 /// The seed of the next training episode to start (and count it as started).

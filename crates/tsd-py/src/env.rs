@@ -52,14 +52,8 @@ pub fn make_env(sle_size: f64, map: Option<Map>, cfg: EnvConfig) -> PyResult<Pus
     match map {
         Some(m) => PushEnv::on_map(m, cfg).map_err(sim_err),
         None => {
-            if !sle_size.is_finite() || sle_size < 3.0 {
-                return Err(config_err(
-                    "sle_size",
-                    sle_size,
-                    "the SLE side must be a finite number of metres >= 3",
-                ));
-            }
-            PushEnv::sle(sle_size as f32, cfg).map_err(sim_err)
+            let side = crate::plan::sle_side_arg("sle_size", sle_size)?;
+            PushEnv::sle(side as f32, cfg).map_err(sim_err)
         }
     }
 }

@@ -89,15 +89,9 @@ impl PyMap {
     /// The walled `size × size` square of the standard learning environment.
     #[staticmethod]
     fn square(size: f64) -> PyResult<PyMap> {
-        if !size.is_finite() || size < 3.0 {
-            return Err(config_err(
-                "size",
-                size,
-                "the SLE side must be a finite number of metres >= 3",
-            ));
-        }
+        let side = crate::plan::sle_side_arg("size", size)?;
         Ok(PyMap {
-            inner: Map::square(size as f32),
+            inner: Map::square(side as f32),
         })
     }
 

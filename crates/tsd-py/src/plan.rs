@@ -188,6 +188,19 @@ pub fn positive_arg(name: &str, value: f64) -> PyResult<f32> {
     Ok(value as f32)
 }
 
+/// An SLE side from Python: a finite number of metres, at least 3 (as `tsd_sim` requires);
+/// `name` is the argument's name in the error.
+pub fn sle_side_arg(name: &str, value: f64) -> PyResult<f64> {
+    if !value.is_finite() || value < 3.0 {
+        return Err(config_err(
+            name,
+            value,
+            "the SLE side must be a finite number of metres >= 3",
+        ));
+    }
+    Ok(value)
+}
+
 /// Decompose the task `start → goal` in `map` into sub-task spaces of side `sle_size` with
 /// sub-goals at most `max_subgoal_distance` apart (paper Algorithms 2–4). `start` and `goal`
 /// default to the map's task.

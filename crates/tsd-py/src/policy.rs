@@ -533,14 +533,7 @@ pub fn evaluate<'py>(
     let map = map.into_map()?;
     let sle = match sle_size {
         // Checked before it names a shipped model (NaN would round to `buildings0`).
-        Some(s) if !s.is_finite() || s < 3.0 => {
-            return Err(config_err(
-                "sle_size",
-                s,
-                "the SLE side must be a finite number of metres >= 3",
-            ))
-        }
-        Some(s) => s,
+        Some(s) => crate::plan::sle_side_arg("sle_size", s)?,
         None => match &model {
             Some(ModelArg::Policy(p)) => f64::from(p.bind(py).borrow().model.meta.sle_size_m),
             _ => f64::from(defaults::SLE_SIZE_M),

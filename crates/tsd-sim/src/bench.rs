@@ -296,34 +296,26 @@ pub const MAX_BENCH_THREADS: usize = 256;
 /// Run the benchmark. A zero round, env or step count, or more than [`MAX_BENCH_THREADS`]
 /// threads, is a [`crate::SimError::BadConfig`].
 pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
-    let bad = |name: &str, value: String, problem: &str| crate::SimError::BadConfig {
+    let bad = |name: &str, value: String, problem: String| crate::SimError::BadConfig {
         name: name.into(),
         value,
-        problem: problem.into(),
+        problem,
     };
-    if cfg.rounds == 0 {
-        return Err(bad("rounds", "0".into(), "at least one round"));
-    }
-    if cfg.n_envs == 0 {
-        return Err(bad(
-            "n_envs",
-            "0".into(),
-            "the batch needs at least one env",
-        ));
-    }
-    if cfg.single_steps == 0 || cfg.batch_steps == 0 {
-        let (name, v) = if cfg.single_steps == 0 {
-            ("single_steps", cfg.single_steps)
-        } else {
-            ("batch_steps", cfg.batch_steps)
-        };
-        return Err(bad(name, v.to_string(), "at least one step"));
+    for (name, n) in [
+        ("rounds", u64::from(cfg.rounds)),
+        ("n_envs", cfg.n_envs as u64),
+        ("single_steps", cfg.single_steps),
+        ("batch_steps", cfg.batch_steps),
+    ] {
+        if n == 0 {
+            return Err(bad(name, "0".into(), "must be at least 1".into()));
+        }
     }
     if cfg.threads > MAX_BENCH_THREADS {
         return Err(bad(
             "threads",
             cfg.threads.to_string(),
-            "at most 256 threads (0: rayon's pool size)",
+            format!("at most {MAX_BENCH_THREADS} threads (0: rayon's pool size)"),
         ));
     }
     let rounds = cfg.rounds;
@@ -422,42 +414,17 @@ mod tests {
     /// Each bad count is refused by name before any env is built; none is clamped.
     #[test]
     fn zero_counts_and_too_many_threads_are_refused_by_name() {
-        let cases: [(&str, SimBenchConfig); 5] = [
-            (
-                "rounds",
-                SimBenchConfig {
-                    rounds: 0,
-                    ..SimBenchConfig::default()
-                },
-            ),
-            (
-                "n_envs",
-                SimBenchConfig {
-                    n_envs: 0,
-                    ..SimBenchConfig::default()
-                },
-            ),
-            (
-                "single_steps",
-                SimBenchConfig {
-                    single_steps: 0,
-                    ..SimBenchConfig::default()
-                },
-            ),
-            (
-                "batch_steps",
-                SimBenchConfig {
-                    batch_steps: 0,
-                    ..SimBenchConfig::default()
-                },
-            ),
-            (
-                "threads",
-                SimBenchConfig {
-                    threads: MAX_BENCH_THREADS + 1,
-                    ..SimBenchConfig::default()
-                },
-            ),
+        let with = |edit: fn(&mut SimBenchConfig)| {
+            let mut c = SimBenchConfig::default();
+            edit(&mut c);
+            c
+        };
+        let cases = [
+            ("rounds", with(|c| c.rounds = 0)),
+            ("n_envs", with(|c| c.n_envs = 0)),
+            ("single_steps", with(|c| c.single_steps = 0)),
+            ("batch_steps", with(|c| c.batch_steps = 0)),
+            ("threads", with(|c| c.threads = MAX_BENCH_THREADS + 1)),
         ];
         for (name, cfg) in cases {
             match bench_sim(&cfg) {
