@@ -48,3 +48,22 @@ def test_render_mode_is_fixed_at_construction() -> None:
     env = tsd.PushBoxEnv(render_mode="rgb_array")
     assert env.render_mode == "rgb_array"
     assert env.metadata["render_modes"] == ["rgb_array"] and env.metadata["render_fps"] == 5
+
+
+def test_building_regime_frames_keep_one_size_over_layouts() -> None:
+    """A corridor layout is narrower than its square; its frame must not be (a video needs
+    one frame size)."""
+    empty = tsd.PushBoxEnv(render_mode="rgb_array", render_width=240)
+    empty.reset(seed=0)
+    want = empty.render().shape
+    env = tsd.PushBoxEnv(
+        render_mode="rgb_array", render_width=240, config={"sle_regime": "buildings"}
+    )
+    shapes, narrow = set(), 0
+    for seed in range(24):
+        env.reset(seed=seed)
+        lo, hi = env._env.map.bounds
+        narrow += min(hi[0] - lo[0], hi[1] - lo[1]) < 5.9
+        shapes.add(env.render().shape)
+    assert narrow > 0, "no seed drew a layout narrower than its square: the test tests nothing"
+    assert shapes == {want}, f"frame sizes {shapes}, the empty SLE's {want}"

@@ -155,6 +155,10 @@ pub fn render_env<'py>(
     let mut scene = Scene::new(env.map())
         .with_bodies(BodySizes::from_config(env.config()))
         .with_state(state);
+    if let Some(side) = env.sle_size() {
+        // The SLE's square, not the layout's bounds: every frame of an env is the same size.
+        scene = scene.with_framed_view(Vec2::ZERO, Vec2::splat(side));
+    }
     if let Some(p) = plan {
         scene = scene.with_plan(p);
     }

@@ -89,6 +89,14 @@ impl<'a> Scene<'a> {
         self
     }
 
+    /// Show the world rectangle `(min, max)` with the margin a map's own bounds get (3 % of the
+    /// larger side, at least 0.2 m): an SLE's square, so that every layout of the building
+    /// regime (a corridor is narrower than its square) is drawn in the same frame.
+    pub fn with_framed_view(self, min: Vec2, max: Vec2) -> Self {
+        let (a, b) = with_margin(min.min(max), min.max(max));
+        self.with_view(a, b)
+    }
+
     /// The world rectangle `(min, max)` that is drawn: the view if set (and valid), else the
     /// map's bounds grown by a margin of 3% of the larger side, at least 0.2 m.
     pub fn view_bounds(&self) -> (Vec2, Vec2) {
@@ -103,8 +111,7 @@ impl<'a> Scene<'a> {
             // A map that failed validation; draw something rather than nothing.
             return (Vec2::splat(-0.5), Vec2::splat(0.5));
         }
-        let margin = ((max - min).max_element() * 0.03).max(0.2);
-        (min - Vec2::splat(margin), max + Vec2::splat(margin))
+        with_margin(min, max)
     }
 
     /// The raster size `(width, height)` for a requested width: the height follows the view's
@@ -524,6 +531,12 @@ fn star(c: Vec2, outer: f32, inner: f32) -> [Vec2; 10] {
         *p = c + Vec2::new(a.cos(), a.sin()) * r;
     }
     pts
+}
+
+/// `(min, max)` grown on every side by 3 % of the larger side, at least 0.2 m.
+fn with_margin(min: Vec2, max: Vec2) -> (Vec2, Vec2) {
+    let margin = ((max - min).max_element() * 0.03).max(0.2);
+    (min - Vec2::splat(margin), max + Vec2::splat(margin))
 }
 
 #[cfg(test)]
