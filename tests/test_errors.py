@@ -213,3 +213,65 @@ def test_evaluate_refuses_a_bad_sle_size_before_it_names_a_model(side: float) ->
     # NaN once rounded to the shipped name `buildings0` and surfaced as a missing file.
     with pytest.raises(tsd.ConfigError, match="sle_size"):
         tsd.evaluate(map="corridor", sle_size=side, trials=1)
+
+
+def test_plan_json_indent_is_bounded_and_broken_plan_json_is_plan_error() -> None:
+    plan = tsd.decompose("corridor", sle_size=8, max_subgoal_distance=2)
+    assert tsd.Plan.from_json(plan.to_json(indent=2)) == plan
+    with pytest.raises(tsd.ConfigError, match="indent"):
+        plan.to_json(indent=10**9)  # once allocated gigabytes and aborted the interpreter
+    import json
+
+    good = json.loads(plan.to_json())
+    for field, value, want in [
+        ("subgoals", [], "subgoals: empty"),
+        ("sle_size_m", -8, "sle_size_m"),
+        ("subgoal_roles", ["path"], "subgoal_roles"),
+    ]:
+        with pytest.raises(tsd.PlanError, match=want):
+            tsd.Plan.from_json(json.dumps({**good, field: value}))
+
+
+def test_a_start_at_the_goal_is_a_one_sub_goal_plan_not_a_panic() -> None:
+    plan = tsd.decompose("corridor", start=(5, 1), goal=(5, 1), sle_size=8, max_subgoal_distance=2)
+    assert len(plan.subgoals) == 1 and tuple(plan.subgoals[-1]) == (5, 1)
+
+
+def test_a_goal_outside_the_walls_is_refused() -> None:
+    env = tsd.PushBoxEnv()
+    with pytest.raises(tsd.TsdError, match="outside the boundary"):
+        env.reset(seed=0, options={"goal": (100.0, 100.0)})
+    env.reset(seed=0, options={"goal": (3.0, 3.0)})  # inside: fine
+
+
+def test_non_finite_observations_are_refused_by_the_policy() -> None:
+    policy = tsd.Policy.load("sle6")
+    obs = np.zeros(policy.obs_dim, np.float32)
+    for bad in (np.nan, np.inf):
+        row = obs.copy()
+        row[3] = bad
+        with pytest.raises(tsd.ConfigError, match="element 3"):
+            policy.act(row)
+        with pytest.raises(tsd.ConfigError, match="element 3"):
+            policy.q_values(row)
+        with pytest.raises(tsd.ConfigError, match="row 1, element 3"):
+            policy.act(np.stack([obs, row]))
+    # A strided view of a valid observation is an observation, not a TypeError.
+    wide = np.zeros(2 * policy.obs_dim, np.float32)
+    assert policy.act(wide[::2]) == policy.act(obs)
+
+
+def test_vector_seeds_must_be_integers_and_strided_actions_are_actions() -> None:
+    env = tsd.PushBoxVectorEnv(2)
+    for bad in ([1.5, 2], ["1", "2"], [True, 2]):
+        with pytest.raises(tsd.ConfigError, match="seed"):
+            env.reset(seed=bad)
+    with pytest.raises(tsd.ConfigError, match="seed"):
+        env.reset(seed=1.5)  # type: ignore[arg-type]
+    env.reset(seed=[1, 2])
+    env.step(np.arange(4)[::2])
+
+
+def test_a_sub_goal_budget_beyond_the_maximum_is_refused_before_it_runs() -> None:
+    with pytest.raises(tsd.ConfigError, match="budget_per_subgoal"):
+        tsd.evaluate(map="maze", tsd=False, runner="paper", trials=1, subgoal_budget=2**32 - 1)

@@ -37,10 +37,18 @@ def native_seed(seed: Optional[int], rng: np.random.Generator) -> int:
     ``PushBoxEnv`` and one sub-environment of ``PushBoxVectorEnv`` seeded alike run alike.
     """
     if seed is not None:
-        if not 0 <= seed < 2**64:
-            raise ConfigError(f"invalid seed = {seed}: must be in [0, 2**64)")
-        return int(seed)
+        return check_seed(seed)
     return int(rng.integers(0, 2**63 - 1, dtype=np.int64))
+
+
+def check_seed(seed: Any) -> int:
+    """``seed`` as an ``int`` in [0, 2**64), or a ``ConfigError`` naming it: a float, a bool or
+    a string is refused, not truncated (``1.5`` once ran as seed 1)."""
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+        raise ConfigError(f"invalid seed = {seed!r}: must be an integer, not {type(seed).__name__}")
+    if not 0 <= seed < 2**64:
+        raise ConfigError(f"invalid seed = {seed}: must be in [0, 2**64)")
+    return int(seed)
 
 
 def _merge_config(

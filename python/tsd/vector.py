@@ -15,7 +15,14 @@ from numpy.typing import NDArray
 
 from tsd import _tsd
 from tsd._tsd import ActionError, ConfigError
-from tsd.env import _check_render_mode, _config_json, _merge_config, native_seed, observation_space
+from tsd.env import (
+    _check_render_mode,
+    _config_json,
+    _merge_config,
+    check_seed,
+    native_seed,
+    observation_space,
+)
 
 __all__ = ["PushBoxVectorEnv"]
 
@@ -129,18 +136,19 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
         seeds: list[Optional[int]]
         if seed is None:
             seeds = [None] * self.num_envs
-        elif isinstance(seed, (int, np.integer)):
-            seeds = [int(seed) + i for i in range(self.num_envs)]
-        else:
+        elif isinstance(seed, (list, tuple, np.ndarray)):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise ConfigError(
                     f"invalid seed: expected {self.num_envs} seeds (one per sub-environment), "
                     f"got {len(seeds)}"
                 )
+        else:
+            seeds = [check_seed(seed) + i for i in range(self.num_envs)]
+        seeds = [None if s is None else check_seed(s) for s in seeds]
         for i, s in enumerate(seeds):
             if s is not None:
-                self._rngs[i], _ = seeding.np_random(int(s))
+                self._rngs[i], _ = seeding.np_random(s)
         native = np.array([native_seed(s, self._rng(i)) for i, s in enumerate(seeds)], np.uint64)
         obs, info = self._native.reset(native)
         self._done = np.zeros(self.num_envs, dtype=bool)
@@ -168,7 +176,7 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
             raise ActionError(
                 f"actions have dtype {a.dtype}, expected integers of Discrete({self._n_actions})"
             )
-        a = a.astype(np.int64, copy=False)
+        a = np.ascontiguousarray(a, dtype=np.int64)
         reset_seeds = None
         if self._done.any():
             reset_seeds = np.zeros(self.num_envs, np.uint64)

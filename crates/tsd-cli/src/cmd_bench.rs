@@ -216,6 +216,13 @@ fn bench_soak(specs: &[String], steps: u64, seed: u64, json: bool) -> Result<()>
             .and_then(|mut env| env.reset(seed).map(|_| ()))
             .with_context(|| format!("map {spec} cannot host the soak's episodes"))?;
     }
+    let n_maps = maps.len() as u64 + 1;
+    if steps < n_maps {
+        bail!(
+            "--steps {steps}: fewer than one step for each of the {n_maps} maps (the SLE and {}); give at least {n_maps}",
+            maps.len()
+        );
+    }
     let t0 = std::time::Instant::now();
     let r = soak(&maps, steps, seed);
     let secs = t0.elapsed().as_secs_f64();

@@ -1,6 +1,6 @@
 //! `tsd decompose`: task space decomposition of a map (Algorithms 2–4).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::Args;
@@ -9,8 +9,7 @@ use tsd_sim::eval::defaults;
 use tsd_sim::render::Scene;
 
 use crate::common::{
-    check_output_file, load_decomp_config, load_map_and_task, parse_point, parse_positive,
-    write_atomic,
+    check_outputs, load_decomp_config, load_map_and_task, parse_point, parse_positive, write_atomic,
 };
 
 /// Arguments of `tsd decompose`.
@@ -56,15 +55,18 @@ pub struct DecomposeArgs {
 
 /// Run `tsd decompose`.
 pub fn run(args: &DecomposeArgs) -> Result<()> {
-    for (flag, path) in [
-        ("--out", &args.out),
-        ("--svg", &args.svg),
-        ("--png", &args.png),
-    ] {
-        if let Some(p) = path {
-            check_output_file(flag, p)?;
-        }
+    let mut inputs = vec![("map file", Path::new(&args.map))];
+    if let Some(c) = &args.decomp_config {
+        inputs.push(("decomposition config", c.as_path()));
     }
+    check_outputs(
+        &[
+            ("--out", args.out.as_deref()),
+            ("--svg", args.svg.as_deref()),
+            ("--png", args.png.as_deref()),
+        ],
+        &inputs,
+    )?;
     let (map, start, goal) = load_map_and_task(&args.map, args.start, args.goal)?;
     let sle = args.sle_size.unwrap_or(defaults::SLE_SIZE_M);
     let d_max = args

@@ -13,7 +13,7 @@ use tsd_sim::replay::SleWatch;
 use tsd_sim::{evaluate_plan, EnvConfig, EvalConfig, EvalReport, PushEnv, RunnerConfig};
 
 use crate::common::{
-    check_output_file, load_decomp_config, load_map_and_task, load_model_of, parse_point,
+    check_outputs, load_decomp_config, load_map_and_task, load_model_of, parse_point,
     parse_positive, parse_trials,
 };
 use crate::eval_gif::{map_gif, sle_gif, sle_watch_seed, GifArgs, GifNote};
@@ -95,11 +95,23 @@ pub struct EvalArgs {
 
 /// Run `tsd eval`.
 pub fn run(args: &EvalArgs) -> Result<()> {
-    for (flag, path) in [("--svg", &args.svg), ("--png", &args.png)] {
-        if let Some(p) = path {
-            check_output_file(flag, p)?;
-        }
+    let mut inputs = Vec::new();
+    for (what, path) in [
+        ("map file", args.map.as_deref().map(Path::new)),
+        ("model file", args.model.as_deref()),
+        ("decomposition config", args.decomp_config.as_deref()),
+        ("runner config", args.runner_config.as_deref()),
+    ] {
+        inputs.extend(path.map(|p| (what, p)));
     }
+    check_outputs(
+        &[
+            ("--svg", args.svg.as_deref()),
+            ("--png", args.png.as_deref()),
+            ("--gif", args.gif.gif.as_deref()),
+        ],
+        &inputs,
+    )?;
     let default_trials = if args.map.is_some() { 200 } else { 100 };
     args.gif.check(args.trials.unwrap_or(default_trials))?;
     let sle_guess = args.sle_size.unwrap_or(defaults::SLE_SIZE_M);

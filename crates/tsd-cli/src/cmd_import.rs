@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use tsd_decomp::{load_ros_map, RosImportConfig, Vec2};
 
-use crate::common::{check_output_file, parse_point, write_atomic};
+use crate::common::{check_outputs, parse_point, write_atomic};
 
 /// Arguments of `tsd import-map`.
 #[derive(Args)]
@@ -30,7 +30,10 @@ pub struct ImportArgs {
 
 /// Run `tsd import-map`.
 pub fn run(args: &ImportArgs) -> Result<()> {
-    check_output_file("--out", &args.out)?;
+    check_outputs(
+        &[("--out", Some(args.out.as_path()))],
+        &[("map_server YAML", args.input.as_path())],
+    )?;
     let cfg = RosImportConfig {
         unknown_is_free: args.unknown_is_free,
         ..RosImportConfig::default()

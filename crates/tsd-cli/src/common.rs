@@ -166,6 +166,50 @@ pub fn check_output_file(flag: &str, path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Check a command's output files before any work is done: each as [`check_output_file`],
+/// no two naming the same file, and none naming one of its `inputs` (a map, model or config
+/// file the command reads; names that are not files, such as a bundled map's, are skipped):
+/// writing it would destroy what was read.
+pub fn check_outputs(outputs: &[(&str, Option<&Path>)], inputs: &[(&str, &Path)]) -> Result<()> {
+    let mut seen: Vec<(&str, PathBuf)> = Vec::new();
+    for (flag, path) in outputs {
+        let Some(p) = path else { continue };
+        check_output_file(flag, p)?;
+        let key = file_key(p);
+        if let Some((other, _)) = seen.iter().find(|(_, k)| *k == key) {
+            bail!(
+                "{flag} {}: the same file as {other}: give each output its own path",
+                p.display()
+            );
+        }
+        for (what, input) in inputs {
+            if input.is_file() && file_key(input) == key {
+                bail!(
+                    "{flag} {}: is the {what} this command reads: choose another output path",
+                    p.display()
+                );
+            }
+        }
+        seen.push((flag, key));
+    }
+    Ok(())
+}
+
+/// The file `p` names, links and `..` resolved (for a file yet to be written: its folder's).
+fn file_key(p: &Path) -> PathBuf {
+    if let Ok(c) = p.canonicalize() {
+        return c;
+    }
+    let dir = p
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    match (dir.canonicalize(), p.file_name()) {
+        (Ok(d), Some(name)) => d.join(name),
+        _ => p.to_path_buf(),
+    }
+}
+
 /// Write `bytes` to `path` atomically (the workspace's writer, [`tsd_sim::fsio::write_atomic`]:
 /// temporary sibling, fsync, rename, folder fsync); its folder must exist.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {

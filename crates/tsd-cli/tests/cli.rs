@@ -730,6 +730,11 @@ fn every_hostile_input_of_the_corpus_is_refused_with_one_error_line() {
             .concat(),
         );
     }
+    let one_trial = "eval --map corridor --trials 1 --no-picture --runner-config";
+    for c in files("runner", "toml") {
+        let args: Vec<&str> = one_trial.split(' ').chain([c.as_str()]).collect();
+        add(&mut cases, &args);
+    }
     // Damaged models: empty, truncated, the header alone, a folder, text, bad metadata.
     let shipped = std::fs::read(repo().join("models/sle6.safetensors")).expect("model");
     std::fs::write(tmp("empty.safetensors"), b"").expect("write");
@@ -742,8 +747,10 @@ fn every_hostile_input_of_the_corpus_is_refused_with_one_error_line() {
         dir.path().to_str().expect("utf-8").to_string(),
     ];
     type Edit = fn(&mut serde_json::Value);
-    let edits: [(&str, Edit); 6] = [
+    let edits: [(&str, Edit); 8] = [
         ("sle_negative", |m| m["sle_size_m"] = (-6.0).into()),
+        ("sle_two", |m| m["sle_size_m"] = 2.0.into()),
+        ("sle_huge", |m| m["sle_size_m"] = 1e30.into()),
         ("sle_string", |m| m["sle_size_m"] = "six".into()),
         ("max_steps_zero", |m| {
             m["env_config"]["max_steps"] = 0.into()
@@ -1356,6 +1363,11 @@ fn bench_sim_and_soak_refuse_bad_maps_with_one_error_line() {
             vec!["soak", "--map", cramped, "--steps", "10"],
             "cramped.toml",
         ),
+        // Once: maps given no steps, reported with 0 steps and "passed".
+        (
+            vec!["soak", "--map", "corridor", "--map", "maze", "--steps", "2"],
+            "fewer than one step for each of the 3 maps",
+        ),
     ] {
         let mut all = vec!["bench"];
         all.extend(&args);
@@ -1369,5 +1381,70 @@ fn bench_sim_and_soak_refuse_bad_maps_with_one_error_line() {
         );
         assert!(err.contains(expect), "tsd {all:?}: {err:?} names {expect}");
         assert!(!err.contains("panicked"), "tsd {all:?} panicked: {err}");
+    }
+}
+
+#[test]
+fn an_output_onto_an_input_or_onto_another_output_is_refused_and_the_input_kept() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let copy = |from: &str, name: &str| {
+        let p = dir.path().join(name);
+        std::fs::copy(repo().join(from), &p).expect("copy");
+        p.to_str().expect("utf-8").to_string()
+    };
+    let map = copy("maps/test/room.toml", "room.toml");
+    let yaml = copy("maps/ros/turtlebot3_world.yaml", "tb3.yaml");
+    std::fs::copy(
+        repo().join("maps/ros/turtlebot3_world.pgm"),
+        dir.path().join("turtlebot3_world.pgm"),
+    )
+    .expect("copy the image");
+    let before = |p: &str| std::fs::read(p).expect("read");
+    let (map_bytes, yaml_bytes) = (before(&map), before(&yaml));
+    let other = dir.path().join("x.svg").to_str().unwrap().to_string();
+    let cell = ["--sle-size", "6", "--max-subgoal-distance", "2"];
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["import-map", &yaml, "--out", &yaml], "map_server YAML"),
+        (
+            [&["decompose", "--map", &map][..], &cell, &["--out", &map]].concat(),
+            "map file",
+        ),
+        (
+            [
+                &["eval", "--map", &map, "--trials", "1"][..],
+                &cell,
+                &["--png", &map],
+            ]
+            .concat(),
+            "map file",
+        ),
+        (
+            [
+                &["eval", "--map", "corridor", "--trials", "1"][..],
+                &["--svg", &other, "--png", &other],
+            ]
+            .concat(),
+            "same file as --svg",
+        ),
+    ];
+    for (args, want) in cases {
+        let err = refused(&args);
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+    assert_eq!(before(&map), map_bytes, "the map file was changed");
+    assert_eq!(before(&yaml), yaml_bytes, "the YAML was changed");
+    assert!(!Path::new(&other).exists());
+}
+
+#[test]
+fn a_task_whose_start_is_its_goal_is_planned_and_evaluated_not_a_panic() {
+    // Start and goal within 1e-6 m once panicked in the decomposer (`clamp(1, 0)`).
+    for goal in ["5,1", "5.0000001,1"] {
+        let task = ["--map", "corridor", "--start", "5,1", "--goal", goal];
+        let out = ok(&[&["decompose"][..], &task].concat());
+        assert!(out.contains("1 sub-goals"), "{out}");
+        let trials = ["--trials", "2", "--no-picture", "--json"];
+        let eval = json(&ok(&[&["eval"][..], &task, &trials].concat()));
+        assert_eq!(eval["successes"], 2, "{eval}");
     }
 }

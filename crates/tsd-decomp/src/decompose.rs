@@ -656,6 +656,10 @@ fn turn_at(points: &[Vec2], i: usize) -> f32 {
 
 /// The point at arc length `s` along the chain.
 fn point_at(points: &[Vec2], arc: &[f32], s: f32) -> Vec2 {
+    if points.len() < 2 {
+        // A chain of one point: the start is the goal (within the chain's merge distance).
+        return points[0];
+    }
     let i = arc.partition_point(|a| *a <= s).clamp(1, points.len() - 1);
     let (s0, s1) = (arc[i - 1], arc[i]);
     let t = if s1 > s0 {

@@ -77,6 +77,103 @@ impl Plan {
         self.subgoal_roles.get(i).copied().unwrap_or_default()
     }
 
+    /// Check a plan read from elsewhere (e.g. JSON) for what [`crate::decompose`] guarantees:
+    /// finite numbers, a positive SLE side and sub-goal distance, at least one midpoint,
+    /// sub-goal and sub-task space, per-point lists of matching lengths and index ranges inside
+    /// them. The error names the first field that fails.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = |name: &str, x: f32| {
+            if x.is_finite() && x > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{name} = {x}: must be a positive finite number"))
+            }
+        };
+        positive("sle_size_m", self.sle_size_m)?;
+        positive("max_subgoal_distance_m", self.max_subgoal_distance_m)?;
+        if !(self.clearance_m.is_finite() && self.clearance_m >= 0.0) {
+            return Err(format!(
+                "clearance_m = {}: must be finite and >= 0",
+                self.clearance_m
+            ));
+        }
+        if !(self.path_length_m.is_finite() && self.path_length_m >= 0.0) {
+            return Err(format!(
+                "path_length_m = {}: must be finite and >= 0",
+                self.path_length_m
+            ));
+        }
+        let finite = |name: &str, pts: &[[f32; 2]]| match pts
+            .iter()
+            .position(|p| !(p[0].is_finite() && p[1].is_finite()))
+        {
+            Some(i) => Err(format!("{name}[{i}] = {:?}: not finite", pts[i])),
+            None => Ok(()),
+        };
+        finite("start", &[self.start])?;
+        finite("goal", &[self.goal])?;
+        let empty = |name: &str| Err(format!("{name}: empty (a plan has at least one)"));
+        for (name, list) in [("midpoints", &self.midpoints), ("subgoals", &self.subgoals)] {
+            if list.is_empty() {
+                return empty(name);
+            }
+            finite(name, list)?;
+        }
+        if self.subtask_spaces.is_empty() {
+            return empty("subtask_spaces");
+        }
+        if self.midpoint_clearance_m.len() != self.midpoints.len() {
+            return Err(format!(
+                "midpoint_clearance_m: {} values for {} midpoints",
+                self.midpoint_clearance_m.len(),
+                self.midpoints.len()
+            ));
+        }
+        if !self.subgoal_roles.is_empty() && self.subgoal_roles.len() != self.subgoals.len() {
+            return Err(format!(
+                "subgoal_roles: {} roles for {} sub-goals",
+                self.subgoal_roles.len(),
+                self.subgoals.len()
+            ));
+        }
+        for (k, t) in self.subtask_spaces.iter().enumerate() {
+            let name = |f: &str| format!("subtask_spaces[{k}].{f}");
+            positive(&name("side_m"), t.side_m)?;
+            if !t.yaw_rad.is_finite() {
+                return Err(format!("{} = {}: not finite", name("yaw_rad"), t.yaw_rad));
+            }
+            finite(&name("center"), &[t.center])?;
+            if t.square.len() != 4 {
+                return Err(format!(
+                    "{}: {} corners, not 4",
+                    name("square"),
+                    t.square.len()
+                ));
+            }
+            finite(&name("square"), &t.square)?;
+            for (ring, what) in t
+                .polygons
+                .iter()
+                .zip(std::iter::repeat("polygons"))
+                .chain(t.holes.iter().zip(std::iter::repeat("holes")))
+            {
+                if ring.len() < 3 {
+                    return Err(format!("{}: a ring of {} points", name(what), ring.len()));
+                }
+                finite(&name(what), ring)?;
+            }
+            for (f, [a, b], n) in [
+                ("midpoint_range", t.midpoint_range, self.midpoints.len()),
+                ("subgoal_range", t.subgoal_range, self.subgoals.len()),
+            ] {
+                if a > b || b >= n {
+                    return Err(format!("{} = [{a}, {b}]: outside 0..{n}", name(f)));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The midpoint chain as vectors.
     pub fn midpoint_points(&self) -> Vec<Vec2> {
         self.midpoints

@@ -553,3 +553,61 @@ fn a_decomposer_refuses_a_config_with_another_cell() {
         Err(DecompError::BadParameter { .. })
     ));
 }
+
+#[test]
+fn a_start_at_the_goal_gives_one_sub_goal_at_the_goal() {
+    // A chain of one point (start and goal closer than the chain's merge distance) once
+    // panicked in `point_at` (`clamp(1, 0)`), from every front end that decomposes.
+    for name in ["corridor", "maze", "complex_polygon"] {
+        let map = Map::bundled(name).unwrap();
+        let s = map.task.unwrap().box_start;
+        for goal in [s, s + Vec2::new(1e-7, 0.0), s + Vec2::new(1e-6, 0.0)] {
+            let plan = decompose(&map, s, goal, &DecompConfig::new(8.0, 2.0))
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(plan.subgoals.len(), 1, "{name}: {:?}", plan.subgoals);
+            assert!(v(plan.subgoals[0]).distance(goal) < 1e-5, "{name}");
+            assert_eq!(plan.subtask_spaces.len(), 1, "{name}");
+        }
+    }
+}
+
+#[test]
+fn every_plan_validates_and_a_broken_one_names_its_field() {
+    for (map, cfg, plan) in plans_with(false).into_iter().chain(all_plans()) {
+        if let Err(e) = plan.validate() {
+            panic!("{} L={}: {e}", map.name, cfg.sle_size_m);
+        }
+    }
+    let (_, _, good) = all_plans().swap_remove(0);
+    type Break = fn(&mut Plan);
+    let cases: [(Break, &str); 8] = [
+        (|p| p.sle_size_m = -8.0, "sle_size_m"),
+        (
+            |p| p.max_subgoal_distance_m = f32::NAN,
+            "max_subgoal_distance_m",
+        ),
+        (|p| p.subgoals.clear(), "subgoals: empty"),
+        (|p| p.subtask_spaces.clear(), "subtask_spaces: empty"),
+        (|p| p.goal = [f32::INFINITY, 0.0], "goal"),
+        (
+            |p| p.midpoint_clearance_m.pop().map(|_| ()).unwrap(),
+            "midpoint_clearance_m",
+        ),
+        (
+            |p| p.subtask_spaces[0].subgoal_range = [0, 999],
+            "subgoal_range",
+        ),
+        (
+            |p| p.subtask_spaces[0].polygons = vec![vec![[0.0, 0.0]]],
+            "polygons",
+        ),
+    ];
+    for (f, field) in cases {
+        let mut p = good.clone();
+        f(&mut p);
+        match p.validate() {
+            Err(e) => assert!(e.contains(field), "{field}: {e}"),
+            Ok(()) => panic!("a plan broken at {field} validated"),
+        }
+    }
+}

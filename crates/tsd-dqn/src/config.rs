@@ -500,10 +500,10 @@ impl DqnConfig {
             "overlapped collection needs train_unit = \"step\"",
         )?;
         check(
-            self.gradient_steps <= MAX_GRADIENT_STEPS,
+            (1..=MAX_GRADIENT_STEPS).contains(&self.gradient_steps),
             "gradient_steps",
             self.gradient_steps,
-            &format!("must be at most {MAX_GRADIENT_STEPS}"),
+            &format!("must be in 1..={MAX_GRADIENT_STEPS} (0 would never train)"),
         )?;
         check(
             self.total_timesteps > 0 || self.max_episodes > 0,

@@ -169,11 +169,17 @@ impl Model {
                 ),
             ));
         }
-        if !(meta.sle_size_m.is_finite() && meta.sle_size_m > 0.0) {
+        let sle_range = tsd_sim::MIN_SLE_SIDE_M..=tsd_sim::MAX_SLE_SIDE_M;
+        if !sle_range.contains(&meta.sle_size_m) {
             return Err(DqnError::bad_model(
                 path,
                 "sle_size_m",
-                format!("{} is not a positive finite length", meta.sle_size_m),
+                format!(
+                    "{} is not an SLE side ({} to {} m)",
+                    meta.sle_size_m,
+                    sle_range.start(),
+                    sle_range.end()
+                ),
             ));
         }
         let st = file.tensors()?;

@@ -10,6 +10,10 @@ use tsd_decomp::{DecompConfig, Plan};
 use crate::errors::{config_err, decomp_err, PlanError};
 use crate::map::{finite_point, pairs_array, MapArg};
 
+/// The widest indent `Plan.to_json` takes (each level repeats it on every line: a huge one
+/// would allocate gigabytes).
+const MAX_JSON_INDENT: usize = 16;
+
 /// The result of task space decomposition: the midpoint chain, the sub-task spaces (squares and
 /// their free-space polygons) and the sub-goals, the last of which is the goal.
 #[pyclass(name = "Plan", module = "tsd._tsd", frozen, eq)]
@@ -26,12 +30,22 @@ impl PyPlan {
     fn from_json(text: &str) -> PyResult<PyPlan> {
         let inner: Plan = serde_json::from_str(text)
             .map_err(|e| PlanError::new_err(format!("invalid plan json: {e}")))?;
+        inner
+            .validate()
+            .map_err(|e| PlanError::new_err(format!("invalid plan json: {e}")))?;
         Ok(PyPlan { inner })
     }
 
     /// The plan as JSON text (the same as `tsd decompose --json`).
     #[pyo3(signature = (indent = None))]
     fn to_json(&self, indent: Option<usize>) -> PyResult<String> {
+        if let Some(n) = indent.filter(|n| *n > MAX_JSON_INDENT) {
+            return Err(config_err(
+                "indent",
+                n,
+                &format!("at most {MAX_JSON_INDENT} spaces"),
+            ));
+        }
         let text = match indent {
             None => serde_json::to_string(&self.inner),
             Some(n) => {

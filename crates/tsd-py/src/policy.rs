@@ -210,6 +210,28 @@ pub enum ModelArg {
     Path(PathBuf),
 }
 
+/// One observation's values, copied out of a strided view when it is not contiguous.
+fn contiguous(a: &PyReadonlyArray1<'_, f32>) -> Vec<f32> {
+    match a.as_slice() {
+        Ok(s) => s.to_vec(),
+        Err(_) => a.as_array().iter().copied().collect(),
+    }
+}
+
+/// Refuse a NaN or infinite observation value (`d` values a row), naming where it is: the
+/// network would give an arbitrary action for it.
+fn check_finite(values: &[f32], d: usize) -> PyResult<()> {
+    match values.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(ConfigError::new_err(format!(
+            "invalid obs: {} at row {}, element {}: observations must be finite",
+            values[i],
+            i / d.max(1),
+            i % d.max(1)
+        ))),
+    }
+}
+
 #[pymethods]
 impl PyPolicy {
     /// Load a model: a path to a `.safetensors` file, or the name of a shipped model
@@ -230,9 +252,10 @@ impl PyPolicy {
     fn act<'py>(&mut self, py: Python<'py>, obs: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
         match extract_obs(obs)? {
             Obs::One(a) => {
-                let row = a.as_slice()?;
+                let row = contiguous(&a);
                 self.check_dim(row.len())?;
-                let action = self.policy.act(row);
+                check_finite(&row, row.len())?;
+                let action = self.policy.act(&row);
                 Ok(action.into_pyobject(py)?.into_any().unbind())
             }
             Obs::Many(a) => {
@@ -243,6 +266,7 @@ impl PyPolicy {
                     Ok(s) => s.to_vec(),
                     Err(_) => a.as_array().iter().copied().collect(),
                 };
+                check_finite(&flat, d)?;
                 let policy = &mut self.policy;
                 let out = py.detach(|| {
                     let mut out = vec![0usize; n];
@@ -263,9 +287,10 @@ impl PyPolicy {
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         match extract_obs(obs)? {
             Obs::One(a) => {
-                let row = a.as_slice()?;
+                let row = contiguous(&a);
                 self.check_dim(row.len())?;
-                Ok(PyArray1::from_slice(py, self.policy.q_values(row)))
+                check_finite(&row, row.len())?;
+                Ok(PyArray1::from_slice(py, self.policy.q_values(&row)))
             }
             Obs::Many(_) => Err(ConfigError::new_err(
                 "invalid obs: q_values takes one observation (1-D)",

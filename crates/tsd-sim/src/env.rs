@@ -32,6 +32,11 @@ use crate::{Environment, Lidar, PhysicsConfig, Result, SimError, StepOutcome, Ve
 pub const PAPER_ACTIONS: [(f32, f32); 5] =
     [(0.3, 0.0), (0.3, 1.0), (0.3, -1.0), (0.0, 1.0), (0.0, -1.0)];
 
+/// The smallest SLE side, m: a box 0.6 m from every wall and a goal 1 m away need 3 m.
+pub const MIN_SLE_SIDE_M: f32 = 3.0;
+/// The largest SLE side, m: the largest coordinate a map may have.
+pub const MAX_SLE_SIDE_M: f32 = tsd_decomp::map::MAX_COORD_M;
+
 /// Reset rule: the box's centre keeps at least this distance from the walls, m.
 pub const BOX_WALL_MARGIN_M: f32 = 0.6;
 /// Reset rule: the robot's distance from the box's centre, m (uniform in this range).
@@ -286,7 +291,7 @@ fn wrap_angle(a: f32) -> f32 {
 impl PushEnv {
     /// The standard learning environment: an empty walled `size_m × size_m` square (`size_m ≥ 3`).
     pub fn sle(size_m: f32, cfg: EnvConfig) -> Result<PushEnv> {
-        if !size_m.is_finite() || size_m < 3.0 {
+        if !size_m.is_finite() || size_m < MIN_SLE_SIDE_M {
             return Err(SimError::BadConfig {
                 name: "size_m".into(),
                 value: size_m.to_string(),
@@ -616,8 +621,8 @@ impl PushEnv {
 
     /// Place everything explicitly and start an episode (the caller's placement on a map).
     ///
-    /// Errors when a value is not finite, the box or the robot is not in the free space, or the
-    /// robot overlaps the box.
+    /// Errors when a value is not finite, the box or the robot is not in the free space, the goal
+    /// lies outside the map's boundary, or the robot overlaps the box.
     pub fn set_state(
         &mut self,
         box_pos: Vec2,
@@ -633,8 +638,7 @@ impl PushEnv {
         finite("robot_pos.x", robot_pos.x)?;
         finite("robot_pos.y", robot_pos.y)?;
         finite("robot_heading_rad", robot_heading_rad)?;
-        finite("goal.x", goal.x)?;
-        finite("goal.y", goal.y)?;
+        self.check_goal(goal)?;
         if !self.box_fits(box_pos, box_yaw_rad) {
             return Err(SimError::Placement {
                 what: "box".into(),
@@ -744,11 +748,27 @@ impl PushEnv {
         self.observe();
     }
 
+    /// A goal is finite and inside the map's boundary: one outside could never be reached, and
+    /// its distance would leave the observation's declared bounds.
+    fn check_goal(&self, goal: Vec2) -> Result<()> {
+        check_finite("goal.x", goal.x)?;
+        check_finite("goal.y", goal.y)?;
+        if !self.map.boundary.contains(goal) {
+            return Err(SimError::Placement {
+                what: "goal".into(),
+                problem: format!(
+                    "a goal at ({}, {}) lies outside the boundary of map {:?}",
+                    goal.x, goal.y, self.map.name
+                ),
+            });
+        }
+        Ok(())
+    }
+
     /// Move the goal (the runner's sub-goals). The observation and the progress reward follow it
     /// from now on (no reward jump). Moving the goal after a success continues the episode.
     pub fn set_goal(&mut self, goal: Vec2) -> Result<()> {
-        check_finite("goal.x", goal.x)?;
-        check_finite("goal.y", goal.y)?;
+        self.check_goal(goal)?;
         self.goal = goal;
         if self.end == EndReason::Success {
             self.end = EndReason::None;

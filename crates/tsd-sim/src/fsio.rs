@@ -13,14 +13,38 @@ use std::path::Path;
 ///
 /// The file gets the permissions `File::create` gives (0o666 less the umask on Unix). The
 /// parent folder must exist. A path without a file name (`""`, `/`, `..`) is an
-/// [`std::io::ErrorKind::InvalidInput`] error. On failure the temporary file is removed and
-/// `path` is left as it was.
+/// [`std::io::ErrorKind::InvalidInput`] error. A symbolic link is followed: its target is
+/// replaced and the link stays. An existing path that is not a regular file (a folder, a device
+/// such as `/dev/full`, a FIFO, a socket) is refused with `InvalidInput`, not replaced by a
+/// file. On failure the temporary file is removed and `path` is left as it was.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::{Error, ErrorKind};
     if path.file_name().is_none() {
-        return Err(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
             "the path does not name a file",
         ));
+    }
+    let resolved;
+    let path = match std::fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_symlink() => {
+            resolved = std::fs::canonicalize(path).map_err(|e| {
+                Error::new(
+                    e.kind(),
+                    format!("a symbolic link whose target cannot be resolved: {e}"),
+                )
+            })?;
+            resolved.as_path()
+        }
+        _ => path,
+    };
+    if let Ok(m) = std::fs::metadata(path) {
+        if !m.is_file() {
+            return Err(Error::new(
+                ErrorKind::InvalidInput,
+                "exists and is not a regular file (a folder, device, FIFO or socket): not replaced",
+            ));
+        }
     }
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
@@ -88,6 +112,41 @@ mod tests {
             mode(&plain),
             "not the private 0o600 of a temporary file"
         );
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_symbolic_link_is_followed_and_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let (target, link) = (dir.path().join("target.bin"), dir.path().join("link.bin"));
+        std::fs::write(&target, b"old").unwrap();
+        std::os::unix::fs::symlink(&target, &link).unwrap();
+        write_atomic(&link, b"new").unwrap();
+        assert_eq!(std::fs::read(&target).unwrap(), b"new");
+        assert!(std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_fifo_or_a_folder_is_refused_and_left_alone() {
+        use std::os::unix::fs::FileTypeExt;
+        let dir = tempfile::tempdir().unwrap();
+        let fifo = dir.path().join("fifo");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if made.map(|s| s.success()).unwrap_or(false) {
+            let err = write_atomic(&fifo, b"x").unwrap_err();
+            assert_eq!(err.kind(), std::io::ErrorKind::InvalidInput, "{err}");
+            let ft = std::fs::symlink_metadata(&fifo).unwrap().file_type();
+            assert!(ft.is_fifo(), "the FIFO was replaced");
+        }
+        let sub = dir.path().join("sub");
+        std::fs::create_dir(&sub).unwrap();
+        let err = write_atomic(&sub, b"x").unwrap_err();
+        assert!(err.to_string().contains("not a regular file"), "{err}");
+        assert!(sub.is_dir());
     }
 
     #[test]

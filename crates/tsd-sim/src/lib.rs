@@ -23,7 +23,10 @@ pub mod world;
 pub use batch::{AutoReset, BatchEnv, EnvStep};
 pub use bench::{bench_sim, SimBench, SimBenchConfig};
 pub use building_sle::SleRegime;
-pub use env::{EndReason, EnvConfig, PushEnv, StepInfo, StepResult, PAPER_ACTIONS};
+pub use env::{
+    EndReason, EnvConfig, PushEnv, StepInfo, StepResult, MAX_SLE_SIDE_M, MIN_SLE_SIDE_M,
+    PAPER_ACTIONS,
+};
 pub use error::{Result, SimError};
 pub use eval::{
     check_trials, evaluate, evaluate_plan, EvalConfig, EvalReport, EvalTask, TrialResult,

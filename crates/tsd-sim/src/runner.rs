@@ -37,6 +37,14 @@ use tsd_decomp::{DecompConfig, Decomposer, Map, Plan, SubgoalRole, WallIndex};
 
 use crate::{EndReason, Policy, PushEnv, Result, SimError, StepInfo, Vec2};
 
+/// The largest step budget of one sub-goal: 100 times the paper's 1000 (a trial of a few
+/// sub-goals at this budget already runs for minutes; 2^32 - 1 ran for hours and could not be
+/// interrupted from Python).
+pub const MAX_BUDGET_PER_SUBGOAL: u32 = 100_000;
+
+/// The most re-plans of one transport [`RunnerConfig::max_replans`] takes.
+pub const MAX_REPLANS: u32 = 1000;
+
 /// Parameters of [`run_transport`] and [`Transport`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -142,8 +150,19 @@ impl RunnerConfig {
                 return Err(bad(name, r.to_string(), "must be finite and positive"));
             }
         }
-        if self.budget_per_subgoal == 0 {
-            return Err(bad("budget_per_subgoal", "0".into(), "must be at least 1"));
+        if !(1..=MAX_BUDGET_PER_SUBGOAL).contains(&self.budget_per_subgoal) {
+            return Err(bad(
+                "budget_per_subgoal",
+                self.budget_per_subgoal.to_string(),
+                &format!("must be in 1..={MAX_BUDGET_PER_SUBGOAL} steps"),
+            ));
+        }
+        if self.max_replans > MAX_REPLANS {
+            return Err(bad(
+                "max_replans",
+                self.max_replans.to_string(),
+                &format!("must be at most {MAX_REPLANS}"),
+            ));
         }
         if self.recovery {
             if self.stall_steps == 0 {

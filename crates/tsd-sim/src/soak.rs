@@ -80,9 +80,9 @@ pub struct SoakReport {
 }
 
 impl SoakReport {
-    /// Whether nothing broke.
+    /// Whether nothing broke, and every map was stepped (a map given no steps tested nothing).
     pub fn passed(&self) -> bool {
-        self.violation_count == 0
+        self.violation_count == 0 && self.maps.iter().all(|m| m.steps > 0)
     }
 }
 

@@ -220,6 +220,25 @@ fn bad_actions_and_steps_before_reset_are_errors() {
         env.set_goal(Vec2::new(f32::NAN, 1.0)).is_err(),
         "a NaN goal is refused"
     );
+    // A goal outside the walls was accepted: never reachable, its distance outside the
+    // observation's declared bounds.
+    let goal_before = env.goal();
+    for g in [
+        Vec2::new(100.0, 100.0),
+        Vec2::new(-0.1, 3.0),
+        Vec2::new(3.0, 6.5),
+    ] {
+        match env.set_goal(g) {
+            Err(SimError::Placement { what, problem }) => {
+                assert_eq!(what, "goal");
+                assert!(problem.contains("outside the boundary"), "{problem}");
+            }
+            other => panic!("a goal at {g:?} gave {other:?}"),
+        }
+        let placed = env.set_state(Vec2::new(3.0, 3.0), 0.0, Vec2::new(1.5, 3.0), 0.0, g);
+        assert!(placed.is_err(), "set_state took the goal {g:?}");
+    }
+    assert_eq!(env.goal(), goal_before, "a refused goal moved the goal");
 }
 
 #[test]
