@@ -275,3 +275,20 @@ def test_vector_seeds_must_be_integers_and_strided_actions_are_actions() -> None
 def test_a_sub_goal_budget_beyond_the_maximum_is_refused_before_it_runs() -> None:
     with pytest.raises(tsd.ConfigError, match="budget_per_subgoal"):
         tsd.evaluate(map="maze", tsd=False, runner="paper", trials=1, subgoal_budget=2**32 - 1)
+
+
+def test_a_bool_is_not_an_action_and_flags_are_not_dropped() -> None:
+    env = tsd.PushBoxEnv()
+    env.reset(seed=0)
+    with pytest.raises(tsd.ActionError, match="bool"):
+        env.step(True)
+    with pytest.raises(tsd.ModelError, match="not a model file"):
+        tsd.Policy.load("/dev/null")
+
+
+def test_transport_start_checks_the_replanner_settings() -> None:
+    env = tsd.PushEnv()
+    env.reset(0)
+    for sle, dmax, name in [(math.nan, 2.0, "sle_size"), (8.0, math.nan, "max_subgoal")]:
+        with pytest.raises(tsd.ConfigError, match=name):
+            env.transport_start([(4.0, 4.0)], runner="buildings", sle_size=sle, max_subgoal_distance=dmax)

@@ -100,6 +100,8 @@ def observation_space(config_json: Optional[str], map_bounds: tuple[Any, Any]) -
 
 
 def _action(action: Any, n: int) -> int:
+    if isinstance(action, (bool, np.bool_)):  # True is an int to Python, not an action
+        raise ActionError(f"action {action!r} is a bool, not an action of Discrete({n})")
     try:
         a = operator.index(action)
     except TypeError:

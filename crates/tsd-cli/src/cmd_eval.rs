@@ -33,10 +33,10 @@ pub struct EvalArgs {
     #[arg(long, value_parser = parse_positive)]
     sle_size: Option<f32>,
     /// Maximum distance between sub-goals d_max, m (at most L/2; default L/2 capped at 4 m).
-    #[arg(long, value_parser = parse_positive, conflicts_with = "no_tsd")]
+    #[arg(long, value_parser = parse_positive, conflicts_with = "no_tsd", requires = "map")]
     max_subgoal_distance: Option<f32>,
     /// Drive straight to the goal without decomposition (the paper's Table 4 baseline).
-    #[arg(long)]
+    #[arg(long, requires = "map")]
     no_tsd: bool,
     /// Trials (map: the paper's 200; SLE: 100 fresh episodes); at most 100000.
     #[arg(long, value_parser = parse_trials)]
@@ -45,36 +45,36 @@ pub struct EvalArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// The box's start (X,Y in metres) instead of the map's default task.
-    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true, requires = "map")]
     start: Option<Vec2>,
     /// The goal (X,Y in metres) instead of the map's default task.
-    #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
+    #[arg(long, value_parser = parse_point, allow_hyphen_values = true, requires = "map")]
     goal: Option<Vec2>,
     /// Print one JSON object instead of the table.
     #[arg(long)]
     json: bool,
     /// Write a picture of the plan and the box's trajectories (SVG).
-    #[arg(long)]
+    #[arg(long, requires = "map")]
     svg: Option<PathBuf>,
     /// Write a picture of the plan and the box's trajectories (PNG). Default for a map:
     /// out/eval_<map>.png (pass --no-picture to skip).
-    #[arg(long)]
+    #[arg(long, requires = "map")]
     png: Option<PathBuf>,
     /// Write no picture.
-    #[arg(long)]
+    #[arg(long, requires = "map", conflicts_with_all = ["png", "svg"])]
     no_picture: bool,
     /// Decomposition settings (a TOML file of `DecompConfig` fields, e.g. clearance_m,
     /// min_clearance_m, margin_m, visible_subgoals) over the defaults (with --paper: over the
     /// paper's planner); L and d_max come from the flags.
-    #[arg(long)]
+    #[arg(long, requires = "map")]
     decomp_config: Option<PathBuf>,
     /// The sub-goal runner on a map: `buildings` (default: doorway entries, recovery by
     /// re-planning, wall-safe actions) or `paper` (Algorithm 5 as published).
-    #[arg(long, value_parser = ["paper", "buildings"])]
+    #[arg(long, value_parser = ["paper", "buildings"], requires = "map")]
     runner: Option<String>,
     /// Runner settings (a TOML file of `RunnerConfig` fields, e.g. entry_radius_m, recovery,
     /// stall_steps, safety_margin_m) over the chosen runner.
-    #[arg(long)]
+    #[arg(long, requires = "map")]
     runner_config: Option<PathBuf>,
     /// Which shipped models: `buildings` (trained in the SLE's building regime,
     /// models/buildings<L>.safetensors) or `paper` (the empty SLE, models/sle<L>.safetensors).
@@ -87,7 +87,7 @@ pub struct EvalArgs {
     paper: bool,
     /// In the SLE (no --map): what the resets draw, `empty` or `buildings` (default: the
     /// regime the model was trained in).
-    #[arg(long, value_parser = crate::cmd_train::parse_regime)]
+    #[arg(long, value_parser = crate::cmd_train::parse_regime, conflicts_with = "map")]
     sle_regime: Option<tsd_sim::SleRegime>,
     #[command(flatten)]
     gif: GifArgs,

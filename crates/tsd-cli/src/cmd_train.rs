@@ -143,7 +143,7 @@ pub fn parse_regime(s: &str) -> std::result::Result<SleRegime, String> {
 fn resolve_config(args: &TrainArgs) -> Result<DqnConfig> {
     let mut cfg = DqnConfig::preset(&args.preset)?;
     if let Some(path) = &args.config {
-        let text = std::fs::read_to_string(path)
+        let text = tsd_sim::fsio::read_regular_to_string(path)
             .with_context(|| format!("reading config {}", path.display()))?;
         // The file overrides the preset field by field.
         let over: toml::Value = toml::from_str(&text).map_err(|e| {
@@ -175,7 +175,7 @@ fn resolve_config(args: &TrainArgs) -> Result<DqnConfig> {
 /// square its resolved `config.toml` names.
 fn check_resumed_sle(out: &Path, sle: f32) -> Result<()> {
     let path = out.join("config.toml");
-    let text = std::fs::read_to_string(&path).with_context(|| {
+    let text = tsd_sim::fsio::read_regular_to_string(&path).with_context(|| {
         format!(
             "--resume: reading {} to check the run's --sle-size",
             path.display()

@@ -233,7 +233,7 @@ where
     let Some(path) = path else {
         return Ok(base);
     };
-    let text = std::fs::read_to_string(path)
+    let text = tsd_sim::fsio::read_regular_to_string(path)
         .with_context(|| format!("reading {what} {}", path.display()))?;
     let over: toml::Table = toml::from_str(&text).map_err(|e| {
         anyhow::anyhow!(

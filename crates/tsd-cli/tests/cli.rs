@@ -1448,3 +1448,50 @@ fn a_task_whose_start_is_its_goal_is_planned_and_evaluated_not_a_panic() {
         assert_eq!(eval["successes"], 2, "{eval}");
     }
 }
+
+#[cfg(unix)]
+#[test]
+fn special_files_as_inputs_and_map_only_flags_in_the_sle_are_refused() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let run = dir.path().join("run");
+    let run = run.to_str().expect("utf-8");
+    // `/dev/zero` as a map or config once read until memory ran out.
+    for (args, want) in [
+        (vec!["eval", "--map", "/dev/zero"], "not a regular file"),
+        (
+            vec!["decompose", "--map", "/dev/zero"],
+            "not a regular file",
+        ),
+        (
+            vec![
+                "train",
+                "--sle-size",
+                "6",
+                "--config",
+                "/dev/zero",
+                "--out",
+                run,
+            ],
+            "not a regular file",
+        ),
+        (
+            vec!["eval", "--sle-size", "6", "--model", "/dev/null"],
+            "not a regular file",
+        ),
+    ] {
+        let err = refused(&args);
+        assert!(err.contains(want), "{args:?}: {err}");
+    }
+    assert!(!Path::new(run).exists(), "a refused train made its folder");
+    // Flags of a map's evaluation were dropped in silence in the SLE.
+    for extra in [
+        &["--start", "1,1"][..],
+        &["--runner", "paper"],
+        &["--max-subgoal-distance", "2"],
+        &["--no-picture"],
+    ] {
+        let args = [&["eval", "--sle-size", "6", "--trials", "1"][..], extra].concat();
+        let out = tsd(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?} was accepted");
+    }
+}

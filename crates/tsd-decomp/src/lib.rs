@@ -8,6 +8,7 @@ pub mod clearance;
 pub mod coarse;
 pub mod decompose;
 pub mod error;
+pub mod fsio;
 mod grid_astar;
 pub mod map;
 pub mod midpoints;

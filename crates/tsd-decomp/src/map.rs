@@ -437,7 +437,7 @@ impl Map {
     /// Load a map file (TOML). Errors name the file.
     pub fn load(path: impl AsRef<Path>) -> Result<Map> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| DecompError::Io {
+        let text = crate::fsio::read_regular_to_string(path).map_err(|source| DecompError::Io {
             path: path.to_path_buf(),
             source,
         })?;

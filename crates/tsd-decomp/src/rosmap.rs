@@ -224,10 +224,11 @@ impl OccupancyGrid {
     pub fn load(yaml_path: impl AsRef<Path>) -> Result<OccupancyGrid> {
         let yaml_path = yaml_path.as_ref();
         let file = yaml_path.display().to_string();
-        let text = std::fs::read_to_string(yaml_path).map_err(|source| DecompError::Io {
-            path: yaml_path.to_path_buf(),
-            source,
-        })?;
+        let text =
+            crate::fsio::read_regular_to_string(yaml_path).map_err(|source| DecompError::Io {
+                path: yaml_path.to_path_buf(),
+                source,
+            })?;
         let y: YamlFile = yaml_serde::from_str(&text).map_err(|e| DecompError::Parse {
             origin: file.clone(),
             message: e.to_string(),

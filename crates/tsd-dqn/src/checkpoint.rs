@@ -75,7 +75,7 @@ pub(crate) struct LoadedFile {
 impl LoadedFile {
     /// Read `path`.
     pub fn read(path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|e| DqnError::io(path, e))?;
+        let bytes = tsd_sim::fsio::read_regular(path).map_err(|e| DqnError::io(path, e))?;
         Ok(LoadedFile {
             path: path.to_path_buf(),
             bytes,

@@ -325,7 +325,8 @@ impl DqnConfig {
 
     /// Read and parse a TOML file (see [`DqnConfig::from_toml_str`]).
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| DqnError::io(path, e))?;
+        let text =
+            tsd_sim::fsio::read_regular_to_string(path).map_err(|e| DqnError::io(path, e))?;
         let cfg: DqnConfig = toml::from_str(&text).map_err(|e| DqnError::ConfigFile {
             path: path.to_path_buf(),
             problem: e.to_string(),

@@ -153,6 +153,13 @@ fn resolve_model(py: Python<'_>, name_or_path: &Path) -> PyResult<ModelSource> {
     if name_or_path.is_file() {
         return Ok(ModelSource::File(name_or_path.to_path_buf()));
     }
+    if name_or_path.exists() {
+        // A folder, a device (`/dev/null`), a FIFO: there, but not a model file.
+        return Err(ModelError::new_err(format!(
+            "{}: exists but is not a model file (a folder or a special file)",
+            name_or_path.display()
+        )));
+    }
     let text = name_or_path.to_string_lossy().to_string();
     let bare = !text.contains(['/', '\\']) && !text.ends_with(".safetensors");
     if !bare {

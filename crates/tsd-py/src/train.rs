@@ -66,7 +66,7 @@ fn config_overrides(py: Python<'_>, config: &Bound<'_, PyAny>) -> PyResult<serde
 
 fn read_config_file(path: &Path) -> PyResult<(String, String)> {
     let shown = path.display().to_string();
-    match std::fs::read_to_string(path) {
+    match tsd_sim::fsio::read_regular_to_string(path) {
         Ok(t) => Ok((t, shown)),
         Err(e) => Err(io_error(&e, &shown, format!("reading config {shown}: {e}"))),
     }
@@ -116,7 +116,7 @@ fn parse_regime(s: &str) -> PyResult<SleRegime> {
 fn check_resumed_sle(out: &Path, sle: f32) -> PyResult<()> {
     let path = out.join("config.toml");
     let shown = path.display().to_string();
-    let text = std::fs::read_to_string(&path).map_err(|e| {
+    let text = tsd_sim::fsio::read_regular_to_string(&path).map_err(|e| {
         io_error(
             &e,
             &shown,

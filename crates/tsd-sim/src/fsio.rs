@@ -6,7 +6,9 @@
 //! destination, and then the folder itself is synced so that the rename is durable too.
 
 use std::io::Write;
+
 use std::path::Path;
+pub use tsd_decomp::fsio::{read_regular, read_regular_to_string};
 
 /// Write `bytes` to `path` atomically and durably: a temporary sibling (through `tempfile`),
 /// `fsync` of the file, `rename` onto `path`, then `fsync` of the folder (on Unix).

@@ -36,7 +36,7 @@ fn err(path: &Path, problem: impl Into<String>) -> DecompError {
 
 /// Read a PGM or PNG image, chosen by its magic bytes (not its extension).
 pub(crate) fn read_image(path: &Path) -> Result<GrayImage> {
-    let bytes = std::fs::read(path).map_err(|source| DecompError::Io {
+    let bytes = crate::fsio::read_regular(path).map_err(|source| DecompError::Io {
         path: path.to_path_buf(),
         source,
     })?;
