@@ -292,3 +292,15 @@ def test_transport_start_checks_the_replanner_settings() -> None:
     for sle, dmax, name in [(math.nan, 2.0, "sle_size"), (8.0, math.nan, "max_subgoal")]:
         with pytest.raises(tsd.ConfigError, match=name):
             env.transport_start([(4.0, 4.0)], runner="buildings", sle_size=sle, max_subgoal_distance=dmax)
+
+
+def test_numpy_numbers_are_numbers_and_floats_are_not_truncated_to_ints() -> None:
+    env = tsd.TransportEnv(
+        map="corridor", subgoal_radius=np.float32(0.5), subgoal_budget=np.int64(500)
+    )
+    assert env.subgoal_radius == 0.5 and env.subgoal_budget == 500
+    with pytest.raises(tsd.ConfigError, match="subgoal_budget"):
+        tsd.TransportEnv(map="corridor", subgoal_budget=2**40)
+    for bad in (2.5, "480", True, 0):
+        with pytest.raises(tsd.ConfigError, match="render_width"):
+            tsd.PushBoxEnv(render_mode="rgb_array", render_width=bad)

@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __version__: str
+MAX_SUBGOAL_BUDGET: int
 __all__ = [
     "ActionError",
     "ConfigError",
@@ -24,6 +25,7 @@ __all__ = [
     "TsdError",
     "VectorPushEnv",
     "__version__",
+    "MAX_SUBGOAL_BUDGET",
     "builtin_models",
     "decompose",
     "evaluate",

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 import operator
 from typing import Any, Optional, SupportsFloat, Union, cast
 
@@ -97,6 +98,21 @@ def observation_space(config_json: Optional[str], map_bounds: tuple[Any, Any]) -
         else:
             high.append(math.ceil(diagonal / e["scale_m"] * 1000.0 + 1.0) / 1000.0)
     return spaces.Box(np.asarray(low, np.float32), np.asarray(high, np.float32), dtype=np.float32)
+
+
+def _is_bool(x: Any) -> bool:
+    return isinstance(x, (bool, np.bool_))
+
+
+def check_int(name: str, value: Any, lo: int = 1, hi: Optional[int] = None) -> int:
+    """``value`` as an ``int`` in [lo, hi] (a Python or numpy integer; a bool, a float or a
+    string is refused, not truncated), or a ``ConfigError`` naming ``name``."""
+    if _is_bool(value) or not isinstance(value, numbers.Integral):
+        raise ConfigError(f"invalid {name} = {value!r}: must be an integer")
+    if value < lo or (hi is not None and value > hi):
+        top = "" if hi is None else f" and at most {hi}"
+        raise ConfigError(f"invalid {name} = {value}: must be at least {lo}{top}")
+    return int(value)
 
 
 def _action(action: Any, n: int) -> int:
@@ -215,7 +231,7 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
             render_width=render_width,
         )
         self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
-        self.render_width = int(render_width)
+        self.render_width = check_int("render_width", render_width)
         cfg = _merge_config(config, n_rays, max_steps, lidar_noise_std)
         self._env = _tsd.PushEnv(sle_size=sle_size, config=_config_json(cfg))
         self.sle_size = float(sle_size)
@@ -374,22 +390,20 @@ class TransportEnv(gym.Env[ObsType, ActType]):
             raise ConfigError(f"invalid runner = {runner!r}: expected 'paper' or 'buildings'")
         self.runner = runner
         self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
-        self.render_width = int(render_width)
-        if not (isinstance(subgoal_radius, (int, float)) and 0 < subgoal_radius < math.inf):
+        self.render_width = check_int("render_width", render_width)
+        if not (
+            isinstance(subgoal_radius, numbers.Real)
+            and not _is_bool(subgoal_radius)
+            and 0 < subgoal_radius < math.inf
+        ):
             raise ConfigError(
                 f"invalid subgoal_radius = {subgoal_radius!r}: must be a positive finite number"
             )
-        if (
-            isinstance(subgoal_budget, bool)
-            or not isinstance(subgoal_budget, int)
-            or subgoal_budget < 1
-        ):
-            raise ConfigError(
-                f"invalid subgoal_budget = {subgoal_budget!r}: must be a positive integer"
-            )
         self.subgoal_radius = float(subgoal_radius)
         self._subgoal_radius_f32 = float(np.float32(subgoal_radius))
-        self.subgoal_budget = subgoal_budget
+        self.subgoal_budget = check_int(
+            "subgoal_budget", subgoal_budget, 1, _tsd.MAX_SUBGOAL_BUDGET
+        )
         the_map = map if isinstance(map, Map) else _tsd.load_map(map)
         self.map = the_map
         self.plan: Optional[Plan]

@@ -19,6 +19,7 @@ from tsd.env import (
     _check_render_mode,
     _config_json,
     _merge_config,
+    check_int,
     check_seed,
     native_seed,
     observation_space,
@@ -83,7 +84,7 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
         if num_envs < 1:
             raise ConfigError(f"invalid num_envs = {num_envs}: must be a positive integer")
         self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
-        self.render_width = int(render_width)
+        self.render_width = check_int("render_width", render_width)
         cfg = _merge_config(config, n_rays, max_steps, lidar_noise_std)
         self._native = _tsd.VectorPushEnv(
             int(num_envs), sle_size=sle_size, config=_config_json(cfg)

@@ -34,6 +34,10 @@ mod _tsd {
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
         tsd_dqn::pin_matmul_threads(false);
-        m.add("__version__", env!("CARGO_PKG_VERSION"))
+        m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+        m.add(
+            "MAX_SUBGOAL_BUDGET",
+            tsd_sim::runner::MAX_BUDGET_PER_SUBGOAL,
+        )
     }
 }
