@@ -304,3 +304,11 @@ def test_numpy_numbers_are_numbers_and_floats_are_not_truncated_to_ints() -> Non
     for bad in (2.5, "480", True, 0):
         with pytest.raises(tsd.ConfigError, match="render_width"):
             tsd.PushBoxEnv(render_mode="rgb_array", render_width=bad)
+
+
+def test_an_initial_model_of_other_sizes_names_hidden(tmp_path: Path) -> None:
+    with pytest.raises(tsd.ConfigError, match="hidden.*initial model"):
+        tsd.train(
+            6.0, init_model="sle6", config={"hidden": [8]}, max_episodes=1, progress=False,
+            out=tmp_path / "run",
+        )

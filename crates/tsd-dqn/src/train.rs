@@ -917,6 +917,17 @@ impl<E: Environment + 'static> Trainer<E> {
     /// Start from `net`'s weights (online and target): fine-tuning a trained model. Call it
     /// before [`Trainer::run`]; the sizes must match the configuration's.
     pub fn init_weights(&mut self, net: &QNetwork) -> Result<()> {
+        let want = self.learner.online().sizes();
+        if net.sizes() != want {
+            return Err(DqnError::Config {
+                field: "hidden".into(),
+                value: format!("{:?}", &want[1..want.len() - 1]),
+                problem: format!(
+                    "the initial model's network has layer sizes {:?}, this configuration's are {want:?}",
+                    net.sizes()
+                ),
+            });
+        }
         self.learner.set_weights(net)
     }
 
