@@ -312,3 +312,4 @@ def test_an_initial_model_of_other_sizes_names_hidden(tmp_path: Path) -> None:
             6.0, init_model="sle6", config={"hidden": [8]}, max_episodes=1, progress=False,
             out=tmp_path / "run",
         )
+    assert not (tmp_path / "run").exists(), "a refused run left its folder behind"

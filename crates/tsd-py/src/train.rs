@@ -300,8 +300,6 @@ pub fn train<'py>(
                 return Err(PyFileExistsError::new_err((17, problem, shown.clone())));
             }
         }
-        std::fs::create_dir_all(out)
-            .map_err(|e| io_error(&e, &shown, format!("creating run folder {shown}: {e}")))?;
     }
     let make_env = {
         let env_cfg = env_cfg.clone();
@@ -324,6 +322,11 @@ pub fn train<'py>(
         .and_then(|m| m.path.as_ref().map(|p| p.display().to_string()));
     let mut metrics = None;
     if let Some(out) = &out {
+        // Made only now that the trainer is built: a refused configuration or initial model
+        // leaves no folder behind.
+        let shown = out.display().to_string();
+        std::fs::create_dir_all(out)
+            .map_err(|e| io_error(&e, &shown, format!("creating run folder {shown}: {e}")))?;
         let text =
             run_folder::resolved_config_toml(sle, init_path, &cfg, &env_cfg).map_err(dqn_err)?;
         write_file(&out.join("config.toml"), text.as_bytes())?;
