@@ -10,14 +10,15 @@ use std::path::Path;
 /// The bytes of the regular file `path` (links followed). A path that exists but is not a
 /// regular file is an [`ErrorKind::InvalidInput`] error; a folder keeps its own error.
 pub fn read_regular(path: &Path) -> std::io::Result<Vec<u8>> {
-    let mut file = std::fs::File::open(path)?;
-    let meta = file.metadata()?;
+    // `stat` first: opening a FIFO would block until a writer came.
+    let meta = std::fs::metadata(path)?;
     if !meta.is_file() && !meta.is_dir() {
         return Err(Error::new(
             ErrorKind::InvalidInput,
             "not a regular file (a device, FIFO or socket): refused, not read",
         ));
     }
+    let mut file = std::fs::File::open(path)?;
     let mut bytes = Vec::with_capacity(usize::try_from(meta.len()).unwrap_or(0).min(1 << 30));
     file.read_to_end(&mut bytes)?;
     Ok(bytes)
@@ -48,6 +49,13 @@ mod tests {
             read_regular_to_string(&p).unwrap_err().kind(),
             ErrorKind::InvalidData
         );
+        let fifo = dir.join("fifo");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if made.map(|s| s.success()).unwrap_or(false) {
+            // Refused at once, not blocked in `open` waiting for a writer.
+            let err = read_regular(&fifo).unwrap_err();
+            assert_eq!(err.kind(), ErrorKind::InvalidInput, "{err}");
+        }
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
