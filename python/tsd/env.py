@@ -29,6 +29,10 @@ ObsType = NDArray[np.float32]
 ActType = Union[int, np.integer]
 
 
+def _is_bool(x: Any) -> bool:
+    return isinstance(x, (bool, np.bool_))
+
+
 def native_seed(seed: Optional[int], rng: np.random.Generator) -> int:
     """The seed of the next native episode: ``seed`` itself when given (so that
     ``reset(seed=i)`` is episode ``i`` of the Rust side, e.g. trial ``i`` of ``tsd eval``), else
@@ -45,7 +49,7 @@ def native_seed(seed: Optional[int], rng: np.random.Generator) -> int:
 def check_seed(seed: Any) -> int:
     """``seed`` as an ``int`` in [0, 2**64), or a ``ConfigError`` naming it: a float, a bool or
     a string is refused, not truncated (``1.5`` once ran as seed 1)."""
-    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+    if _is_bool(seed) or not isinstance(seed, numbers.Integral):
         raise ConfigError(f"invalid seed = {seed!r}: must be an integer, not {type(seed).__name__}")
     if not 0 <= seed < 2**64:
         raise ConfigError(f"invalid seed = {seed}: must be in [0, 2**64)")
@@ -100,10 +104,6 @@ def observation_space(config_json: Optional[str], map_bounds: tuple[Any, Any]) -
     return spaces.Box(np.asarray(low, np.float32), np.asarray(high, np.float32), dtype=np.float32)
 
 
-def _is_bool(x: Any) -> bool:
-    return isinstance(x, (bool, np.bool_))
-
-
 def check_int(name: str, value: Any, lo: int = 1, hi: Optional[int] = None) -> int:
     """``value`` as an ``int`` in [lo, hi] (a Python or numpy integer; a bool, a float or a
     string is refused, not truncated), or a ``ConfigError`` naming ``name``."""
@@ -116,7 +116,7 @@ def check_int(name: str, value: Any, lo: int = 1, hi: Optional[int] = None) -> i
 
 
 def _action(action: Any, n: int) -> int:
-    if isinstance(action, (bool, np.bool_)):  # True is an int to Python, not an action
+    if _is_bool(action):  # True is an int to Python, not an action
         raise ActionError(f"action {action!r} is a bool, not an action of Discrete({n})")
     try:
         a = operator.index(action)

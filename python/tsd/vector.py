@@ -79,17 +79,14 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
             render_mode=render_mode,
             render_width=render_width,
         )
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
-            raise ConfigError(f"invalid num_envs = {num_envs!r}: must be a positive integer")
-        if num_envs < 1:
-            raise ConfigError(f"invalid num_envs = {num_envs}: must be a positive integer")
+        num_envs = check_int("num_envs", num_envs)
         self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_width = check_int("render_width", render_width)
         cfg = _merge_config(config, n_rays, max_steps, lidar_noise_std)
         self._native = _tsd.VectorPushEnv(
-            int(num_envs), sle_size=sle_size, config=_config_json(cfg)
+            num_envs, sle_size=sle_size, config=_config_json(cfg)
         )
-        self.num_envs = int(num_envs)
+        self.num_envs = num_envs
         self.sle_size = float(sle_size)
         bounds = _tsd.Map.square(float(sle_size)).bounds
         self.single_observation_space = observation_space(_config_json(cfg), bounds)

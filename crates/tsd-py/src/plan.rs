@@ -202,10 +202,10 @@ pub fn positive_arg(name: &str, value: f64) -> PyResult<f32> {
     Ok(value as f32)
 }
 
-/// An SLE side from Python: a finite number of metres, at least 3 (as `tsd_sim` requires);
+/// An SLE side from Python: a finite number of metres, at least `tsd_sim::MIN_SLE_SIDE_M`;
 /// `name` is the argument's name in the error.
 pub fn sle_side_arg(name: &str, value: f64) -> PyResult<f64> {
-    if !value.is_finite() || value < 3.0 {
+    if !value.is_finite() || value < f64::from(tsd_sim::MIN_SLE_SIDE_M) {
         return Err(config_err(
             name,
             value,

@@ -217,11 +217,14 @@ pub enum ModelArg {
     Path(PathBuf),
 }
 
-/// One observation's values, copied out of a strided view when it is not contiguous.
-fn contiguous(a: &PyReadonlyArray1<'_, f32>) -> Vec<f32> {
+/// An array's values in row-major order: borrowed when it is contiguous (a single
+/// observation is not copied), collected from a strided view otherwise.
+fn values<'a, D: numpy::ndarray::Dimension>(
+    a: &'a numpy::PyReadonlyArray<'_, f32, D>,
+) -> std::borrow::Cow<'a, [f32]> {
     match a.as_slice() {
-        Ok(s) => s.to_vec(),
-        Err(_) => a.as_array().iter().copied().collect(),
+        Ok(s) => std::borrow::Cow::Borrowed(s),
+        Err(_) => std::borrow::Cow::Owned(a.as_array().iter().copied().collect()),
     }
 }
 
@@ -259,7 +262,7 @@ impl PyPolicy {
     fn act<'py>(&mut self, py: Python<'py>, obs: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
         match extract_obs(obs)? {
             Obs::One(a) => {
-                let row = contiguous(&a);
+                let row = values(&a);
                 self.check_dim(row.len())?;
                 check_finite(&row, row.len())?;
                 let action = self.policy.act(&row);
@@ -269,10 +272,8 @@ impl PyPolicy {
                 let shape = a.shape();
                 let (n, d) = (shape[0], shape[1]);
                 self.check_dim(d)?;
-                let flat: Vec<f32> = match a.as_slice() {
-                    Ok(s) => s.to_vec(),
-                    Err(_) => a.as_array().iter().copied().collect(),
-                };
+                // Owned: the GIL is released while the batch runs.
+                let flat: Vec<f32> = values(&a).into_owned();
                 check_finite(&flat, d)?;
                 let policy = &mut self.policy;
                 let out = py.detach(|| {
@@ -294,7 +295,7 @@ impl PyPolicy {
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         match extract_obs(obs)? {
             Obs::One(a) => {
-                let row = contiguous(&a);
+                let row = values(&a);
                 self.check_dim(row.len())?;
                 check_finite(&row, row.len())?;
                 Ok(PyArray1::from_slice(py, self.policy.q_values(&row)))
