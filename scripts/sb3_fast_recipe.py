@@ -5,8 +5,8 @@ gradient steps, lr 5e-4, Huber + grad clip 10 (SB3 defaults), 4x256 net, buffer 
 learning starts 5k. No double DQN in SB3. eps 1.0 -> 0.1 over the whole budget.
 Prints wall time and greedy success on 100 fresh episodes.
 
-A copy of ../shared/tools/sb3_fast_recipe.py with the SLE side as a third argument:
-    sb3_fast_recipe.py STEPS SEED [L]   (L = 6 by default, as the original)"""
+The SLE side is the optional third argument:
+    sb3_fast_recipe.py STEPS SEED [L]   (L = 6 by default, the runs of docs/results.md)"""
 import sys, time
 from pathlib import Path
 
