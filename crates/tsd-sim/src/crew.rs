@@ -192,7 +192,7 @@ fn wait_for(ready: impl Fn() -> bool) {
     let mut spins = 0u32;
     while !ready() {
         spins = spins.wrapping_add(1);
-        if spins % 1024 == 0 {
+        if spins.is_multiple_of(1024) {
             thread::yield_now();
         } else {
             std::hint::spin_loop();
@@ -213,7 +213,7 @@ fn helper_loop<T, R>(s: &Shared<T, R>, i: usize) {
                 break;
             }
             spins = spins.wrapping_add(1);
-            if spins % 256 == 0 && since.elapsed() >= SPIN {
+            if spins.is_multiple_of(256) && since.elapsed() >= SPIN {
                 s.sleeping[i].store(true, Ordering::SeqCst);
                 // Either the caller sees `sleeping` and unparks, or we see its new epoch.
                 if s.epoch.load(Ordering::SeqCst) == seen {
