@@ -43,10 +43,14 @@ def main() -> int:
     for pid in seen - members:
         rv = packages[pid].get("rust_version")
         if rv:
-            needed.setdefault(version(rv), []).append(f"{packages[pid]['name']} {packages[pid]['version']}")
+            needed.setdefault(version(rv), []).append(
+                f"{packages[pid]['name']} {packages[pid]['version']}"
+            )
     claimed = {packages[m]["name"]: packages[m].get("rust_version") for m in members}
     top = max(needed)
-    print(f"the locked graph needs Rust {'.'.join(map(str, top))} ({', '.join(sorted(needed[top]))})")
+    print(
+        f"the locked graph needs Rust {'.'.join(map(str, top))} ({', '.join(sorted(needed[top]))})"
+    )
     bad = {name: rv for name, rv in claimed.items() if rv is None or version(rv) < top}
     if bad:
         print(f"error: these crates claim less than that: {bad}", file=sys.stderr)

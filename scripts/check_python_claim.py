@@ -35,7 +35,9 @@ def main() -> int:
         if (m := re.fullmatch(r"Programming Language :: Python :: (\d+\.\d+)", c))
     }
     if named != {here}:
-        print(f"error: the classifiers name Python {sorted(named)}, CI tests {here}", file=sys.stderr)
+        print(
+            f"error: the classifiers name Python {sorted(named)}, CI tests {here}", file=sys.stderr
+        )
         return 1
     print(f"pyproject claims Python {claim}, which is what CI tests ({sys.version.split()[0]})")
     return 0
