@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import json
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
 import tsd
+from tsd import _tsd
 
 
 def test_load_map_gives_float32_polygons() -> None:
@@ -88,8 +91,6 @@ def test_plan_arrays_are_copies() -> None:
 
 
 def test_a_doorway_plan_lists_its_passage_and_axis_subgoals() -> None:
-    from pathlib import Path
-
     floor = Path(__file__).resolve().parent.parent / "maps" / "buildings" / "door080.yaml"
     m = tsd.load_map(str(floor))
     plan = tsd.decompose(m, sle_size=12.0, max_subgoal_distance=4.0)
@@ -100,3 +101,49 @@ def test_a_doorway_plan_lists_its_passage_and_axis_subgoals() -> None:
     assert len(roles) == len(plan.subgoals)
     assert "passage_entry" in roles and roles[roles.index("passage_entry") + 1] == "passage_exit"
     assert json.loads(plan.to_json())["passages"] == plan.passages
+
+
+ROOT = Path(__file__).resolve().parent.parent
+CLI = ROOT / "target" / "release" / "tsd"
+
+
+@pytest.mark.parametrize("name", ["maze", "corridor"])
+def test_cli_and_python_decompose_give_the_same_plan_by_default(name: str) -> None:
+    if not CLI.is_file():
+        pytest.skip(f"{CLI} is not built (cargo build --release -p tsd-cli)")
+    out = subprocess.run(
+        [str(CLI), "decompose", "--map", name, "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=ROOT,
+    ).stdout
+    cli = json.loads(out)
+    py = json.loads(tsd.decompose(tsd.load_map(name)).to_json())
+    assert (py["sle_size_m"], py["max_subgoal_distance_m"]) == (
+        cli["sle_size_m"],
+        cli["max_subgoal_distance_m"],
+    ), "the default L and d_max differ"
+    assert py == cli, "the default plans differ"
+
+
+def test_default_decomposition_is_the_exported_one() -> None:
+    assert _tsd.DEFAULT_SLE_SIZE_M == 12.0
+    plan = tsd.decompose("maze")
+    assert plan.sle_size == _tsd.DEFAULT_SLE_SIZE_M
+    assert plan.max_subgoal_distance == _tsd.default_max_subgoal_distance(12.0) == 4.0
+    # d_max alone defaults to that of the given L: min(L / 2, 4).
+    assert tsd.decompose("corridor", sle_size=6.0).max_subgoal_distance == 3.0
+    assert tsd.decompose("corridor", sle_size=8.0).max_subgoal_distance == 4.0
+    assert _tsd.default_max_subgoal_distance(7.0) == 3.5
+    assert _tsd.default_max_subgoal_distance(30.0) == 4.0
+    explicit = tsd.decompose("maze", sle_size=12.0, max_subgoal_distance=4.0)
+    assert explicit == plan
+
+
+@pytest.mark.parametrize("bad", [2.0, float("nan"), float("inf"), -1.0])
+def test_default_max_subgoal_distance_refuses_a_bad_sle_side(bad: float) -> None:
+    with pytest.raises(tsd.ConfigError, match="sle_size"):
+        _tsd.default_max_subgoal_distance(bad)
+    with pytest.raises(tsd.ConfigError, match="sle_size"):
+        tsd.decompose("corridor", sle_size=bad)

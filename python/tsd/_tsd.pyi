@@ -10,6 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 __version__: str
 MAX_SUBGOAL_BUDGET: int
+DEFAULT_SLE_SIZE_M: float
 __all__ = [
     "ActionError",
     "ConfigError",
@@ -26,8 +27,10 @@ __all__ = [
     "VectorPushEnv",
     "__version__",
     "MAX_SUBGOAL_BUDGET",
+    "DEFAULT_SLE_SIZE_M",
     "builtin_models",
     "decompose",
+    "default_max_subgoal_distance",
     "evaluate",
     "export_onnx",
     "soup",
@@ -153,12 +156,17 @@ def decompose(
     map: _MapArg,
     start: Optional[tuple[float, float]] = None,
     goal: Optional[tuple[float, float]] = None,
-    sle_size: float = 8.0,
-    max_subgoal_distance: float = 2.0,
+    sle_size: Optional[float] = None,
+    max_subgoal_distance: Optional[float] = None,
     clearance: Optional[float] = None,
     cell: Optional[float] = None,
 ) -> Plan:
-    """Decompose the task start → goal of a map (paper Algorithms 2–4)."""
+    """Decompose the task start → goal of a map (paper Algorithms 2–4); by default with
+    ``sle_size = DEFAULT_SLE_SIZE_M`` and ``default_max_subgoal_distance(sle_size)``, as
+    ``tsd decompose``."""
+
+def default_max_subgoal_distance(sle_size: float) -> float:
+    """The default d_max for an SLE side, m: ``min(sle_size / 2, 4)``."""
 
 @final
 class PushEnv:

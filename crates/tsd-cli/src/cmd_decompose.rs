@@ -4,8 +4,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::Args;
-use tsd_decomp::{decompose, DecompConfig, Vec2};
-use tsd_sim::eval::defaults;
+use tsd_decomp::{
+    decompose, default_max_subgoal_distance, DecompConfig, Map, Plan, Vec2, DEFAULT_SLE_SIZE_M,
+};
 use tsd_sim::render::Scene;
 
 use crate::common::{
@@ -18,11 +19,12 @@ pub struct DecomposeArgs {
     /// A bundled map name, a map file (TOML) or a ROS map_server YAML.
     #[arg(long)]
     map: String,
-    /// SLE side L, m: the size of the sub-task squares (default: `tsd eval`'s, 12 m).
+    /// SLE side L, m: the size of the sub-task squares (default 12 m, as `tsd eval` and
+    /// `tsd.decompose`).
     #[arg(long, value_parser = parse_positive)]
     sle_size: Option<f32>,
-    /// Maximum distance between consecutive sub-goals d_max, m (at most L/2; default:
-    /// `tsd eval`'s, min(L/2, 4)).
+    /// Maximum distance between consecutive sub-goals d_max, m (at most L/2; default
+    /// min(L/2, 4), as `tsd eval` and `tsd.decompose`).
     #[arg(long, value_parser = parse_positive)]
     max_subgoal_distance: Option<f32>,
     /// The box's start (X,Y in metres) instead of the map's default task.
@@ -68,10 +70,32 @@ pub fn run(args: &DecomposeArgs) -> Result<()> {
         &inputs,
     )?;
     let (map, start, goal) = load_map_and_task(&args.map, args.start, args.goal)?;
-    let sle = args.sle_size.unwrap_or(defaults::SLE_SIZE_M);
+    let cfg = decomp_config(args)?;
+    let t0 = std::time::Instant::now();
+    let plan = decompose(&map, start, goal, &cfg)
+        .with_context(|| format!("decomposing map {}", args.map))?;
+    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    let json = serde_json::to_string_pretty(&plan)?;
+    if let Some(out) = &args.out {
+        write_atomic(out, json.as_bytes())?;
+    }
+    write_pictures(args, &map, &plan)?;
+    if args.json {
+        println!("{json}");
+    } else {
+        print_summary(&map, &plan, (start, goal), ms);
+    }
+    Ok(())
+}
+
+/// The decomposition settings: the file's (if any) over the defaults, then L and d_max from
+/// the flags or tsd-decomp's defaults (`DEFAULT_SLE_SIZE_M`, `default_max_subgoal_distance`),
+/// then `--clearance`.
+fn decomp_config(args: &DecomposeArgs) -> Result<DecompConfig> {
+    let sle = args.sle_size.unwrap_or(DEFAULT_SLE_SIZE_M);
     let d_max = args
         .max_subgoal_distance
-        .unwrap_or_else(|| defaults::max_subgoal_distance(sle));
+        .unwrap_or_else(|| default_max_subgoal_distance(sle));
     let mut cfg = DecompConfig {
         sle_size_m: sle,
         max_subgoal_distance_m: d_max,
@@ -83,19 +107,16 @@ pub fn run(args: &DecomposeArgs) -> Result<()> {
             cfg.min_clearance_m = c;
         }
     }
-    let t0 = std::time::Instant::now();
-    let plan = decompose(&map, start, goal, &cfg)
-        .with_context(|| format!("decomposing map {}", args.map))?;
-    let ms = t0.elapsed().as_secs_f64() * 1e3;
-    let json = serde_json::to_string_pretty(&plan)?;
-    if let Some(out) = &args.out {
-        write_atomic(out, json.as_bytes())?;
-    }
-    let scene = Scene::new(&map).with_plan(&plan).with_title(format!(
+    Ok(cfg)
+}
+
+/// The `--svg` and `--png` pictures of the plan.
+fn write_pictures(args: &DecomposeArgs, map: &Map, plan: &Plan) -> Result<()> {
+    let scene = Scene::new(map).with_plan(plan).with_title(format!(
         "{}: L = {} m, d_max = {} m, {} sub-task spaces, {} sub-goals, path {:.1} m",
         map.name,
-        sle,
-        d_max,
+        plan.sle_size_m,
+        plan.max_subgoal_distance_m,
         plan.subtask_spaces.len(),
         plan.subgoals.len(),
         plan.path_length_m
@@ -110,27 +131,27 @@ pub fn run(args: &DecomposeArgs) -> Result<()> {
             .save_png(png, 1400)
             .with_context(|| format!("writing {}", png.display()))?;
     }
-    if args.json {
-        println!("{json}");
-    } else {
-        println!(
-            "map {}: path {:.2} m from ({:.2}, {:.2}) to ({:.2}, {:.2}); {} midpoints, {} sub-task spaces, {} sub-goals (d_max {} m, L {} m); {:.1} ms",
-            map.name,
-            plan.path_length_m,
-            start.x,
-            start.y,
-            goal.x,
-            goal.y,
-            plan.midpoints.len(),
-            plan.subtask_spaces.len(),
-            plan.subgoals.len(),
-            d_max,
-            sle,
-            ms
-        );
-        for (i, g) in plan.subgoals.iter().enumerate() {
-            println!("  sub-goal {:>2}: ({:.2}, {:.2})", i + 1, g[0], g[1]);
-        }
-    }
     Ok(())
+}
+
+/// The plan of the task `start → goal` in words: one line, then the sub-goals.
+fn print_summary(map: &Map, plan: &Plan, (start, goal): (Vec2, Vec2), ms: f64) {
+    println!(
+        "map {}: path {:.2} m from ({:.2}, {:.2}) to ({:.2}, {:.2}); {} midpoints, {} sub-task spaces, {} sub-goals (d_max {} m, L {} m); {:.1} ms",
+        map.name,
+        plan.path_length_m,
+        start.x,
+        start.y,
+        goal.x,
+        goal.y,
+        plan.midpoints.len(),
+        plan.subtask_spaces.len(),
+        plan.subgoals.len(),
+        plan.max_subgoal_distance_m,
+        plan.sle_size_m,
+        ms
+    );
+    for (i, g) in plan.subgoals.iter().enumerate() {
+        println!("  sub-goal {:>2}: ({:.2}, {:.2})", i + 1, g[0], g[1]);
+    }
 }

@@ -406,7 +406,7 @@ impl WallIndex {
                 for bx in x0..=x1 {
                     // Only buckets the segment actually passes near.
                     let c = origin + Vec2::new(bx as f32 + 0.5, by as f32 + 0.5) * bucket_m;
-                    if crate::map::point_segment_distance(c, *a, *b)
+                    if crate::geometry::point_segment_distance(c, *a, *b)
                         <= bucket_m * std::f32::consts::FRAC_1_SQRT_2 + 1e-4
                     {
                         lists[by * nx + bx].push(i as u32);
@@ -463,7 +463,7 @@ impl WallIndex {
                     let (s, e) = (self.starts[b] as usize, self.starts[b + 1] as usize);
                     for &i in &self.cells[s..e] {
                         let (a, c) = self.segments[i as usize];
-                        best = best.min(crate::map::point_segment_distance(p, a, c));
+                        best = best.min(crate::geometry::point_segment_distance(p, a, c));
                     }
                 }
             }
@@ -487,7 +487,7 @@ impl WallIndex {
                 let (s, e) = (self.starts[b] as usize, self.starts[b + 1] as usize);
                 for &i in &self.cells[s..e] {
                     let (a, c) = self.segments[i as usize];
-                    if crate::map::point_segment_distance(p, a, c) < r {
+                    if crate::geometry::point_segment_distance(p, a, c) < r {
                         return false;
                     }
                 }
@@ -499,7 +499,7 @@ impl WallIndex {
     fn brute_force(&self, p: Vec2) -> f32 {
         self.segments
             .iter()
-            .map(|(a, b)| crate::map::point_segment_distance(p, *a, *b))
+            .map(|(a, b)| crate::geometry::point_segment_distance(p, *a, *b))
             .fold(f32::INFINITY, f32::min)
     }
 }

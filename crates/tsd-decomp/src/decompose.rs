@@ -9,7 +9,7 @@
 //! there. When the last piece comes out shorter than the one before it, the cut between them
 //! moves back until their lengths are balanced, as long as the last piece still fits.
 //! Each sub-task space's polygons are the square intersected with the free space, computed
-//! exactly by clipping the map's rings against the square ([`free_space_in_square`]).
+//! exactly by clipping the map's rings against the square ([`crate::clip`]).
 //!
 //! **Sub-goals (Algorithm 4).** A piece of arc length `ℓ` gets `n = ceil(ℓ / d_max)`
 //! sub-goals spaced evenly, `ℓ / n` apart along the chain, the last at the piece's end;
@@ -21,6 +21,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::clip::free_space_in_square;
 use crate::map::DEFAULT_CLEARANCE_M;
 use crate::midpoints::{arc_lengths, fill_segment, midpoint_chain, segment_clear, MidpointConfig};
 use crate::passages::{align_doorways, find_passages, SubgoalRole};
@@ -33,15 +34,30 @@ pub const MIN_SUBGOAL_DISTANCE_M: f32 = 0.1;
 /// proportion: 0.01 m puts 10,000 midpoints on a 100 m path).
 pub const MIN_SPACING_M: f32 = 0.01;
 
+/// The SLE side `L` of every entry point when the caller gives none (`tsd decompose`,
+/// `tsd eval`, `tsd.decompose`, `tsd.evaluate`, `DecompConfig::default()`), m: the largest
+/// side the paper trained.
+pub const DEFAULT_SLE_SIZE_M: f32 = 12.0;
+
+/// The largest default `d_max`, m (see [`default_max_subgoal_distance`]).
+pub const MAX_DEFAULT_SUBGOAL_DISTANCE_M: f32 = 4.0;
+
+/// The default `d_max` for an SLE side `L`, m: `L / 2` (the most [`DecompConfig::validate`]
+/// accepts), capped at [`MAX_DEFAULT_SUBGOAL_DISTANCE_M`].
+pub fn default_max_subgoal_distance(sle_size_m: f32) -> f32 {
+    (sle_size_m / 2.0).min(MAX_DEFAULT_SUBGOAL_DISTANCE_M)
+}
+
 /// Parameters of task space decomposition.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DecompConfig {
-    /// The SLE side `L`, m: each sub-task space is an `L × L` square (default 8; the paper
-    /// uses 6, 8 and 12; at least 3).
+    /// The SLE side `L`, m: each sub-task space is an `L × L` square (default
+    /// [`DEFAULT_SLE_SIZE_M`], 12; the paper uses 6, 8 and 12; at least 3).
     pub sle_size_m: f32,
-    /// The largest arc length between consecutive sub-goals `d_max`, m (default 2; the paper
-    /// uses 2, 4 and 6; at most `L / 2`).
+    /// The largest arc length between consecutive sub-goals `d_max`, m (default
+    /// [`default_max_subgoal_distance`] of the default `L`, 4; the paper uses 2, 4 and 6; at
+    /// most `L / 2`).
     pub max_subgoal_distance_m: f32,
     /// The clearance the box's centre keeps from every wall, m (default
     /// [`DEFAULT_CLEARANCE_M`], the box's half-diagonal plus 0.1 m).
@@ -91,8 +107,8 @@ impl Default for DecompConfig {
     fn default() -> Self {
         let m = MidpointConfig::default();
         DecompConfig {
-            sle_size_m: 8.0,
-            max_subgoal_distance_m: 2.0,
+            sle_size_m: DEFAULT_SLE_SIZE_M,
+            max_subgoal_distance_m: default_max_subgoal_distance(DEFAULT_SLE_SIZE_M),
             clearance_m: DEFAULT_CLEARANCE_M,
             cell_m: crate::clearance::DEFAULT_CELL_M,
             margin_m: 1.0,
@@ -111,6 +127,12 @@ impl Default for DecompConfig {
 }
 
 impl DecompConfig {
+    /// The default configuration for SLE side `L` with the default `d_max` of that side
+    /// ([`default_max_subgoal_distance`]).
+    pub fn for_sle(sle_size_m: f32) -> DecompConfig {
+        DecompConfig::new(sle_size_m, default_max_subgoal_distance(sle_size_m))
+    }
+
     /// The default configuration for SLE side `sle_size_m` and sub-goal distance `d_max`.
     pub fn new(sle_size_m: f32, max_subgoal_distance_m: f32) -> DecompConfig {
         DecompConfig {
@@ -552,7 +574,7 @@ impl Decomposer {
         let mut subgoals: Vec<[f32; 2]> = Vec::new();
         let mut spaces = Vec::with_capacity(pieces.len());
         for (k, &(a, b)) in pieces.iter().enumerate() {
-            let (lo, hi) = bbox(&points[a..=b]);
+            let (lo, hi) = crate::geometry::bounds(&points[a..=b]);
             let clipped = free_space_in_square(&self.map, (lo + hi) * 0.5, cfg.sle_size_m);
             let first = subgoals.len();
             for (p, role) in self.piece_subgoals(points, &clearance, &arc, &pins, a, b, cfg) {
@@ -610,13 +632,6 @@ pub fn decompose(map: &Map, start: Vec2, goal: Vec2, cfg: &DecompConfig) -> Resu
 
 fn to_arrays(ring: &[Vec2]) -> Vec<[f32; 2]> {
     ring.iter().map(|p| [p.x, p.y]).collect()
-}
-
-fn bbox(points: &[Vec2]) -> (Vec2, Vec2) {
-    points.iter().fold(
-        (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    )
 }
 
 /// Insert points so that no segment is longer than `spacing`, keeping the vertices and their
@@ -678,7 +693,7 @@ fn cut_pieces(points: &[Vec2], arc: &[f32], room: f32) -> Vec<(usize, usize)> {
         return vec![(0, 0)];
     }
     let fits = |a: usize, b: usize| {
-        let (lo, hi) = bbox(&points[a..=b]);
+        let (lo, hi) = crate::geometry::bounds(&points[a..=b]);
         let e = hi - lo;
         e.x <= room && e.y <= room
     };
@@ -714,320 +729,9 @@ fn cut_pieces(points: &[Vec2], arc: &[f32], room: f32) -> Vec<(usize, usize)> {
     pieces
 }
 
-/// An `side × side` axis-aligned square intersected with a map's free space.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ClippedSquare {
-    /// The square's centre, m: the one asked for, or moved by a fraction of a millimetre (at
-    /// most 3 mm) so that no wall vertex lies on the square's sides.
-    pub center: Vec2,
-    /// The square's side, m.
-    pub side_m: f32,
-    /// Outer rings of the free pieces, counter-clockwise.
-    pub outer: Vec<Vec<Vec2>>,
-    /// Obstacles entirely inside the square: holes of the outer rings, clockwise.
-    pub holes: Vec<Vec<Vec2>>,
-}
-
-impl ClippedSquare {
-    /// The free area, m² (outer rings minus holes).
-    pub fn area(&self) -> f32 {
-        let a: f32 = self.outer.iter().map(|r| ring_area(r)).sum();
-        let h: f32 = self.holes.iter().map(|r| ring_area(r)).sum();
-        a + h
-    }
-}
-
-/// Signed area of a ring (positive counter-clockwise), m².
-fn ring_area(r: &[Vec2]) -> f32 {
-    let n = r.len();
-    let mut a = 0.0f64;
-    for i in 0..n {
-        let (p, q) = (r[i], r[(i + 1) % n]);
-        a += p.x as f64 * q.y as f64 - q.x as f64 * p.y as f64;
-    }
-    (a * 0.5) as f32
-}
-
-/// The square of side `side_m` centred at `center` intersected with the free space of `map`,
-/// exactly (polygon clipping of the boundary and the obstacles against the square).
-pub fn free_space_in_square(map: &Map, center: Vec2, side_m: f32) -> ClippedSquare {
-    // Rings with the free space on their left: the boundary counter-clockwise, the obstacles
-    // clockwise.
-    let mut rings: Vec<Vec<Vec2>> = vec![map.boundary.points().to_vec()];
-    for o in &map.obstacles {
-        let mut r = o.points().to_vec();
-        r.reverse();
-        rings.push(r);
-    }
-    let eps = 1e-4;
-    let half = Vec2::splat(side_m * 0.5);
-    let mut c = center;
-    // Nudge the square off any wall vertex so that every crossing is a proper one.
-    for k in 0..16 {
-        let (lo, hi) = (c - half, c + half);
-        let touching = rings.iter().flatten().any(|v| {
-            (v.x - lo.x).abs() < eps
-                || (v.x - hi.x).abs() < eps
-                || (v.y - lo.y).abs() < eps
-                || (v.y - hi.y).abs() < eps
-        });
-        if !touching {
-            break;
-        }
-        c = center + Vec2::new(1.5, 1.0) * eps * (k + 1) as f32;
-    }
-    let (lo, hi) = (c - half, c + half);
-    let (outer, holes) = clip_rings(map, &rings, lo, hi);
-    ClippedSquare {
-        center: c,
-        side_m,
-        outer,
-        holes,
-    }
-}
-
-/// Liang–Barsky: the parameter interval of segment `[a, b]` inside the rectangle.
-fn clip_segment(a: Vec2, b: Vec2, lo: Vec2, hi: Vec2) -> Option<(f64, f64)> {
-    let (ax, ay) = (a.x as f64, a.y as f64);
-    let (dx, dy) = (b.x as f64 - ax, b.y as f64 - ay);
-    let mut t0 = 0.0f64;
-    let mut t1 = 1.0f64;
-    for (p, q) in [
-        (-dx, ax - lo.x as f64),
-        (dx, hi.x as f64 - ax),
-        (-dy, ay - lo.y as f64),
-        (dy, hi.y as f64 - ay),
-    ] {
-        if p == 0.0 {
-            if q < 0.0 {
-                return None;
-            }
-        } else {
-            let r = q / p;
-            if p < 0.0 {
-                t0 = t0.max(r);
-            } else {
-                t1 = t1.min(r);
-            }
-        }
-    }
-    (t0 < t1).then_some((t0, t1))
-}
-
-/// Position of a point on the rectangle's perimeter, counter-clockwise from the lower-left
-/// corner: bottom side in [0, 1), right [1, 2), top [2, 3), left [3, 4).
-fn perimeter_param(p: Vec2, lo: Vec2, hi: Vec2) -> f64 {
-    let (w, h) = ((hi.x - lo.x) as f64, (hi.y - lo.y) as f64);
-    let (x, y) = (p.x as f64, p.y as f64);
-    let d = [
-        (y - lo.y as f64).abs(),
-        (x - hi.x as f64).abs(),
-        (y - hi.y as f64).abs(),
-        (x - lo.x as f64).abs(),
-    ];
-    let side = (0..4)
-        .min_by(|i, j| d[*i].total_cmp(&d[*j]))
-        .expect("four sides");
-    let t = match side {
-        0 => (x - lo.x as f64) / w,
-        1 => (y - lo.y as f64) / h,
-        2 => (hi.x as f64 - x) / w,
-        _ => (hi.y as f64 - y) / h,
-    };
-    side as f64 + t.clamp(0.0, 1.0)
-}
-
-fn corner(k: usize, lo: Vec2, hi: Vec2) -> Vec2 {
-    match k % 4 {
-        0 => lo,
-        1 => Vec2::new(hi.x, lo.y),
-        2 => hi,
-        _ => Vec2::new(lo.x, hi.y),
-    }
-}
-
-/// A maximal run of a ring inside the rectangle, from an entry point to an exit point.
-struct Run {
-    points: Vec<Vec2>,
-    s_in: f64,
-    s_out: f64,
-}
-
-type Rings = Vec<Vec<Vec2>>;
-
-/// Clip rings (free space on their left) to the rectangle: `(outer rings, holes)`.
-fn clip_rings(map: &Map, rings: &[Vec<Vec2>], lo: Vec2, hi: Vec2) -> (Rings, Rings) {
-    let mut outer = Vec::new();
-    let mut holes = Vec::new();
-    let mut runs: Vec<Run> = Vec::new();
-    for ring in rings {
-        let n = ring.len();
-        let pieces: Vec<Option<(f64, f64)>> = (0..n)
-            .map(|k| clip_segment(ring[k], ring[(k + 1) % n], lo, hi))
-            .collect();
-        if pieces.iter().all(|p| *p == Some((0.0, 1.0))) {
-            if ring_area(ring) > 0.0 {
-                outer.push(ring.clone());
-            } else {
-                holes.push(ring.clone());
-            }
-            continue;
-        }
-        let at = |k: usize, t: f64| {
-            let (a, b) = (ring[k], ring[(k + 1) % n]);
-            Vec2::new(
-                (a.x as f64 + t * (b.x as f64 - a.x as f64)) as f32,
-                (a.y as f64 + t * (b.y as f64 - a.y as f64)) as f32,
-            )
-        };
-        // A piece continues the previous edge's piece when both meet at the shared vertex.
-        let joined = |k: usize| -> bool {
-            let prev = (k + n - 1) % n;
-            matches!((pieces[prev], pieces[k]), (Some((_, t1)), Some((t0, _))) if t1 == 1.0 && t0 == 0.0)
-        };
-        for k0 in 0..n {
-            let Some((t0, _)) = pieces[k0] else { continue };
-            if joined(k0) {
-                continue;
-            }
-            let mut points = vec![at(k0, t0)];
-            let mut k = k0;
-            loop {
-                let (_, t1) = pieces[k].expect("a piece of the run");
-                points.push(at(k, t1));
-                let next = (k + 1) % n;
-                if next == k0 || !joined(next) {
-                    break;
-                }
-                k = next;
-            }
-            let s_in = perimeter_param(points[0], lo, hi);
-            let s_out = perimeter_param(*points.last().expect("two points"), lo, hi);
-            runs.push(Run {
-                points,
-                s_in,
-                s_out,
-            });
-        }
-    }
-    if runs.is_empty() {
-        if outer.is_empty() && map.is_free(lo) {
-            // No wall crosses the square's sides and they are in the free space.
-            outer.push((0..4).map(|k| corner(k, lo, hi)).collect());
-        }
-    } else {
-        let mut used = vec![false; runs.len()];
-        for r0 in 0..runs.len() {
-            if used[r0] {
-                continue;
-            }
-            let mut ring: Vec<Vec2> = Vec::new();
-            let mut cur = r0;
-            loop {
-                used[cur] = true;
-                ring.extend_from_slice(&runs[cur].points);
-                let s_out = runs[cur].s_out;
-                // The next entry counter-clockwise along the square's sides.
-                let (next, delta) = runs
-                    .iter()
-                    .enumerate()
-                    .map(|(j, r)| (j, (r.s_in - s_out).rem_euclid(4.0)))
-                    .min_by(|a, b| a.1.total_cmp(&b.1))
-                    .expect("at least one run");
-                for k in 0..8 {
-                    let cp = k as f64;
-                    if cp > s_out && cp < s_out + delta {
-                        ring.push(corner(k, lo, hi));
-                    }
-                }
-                if next == r0 || used[next] {
-                    break;
-                }
-                cur = next;
-            }
-            outer.push(ring);
-        }
-    }
-    let clean = |rings: Vec<Vec<Vec2>>| -> Vec<Vec<Vec2>> {
-        rings
-            .into_iter()
-            .map(|r| {
-                let mut out: Vec<Vec2> = Vec::with_capacity(r.len());
-                for p in r {
-                    if out.last().is_none_or(|q| (p - *q).length() > 1e-6) {
-                        out.push(p);
-                    }
-                }
-                while out.len() > 1 && (out[0] - *out.last().expect("non-empty")).length() <= 1e-6 {
-                    out.pop();
-                }
-                out
-            })
-            .filter(|r| r.len() >= 3 && ring_area(r).abs() > 1e-6)
-            .collect()
-    };
-    (clean(outer), clean(holes))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Polygon;
-
-    #[test]
-    fn square_inside_an_open_room_is_the_whole_square() {
-        let m = Map::square(20.0);
-        let c = free_space_in_square(&m, Vec2::new(10.0, 10.0), 6.0);
-        assert_eq!(c.outer.len(), 1, "expected one piece, got {:?}", c.outer);
-        assert!((c.area() - 36.0).abs() < 1e-3, "area {}", c.area());
-    }
-
-    #[test]
-    fn square_over_a_corner_is_clipped_to_the_room() {
-        let m = Map::square(6.0);
-        let c = free_space_in_square(&m, Vec2::new(1.0, 1.0), 6.0);
-        assert_eq!(c.outer.len(), 1);
-        assert!((c.area() - 16.0).abs() < 1e-2, "area {} != 16", c.area());
-    }
-
-    #[test]
-    fn pillar_inside_the_square_is_a_hole_and_a_crossing_pillar_is_cut_out() {
-        let mut m = Map::square(10.0);
-        m.obstacles
-            .push(Polygon::rect(Vec2::new(4.0, 4.0), Vec2::new(5.0, 5.0)));
-        m.obstacles
-            .push(Polygon::rect(Vec2::new(7.5, 4.0), Vec2::new(8.5, 5.0)));
-        m.obstacle_names = vec![String::new(), String::new()];
-        m.validate().unwrap();
-        let c = free_space_in_square(&m, Vec2::new(5.0, 5.0), 6.0);
-        assert_eq!(c.holes.len(), 1, "the inner pillar is not a hole");
-        assert_eq!(c.outer.len(), 1);
-        // 36 - 1 (inner pillar) - 0.5 (half of the crossing pillar).
-        assert!((c.area() - 34.5).abs() < 1e-2, "area {} != 34.5", c.area());
-    }
-
-    #[test]
-    fn square_across_a_thin_wall_gives_two_pieces() {
-        // A U: two 2 m corridors joined at the top, separated by a wall from y = 0 to 8.
-        let m = Map {
-            boundary: Polygon::new(vec![
-                Vec2::new(0.0, 0.0),
-                Vec2::new(2.0, 0.0),
-                Vec2::new(2.0, 8.0),
-                Vec2::new(2.2, 8.0),
-                Vec2::new(2.2, 0.0),
-                Vec2::new(4.2, 0.0),
-                Vec2::new(4.2, 10.0),
-                Vec2::new(0.0, 10.0),
-            ]),
-            ..Map::square(1.0)
-        };
-        m.validate().unwrap();
-        let c = free_space_in_square(&m, Vec2::new(2.1, 3.0), 4.0);
-        assert_eq!(c.outer.len(), 2, "expected two pieces, got {:?}", c.outer);
-        // x in [0.1, 4.1] minus the wall [2, 2.2], y in [1, 5].
-        assert!((c.area() - 4.0 * 3.8).abs() < 1e-2, "area {}", c.area());
-    }
 
     #[test]
     fn pieces_fit_and_share_joints() {

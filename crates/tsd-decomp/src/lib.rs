@@ -5,10 +5,12 @@
 //! parry2d): the one math type of the project's public API.
 
 pub mod clearance;
+pub mod clip;
 pub mod coarse;
 pub mod decompose;
 pub mod error;
 pub mod fsio;
+pub mod geometry;
 mod grid_astar;
 pub mod map;
 pub mod midpoints;
@@ -18,7 +20,10 @@ pub mod rosmap;
 pub mod sweep;
 
 pub use clearance::{ClearanceField, WallIndex};
-pub use decompose::{decompose, free_space_in_square, ClippedSquare, DecompConfig, Decomposer};
+pub use clip::{free_space_in_square, ClippedSquare};
+pub use decompose::{
+    decompose, default_max_subgoal_distance, DecompConfig, Decomposer, DEFAULT_SLE_SIZE_M,
+};
 pub use error::{toml_error_line, DecompError, Result};
 pub use map::{Map, Polygon, Task};
 pub use midpoints::{midpoint_chain, MidpointChain, MidpointConfig, MIN_CLEARANCE_M};

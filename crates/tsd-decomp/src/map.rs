@@ -24,6 +24,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::geometry::{self, orient, point_segment_distance, segments_intersect};
 use crate::{DecompError, Result, Vec2};
 
 /// The default clearance for a map's task: the box's half-diagonal (0.4 m box) plus 0.1 m.
@@ -74,14 +75,7 @@ impl Polygon {
 
     /// Signed area (positive for counter-clockwise), m².
     pub fn signed_area(&self) -> f32 {
-        let mut a = 0.0f64;
-        let n = self.points.len();
-        for i in 0..n {
-            let p = self.points[i];
-            let q = self.points[(i + 1) % n];
-            a += p.x as f64 * q.y as f64 - q.x as f64 * p.y as f64;
-        }
-        (a * 0.5) as f32
+        geometry::signed_area(&self.points)
     }
 
     /// Area, m².
@@ -91,32 +85,12 @@ impl Polygon {
 
     /// Axis-aligned bounds `(min, max)`.
     pub fn bounds(&self) -> (Vec2, Vec2) {
-        let mut min = Vec2::splat(f32::INFINITY);
-        let mut max = Vec2::splat(f32::NEG_INFINITY);
-        for p in &self.points {
-            min = min.min(*p);
-            max = max.max(*p);
-        }
-        (min, max)
+        geometry::bounds(&self.points)
     }
 
     /// Whether `p` is inside (even-odd rule; points on an edge count as either).
     pub fn contains(&self, p: Vec2) -> bool {
-        let mut inside = false;
-        let n = self.points.len();
-        if n < 3 {
-            return false;
-        }
-        let mut j = n - 1;
-        for i in 0..n {
-            let a = self.points[i];
-            let b = self.points[j];
-            if (a.y > p.y) != (b.y > p.y) && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x {
-                inside = !inside;
-            }
-            j = i;
-        }
-        inside
+        geometry::contains_point(&self.points, p)
     }
 
     /// [`Polygon::contains`] for many points at once: the edges are bucketed into horizontal
@@ -177,9 +151,7 @@ impl Polygon {
                         self.points[i as usize],
                         self.points[(i as usize + n - 1) % n],
                     );
-                    if (a.y > p.y) != (b.y > p.y)
-                        && p.x < (b.x - a.x) * (p.y - a.y) / (b.y - a.y) + a.x
-                    {
+                    if geometry::crosses_ray(a, b, p) {
                         inside = !inside;
                     }
                 }
@@ -254,44 +226,6 @@ impl Polygon {
         }
         Ok(())
     }
-}
-
-/// Distance from `p` to the segment `[a, b]`.
-pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
-    let ab = b - a;
-    let len2 = ab.length_squared();
-    let t = if len2 > 0.0 {
-        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + ab * t - p).length()
-}
-
-fn orient(a: Vec2, b: Vec2, c: Vec2) -> f64 {
-    (b.x as f64 - a.x as f64) * (c.y as f64 - a.y as f64)
-        - (b.y as f64 - a.y as f64) * (c.x as f64 - a.x as f64)
-}
-
-/// Whether the closed segments `[a, b]` and `[c, d]` intersect (touching counts).
-pub fn segments_intersect(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
-    let o1 = orient(a, b, c);
-    let o2 = orient(a, b, d);
-    let o3 = orient(c, d, a);
-    let o4 = orient(c, d, b);
-    if ((o1 > 0.0 && o2 < 0.0) || (o1 < 0.0 && o2 > 0.0))
-        && ((o3 > 0.0 && o4 < 0.0) || (o3 < 0.0 && o4 > 0.0))
-    {
-        return true;
-    }
-    let on = |p: Vec2, q: Vec2, r: Vec2, o: f64| {
-        o == 0.0
-            && r.x >= p.x.min(q.x)
-            && r.x <= p.x.max(q.x)
-            && r.y >= p.y.min(q.y)
-            && r.y <= p.y.max(q.y)
-    };
-    on(a, b, c, o1) || on(a, b, d, o2) || on(c, d, a, o3) || on(c, d, b, o4)
 }
 
 /// A map's default task: where the box starts and where it must go.

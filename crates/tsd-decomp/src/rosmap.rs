@@ -641,7 +641,7 @@ impl OccupancyGrid {
         let traced = contour::trace_rings(&region.mask.inside, self.width, self.height);
         let (outer, holes): (Vec<_>, Vec<_>) = traced
             .into_iter()
-            .partition(|r| contour::area2(&contour::corner_ring(r)) > 0.0);
+            .partition(|r| crate::geometry::twice_signed_area(&contour::corner_ring(r)) > 0.0);
         if outer.len() != 1 {
             return Err(ros_err(
                 &self.source,

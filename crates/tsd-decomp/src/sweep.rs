@@ -7,7 +7,7 @@
 //! segments that become neighbours in it need testing: a new segment against its two
 //! neighbours, and the two segments around a removed one against each other. Touching
 //! (a vertex on another edge, two vertices at one point) and collinear overlaps count as
-//! intersections, exactly as [`crate::map::segments_intersect`] says, which decides every
+//! intersections, exactly as [`crate::geometry::segments_intersect`] says, which decides every
 //! pair tested. Exempt pairs must touch at most at a point (two adjacent edges doubling back
 //! along each other break the order: test for those separately). Orientation tests are exact for `f32` inputs evaluated in `f64`, so the
 //! order is decided without tolerances.
@@ -19,13 +19,8 @@
 
 use std::cmp::Ordering;
 
-use crate::map::segments_intersect;
+use crate::geometry::{orient, segments_intersect};
 use crate::Vec2;
-
-fn orient(a: Vec2, b: Vec2, c: Vec2) -> f64 {
-    (b.x as f64 - a.x as f64) * (c.y as f64 - a.y as f64)
-        - (b.y as f64 - a.y as f64) * (c.x as f64 - a.x as f64)
-}
 
 /// Lexicographic `(x, y)` order of points.
 fn lex(p: Vec2, q: Vec2) -> Ordering {

@@ -397,28 +397,28 @@ fn out_of_range_parameters_are_refused_with_their_name() {
         (
             DecompConfig {
                 clearance_m: -0.1,
-                ..DecompConfig::default()
+                ..DecompConfig::new(8.0, 2.0)
             },
             "clearance_m",
         ),
         (
             DecompConfig {
                 cell_m: 0.0,
-                ..DecompConfig::default()
+                ..DecompConfig::new(8.0, 2.0)
             },
             "cell_m",
         ),
         (
             DecompConfig {
                 margin_m: 3.9,
-                ..DecompConfig::default()
+                ..DecompConfig::new(8.0, 2.0)
             },
             "margin_m",
         ),
         (
             DecompConfig {
                 spacing_m: f32::NAN,
-                ..DecompConfig::default()
+                ..DecompConfig::new(8.0, 2.0)
             },
             "spacing_m",
         ),
@@ -437,7 +437,7 @@ fn out_of_range_parameters_are_refused_with_their_name() {
 fn a_goal_behind_a_slot_too_narrow_for_the_box_is_unreachable_and_the_slot_is_named() {
     let map = test_map("two_rooms.toml");
     let t = map.task.unwrap();
-    for cfg in [DecompConfig::default(), DecompConfig::paper(8.0, 2.0)] {
+    for cfg in [DecompConfig::new(8.0, 2.0), DecompConfig::paper(8.0, 2.0)] {
         let r = decompose(&map, t.box_start, t.goal, &cfg);
         match r {
             Err(e @ DecompError::TooNarrow { x, y, width_m, .. }) => {
@@ -461,7 +461,7 @@ fn a_goal_behind_a_slot_too_narrow_for_the_box_is_unreachable_and_the_slot_is_na
 #[test]
 fn a_start_inside_a_wall_or_too_close_to_one_is_a_bad_point() {
     let map = test_map("room.toml");
-    let cfg = DecompConfig::default();
+    let cfg = DecompConfig::new(8.0, 2.0);
     let goal = Vec2::new(5.0, 5.0);
     for (start, words) in [
         (Vec2::new(3.0, 3.0), "inside a wall"),
@@ -546,7 +546,7 @@ fn a_decomposer_refuses_a_config_with_another_cell() {
     let d = Decomposer::new(&map, 0.05).unwrap();
     let cfg = DecompConfig {
         cell_m: 0.1,
-        ..DecompConfig::default()
+        ..DecompConfig::new(8.0, 2.0)
     };
     assert!(matches!(
         d.plan(t.box_start, t.goal, &cfg),

@@ -1,5 +1,5 @@
-//! The bundled maps and the map validation: every bundled map loads and has the SPEC's
-//! shortest path; every invalid test map gives its own error naming the file and the item.
+//! The bundled maps and the map validation: every bundled map loads and has the shortest path
+//! of the "shortest path" column of docs/tables.md (the paper's Tables 4 and 5); every invalid test map gives its own error naming the file and the item.
 
 use std::path::PathBuf;
 
@@ -11,8 +11,9 @@ fn test_map(name: &str) -> PathBuf {
         .join(name)
 }
 
-/// The SPEC's shortest box path of each bundled map (section 8), m.
-const SPEC_PATH_M: &[(&str, f32, f32)] = &[
+/// The shortest box path of each bundled map, m: a range about the "shortest path" column of
+/// docs/tables.md (the paper's Tables 4 and 5).
+const SHORTEST_PATH_M: &[(&str, f32, f32)] = &[
     ("corridor", 19.0, 21.0),
     ("simple_polygon", 16.0, 18.0),
     ("complex_polygon", 45.0, 50.0),
@@ -43,15 +44,20 @@ fn every_bundled_map_loads_with_a_default_task() {
 }
 
 #[test]
-fn bundled_maps_have_the_spec_shortest_path_lengths() {
-    for &(name, lo, hi) in SPEC_PATH_M {
+fn bundled_maps_have_the_tables_shortest_path_lengths() {
+    for &(name, lo, hi) in SHORTEST_PATH_M {
         let map = Map::bundled(name).unwrap();
         let task = map.task.unwrap();
-        let plan = decompose(&map, task.box_start, task.goal, &DecompConfig::default())
-            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let plan = decompose(
+            &map,
+            task.box_start,
+            task.goal,
+            &DecompConfig::new(8.0, 2.0),
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(
             (lo..=hi).contains(&plan.path_length_m),
-            "{name}: shortest box path {:.2} m, the SPEC wants {lo}..{hi} m",
+            "{name}: shortest box path {:.2} m, the tables have {lo}..{hi} m",
             plan.path_length_m
         );
     }
@@ -63,9 +69,9 @@ fn bundled_tasks_have_passages_at_least_one_and_a_half_metres_wide() {
     // its two-cell safety margin, 1.7 m): the default path must still exist, about as long.
     let cfg = DecompConfig {
         clearance_m: 0.75,
-        ..DecompConfig::default()
+        ..DecompConfig::new(8.0, 2.0)
     };
-    for &(name, lo, hi) in SPEC_PATH_M {
+    for &(name, lo, hi) in SHORTEST_PATH_M {
         let map = Map::bundled(name).unwrap();
         let task = map.task.unwrap();
         let plan = decompose(&map, task.box_start, task.goal, &cfg)
@@ -371,7 +377,7 @@ fn crosses_somewhere(points: &[Vec2]) -> bool {
         ((i + 2)..n).any(|j| {
             !(i == 0 && j == n - 1) && {
                 let ((a, b), (c, d)) = (e(i), e(j));
-                tsd_decomp::map::segments_intersect(a, b, c, d)
+                tsd_decomp::geometry::segments_intersect(a, b, c, d)
             }
         })
     })

@@ -7,10 +7,6 @@ use std::path::{Path, PathBuf};
 use tsd_decomp::rosmap::{check_task, Cell, OccupancyGrid, RosImportConfig};
 use tsd_decomp::{load_ros_map, DecompError, Map, Vec2};
 
-const SHARED_TB3: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../../shared/data/rosmaps/turtlebot3_world.yaml"
-);
 const BUNDLED_TB3: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../maps/ros/turtlebot3_world.yaml"
@@ -18,12 +14,29 @@ const BUNDLED_TB3: &str = concat!(
 
 fn existing(path: &str) -> PathBuf {
     let p = PathBuf::from(path);
-    assert!(
-        p.exists(),
-        "test data missing: {} (the shared data folder must sit beside the repository)",
-        p.display()
-    );
+    assert!(p.exists(), "test data missing: {}", p.display());
     p
+}
+
+/// The map_server YAML of turtlebot3_world as ROS writes it (maps/ros/SOURCE.md): the bundled
+/// copy's keys without tsd's `tsd:` section.
+const PLAIN_TB3_YAML: &str = "image: turtlebot3_world.pgm
+resolution: 0.050000
+origin: [-10.000000, -10.000000, 0.000000]
+negate: 0
+occupied_thresh: 0.65
+free_thresh: 0.196
+";
+
+/// turtlebot3_world as map_server saves it, in a temporary folder: [`PLAIN_TB3_YAML`] and the
+/// bundled image beside it. Returns the folder (removed when dropped) and the YAML's path.
+fn plain_turtlebot3_world() -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let pgm = existing(BUNDLED_TB3).with_extension("pgm");
+    std::fs::copy(&pgm, dir.path().join("turtlebot3_world.pgm")).expect("copy the image");
+    let yaml = dir.path().join("turtlebot3_world.yaml");
+    std::fs::write(&yaml, PLAIN_TB3_YAML).expect("write the yaml");
+    (dir, yaml)
 }
 
 fn default_cfg() -> RosImportConfig {
@@ -88,8 +101,12 @@ fn check_turtlebot3_world(yaml: &Path) {
 }
 
 #[test]
-fn shared_turtlebot3_world_converts_to_one_boundary_and_nine_pillars() {
-    check_turtlebot3_world(&existing(SHARED_TB3));
+fn plain_map_server_turtlebot3_world_converts_to_one_boundary_and_nine_pillars() {
+    let (_dir, yaml) = plain_turtlebot3_world();
+    check_turtlebot3_world(&yaml);
+    let map = load_ros_map(&yaml, &default_cfg(), None).expect("the plain YAML loads");
+    assert_eq!(map.name, "turtlebot3_world", "named after the file");
+    assert!(map.task.is_none(), "no tsd section, no default task");
 }
 
 #[test]
@@ -113,7 +130,8 @@ fn bundled_turtlebot3_world_converts_and_has_a_valid_task() {
 
 #[test]
 fn turtlebot3_world_task_points_are_checked_against_the_region() {
-    let grid = OccupancyGrid::load(existing(SHARED_TB3)).expect("loads");
+    let (_dir, yaml) = plain_turtlebot3_world();
+    let grid = OccupancyGrid::load(&yaml).expect("loads");
     let cfg = default_cfg();
     let map = grid.to_map(&cfg, None).expect("converts");
     let (min, max) = map.bounds();

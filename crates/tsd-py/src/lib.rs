@@ -23,7 +23,7 @@ mod _tsd {
     #[pymodule_export]
     use crate::map::{load_map, maps, PyMap};
     #[pymodule_export]
-    use crate::plan::{decompose, PyPlan};
+    use crate::plan::{decompose, default_max_subgoal_distance, PyPlan};
     #[pymodule_export]
     use crate::policy::{builtin_models, evaluate, export_onnx, soup, PyPolicy};
     #[pymodule_export]
@@ -35,6 +35,7 @@ mod _tsd {
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
         tsd_dqn::pin_matmul_threads(false);
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+        m.add("DEFAULT_SLE_SIZE_M", tsd_decomp::DEFAULT_SLE_SIZE_M)?;
         m.add(
             "MAX_SUBGOAL_BUDGET",
             tsd_sim::runner::MAX_BUDGET_PER_SUBGOAL,

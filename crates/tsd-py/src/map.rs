@@ -50,6 +50,19 @@ pub fn finite_point(what: &str, p: (f64, f64)) -> PyResult<Vec2> {
     Ok(Vec2::new(p.0 as f32, p.1 as f32))
 }
 
+/// An SLE side from Python: a finite number of metres, at least `tsd_sim::MIN_SLE_SIDE_M`;
+/// `name` is the argument's name in the error.
+pub fn sle_side_arg(name: &str, value: f64) -> PyResult<f64> {
+    if !value.is_finite() || value < f64::from(tsd_sim::MIN_SLE_SIDE_M) {
+        return Err(config_err(
+            name,
+            value,
+            "the SLE side must be a finite number of metres >= 3",
+        ));
+    }
+    Ok(value)
+}
+
 /// A map from a bundled name or a path (the form every binding accepts).
 pub fn resolve_map(name_or_path: &str) -> PyResult<Map> {
     Map::resolve(name_or_path).map_err(decomp_err)
@@ -89,7 +102,7 @@ impl PyMap {
     /// The walled `size × size` square of the standard learning environment.
     #[staticmethod]
     fn square(size: f64) -> PyResult<PyMap> {
-        let side = crate::plan::sle_side_arg("size", size)?;
+        let side = sle_side_arg("size", size)?;
         Ok(PyMap {
             inner: Map::square(side as f32),
         })

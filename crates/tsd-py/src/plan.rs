@@ -9,6 +9,8 @@ use tsd_decomp::{DecompConfig, Plan};
 
 use crate::errors::{config_err, decomp_err, PlanError};
 use crate::map::{finite_point, pairs_array, MapArg};
+// Where env.rs and policy.rs take it from; it lives beside `Map.square`, its first user.
+pub use crate::map::sle_side_arg;
 
 /// The widest indent `Plan.to_json` takes (each level repeats it on every line: a huge one
 /// would allocate gigabytes).
@@ -202,37 +204,41 @@ pub fn positive_arg(name: &str, value: f64) -> PyResult<f32> {
     Ok(value as f32)
 }
 
-/// An SLE side from Python: a finite number of metres, at least `tsd_sim::MIN_SLE_SIDE_M`;
-/// `name` is the argument's name in the error.
-pub fn sle_side_arg(name: &str, value: f64) -> PyResult<f64> {
-    if !value.is_finite() || value < f64::from(tsd_sim::MIN_SLE_SIDE_M) {
-        return Err(config_err(
-            name,
-            value,
-            "the SLE side must be a finite number of metres >= 3",
-        ));
-    }
-    Ok(value)
+/// The default `d_max` for SLE side `sle_size`, m: `min(L / 2, 4)`, tsd-decomp's
+/// `default_max_subgoal_distance` (the default of `decompose`, `evaluate` and `tsd decompose`).
+#[pyfunction]
+pub fn default_max_subgoal_distance(sle_size: f64) -> PyResult<f64> {
+    let side = sle_side_arg("sle_size", sle_size)?;
+    Ok(f64::from(tsd_decomp::default_max_subgoal_distance(
+        side as f32,
+    )))
 }
 
 /// Decompose the task `start → goal` in `map` into sub-task spaces of side `sle_size` with
 /// sub-goals at most `max_subgoal_distance` apart (paper Algorithms 2–4). `start` and `goal`
-/// default to the map's task.
+/// default to the map's task; `sle_size` to `DEFAULT_SLE_SIZE_M` (12 m),
+/// `max_subgoal_distance` to `default_max_subgoal_distance(sle_size)`: the defaults of
+/// `tsd decompose`, which gives the same plan.
 #[pyfunction]
-#[pyo3(signature = (map, start = None, goal = None, sle_size = 8.0, max_subgoal_distance = 2.0, clearance = None, cell = None))]
+#[pyo3(signature = (map, start = None, goal = None, sle_size = None, max_subgoal_distance = None, clearance = None, cell = None))]
 #[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
 pub fn decompose(
     py: Python<'_>,
     map: MapArg,
     start: Option<(f64, f64)>,
     goal: Option<(f64, f64)>,
-    sle_size: f64,
-    max_subgoal_distance: f64,
+    sle_size: Option<f64>,
+    max_subgoal_distance: Option<f64>,
     clearance: Option<f64>,
     cell: Option<f64>,
 ) -> PyResult<PyPlan> {
     let map = map.into_map()?;
     let (start, goal) = task_points(&map, start, goal)?;
+    let sle_size = sle_size.unwrap_or(f64::from(tsd_decomp::DEFAULT_SLE_SIZE_M));
+    let max_subgoal_distance = match max_subgoal_distance {
+        Some(d) => d,
+        None => default_max_subgoal_distance(sle_size)?,
+    };
     let cfg = decomp_config(sle_size, max_subgoal_distance, clearance, cell)?;
     let plan = py
         .detach(|| tsd_decomp::decompose(&map, start, goal, &cfg))

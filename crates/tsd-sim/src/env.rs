@@ -13,18 +13,24 @@
 //!   precedence over a success reached in the same step. The box touching a wall is allowed.
 //! - **Episode**: at most `max_steps` steps; reaching the limit truncates (Gymnasium semantics).
 //! - **Resets** place the box, the robot and the goal at random from the episode's seed, by the
-//!   SLE rules of the specification (box ≥ 0.6 m from walls, yaw uniform; robot 0.4–1.0 m from
-//!   the box in a uniform direction, not overlapping anything, heading uniform; goal ≥ 0.5 m from
-//!   walls and ≥ 1.0 m from the box), by rejection sampling over the map's free space (for the
-//!   SLE this is exactly the uniform distribution of the specification).
+//!   paper's SLE rules (box ≥ 0.6 m from walls, yaw uniform; robot 0.4–1.0 m from the box in a
+//!   uniform direction, not overlapping anything, heading uniform; goal ≥ 0.5 m from walls and
+//!   ≥ 1.0 m from the box), by rejection sampling over the map's free space (for the SLE this
+//!   is exactly the uniform distribution), or by the building regime's rules; the rules are
+//!   [`crate::placement`]'s.
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rapier2d::prelude::PointQuery;
 use serde::{Deserialize, Serialize};
 use tsd_decomp::Map;
 
 use crate::building_sle::{self, LayoutKind, SleRegime};
+use crate::placement::{Placement, Placer};
+pub use crate::placement::{
+    BOX_WALL_MARGIN_M, GOAL_BOX_DISTANCE_M, GOAL_WALL_MARGIN_M, ROBOT_BOX_DISTANCE_M,
+    TRANSPORT_JITTER_M, TRANSPORT_ROBOT_DISTANCE_M, TRANSPORT_ROBOT_SPREAD_RAD,
+};
 use crate::world::{check_non_negative, check_positive};
 use crate::{Environment, Lidar, PhysicsConfig, Result, SimError, StepOutcome, Vec2, World};
 
@@ -36,26 +42,6 @@ pub const PAPER_ACTIONS: [(f32, f32); 5] =
 pub const MIN_SLE_SIDE_M: f32 = 3.0;
 /// The largest SLE side, m: the largest coordinate a map may have.
 pub const MAX_SLE_SIDE_M: f32 = tsd_decomp::map::MAX_COORD_M;
-
-/// Reset rule: the box's centre keeps at least this distance from the walls, m.
-pub const BOX_WALL_MARGIN_M: f32 = 0.6;
-/// Reset rule: the robot's distance from the box's centre, m (uniform in this range).
-pub const ROBOT_BOX_DISTANCE_M: (f32, f32) = (0.4, 1.0);
-/// Reset rule: the goal keeps at least this distance from the walls, m.
-pub const GOAL_WALL_MARGIN_M: f32 = 0.5;
-/// Reset rule: the goal keeps at least this distance from the box's centre, m.
-pub const GOAL_BOX_DISTANCE_M: f32 = 1.0;
-/// Transport placement: the box's start is jittered by up to this much in x and y, m.
-pub const TRANSPORT_JITTER_M: f32 = 0.25;
-/// Transport placement: the robot's distance behind the box, m.
-pub const TRANSPORT_ROBOT_DISTANCE_M: (f32, f32) = (0.4, 0.8);
-/// Transport placement: the robot's direction deviates at most this much from "behind", rad.
-pub const TRANSPORT_ROBOT_SPREAD_RAD: f32 = std::f32::consts::FRAC_PI_4;
-
-/// Attempts of a rejection sampler before it gives up with [`SimError::Placement`].
-const PLACEMENT_TRIES: usize = 10_000;
-/// A reset's placement: box centre, box yaw, robot centre, robot heading, goal.
-type Placement = (Vec2, f32, Vec2, f32, Vec2);
 
 /// Layouts of the building regime drawn before a reset gives up.
 const LAYOUT_TRIES: usize = 20;
@@ -395,55 +381,20 @@ impl PushEnv {
             Some(size) if self.cfg.sle_regime == SleRegime::Buildings => {
                 self.sample_building_episode(size, &mut rng)?
             }
-            _ => self.sample_placement(&mut rng)?,
+            _ => self.placer().random(&mut rng)?,
         };
         self.lidar.reseed(seed ^ 0x9e37_79b9_7f4a_7c15);
         self.start(box_pos, box_yaw, robot_pos, heading, goal);
         Ok(&self.obs)
     }
 
-    fn sample_placement(&self, rng: &mut ChaCha8Rng) -> Result<(Vec2, f32, Vec2, f32, Vec2)> {
-        let (min, max) = self.map.bounds();
-        let pi = std::f32::consts::PI;
-        let r = self.cfg.physics.robot_radius_m;
-        let robot_margin = r + self.cfg.physics.collision_margin_m + 0.02;
-        for _ in 0..PLACEMENT_TRIES {
-            let b = Vec2::new(
-                rng.random_range(min.x..max.x),
-                rng.random_range(min.y..max.y),
-            );
-            if !self.map.is_free(b) || self.map.distance_to_walls(b) < BOX_WALL_MARGIN_M {
-                continue;
-            }
-            let box_yaw = rng.random_range(-pi..pi);
-            let Some(robot) = self.draw_robot_near(b, box_yaw, robot_margin, rng) else {
-                continue;
-            };
-            let heading = rng.random_range(-pi..pi);
-            let mut goal = None;
-            for _ in 0..200 {
-                let g = Vec2::new(
-                    rng.random_range(min.x..max.x),
-                    rng.random_range(min.y..max.y),
-                );
-                if self.map.is_free(g)
-                    && self.map.distance_to_walls(g) >= GOAL_WALL_MARGIN_M
-                    && (g - b).length() >= GOAL_BOX_DISTANCE_M
-                {
-                    goal = Some(g);
-                    break;
-                }
-            }
-            let Some(goal) = goal else { continue };
-            return Ok((b, box_yaw, robot, heading, goal));
+    /// The placement rules on the env's map and world.
+    fn placer(&self) -> Placer<'_> {
+        Placer {
+            map: &self.map,
+            world: &self.world,
+            physics: &self.cfg.physics,
         }
-        Err(SimError::Placement {
-            what: "box".into(),
-            problem: format!(
-                "no free spot with {BOX_WALL_MARGIN_M} m clearance (and room for the robot and goal) found in map {:?} after {PLACEMENT_TRIES} tries",
-                self.map.name
-            ),
-        })
     }
 
     /// The building regime's reset: draw a layout, rebuild the world on it, place the box, the
@@ -487,7 +438,7 @@ impl PushEnv {
                     self.cfg.substeps,
                 )?;
             }
-            return self.sample_placement(rng).map(Some);
+            return self.placer().random(rng).map(Some);
         }
         self.world = World::new(
             &layout.map,
@@ -496,127 +447,7 @@ impl PushEnv {
             self.cfg.substeps,
         )?;
         self.map = layout.map;
-        let pi = std::f32::consts::PI;
-        let r = self.cfg.physics.robot_radius_m;
-        let robot_margin = r + self.cfg.physics.collision_margin_m + 0.02;
-        let (min, max) = self.map.bounds();
-        let through_door = layout.doorway.filter(|_| rng.random_bool(0.5));
-        let near_wall = rng.random_bool(0.5);
-        // A corridor 1 m wide leaves the box's centre at most 0.5 m from its walls.
-        let far = match layout.kind {
-            LayoutKind::Corridor | LayoutKind::Turn => 0.45,
-            _ => BOX_WALL_MARGIN_M,
-        };
-        for _ in 0..PLACEMENT_TRIES / 5 {
-            let (b, goal) = if let Some(d) = through_door {
-                let n = Vec2::new(-d.axis.y, d.axis.x);
-                // A door: the box and the goal up to 0.3 m off its axis, the goal up to 2 m
-                // past it. A lane: the box on its axis (0.15 m), the goal inside the lane or
-                // up to 1.5 m past its end, as far off the axis as the lane leaves room for.
-                let (box_off, goal_off, goal_far) = if layout.kind == LayoutKind::Lane {
-                    let off = (0.5 * d.width_m - 0.3).clamp(0.01, 0.3);
-                    (0.15, off, d.length_m + 1.5)
-                } else {
-                    (0.3, 0.3, 2.0)
-                };
-                let b = d.center - d.axis * rng.random_range(0.6..2.0f32)
-                    + n * rng.random_range(-box_off..box_off);
-                let g = d.center
-                    + d.axis * rng.random_range(0.5..goal_far)
-                    + n * rng.random_range(-goal_off..goal_off);
-                (b, Some(g))
-            } else {
-                let b = Vec2::new(
-                    rng.random_range(min.x..max.x),
-                    rng.random_range(min.y..max.y),
-                );
-                (b, None)
-            };
-            if !self.map.is_free(b) {
-                continue;
-            }
-            let wall_d = self.map.distance_to_walls(b);
-            let ok_margin = if through_door.is_some() {
-                wall_d >= 0.3
-            } else if near_wall {
-                (0.3..far).contains(&wall_d)
-            } else {
-                wall_d >= far
-            };
-            let box_yaw = rng.random_range(-pi..pi);
-            if !ok_margin || !self.box_fits(b, box_yaw) {
-                continue;
-            }
-            let Some(robot) = self.draw_robot_near(b, box_yaw, robot_margin, rng) else {
-                continue;
-            };
-            let heading = rng.random_range(-pi..pi);
-            let goal_ok = |g: Vec2| {
-                self.map.is_free(g)
-                    && self.map.distance_to_walls(g) >= 0.35
-                    && (g - b).length() >= GOAL_BOX_DISTANCE_M
-                    && building_sle::segment_clear(&self.map, b, g, 0.25)
-            };
-            let goal = match goal {
-                Some(g) => goal_ok(g).then_some(g),
-                None => (0..200)
-                    .map(|_| {
-                        Vec2::new(
-                            rng.random_range(min.x..max.x),
-                            rng.random_range(min.y..max.y),
-                        )
-                    })
-                    .find(|g| goal_ok(*g)),
-            };
-            let Some(goal) = goal else { continue };
-            return Ok(Some((b, box_yaw, robot, heading, goal)));
-        }
-        Ok(None)
-    }
-
-    /// The reset rule's robot: 0.4–1.0 m from the box at `b` in a uniform direction, clear of
-    /// the walls by `margin` and of the box (at most 50 draws).
-    fn draw_robot_near(
-        &self,
-        b: Vec2,
-        box_yaw: f32,
-        margin: f32,
-        rng: &mut ChaCha8Rng,
-    ) -> Option<Vec2> {
-        let pi = std::f32::consts::PI;
-        (0..50).find_map(|_| {
-            let a = rng.random_range(-pi..pi);
-            let d = rng.random_range(ROBOT_BOX_DISTANCE_M.0..ROBOT_BOX_DISTANCE_M.1);
-            let p = b + Vec2::new(a.cos(), a.sin()) * d;
-            self.robot_fits(p, b, box_yaw, margin).then_some(p)
-        })
-    }
-
-    /// Whether a robot at `p` is in the free space, `margin` from the walls, clear of the box.
-    fn robot_fits(&self, p: Vec2, box_pos: Vec2, box_yaw: f32, margin: f32) -> bool {
-        if !self.map.is_free(p) || self.map.distance_to_walls(p) < margin {
-            return false;
-        }
-        let iso = rapier2d::math::Pose::new(box_pos, box_yaw);
-        let gap = self.world.box_shape().distance_to_point(&iso, p, true);
-        gap >= self.cfg.physics.robot_radius_m + 0.01
-    }
-
-    /// Whether a box at `p` with `yaw` lies in the free space: its centre free and its square
-    /// at least 5 mm from every wall.
-    fn box_fits(&self, p: Vec2, yaw: f32) -> bool {
-        if !self.map.is_free(p) {
-            return false;
-        }
-        let iso = rapier2d::math::Pose::new(p, yaw);
-        let walls = self.world.walls();
-        parry2d::query::distance(
-            &iso,
-            self.world.box_shape(),
-            &rapier2d::math::Pose::IDENTITY,
-            walls,
-        )
-        .is_ok_and(|d| d.distance > 0.005)
+        Ok(self.placer().in_layout(layout.kind, layout.doorway, rng))
     }
 
     /// Place everything explicitly and start an episode (the caller's placement on a map).
@@ -639,7 +470,7 @@ impl PushEnv {
         finite("robot_pos.y", robot_pos.y)?;
         finite("robot_heading_rad", robot_heading_rad)?;
         self.check_goal(goal)?;
-        if !self.box_fits(box_pos, box_yaw_rad) {
+        if !self.placer().box_fits(box_pos, box_yaw_rad) {
             return Err(SimError::Placement {
                 what: "box".into(),
                 problem: format!(
@@ -677,10 +508,11 @@ impl PushEnv {
         Ok(())
     }
 
-    /// The map evaluation protocol's placement (SPEC section 8): the box at `box_start` jittered
-    /// by ±0.25 m in x and y, yaw uniform; the robot 0.4–0.8 m behind the box (opposite the
-    /// direction to `first_subgoal`, ±45°), heading uniform; the goal at `first_subgoal`.
-    /// Draws until nothing overlaps a wall or the box, at most a bounded number of times.
+    /// The map evaluation protocol's placement (the paper's map evaluation, Tables 4 and 5):
+    /// the box at `box_start` jittered by ±0.25 m in x and y, yaw uniform; the robot 0.4–0.8 m
+    /// behind the box (opposite the direction to `first_subgoal`, ±45°), heading uniform; the
+    /// goal at `first_subgoal`. Draws until nothing overlaps a wall or the box, at most a
+    /// bounded number of times ([`crate::placement`]).
     pub fn place_for_transport(
         &mut self,
         box_start: Vec2,
@@ -696,28 +528,13 @@ impl PushEnv {
             check_finite(name, v)?;
         }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let pi = std::f32::consts::PI;
-        let j = TRANSPORT_JITTER_M;
-        let margin = self.cfg.physics.robot_radius_m + self.cfg.physics.collision_margin_m + 0.02;
-        for _ in 0..1000 {
-            let b = box_start + Vec2::new(rng.random_range(-j..=j), rng.random_range(-j..=j));
-            let yaw = rng.random_range(-pi..pi);
-            let to_goal = first_subgoal - b;
-            let behind = if to_goal.length() > 1e-6 {
-                -to_goal.normalize()
-            } else {
-                let a = rng.random_range(-pi..pi);
-                Vec2::new(a.cos(), a.sin())
-            };
-            let spread = rng.random_range(-TRANSPORT_ROBOT_SPREAD_RAD..=TRANSPORT_ROBOT_SPREAD_RAD);
-            let d = rng.random_range(TRANSPORT_ROBOT_DISTANCE_M.0..=TRANSPORT_ROBOT_DISTANCE_M.1);
-            let robot = b + Vec2::from_angle(spread).rotate(behind) * d;
-            let heading = rng.random_range(-pi..pi);
-            if self.box_fits(b, yaw) && self.robot_fits(robot, b, yaw, margin) {
-                self.lidar.reseed(seed ^ 0x9e37_79b9_7f4a_7c15);
-                self.start(b, yaw, robot, heading, first_subgoal);
-                return Ok(());
-            }
+        let placed = self
+            .placer()
+            .for_transport(box_start, first_subgoal, &mut rng);
+        if let Some((b, yaw, robot, heading, goal)) = placed {
+            self.lidar.reseed(seed ^ 0x9e37_79b9_7f4a_7c15);
+            self.start(b, yaw, robot, heading, goal);
+            return Ok(());
         }
         Err(SimError::Placement {
             what: "robot".into(),

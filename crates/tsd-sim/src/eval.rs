@@ -16,14 +16,14 @@ use crate::{EnvConfig, FailureCause, Policy, PushEnv, Result, RunnerConfig, Vec2
 /// The evaluation defaults of `tsd eval` and `tsd.evaluate` on a map, one table for both.
 pub mod defaults {
     /// The SLE side when neither the caller nor the model gives one, m.
-    pub const SLE_SIZE_M: f32 = 12.0;
+    pub const SLE_SIZE_M: f32 = tsd_decomp::DEFAULT_SLE_SIZE_M;
     /// The shipped model family used on a map (`buildings`: `buildings<L>`; `paper`: `sle<L>`),
     /// chosen from the buildings table of docs/results.md.
     pub const MODEL_FAMILY: &str = "buildings";
 
     /// The default `d_max` for an SLE of side `sle_m`: L/2, capped at 4 m.
     pub fn max_subgoal_distance(sle_m: f32) -> f32 {
-        (sle_m / 2.0).min(4.0)
+        tsd_decomp::default_max_subgoal_distance(sle_m)
     }
 
     /// The shipped model's name (file stem) of `family` for SLE side `sle_m`, e.g.

@@ -13,6 +13,7 @@ pub mod eval;
 pub mod fsio;
 pub mod lidar;
 pub mod obs;
+pub mod placement;
 pub mod render;
 pub mod replay;
 pub mod runner;

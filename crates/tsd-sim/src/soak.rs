@@ -1,5 +1,5 @@
-//! The soak test: many random-action steps over the SLE and the given maps, checking at every
-//! step that nothing is lost (SPEC section 9).
+//! The soak test (`tsd bench soak`): many random-action steps over the SLE and the given maps,
+//! checking at every step that nothing is lost (its figures: ARCHITECTURE.md, `world.rs`).
 //!
 //! Each map (and a 6 m SLE) gets an equal share of the steps, run on its own env in parallel.
 //! Actions are random but *sticky* (an action is repeated with probability 0.75), so that the

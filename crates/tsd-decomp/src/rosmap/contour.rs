@@ -6,6 +6,8 @@
 //! `(col = x, row = y)`, row 0 at the bottom. The region's outer ring is counter-clockwise, each
 //! hole clockwise.
 
+use crate::geometry::{bounds, contains_point, orient, segments_intersect, twice_signed_area};
+
 /// A point in lattice units.
 pub(crate) type P = [f64; 2];
 
@@ -72,17 +74,6 @@ pub(crate) fn trace_rings(inside: &[bool], w: usize, h: usize) -> Vec<Vec<[i64; 
     rings
 }
 
-/// Twice the signed area of a ring (positive counter-clockwise).
-pub(crate) fn area2(ring: &[P]) -> f64 {
-    let n = ring.len();
-    (0..n)
-        .map(|i| {
-            let (p, q) = (ring[i], ring[(i + 1) % n]);
-            p[0] * q[1] - q[0] * p[1]
-        })
-        .sum()
-}
-
 /// The ring of the midpoints of the unit cell edges of a traced ring, collinear points removed,
 /// except that a corner between two straight runs of at least 2 cells is kept as it is: a
 /// staircase becomes a straight line, a rectangle stays exact. The ring runs within half a cell
@@ -120,10 +111,6 @@ pub(crate) fn corner_ring(corners: &[[i64; 2]]) -> Vec<P> {
     corners.iter().map(|c| [c[0] as f64, c[1] as f64]).collect()
 }
 
-fn cross(o: P, a: P, b: P) -> f64 {
-    (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-}
-
 fn remove_collinear(mut ring: Vec<P>) -> Vec<P> {
     // Repeat until stable: removing a point can make its neighbours collinear.
     loop {
@@ -136,7 +123,7 @@ fn remove_collinear(mut ring: Vec<P>) -> Vec<P> {
                 let (p, q, r) = (ring[(i + n - 1) % n], ring[i], ring[(i + 1) % n]);
                 let dot = (q[0] - p[0]) * (r[0] - q[0]) + (q[1] - p[1]) * (r[1] - q[1]);
                 // Only straight-through points go; a reversal is kept (and later refused).
-                !(cross(p, q, r) == 0.0 && dot > 0.0)
+                !(orient(p, q, r) == 0.0 && dot > 0.0)
             })
             .collect();
         if keep.iter().all(|&k| k) {
@@ -205,57 +192,6 @@ pub(crate) fn simplify_ring(ring: &[P], tol: f64) -> Vec<P> {
         .collect()
 }
 
-fn orient(a: P, b: P, c: P) -> f64 {
-    cross(a, b, c)
-}
-
-/// Whether the closed segments `[a, b]` and `[c, d]` intersect (touching counts).
-fn segments_intersect(a: P, b: P, c: P, d: P) -> bool {
-    let (o1, o2, o3, o4) = (
-        orient(a, b, c),
-        orient(a, b, d),
-        orient(c, d, a),
-        orient(c, d, b),
-    );
-    if o1 * o2 < 0.0 && o3 * o4 < 0.0 {
-        return true;
-    }
-    let on = |p: P, q: P, r: P, o: f64| {
-        o == 0.0
-            && r[0] >= p[0].min(q[0])
-            && r[0] <= p[0].max(q[0])
-            && r[1] >= p[1].min(q[1])
-            && r[1] <= p[1].max(q[1])
-    };
-    on(a, b, c, o1) || on(a, b, d, o2) || on(c, d, a, o3) || on(c, d, b, o4)
-}
-
-fn point_in_ring(p: P, ring: &[P]) -> bool {
-    let mut inside = false;
-    let n = ring.len();
-    let mut j = n - 1;
-    for i in 0..n {
-        let (a, b) = (ring[i], ring[j]);
-        if (a[1] > p[1]) != (b[1] > p[1])
-            && p[0] < (b[0] - a[0]) * (p[1] - a[1]) / (b[1] - a[1]) + a[0]
-        {
-            inside = !inside;
-        }
-        j = i;
-    }
-    inside
-}
-
-fn bounds(ring: &[P]) -> (P, P) {
-    let mut lo = [f64::INFINITY; 2];
-    let mut hi = [f64::NEG_INFINITY; 2];
-    for p in ring {
-        lo = [lo[0].min(p[0]), lo[1].min(p[1])];
-        hi = [hi[0].max(p[0]), hi[1].max(p[1])];
-    }
-    (lo, hi)
-}
-
 /// The rings (index 0 is the outer ring, the others holes) that break validity: fewer than 3
 /// points, (near) zero or flipped area, repeated points, reversals, any contact between
 /// non-adjacent edges (of one ring or of two), a hole outside the outer ring or inside another.
@@ -263,7 +199,7 @@ pub(crate) fn broken_rings(rings: &[Vec<P>]) -> Vec<usize> {
     let mut broken = vec![false; rings.len()];
     for (k, ring) in rings.iter().enumerate() {
         let n = ring.len();
-        let a2 = area2(ring);
+        let a2 = twice_signed_area(ring);
         let wrong_sign = if k == 0 { a2 <= 0.0 } else { a2 >= 0.0 };
         if n < 3 || wrong_sign || a2.abs() < 0.2 {
             broken[k] = true;
@@ -272,7 +208,7 @@ pub(crate) fn broken_rings(rings: &[Vec<P>]) -> Vec<usize> {
         for i in 0..n {
             let (p, q, r) = (ring[i], ring[(i + 1) % n], ring[(i + 2) % n]);
             let dot = (q[0] - p[0]) * (r[0] - q[0]) + (q[1] - p[1]) * (r[1] - q[1]);
-            if p == q || (cross(p, q, r) == 0.0 && dot < 0.0) {
+            if p == q || (orient(p, q, r) == 0.0 && dot < 0.0) {
                 broken[k] = true;
                 break;
             }
@@ -350,7 +286,7 @@ pub(crate) fn broken_rings(rings: &[Vec<P>]) -> Vec<usize> {
                 continue;
             }
             let p = rings[k][0];
-            if !point_in_ring(p, outer) {
+            if !contains_point(outer, p) {
                 broken[k] = true;
                 broken[0] = true;
             }
@@ -365,7 +301,7 @@ pub(crate) fn broken_rings(rings: &[Vec<P>]) -> Vec<usize> {
                 {
                     continue;
                 }
-                if point_in_ring(p, &rings[j]) {
+                if contains_point(&rings[j], p) {
                     broken[k] = true;
                     broken[j] = true;
                 }
@@ -403,7 +339,10 @@ mod tests {
         }
         let rings = trace_rings(&inside, w, h);
         assert_eq!(rings.len(), 2, "outer ring and the pillar");
-        let areas: Vec<f64> = rings.iter().map(|r| area2(&corner_ring(r)) / 2.0).collect();
+        let areas: Vec<f64> = rings
+            .iter()
+            .map(|r| twice_signed_area(&corner_ring(r)) / 2.0)
+            .collect();
         assert!(
             areas.contains(&48.0),
             "outer area 8 x 6 cells, got {areas:?}"
@@ -428,9 +367,9 @@ mod tests {
         let ring = midpoint_ring(&notch);
         let expected_area = 15.0 - 0.125;
         assert!(
-            (area2(&ring) / 2.0 - expected_area).abs() < 1e-12,
+            (twice_signed_area(&ring) / 2.0 - expected_area).abs() < 1e-12,
             "area {} != {expected_area}: {ring:?}",
-            area2(&ring) / 2.0
+            twice_signed_area(&ring) / 2.0
         );
     }
 

@@ -1,0 +1,273 @@
+//! Where an episode starts: the rules that place the box, the robot and the goal on a map and
+//! its world, drawn from the episode's random stream.
+//!
+//! - [`Placer::random`]: the SLE rules of the paper (box ≥ 0.6 m from walls, yaw uniform; robot
+//!   0.4–1.0 m from the box in a uniform direction, not overlapping anything, heading uniform;
+//!   goal ≥ 0.5 m from walls and ≥ 1.0 m from the box), by rejection sampling over the map's
+//!   free space (for the SLE, exactly the uniform distribution);
+//! - [`Placer::in_layout`]: the building regime's rules on a drawn layout (through the door or
+//!   along the lane, near a wall or away from it; see [`crate::building_sle`]);
+//! - [`Placer::for_transport`]: the map evaluation protocol's placement (the box jittered
+//!   about the task's start, the robot behind it).
+//!
+//! [`crate::PushEnv`] owns the map and the world and calls these; what it does with the placement (rebuild
+//! the world, start the episode) stays there.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rapier2d::prelude::PointQuery;
+use tsd_decomp::Map;
+
+use crate::building_sle::{self, Doorway, LayoutKind};
+use crate::error::{Result, SimError};
+use crate::world::{PhysicsConfig, World};
+use crate::Vec2;
+
+/// Reset rule: the box's centre keeps at least this distance from the walls, m.
+pub const BOX_WALL_MARGIN_M: f32 = 0.6;
+/// Reset rule: the robot's distance from the box's centre, m (uniform in this range).
+pub const ROBOT_BOX_DISTANCE_M: (f32, f32) = (0.4, 1.0);
+/// Reset rule: the goal keeps at least this distance from the walls, m.
+pub const GOAL_WALL_MARGIN_M: f32 = 0.5;
+/// Reset rule: the goal keeps at least this distance from the box's centre, m.
+pub const GOAL_BOX_DISTANCE_M: f32 = 1.0;
+/// Transport placement: the box's start is jittered by up to this much in x and y, m.
+pub const TRANSPORT_JITTER_M: f32 = 0.25;
+/// Transport placement: the robot's distance behind the box, m.
+pub const TRANSPORT_ROBOT_DISTANCE_M: (f32, f32) = (0.4, 0.8);
+/// Transport placement: the robot's direction deviates at most this much from "behind", rad.
+pub const TRANSPORT_ROBOT_SPREAD_RAD: f32 = std::f32::consts::FRAC_PI_4;
+
+/// Attempts of a rejection sampler before it gives up with [`SimError::Placement`].
+pub(crate) const PLACEMENT_TRIES: usize = 10_000;
+
+/// Draws of the transport placement before it gives up.
+const TRANSPORT_TRIES: usize = 1000;
+
+/// A reset's placement: box centre, box yaw, robot centre, robot heading, goal.
+pub(crate) type Placement = (Vec2, f32, Vec2, f32, Vec2);
+
+/// The placement rules on one map and the world built on it.
+pub(crate) struct Placer<'a> {
+    /// The map (its free space and wall distances).
+    pub map: &'a Map,
+    /// The world on `map` (its walls and the box's shape).
+    pub world: &'a World,
+    /// The robot's radius and collision margin.
+    pub physics: &'a PhysicsConfig,
+}
+
+impl Placer<'_> {
+    /// How far the robot's centre keeps from the walls at a reset, m.
+    fn robot_margin(&self) -> f32 {
+        self.physics.robot_radius_m + self.physics.collision_margin_m + 0.02
+    }
+
+    /// The SLE rules over the whole map (see the module's documentation).
+    pub(crate) fn random(&self, rng: &mut ChaCha8Rng) -> Result<Placement> {
+        let (min, max) = self.map.bounds();
+        let pi = std::f32::consts::PI;
+        let robot_margin = self.robot_margin();
+        for _ in 0..PLACEMENT_TRIES {
+            let b = Vec2::new(
+                rng.random_range(min.x..max.x),
+                rng.random_range(min.y..max.y),
+            );
+            if !self.map.is_free(b) || self.map.distance_to_walls(b) < BOX_WALL_MARGIN_M {
+                continue;
+            }
+            let box_yaw = rng.random_range(-pi..pi);
+            let Some(robot) = self.draw_robot_near(b, box_yaw, robot_margin, rng) else {
+                continue;
+            };
+            let heading = rng.random_range(-pi..pi);
+            let mut goal = None;
+            for _ in 0..200 {
+                let g = Vec2::new(
+                    rng.random_range(min.x..max.x),
+                    rng.random_range(min.y..max.y),
+                );
+                if self.map.is_free(g)
+                    && self.map.distance_to_walls(g) >= GOAL_WALL_MARGIN_M
+                    && (g - b).length() >= GOAL_BOX_DISTANCE_M
+                {
+                    goal = Some(g);
+                    break;
+                }
+            }
+            let Some(goal) = goal else { continue };
+            return Ok((b, box_yaw, robot, heading, goal));
+        }
+        Err(SimError::Placement {
+            what: "box".into(),
+            problem: format!(
+                "no free spot with {BOX_WALL_MARGIN_M} m clearance (and room for the robot and goal) found in map {:?} after {PLACEMENT_TRIES} tries",
+                self.map.name
+            ),
+        })
+    }
+
+    /// The building regime's rules on a layout of `kind` other than `Empty` (whose map and
+    /// world these are) with its `doorway`; `None` when no placement was found.
+    pub(crate) fn in_layout(
+        &self,
+        kind: LayoutKind,
+        doorway: Option<Doorway>,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Placement> {
+        let pi = std::f32::consts::PI;
+        let robot_margin = self.robot_margin();
+        let (min, max) = self.map.bounds();
+        let through_door = doorway.filter(|_| rng.random_bool(0.5));
+        let near_wall = rng.random_bool(0.5);
+        // A corridor 1 m wide leaves the box's centre at most 0.5 m from its walls.
+        let far = match kind {
+            LayoutKind::Corridor | LayoutKind::Turn => 0.45,
+            _ => BOX_WALL_MARGIN_M,
+        };
+        for _ in 0..PLACEMENT_TRIES / 5 {
+            let (b, goal) = if let Some(d) = through_door {
+                let n = Vec2::new(-d.axis.y, d.axis.x);
+                // A door: the box and the goal up to 0.3 m off its axis, the goal up to 2 m
+                // past it. A lane: the box on its axis (0.15 m), the goal inside the lane or
+                // up to 1.5 m past its end, as far off the axis as the lane leaves room for.
+                let (box_off, goal_off, goal_far) = if kind == LayoutKind::Lane {
+                    let off = (0.5 * d.width_m - 0.3).clamp(0.01, 0.3);
+                    (0.15, off, d.length_m + 1.5)
+                } else {
+                    (0.3, 0.3, 2.0)
+                };
+                let b = d.center - d.axis * rng.random_range(0.6..2.0f32)
+                    + n * rng.random_range(-box_off..box_off);
+                let g = d.center
+                    + d.axis * rng.random_range(0.5..goal_far)
+                    + n * rng.random_range(-goal_off..goal_off);
+                (b, Some(g))
+            } else {
+                let b = Vec2::new(
+                    rng.random_range(min.x..max.x),
+                    rng.random_range(min.y..max.y),
+                );
+                (b, None)
+            };
+            if !self.map.is_free(b) {
+                continue;
+            }
+            let wall_d = self.map.distance_to_walls(b);
+            let ok_margin = if through_door.is_some() {
+                wall_d >= 0.3
+            } else if near_wall {
+                (0.3..far).contains(&wall_d)
+            } else {
+                wall_d >= far
+            };
+            let box_yaw = rng.random_range(-pi..pi);
+            if !ok_margin || !self.box_fits(b, box_yaw) {
+                continue;
+            }
+            let Some(robot) = self.draw_robot_near(b, box_yaw, robot_margin, rng) else {
+                continue;
+            };
+            let heading = rng.random_range(-pi..pi);
+            let goal_ok = |g: Vec2| {
+                self.map.is_free(g)
+                    && self.map.distance_to_walls(g) >= 0.35
+                    && (g - b).length() >= GOAL_BOX_DISTANCE_M
+                    && building_sle::segment_clear(self.map, b, g, 0.25)
+            };
+            let goal = match goal {
+                Some(g) => goal_ok(g).then_some(g),
+                None => (0..200)
+                    .map(|_| {
+                        Vec2::new(
+                            rng.random_range(min.x..max.x),
+                            rng.random_range(min.y..max.y),
+                        )
+                    })
+                    .find(|g| goal_ok(*g)),
+            };
+            let Some(goal) = goal else { continue };
+            return Some((b, box_yaw, robot, heading, goal));
+        }
+        None
+    }
+
+    /// The map evaluation protocol's placement (the paper's evaluation, Sec. V): the box at
+    /// `box_start` jittered by ±0.25 m in x and y, yaw uniform; the robot 0.4–0.8 m behind the
+    /// box (opposite the direction to `first_subgoal`, ±45°), heading uniform; the goal at
+    /// `first_subgoal`. `None` when a bounded number of draws all overlap a wall or the box.
+    pub(crate) fn for_transport(
+        &self,
+        box_start: Vec2,
+        first_subgoal: Vec2,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Placement> {
+        let pi = std::f32::consts::PI;
+        let j = TRANSPORT_JITTER_M;
+        let margin = self.robot_margin();
+        for _ in 0..TRANSPORT_TRIES {
+            let b = box_start + Vec2::new(rng.random_range(-j..=j), rng.random_range(-j..=j));
+            let yaw = rng.random_range(-pi..pi);
+            let to_goal = first_subgoal - b;
+            let behind = if to_goal.length() > 1e-6 {
+                -to_goal.normalize()
+            } else {
+                let a = rng.random_range(-pi..pi);
+                Vec2::new(a.cos(), a.sin())
+            };
+            let spread = rng.random_range(-TRANSPORT_ROBOT_SPREAD_RAD..=TRANSPORT_ROBOT_SPREAD_RAD);
+            let d = rng.random_range(TRANSPORT_ROBOT_DISTANCE_M.0..=TRANSPORT_ROBOT_DISTANCE_M.1);
+            let robot = b + Vec2::from_angle(spread).rotate(behind) * d;
+            let heading = rng.random_range(-pi..pi);
+            if self.box_fits(b, yaw) && self.robot_fits(robot, b, yaw, margin) {
+                return Some((b, yaw, robot, heading, first_subgoal));
+            }
+        }
+        None
+    }
+
+    /// The reset rule's robot: 0.4–1.0 m from the box at `b` in a uniform direction, clear of
+    /// the walls by `margin` and of the box (at most 50 draws).
+    fn draw_robot_near(
+        &self,
+        b: Vec2,
+        box_yaw: f32,
+        margin: f32,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Vec2> {
+        let pi = std::f32::consts::PI;
+        (0..50).find_map(|_| {
+            let a = rng.random_range(-pi..pi);
+            let d = rng.random_range(ROBOT_BOX_DISTANCE_M.0..ROBOT_BOX_DISTANCE_M.1);
+            let p = b + Vec2::new(a.cos(), a.sin()) * d;
+            self.robot_fits(p, b, box_yaw, margin).then_some(p)
+        })
+    }
+
+    /// Whether a robot at `p` is in the free space, `margin` from the walls, clear of the box.
+    fn robot_fits(&self, p: Vec2, box_pos: Vec2, box_yaw: f32, margin: f32) -> bool {
+        if !self.map.is_free(p) || self.map.distance_to_walls(p) < margin {
+            return false;
+        }
+        let iso = rapier2d::math::Pose::new(box_pos, box_yaw);
+        let gap = self.world.box_shape().distance_to_point(&iso, p, true);
+        gap >= self.physics.robot_radius_m + 0.01
+    }
+
+    /// Whether a box at `p` with `yaw` lies in the free space: its centre free and its square
+    /// at least 5 mm from every wall.
+    pub(crate) fn box_fits(&self, p: Vec2, yaw: f32) -> bool {
+        if !self.map.is_free(p) {
+            return false;
+        }
+        let iso = rapier2d::math::Pose::new(p, yaw);
+        let walls = self.world.walls();
+        parry2d::query::distance(
+            &iso,
+            self.world.box_shape(),
+            &rapier2d::math::Pose::IDENTITY,
+            walls,
+        )
+        .is_ok_and(|d| d.distance > 0.005)
+    }
+}
