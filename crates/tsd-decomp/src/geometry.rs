@@ -210,11 +210,12 @@ mod tests {
 
     #[test]
     fn orientation_of_f32_points_is_exact() {
-        // In f32, (1 + 2^-23) * (1 + 2^-23) - 1 rounds; in f64 it does not.
+        // (1 + e)(1 - e) - 1 = -e²: in f32 the product rounds to 1 and the turn is lost; in
+        // f64 it is exact, so the three points are seen turning right.
         let e = f32::EPSILON;
         let o = orient(v(0.0, 0.0), v(1.0 + e, 1.0), v(1.0, 1.0 - e));
-        assert_eq!(o, f64::from(e) * f64::from(e) - 2.0 * f64::from(e));
-        assert!(o < 0.0);
+        assert_eq!(o, -(f64::from(e) * f64::from(e)));
+        assert_eq!((1.0 + e) * (1.0 - e) - 1.0, 0.0, "f32 loses it");
     }
 
     #[test]

@@ -4,7 +4,10 @@
 use std::path::PathBuf;
 
 use tsd_decomp::map::DEFAULT_CLEARANCE_M;
-use tsd_decomp::{decompose, DecompConfig, DecompError, Decomposer, Map, Plan, Vec2};
+use tsd_decomp::{
+    decompose, default_max_subgoal_distance, DecompConfig, DecompError, Decomposer, Map, Plan,
+    Vec2, DEFAULT_SLE_SIZE_M,
+};
 
 /// The paper's Table 5 settings `(L, d_max)`.
 const PAPER: [(f32, f32); 6] = [
@@ -526,6 +529,32 @@ fn a_room_with_a_pillar_goes_around_it() {
         1,
         "the path from (1, 1) to (5, 5) fits one 6 m sub-task space with a 1 m margin"
     );
+}
+
+#[test]
+fn the_default_configuration_has_the_entry_points_default_l_and_d_max() {
+    let d = DecompConfig::default();
+    assert_eq!(DEFAULT_SLE_SIZE_M, 12.0);
+    assert_eq!(
+        (d.sle_size_m, d.max_subgoal_distance_m),
+        (DEFAULT_SLE_SIZE_M, 4.0)
+    );
+    d.validate().expect("the default configuration is valid");
+    // min(L / 2, 4 m), and every default is accepted.
+    for (l, want) in [
+        (3.0, 1.5),
+        (6.0, 3.0),
+        (7.0, 3.5),
+        (8.0, 4.0),
+        (12.0, 4.0),
+        (30.0, 4.0),
+    ] {
+        assert_eq!(default_max_subgoal_distance(l), want, "L = {l}");
+        let c = DecompConfig::for_sle(l);
+        assert_eq!(c, DecompConfig::new(l, want));
+        c.validate()
+            .unwrap_or_else(|e| panic!("the default for L = {l} is refused: {e}"));
+    }
 }
 
 #[test]
