@@ -77,7 +77,7 @@ impl Plan {
         self.subgoal_roles.get(i).copied().unwrap_or_default()
     }
 
-    /// Check a plan read from elsewhere (e.g. JSON) for what [`crate::decompose`] guarantees:
+    /// Check a plan read from elsewhere (e.g. JSON) for what [`crate::decompose()`] guarantees:
     /// finite numbers, a positive SLE side and sub-goal distance, at least one midpoint,
     /// sub-goal and sub-task space, per-point lists of matching lengths and index ranges inside
     /// them. The error names the first field that fails.

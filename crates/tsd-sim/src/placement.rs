@@ -1,17 +1,17 @@
 //! Where an episode starts: the rules that place the box, the robot and the goal on a map and
 //! its world, drawn from the episode's random stream.
 //!
-//! - [`Placer::random`]: the SLE rules of the paper (box ≥ 0.6 m from walls, yaw uniform; robot
+//! - `Placer::random`: the SLE rules of the paper (box ≥ 0.6 m from walls, yaw uniform; robot
 //!   0.4–1.0 m from the box in a uniform direction, not overlapping anything, heading uniform;
 //!   goal ≥ 0.5 m from walls and ≥ 1.0 m from the box), by rejection sampling over the map's
 //!   free space (for the SLE, exactly the uniform distribution);
-//! - [`Placer::in_layout`]: the building regime's rules on a drawn layout (through the door or
+//! - `Placer::in_layout`: the building regime's rules on a drawn layout (through the door or
 //!   along the lane, near a wall or away from it; see [`crate::building_sle`]);
-//! - [`Placer::for_transport`]: the map evaluation protocol's placement (the box jittered
+//! - `Placer::for_transport`: the map evaluation protocol's placement (the box jittered
 //!   about the task's start, the robot behind it).
 //!
-//! [`crate::PushEnv`] owns the map and the world and calls these; what it does with the placement (rebuild
-//! the world, start the episode) stays there.
+//! [`crate::PushEnv`] owns the map and the world and calls these; what it does with a
+//! placement (rebuild the world, start the episode) stays there.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
