@@ -4,7 +4,10 @@
 use std::path::PathBuf;
 
 use tsd_decomp::map::DEFAULT_CLEARANCE_M;
-use tsd_decomp::{decompose, DecompConfig, DecompError, Decomposer, Map, Plan, Vec2};
+use tsd_decomp::{
+    decompose, default_max_subgoal_distance, DecompConfig, DecompError, Decomposer, Map, Plan,
+    Vec2, DEFAULT_SLE_SIZE_M,
+};
 
 /// The paper's Table 5 settings `(L, d_max)`.
 const PAPER: [(f32, f32); 6] = [
@@ -397,28 +400,28 @@ fn out_of_range_parameters_are_refused_with_their_name() {
         (
             DecompConfig {
                 clearance_m: -0.1,
-                ..DecompConfig::default()
+                ..DecompConfig::new(8.0, 2.0)
             },
             "clearance_m",
         ),
         (
             DecompConfig {
                 cell_m: 0.0,
-                ..DecompConfig::default()
+                ..DecompConfig::new(8.0, 2.0)
             },
             "cell_m",
         ),
         (
             DecompConfig {
                 margin_m: 3.9,
-                ..DecompConfig::default()
+                ..DecompConfig::new(8.0, 2.0)
             },
             "margin_m",
         ),
         (
             DecompConfig {
                 spacing_m: f32::NAN,
-                ..DecompConfig::default()
+                ..DecompConfig::new(8.0, 2.0)
             },
             "spacing_m",
         ),
@@ -437,7 +440,7 @@ fn out_of_range_parameters_are_refused_with_their_name() {
 fn a_goal_behind_a_slot_too_narrow_for_the_box_is_unreachable_and_the_slot_is_named() {
     let map = test_map("two_rooms.toml");
     let t = map.task.unwrap();
-    for cfg in [DecompConfig::default(), DecompConfig::paper(8.0, 2.0)] {
+    for cfg in [DecompConfig::new(8.0, 2.0), DecompConfig::paper(8.0, 2.0)] {
         let r = decompose(&map, t.box_start, t.goal, &cfg);
         match r {
             Err(e @ DecompError::TooNarrow { x, y, width_m, .. }) => {
@@ -461,7 +464,7 @@ fn a_goal_behind_a_slot_too_narrow_for_the_box_is_unreachable_and_the_slot_is_na
 #[test]
 fn a_start_inside_a_wall_or_too_close_to_one_is_a_bad_point() {
     let map = test_map("room.toml");
-    let cfg = DecompConfig::default();
+    let cfg = DecompConfig::new(8.0, 2.0);
     let goal = Vec2::new(5.0, 5.0);
     for (start, words) in [
         (Vec2::new(3.0, 3.0), "inside a wall"),
@@ -529,6 +532,32 @@ fn a_room_with_a_pillar_goes_around_it() {
 }
 
 #[test]
+fn the_default_configuration_has_the_entry_points_default_l_and_d_max() {
+    let d = DecompConfig::default();
+    assert_eq!(DEFAULT_SLE_SIZE_M, 12.0);
+    assert_eq!(
+        (d.sle_size_m, d.max_subgoal_distance_m),
+        (DEFAULT_SLE_SIZE_M, 4.0)
+    );
+    d.validate().expect("the default configuration is valid");
+    // min(L / 2, 4 m), and every default is accepted.
+    for (l, want) in [
+        (3.0, 1.5),
+        (6.0, 3.0),
+        (7.0, 3.5),
+        (8.0, 4.0),
+        (12.0, 4.0),
+        (30.0, 4.0),
+    ] {
+        assert_eq!(default_max_subgoal_distance(l), want, "L = {l}");
+        let c = DecompConfig::for_sle(l);
+        assert_eq!(c, DecompConfig::new(l, want));
+        c.validate()
+            .unwrap_or_else(|e| panic!("the default for L = {l} is refused: {e}"));
+    }
+}
+
+#[test]
 fn decomp_config_reads_from_toml_with_defaults_and_refuses_unknown_keys() {
     let cfg: DecompConfig =
         toml::from_str("sle_size_m = 12.0\nmax_subgoal_distance_m = 6.0\n").unwrap();
@@ -546,7 +575,7 @@ fn a_decomposer_refuses_a_config_with_another_cell() {
     let d = Decomposer::new(&map, 0.05).unwrap();
     let cfg = DecompConfig {
         cell_m: 0.1,
-        ..DecompConfig::default()
+        ..DecompConfig::new(8.0, 2.0)
     };
     assert!(matches!(
         d.plan(t.box_start, t.goal, &cfg),
