@@ -161,13 +161,31 @@ def test_builtin_model_loads_when_no_models_folder_is_found(monkeypatch, tmp_pat
     if "sle6" not in tsd.builtin_models():
         pytest.skip("the extension was built without models/sle6.safetensors")
     monkeypatch.delenv("TSD_MODELS_DIR", raising=False)
-    monkeypatch.setattr(tsd, "__file__", str(tmp_path / "site" / "tsd" / "__init__.py"))
+    monkeypatch.chdir(tmp_path)
     policy = tsd.Policy.load("sle6")
     assert str(policy.path) == "<built-in>/sle6.safetensors"
     on_disk = MODELS / "sle6.safetensors"
     if on_disk.is_file():
         obs, _ = tsd.PushBoxEnv().reset(seed=0)
         assert policy.act(obs) == tsd.Policy.load(on_disk).act(obs)
+
+
+def test_the_working_directory_is_not_searched_for_a_name(monkeypatch, tmp_path) -> None:
+    if "sle6" not in tsd.builtin_models():
+        pytest.skip("the extension was built without models/sle6.safetensors")
+    monkeypatch.delenv("TSD_MODELS_DIR", raising=False)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "models").mkdir()
+    (tmp_path / "models" / "sle6.safetensors").write_bytes(b"not a model")
+    (tmp_path / "sle6").write_bytes(b"not a model either")
+    assert str(tsd.Policy.load("sle6").path) == "<built-in>/sle6.safetensors"
+    # A path is a path: with a folder, or with the suffix.
+    with pytest.raises(tsd.ModelError):
+        tsd.Policy.load("models/sle6.safetensors")
+    linear_model(tmp_path / "here.safetensors")
+    assert tsd.Policy.load("here.safetensors").obs_dim == 32
+    with pytest.raises(FileNotFoundError, match="sle6"):
+        tsd.Policy.load("here")  # a name: not a file of the working directory
 
 
 def test_transport_env_replays_the_trials_of_evaluate_with_the_shipped_model() -> None:

@@ -307,10 +307,12 @@ def evaluate(
     gif_trial: int = 0,
     gif_every: Optional[int] = None,
 ) -> dict[str, Any]:
-    """Run the map evaluation protocol of ``tsd eval`` with its defaults (L = 12 m or the
-    model's, d_max = min(L/2, 4 m), the ``buildings`` runner); ``tsd=False`` is the "without
-    TSD" baseline, ``paper=True`` the paper's pipeline exactly. With ``gif``, trial
-    ``gif_trial`` is replayed and written there as an animated GIF (``tsd eval --gif``)."""
+    """Run the map evaluation protocol of ``tsd eval`` with its defaults (L: the model's own,
+    12 m without a model; d_max = min(L/2, 4 m); the ``buildings`` runner and models);
+    ``tsd=False`` is the "without TSD" baseline, ``paper=True`` the paper's pipeline exactly.
+    The report has the fields of ``tsd eval --json`` (``model``, ``model_sle_size``,
+    ``warning``, ``picture``). With ``gif``, trial ``gif_trial`` is replayed and written there
+    as an animated GIF (``tsd eval --gif``)."""
 
 def observation_elements(config: Optional[str] = None) -> str:
     """The observation of an environment of configuration ``config`` (JSON of ``EnvConfig``

@@ -73,7 +73,8 @@ enum BenchWhat {
         json: bool,
     },
     /// Decomposition time of each bundled map's default task (L = 12, d_max = 4), and of the
-    /// building floors of maps/buildings/ (or the --map files given).
+    /// building floors in maps/buildings/ of the working directory (a checkout's), if any (or
+    /// of the --map files given).
     Decomp {
         /// Repetitions per map, the median is reported (1 to 100,000).
         #[arg(long, default_value_t = 20, value_parser = count::<100_000>)]
@@ -294,8 +295,8 @@ fn bench_decomp(reps: usize, maps: &[String], json: bool) -> Result<()> {
     let mut specs: Vec<String> = maps.to_vec();
     if specs.is_empty() {
         specs = Map::bundled_names().iter().map(|s| s.to_string()).collect();
-        let floors = crate::common::models_dir().join("../maps/buildings");
-        if let Ok(dir) = std::fs::read_dir(&floors) {
+        let floors = std::path::Path::new("maps/buildings");
+        if let Ok(dir) = std::fs::read_dir(floors) {
             let mut found: Vec<String> = dir
                 .flatten()
                 .map(|e| e.path())

@@ -5,18 +5,18 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::Args;
-use tsd_decomp::{decompose, DecompConfig, Map, Plan, Vec2};
+use tsd_decomp::{Map, Vec2};
 use tsd_dqn::{evaluate_greedy, Model};
-use tsd_sim::eval::defaults;
-use tsd_sim::render::{Scene, Trajectory};
+use tsd_sim::cell::{CellArgs, CellReport, CellSettings};
 use tsd_sim::replay::SleWatch;
-use tsd_sim::{evaluate_plan, EnvConfig, EvalConfig, EvalReport, PushEnv, RunnerConfig};
+use tsd_sim::{EnvConfig, EvalConfig, EvalReport, PushEnv, RunnerConfig};
 
 use crate::common::{
-    check_outputs, load_decomp_config, load_map_and_task, load_model_of, parse_point,
+    check_outputs, load_decomp_config, load_map_and_task, load_model, overlay_toml, parse_point,
     parse_positive, parse_trials,
 };
 use crate::eval_gif::{map_gif, sle_gif, sle_watch_seed, GifArgs, GifNote};
+use crate::picture::picture_of;
 
 /// Arguments of `tsd eval`.
 #[derive(Args)]
@@ -25,11 +25,15 @@ pub struct EvalArgs {
     /// (TOML) or a ROS map_server YAML; without it the model is evaluated in its SLE.
     #[arg(long)]
     map: Option<String>,
-    /// The model (safetensors); default: the shipped models/sle<L>.safetensors.
+    /// The model: a path (with a folder or the .safetensors suffix, e.g.
+    /// ./model.safetensors) or a shipped model's name (sle6, buildings12, ...), looked up in
+    /// $TSD_MODELS_DIR, then among the models built into tsd; the working directory's
+    /// models/ is not searched. Default: buildings<L> (with --models paper or --paper: sle<L>),
+    /// L from --sle-size, else 12.
     #[arg(long)]
     model: Option<PathBuf>,
     /// SLE side L, m: picks the shipped model and the sub-task square size (default: the
-    /// model's own, else 12).
+    /// model's own; without --model, 12).
     #[arg(long, value_parser = parse_positive)]
     sle_size: Option<f32>,
     /// Maximum distance between sub-goals d_max, m (at most L/2; default L/2 capped at 4 m).
@@ -41,7 +45,9 @@ pub struct EvalArgs {
     /// Trials (map: the paper's 200; SLE: 100 fresh episodes); at most 100000.
     #[arg(long, value_parser = parse_trials)]
     trials: Option<usize>,
-    /// Seed of the first trial (trial i is seeded seed + i).
+    /// Seed of the first trial. On a map, trial i is seeded seed + i (as `tsd reproduce`). In
+    /// the SLE (no --map), episode i is seeded 2000000000 + seed + i, above the seeds training
+    /// evaluates and tests on, so that the episodes are fresh ones (the report's seed_base).
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// The box's start (X,Y in metres) instead of the map's default task.
@@ -57,7 +63,8 @@ pub struct EvalArgs {
     #[arg(long, requires = "map")]
     svg: Option<PathBuf>,
     /// Write a picture of the plan and the box's trajectories (PNG). Default for a map:
-    /// out/eval_<map>.png (pass --no-picture to skip).
+    /// out/eval_<map>.png, with --no-tsd out/eval_<map>_no_tsd.png (pass --no-picture to
+    /// skip).
     #[arg(long, requires = "map")]
     png: Option<PathBuf>,
     /// Write no picture.
@@ -76,9 +83,10 @@ pub struct EvalArgs {
     /// stall_steps, safety_margin_m) over the chosen runner.
     #[arg(long, requires = "map")]
     runner_config: Option<PathBuf>,
-    /// Which shipped models: `buildings` (trained in the SLE's building regime,
-    /// models/buildings<L>.safetensors) or `paper` (the empty SLE, models/sle<L>.safetensors).
-    /// Default: see `tsd eval --help` in the README ("which model by default").
+    /// Which shipped model when --model is not given: `buildings` (the default: buildings<L>,
+    /// trained in the SLE's building regime, the better on building floors) or `paper`
+    /// (sle<L>, trained in the empty SLE as in the paper; the models of Tables 3 to 5). L is
+    /// --sle-size, else 12.
     #[arg(long, value_parser = ["paper", "buildings"], conflicts_with = "model")]
     models: Option<String>,
     /// The paper's pipeline exactly, as `tsd reproduce` runs it: its planner (the clearance
@@ -95,6 +103,51 @@ pub struct EvalArgs {
 
 /// Run `tsd eval`.
 pub fn run(args: &EvalArgs) -> Result<()> {
+    check_files(args)?;
+    let cell_args = CellArgs {
+        sle_size: args.sle_size,
+        max_subgoal_distance: args.max_subgoal_distance,
+        no_tsd: args.no_tsd,
+        paper: args.paper,
+        models: args.models.clone(),
+        runner: args.runner.clone(),
+    };
+    let spec = match &args.model {
+        Some(p) => p.clone(),
+        None => PathBuf::from(cell_args.default_model()?),
+    };
+    let (model, mut env_cfg) = load_model("--model", &spec)?;
+    if let Some(r) = args.sle_regime {
+        env_cfg.sle_regime = r;
+    }
+    let settings = cell_args.settings(model.meta.sle_size_m)?;
+    if let (Some(w), false) = (&settings.warning, args.json) {
+        eprintln!("warning: {w}");
+    }
+    match &args.map {
+        None => eval_sle(args, &model, &env_cfg, &settings),
+        Some(spec) => {
+            let out = eval_map(args, spec, &model, &env_cfg, settings)?;
+            if args.json {
+                println!("{}", report_json(&out, &model)?);
+            } else {
+                println!("model trained for L = {} m", model.meta.sle_size_m);
+                print_table(std::slice::from_ref(&out.report));
+                if let Some(p) = &out.picture {
+                    println!("picture: {}", p.display());
+                }
+                if let Some(g) = &out.gif {
+                    println!("{}", g.line());
+                }
+            }
+            out.gif.as_ref().map_or(Ok(()), GifNote::ensure_matches)
+        }
+    }
+}
+
+/// Refuse, before anything runs, output files that cannot be written or would overwrite an
+/// input, and a GIF trial out of range.
+fn check_files(args: &EvalArgs) -> Result<()> {
     let mut inputs = Vec::new();
     for (what, path) in [
         ("map file", args.map.as_deref().map(Path::new)),
@@ -113,66 +166,22 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         &inputs,
     )?;
     let default_trials = if args.map.is_some() { 200 } else { 100 };
-    args.gif.check(args.trials.unwrap_or(default_trials))?;
-    let sle_guess = args.sle_size.unwrap_or(defaults::SLE_SIZE_M);
-    let family = if args.paper {
-        "paper"
-    } else {
-        args.models.as_deref().unwrap_or(defaults::MODEL_FAMILY)
-    };
-    let (model, mut env_cfg) = load_model_of(args.model.as_deref(), family, sle_guess)?;
-    if let Some(r) = args.sle_regime {
-        env_cfg.sle_regime = r;
-    }
-    let sle = args.sle_size.unwrap_or(model.meta.sle_size_m);
-    let warning = sle_warning(&model, sle);
-    if let (Some(w), false) = (&warning, args.json) {
-        eprintln!("warning: {w}");
-    }
-    match &args.map {
-        None => eval_sle(args, &model, &env_cfg, sle, warning),
-        Some(spec) => {
-            let report = eval_map(args, spec, &model, &env_cfg, sle)?;
-            if args.json {
-                println!("{}", report_json(&report, &model, warning)?);
-            } else {
-                println!("model trained for L = {} m", model.meta.sle_size_m);
-                print_table(std::slice::from_ref(&report.0));
-                if let Some(p) = &report.1 {
-                    println!("picture: {}", p.display());
-                }
-                if let Some(g) = &report.2 {
-                    println!("{}", g.line());
-                }
-            }
-            report.2.as_ref().map_or(Ok(()), GifNote::ensure_matches)
-        }
-    }
+    args.gif.check(args.trials.unwrap_or(default_trials))
 }
 
-/// A model run at an L it was not trained for is a fair experiment, but the output says so.
-fn sle_warning(model: &Model, sle: f32) -> Option<String> {
-    (model.meta.sle_size_m != sle).then(|| {
-        format!(
-            "the model was trained for L = {} m and is run at L = {sle} m",
-            model.meta.sle_size_m
-        )
-    })
-}
-
-fn report_json(report: &MapEval, model: &Model, warning: Option<String>) -> Result<String> {
-    let mut v = serde_json::to_value(&report.0)?;
-    if let Some(obj) = v.as_object_mut() {
-        obj.remove("trial_results");
-        obj.insert("model_sle_size".into(), model.meta.sle_size_m.into());
-        obj.insert("warning".into(), warning.into());
-        obj.insert(
-            "picture".into(),
-            serde_json::to_value(report.1.as_ref().map(|p| p.display().to_string()))?,
-        );
-        if let Some(g) = &report.2 {
-            obj.insert("gif".into(), g.json());
-        }
+/// `tsd eval --json` on a map: the cell's report (tsd-sim's [`CellReport`], the fields
+/// `tsd.evaluate` returns too), with the GIF's entry.
+fn report_json(out: &MapEval, model: &Model) -> Result<String> {
+    let report = CellReport::new(
+        out.report.clone(),
+        &out.settings,
+        model.path.as_ref().map(|p| p.display().to_string()),
+        out.picture.as_ref().map(|p| p.display().to_string()),
+        false,
+    );
+    let mut v = serde_json::to_value(&report)?;
+    if let (Some(g), Some(obj)) = (&out.gif, v.as_object_mut()) {
+        obj.insert("gif".into(), g.json());
     }
     Ok(serde_json::to_string_pretty(&v)?)
 }
@@ -185,26 +194,17 @@ fn eval_sle(
     args: &EvalArgs,
     model: &Model,
     env_cfg: &EnvConfig,
-    sle: f32,
-    warning: Option<String>,
+    settings: &CellSettings,
 ) -> Result<()> {
     let trials = args.trials.unwrap_or(100);
+    let sle = settings.sle;
     if env_cfg.max_steps == 0 {
         anyhow::bail!(
             "model {}: its env_config has max_steps = 0 (no step limit), which an SLE evaluation needs",
             model.path.as_deref().map(|p| p.display().to_string()).unwrap_or_default()
         );
     }
-    let seed_base = SLE_SEED_BASE
-        .checked_add(args.seed)
-        .filter(|b| b.checked_add(trials as u64 - 1).is_some())
-        .with_context(|| {
-            format!(
-                "--seed {}: SLE episode j is seeded {SLE_SEED_BASE} + seed + j, so with {trials} trials the seed must be at most {}",
-                args.seed,
-                u64::MAX - SLE_SEED_BASE - (trials as u64 - 1)
-            )
-        })?;
+    let seed_base = sle_seed_base(args.seed, trials)?;
     let n = trials.clamp(1, 16);
     let watch = sle_watch_seed(&args.gif, seed_base);
     let mut envs = (0..n)
@@ -226,7 +226,7 @@ fn eval_sle(
         "sle_size": sle,
         "sle_regime": env_cfg.sle_regime.name(),
         "model_sle_size": model.meta.sle_size_m,
-        "warning": warning,
+        "warning": settings.warning,
         "model": model.path,
         "trials": r.episodes,
         "successes": r.successes,
@@ -244,20 +244,7 @@ fn eval_sle(
     if args.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        println!("model trained for L = {} m", model.meta.sle_size_m);
-        println!(
-            "| SLE | regime | successes / trials | success rate | training episodes | mean steps |"
-        );
-        println!("|---|---|---|---|---|---|");
-        println!(
-            "| {sle} m × {sle} m | {} | {}/{} | {:.2} | {} | {:.1} |",
-            env_cfg.sle_regime.name(),
-            r.successes,
-            r.episodes,
-            r.success_rate,
-            model.meta.episodes,
-            r.mean_length
-        );
+        print_sle_row(model, env_cfg, sle, &r);
         if let Some(g) = &gif {
             println!("{}", g.line());
         }
@@ -265,214 +252,137 @@ fn eval_sle(
     gif.as_ref().map_or(Ok(()), GifNote::ensure_matches)
 }
 
-/// A map evaluation's report, the picture written (if any) and the GIF (with `--gif`).
-pub type MapEval = (EvalReport, Option<PathBuf>, Option<GifNote>);
+/// The seed of the first SLE episode: [`SLE_SEED_BASE`] + `seed`, refused when episode
+/// `trials - 1` would overflow.
+fn sle_seed_base(seed: u64, trials: usize) -> Result<u64> {
+    SLE_SEED_BASE
+        .checked_add(seed)
+        .filter(|b| b.checked_add(trials as u64 - 1).is_some())
+        .with_context(|| {
+            format!(
+                "--seed {seed}: SLE episode j is seeded {SLE_SEED_BASE} + seed + j, so with {trials} trials the seed must be at most {}",
+                u64::MAX - SLE_SEED_BASE - (trials as u64 - 1)
+            )
+        })
+}
 
-/// Evaluate on a map; returns the report, the picture written and the GIF, if any.
+/// The table row of an SLE evaluation.
+fn print_sle_row(model: &Model, env_cfg: &EnvConfig, sle: f32, r: &tsd_dqn::EvalResult) {
+    println!("model trained for L = {} m", model.meta.sle_size_m);
+    println!(
+        "| SLE | regime | successes / trials | success rate | training episodes | mean steps |"
+    );
+    println!("|---|---|---|---|---|---|");
+    println!(
+        "| {sle} m × {sle} m | {} | {}/{} | {:.2} | {} | {:.1} |",
+        env_cfg.sle_regime.name(),
+        r.successes,
+        r.episodes,
+        r.success_rate,
+        model.meta.episodes,
+        r.mean_length
+    );
+}
+
+/// A map evaluation: the report, the cell's settings, the picture written (if any) and the
+/// GIF (with `--gif`).
+pub struct MapEval {
+    /// The evaluation's report.
+    pub report: EvalReport,
+    /// The settings it ran with (the files of --decomp-config and --runner-config laid over).
+    pub settings: CellSettings,
+    /// The picture written.
+    pub picture: Option<PathBuf>,
+    /// The GIF written.
+    pub gif: Option<GifNote>,
+}
+
+/// Evaluate on a map with the cell's `settings` (the TOML files of `--decomp-config` and
+/// `--runner-config` laid over them); writes the pictures and the GIF asked for.
 pub fn eval_map(
     args: &EvalArgs,
     spec: &str,
     model: &Model,
     env_cfg: &EnvConfig,
-    sle: f32,
+    mut settings: CellSettings,
 ) -> Result<MapEval> {
     tsd_sim::check_trials(args.trials.unwrap_or(200), args.seed).context("--trials / --seed")?;
     let (map, start, goal) = load_map_and_task(spec, args.start, args.goal)?;
-    let dmax = if args.no_tsd {
-        None
-    } else {
-        Some(
-            args.max_subgoal_distance
-                .unwrap_or_else(|| defaults::max_subgoal_distance(sle)),
-        )
-    };
-    let picture = if args.no_picture {
-        None
-    } else if args.png.is_some() || args.svg.is_some() {
-        args.png.clone()
-    } else {
-        // The default picture's folder is tsd's own: it is created, unlike a folder given.
-        std::fs::create_dir_all("out").context("creating the folder out")?;
-        // A map's name is free text: only its letters, digits, '-' and '_' make the file name.
-        let stem: String = map
-            .name
-            .chars()
-            .map(|c| {
-                if c.is_ascii_alphanumeric() || c == '-' {
-                    c
-                } else {
-                    '_'
-                }
-            })
-            .collect();
-        Some(PathBuf::from(format!("out/eval_{stem}.png")))
-    };
-    let base = if args.paper {
-        DecompConfig::paper(sle, defaults::max_subgoal_distance(sle))
-    } else {
-        DecompConfig::default()
-    };
-    let decomp = load_decomp_config(args.decomp_config.as_deref(), base)?;
-    let runner = if args.paper {
-        RunnerConfig::paper()
-    } else {
-        RunnerConfig::named(args.runner.as_deref().unwrap_or("buildings"))?
-    };
-    let runner: RunnerConfig =
-        crate::common::overlay_toml(args.runner_config.as_deref(), runner, "runner config")?;
+    let picture = picture_path(args, &map)?;
+    settings.decomp = load_decomp_config(args.decomp_config.as_deref(), settings.decomp)?;
+    let runner: RunnerConfig = overlay_toml(
+        args.runner_config.as_deref(),
+        settings.runner,
+        "runner config",
+    )?;
     runner
         .validate()
         .context("the runner settings are invalid")?;
-    let cell = EvalCell {
-        map: &map,
-        start,
-        goal,
-        sle,
-        dmax,
-        decomp: &decomp,
-        runner: &runner,
-    };
+    settings.runner = runner;
+    let cell = settings.cell(&map, start, goal);
     let cfg = EvalConfig {
         trials: args.trials.unwrap_or(200),
         seed: args.seed,
         ..EvalConfig::default()
     };
-    let (report, plan) = run_cell(&cell, model, env_cfg, &cfg)?;
+    let plan = cell
+        .plan()
+        .with_context(|| format!("decomposing map {}", map.name))?;
+    let net = &model.network;
+    let report = cell
+        .evaluate(
+            &plan,
+            env_cfg,
+            || tsd_dqn::GreedyPolicy::new(net.clone()),
+            &cfg,
+        )
+        .with_context(|| format!("evaluating on map {}", map.name))?;
+    let with_plan = cell.dmax.is_some();
     if let Some(svg) = &args.svg {
-        picture_of(&map, &plan, &report, dmax.is_some())
+        picture_of(&map, &plan, &report, with_plan)
             .save_svg(svg)
             .with_context(|| format!("writing {}", svg.display()))?;
     }
     if let Some(png) = &picture {
-        picture_of(&map, &plan, &report, dmax.is_some())
+        picture_of(&map, &plan, &report, with_plan)
             .save_png(png, 1400)
             .with_context(|| format!("writing {}", png.display()))?;
     }
     let gif = map_gif(&args.gif, &cell, &plan, model, env_cfg, &cfg, &report)?;
-    Ok((report, picture, gif))
+    Ok(MapEval {
+        report,
+        settings,
+        picture,
+        gif,
+    })
 }
 
-/// One cell of the paper's tables: a map and task, L, and d_max (`None`: without TSD).
-pub struct EvalCell<'a> {
-    /// The map.
-    pub map: &'a Map,
-    /// The box's start.
-    pub start: Vec2,
-    /// The goal.
-    pub goal: Vec2,
-    /// SLE side, m.
-    pub sle: f32,
-    /// d_max, m; `None` without decomposition.
-    pub dmax: Option<f32>,
-    /// The other decomposition settings.
-    pub decomp: &'a DecompConfig,
-    /// The sub-goal runner.
-    pub runner: &'a RunnerConfig,
-}
-
-/// Decompose (always: the plan gives the shortest path, and the picture) and evaluate.
-pub fn run_cell(
-    cell: &EvalCell<'_>,
-    model: &Model,
-    env_cfg: &EnvConfig,
-    cfg: &EvalConfig,
-) -> Result<(EvalReport, Plan)> {
-    let dcfg = cell_decomp(cell);
-    let plan = decompose(cell.map, cell.start, cell.goal, &dcfg)
-        .with_context(|| format!("decomposing map {}", cell.map.name))?;
-    let net = model.network.clone();
-    let cfg = EvalConfig {
-        runner: cell.runner.clone(),
-        ..cfg.clone()
-    };
-    let report = evaluate_plan(
-        cell.map,
-        &plan,
-        &dcfg,
-        cell.sle,
-        cell.dmax,
-        env_cfg,
-        || tsd_dqn::GreedyPolicy::new(net.clone()),
-        &cfg,
-    )
-    .with_context(|| format!("evaluating on map {}", cell.map.name))?;
-    Ok((report, plan))
-}
-
-/// The decomposition settings of a cell: its L and d_max (L/2 without TSD, for the plan that
-/// gives the shortest path and the picture) over its other settings.
-pub fn cell_decomp(cell: &EvalCell<'_>) -> DecompConfig {
-    DecompConfig {
-        sle_size_m: cell.sle,
-        max_subgoal_distance_m: cell.dmax.unwrap_or(cell.sle / 2.0),
-        ..cell.decomp.clone()
+/// The PNG to write: `--png`; none with `--no-picture` or when only `--svg` is given; else
+/// out/eval_<map>.png (out/eval_<map>_no_tsd.png with `--no-tsd`, so that the run without
+/// decomposition does not overwrite the picture of the run with it), the folder out created.
+fn picture_path(args: &EvalArgs, map: &Map) -> Result<Option<PathBuf>> {
+    if args.no_picture {
+        return Ok(None);
     }
-}
-
-/// The picture of an evaluation: the map, the plan (with TSD), the box's trajectories.
-pub fn picture_of<'a>(
-    map: &'a Map,
-    plan: &'a Plan,
-    report: &EvalReport,
-    with_plan: bool,
-) -> SceneOwned<'a> {
-    let trajectories = report
-        .trial_results
-        .iter()
-        .map(|t| Trajectory {
-            points: t.trajectory.clone(),
-            success: t.success,
+    if args.png.is_some() || args.svg.is_some() {
+        return Ok(args.png.clone());
+    }
+    // The default picture's folder is tsd's own: it is created, unlike a folder given.
+    std::fs::create_dir_all("out").context("creating the folder out")?;
+    // A map's name is free text: only its letters, digits, '-' and '_' make the file name.
+    let stem: String = map
+        .name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' {
+                c
+            } else {
+                '_'
+            }
         })
         .collect();
-    let title = format!(
-        "{}: L = {} m, {}; {}/{} successes",
-        map.name,
-        report.sle_size,
-        match report.max_subgoal_distance {
-            Some(d) => format!("d_max = {d} m"),
-            None => "without TSD".to_string(),
-        },
-        report.successes,
-        report.trials
-    );
-    SceneOwned {
-        map,
-        plan: with_plan.then_some(plan),
-        trajectories,
-        title,
-    }
-}
-
-/// A scene that owns its trajectories.
-pub struct SceneOwned<'a> {
-    map: &'a Map,
-    plan: Option<&'a Plan>,
-    trajectories: Vec<Trajectory>,
-    title: String,
-}
-
-impl SceneOwned<'_> {
-    fn scene(&self) -> Scene<'_> {
-        let mut s = Scene::new(self.map)
-            .with_trajectories(&self.trajectories)
-            .with_title(self.title.clone());
-        if let Some(p) = self.plan {
-            s = s.with_plan(p);
-        }
-        s
-    }
-
-    /// Write the SVG.
-    pub fn save_svg(&self, path: &Path) -> Result<()> {
-        self.scene().save_svg(path)?;
-        Ok(())
-    }
-
-    /// Write the PNG (its folder must exist).
-    pub fn save_png(&self, path: &Path, width_px: u32) -> Result<()> {
-        self.scene().save_png(path, width_px)?;
-        Ok(())
-    }
+    let suffix = if args.no_tsd { "_no_tsd" } else { "" };
+    Ok(Some(PathBuf::from(format!("out/eval_{stem}{suffix}.png"))))
 }
 
 fn fmt_opt(v: Option<f64>) -> String {

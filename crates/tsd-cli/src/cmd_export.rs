@@ -7,7 +7,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use tsd_dqn::onnx;
 
-use crate::common::{check_output_file, load_model, resolve_model_arg, same_file, write_atomic};
+use crate::common::{check_output_file, load_model, same_file, write_atomic};
 
 /// Arguments of `tsd export`.
 #[derive(Args)]
@@ -27,14 +27,14 @@ pub struct ExportArgs {
 /// Run `tsd export`.
 pub fn run(args: &ExportArgs) -> Result<()> {
     check_output_file("--onnx", &args.onnx)?;
-    let path = resolve_model_arg("--model", &args.model)?;
+    let (model, env) = load_model("--model", &args.model)?;
+    let path = model.path.clone().unwrap_or_else(|| args.model.clone());
     if same_file(&path, &args.onnx) {
         bail!(
             "--onnx {} is the model file itself: choose another output path",
             args.onnx.display()
         );
     }
-    let (model, env) = load_model(Some(&path), 0.0)?;
     let bytes = onnx::to_onnx(&model, &env)
         .with_context(|| format!("exporting model {}", path.display()))?;
     write_atomic(&args.onnx, &bytes)?;

@@ -1,15 +1,17 @@
 //! `tsd reproduce`: the paper's Tables 4 and 5 (four maps × six (L, d_max) cells, plus the
 //! runs without decomposition), ours beside the paper's, with a picture per map.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::Args;
-use tsd_decomp::Map;
-use tsd_sim::{EvalConfig, EvalReport};
+use tsd_decomp::{DecompConfig, Map, Plan};
+use tsd_dqn::Model;
+use tsd_sim::cell::{EvalCell, ModelFamily};
+use tsd_sim::{EnvConfig, EvalConfig, EvalReport, RunnerConfig};
 
-use crate::cmd_eval::{picture_of, run_cell, EvalCell};
 use crate::common::{load_decomp_config, load_model, parse_trials, write_atomic};
+use crate::picture::picture_of;
 
 /// Arguments of `tsd reproduce`.
 #[derive(Args)]
@@ -111,6 +113,14 @@ fn opt(v: Option<f64>) -> String {
     v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "-".into())
 }
 
+/// The table headers of [`run`]'s Table 5 and Table 4.
+const TABLE5_HEAD: &str = "| map | L | d_max | paper: success | ours: successes / trials (rate) | paper: object / robot travel | ours: object / robot travel | shortest path | ours: mean steps | ours: failures (collision / budget) |\n|---|---|---|---|---|---|---|---|---|---|\n";
+const TABLE4_HEAD: &str = "| map | paper: success | ours: successes / trials (rate) | paper: object / robot travel | ours: object / robot travel | shortest path | ours: failures (collision / budget) |\n|---|---|---|---|---|---|---|\n";
+
+/// The shipped models of the paper (`sle<L>`, the empty SLE) of each L, with their
+/// environments.
+type PaperModels = Vec<(f32, (Model, EnvConfig))>;
+
 /// Run `tsd reproduce`.
 pub fn run(args: &ReproduceArgs) -> Result<()> {
     tsd_sim::check_trials(args.trials, args.seed).context("--trials / --seed")?;
@@ -120,15 +130,11 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
     };
     let models = [6.0f32, 8.0, 12.0]
         .iter()
-        .map(|l| load_model(None, *l).map(|m| (*l, m)))
-        .collect::<Result<Vec<_>>>()?;
-    let model_for = |l: f32| {
-        &models
-            .iter()
-            .find(|(s, _)| *s == l)
-            .expect("models for 6, 8 and 12 were loaded")
-            .1
-    };
+        .map(|l| {
+            let name = PathBuf::from(ModelFamily::Paper.model_name(*l));
+            load_model("the paper's model", &name).map(|m| (*l, m))
+        })
+        .collect::<Result<PaperModels>>()?;
     let cfg = EvalConfig {
         trials: args.trials,
         seed: args.seed,
@@ -137,43 +143,130 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
     // The paper's planner (the clearance everywhere, no passage handling); L and d per cell.
     let decomp = load_decomp_config(
         args.decomp_config.as_deref(),
-        tsd_decomp::DecompConfig::paper(12.0, 4.0),
+        DecompConfig::paper(12.0, 4.0),
     )?;
     let t0 = std::time::Instant::now();
     std::fs::create_dir_all(args.out.join("img"))
         .with_context(|| format!("creating {}/img", args.out.display()))?;
-    let mut table5 = String::new();
-    let mut table4 = String::new();
+    let mut table5 = String::from(TABLE5_HEAD);
+    let mut table4 = String::from(TABLE4_HEAD);
     let mut all: Vec<EvalReport> = Vec::new();
-    table5.push_str("| map | L | d_max | paper: success | ours: successes / trials (rate) | paper: object / robot travel | ours: object / robot travel | shortest path | ours: mean steps | ours: failures (collision / budget) |\n|---|---|---|---|---|---|---|---|---|---|\n");
-    table4.push_str("| map | paper: success | ours: successes / trials (rate) | paper: object / robot travel | ours: object / robot travel | shortest path | ours: failures (collision / budget) |\n|---|---|---|---|---|---|---|\n");
     for name in &names {
-        let map = Map::resolve(name)?;
-        let task = map
+        let run = MapRun {
+            name,
+            map: Map::resolve(name)?,
+            models: &models,
+            decomp: &decomp,
+            cfg: &cfg,
+            img: args.out.join("img"),
+            t0,
+        };
+        run.table5(&mut table5, &mut all)?;
+        run.table4(&mut table4, &mut all)?;
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let tables = format!(
+        "### Table 4: without TSD (policy of the {NO_TSD_SLE} m SLE)\n\n{table4}\n### Table 5: with TSD\n\n{table5}\n{} trials per cell, trial i seeded {} + i; `tsd reproduce --trials {}` took {:.0} s.\n",
+        args.trials, args.seed, args.trials, wall
+    );
+    write_outputs(&args.out, &tables, &all)?;
+    println!("{tables}");
+    Ok(())
+}
+
+/// Write tables.md, reproduce.json (the reports without their trials) and the tables into
+/// results.md between its reproduce markers, if it has them.
+fn write_outputs(out: &Path, tables: &str, all: &[EvalReport]) -> Result<()> {
+    write_atomic(&out.join("tables.md"), tables.as_bytes())?;
+    let json: Vec<_> = all
+        .iter()
+        .map(|r| {
+            let mut v = serde_json::to_value(r).unwrap_or_default();
+            if let Some(o) = v.as_object_mut() {
+                o.remove("trial_results");
+            }
+            v
+        })
+        .collect();
+    write_atomic(
+        &out.join("reproduce.json"),
+        serde_json::to_string_pretty(&json)?.as_bytes(),
+    )?;
+    let results = out.join("results.md");
+    if let Ok(text) = std::fs::read_to_string(&results) {
+        let (b, e) = ("<!-- reproduce:begin -->", "<!-- reproduce:end -->");
+        if let (Some(i), Some(j)) = (text.find(b), text.find(e)) {
+            let new = format!("{}{b}\n{tables}{}", &text[..i], &text[j..]);
+            write_atomic(&results, new.as_bytes())?;
+        }
+    }
+    Ok(())
+}
+
+/// The runs of one map: its six cells with TSD and the one without.
+struct MapRun<'a> {
+    /// The map as given (a bundled map's name).
+    name: &'a str,
+    map: Map,
+    models: &'a PaperModels,
+    decomp: &'a DecompConfig,
+    cfg: &'a EvalConfig,
+    img: PathBuf,
+    t0: std::time::Instant,
+}
+
+impl MapRun<'_> {
+    /// The paper's model for L, with its environment.
+    fn model(&self, l: f32) -> &(Model, EnvConfig) {
+        &self
+            .models
+            .iter()
+            .find(|(s, _)| *s == l)
+            .expect("models for 6, 8 and 12 were loaded")
+            .1
+    }
+
+    /// Run the cell of L and d_max (`None`: without TSD) with the paper's runner.
+    fn run(&self, l: f32, dmax: Option<f32>) -> Result<(EvalReport, Plan)> {
+        let task = self
+            .map
             .task
-            .with_context(|| format!("map {name} has no default task"))?;
-        let paper5 = PAPER_TABLE5.iter().find(|(n, _)| n == name).map(|r| r.1);
-        let mut best: Option<(EvalReport, tsd_decomp::Plan)> = None;
+            .with_context(|| format!("map {} has no default task", self.name))?;
+        let cell = EvalCell {
+            map: &self.map,
+            start: task.box_start,
+            goal: task.goal,
+            sle: l,
+            dmax,
+            decomp: self.decomp,
+            runner: &RunnerConfig::paper(),
+        };
+        let (model, env_cfg) = self.model(l);
+        let net = &model.network;
+        cell.run(
+            env_cfg,
+            || tsd_dqn::GreedyPolicy::new(net.clone()),
+            self.cfg,
+        )
+        .with_context(|| format!("evaluating on map {}", self.map.name))
+    }
+
+    /// The six cells with TSD: their Table 5 rows, their reports, and the picture of the best
+    /// one (highest success rate, then shortest object travel) in img/<map>.png.
+    fn table5(&self, table: &mut String, all: &mut Vec<EvalReport>) -> Result<()> {
+        let name = self.name;
+        let paper5 = PAPER_TABLE5.iter().find(|(n, _)| *n == name).map(|r| r.1);
+        let mut best: Option<(EvalReport, Plan)> = None;
         for (ci, (l, d)) in CELLS.iter().enumerate() {
-            let (model, env_cfg) = model_for(*l);
-            let cell = EvalCell {
-                map: &map,
-                start: task.box_start,
-                goal: task.goal,
-                sle: *l,
-                dmax: Some(*d),
-                decomp: &decomp,
-                runner: &tsd_sim::RunnerConfig::paper(),
-            };
-            let (r, plan) = run_cell(&cell, model, env_cfg, &cfg)?;
+            let (r, plan) = self.run(*l, Some(*d))?;
             eprintln!(
                 "{name} L={l} d={d}: {}/{} ({:.0} s so far)",
                 r.successes,
                 r.trials,
-                t0.elapsed().as_secs_f64()
+                self.t0.elapsed().as_secs_f64()
             );
             let p = paper5.map(|p| p[ci]);
-            table5.push_str(&format!(
+            table.push_str(&format!(
                 "| {name} | {l} | {d} | {} | {}/{} ({:.3}) | {} | {} / {} | {:.2} | {:.0} | {} / {} |\n",
                 p.map(|p| format!("{:.2}", p.0)).unwrap_or_else(|| "-".into()),
                 r.successes,
@@ -187,44 +280,34 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
                 r.failures.get("collision").copied().unwrap_or(0),
                 r.failures.get("budget").copied().unwrap_or(0),
             ));
-            let better = match &best {
-                None => true,
-                Some((b, _)) => {
-                    (
-                        r.success_rate,
-                        -r.mean_object_travel_m.unwrap_or(f64::INFINITY),
-                    ) > (
-                        b.success_rate,
-                        -b.mean_object_travel_m.unwrap_or(f64::INFINITY),
-                    )
-                }
+            let key = |r: &EvalReport| {
+                (
+                    r.success_rate,
+                    -r.mean_object_travel_m.unwrap_or(f64::INFINITY),
+                )
             };
-            if better {
+            if best.as_ref().is_none_or(|(b, _)| key(&r) > key(b)) {
                 best = Some((r.clone(), plan));
             }
             all.push(r);
         }
         if let Some((r, plan)) = &best {
-            let png = args.out.join("img").join(format!("{name}.png"));
-            picture_of(&map, plan, r, true).save_png(&png, 1400)?;
+            let png = self.img.join(format!("{name}.png"));
+            picture_of(&self.map, plan, r, true).save_png(&png, 1400)?;
         }
-        // Without decomposition.
-        let (model, env_cfg) = model_for(NO_TSD_SLE);
-        let cell = EvalCell {
-            map: &map,
-            start: task.box_start,
-            goal: task.goal,
-            sle: NO_TSD_SLE,
-            dmax: None,
-            decomp: &decomp,
-            runner: &tsd_sim::RunnerConfig::paper(),
-        };
-        let (r, plan) = run_cell(&cell, model, env_cfg, &cfg)?;
+        Ok(())
+    }
+
+    /// The run without decomposition (the model of [`NO_TSD_SLE`]): its Table 4 row, its
+    /// report, and its picture in img/<map>_no_tsd.png.
+    fn table4(&self, table: &mut String, all: &mut Vec<EvalReport>) -> Result<()> {
+        let name = self.name;
+        let (r, plan) = self.run(NO_TSD_SLE, None)?;
         eprintln!("{name} without TSD: {}/{}", r.successes, r.trials);
-        let png = args.out.join("img").join(format!("{name}_no_tsd.png"));
-        picture_of(&map, &plan, &r, false).save_png(&png, 1400)?;
-        let p4 = PAPER_TABLE4.iter().find(|(n, _, _)| n == name);
-        table4.push_str(&format!(
+        let png = self.img.join(format!("{name}_no_tsd.png"));
+        picture_of(&self.map, &plan, &r, false).save_png(&png, 1400)?;
+        let p4 = PAPER_TABLE4.iter().find(|(n, _, _)| *n == name);
+        table.push_str(&format!(
             "| {name} | {} | {}/{} ({:.3}) | {} | {} / {} | {:.2} | {} / {} |\n",
             p4.map(|p| format!("{:.2}", p.1))
                 .unwrap_or_else(|| "-".into()),
@@ -241,35 +324,6 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
             r.failures.get("budget").copied().unwrap_or(0),
         ));
         all.push(r);
+        Ok(())
     }
-    let wall = t0.elapsed().as_secs_f64();
-    let tables = format!(
-        "### Table 4: without TSD (policy of the {NO_TSD_SLE} m SLE)\n\n{table4}\n### Table 5: with TSD\n\n{table5}\n{} trials per cell, trial i seeded {} + i; `tsd reproduce --trials {}` took {:.0} s.\n",
-        args.trials, args.seed, args.trials, wall
-    );
-    write_atomic(&args.out.join("tables.md"), tables.as_bytes())?;
-    let json: Vec<_> = all
-        .iter()
-        .map(|r| {
-            let mut v = serde_json::to_value(r).unwrap_or_default();
-            if let Some(o) = v.as_object_mut() {
-                o.remove("trial_results");
-            }
-            v
-        })
-        .collect();
-    write_atomic(
-        &args.out.join("reproduce.json"),
-        serde_json::to_string_pretty(&json)?.as_bytes(),
-    )?;
-    let results = args.out.join("results.md");
-    if let Ok(text) = std::fs::read_to_string(&results) {
-        let (b, e) = ("<!-- reproduce:begin -->", "<!-- reproduce:end -->");
-        if let (Some(i), Some(j)) = (text.find(b), text.find(e)) {
-            let new = format!("{}{b}\n{tables}{}", &text[..i], &text[j..]);
-            write_atomic(&results, new.as_bytes())?;
-        }
-    }
-    println!("{tables}");
-    Ok(())
 }

@@ -7,7 +7,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use tsd_dqn::Model;
 
-use crate::common::{check_output_file, resolve_model_arg, same_file};
+use crate::common::{check_output_file, load_model_arg, same_file};
 
 /// Arguments of `tsd soup`.
 #[derive(Args)]
@@ -31,7 +31,8 @@ pub fn run(args: &SoupArgs) -> Result<()> {
     check_output_file("--out", &args.out)?;
     let mut models = Vec::with_capacity(args.models.len());
     for spec in &args.models {
-        let path = resolve_model_arg("--model", spec)?;
+        let model = load_model_arg("--model", spec)?;
+        let path = model.path.clone().unwrap_or_else(|| spec.clone());
         if same_file(&path, &args.out) {
             bail!(
                 "--out {} is the member {} itself: choose another output path",
@@ -39,8 +40,7 @@ pub fn run(args: &SoupArgs) -> Result<()> {
                 path.display()
             );
         }
-        models
-            .push(Model::load(&path).with_context(|| format!("loading model {}", path.display()))?);
+        models.push(model);
     }
     let mut soup = Model::average(&models).context("averaging the models")?;
     soup.save(&args.out)

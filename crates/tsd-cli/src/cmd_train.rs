@@ -245,9 +245,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         }
         let mut t = Trainer::new(make_env, &cfg)?;
         if let Some(spec) = &args.init_model {
-            let path = &crate::common::resolve_model_arg("--init-model", spec)?;
-            let init = Model::load(path)
-                .with_context(|| format!("loading --init-model {}", path.display()))?;
+            let init = crate::common::load_model_arg("--init-model", spec)?;
+            let path = spec;
             init.check_compatible(env_cfg.obs_dim(), &env_cfg.obs_layout(), &env_cfg.actions)
                 .with_context(|| format!("--init-model {}", path.display()))?;
             t.init_weights(&init.network).with_context(|| {

@@ -1,4 +1,4 @@
-//! Shared pieces of the commands: map and model resolution, point parsing, output files.
+//! Shared pieces of the commands: map and model loading, point parsing, output files.
 
 use std::path::{Path, PathBuf};
 
@@ -73,78 +73,17 @@ pub fn load_map_and_task(
     }
 }
 
-/// Where the shipped models live: `./models`, else the repository's `models/` (for `cargo run`).
-pub fn models_dir() -> PathBuf {
-    let local = PathBuf::from("models");
-    if local.is_dir() {
-        return local;
-    }
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models"))
+/// The model a `flag` names, a path or a shipped model's name, with the environment
+/// configuration it was trained with, checked against each other (tsd-dqn's one resolver,
+/// [`tsd_dqn::resolve`]: the path; or `$TSD_MODELS_DIR/<name>.safetensors`, then the models
+/// built into the binary; never the working directory's `models/`).
+pub fn load_model(flag: &str, spec: &Path) -> Result<(Model, EnvConfig)> {
+    tsd_dqn::resolve::load_with_env(spec).with_context(|| format!("{flag} {}", spec.display()))
 }
 
-/// The shipped model for SLE side `sle_size` (the paper's regime).
-pub fn default_model_path(sle_size: f32) -> PathBuf {
-    family_model_path("paper", sle_size)
-}
-
-/// The shipped model of `family` (`paper`: `sle<L>`, `buildings`: `buildings<L>`) for SLE
-/// side `sle_size`.
-pub fn family_model_path(family: &str, sle_size: f32) -> PathBuf {
-    let name = tsd_sim::eval::defaults::model_name(family, sle_size)
-        .expect("the family is one of clap's choices");
-    models_dir().join(format!("{name}.safetensors"))
-}
-
-/// [`load_model`] with the shipped model of `family` when no `--model` is given; a given one
-/// is a path or a shipped model's name ([`resolve_model_arg`]).
-pub fn load_model_of(
-    path: Option<&Path>,
-    family: &str,
-    sle_size: f32,
-) -> Result<(Model, EnvConfig)> {
-    match path {
-        Some(p) => load_model(Some(&resolve_model_arg("--model", p)?), sle_size),
-        None => load_model(Some(&family_model_path(family, sle_size)), sle_size),
-    }
-}
-
-/// Load a model (the given path, or the shipped one for `sle_size`) with the environment
-/// configuration it was trained with, checked against each other.
-pub fn load_model(path: Option<&Path>, sle_size: f32) -> Result<(Model, EnvConfig)> {
-    let path = path
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| default_model_path(sle_size));
-    if !path.exists() {
-        bail!(
-            "model file {} does not exist: no shipped model for an SLE of {sle_size} m (shipped in {}: {}); give one with --model, or train one with `tsd train --sle-size {sle_size}`",
-            path.display(),
-            models_dir().display(),
-            shipped_names().join(", ")
-        );
-    }
-    let model = Model::load(&path).with_context(|| format!("loading model {}", path.display()))?;
-    let env = env_config_of(&model)?;
-    model
-        .check_compatible(env.obs_dim(), &env.obs_layout(), &env.actions)
-        .with_context(|| format!("model {} does not fit its environment", path.display()))?;
-    Ok((model, env))
-}
-
-/// The environment configuration a model was trained with (its metadata), else the default.
-fn env_config_of(model: &Model) -> Result<EnvConfig> {
-    match &model.meta.env_config {
-        Some(v) => serde_json::from_value(v.clone()).with_context(|| {
-            format!(
-                "model {}: the metadata's env_config is not a valid environment configuration",
-                model
-                    .path
-                    .as_deref()
-                    .map(|p| p.display().to_string())
-                    .unwrap_or_default()
-            )
-        }),
-        None => Ok(EnvConfig::default()),
-    }
+/// The model a `flag` names ([`load_model`]) without its environment.
+pub fn load_model_arg(flag: &str, spec: &Path) -> Result<Model> {
+    tsd_dqn::resolve::load(spec).with_context(|| format!("{flag} {}", spec.display()))
 }
 
 /// Check an output file given by `flag` before any work is done: it names a file (not a
@@ -247,48 +186,6 @@ where
     table
         .try_into()
         .with_context(|| format!("{what} {}: invalid", path.display()))
-}
-
-/// The model file of a `--model` value: an existing path as is; a bare name (`sle6`) as
-/// `models/<NAME>.safetensors`. A missing file or a folder is an error naming `flag` and the
-/// shipped models.
-pub fn resolve_model_arg(flag: &str, spec: &Path) -> Result<PathBuf> {
-    let path = if spec.exists() {
-        spec.to_path_buf()
-    } else {
-        let text = spec.to_string_lossy();
-        let bare = !text.contains(['/', '\\']) && spec.extension().is_none();
-        let shipped = models_dir().join(format!("{text}.safetensors"));
-        if bare && shipped.is_file() {
-            shipped
-        } else {
-            bail!(
-                "{flag} {}: no such model file (give a .safetensors file or the name of a model in {}: {})",
-                spec.display(),
-                models_dir().display(),
-                shipped_names().join(", ")
-            );
-        }
-    };
-    if path.is_dir() {
-        bail!("{flag} {}: a folder, not a model file", path.display());
-    }
-    Ok(path)
-}
-
-/// The names of the models in [`models_dir`] (`sle6`, …), sorted.
-pub fn shipped_names() -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(models_dir())
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter_map(|e| {
-            let name = e.file_name().to_string_lossy().to_string();
-            name.strip_suffix(".safetensors").map(str::to_string)
-        })
-        .collect();
-    names.sort();
-    names
 }
 
 pub use tsd_sim::fsio::same_file;

@@ -12,7 +12,8 @@ use tsd_sim::render::{save_gif, GifOptions, GifSummary};
 use tsd_sim::replay::{replay_plan_trial, SleOutcome, SleWatch};
 use tsd_sim::{EnvConfig, EvalConfig, EvalReport, PushEnv};
 
-use crate::cmd_eval::{cell_decomp, EvalCell};
+use tsd_sim::cell::EvalCell;
+
 use crate::common::check_output_file;
 
 /// The `--gif` flags of `tsd eval`.
@@ -137,7 +138,7 @@ impl GifNote {
     }
 }
 
-/// Replay the chosen trial of a map evaluation (`report`, run by `run_cell` with `cfg`) and
+/// Replay the chosen trial of a map evaluation (`report`, run by [`EvalCell::evaluate`] with `cfg`) and
 /// write its GIF; `None` without `--gif`.
 pub fn map_gif(
     args: &GifArgs,
@@ -164,7 +165,7 @@ pub fn map_gif(
     let replay = replay_plan_trial(
         cell.map,
         plan,
-        &cell_decomp(cell),
+        &cell.decomp_config(),
         cell.dmax,
         env_cfg,
         &mut policy,

@@ -14,6 +14,7 @@ mod cmd_soup;
 mod cmd_train;
 mod common;
 mod eval_gif;
+mod picture;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};

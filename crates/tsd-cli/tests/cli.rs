@@ -1198,7 +1198,8 @@ fn soup_averages_compatible_models_and_refuses_others() {
         "--out",
         out_s,
     ]);
-    assert!(err.contains("no such model file"), "{err}");
+    assert!(err.contains("no model named \"no_such_model\""), "{err}");
+    assert!(err.contains("sle6"), "the shipped models are listed: {err}");
 }
 
 /// The fields of a `tsd bench sim --json` report that must be finite and greater than 0.
@@ -1494,4 +1495,208 @@ fn special_files_as_inputs_and_map_only_flags_in_the_sle_are_refused() {
         let out = tsd(&args);
         assert_eq!(out.status.code(), Some(2), "{args:?} was accepted");
     }
+}
+
+/// `tsd` run from `cwd` with `$TSD_MODELS_DIR` as given (`None`: unset).
+fn tsd_in(bin: &Path, cwd: &Path, models_dir: Option<&Path>, args: &[&str]) -> Output {
+    let mut cmd = Command::new(bin);
+    cmd.args(args).current_dir(cwd).env_remove("TSD_MODELS_DIR");
+    if let Some(d) = models_dir {
+        cmd.env("TSD_MODELS_DIR", d);
+    }
+    cmd.output().expect("the tsd binary runs")
+}
+
+/// `tsd eval --map maze --trials 2 --json --no-picture` from `cwd`: its report.
+fn eval_maze_from(bin: &Path, cwd: &Path) -> serde_json::Value {
+    let args = [
+        "eval",
+        "--map",
+        "maze",
+        "--trials",
+        "2",
+        "--json",
+        "--no-picture",
+    ];
+    let out = tsd_in(bin, cwd, None, &args);
+    assert!(
+        out.status.success(),
+        "tsd {args:?} from {}: {}",
+        cwd.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    json(&String::from_utf8_lossy(&out.stdout))
+}
+
+#[test]
+fn eval_from_a_folder_with_an_unrelated_models_folder_uses_the_built_in_models() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let models = dir.path().join("models");
+    std::fs::create_dir(&models).expect("mkdir");
+    for name in ["sle12", "buildings12"] {
+        std::fs::write(models.join(format!("{name}.safetensors")), b"not a model").expect("w");
+    }
+    let r = eval_maze_from(Path::new(env!("CARGO_BIN_EXE_tsd")), dir.path());
+    assert_eq!(r["model"], "<built-in>/buildings12.safetensors", "{r}");
+    assert_eq!(r["trials"], 2);
+    assert_eq!(
+        (r["sle_size"].as_f64(), r["max_subgoal_distance"].as_f64()),
+        (Some(12.0), Some(4.0))
+    );
+    // The working directory's file is used when it is named as a path.
+    let out = tsd_in(
+        Path::new(env!("CARGO_BIN_EXE_tsd")),
+        dir.path(),
+        None,
+        &[
+            "eval",
+            "--map",
+            "maze",
+            "--trials",
+            "1",
+            "--model",
+            "models/sle12.safetensors",
+        ],
+    );
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("models/sle12.safetensors"), "{err}");
+}
+
+#[test]
+fn a_copy_of_the_binary_run_away_from_the_checkout_finds_its_models() {
+    let bin_dir = tempfile::tempdir().expect("temp dir");
+    let bin = bin_dir.path().join("tsd");
+    std::fs::copy(env!("CARGO_BIN_EXE_tsd"), &bin).expect("copy the binary");
+    let cwd = tempfile::tempdir().expect("temp dir");
+    let r = eval_maze_from(&bin, cwd.path());
+    assert_eq!(
+        r["model"], "<built-in>/buildings12.safetensors",
+        "the model comes from the binary, not from the checkout: {r}"
+    );
+    // No resolver looks at the checkout the binary was built from.
+    for dir in [
+        "crates/tsd-cli/src",
+        "crates/tsd-dqn/src",
+        "crates/tsd-py/src",
+    ] {
+        for e in std::fs::read_dir(repo().join(dir))
+            .expect("sources")
+            .flatten()
+        {
+            let text = std::fs::read_to_string(e.path()).unwrap_or_default();
+            assert!(
+                !text.contains(concat!("env!(\"CARGO_", "MANIFEST_DIR\")")),
+                "{} looks for files in the checkout",
+                e.path().display()
+            );
+        }
+    }
+}
+
+#[test]
+fn a_name_is_looked_up_in_tsd_models_dir_then_among_the_built_in_models() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    std::fs::copy(
+        repo().join("models/sle6.safetensors"),
+        dir.path().join("mine.safetensors"),
+    )
+    .expect("copy");
+    let bin = Path::new(env!("CARGO_BIN_EXE_tsd"));
+    let args = ["eval", "--model", "mine", "--trials", "2", "--json"];
+    let out = tsd_in(bin, dir.path(), Some(dir.path()), &args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r = json(&String::from_utf8_lossy(&out.stdout));
+    let want = dir.path().join("mine.safetensors");
+    assert_eq!(r["model"].as_str(), want.to_str(), "{r}");
+    assert_eq!(r["sle_size"], 6.0, "L is the model's own");
+    // Without the variable, the name is unknown; the error lists the built-in models.
+    let out = tsd_in(bin, dir.path(), None, &args);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no model named \"mine\""), "{err}");
+    for name in ["sle6", "sle8", "sle12", "buildings12"] {
+        assert!(err.contains(name), "{name} is listed: {err}");
+    }
+}
+
+#[test]
+fn eval_without_tsd_writes_its_own_default_picture() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let bin = Path::new(env!("CARGO_BIN_EXE_tsd"));
+    let out = tsd_in(
+        bin,
+        dir.path(),
+        None,
+        &["eval", "--map", "corridor", "--no-tsd", "--trials", "1"],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("picture: out/eval_corridor_no_tsd.png"),
+        "{stdout}"
+    );
+    assert!(dir.path().join("out/eval_corridor_no_tsd.png").is_file());
+    assert!(
+        !dir.path().join("out/eval_corridor.png").exists(),
+        "the run without TSD took the picture name of the run with it"
+    );
+}
+
+#[test]
+fn eval_help_says_what_the_defaults_and_seeds_are() {
+    let help = ok(&["eval", "--help"]);
+    assert!(help.contains("Default: buildings<L>"), "{help}");
+    assert!(!help.contains("models/sle<L>"), "{help}");
+    assert!(!help.contains("which model by default"), "{help}");
+    assert!(help.contains("2000000000 + seed + i"), "{help}");
+    assert!(help.contains("out/eval_<map>_no_tsd.png"), "{help}");
+}
+
+#[test]
+fn eval_of_a_named_model_runs_at_its_own_l_and_says_so_in_the_report() {
+    let r = json(&ok(&[
+        "eval",
+        "--map",
+        "corridor",
+        "--model",
+        "sle6",
+        "--trials",
+        "2",
+        "--json",
+        "--no-picture",
+    ]));
+    assert_eq!(
+        (r["sle_size"].as_f64(), r["max_subgoal_distance"].as_f64()),
+        (Some(6.0), Some(3.0))
+    );
+    assert_eq!(r["model_sle_size"], 6.0);
+    assert!(r["warning"].is_null() && r["picture"].is_null(), "{r}");
+    let r = json(&ok(&[
+        "eval",
+        "--map",
+        "corridor",
+        "--model",
+        "sle6",
+        "--sle-size",
+        "8",
+        "--trials",
+        "1",
+        "--json",
+        "--no-picture",
+    ]));
+    assert!(
+        r["warning"]
+            .as_str()
+            .is_some_and(|w| w.contains("trained for L = 6 m")),
+        "{r}"
+    );
 }

@@ -15,6 +15,7 @@ pub mod model;
 pub mod network;
 pub mod onnx;
 pub mod replay;
+pub mod resolve;
 pub mod run_folder;
 pub mod schedule;
 pub mod toy;

@@ -7,14 +7,14 @@ use numpy::{
     PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict, PyTuple};
+use pyo3::types::{PyBytes, PyTuple};
 use tsd_dqn::{DqnError, GreedyPolicy, Model};
-use tsd_sim::eval::defaults;
+use tsd_sim::cell::{CellArgs, CellReport, CellSettings};
 use tsd_sim::{EnvConfig, EvalConfig, Policy, RunnerConfig};
 
-use crate::errors::{config_err, decomp_err, io_error, sim_err, ConfigError, ModelError};
+use crate::errors::{config_err, io_error, sim_err, ConfigError, ModelError};
 use crate::map::MapArg;
-use crate::plan::{decomp_config, positive_arg, task_points};
+use crate::plan::{positive_arg, task_points};
 
 /// Each [`DqnError`] variant to its exception class.
 pub fn dqn_err(err: DqnError) -> PyErr {
@@ -30,25 +30,10 @@ pub fn dqn_err(err: DqnError) -> PyErr {
     }
 }
 
-/// The environment configuration a model was trained with (its metadata), else the default.
+/// The environment configuration a model was trained with (its metadata), else the default,
+/// checked against the model (`tsd_dqn::resolve::env_config_of`).
 fn env_config_of(model: &Model) -> PyResult<EnvConfig> {
-    let path = model
-        .path
-        .as_deref()
-        .map(|p| p.display().to_string())
-        .unwrap_or_default();
-    let cfg: EnvConfig = match &model.meta.env_config {
-        Some(v) => serde_json::from_value(v.clone()).map_err(|e| {
-            ModelError::new_err(format!(
-                "{path}: field `env_config`: not a valid environment configuration: {e}"
-            ))
-        })?,
-        None => EnvConfig::default(),
-    };
-    model
-        .check_compatible(cfg.obs_dim(), &cfg.obs_layout(), &cfg.actions)
-        .map_err(dqn_err)?;
-    Ok(cfg)
+    tsd_dqn::resolve::env_config_of(model).map_err(dqn_err)
 }
 
 /// A trained Q-network acting greedily: `argmax_a Q(obs, a)`.
@@ -116,96 +101,19 @@ impl PyPolicy {
     }
 }
 
-/// Where `Policy.load` looks for a model given by name: `$TSD_MODELS_DIR`, the package's
-/// `models/` folder, then the repository's `models/` (for editable installs).
-fn model_dirs(py: Python<'_>) -> PyResult<Vec<PathBuf>> {
-    let mut dirs = Vec::new();
-    if let Some(d) = std::env::var_os("TSD_MODELS_DIR") {
-        dirs.push(PathBuf::from(d));
-    }
-    let tsd = py.import("tsd")?;
-    if let Ok(file) = tsd.getattr("__file__").and_then(|f| f.extract::<PathBuf>()) {
-        if let Some(pkg) = file.parent() {
-            dirs.push(pkg.join("models"));
-            if let Some(root) = pkg.parent().and_then(Path::parent) {
-                dirs.push(root.join("models"));
-            }
-        }
-    }
-    Ok(dirs)
-}
-
-mod embedded {
-    include!(concat!(env!("OUT_DIR"), "/embedded_models.rs"));
-}
-
-/// Where a model comes from.
-enum ModelSource {
-    /// A file on disk.
-    File(PathBuf),
-    /// A model embedded in the extension at build time: `(name, bytes)`.
-    Embedded(&'static str, &'static [u8]),
-}
-
-/// A model source for a name or path: an existing file as is; a bare name (`sle6`) looked up
-/// as `NAME.safetensors` in [`model_dirs`], then among the models embedded at build time.
-fn resolve_model(py: Python<'_>, name_or_path: &Path) -> PyResult<ModelSource> {
-    if name_or_path.is_file() {
-        return Ok(ModelSource::File(name_or_path.to_path_buf()));
-    }
-    if name_or_path.exists() {
-        // A folder, a device (`/dev/null`), a FIFO: there, but not a model file.
-        return Err(ModelError::new_err(format!(
-            "{}: exists but is not a model file (a folder or a special file)",
-            name_or_path.display()
-        )));
-    }
-    let text = name_or_path.to_string_lossy().to_string();
-    let bare = !text.contains(['/', '\\']) && !text.ends_with(".safetensors");
-    if !bare {
-        return Err(crate::errors::not_found(
-            &text,
-            format!("{text}: no such model file"),
-        ));
-    }
-    let dirs = model_dirs(py)?;
-    for d in &dirs {
-        let p = d.join(format!("{text}.safetensors"));
-        if p.is_file() {
-            return Ok(ModelSource::File(p));
-        }
-    }
-    if let Some((name, bytes)) = embedded::EMBEDDED_MODELS.iter().find(|(n, _)| *n == text) {
-        return Ok(ModelSource::Embedded(name, bytes));
-    }
-    let looked: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
-    let built_in: Vec<&str> = embedded::EMBEDDED_MODELS.iter().map(|(n, _)| *n).collect();
-    Err(crate::errors::not_found(
-        &text,
-        format!(
-            "no model named {text:?}: neither a file, nor {text}.safetensors in {}, nor a built-in model ({}); set TSD_MODELS_DIR, or train one with `tsd train`",
-            looked.join(", "),
-            if built_in.is_empty() { "none".to_string() } else { built_in.join(", ") }
-        ),
-    ))
-}
-
-/// A model from its source; an embedded model is read from the extension's bytes
-/// (`Model::from_bytes`) and named `<built-in>/NAME.safetensors` in messages.
-fn load_model(source: ModelSource) -> PyResult<Model> {
-    match source {
-        ModelSource::File(path) => Model::load(&path).map_err(dqn_err),
-        ModelSource::Embedded(name, bytes) => {
-            Model::from_bytes(bytes.to_vec(), &format!("<built-in>/{name}.safetensors"))
-                .map_err(dqn_err)
-        }
-    }
+/// A model from a path or a name, by the resolver of both front ends (`tsd_dqn::resolve`):
+/// a path (a separator or the `.safetensors` suffix) is that file; a name is
+/// `$TSD_MODELS_DIR/<name>.safetensors`, else the model of that name built into the extension
+/// (named `<built-in>/NAME.safetensors`). A missing file or unknown name is
+/// `FileNotFoundError` listing the models there are; a folder is `ModelError`.
+fn load_model(spec: &Path) -> PyResult<Model> {
+    tsd_dqn::resolve::load(spec).map_err(dqn_err)
 }
 
 /// The names of the models built into the extension (the shipped `models/` at build time).
 #[pyfunction]
 pub fn builtin_models() -> Vec<&'static str> {
-    embedded::EMBEDDED_MODELS.iter().map(|(n, _)| *n).collect()
+    tsd_dqn::resolve::built_in_names()
 }
 
 /// A policy from a model argument: a `Policy`, a name or a path.
@@ -244,11 +152,14 @@ fn check_finite(values: &[f32], d: usize) -> PyResult<()> {
 
 #[pymethods]
 impl PyPolicy {
-    /// Load a model: a path to a `.safetensors` file, or the name of a shipped model
-    /// (`sle6`, `sle8`, `sle12`). A missing file is `FileNotFoundError`, a bad one `ModelError`.
+    /// Load a model: a path (with a folder or the `.safetensors` suffix) or the name of a
+    /// shipped model (`sle6`, `buildings12`, … `tsd.builtin_models()`), looked up in
+    /// `$TSD_MODELS_DIR`, then among the models built into the extension; the working
+    /// directory is not searched for a name. A missing file or unknown name is
+    /// `FileNotFoundError`, a bad file `ModelError`.
     #[staticmethod]
-    fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyPolicy> {
-        let model = load_model(resolve_model(py, &path)?)?;
+    fn load(path: PathBuf) -> PyResult<PyPolicy> {
+        let model = load_model(&path)?;
         let env_config = env_config_of(&model)?;
         Ok(PyPolicy {
             policy: model.policy(),
@@ -501,7 +412,7 @@ pub(crate) fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, E
             Ok((p.model.clone(), p.env_config.clone()))
         }
         ModelArg::Path(path) => {
-            let model = load_model(resolve_model(py, &path)?)?;
+            let model = load_model(&path)?;
             let cfg = env_config_of(&model)?;
             Ok((model, cfg))
         }
@@ -510,13 +421,17 @@ pub(crate) fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, E
 
 /// Run the map evaluation protocol (the paper's Tables 4 and 5, `tsd eval --json`): `trials`
 /// transports of the box from the task's start to its goal, trial `i` seeded `seed + i`,
-/// through the sub-goals of a decomposition with `sle_size` and `max_subgoal_distance`
-/// (`"auto"`: L/2 capped at 4 m, as the CLI; None: the goal alone, the "without TSD"
-/// baseline), driven by the `runner` (`buildings` or `paper`). With `paper=True`, the paper's
-/// pipeline exactly (its planner, its runner, the empty-SLE models), as `tsd reproduce`.
-/// With `gif`, trial `gif_trial` is replayed from its seed and written there as an animated
-/// GIF (a frame every `gif_every` steps; `tsd eval --gif`), the report's `gif` entry saying
-/// whether the replay ended as the evaluated trial. Returns the report as a dict.
+/// through the sub-goals of a decomposition with `sle_size` (default: the model's own L;
+/// without a model, 12) and `max_subgoal_distance` (default: L/2 capped at 4 m, as the CLI),
+/// driven by the `runner` (`buildings`, the default, or `paper`); `tsd=False` drives straight
+/// to the goal (the "without TSD" baseline, no `max_subgoal_distance`). Without `model`, the
+/// shipped model of `models` (`buildings`, the default: `buildings<L>`; `paper`: `sle<L>`).
+/// With `paper=True`, the paper's pipeline exactly (its planner, its runner, the empty-SLE
+/// models), as `tsd reproduce`. With `gif`, trial `gif_trial` is replayed from its seed and
+/// written there as an animated GIF (a frame every `gif_every` steps; `tsd eval --gif`), the
+/// report's `gif` entry saying whether the replay ended as the evaluated trial. Returns the
+/// report as a dict, with the fields of `tsd eval --json` (`model`, `model_sle_size`, and
+/// `warning` when L is not the model's own; `picture` is always None).
 #[pyfunction]
 #[pyo3(
     signature = (map, model = None, sle_size = None, max_subgoal_distance = None, trials = 200, seed = 0, start = None, goal = None, subgoal_radius = 0.5, subgoal_budget = 1000, keep_trials = false, runner = None, models = None, paper = false, tsd = true, gif = None, gif_trial = 0, gif_every = None),
@@ -555,122 +470,113 @@ pub fn evaluate<'py>(
             "must be at least 1",
         ));
     }
-    if paper && (runner.is_some() || models.is_some()) {
-        return Err(config_err(
-            "paper",
-            paper,
-            "paper=True fixes the runner and the models: drop runner= and models=",
-        ));
-    }
-    let subgoal_radius = positive_arg("subgoal_radius", subgoal_radius)?;
-    let map = map.into_map()?;
-    let sle = match sle_size {
-        // Checked before it names a shipped model (NaN would round to `buildings0`).
-        Some(s) => crate::plan::sle_side_arg("sle_size", s)?,
-        None => match &model {
-            Some(ModelArg::Policy(p)) => f64::from(p.bind(py).borrow().model.meta.sle_size_m),
-            _ => f64::from(defaults::SLE_SIZE_M),
-        },
-    };
-    let family = if paper {
-        "paper".to_string()
-    } else {
-        models.unwrap_or_else(|| defaults::MODEL_FAMILY.to_string())
-    };
-    let Some(name) = defaults::model_name(&family, sle as f32) else {
+    if let (Some(_), Some(m)) = (&model, &models) {
         return Err(config_err(
             "models",
-            family,
-            "expected \"paper\" or \"buildings\"",
+            m,
+            "picks a shipped model when model is not given: drop one of the two",
         ));
-    };
-    let model = model.unwrap_or_else(|| ModelArg::Path(PathBuf::from(name)));
-    let (model, env_cfg) = load_policy(py, model)?;
-    let (start, goal) = task_points(&map, start, goal)?;
-    let dmax = if tsd {
-        Some(
-            max_subgoal_distance
-                .unwrap_or_else(|| f64::from(defaults::max_subgoal_distance(sle as f32))),
-        )
-    } else {
-        None
-    };
-    // The shortest path is the midpoint chain's length; without TSD the chain is computed with
-    // the largest admissible sub-goal distance only for that figure.
-    let mut chain_cfg = decomp_config(sle, dmax.unwrap_or(sle / 2.0), None, None)?;
-    if paper {
-        chain_cfg = tsd_decomp::DecompConfig {
-            sle_size_m: chain_cfg.sle_size_m,
-            max_subgoal_distance_m: chain_cfg.max_subgoal_distance_m,
-            ..tsd_decomp::DecompConfig::paper(
-                chain_cfg.sle_size_m,
-                chain_cfg.max_subgoal_distance_m,
-            )
-        };
     }
-    let plan = py
-        .detach(|| tsd_decomp::decompose(&map, start, goal, &chain_cfg))
-        .map_err(decomp_err)?;
-    let base = if paper {
-        RunnerConfig::paper()
-    } else {
-        RunnerConfig::named(runner.as_deref().unwrap_or("buildings")).map_err(sim_err)?
+    let cell_args = CellArgs {
+        // Checked before it names a shipped model (NaN would round to `buildings0`).
+        sle_size: match sle_size {
+            Some(s) => Some(crate::plan::sle_side_arg("sle_size", s)? as f32),
+            None => None,
+        },
+        max_subgoal_distance: max_subgoal_distance.map(|d| d as f32),
+        no_tsd: !tsd,
+        paper,
+        models,
+        runner,
     };
+    let subgoal_radius = positive_arg("subgoal_radius", subgoal_radius)?;
+    let map = map.into_map()?;
+    let model = match model {
+        Some(m) => m,
+        None => ModelArg::Path(PathBuf::from(cell_args.default_model().map_err(sim_err)?)),
+    };
+    let (model, env_cfg) = load_policy(py, model)?;
+    let settings = cell_args.settings(model.meta.sle_size_m).map_err(sim_err)?;
+    let (start, goal) = task_points(&map, start, goal)?;
     let cfg = EvalConfig {
         trials,
         seed,
         runner: RunnerConfig {
             subgoal_radius_m: subgoal_radius,
             budget_per_subgoal: subgoal_budget,
-            ..base
+            ..settings.runner.clone()
         },
         keep_trajectories: false,
     };
-    let report = py
-        .detach(|| {
-            tsd_sim::evaluate_plan(
-                &map,
-                &plan,
-                &chain_cfg,
-                sle as f32,
-                dmax.map(|d| d as f32),
-                &env_cfg,
-                || model.policy(),
-                &cfg,
-            )
-        })
-        .map_err(sim_err)?;
-    let mut value = serde_json::to_value(&report)
-        .map_err(|e| ConfigError::new_err(format!("cannot serialise the report: {e}")))?;
-    if let Some(path) = &gif {
-        let cell = GifCell {
-            map: &map,
-            plan: &plan,
-            decomp: &chain_cfg,
-            dmax: dmax.map(|d| d as f32),
-            env_cfg: &env_cfg,
-            cfg: &cfg,
-        };
-        let entry = py.detach(|| gif_entry(&cell, &model, &report, path, gif_trial, gif_every))?;
-        if let Some(obj) = value.as_object_mut() {
-            obj.insert("gif".into(), entry);
-        }
-    }
-    if !keep_trials {
-        if let Some(obj) = value.as_object_mut() {
-            obj.remove("trial_results");
-        }
-    }
+    let run = MapRun {
+        map: &map,
+        start,
+        goal,
+        settings: &settings,
+        cfg: &cfg,
+        model: &model,
+        env_cfg: &env_cfg,
+    };
+    let value = py.detach(|| run.report(keep_trials, gif.as_deref(), gif_trial, gif_every))?;
     let text = value.to_string();
     let json = py.import("json")?;
-    let out = json.call_method1("loads", (text,))?;
-    if let Ok(d) = out.cast::<PyDict>() {
-        d.set_item(
-            "model",
-            model.path.as_ref().map(|p| p.display().to_string()),
-        )?;
+    json.call_method1("loads", (text,))
+}
+
+/// One `evaluate` call's cell, its settings and its model.
+struct MapRun<'a> {
+    map: &'a tsd_decomp::Map,
+    start: tsd_decomp::Vec2,
+    goal: tsd_decomp::Vec2,
+    settings: &'a CellSettings,
+    cfg: &'a EvalConfig,
+    model: &'a Model,
+    env_cfg: &'a EnvConfig,
+}
+
+impl MapRun<'_> {
+    /// Plan, evaluate, and write the GIF asked for: the report (tsd-sim's `CellReport`, the
+    /// fields of `tsd eval --json`), with its `gif` entry.
+    fn report(
+        &self,
+        keep_trials: bool,
+        gif: Option<&Path>,
+        gif_trial: usize,
+        gif_every: Option<u32>,
+    ) -> PyResult<serde_json::Value> {
+        let cell = tsd_sim::cell::EvalCell {
+            runner: &self.cfg.runner,
+            ..self.settings.cell(self.map, self.start, self.goal)
+        };
+        let plan = cell.plan().map_err(sim_err)?;
+        let report = cell
+            .evaluate(&plan, self.env_cfg, || self.model.policy(), self.cfg)
+            .map_err(sim_err)?;
+        let entry = match gif {
+            Some(path) => {
+                let gc = GifCell {
+                    map: self.map,
+                    plan: &plan,
+                    decomp: &cell.decomp_config(),
+                    dmax: cell.dmax,
+                    env_cfg: self.env_cfg,
+                    cfg: self.cfg,
+                };
+                Some(gif_entry(
+                    &gc, self.model, &report, path, gif_trial, gif_every,
+                )?)
+            }
+            None => None,
+        };
+        let model_path = self.model.path.as_ref().map(|p| p.display().to_string());
+        let out = CellReport::new(report, self.settings, model_path, None, keep_trials);
+        let mut value = serde_json::to_value(&out)
+            .map_err(|e| ConfigError::new_err(format!("cannot serialise the report: {e}")))?;
+        if let (Some(e), Some(obj)) = (entry, value.as_object_mut()) {
+            obj.insert("gif".into(), e);
+        }
+        Ok(value)
     }
-    Ok(out)
 }
 
 /// `evaluate`'s GIF arguments, checked before anything runs: a file in an existing folder, a

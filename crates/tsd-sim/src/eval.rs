@@ -1,4 +1,4 @@
-//! The map evaluation protocol (SPEC section 8, the paper's Tables 4 and 5): `trials` transports
+//! The map evaluation protocol (the paper's Tables 4 and 5; docs/results.md): `trials` transports
 //! of the box from a map's start to its goal through a list of sub-goals, trial `i` seeded
 //! `seed + i`, run in parallel, summarised like the paper's tables.
 
@@ -156,7 +156,9 @@ pub struct EvalReport {
     pub failures: BTreeMap<String, usize>,
     /// Wall time of the evaluation, s.
     pub wall_time_s: f64,
-    /// Every trial, in seed order.
+    /// Every trial, in seed order (left out of the serialised report when empty: a report
+    /// whose trials were not kept).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub trial_results: Vec<TrialResult>,
 }
 
@@ -307,12 +309,7 @@ impl PlanTask {
             Some(_) => (plan.subgoal_points(), plan.subgoal_roles.clone()),
             None => (vec![goal], Vec::new()),
         };
-        let needs_replanner = runner.recovery || runner.safety_margin_m.is_some();
-        let replanner = if needs_replanner && max_subgoal_distance.is_some() {
-            Some(Arc::new(Replanner::new(map, decomp, goal)?))
-        } else {
-            None
-        };
+        let replanner = replanner_for(map, decomp, goal, runner, max_subgoal_distance.is_some())?;
         Ok(PlanTask {
             subgoals,
             roles,
@@ -338,6 +335,30 @@ impl PlanTask {
             roles: &self.roles,
             replanner: self.replanner.clone(),
         }
+    }
+}
+
+/// Whether `runner` plans again during a transport (recovery) or masks actions with the map's
+/// walls (safety): then it needs a [`Replanner`].
+pub fn needs_replanner(runner: &RunnerConfig) -> bool {
+    runner.recovery || runner.safety_margin_m.is_some()
+}
+
+/// The replanner a transport to `goal` on `map` needs ([`needs_replanner`]), planning with
+/// `decomp`; `None` when the runner does not need one or without TSD (`with_tsd` false), where
+/// recovery would decompose the task after all. The one rule of the evaluation and the
+/// Transport environment.
+pub fn replanner_for(
+    map: &Map,
+    decomp: &DecompConfig,
+    goal: Vec2,
+    runner: &RunnerConfig,
+    with_tsd: bool,
+) -> Result<Option<Arc<Replanner>>> {
+    if needs_replanner(runner) && with_tsd {
+        Ok(Some(Arc::new(Replanner::new(map, decomp, goal)?)))
+    } else {
+        Ok(None)
     }
 }
 

@@ -6,6 +6,7 @@
 pub mod batch;
 pub mod bench;
 pub mod building_sle;
+pub mod cell;
 mod crew;
 pub mod env;
 pub mod error;

@@ -1,7 +1,8 @@
 //! Embed the shipped models (`models/*.safetensors` at the repository's root, when present at
-//! build time) in the extension module, so that `tsd.Policy.load("sle6")` works from an
-//! installed wheel without a data directory. Writes `$OUT_DIR/embedded_models.rs`: a
-//! `&[(&str, &[u8])]` of `(name, bytes)`.
+//! build time) in tsd-dqn, so that the `tsd` binary and the Python extension both find them
+//! without a data directory (`tsd_dqn::resolve`): `tsd eval --map maze` works from a `cargo
+//! install`ed binary whose checkout is gone, and `tsd.Policy.load("sle6")` from a wheel.
+//! Writes `$OUT_DIR/embedded_models.rs`: a `&[(&str, &[u8])]` of `(name, bytes)`, by name.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;

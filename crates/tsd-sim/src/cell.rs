@@ -1,0 +1,431 @@
+//! One evaluation cell, built the same way for `tsd eval` and `tsd.evaluate`: which shipped
+//! model by default, the L and d_max defaults, the `paper` override (the paper's planner,
+//! runner and empty-SLE models), the runner and when it plans again, and the report's fields.
+//! The front ends only translate their arguments into [`CellArgs`] and print or return the
+//! [`CellReport`]; loading the model is tsd-dqn's (`tsd_dqn::resolve`).
+
+use serde::Serialize;
+use tsd_decomp::{decompose, DecompConfig, Map, Plan};
+
+use crate::eval::{defaults, evaluate_plan, EvalConfig, EvalReport};
+pub use crate::eval::{needs_replanner, replanner_for};
+use crate::{EnvConfig, Policy, Result, RunnerConfig, SimError, Vec2};
+
+/// The shipped model families: `paper` (`sle<L>`, trained in the empty SLE as the paper) and
+/// `buildings` (`buildings<L>`, trained in the SLE's building regime).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelFamily {
+    /// `sle<L>`: the empty SLE, as the paper.
+    Paper,
+    /// `buildings<L>`: the SLE's building regime.
+    Buildings,
+}
+
+impl ModelFamily {
+    /// The family called `name` (`paper` or `buildings`).
+    pub fn named(name: &str) -> Result<ModelFamily> {
+        match name {
+            "paper" => Ok(ModelFamily::Paper),
+            "buildings" => Ok(ModelFamily::Buildings),
+            other => Err(bad(
+                "models",
+                other,
+                "unknown model family (expected `paper` or `buildings`)",
+            )),
+        }
+    }
+
+    /// The family's shipped model for SLE side `sle_m`: `sle<L>` or `buildings<L>`, L rounded
+    /// to whole metres.
+    pub fn model_name(self, sle_m: f32) -> String {
+        let family = match self {
+            ModelFamily::Paper => "paper",
+            ModelFamily::Buildings => "buildings",
+        };
+        defaults::model_name(family, sle_m).expect("both families are known to model_name")
+    }
+}
+
+fn bad(name: &str, value: impl ToString, problem: &str) -> SimError {
+    SimError::BadConfig {
+        name: name.into(),
+        value: value.to_string(),
+        problem: problem.into(),
+    }
+}
+
+/// What a front end asks of an evaluation, its arguments translated; `None` is the default.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CellArgs {
+    /// SLE side L, m (default: the model's own; without a model, [`defaults::SLE_SIZE_M`]).
+    pub sle_size: Option<f32>,
+    /// d_max, m (default: [`defaults::max_subgoal_distance`] of L).
+    pub max_subgoal_distance: Option<f32>,
+    /// Drive straight to the goal, without decomposition (the paper's Table 4).
+    pub no_tsd: bool,
+    /// The paper's pipeline: its planner, its runner and the `paper` models.
+    pub paper: bool,
+    /// The shipped model family (default: [`defaults::MODEL_FAMILY`]; `paper` with `paper`).
+    pub models: Option<String>,
+    /// The runner, `buildings` (default) or `paper`.
+    pub runner: Option<String>,
+}
+
+impl CellArgs {
+    /// Refuse contradictory or unknown settings: `paper` with a runner or a model family, a
+    /// d_max without decomposition, an unknown family or runner, a non-positive L or d_max.
+    pub fn check(&self) -> Result<()> {
+        if self.paper && (self.runner.is_some() || self.models.is_some()) {
+            return Err(bad(
+                "paper",
+                true,
+                "the paper's pipeline fixes the runner and the models: drop runner and models",
+            ));
+        }
+        if let (true, Some(d)) = (self.no_tsd, self.max_subgoal_distance) {
+            return Err(bad(
+                "max_subgoal_distance",
+                d,
+                "given without decomposition (no TSD): drop one of the two",
+            ));
+        }
+        for (name, v) in [
+            ("sle_size", self.sle_size),
+            ("max_subgoal_distance", self.max_subgoal_distance),
+        ] {
+            if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(bad(name, v, "must be a finite number greater than 0"));
+            }
+        }
+        if let Some(m) = &self.models {
+            ModelFamily::named(m)?;
+        }
+        if let Some(r) = &self.runner {
+            RunnerConfig::named(r)?;
+        }
+        Ok(())
+    }
+
+    /// The model family: `paper` with the paper's pipeline, else the one asked for, else
+    /// [`defaults::MODEL_FAMILY`].
+    pub fn family(&self) -> Result<ModelFamily> {
+        if self.paper {
+            return Ok(ModelFamily::Paper);
+        }
+        ModelFamily::named(self.models.as_deref().unwrap_or(defaults::MODEL_FAMILY))
+    }
+
+    /// The shipped model used when the caller gives none: the family's model for L (the given
+    /// L, else [`defaults::SLE_SIZE_M`]), e.g. `buildings12`.
+    pub fn default_model(&self) -> Result<String> {
+        self.check()?;
+        let sle = self.sle_size.unwrap_or(defaults::SLE_SIZE_M);
+        Ok(self.family()?.model_name(sle))
+    }
+
+    /// The cell's settings for a model trained at SLE side `model_sle_m`: L (the given one,
+    /// else the model's own), d_max (the given one, else L/2 capped at 4 m; `None` without
+    /// TSD), the planner (the paper's with `paper`, else the default) and the runner.
+    pub fn settings(&self, model_sle_m: f32) -> Result<CellSettings> {
+        self.check()?;
+        let sle = self.sle_size.unwrap_or(model_sle_m);
+        let dmax = (!self.no_tsd).then(|| {
+            self.max_subgoal_distance
+                .unwrap_or_else(|| defaults::max_subgoal_distance(sle))
+        });
+        let plan_dmax = dmax.unwrap_or(sle / 2.0);
+        let decomp = if self.paper {
+            DecompConfig::paper(sle, plan_dmax)
+        } else {
+            DecompConfig::new(sle, plan_dmax)
+        };
+        let runner = if self.paper {
+            RunnerConfig::paper()
+        } else {
+            RunnerConfig::named(self.runner.as_deref().unwrap_or("buildings"))?
+        };
+        Ok(CellSettings {
+            sle,
+            dmax,
+            decomp,
+            runner,
+            model_sle_size: model_sle_m,
+            warning: sle_warning(model_sle_m, sle),
+        })
+    }
+}
+
+/// A model run at an L it was not trained for is a fair experiment, but the report says so.
+pub fn sle_warning(model_sle_m: f32, sle_m: f32) -> Option<String> {
+    (model_sle_m != sle_m).then(|| {
+        format!("the model was trained for L = {model_sle_m} m and is run at L = {sle_m} m")
+    })
+}
+
+/// The settings of a cell ([`CellArgs::settings`]); a front end may lay its own files or
+/// arguments over `decomp` and `runner` (L and d_max stay the cell's: [`EvalCell::decomp_config`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellSettings {
+    /// SLE side L, m.
+    pub sle: f32,
+    /// d_max, m; `None` without decomposition.
+    pub dmax: Option<f32>,
+    /// The planner's settings (L and d_max set: d_max is L/2 without TSD, for the plan that
+    /// gives the shortest path and the picture).
+    pub decomp: DecompConfig,
+    /// The runner.
+    pub runner: RunnerConfig,
+    /// The SLE side the model was trained at, m.
+    pub model_sle_size: f32,
+    /// Set when L is not the model's own ([`sle_warning`]).
+    pub warning: Option<String>,
+}
+
+impl CellSettings {
+    /// The cell of these settings on `map` from `start` to `goal`.
+    pub fn cell<'a>(&'a self, map: &'a Map, start: Vec2, goal: Vec2) -> EvalCell<'a> {
+        EvalCell {
+            map,
+            start,
+            goal,
+            sle: self.sle,
+            dmax: self.dmax,
+            decomp: &self.decomp,
+            runner: &self.runner,
+        }
+    }
+}
+
+/// One cell of the paper's tables: a map and task, L, and d_max (`None`: without TSD).
+#[derive(Clone, Copy, Debug)]
+pub struct EvalCell<'a> {
+    /// The map.
+    pub map: &'a Map,
+    /// The box's start.
+    pub start: Vec2,
+    /// The goal.
+    pub goal: Vec2,
+    /// SLE side, m.
+    pub sle: f32,
+    /// d_max, m; `None` without decomposition.
+    pub dmax: Option<f32>,
+    /// The other decomposition settings.
+    pub decomp: &'a DecompConfig,
+    /// The sub-goal runner.
+    pub runner: &'a RunnerConfig,
+}
+
+impl EvalCell<'_> {
+    /// The decomposition settings of the cell: its L and d_max (L/2 without TSD, for the plan
+    /// that gives the shortest path and the picture) over its other settings.
+    pub fn decomp_config(&self) -> DecompConfig {
+        DecompConfig {
+            sle_size_m: self.sle,
+            max_subgoal_distance_m: self.dmax.unwrap_or(self.sle / 2.0),
+            ..self.decomp.clone()
+        }
+    }
+
+    /// The cell's plan (always made: it gives the shortest path, and the picture).
+    pub fn plan(&self) -> Result<Plan> {
+        Ok(decompose(
+            self.map,
+            self.start,
+            self.goal,
+            &self.decomp_config(),
+        )?)
+    }
+
+    /// Evaluate the cell along `plan` (its [`EvalCell::plan`]) with `cfg`'s trials and seed
+    /// and the cell's runner.
+    pub fn evaluate<P, F>(
+        &self,
+        plan: &Plan,
+        env_cfg: &EnvConfig,
+        make_policy: F,
+        cfg: &EvalConfig,
+    ) -> Result<EvalReport>
+    where
+        P: Policy,
+        F: Fn() -> P + Sync,
+    {
+        let cfg = EvalConfig {
+            runner: self.runner.clone(),
+            ..cfg.clone()
+        };
+        evaluate_plan(
+            self.map,
+            plan,
+            &self.decomp_config(),
+            self.sle,
+            self.dmax,
+            env_cfg,
+            make_policy,
+            &cfg,
+        )
+    }
+
+    /// Plan and evaluate ([`EvalCell::plan`], [`EvalCell::evaluate`]).
+    pub fn run<P, F>(
+        &self,
+        env_cfg: &EnvConfig,
+        make_policy: F,
+        cfg: &EvalConfig,
+    ) -> Result<(EvalReport, Plan)>
+    where
+        P: Policy,
+        F: Fn() -> P + Sync,
+    {
+        let plan = self.plan()?;
+        let report = self.evaluate(&plan, env_cfg, make_policy, cfg)?;
+        Ok((report, plan))
+    }
+}
+
+/// The report of a map evaluation, the same fields from `tsd eval --json` and
+/// `tsd.evaluate`: the [`EvalReport`]'s (its `trial_results` only when kept), the model and
+/// its L, the warning and the picture written.
+#[derive(Clone, Debug, Serialize)]
+pub struct CellReport {
+    /// The evaluation's summary.
+    #[serde(flatten)]
+    pub report: EvalReport,
+    /// The model's path (`<built-in>/NAME.safetensors` for a built-in model).
+    pub model: Option<String>,
+    /// The SLE side the model was trained at, m.
+    pub model_sle_size: f32,
+    /// Set when the cell's L is not the model's own.
+    pub warning: Option<String>,
+    /// The picture written, if any.
+    pub picture: Option<String>,
+}
+
+impl CellReport {
+    /// The report of `report` run with `settings`; its per-trial results are dropped unless
+    /// `keep_trials`.
+    pub fn new(
+        mut report: EvalReport,
+        settings: &CellSettings,
+        model: Option<String>,
+        picture: Option<String>,
+        keep_trials: bool,
+    ) -> CellReport {
+        if !keep_trials {
+            report.trial_results.clear();
+        }
+        CellReport {
+            report,
+            model,
+            model_sle_size: settings.model_sle_size,
+            warning: settings.warning.clone(),
+            picture,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn l_is_the_models_own_unless_given_and_d_max_follows_it() {
+        let s = CellArgs::default().settings(6.0).unwrap();
+        assert_eq!(
+            (s.sle, s.dmax, s.warning.as_deref()),
+            (6.0, Some(3.0), None)
+        );
+        assert_eq!(s.decomp, DecompConfig::new(6.0, 3.0));
+        assert_eq!(s.runner, RunnerConfig::buildings());
+        let args = CellArgs {
+            sle_size: Some(12.0),
+            ..CellArgs::default()
+        };
+        let s = args.settings(6.0).unwrap();
+        assert_eq!((s.sle, s.dmax), (12.0, Some(4.0)), "d_max is capped at 4 m");
+        assert!(s.warning.unwrap().contains("trained for L = 6 m"));
+        let args = CellArgs {
+            no_tsd: true,
+            ..CellArgs::default()
+        };
+        let s = args.settings(8.0).unwrap();
+        assert_eq!(s.dmax, None);
+        assert_eq!(s.decomp.max_subgoal_distance_m, 4.0, "L/2 for the plan");
+    }
+
+    #[test]
+    fn the_paper_pipeline_fixes_planner_runner_and_models() {
+        let args = CellArgs {
+            paper: true,
+            ..CellArgs::default()
+        };
+        assert_eq!(args.default_model().unwrap(), "sle12");
+        let s = args.settings(12.0).unwrap();
+        assert_eq!(s.decomp, DecompConfig::paper(12.0, 4.0));
+        assert_eq!(s.runner, RunnerConfig::paper());
+        assert_eq!(CellArgs::default().default_model().unwrap(), "buildings12");
+        let args = CellArgs {
+            sle_size: Some(6.4),
+            models: Some("paper".into()),
+            ..CellArgs::default()
+        };
+        assert_eq!(args.default_model().unwrap(), "sle6");
+    }
+
+    #[test]
+    fn contradictions_and_unknown_names_are_refused() {
+        for (args, words) in [
+            (
+                CellArgs {
+                    paper: true,
+                    runner: Some("paper".into()),
+                    ..CellArgs::default()
+                },
+                "fixes the runner",
+            ),
+            (
+                CellArgs {
+                    no_tsd: true,
+                    max_subgoal_distance: Some(2.0),
+                    ..CellArgs::default()
+                },
+                "without decomposition",
+            ),
+            (
+                CellArgs {
+                    models: Some("x".into()),
+                    ..CellArgs::default()
+                },
+                "unknown model family",
+            ),
+            (
+                CellArgs {
+                    runner: Some("x".into()),
+                    ..CellArgs::default()
+                },
+                "unknown runner",
+            ),
+            (
+                CellArgs {
+                    sle_size: Some(f32::NAN),
+                    ..CellArgs::default()
+                },
+                "sle_size",
+            ),
+        ] {
+            let e = args.settings(12.0).unwrap_err().to_string();
+            assert!(e.contains(words), "{args:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_replanner_only_with_tsd_and_a_runner_that_needs_one() {
+        let map = Map::square(6.0);
+        let d = DecompConfig::new(6.0, 3.0);
+        let g = Vec2::new(4.0, 3.0);
+        let b = RunnerConfig::buildings();
+        assert!(replanner_for(&map, &d, g, &b, true).unwrap().is_some());
+        assert!(replanner_for(&map, &d, g, &b, false).unwrap().is_none());
+        let p = RunnerConfig::paper();
+        assert!(replanner_for(&map, &d, g, &p, true).unwrap().is_none());
+    }
+}
