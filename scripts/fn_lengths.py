@@ -25,9 +25,7 @@ from pathlib import Path
 
 _CHAR = re.compile(r"'(?:\\u\{[0-9a-fA-F]{1,6}\}|\\x[0-9a-fA-F]{2}|\\.|[^\\'\n])'")
 _RAW = re.compile(r'b?r(#*)"')
-_FN = re.compile(
-    r"\bfn\s+([A-Za-z_][A-Za-z0-9_]*)"
-)
+_FN = re.compile(r"\bfn\s+([A-Za-z_][A-Za-z0-9_]*)")
 
 
 def blank_code(text: str) -> str:
@@ -59,7 +57,9 @@ def blank_code(text: str) -> str:
                     j += 1
             blank(i, j)
             i = j
-        elif (m := _RAW.match(text, i)) and (i == 0 or not (text[i - 1].isalnum() or text[i - 1] == "_")):
+        elif (m := _RAW.match(text, i)) and (
+            i == 0 or not (text[i - 1].isalnum() or text[i - 1] == "_")
+        ):
             close = '"' + m.group(1)
             j = text.find(close, m.end())
             j = n if j < 0 else j + len(close)

@@ -7,7 +7,6 @@ import subprocess
 from pathlib import Path
 
 import pytest
-
 import tsd
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -31,7 +30,9 @@ def cli_eval(*args: str) -> dict:
 
 
 def assert_same_report(cli: dict, py: dict) -> None:
-    assert set(cli) == set(py), f"keys only in the CLI: {set(cli) - set(py)}, only in Python: {set(py) - set(cli)}"
+    assert set(cli) == set(py), (
+        f"keys only in the CLI: {set(cli) - set(py)}, only in Python: {set(py) - set(cli)}"
+    )
     for key in set(cli) - TIMING_KEYS:
         assert cli[key] == py[key], f"{key}: CLI {cli[key]!r}, Python {py[key]!r}"
 

@@ -86,16 +86,16 @@ def test_evaluate_reports_the_fields_of_tsd_eval(tmp_path: Path) -> None:
 def test_evaluate_is_deterministic_and_matches_the_transport_env(tmp_path: Path) -> None:
     path, _, _ = linear_model(tmp_path / "m.safetensors", seed=3)
     policy = tsd.Policy.load(path)
-    kw = dict(
-        map="corridor",
-        sle_size=8.0,
-        max_subgoal_distance=2.0,
-        trials=3,
-        seed=10,
-        subgoal_budget=40,
-        keep_trials=True,
-        runner="paper",
-    )
+    kw = {
+        "map": "corridor",
+        "sle_size": 8.0,
+        "max_subgoal_distance": 2.0,
+        "trials": 3,
+        "seed": 10,
+        "subgoal_budget": 40,
+        "keep_trials": True,
+        "runner": "paper",
+    }
     a = tsd.evaluate(model=policy, **kw)
     b = tsd.evaluate(model=policy, **kw)
     assert a["trial_results"] == b["trial_results"], "evaluate is not deterministic"
@@ -191,7 +191,7 @@ def test_the_working_directory_is_not_searched_for_a_name(monkeypatch, tmp_path)
 def test_transport_env_replays_the_trials_of_evaluate_with_the_shipped_model() -> None:
     shipped_model("sle8")
     policy = tsd.Policy.load("sle8")
-    kw = dict(map="simple_polygon", sle_size=8.0, max_subgoal_distance=2.0)
+    kw = {"map": "simple_polygon", "sle_size": 8.0, "max_subgoal_distance": 2.0}
     # TransportEnv is the paper's runner (Algorithm 5).
     report = tsd.evaluate(model=policy, trials=3, seed=0, keep_trials=True, runner="paper", **kw)
     env = tsd.TransportEnv(**kw)

@@ -78,12 +78,13 @@ pub fn load_map_and_task(
 /// [`tsd_dqn::resolve`]: the path; or `$TSD_MODELS_DIR/<name>.safetensors`, then the models
 /// built into the binary; never the working directory's `models/`).
 pub fn load_model(flag: &str, spec: &Path) -> Result<(Model, EnvConfig)> {
-    tsd_dqn::resolve::load_with_env(spec).with_context(|| format!("{flag} {}", spec.display()))
+    // The error names the model already (`<spec>: …`).
+    tsd_dqn::resolve::load_with_env(spec).with_context(|| flag.to_string())
 }
 
 /// The model a `flag` names ([`load_model`]) without its environment.
 pub fn load_model_arg(flag: &str, spec: &Path) -> Result<Model> {
-    tsd_dqn::resolve::load(spec).with_context(|| format!("{flag} {}", spec.display()))
+    tsd_dqn::resolve::load(spec).with_context(|| flag.to_string())
 }
 
 /// Check an output file given by `flag` before any work is done: it names a file (not a
