@@ -205,3 +205,19 @@ def test_transport_env_replays_the_trials_of_evaluate_with_the_shipped_model() -
         assert info["is_success"] == trial["success"]
         reached = info["subgoal_index"] + int(info["is_success"])
         assert reached == trial["subgoals_reached"], f"trial {trial['seed']} sub-goals differ"
+
+
+@pytest.mark.parametrize(
+    ("kw", "words"),
+    [
+        ({"paper": True, "runner": "paper"}, "fixes the runner"),
+        ({"paper": True, "models": "paper"}, "fixes the runner and the models"),
+        ({"tsd": False, "max_subgoal_distance": 2.0}, "without decomposition"),
+        ({"model": "sle6", "models": "paper"}, "picks a shipped model"),
+        ({"models": "nope"}, "unknown model family"),
+        ({"runner": "nope"}, "unknown runner"),
+    ],
+)
+def test_evaluate_refuses_contradictory_or_unknown_settings(kw, words) -> None:
+    with pytest.raises(tsd.ConfigError, match=words):
+        tsd.evaluate(map="corridor", trials=1, **kw)

@@ -12,8 +12,9 @@ use crate::common::{check_output_file, load_model, same_file, write_atomic};
 /// Arguments of `tsd export`.
 #[derive(Args)]
 pub struct ExportArgs {
-    /// The model: a .safetensors file, or the name of a shipped model (sle6, sle8, sle12,
-    /// buildings6, buildings8, buildings12: models/<NAME>.safetensors).
+    /// The model: a path (with a folder or the .safetensors suffix) or the name of a shipped
+    /// model (sle6, sle8, sle12, buildings6, buildings8, buildings12), looked up in
+    /// $TSD_MODELS_DIR, then among the models built into tsd.
     #[arg(long)]
     model: PathBuf,
     /// The ONNX file to write (its folder must exist; an existing file is replaced atomically).
