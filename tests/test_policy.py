@@ -86,16 +86,16 @@ def test_evaluate_reports_the_fields_of_tsd_eval(tmp_path: Path) -> None:
 def test_evaluate_is_deterministic_and_matches_the_transport_env(tmp_path: Path) -> None:
     path, _, _ = linear_model(tmp_path / "m.safetensors", seed=3)
     policy = tsd.Policy.load(path)
-    kw = dict(
-        map="corridor",
-        sle_size=8.0,
-        max_subgoal_distance=2.0,
-        trials=3,
-        seed=10,
-        subgoal_budget=40,
-        keep_trials=True,
-        runner="paper",
-    )
+    kw = {
+        "map": "corridor",
+        "sle_size": 8.0,
+        "max_subgoal_distance": 2.0,
+        "trials": 3,
+        "seed": 10,
+        "subgoal_budget": 40,
+        "keep_trials": True,
+        "runner": "paper",
+    }
     a = tsd.evaluate(model=policy, **kw)
     b = tsd.evaluate(model=policy, **kw)
     assert a["trial_results"] == b["trial_results"], "evaluate is not deterministic"
@@ -161,7 +161,7 @@ def test_builtin_model_loads_when_no_models_folder_is_found(monkeypatch, tmp_pat
     if "sle6" not in tsd.builtin_models():
         pytest.skip("the extension was built without models/sle6.safetensors")
     monkeypatch.delenv("TSD_MODELS_DIR", raising=False)
-    monkeypatch.setattr(tsd, "__file__", str(tmp_path / "site" / "tsd" / "__init__.py"))
+    monkeypatch.chdir(tmp_path)
     policy = tsd.Policy.load("sle6")
     assert str(policy.path) == "<built-in>/sle6.safetensors"
     on_disk = MODELS / "sle6.safetensors"
@@ -170,10 +170,28 @@ def test_builtin_model_loads_when_no_models_folder_is_found(monkeypatch, tmp_pat
         assert policy.act(obs) == tsd.Policy.load(on_disk).act(obs)
 
 
+def test_the_working_directory_is_not_searched_for_a_name(monkeypatch, tmp_path) -> None:
+    if "sle6" not in tsd.builtin_models():
+        pytest.skip("the extension was built without models/sle6.safetensors")
+    monkeypatch.delenv("TSD_MODELS_DIR", raising=False)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "models").mkdir()
+    (tmp_path / "models" / "sle6.safetensors").write_bytes(b"not a model")
+    (tmp_path / "sle6").write_bytes(b"not a model either")
+    assert str(tsd.Policy.load("sle6").path) == "<built-in>/sle6.safetensors"
+    # A path is a path: with a folder, or with the suffix.
+    with pytest.raises(tsd.ModelError):
+        tsd.Policy.load("models/sle6.safetensors")
+    linear_model(tmp_path / "here.safetensors")
+    assert tsd.Policy.load("here.safetensors").obs_dim == 32
+    with pytest.raises(FileNotFoundError, match="sle6"):
+        tsd.Policy.load("here")  # a name: not a file of the working directory
+
+
 def test_transport_env_replays_the_trials_of_evaluate_with_the_shipped_model() -> None:
     shipped_model("sle8")
     policy = tsd.Policy.load("sle8")
-    kw = dict(map="simple_polygon", sle_size=8.0, max_subgoal_distance=2.0)
+    kw = {"map": "simple_polygon", "sle_size": 8.0, "max_subgoal_distance": 2.0}
     # TransportEnv is the paper's runner (Algorithm 5).
     report = tsd.evaluate(model=policy, trials=3, seed=0, keep_trials=True, runner="paper", **kw)
     env = tsd.TransportEnv(**kw)
@@ -187,3 +205,19 @@ def test_transport_env_replays_the_trials_of_evaluate_with_the_shipped_model() -
         assert info["is_success"] == trial["success"]
         reached = info["subgoal_index"] + int(info["is_success"])
         assert reached == trial["subgoals_reached"], f"trial {trial['seed']} sub-goals differ"
+
+
+@pytest.mark.parametrize(
+    ("kw", "words"),
+    [
+        ({"paper": True, "runner": "paper"}, "fixes the runner"),
+        ({"paper": True, "models": "paper"}, "fixes the runner and the models"),
+        ({"tsd": False, "max_subgoal_distance": 2.0}, "without decomposition"),
+        ({"model": "sle6", "models": "paper"}, "picks a shipped model"),
+        ({"models": "nope"}, "unknown model family"),
+        ({"runner": "nope"}, "unknown runner"),
+    ],
+)
+def test_evaluate_refuses_contradictory_or_unknown_settings(kw, words) -> None:
+    with pytest.raises(tsd.ConfigError, match=words):
+        tsd.evaluate(map="corridor", trials=1, **kw)

@@ -7,13 +7,14 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use tsd_dqn::onnx;
 
-use crate::common::{check_output_file, load_model, resolve_model_arg, same_file, write_atomic};
+use crate::common::{check_output_file, load_model, same_file, write_atomic};
 
 /// Arguments of `tsd export`.
 #[derive(Args)]
 pub struct ExportArgs {
-    /// The model: a .safetensors file, or the name of a shipped model (sle6, sle8, sle12,
-    /// buildings6, buildings8, buildings12: models/<NAME>.safetensors).
+    /// The model: a path (with a folder or the .safetensors suffix) or the name of a shipped
+    /// model (sle6, sle8, sle12, buildings6, buildings8, buildings12), looked up in
+    /// $TSD_MODELS_DIR, then among the models built into tsd.
     #[arg(long)]
     model: PathBuf,
     /// The ONNX file to write (its folder must exist; an existing file is replaced atomically).
@@ -27,14 +28,14 @@ pub struct ExportArgs {
 /// Run `tsd export`.
 pub fn run(args: &ExportArgs) -> Result<()> {
     check_output_file("--onnx", &args.onnx)?;
-    let path = resolve_model_arg("--model", &args.model)?;
+    let (model, env) = load_model("--model", &args.model)?;
+    let path = model.path.clone().unwrap_or_else(|| args.model.clone());
     if same_file(&path, &args.onnx) {
         bail!(
             "--onnx {} is the model file itself: choose another output path",
             args.onnx.display()
         );
     }
-    let (model, env) = load_model(Some(&path), 0.0)?;
     let bytes = onnx::to_onnx(&model, &env)
         .with_context(|| format!("exporting model {}", path.display()))?;
     write_atomic(&args.onnx, &bytes)?;
