@@ -240,7 +240,7 @@ impl Learner {
         let (adam, grads) = (&mut self.adam, &self.grads);
         self.online.update_params(|p| adam.step(p, grads))?;
         self.gradient_steps += 1;
-        if self.gradient_steps % self.target_network_frequency == 0 {
+        if self.gradient_steps.is_multiple_of(self.target_network_frequency) {
             self.sync_target()?;
         }
         Ok(UpdateStats {

@@ -532,7 +532,7 @@ impl Transport {
         self.steps += 1;
         self.budget_used += 1;
         let every = u64::from(self.cfg.trajectory_every);
-        if every > 0 && self.steps % every == 0 {
+        if every > 0 && self.steps.is_multiple_of(every) {
             self.trajectory.push(r.info.box_pos);
         }
         let mut out = TransportStep {
