@@ -318,7 +318,7 @@ def observation_elements(config: Optional[str] = None) -> str:
     ``scale_m``, ``min`` and ``max`` (``null``: unbounded)."""
 
 def train(
-    sle_size: float,
+    sle_size: Optional[float] = None,
     preset: str = "fast",
     config: Union[None, dict[str, Any], str, os.PathLike[str]] = None,
     seed: Optional[int] = None,

@@ -173,7 +173,7 @@ def _budget_steps(config: Mapping[str, Any]) -> int:
 
 
 def train(
-    sle_size: float,
+    sle_size: Optional[float] = None,
     preset: str = "fast",
     config: Union[None, Mapping[str, Any], str, "os.PathLike[str]"] = None,
     *,
@@ -188,6 +188,10 @@ def train(
 ) -> tuple["_tsd.Policy", TrainReport]:
     """Train a DQN in the standard learning environment of side ``sle_size`` m, as
     ``tsd train``; returns ``(policy, report)``.
+
+    - ``sle_size``: the SLE side in m (at least 3). ``None`` (the default) takes the side of
+      ``init_model``, or of the run ``resume=True`` continues; one of the three is needed, and a
+      side other than the model's or the run's is refused.
 
     - ``preset``: ``"fast"`` (default), ``"paper"`` or ``"buildings"``.
     - ``config``: DQN settings over the preset (cleanrl names, as the CLI's ``--config``): a
@@ -217,7 +221,9 @@ def train(
     SIGINT handler: one installed by another library, e.g. Ray Tune's, acts instead.) Bad
     arguments raise
     ``tsd.ConfigError`` (or ``FileNotFoundError`` / ``FileExistsError`` for the run folder,
-    ``tsd.ModelError`` for an unusable ``init_model``).
+    ``tsd.ModelError`` for an unusable ``init_model``); a configuration value of the wrong type
+    or out of range names its field. The run folder is made only once every check has passed:
+    a refused run leaves none behind.
     """
     bar: Optional[_TextBar] = None
     callback: Optional[Callable[[dict[str, Any]], Any]]

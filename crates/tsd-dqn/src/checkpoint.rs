@@ -1,162 +1,205 @@
-//! Safetensors plumbing shared by models and checkpoints: atomic writes (tsd-sim's writer),
-//! flat `f32`/`u32` tensors to and from bytes, and
-//! reading one JSON string from the header's `__metadata__`.
+//! The checkpoint format: the JSON state under the safetensors metadata key
+//! `tsd_checkpoint` (configuration, counters, Adam's step, the RNG streams, the episodes in
+//! flight, the recent episodes and the evaluations) beside the tensors `online`, `target`,
+//! `adam.m`, `adam.v` and, with `checkpoint_replay`, the replay memory (`replay.obs`,
+//! `replay.next_obs`, `replay.actions`, `replay.rewards`, `replay.dones`). The safetensors
+//! plumbing itself is in [`crate::safetensors_io`].
 
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use safetensors::tensor::{Dtype, TensorView};
-use safetensors::SafeTensors;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 
-use crate::{DqnError, Result};
+use crate::safetensors_io::{save_safetensors, LoadedFile, OwnedTensor};
+use crate::{Counters, DqnConfig, DqnError, EvalRecord, ReplayBuffer, Result};
 
-/// A tensor to write: its name, shape and little-endian bytes.
-pub(crate) struct OwnedTensor {
-    pub name: String,
-    pub dtype: Dtype,
-    pub shape: Vec<usize>,
-    pub bytes: Vec<u8>,
+pub use crate::safetensors_io::write_atomic;
+
+/// Metadata key of a checkpoint's JSON state.
+const CHECKPOINT_KEY: &str = "tsd_checkpoint";
+
+/// A ChaCha stream's position, to restore it exactly.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub(crate) struct RngState {
+    seed: [u8; 32],
+    stream: u64,
+    /// `u128` as decimal text (JSON numbers are not that wide everywhere).
+    word_pos: String,
 }
 
-impl OwnedTensor {
-    /// An `f32` tensor.
-    pub fn f32(name: impl Into<String>, shape: Vec<usize>, data: &[f32]) -> Self {
-        OwnedTensor {
-            name: name.into(),
-            dtype: Dtype::F32,
-            shape,
-            bytes: data.iter().flat_map(|x| x.to_le_bytes()).collect(),
+impl RngState {
+    pub(crate) fn of(rng: &ChaCha8Rng) -> Self {
+        RngState {
+            seed: rng.get_seed(),
+            stream: rng.get_stream(),
+            word_pos: rng.get_word_pos().to_string(),
         }
     }
 
-    /// A `u32` tensor.
-    pub fn u32(name: impl Into<String>, shape: Vec<usize>, data: &[u32]) -> Self {
-        OwnedTensor {
-            name: name.into(),
-            dtype: Dtype::U32,
-            shape,
-            bytes: data.iter().flat_map(|x| x.to_le_bytes()).collect(),
+    pub(crate) fn restore(&self, path: &Path, field: &str) -> Result<ChaCha8Rng> {
+        let pos: u128 = self
+            .word_pos
+            .parse()
+            .map_err(|_| DqnError::bad_model(path, field, "word_pos is not an integer"))?;
+        let mut rng = ChaCha8Rng::from_seed(self.seed);
+        rng.set_stream(self.stream);
+        rng.set_word_pos(pos);
+        Ok(rng)
+    }
+}
+
+/// Replay ring state of a checkpoint.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub(crate) struct ReplayMeta {
+    capacity: usize,
+    obs_dim: usize,
+    pos: usize,
+    len: usize,
+}
+
+/// The JSON part of a checkpoint.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(crate) struct CheckpointMeta {
+    pub(crate) version: String,
+    pub(crate) config: DqnConfig,
+    pub(crate) sizes: Vec<usize>,
+    pub(crate) counters: Counters,
+    pub(crate) gradient_steps: u64,
+    pub(crate) adam_t: u64,
+    pub(crate) act_rng: RngState,
+    pub(crate) replay_rng: RngState,
+    pub(crate) replay: Option<ReplayMeta>,
+    pub(crate) episode_seeds: Vec<u64>,
+    pub(crate) recent: Vec<(f64, bool, u64)>,
+    pub(crate) evals: Vec<EvalRecord>,
+    pub(crate) last_loss: f32,
+    pub(crate) last_mean_q: f32,
+}
+
+/// A checkpoint to write: its JSON state (whose `replay` is filled in here), the four
+/// parameter vectors and, with `checkpoint_replay`, the replay memory.
+pub(crate) struct CheckpointData<'a> {
+    pub(crate) meta: CheckpointMeta,
+    pub(crate) online: &'a [f32],
+    pub(crate) target: &'a [f32],
+    pub(crate) adam_m: &'a [f32],
+    pub(crate) adam_v: &'a [f32],
+    pub(crate) replay: Option<&'a ReplayBuffer>,
+}
+
+/// Write `data` to `path` atomically.
+pub(crate) fn write(path: &Path, data: CheckpointData<'_>) -> Result<()> {
+    let CheckpointData {
+        mut meta,
+        online,
+        target,
+        adam_m,
+        adam_v,
+        replay,
+    } = data;
+    let n = online.len();
+    let mut tensors = vec![
+        OwnedTensor::f32("online", vec![n], online),
+        OwnedTensor::f32("target", vec![n], target),
+        OwnedTensor::f32("adam.m", vec![n], adam_m),
+        OwnedTensor::f32("adam.v", vec![n], adam_v),
+    ];
+    meta.replay = replay.map(|replay| {
+        let arr = replay.arrays();
+        let (o, no, a, r, d) = (arr.obs, arr.next_obs, arr.actions, arr.rewards, arr.dones);
+        let cap = replay.capacity();
+        let od = replay.obs_dim();
+        tensors.push(OwnedTensor::f32("replay.obs", vec![cap, od], o));
+        tensors.push(OwnedTensor::f32("replay.next_obs", vec![cap, od], no));
+        tensors.push(OwnedTensor::u32("replay.actions", vec![cap], a));
+        tensors.push(OwnedTensor::f32("replay.rewards", vec![cap], r));
+        tensors.push(OwnedTensor::f32("replay.dones", vec![cap], d));
+        ReplayMeta {
+            capacity: cap,
+            obs_dim: od,
+            pos: replay.position(),
+            len: replay.len(),
         }
-    }
+    });
+    let json = serde_json::to_string(&meta)
+        .map_err(|e| DqnError::bad_model(path, CHECKPOINT_KEY, e.to_string()))?;
+    let mut md = HashMap::new();
+    md.insert(CHECKPOINT_KEY.to_string(), json);
+    save_safetensors(path, &tensors, md)
 }
 
-/// Write `bytes` to `path` with the workspace's atomic writer ([`tsd_sim::fsio::write_atomic`]).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    tsd_sim::fsio::write_atomic(path, bytes).map_err(|e| DqnError::io(path, e))
+/// A checkpoint read from its file: the JSON state, and the tensors on demand.
+pub(crate) struct LoadedCheckpoint {
+    file: LoadedFile,
+    pub(crate) meta: CheckpointMeta,
 }
 
-/// Serialise tensors and a metadata map into safetensors bytes and write them atomically.
-pub(crate) fn save_safetensors(
-    path: &Path,
-    tensors: &[OwnedTensor],
-    metadata: HashMap<String, String>,
-) -> Result<()> {
-    let st_err = |e: safetensors::SafeTensorError| DqnError::Safetensors {
-        path: path.to_path_buf(),
-        problem: e.to_string(),
-    };
-    let mut views = Vec::with_capacity(tensors.len());
-    for t in tensors {
-        views.push((
-            t.name.clone(),
-            TensorView::new(t.dtype, t.shape.clone(), &t.bytes).map_err(st_err)?,
-        ));
-    }
-    let bytes = safetensors::serialize(views, Some(metadata)).map_err(st_err)?;
-    write_atomic(path, &bytes)
-}
-
-/// A safetensors file read into memory.
-pub(crate) struct LoadedFile {
-    pub path: PathBuf,
-    pub bytes: Vec<u8>,
-}
-
-impl LoadedFile {
-    /// Read `path`.
-    pub fn read(path: &Path) -> Result<Self> {
-        let bytes = tsd_sim::fsio::read_regular(path).map_err(|e| DqnError::io(path, e))?;
-        Ok(LoadedFile {
-            path: path.to_path_buf(),
-            bytes,
-        })
+impl LoadedCheckpoint {
+    /// Read the checkpoint at `path` and parse its JSON state.
+    pub(crate) fn read(path: &Path) -> Result<Self> {
+        let file = LoadedFile::read(path)?;
+        let text = file.metadata_string(CHECKPOINT_KEY)?;
+        let meta: CheckpointMeta = serde_json::from_str(&text)
+            .map_err(|e| DqnError::bad_model(path, CHECKPOINT_KEY, e.to_string()))?;
+        Ok(LoadedCheckpoint { file, meta })
     }
 
-    /// The parsed file.
-    pub fn tensors(&self) -> Result<SafeTensors<'_>> {
-        SafeTensors::deserialize(&self.bytes).map_err(|e| DqnError::Safetensors {
-            path: self.path.clone(),
-            problem: e.to_string(),
-        })
+    /// The online and target parameters and Adam's two moments, `n` values each.
+    pub(crate) fn parameters(&self, n: usize) -> Result<[Vec<f32>; 4]> {
+        let st = self.file.tensors()?;
+        Ok([
+            self.file.f32_tensor(&st, "online", n)?,
+            self.file.f32_tensor(&st, "target", n)?,
+            self.file.f32_tensor(&st, "adam.m", n)?,
+            self.file.f32_tensor(&st, "adam.v", n)?,
+        ])
     }
 
-    /// The string stored under `key` in the header's `__metadata__`.
-    pub fn metadata_string(&self, key: &str) -> Result<String> {
-        let (_, meta) =
-            SafeTensors::read_metadata(&self.bytes).map_err(|e| DqnError::Safetensors {
-                path: self.path.clone(),
-                problem: e.to_string(),
-            })?;
-        meta.metadata()
-            .as_ref()
-            .and_then(|m| m.get(key))
-            .cloned()
-            .ok_or_else(|| {
-                DqnError::bad_model(&self.path, key, "missing from the safetensors __metadata__")
-            })
-    }
-
-    /// The `f32` tensor `name`, flattened, checked to have `expected` elements.
-    pub fn f32_tensor(
+    /// The saved replay memory (`None` when the checkpoint has none), checked against
+    /// `obs_dim`, in a memory of `buffer_size` transitions (copied transition by transition
+    /// when the run continues with another `buffer_size`).
+    pub(crate) fn replay(
         &self,
-        st: &SafeTensors<'_>,
-        name: &str,
-        expected: usize,
-    ) -> Result<Vec<f32>> {
-        self.tensor_4byte(st, name, expected, Dtype::F32, f32::from_le_bytes)
-    }
-
-    /// The `u32` tensor `name`, flattened, checked to have `expected` elements.
-    pub fn u32_tensor(
-        &self,
-        st: &SafeTensors<'_>,
-        name: &str,
-        expected: usize,
-    ) -> Result<Vec<u32>> {
-        self.tensor_4byte(st, name, expected, Dtype::U32, u32::from_le_bytes)
-    }
-
-    /// A tensor of 4-byte little-endian elements of `dtype`, decoded by `decode`.
-    fn tensor_4byte<T>(
-        &self,
-        st: &SafeTensors<'_>,
-        name: &str,
-        expected: usize,
-        dtype: Dtype,
-        decode: fn([u8; 4]) -> T,
-    ) -> Result<Vec<T>> {
-        let view = st
-            .tensor(name)
-            .map_err(|_| DqnError::bad_model(&self.path, name, "tensor missing"))?;
-        if view.dtype() != dtype {
-            return Err(DqnError::bad_model(
-                &self.path,
-                name,
-                format!("expected dtype {dtype:?}, found {:?}", view.dtype()),
-            ));
+        obs_dim: usize,
+        buffer_size: usize,
+    ) -> Result<Option<ReplayBuffer>> {
+        let Some(r) = &self.meta.replay else {
+            return Ok(None);
+        };
+        let file = &self.file;
+        let st = file.tensors()?;
+        let cap_d = r.capacity * r.obs_dim;
+        let rb = ReplayBuffer::from_arrays(
+            r.capacity,
+            r.obs_dim,
+            r.pos,
+            r.len,
+            file.f32_tensor(&st, "replay.obs", cap_d)?,
+            file.f32_tensor(&st, "replay.next_obs", cap_d)?,
+            file.u32_tensor(&st, "replay.actions", r.capacity)?,
+            file.f32_tensor(&st, "replay.rewards", r.capacity)?,
+            file.f32_tensor(&st, "replay.dones", r.capacity)?,
+        )
+        .ok_or_else(|| DqnError::bad_model(&file.path, "replay", "inconsistent ring state"))?;
+        if rb.obs_dim() != obs_dim {
+            return Err(DqnError::bad_model(&file.path, "replay", "obs_dim differs"));
         }
-        let data: Vec<T> = view
-            .data()
-            .chunks_exact(4)
-            .map(|c| decode([c[0], c[1], c[2], c[3]]))
-            .collect();
-        if data.len() != expected {
-            return Err(DqnError::bad_model(
-                &self.path,
-                name,
-                format!("expected {expected} values, found {}", data.len()),
-            ));
+        if rb.capacity() == buffer_size {
+            return Ok(Some(rb));
         }
-        Ok(data)
+        let mut replay = ReplayBuffer::new(buffer_size, obs_dim)?;
+        for i in 0..rb.len() {
+            let tr = rb.get(i).expect("i < len");
+            replay.push(
+                tr.obs,
+                tr.action as usize,
+                tr.reward,
+                tr.next_obs,
+                tr.terminated,
+            )?;
+        }
+        Ok(Some(replay))
     }
 }

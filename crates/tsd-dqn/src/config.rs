@@ -2,9 +2,10 @@
 //! names, and the two presets `paper` (Algorithm 1 of the paper) and `fast` (this project's,
 //! tuned for wall time on two CPU cores). Both presets run through the same training loop.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use serde_json::Value;
 
 use crate::{DqnError, Result};
 
@@ -160,6 +161,119 @@ pub struct DqnConfig {
     pub greedy_episodes: f32,
 }
 
+/// serde's complaint about one field's value, in the words of a configuration file:
+/// `invalid value: integer `-3`, expected usize` becomes `expected a non-negative integer, got
+/// integer `-3``.
+fn type_problem(serde_message: &str) -> String {
+    let plain = |t: &str| match t {
+        "usize" | "u64" | "u32" => "a non-negative integer".to_string(),
+        "f32" | "f64" => "a number".to_string(),
+        "a sequence" => "a list".to_string(),
+        "a boolean" => "true or false".to_string(),
+        other => other.to_string(),
+    };
+    for lead in ["invalid type: ", "invalid value: "] {
+        if let Some(rest) = serde_message.strip_prefix(lead) {
+            if let Some((got, expected)) = rest.rsplit_once(", expected ") {
+                return format!("expected {}, got {got}", plain(expected));
+            }
+        }
+    }
+    serde_message.to_string()
+}
+
+/// Settings laid over a preset, field by field (`tsd train --config`, the `config` of
+/// `tsd.train`): a TOML file, TOML text, or a table (a JSON object, e.g. from a Python dict).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ConfigLayer {
+    /// A TOML file.
+    File(PathBuf),
+    /// TOML text; `origin` names it in errors.
+    Toml {
+        /// The document.
+        text: String,
+        /// Where it came from (`<string>`).
+        origin: String,
+    },
+    /// A table of settings; `origin` names it in errors.
+    Table {
+        /// A JSON object of settings.
+        table: Value,
+        /// Where it came from (`config`).
+        origin: String,
+    },
+}
+
+impl ConfigLayer {
+    /// The layer as a JSON table of settings, and where it came from.
+    pub fn table(&self) -> Result<(Value, String)> {
+        match self {
+            ConfigLayer::File(path) => {
+                let text = tsd_sim::fsio::read_regular_to_string(path)
+                    .map_err(|e| DqnError::io(path, e))?;
+                let origin = path.display().to_string();
+                Ok((toml_table(&text, &origin)?, origin))
+            }
+            ConfigLayer::Toml { text, origin } => Ok((toml_table(text, origin)?, origin.clone())),
+            ConfigLayer::Table { table, origin } => Ok((table.clone(), origin.clone())),
+        }
+    }
+
+    /// `base` with this layer over it ([`DqnConfig::overlay`]); not validated.
+    pub fn over(&self, base: &DqnConfig) -> Result<DqnConfig> {
+        let (table, origin) = self.table()?;
+        base.overlay(&table, &origin)
+    }
+}
+
+/// A TOML document as a JSON table: a syntax error gives its line and column; a NaN or an
+/// infinity names its field (neither is a valid setting, and JSON has neither).
+pub fn toml_table(text: &str, origin: &str) -> Result<Value> {
+    let value: toml::Value = toml::from_str(text).map_err(|e| DqnError::ConfigFile {
+        path: origin.into(),
+        problem: format!(
+            "not a valid TOML configuration: {}",
+            tsd_decomp::toml_error_line(text, &e)
+        ),
+    })?;
+    toml_to_json(value, "config")
+}
+
+/// `value` as JSON; `field` names it in errors.
+fn toml_to_json(value: toml::Value, field: &str) -> Result<Value> {
+    Ok(match value {
+        toml::Value::String(s) => Value::String(s),
+        toml::Value::Integer(i) => Value::from(i),
+        toml::Value::Float(f) => match serde_json::Number::from_f64(f) {
+            Some(n) => Value::Number(n),
+            None => return Err(DqnError::config(field, f, NOT_FINITE)),
+        },
+        toml::Value::Boolean(b) => Value::Bool(b),
+        toml::Value::Datetime(d) => Value::String(d.to_string()),
+        toml::Value::Array(a) => Value::Array(
+            a.into_iter()
+                .map(|v| toml_to_json(v, field))
+                .collect::<Result<_>>()?,
+        ),
+        toml::Value::Table(t) => Value::Object(
+            t.into_iter()
+                .map(|(k, v)| {
+                    // The fields are the top-level keys: they name what is wrong below them.
+                    let f = if field == "config" {
+                        k.clone()
+                    } else {
+                        field.to_string()
+                    };
+                    Ok((k, toml_to_json(v, &f)?))
+                })
+                .collect::<Result<_>>()?,
+        ),
+    })
+}
+
+/// The problem of a NaN or infinite setting (a front end's conversion of a dict says the same).
+pub const NOT_FINITE: &str = "must be a finite number (NaN and infinity are no valid setting)";
+
 /// Whether `x` is 0 (serde's `skip_serializing_if`).
 fn is_zero(x: &f32) -> bool {
     *x == 0.0
@@ -313,26 +427,64 @@ impl DqnConfig {
     }
 
     /// Parse a TOML document; absent fields take the [`Default`] (paper) values. The result is
-    /// validated.
+    /// validated. Errors name the field (see [`DqnConfig::overlay`]).
     pub fn from_toml_str(text: &str) -> Result<Self> {
-        let cfg: DqnConfig = toml::from_str(text).map_err(|e| DqnError::ConfigFile {
-            path: "<string>".into(),
-            problem: e.to_string(),
-        })?;
-        cfg.validate()?;
-        Ok(cfg)
+        ConfigLayer::Toml {
+            text: text.to_string(),
+            origin: "<string>".to_string(),
+        }
+        .over(&DqnConfig::default())
+        .and_then(DqnConfig::validated)
     }
 
     /// Read and parse a TOML file (see [`DqnConfig::from_toml_str`]).
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text =
-            tsd_sim::fsio::read_regular_to_string(path).map_err(|e| DqnError::io(path, e))?;
-        let cfg: DqnConfig = toml::from_str(&text).map_err(|e| DqnError::ConfigFile {
-            path: path.to_path_buf(),
-            problem: e.to_string(),
-        })?;
-        cfg.validate()?;
-        Ok(cfg)
+        ConfigLayer::File(path.to_path_buf())
+            .over(&DqnConfig::default())
+            .and_then(DqnConfig::validated)
+    }
+
+    /// `self` once [`DqnConfig::validate`] accepts it.
+    fn validated(self) -> Result<Self> {
+        self.validate()?;
+        Ok(self)
+    }
+
+    /// This configuration with the table of settings `over` (a file's or a dict's, as JSON)
+    /// laid over it field by field; `origin` names `over` in errors. Each field of `over` is
+    /// tried on its own, so that an error names it: an unknown field, or a value of the wrong
+    /// type, with the type the field expects (`batch_size = -3`: a non-negative integer). Not
+    /// validated: the ranges are [`DqnConfig::validate`]'s.
+    pub fn overlay(&self, over: &Value, origin: &str) -> Result<DqnConfig> {
+        let Some(table) = over.as_object() else {
+            return Err(DqnError::config(
+                "config",
+                origin,
+                "expected a table of DQN settings",
+            ));
+        };
+        let base = serde_json::to_value(self)
+            .map_err(|e| DqnError::config("config", origin, e.to_string()))?;
+        let mut merged = base.clone();
+        for (key, value) in table {
+            let mut one = base.clone();
+            one[key] = value.clone();
+            if let Err(e) = serde_json::from_value::<DqnConfig>(one) {
+                return Err(DqnError::config(
+                    key,
+                    value,
+                    format!("{} (in {origin})", type_problem(&e.to_string())),
+                ));
+            }
+            merged[key] = value.clone();
+        }
+        serde_json::from_value(merged).map_err(|e| {
+            DqnError::config(
+                "config",
+                origin,
+                format!("not a valid DQN configuration: {e}"),
+            )
+        })
     }
 
     /// The configuration as a TOML document.

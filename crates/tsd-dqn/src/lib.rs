@@ -5,34 +5,43 @@
 //! The trainer is generic over [`tsd_sim::Environment`]; it is tested on the toy MDPs of
 //! [`toy`] and trains the pushing environment of `tsd-sim` unchanged.
 
+mod actor;
 pub mod adam;
 pub mod bench;
 pub mod checkpoint;
 pub mod config;
+pub mod counters;
 pub mod error;
+pub mod greedy_eval;
 pub mod learner;
 pub mod model;
 pub mod network;
+mod nstep;
 pub mod onnx;
 pub mod replay;
+pub mod report;
+pub mod run;
 pub mod run_folder;
+pub mod safetensors_io;
 pub mod schedule;
+pub mod seeds;
+mod sink;
 pub mod toy;
 pub mod train;
 
 pub use adam::Adam;
 pub use bench::{bench_act, bench_update, bench_update_with, ActBench, UpdateBench};
-pub use config::{DqnConfig, ExplorationUnit, TrainUnit};
+pub use config::{ConfigLayer, DqnConfig, ExplorationUnit, TrainUnit};
+pub use counters::Counters;
 pub use error::{DqnError, Result};
+pub use greedy_eval::evaluate_greedy;
 pub use learner::{Learner, UpdateStats};
 pub use model::{GreedyPolicy, Model, ModelMeta, SoupMember};
 pub use network::QNetwork;
 pub use replay::{Batch, ReplayBuffer, Transition};
+pub use report::{EvalKind, EvalRecord, EvalResult, Progress, StopReason, Timings, TrainReport};
 pub use schedule::linear_schedule;
-pub use train::{
-    evaluate_greedy, train, Counters, EvalKind, EvalRecord, EvalResult, NoHooks, Progress,
-    StopReason, Timings, TrainHooks, TrainReport, Trainer,
-};
+pub use train::{train, NoHooks, TrainHooks, Trainer};
 
 /// Make candle's thread count a cheap lookup; call it once at program start, before other
 /// threads run (the CLI's `main` and the Python module's import do).

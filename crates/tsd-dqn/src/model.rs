@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::checkpoint::{save_safetensors, LoadedFile, OwnedTensor};
 use crate::network::argmax;
+use crate::safetensors_io::{save_safetensors, LoadedFile, OwnedTensor};
 use crate::{DqnConfig, DqnError, QNetwork, Result};
 
 /// Metadata key of a model's JSON.

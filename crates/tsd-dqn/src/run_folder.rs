@@ -79,9 +79,10 @@ pub fn strip_nulls(v: &mut Value) {
     }
 }
 
-/// `preset`'s configuration with the table `over` (JSON of the TOML/dict settings) merged in
-/// field by field; `origin` names where `over` came from in errors. Not yet validated (the
-/// caller applies its single overrides, then [`DqnConfig::validate`]).
+/// `preset`'s configuration with the table `over` (JSON of the TOML/dict settings) laid over it
+/// field by field ([`DqnConfig::overlay`]: an error names its field); `origin` names where
+/// `over` came from. Not yet validated (the caller applies its single overrides, then
+/// [`DqnConfig::validate`]).
 pub fn layered_config(preset: &str, over: Option<(Value, &str)>) -> Result<DqnConfig> {
     let cfg = DqnConfig::preset(preset)?;
     let Some((over, origin)) = over else {
@@ -110,16 +111,7 @@ pub fn layered_config(preset: &str, over: Option<(Value, &str)>) -> Result<DqnCo
             ));
         }
     }
-    let mut base = serde_json::to_value(&cfg)
-        .map_err(|e| DqnError::config("config", origin, e.to_string()))?;
-    merge(&mut base, over);
-    serde_json::from_value(base).map_err(|e| {
-        DqnError::config(
-            "config",
-            origin,
-            format!("not a valid DQN configuration: {e}"),
-        )
-    })
+    cfg.overlay(&over, origin)
 }
 
 /// The text of `config.toml`: the SLE side, the init model, the DQN and env configurations.
@@ -242,7 +234,10 @@ mod tests {
         )
         .unwrap_err()
         .to_string();
-        assert!(err.contains("f.toml"), "{err}");
+        assert!(
+            err.contains("`batch_size` = \"x\"") && err.contains("a non-negative integer"),
+            "{err}"
+        );
         assert!(layered_config("fast", Some((serde_json::json!(3), "s"))).is_err());
     }
 

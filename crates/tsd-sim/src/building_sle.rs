@@ -58,6 +58,21 @@ impl SleRegime {
     }
 }
 
+impl std::str::FromStr for SleRegime {
+    type Err = String;
+
+    /// `empty` or `buildings` (`tsd train --sle-regime`, `tsd.train(sle_regime=...)`).
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "empty" => Ok(SleRegime::Empty),
+            "buildings" => Ok(SleRegime::Buildings),
+            other => Err(format!(
+                "unknown SLE regime {other:?} (expected `empty` or `buildings`)"
+            )),
+        }
+    }
+}
+
 /// The kinds of layout of the building regime.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LayoutKind {
@@ -285,6 +300,18 @@ pub fn segment_clear(map: &Map, a: Vec2, b: Vec2, c: f32) -> bool {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    #[test]
+    fn a_regime_parses_from_its_name_and_nothing_else() {
+        for r in [SleRegime::Empty, SleRegime::Buildings] {
+            assert_eq!(r.name().parse::<SleRegime>(), Ok(r));
+        }
+        let err = "forest".parse::<SleRegime>().unwrap_err();
+        assert!(
+            err.contains("\"forest\"") && err.contains("`buildings`"),
+            "{err}"
+        );
+    }
 
     #[test]
     fn every_layout_kind_is_drawn_and_every_map_is_valid() {

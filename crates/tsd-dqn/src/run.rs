@@ -1,0 +1,554 @@
+//! One training run in the standard learning environment, for both front ends (`tsd train`
+//! and `tsd.train`): they translate their arguments into a [`RunRequest`], and print or return
+//! the [`RunOutcome`].
+//!
+//! [`prepare`] checks everything that can be refused, in this order: the arguments that
+//! exclude each other, the settings ([`Settings`]: a preset, then a file or a table, then the
+//! single overrides), the regime ([`default_regime`] unless given), the run to resume, the SLE
+//! side (given, or the initial model's, or the resumed run's; a mismatch is refused), the
+//! environment, the initial model, whether the run folder can take the run; then it builds the
+//! trainer. Only then does it create the run folder ([`crate::run_folder`]) and write its
+//! `config.toml`: a refused run leaves no folder behind. [`PreparedRun::train`] trains (or
+//! continues the checkpoint's run), writes every episode, evaluation and the timings to
+//! `metrics.jsonl`, and finishes: the checkpoint, `model.safetensors`, the `--model-out` copy
+//! and `summary.json`.
+
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use serde_json::Value;
+use tsd_sim::{EnvConfig, PushEnv, SleRegime};
+
+use crate::run_folder::{self, FolderInUse, CHECKPOINT_FILE};
+use crate::{
+    ConfigLayer, DqnConfig, DqnError, EvalRecord, Model, Progress, TrainHooks, TrainReport, Trainer,
+};
+
+/// How a front end spells its arguments, for the messages of the errors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ArgNames {
+    /// The SLE side.
+    pub sle_size: &'static str,
+    /// The initial model.
+    pub init_model: &'static str,
+    /// Resuming.
+    pub resume: &'static str,
+    /// The run folder.
+    pub out: &'static str,
+}
+
+impl ArgNames {
+    /// `tsd train`'s flags.
+    pub const CLI: ArgNames = ArgNames {
+        sle_size: "--sle-size",
+        init_model: "--init-model",
+        resume: "--resume",
+        out: "--out",
+    };
+    /// `tsd.train`'s keyword arguments.
+    pub const PYTHON: ArgNames = ArgNames {
+        sle_size: "sle_size",
+        init_model: "init_model",
+        resume: "resume=True",
+        out: "out",
+    };
+}
+
+/// The DQN settings of a run: a preset, then a layer of settings over it, then the single
+/// overrides.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// `paper`, `fast` or `buildings`.
+    pub preset: String,
+    /// Settings over the preset, field by field.
+    pub layer: Option<ConfigLayer>,
+    /// Overrides `seed`.
+    pub seed: Option<u64>,
+    /// Overrides `total_timesteps` (0: unlimited).
+    pub total_timesteps: Option<u64>,
+    /// Overrides `max_episodes` (0: unlimited).
+    pub max_episodes: Option<u64>,
+}
+
+impl Settings {
+    /// The preset alone.
+    pub fn preset(name: &str) -> Self {
+        Settings {
+            preset: name.to_string(),
+            layer: None,
+            seed: None,
+            total_timesteps: None,
+            max_episodes: None,
+        }
+    }
+
+    /// The resolved configuration, validated.
+    pub fn resolve(&self) -> Result<DqnConfig, DqnError> {
+        let over = self.layer.as_ref().map(ConfigLayer::table).transpose()?;
+        let mut cfg = run_folder::layered_config(
+            &self.preset,
+            over.as_ref()
+                .map(|(t, origin)| (t.clone(), origin.as_str())),
+        )?;
+        if let Some(s) = self.seed {
+            cfg.seed = s;
+        }
+        if let Some(t) = self.total_timesteps {
+            cfg.total_timesteps = t;
+        }
+        if let Some(e) = self.max_episodes {
+            cfg.max_episodes = e;
+        }
+        cfg.validate()?;
+        Ok(cfg)
+    }
+}
+
+/// The SLE regime of a run whose request names none: `buildings` with the `buildings` preset,
+/// else `empty`.
+pub fn default_regime(preset: &str) -> SleRegime {
+    if preset == "buildings" {
+        SleRegime::Buildings
+    } else {
+        SleRegime::Empty
+    }
+}
+
+/// The model a run starts from (fine-tuning), with how the user named it (recorded in
+/// `config.toml`).
+#[derive(Clone, Debug)]
+pub struct InitModel {
+    /// The model.
+    pub model: Model,
+    /// Its name or path as given (`None`: a loaded model without a file); recorded in
+    /// `config.toml`.
+    pub label: Option<String>,
+}
+
+/// Everything a front end asks of a run.
+#[derive(Clone, Debug)]
+pub struct RunRequest {
+    /// The DQN settings.
+    pub settings: Settings,
+    /// Side of the SLE, m (`None`: the initial model's, or the resumed run's).
+    pub sle_size: Option<f64>,
+    /// What the SLE's resets draw (`None`: [`default_regime`]).
+    pub sle_regime: Option<SleRegime>,
+    /// The run folder (`None`: nothing is written, no checkpoint kept).
+    pub out: Option<PathBuf>,
+    /// Continue the run in `out` from its checkpoint.
+    pub resume: bool,
+    /// Start from this model's weights.
+    pub init_model: Option<InitModel>,
+    /// Also save the trained model here.
+    pub model_out: Option<PathBuf>,
+    /// Raised (Ctrl-C), it stops the run at the end of the current vector step.
+    pub stop: Option<Arc<AtomicBool>>,
+    /// The front end's names of its arguments.
+    pub names: ArgNames,
+}
+
+/// Why a run was refused or failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// A configuration, model, environment or trainer error.
+    #[error(transparent)]
+    Dqn(#[from] DqnError),
+    /// Arguments that cannot go together, or an SLE side out of range.
+    #[error("{0}")]
+    Refused(String),
+    /// The run folder holds another run.
+    #[error("{message}")]
+    FolderInUse {
+        /// The folder.
+        folder: PathBuf,
+        /// What is in it, and what to do.
+        message: String,
+    },
+    /// `resume` without a checkpoint to resume.
+    #[error("{message}")]
+    NoCheckpoint {
+        /// Where the checkpoint should be.
+        path: PathBuf,
+        /// The message.
+        message: String,
+    },
+    /// A file of the run folder could not be read or written.
+    #[error("{message}: {error}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What was being done.
+        message: String,
+        /// The error.
+        error: std::io::Error,
+    },
+}
+
+impl RunError {
+    fn io(path: &Path, what: &str, error: std::io::Error) -> Self {
+        RunError::Io {
+            path: path.to_path_buf(),
+            message: format!("{what} {}", path.display()),
+            error,
+        }
+    }
+}
+
+/// What a finished run gives back.
+#[derive(Debug)]
+pub struct RunOutcome {
+    /// The trainer's report.
+    pub report: TrainReport,
+    /// The trained model (saved as `model.safetensors` when the run has a folder).
+    pub model: Model,
+    /// `summary.json`'s content.
+    pub summary: Value,
+    /// The configuration the run trained with.
+    pub config: DqnConfig,
+    /// The run folder.
+    pub out: Option<PathBuf>,
+}
+
+/// The front end's part of a run: shown progress, a callback. The metrics lines are written
+/// before each call.
+pub trait RunHooks {
+    /// After each finished training episode, with its metrics line.
+    fn on_episode(&mut self, _progress: &Progress, _line: &Value) {}
+    /// After each evaluation and the final test, with its metrics line.
+    fn on_eval(&mut self, _record: &EvalRecord, _line: &Value) {}
+    /// After a checkpoint was written.
+    fn on_checkpoint(&mut self, _path: &Path) {}
+    /// Once the trainer has stopped, with the last metrics line (where the time went).
+    fn on_timings(&mut self, _line: &Value) {}
+}
+
+/// A run that passed every check, with its folder made and its trainer built.
+pub struct PreparedRun {
+    trainer: Trainer<PushEnv>,
+    cfg: DqnConfig,
+    env_cfg: EnvConfig,
+    sle: f32,
+    out: Option<PathBuf>,
+    metrics: Option<File>,
+    model_out: Option<PathBuf>,
+}
+
+/// Check `req` and build its trainer; then make the run folder and write its `config.toml`.
+pub fn prepare(req: RunRequest) -> Result<PreparedRun, RunError> {
+    let n = req.names;
+    if req.resume && req.init_model.is_some() {
+        return Err(RunError::Refused(format!(
+            "{}: {} continues a run from its checkpoint: drop {}",
+            n.init_model, n.resume, n.init_model
+        )));
+    }
+    let cfg = req.settings.resolve()?;
+    let env_cfg = EnvConfig {
+        sle_regime: req
+            .sle_regime
+            .unwrap_or_else(|| default_regime(&req.settings.preset)),
+        ..EnvConfig::default()
+    };
+    let resumed = if req.resume {
+        Some(resumed_sle(req.out.as_deref(), n)?)
+    } else {
+        None
+    };
+    let sle = sle_side(&req, resumed)?;
+    // A bad environment is refused before any folder is touched.
+    PushEnv::sle(sle, env_cfg.clone()).map_err(DqnError::from)?;
+    if let Some(init) = &req.init_model {
+        init.model
+            .check_compatible(env_cfg.obs_dim(), &env_cfg.obs_layout(), &env_cfg.actions)?;
+    }
+    if let (false, Some(out)) = (req.resume, &req.out) {
+        check_fresh(out, n)?;
+    }
+    let mut trainer = build_trainer(&req, &cfg, &env_cfg, sle)?;
+    trainer.set_stop_flag(req.stop.clone().unwrap_or_default());
+    let label = req.init_model.as_ref().and_then(|m| m.label.clone());
+    let metrics = match &req.out {
+        Some(out) => {
+            let metrics = make_folder(
+                out,
+                &run_folder::resolved_config_toml(sle, label, &cfg, &env_cfg)?,
+            )?;
+            trainer.set_checkpoint_path(out.join(CHECKPOINT_FILE));
+            Some(metrics)
+        }
+        None => None,
+    };
+    Ok(PreparedRun {
+        trainer,
+        cfg,
+        env_cfg,
+        sle,
+        out: req.out,
+        metrics,
+        model_out: req.model_out,
+    })
+}
+
+/// The SLE side of the run in `out` that `resume` continues (its `config.toml`'s), once its
+/// checkpoint is known to exist.
+fn resumed_sle(out: Option<&Path>, n: ArgNames) -> Result<f64, RunError> {
+    let Some(out) = out else {
+        return Err(RunError::Refused(format!(
+            "{} needs {}: the run folder to continue",
+            n.resume, n.out
+        )));
+    };
+    let ckpt = out.join(CHECKPOINT_FILE);
+    if !ckpt.exists() {
+        return Err(RunError::NoCheckpoint {
+            message: format!("{}: no checkpoint at {}", n.resume, ckpt.display()),
+            path: ckpt,
+        });
+    }
+    let path = out.join("config.toml");
+    let text = tsd_sim::fsio::read_regular_to_string(&path).map_err(|e| {
+        RunError::io(
+            &path,
+            &format!("{}: to check the run's {}, reading", n.resume, n.sle_size),
+            e,
+        )
+    })?;
+    run_folder::run_sle_size(&text).ok_or_else(|| {
+        RunError::Refused(format!(
+            "{}: {} has no sle_size_m: the SLE side of the run is unknown",
+            n.resume,
+            path.display()
+        ))
+    })
+}
+
+/// The SLE side: the request's, else the initial model's, else the resumed run's; a request
+/// that names another side than its model or its run is refused.
+fn sle_side(req: &RunRequest, resumed: Option<f64>) -> Result<f32, RunError> {
+    let n = req.names;
+    let model = req.init_model.as_ref();
+    if let (Some(l), Some(init)) = (req.sle_size, model) {
+        let trained = init.model.meta.sle_size_m;
+        if l as f32 != trained {
+            return Err(RunError::Refused(format!(
+                "{} {l} does not match {} {}, trained in an SLE of {trained} m: leave out {} \
+                 to fine-tune it at {trained} m",
+                n.sle_size,
+                n.init_model,
+                init.label.as_deref().unwrap_or("(a loaded model)"),
+                n.sle_size
+            )));
+        }
+    }
+    if let (Some(l), Some(r), Some(out)) = (req.sle_size, resumed, &req.out) {
+        if l as f32 != r as f32 {
+            return Err(RunError::Refused(format!(
+                "{}: the run in {} was trained with {} {r}, not {l}",
+                n.resume,
+                out.display(),
+                n.sle_size
+            )));
+        }
+    }
+    let (sle, from) = match (req.sle_size, model, resumed) {
+        (Some(l), _, _) => (l, n.sle_size.to_string()),
+        (None, Some(init), _) => (
+            f64::from(init.model.meta.sle_size_m),
+            format!("{}'s sle_size_m", n.init_model),
+        ),
+        (None, None, Some(r)) => (r, "the resumed run's sle_size_m".to_string()),
+        (None, None, None) => {
+            return Err(RunError::Refused(format!(
+                "{} is needed: the side of the SLE to train in, m (without it, the side of \
+                 {} or of the run {} continues)",
+                n.sle_size, n.init_model, n.resume
+            )))
+        }
+    };
+    if !sle.is_finite() || sle < 3.0 {
+        return Err(RunError::Refused(format!(
+            "invalid {from} = {sle}: the SLE side must be a finite number of at least 3 m"
+        )));
+    }
+    Ok(sle as f32)
+}
+
+/// Refuse a folder that holds another run (see [`run_folder::check_fresh`]).
+fn check_fresh(out: &Path, n: ArgNames) -> Result<(), RunError> {
+    let message = match run_folder::check_fresh(out) {
+        Ok(()) => return Ok(()),
+        Err(FolderInUse::Checkpoint) => format!(
+            "{} already holds a run (checkpoint.safetensors): pass {} to continue it or choose \
+             another {}",
+            out.display(),
+            n.resume,
+            n.out
+        ),
+        Err(FolderInUse::Stale(f)) => format!(
+            "{} holds {f} of an earlier run but no checkpoint to resume: remove the folder or \
+             choose another {}",
+            out.display(),
+            n.out
+        ),
+    };
+    Err(RunError::FolderInUse {
+        folder: out.to_path_buf(),
+        message,
+    })
+}
+
+/// The trainer: the checkpoint's run continued, or a fresh run (from the initial model's
+/// weights when given).
+fn build_trainer(
+    req: &RunRequest,
+    cfg: &DqnConfig,
+    env_cfg: &EnvConfig,
+    sle: f32,
+) -> Result<Trainer<PushEnv>, DqnError> {
+    let make_env = {
+        let env_cfg = env_cfg.clone();
+        move |_i: usize| PushEnv::sle(sle, env_cfg.clone())
+    };
+    match (&req.out, req.resume) {
+        (Some(out), true) => Trainer::resume(make_env, &out.join(CHECKPOINT_FILE), Some(cfg)),
+        _ => {
+            let mut t = Trainer::new(make_env, cfg)?;
+            if let Some(init) = &req.init_model {
+                t.init_weights(&init.model.network)?;
+            }
+            Ok(t)
+        }
+    }
+}
+
+/// Make the run folder `out`, write its `config.toml` and open its `metrics.jsonl` (appended
+/// to when resuming).
+fn make_folder(out: &Path, config_toml: &str) -> Result<File, RunError> {
+    std::fs::create_dir_all(out).map_err(|e| RunError::io(out, "creating run folder", e))?;
+    let path = out.join("config.toml");
+    tsd_sim::fsio::write_atomic(&path, config_toml.as_bytes())
+        .map_err(|e| RunError::io(&path, "writing", e))?;
+    let path = out.join("metrics.jsonl");
+    OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .map_err(|e| RunError::io(&path, "opening", e))
+}
+
+/// The trainer's hooks: each event's metrics line, then the front end's hooks.
+struct Recorder<'a, H: ?Sized> {
+    metrics: Option<&'a mut File>,
+    hooks: &'a mut H,
+}
+
+impl<H: RunHooks + ?Sized> Recorder<'_, H> {
+    fn line(&mut self, value: impl serde::Serialize, kind: &str, flush: bool) -> Value {
+        let mut line = serde_json::to_value(value).unwrap_or_default();
+        line["type"] = kind.into();
+        if let Some(f) = &mut self.metrics {
+            // Metrics are for the learning curve: a lost line does not stop the run.
+            let _ = writeln!(f, "{line}");
+            if flush {
+                let _ = f.flush();
+            }
+        }
+        line
+    }
+}
+
+impl<H: RunHooks + ?Sized> TrainHooks for Recorder<'_, H> {
+    fn on_episode(&mut self, p: &Progress) {
+        let line = self.line(p, "episode", false);
+        self.hooks.on_episode(p, &line);
+    }
+
+    fn on_eval(&mut self, r: &EvalRecord) {
+        let line = self.line(r, "eval", true);
+        self.hooks.on_eval(r, &line);
+    }
+
+    fn on_checkpoint(&mut self, path: &Path) {
+        self.hooks.on_checkpoint(path);
+    }
+}
+
+impl PreparedRun {
+    /// The configuration the run trains with.
+    pub fn config(&self) -> &DqnConfig {
+        &self.cfg
+    }
+
+    /// The SLE side the run trains in, m.
+    pub fn sle_size(&self) -> f32 {
+        self.sle
+    }
+
+    /// Train on the calling thread until solved, out of budget or stopped, then finish.
+    pub fn train(mut self, hooks: &mut dyn RunHooks) -> Result<RunOutcome, RunError> {
+        let mut rec = Recorder {
+            metrics: self.metrics.as_mut(),
+            hooks: &mut *hooks,
+        };
+        let report = self.trainer.run(&mut rec)?;
+        self.finish(report, hooks)
+    }
+
+    /// [`PreparedRun::train`] on a thread of rayon's pool ([`Trainer::run_in_pool`]: the same
+    /// run, bit for bit).
+    pub fn train_in_pool(
+        mut self,
+        hooks: &mut (dyn RunHooks + Send),
+    ) -> Result<RunOutcome, RunError> {
+        let mut rec = Recorder {
+            metrics: self.metrics.as_mut(),
+            hooks: &mut *hooks,
+        };
+        let report = self.trainer.run_in_pool(&mut rec)?;
+        self.finish(report, hooks)
+    }
+
+    /// The timings line, the model (in the folder and at `model_out`) and the summary.
+    fn finish(
+        mut self,
+        report: TrainReport,
+        hooks: &mut dyn RunHooks,
+    ) -> Result<RunOutcome, RunError> {
+        let line = run_folder::timings_line(&report);
+        if let (Some(f), Some(out)) = (&mut self.metrics, &self.out) {
+            let path = out.join("metrics.jsonl");
+            writeln!(f, "{line}")
+                .and_then(|()| f.flush())
+                .map_err(|e| RunError::io(&path, "writing", e))?;
+        }
+        hooks.on_timings(&line);
+        let meta = run_folder::model_meta(self.sle, &self.cfg, &self.env_cfg, &report)?;
+        let mut model = Model::new(report.network.clone(), meta)?;
+        let model_path = self.out.as_ref().map(|o| o.join("model.safetensors"));
+        if let Some(path) = &model_path {
+            model.save(path)?;
+        }
+        if let Some(dst) = &self.model_out {
+            model.save(dst)?;
+        }
+        let summary = run_folder::summary(&report, model_path.as_deref());
+        if let Some(out) = &self.out {
+            let path = out.join("summary.json");
+            let text = serde_json::to_string_pretty(&summary)
+                .map_err(|e| DqnError::config("summary", "summary.json", e.to_string()))?;
+            tsd_sim::fsio::write_atomic(&path, text.as_bytes())
+                .map_err(|e| RunError::io(&path, "writing", e))?;
+        }
+        Ok(RunOutcome {
+            report,
+            model,
+            summary,
+            config: self.cfg,
+            out: self.out,
+        })
+    }
+}
