@@ -11,12 +11,12 @@ import signal
 import subprocess
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator, Optional
+from typing import Any
 
 import numpy as np
 import pytest
-
 import tsd
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -43,7 +43,7 @@ TINY_STEPS = 100_000
 RUN_FILES = ("config.toml", "metrics.jsonl", "checkpoint.safetensors", "model.safetensors")
 
 
-def rollouts(policy: Optional[tsd.Policy], seeds: range, rng_seed: int = 0) -> tuple[float, float]:
+def rollouts(policy: tsd.Policy | None, seeds: range, rng_seed: int = 0) -> tuple[float, float]:
     """(mean return, success rate) of `policy` (None: uniform random actions) in the 6 m SLE."""
     env = tsd.PushBoxEnv(sle_size=6.0)
     rng = np.random.default_rng(rng_seed)
@@ -93,8 +93,16 @@ def test_tiny_run_beats_a_random_policy(tiny_run: tuple[tsd.Policy, tsd.TrainRep
     assert meta["env_steps"] == report.env_steps and meta["config"]["hidden"] == [64, 64]
     # Where the time went: every part measured, none negative, together at most the wall time.
     t = report.timings
-    parts = ("env_step_s", "act_s", "replay_push_s", "replay_sample_s", "update_s", "eval_s",
-             "checkpoint_s", "other_s")
+    parts = (
+        "env_step_s",
+        "act_s",
+        "replay_push_s",
+        "replay_sample_s",
+        "update_s",
+        "eval_s",
+        "checkpoint_s",
+        "other_s",
+    )
     assert set(parts) <= set(t) and all(t[k] >= 0.0 for k in parts), t
     assert t["env_step_s"] > 0 and t["update_s"] > 0 and t["eval_s"] > 0, t
     # Overlapped rounds (async_actor) count the actor's and the learner's parts once.
@@ -136,7 +144,13 @@ def test_resume_continues_the_counters(
     with pytest.raises(FileExistsError, match="resume=True"):
         tsd.train(6.0, "fast", TINY, seed=0, total_timesteps=TINY_STEPS, out=out, progress=False)
     _, second = tsd.train(
-        6.0, "fast", TINY, seed=0, total_timesteps=TINY_STEPS + 5000, out=out, resume=True,
+        6.0,
+        "fast",
+        TINY,
+        seed=0,
+        total_timesteps=TINY_STEPS + 5000,
+        out=out,
+        resume=True,
         progress=False,
     )
     assert second.env_steps >= TINY_STEPS + 5000
@@ -179,8 +193,14 @@ def test_ctrl_c_stops_with_a_checkpoint_and_resumes(tmp_path: Path) -> None:
     assert (out / "checkpoint.safetensors").is_file() and (out / "model.safetensors").is_file()
     assert json.loads((out / "summary.json").read_text())["stop_reason"] == "interrupted"
     _, resumed = tsd.train(
-        6.0, "fast", TINY, seed=1, total_timesteps=report.env_steps + 2000, out=out,
-        resume=True, progress=False,
+        6.0,
+        "fast",
+        TINY,
+        seed=1,
+        total_timesteps=report.env_steps + 2000,
+        out=out,
+        resume=True,
+        progress=False,
     )
     assert resumed.stop_reason == "budget" and resumed.env_steps >= report.env_steps + 2000
 
@@ -195,8 +215,13 @@ def test_callback_gets_progress_and_can_interrupt(tmp_path: Path) -> None:
             signal.raise_signal(signal.SIGINT)
 
     _, report = tsd.train(
-        6.0, "fast", {**TINY, "eval_every_episodes": 10}, seed=2, total_timesteps=1_000_000,
-        out=tmp_path / "run", progress=callback,
+        6.0,
+        "fast",
+        {**TINY, "eval_every_episodes": 10},
+        seed=2,
+        total_timesteps=1_000_000,
+        out=tmp_path / "run",
+        progress=callback,
     )
     assert report.stop_reason == "interrupted"
     assert (tmp_path / "run" / "checkpoint.safetensors").is_file()
@@ -216,8 +241,15 @@ def test_callback_exception_is_raised_after_the_checkpoint(tmp_path: Path) -> No
             raise ValueError("stop here")
 
     with pytest.raises(ValueError, match="stop here"):
-        tsd.train(6.0, "fast", TINY, seed=3, total_timesteps=1_000_000, out=tmp_path / "r",
-                  progress=callback)
+        tsd.train(
+            6.0,
+            "fast",
+            TINY,
+            seed=3,
+            total_timesteps=1_000_000,
+            out=tmp_path / "r",
+            progress=callback,
+        )
     assert (tmp_path / "r" / "checkpoint.safetensors").is_file()
 
 
@@ -252,23 +284,23 @@ def test_text_progress_on_stderr(capsys: pytest.CaptureFixture[str]) -> None:
 @pytest.mark.parametrize(
     "kwargs, exc, match",
     [
-        (dict(sle_size=2.0), tsd.ConfigError, "sle_size"),
-        (dict(sle_size=float("nan")), tsd.ConfigError, "sle_size"),
-        (dict(preset="slow"), tsd.ConfigError, "preset"),
-        (dict(config={"no_such_key": 1}), tsd.ConfigError, "no_such_key"),
-        (dict(config={"hidden": []}), tsd.ConfigError, "hidden"),
-        (dict(config="learning_rate = "), tsd.ConfigError, "config"),
-        (dict(config="missing.toml"), FileNotFoundError, "missing.toml"),
-        (dict(config=3), tsd.ConfigError, "config"),
-        (dict(sle_regime="forest"), tsd.ConfigError, "sle_regime"),
-        (dict(resume=True), tsd.ConfigError, "out="),
-        (dict(progress=3), tsd.ConfigError, "callback"),
-        (dict(init_model="no_such_model"), FileNotFoundError, "no_such_model"),
-        (dict(seed=-1), OverflowError, "negative"),
+        ({"sle_size": 2.0}, tsd.ConfigError, "sle_size"),
+        ({"sle_size": float("nan")}, tsd.ConfigError, "sle_size"),
+        ({"preset": "slow"}, tsd.ConfigError, "preset"),
+        ({"config": {"no_such_key": 1}}, tsd.ConfigError, "no_such_key"),
+        ({"config": {"hidden": []}}, tsd.ConfigError, "hidden"),
+        ({"config": "learning_rate = "}, tsd.ConfigError, "config"),
+        ({"config": "missing.toml"}, FileNotFoundError, "missing.toml"),
+        ({"config": 3}, tsd.ConfigError, "config"),
+        ({"sle_regime": "forest"}, tsd.ConfigError, "sle_regime"),
+        ({"resume": True}, tsd.ConfigError, "resume=True needs out"),
+        ({"progress": 3}, tsd.ConfigError, "callback"),
+        ({"init_model": "no_such_model"}, FileNotFoundError, "no_such_model"),
+        ({"seed": -1}, OverflowError, "negative"),
     ],
 )
 def test_bad_input_is_a_python_exception(kwargs: dict[str, Any], exc: type, match: str) -> None:
-    args: dict[str, Any] = dict(sle_size=6.0, total_timesteps=100, progress=False)
+    args: dict[str, Any] = {"sle_size": 6.0, "total_timesteps": 100, "progress": False}
     args.update(kwargs)
     with pytest.raises(exc, match=match):
         tsd.train(**args)
@@ -281,11 +313,115 @@ def test_resume_without_a_checkpoint(tmp_path: Path) -> None:
 
 def test_toml_config_equals_the_dict(tmp_path: Path) -> None:
     path = tmp_path / "c.toml"
-    path.write_text('hidden = [64, 64]\nlearning_rate = 0.001\nmax_grad_norm = 5.0\n')
+    path.write_text("hidden = [64, 64]\nlearning_rate = 0.001\nmax_grad_norm = 5.0\n")
     a = tsd.train_config("fast", path)
     b = tsd.train_config("fast", path.read_text())
     c = tsd.train_config("fast", {"hidden": [64, 64], "learning_rate": 0.001, "max_grad_norm": 5})
     assert a == b == c and a["preset"] == "fast" and a["num_envs"] == 16
+
+
+#: A toy-sized fine-tuning of the shipped 6 m model (its network, the `buildings` preset).
+TINY_FT: dict[str, Any] = {
+    "num_envs": 2,
+    "learning_starts": 100,
+    "batch_size": 32,
+    "buffer_size": 2000,
+    "max_episode_steps": 50,
+    "eval_every_episodes": 5,
+    "eval_episodes": 1,
+    "test_episodes": 1,
+}
+
+
+def test_the_sle_side_comes_from_the_init_model_and_from_the_resumed_run(tmp_path: Path) -> None:
+    """`tsd.train(preset="buildings", init_model="sle12")` once needed `sle_size` as well."""
+    out = tmp_path / "run"
+    policy, first = tsd.train(
+        preset="buildings",
+        init_model="sle6",
+        config=TINY_FT,
+        seed=1,
+        total_timesteps=300,
+        out=out,
+        progress=False,
+    )
+    assert json.loads(policy.metadata)["sle_size_m"] == 6.0
+    config = (out / "config.toml").read_text()
+    assert "sle_size_m = 6.0" in config and 'init_model = "sle6"' in config, config
+    _, resumed = tsd.train(
+        preset="buildings",
+        config=TINY_FT,
+        seed=1,
+        total_timesteps=600,
+        out=out,
+        resume=True,
+        progress=False,
+    )
+    assert resumed.env_steps >= 600 and resumed.episodes > first.episodes
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (
+            {"sle_size": 8.0, "init_model": "sle6"},
+            "sle_size 8 does not match init_model sle6, trained in an SLE of 6 m",
+        ),
+        (
+            {"sle_size": 6.0, "init_model": "sle6", "config": {"hidden": [8]}},
+            "hidden.*initial model",
+        ),
+        ({"sle_size": 6.0, "config": {"batch_size": -3}}, "`batch_size` = -3"),
+        ({"sle_size": 6.0, "config": {"learning_rate": float("nan")}}, "`learning_rate` = nan"),
+        ({}, "sle_size is needed"),
+    ],
+)
+def test_a_refused_run_leaves_no_folder(tmp_path: Path, kwargs: dict[str, Any], match: str) -> None:
+    out = tmp_path / "run"
+    with pytest.raises(tsd.ConfigError, match=match):
+        tsd.train(out=out, total_timesteps=100, progress=False, **kwargs)
+    assert not out.exists(), "a refused run left its folder behind"
+
+
+@pytest.mark.parametrize(
+    "config, match",
+    [
+        ({"batch_size": -3}, r"`batch_size` = -3: expected a non-negative integer"),
+        ({"learning_rate": float("nan")}, r"`learning_rate` = nan: must be a finite number"),
+        ({"max_grad_norm": float("inf")}, r"`max_grad_norm` = inf: must be a finite number"),
+        ({"learning_rate": "fast"}, r'`learning_rate` = "fast": expected a number'),
+        ({"hidden": [64, -1]}, r"`hidden` = \[64,-1\]: expected a non-negative integer"),
+        ({"hidden": 64}, r"`hidden` = 64: expected a list"),
+        ({"double_dqn": None}, r"`double_dqn` = null: expected true or false"),
+        ({"buffer_size": 2**70}, r"`buffer_size` = 1180591620717411303424: an integer out"),
+        ({"hidden": [64, object()]}, r"`hidden` = <object object at .*>: expected a number"),
+        ("batch_size = -3", r"`batch_size` = -3: expected a non-negative integer"),
+        ("learning_rate = nan", r"`learning_rate` = NaN: must be a finite number"),
+        ("learning_rate = ", r"<string>: not a valid TOML configuration: line 1"),
+    ],
+)
+def test_a_value_of_the_wrong_type_names_its_field_and_type(config: Any, match: str) -> None:
+    """Range errors named their field; type errors gave serde's words about `config`."""
+    with pytest.raises(tsd.ConfigError, match=match):
+        tsd.train_config("fast", config)
+
+
+def test_a_toml_file_of_the_wrong_type_names_its_field(tmp_path: Path) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text("hidden = [64, 64]\nbatch_size = 2.5\n")
+    with pytest.raises(
+        tsd.ConfigError, match=r"`batch_size` = 2.5: expected a non-negative integer"
+    ):
+        tsd.train_config("fast", path)
+
+
+def test_numpy_numbers_are_settings() -> None:
+    cfg = tsd.train_config(
+        "fast",
+        {"batch_size": np.int64(64), "learning_rate": np.float32(1e-3), "hidden": (np.int32(8), 8)},
+    )
+    assert cfg["batch_size"] == 64 and cfg["hidden"] == [8, 8]
+    assert cfg["learning_rate"] == pytest.approx(1e-3)
 
 
 # --- the CLI gives the same report -----------------------------------------------------------
@@ -308,18 +444,37 @@ def test_report_matches_the_cli(tmp_path: Path) -> None:
     # The CLI inherits this process's environment, RAYON_NUM_THREADS included: the same
     # thread count on both sides (rayon's default, one per core, when it is unset).
     subprocess.run(
-        [str(CLI), "train", "--sle-size", "6", "--config", str(cfg), "--seed", "7",
-         "--total-timesteps", str(steps), "--out", str(cli_out), "--quiet"],
-        check=True, capture_output=True, text=True, cwd=ROOT,
+        [
+            str(CLI),
+            "train",
+            "--sle-size",
+            "6",
+            "--config",
+            str(cfg),
+            "--seed",
+            "7",
+            "--total-timesteps",
+            str(steps),
+            "--out",
+            str(cli_out),
+            "--quiet",
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
     )
-    _, report = tsd.train(6.0, "fast", cfg, seed=7, total_timesteps=steps, out=py_out,
-                          progress=False)
+    _, report = tsd.train(
+        6.0, "fast", cfg, seed=7, total_timesteps=steps, out=py_out, progress=False
+    )
     cli = json.loads((cli_out / "summary.json").read_text())
     py = json.loads((py_out / "summary.json").read_text())
     for key in ("stop_reason", "episodes", "env_steps", "gradient_steps", "final_eval", "test"):
         assert cli[key] == py[key], f"{key}: CLI {cli[key]!r}, Python {py[key]!r}"
     assert report.episodes == cli["episodes"] and report.env_steps == cli["env_steps"]
-    assert report.gradient_steps == cli["gradient_steps"] and report.stop_reason == cli["stop_reason"]
+    assert (
+        report.gradient_steps == cli["gradient_steps"] and report.stop_reason == cli["stop_reason"]
+    )
 
     def evals(folder: Path) -> list[dict[str, Any]]:
         rows = [json.loads(x) for x in (folder / "metrics.jsonl").read_text().splitlines()]
@@ -327,8 +482,19 @@ def test_report_matches_the_cli(tmp_path: Path) -> None:
 
     cli_evals = evals(cli_out)
     assert cli_evals == evals(py_out) and len(cli_evals) >= 2
-    assert [dict(kind=e.kind, round=e.round, episodes=e.episodes, env_steps=e.env_steps,
-                 gradient_steps=e.gradient_steps, result=e.result.__dict__, type="eval")
-            for e in report.evals] == cli_evals
+    assert [
+        {
+            "kind": e.kind,
+            "round": e.round,
+            "episodes": e.episodes,
+            "env_steps": e.env_steps,
+            "gradient_steps": e.gradient_steps,
+            "result": e.result.__dict__,
+            "type": "eval",
+        }
+        for e in report.evals
+    ] == cli_evals
     assert (cli_out / "config.toml").read_text() == (py_out / "config.toml").read_text()
-    assert (cli_out / "model.safetensors").read_bytes() == (py_out / "model.safetensors").read_bytes()
+    assert (cli_out / "model.safetensors").read_bytes() == (
+        py_out / "model.safetensors"
+    ).read_bytes()

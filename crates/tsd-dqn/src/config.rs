@@ -524,15 +524,14 @@ impl DqnConfig {
 
     /// Check every value's range (upper bounds in [`limits`]); the error names the field.
     pub fn validate(&self) -> Result<()> {
+        self.validate_network()?;
+        self.validate_learning()?;
+        self.validate_loop()
+    }
+
+    /// The network, Adam and the replay memory.
+    fn validate_network(&self) -> Result<()> {
         use limits::*;
-        fn check(ok: bool, field: &str, value: impl ToString, problem: &str) -> Result<()> {
-            if ok {
-                Ok(())
-            } else {
-                Err(DqnError::config(field, value, problem))
-            }
-        }
-        let unit = |x: f32| x.is_finite() && (0.0..=1.0).contains(&x);
         check(
             !self.hidden.is_empty() && self.hidden.iter().all(|&h| h > 0),
             "hidden",
@@ -594,6 +593,12 @@ impl DqnConfig {
             self.buffer_size,
             "must be at least batch_size",
         )?;
+        Ok(())
+    }
+
+    /// The TD targets, exploration and training rounds.
+    fn validate_learning(&self) -> Result<()> {
+        use limits::*;
         check(unit(self.gamma), "gamma", self.gamma, "must be in [0, 1]")?;
         check(
             (1..=MAX_N_STEP).contains(&self.n_step),
@@ -640,6 +645,12 @@ impl DqnConfig {
                 "must be finite and > 0",
             )?;
         }
+        Ok(())
+    }
+
+    /// Environments, budgets, episodes and evaluations.
+    fn validate_loop(&self) -> Result<()> {
+        use limits::*;
         check(
             self.num_envs > 0 && self.num_envs <= MAX_NUM_ENVS,
             "num_envs",
@@ -702,6 +713,20 @@ impl DqnConfig {
         )?;
         Ok(())
     }
+}
+
+/// `Ok` when `ok`, else the configuration error of `field`.
+fn check(ok: bool, field: &str, value: impl ToString, problem: &str) -> Result<()> {
+    if ok {
+        Ok(())
+    } else {
+        Err(DqnError::config(field, value, problem))
+    }
+}
+
+/// Whether `x` is a finite number in [0, 1].
+fn unit(x: f32) -> bool {
+    x.is_finite() && (0.0..=1.0).contains(&x)
 }
 
 #[cfg(test)]
@@ -796,6 +821,73 @@ mod tests {
                 other => panic!("{text}: expected a config error, got {other:?}"),
             }
         }
+    }
+
+    /// The field and the type it expects, for a value of the wrong type, from TOML and from a
+    /// table (a Python dict); `batch_size = -3` once gave serde's words about `config`.
+    #[test]
+    fn a_value_of_the_wrong_type_names_its_field_and_the_type_it_expects() {
+        let cases = [
+            ("batch_size = -3", "batch_size", "a non-negative integer"),
+            ("batch_size = 2.5", "batch_size", "a non-negative integer"),
+            ("learning_rate = \"fast\"", "learning_rate", "a number"),
+            ("hidden = [64, -1]", "hidden", "a non-negative integer"),
+            ("hidden = 64", "hidden", "a list"),
+            ("double_dqn = 1", "double_dqn", "true or false"),
+            ("max_grad_norm = \"x\"", "max_grad_norm", "a number"),
+            (
+                "exploration_unit = \"days\"",
+                "exploration_unit",
+                "`steps` or `episodes`",
+            ),
+        ];
+        for (text, field, expected) in cases {
+            match DqnConfig::from_toml_str(text) {
+                Err(e @ DqnError::Config { .. }) => {
+                    let msg = e.to_string();
+                    assert!(
+                        matches!(&e, DqnError::Config { field: f, .. } if f == field)
+                            && msg.contains(&format!("expected {expected}")),
+                        "{text}: {msg}"
+                    );
+                }
+                other => panic!("{text}: expected a config error naming {field}, got {other:?}"),
+            }
+            // The same value in a table.
+            let table: Value =
+                serde_json::to_value(toml::from_str::<toml::Value>(text).unwrap()).unwrap();
+            let e = DqnConfig::fast().overlay(&table, "config").unwrap_err();
+            assert!(
+                matches!(&e, DqnError::Config { field: f, .. } if f == field),
+                "{text} as a table: {e}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_nan_or_infinite_setting_names_its_field() {
+        for (text, field) in [
+            ("learning_rate = nan", "learning_rate"),
+            ("max_grad_norm = inf", "max_grad_norm"),
+            ("hidden = [8]\ngamma = -inf", "gamma"),
+        ] {
+            match DqnConfig::from_toml_str(text) {
+                Err(e @ DqnError::Config { .. }) => assert!(
+                    matches!(&e, DqnError::Config { field: f, .. } if f == field)
+                        && e.to_string().contains("finite"),
+                    "{text}: {e}"
+                ),
+                other => panic!("{text}: expected a config error naming {field}, got {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn a_toml_syntax_error_gives_its_line() {
+        let err = DqnConfig::from_toml_str("hidden = [8]\nlearning_rate = ")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("line 2"), "{err}");
     }
 
     #[test]

@@ -568,6 +568,52 @@ impl<E: Environment + 'static> Trainer<E> {
         self.learner.set_weights(net)
     }
 
+    /// The evaluation due after this many episodes, if any (keeping the best network with
+    /// `keep_best`); whether it reached `success_threshold`.
+    fn periodic_eval(
+        &mut self,
+        best: &mut Option<(EvalResult, QNetwork)>,
+        hooks: &mut dyn TrainHooks,
+    ) -> Result<bool> {
+        if self.counters.episodes < self.counters.next_eval_at {
+            return Ok(false);
+        }
+        while self.counters.next_eval_at <= self.counters.episodes {
+            self.counters.next_eval_at += self.cfg.eval_every_episodes;
+        }
+        let round = self.counters.eval_rounds;
+        self.counters.eval_rounds += 1;
+        let base = EVAL_SEED_BASE + round * self.cfg.eval_episodes;
+        let result = self.evaluate(self.cfg.eval_episodes, base)?;
+        let solved = result.success_rate >= self.cfg.success_threshold;
+        if self.cfg.keep_best
+            && best
+                .as_ref()
+                .is_none_or(|b| result.success_rate > b.0.success_rate)
+        {
+            *best = Some((result.clone(), self.learner.online().clone()));
+        }
+        let rec = self.record(EvalKind::Eval, round, result);
+        hooks.on_eval(&rec);
+        Ok(solved)
+    }
+
+    /// The checkpoint due after this many episodes (`checkpoint_every_episodes`), if any.
+    fn periodic_checkpoint(&mut self, hooks: &mut dyn TrainHooks) -> Result<()> {
+        if self.cfg.checkpoint_every_episodes > 0
+            && self.counters.episodes >= self.counters.next_checkpoint_at
+        {
+            while self.counters.next_checkpoint_at <= self.counters.episodes {
+                self.counters.next_checkpoint_at += self.cfg.checkpoint_every_episodes;
+            }
+            if let Some(p) = self.checkpoint_path.clone() {
+                self.timed_checkpoint(&p)?;
+                hooks.on_checkpoint(&p);
+            }
+        }
+        Ok(())
+    }
+
     /// Train until solved, out of budget or stopped; then (unless stopped) run the final test.
     pub fn run(&mut self, hooks: &mut dyn TrainHooks) -> Result<TrainReport> {
         let start = Instant::now();
@@ -601,37 +647,8 @@ impl<E: Environment + 'static> Trainer<E> {
                 p.episodes = episode;
                 hooks.on_episode(&p);
             }
-            let mut solved = false;
-            if self.counters.episodes >= self.counters.next_eval_at {
-                while self.counters.next_eval_at <= self.counters.episodes {
-                    self.counters.next_eval_at += self.cfg.eval_every_episodes;
-                }
-                let round = self.counters.eval_rounds;
-                self.counters.eval_rounds += 1;
-                let base = EVAL_SEED_BASE + round * self.cfg.eval_episodes;
-                let result = self.evaluate(self.cfg.eval_episodes, base)?;
-                solved = result.success_rate >= self.cfg.success_threshold;
-                if self.cfg.keep_best
-                    && best
-                        .as_ref()
-                        .is_none_or(|b| result.success_rate > b.0.success_rate)
-                {
-                    best = Some((result.clone(), self.learner.online().clone()));
-                }
-                let rec = self.record(EvalKind::Eval, round, result);
-                hooks.on_eval(&rec);
-            }
-            if self.cfg.checkpoint_every_episodes > 0
-                && self.counters.episodes >= self.counters.next_checkpoint_at
-            {
-                while self.counters.next_checkpoint_at <= self.counters.episodes {
-                    self.counters.next_checkpoint_at += self.cfg.checkpoint_every_episodes;
-                }
-                if let Some(p) = self.checkpoint_path.clone() {
-                    self.timed_checkpoint(&p)?;
-                    hooks.on_checkpoint(&p);
-                }
-            }
+            let solved = self.periodic_eval(&mut best, hooks)?;
+            self.periodic_checkpoint(hooks)?;
             if solved {
                 break StopReason::Solved;
             }
