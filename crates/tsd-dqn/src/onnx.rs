@@ -2,8 +2,8 @@
 //! [`IR_VERSION`]) written with a small hand-written protobuf encoder, no protoc and no ONNX
 //! crate.
 //!
-//! The graph reproduces [`QNetwork::forward`] exactly: input `obs` float32 `[N, obs_dim]` (`N`
-//! a dynamic batch), then per layer `Gemm(h, W, b)` with `W` the `[in, out]` weight (the
+//! The graph reproduces [`QNetwork::forward`](crate::QNetwork::forward) exactly: input `obs`
+//! float32 `[N, obs_dim]` (`N` a dynamic batch), then per layer `Gemm(h, W, b)` with `W` the `[in, out]` weight (the
 //! network's own layout, so no transpose) and a `Relu` after every layer but the last; output
 //! `q` float32 `[N, n_actions]`. The network applies no normalisation of its own: the scaling
 //! of the observation (lidar ranges divided by the maximum range, distances by
