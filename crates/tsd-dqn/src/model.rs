@@ -239,63 +239,7 @@ impl Model {
         };
         let m0 = &first.meta;
         for m in &models[1..] {
-            let path = m.shown_path();
-            let differs = |field: &str, a: String, b: String| {
-                Err(DqnError::bad_model(
-                    &path,
-                    field,
-                    format!("{b} where {} has {a}: only models of one network and one environment can be averaged", name(first)),
-                ))
-            };
-            // Shown as text: equal text is equal value for these fields.
-            let checks = [
-                (
-                    "sizes",
-                    format!("{:?}", m0.sizes),
-                    format!("{:?}", m.meta.sizes),
-                ),
-                (
-                    "obs_layout",
-                    m0.obs_layout.clone(),
-                    m.meta.obs_layout.clone(),
-                ),
-                (
-                    "actions",
-                    format!("{:?}", m0.actions),
-                    format!("{:?}", m.meta.actions),
-                ),
-                (
-                    "sle_size_m",
-                    format!("{} m", m0.sle_size_m),
-                    format!("{} m", m.meta.sle_size_m),
-                ),
-            ];
-            if let Some((field, a, b)) = checks.into_iter().find(|(_, a, b)| a != b) {
-                return differs(field, a, b);
-            }
-            if m.meta.env_config != m0.env_config {
-                let (a, b) = (m0.env_config.as_ref(), m.meta.env_config.as_ref());
-                let show = |v: Option<&serde_json::Value>| {
-                    v.map(|v| v.to_string()).unwrap_or_else(|| "none".into())
-                };
-                // Name the first setting that differs.
-                let key = match (a.and_then(|v| v.as_object()), b.and_then(|v| v.as_object())) {
-                    (Some(x), Some(y)) => x
-                        .keys()
-                        .chain(y.keys())
-                        .find(|k| x.get(*k) != y.get(*k))
-                        .cloned(),
-                    _ => None,
-                };
-                return match key {
-                    Some(k) => differs(
-                        &format!("env_config.{k}"),
-                        show(a.and_then(|v| v.get(&k))),
-                        show(b.and_then(|v| v.get(&k))),
-                    ),
-                    None => differs("env_config", show(a), show(b)),
-                };
-            }
+            check_soup_member(first, m)?;
         }
         let n = first.network.num_params();
         let mut sum = vec![0f64; n];
@@ -385,6 +329,75 @@ impl Model {
     pub fn policy(&self) -> GreedyPolicy {
         GreedyPolicy::new(self.network.clone())
     }
+}
+
+/// Refuse `m` as a member of a weight average with `first` unless it has the same network and
+/// environment; the error names the first field that differs.
+fn check_soup_member(first: &Model, m: &Model) -> Result<()> {
+    let name = |m: &Model| m.shown_path().display().to_string();
+    let m0 = &first.meta;
+    let path = m.shown_path();
+    let differs = |field: &str, a: String, b: String| {
+        Err(DqnError::bad_model(
+            &path,
+            field,
+            format!(
+                "{b} where {} has {a}: only models of one network and one environment can be \
+                 averaged",
+                name(first)
+            ),
+        ))
+    };
+    // Shown as text: equal text is equal value for these fields.
+    let checks = [
+        (
+            "sizes",
+            format!("{:?}", m0.sizes),
+            format!("{:?}", m.meta.sizes),
+        ),
+        (
+            "obs_layout",
+            m0.obs_layout.clone(),
+            m.meta.obs_layout.clone(),
+        ),
+        (
+            "actions",
+            format!("{:?}", m0.actions),
+            format!("{:?}", m.meta.actions),
+        ),
+        (
+            "sle_size_m",
+            format!("{} m", m0.sle_size_m),
+            format!("{} m", m.meta.sle_size_m),
+        ),
+    ];
+    if let Some((field, a, b)) = checks.into_iter().find(|(_, a, b)| a != b) {
+        return differs(field, a, b);
+    }
+    if m.meta.env_config != m0.env_config {
+        let (a, b) = (m0.env_config.as_ref(), m.meta.env_config.as_ref());
+        let show = |v: Option<&serde_json::Value>| {
+            v.map(|v| v.to_string()).unwrap_or_else(|| "none".into())
+        };
+        // Name the first setting that differs.
+        let key = match (a.and_then(|v| v.as_object()), b.and_then(|v| v.as_object())) {
+            (Some(x), Some(y)) => x
+                .keys()
+                .chain(y.keys())
+                .find(|k| x.get(*k) != y.get(*k))
+                .cloned(),
+            _ => None,
+        };
+        return match key {
+            Some(k) => differs(
+                &format!("env_config.{k}"),
+                show(a.and_then(|v| v.get(&k))),
+                show(b.and_then(|v| v.get(&k))),
+            ),
+            None => differs("env_config", show(a), show(b)),
+        };
+    }
+    Ok(())
 }
 
 /// The greedy policy of a Q-network: `argmax_a Q(obs, a)`.
