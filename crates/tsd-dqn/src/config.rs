@@ -272,7 +272,7 @@ fn toml_to_json(value: toml::Value, field: &str) -> Result<Value> {
 }
 
 /// The problem of a NaN or infinite setting (a front end's conversion of a dict says the same).
-pub const NOT_FINITE: &str = "must be a finite number (NaN and infinity are no valid setting)";
+pub const NOT_FINITE: &str = "must be a finite number (NaN and infinity are not valid settings)";
 
 /// Whether `x` is 0 (serde's `skip_serializing_if`).
 fn is_zero(x: &f32) -> bool {
