@@ -226,7 +226,8 @@ impl tsd_sim::Environment for Fading {
     }
     fn step(&mut self, action: usize, obs: &mut [f32]) -> tsd_sim::Result<tsd_sim::StepOutcome> {
         let mut o = self.inner.step(action, obs)?;
-        o.success &= self.seed % 10 != 0 && self.started.load(Ordering::Relaxed) < self.until;
+        o.success &=
+            !self.seed.is_multiple_of(10) && self.started.load(Ordering::Relaxed) < self.until;
         Ok(o)
     }
 }

@@ -323,7 +323,7 @@ impl PyPolicy {
     fn _from_state(metadata: &str, params: &[u8], path: Option<PathBuf>) -> PyResult<PyPolicy> {
         let meta: tsd_dqn::ModelMeta = serde_json::from_str(metadata)
             .map_err(|e| ModelError::new_err(format!("unpickling a Policy: metadata: {e}")))?;
-        if params.len() % 4 != 0 {
+        if !params.len().is_multiple_of(4) {
             return Err(ModelError::new_err(
                 "unpickling a Policy: the weights are not float32",
             ));
