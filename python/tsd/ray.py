@@ -78,8 +78,9 @@ def _eval_metrics(event: Mapping[str, Any]) -> dict[str, Any]:
 def train_trainable(config: dict[str, Any], num_cpus: Optional[int] = None) -> None:
     """A Ray Tune function trainable: one native training run per trial.
 
-    ``config`` holds the arguments of :func:`tsd.train` (``sle_size`` required; ``preset``,
-    ``seed``, ``total_timesteps``, ``max_episodes``, ``sle_regime``, ``init_model``) and
+    ``config`` holds the arguments of :func:`tsd.train` (``sle_size``, optional with
+    ``init_model``; ``preset``, ``seed``, ``total_timesteps``, ``max_episodes``, ``sle_regime``,
+    ``init_model``) and
     ``dqn``, a dict of DQN settings over the preset (``tsd.train``'s ``config``). Every
     evaluation is reported (``success_rate``, ``episodes``, ``env_steps``, …); the last report
     carries the final figures (``success_rate`` is the final test's, else the last
