@@ -358,7 +358,7 @@ pub fn eval_map(
 }
 
 /// The PNG to write: `--png`; none with `--no-picture` or when only `--svg` is given; else
-/// out/eval_<map>.png (out/eval_<map>_no_tsd.png with `--no-tsd`, so that the run without
+/// `out/eval_<map>.png` (`out/eval_<map>_no_tsd.png` with `--no-tsd`, so that the run without
 /// decomposition does not overwrite the picture of the run with it), the folder out created.
 fn picture_path(args: &EvalArgs, map: &Map) -> Result<Option<PathBuf>> {
     if args.no_picture {

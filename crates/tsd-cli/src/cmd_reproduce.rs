@@ -252,7 +252,7 @@ impl MapRun<'_> {
     }
 
     /// The six cells with TSD: their Table 5 rows, their reports, and the picture of the best
-    /// one (highest success rate, then shortest object travel) in img/<map>.png.
+    /// one (highest success rate, then shortest object travel) in `img/<map>.png`.
     fn table5(&self, table: &mut String, all: &mut Vec<EvalReport>) -> Result<()> {
         let name = self.name;
         let paper5 = PAPER_TABLE5.iter().find(|(n, _)| *n == name).map(|r| r.1);
@@ -299,7 +299,7 @@ impl MapRun<'_> {
     }
 
     /// The run without decomposition (the model of [`NO_TSD_SLE`]): its Table 4 row, its
-    /// report, and its picture in img/<map>_no_tsd.png.
+    /// report, and its picture in `img/<map>_no_tsd.png`.
     fn table4(&self, table: &mut String, all: &mut Vec<EvalReport>) -> Result<()> {
         let name = self.name;
         let (r, plan) = self.run(NO_TSD_SLE, None)?;

@@ -2,6 +2,9 @@
 
 // The CLI's output is its purpose.
 #![allow(clippy::print_stdout)]
+// The doc comments of the clap arguments are the help text, whose `<L>`, `<map>` and `<out>`
+// are placeholders, not HTML.
+#![allow(rustdoc::invalid_html_tags)]
 
 mod cmd_bench;
 mod cmd_decompose;
