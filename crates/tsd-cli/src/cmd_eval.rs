@@ -112,11 +112,16 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         models: args.models.clone(),
         runner: args.runner.clone(),
     };
-    let spec = match &args.model {
-        Some(p) => p.clone(),
-        None => PathBuf::from(cell_args.default_model()?),
+    let (model, mut env_cfg) = match &args.model {
+        Some(p) => load_model("--model", p)?,
+        None => {
+            let sle = args.sle_size.unwrap_or(tsd_sim::eval::defaults::SLE_SIZE_M);
+            let what = format!(
+                "the default model for L = {sle} m (give one with --model, or train one with `tsd train --sle-size {sle}`)"
+            );
+            load_model(&what, Path::new(&cell_args.default_model()?))?
+        }
     };
-    let (model, mut env_cfg) = load_model("--model", &spec)?;
     if let Some(r) = args.sle_regime {
         env_cfg.sle_regime = r;
     }
