@@ -81,10 +81,14 @@ def test_action_outside_the_space_is_action_error(action: object) -> None:
 
 
 def test_numpy_integer_actions_are_accepted() -> None:
-    env = tsd.PushBoxEnv()
+    env, ref = tsd.PushBoxEnv(), tsd.PushBoxEnv()
     env.reset(seed=0)
-    env.step(np.int64(2))
-    env.step(np.array(3))
+    ref.reset(seed=0)
+    for numpy_action, action in [(np.int64(2), 2), (np.array(3), 3), (np.uint8(1), 1)]:
+        got = env.step(numpy_action)
+        want = ref.step(action)
+        assert np.array_equal(got[0], want[0]), f"{numpy_action!r} is not action {action}"
+        assert got[1:4] == want[1:4]
 
 
 def test_step_before_reset_raises_gymnasium_reset_needed() -> None:
@@ -286,12 +290,29 @@ def test_a_bool_is_not_an_action_and_flags_are_not_dropped() -> None:
         tsd.Policy.load("/dev/null")
 
 
-def test_transport_start_checks_the_replanner_settings() -> None:
-    env = tsd.PushEnv()
-    env.reset(0)
-    for sle, dmax, name in [(math.nan, 2.0, "sle_size"), (8.0, math.nan, "max_subgoal")]:
-        with pytest.raises(tsd.ConfigError, match=name):
-            env.transport_start([(4.0, 4.0)], runner="buildings", sle_size=sle, max_subgoal_distance=dmax)
+def test_transport_setup_checks_its_arguments() -> None:
+    env = tsd.PushEnv(map="corridor")
+    with pytest.raises(tsd.ResetNeeded, match="transport_setup"):
+        env.transport_start(0)
+    plan = tsd.decompose("corridor", sle_size=8.0, max_subgoal_distance=2.0)
+    other = tsd.decompose("maze", sle_size=8.0, max_subgoal_distance=2.0)
+    with pytest.raises(tsd.ConfigError, match="plan"):
+        env.transport_setup()
+    with pytest.raises(tsd.ConfigError, match="plan"):
+        env.transport_setup(plan=plan, goal=(12.0, 1.0))
+    with pytest.raises(tsd.ConfigError, match="another map"):
+        env.transport_setup(plan=other, runner="buildings")
+    with pytest.raises(tsd.ConfigError, match="runner"):
+        env.transport_setup(plan=plan, runner="fast")
+    with pytest.raises(tsd.ConfigError, match="subgoal_radius"):
+        env.transport_setup(plan=plan, subgoal_radius=math.nan)
+    with pytest.raises(tsd.ConfigError, match="budget"):
+        env.transport_setup(plan=plan, subgoal_budget=0)
+    with pytest.raises(tsd.ConfigError, match="goal"):
+        env.transport_setup(start=(3.0, 1.0), goal=(math.inf, 1.0))
+    env.transport_setup(plan=plan, runner="buildings")
+    env.transport_start(0)
+    assert env.transport_info()["num_subgoals"] == len(plan.subgoals)
 
 
 def test_numpy_numbers_are_numbers_and_floats_are_not_truncated_to_ints() -> None:

@@ -4,10 +4,21 @@ Algorithm 5; episodes end on success or collision (terminated) or the per-sub-go
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+from typing import Any
+
 import gymnasium as gym
 import numpy as np
 import pytest
 import tsd
+from tsd.env import best_allowed_action
+
+from conftest import shipped_model
+
+#: A floor and a number of trials of ``tsd.evaluate(runner="buildings")`` with re-plans.
+REPLAN_FLOOR = "spiral.yaml"
+REPLAN_TRIALS = 8
 
 
 def test_first_observation_points_at_the_first_subgoal() -> None:
@@ -74,8 +85,6 @@ def test_custom_start_and_goal_are_used() -> None:
 
 
 def test_the_buildings_runner_carries_the_box_through_a_doorway_from_python() -> None:
-    from pathlib import Path
-
     floor = Path(__file__).resolve().parent.parent / "maps" / "buildings" / "door080.yaml"
     env = tsd.TransportEnv(
         map=str(floor), sle_size=12.0, max_subgoal_distance=4.0, runner="buildings"
@@ -96,3 +105,165 @@ def test_the_buildings_runner_carries_the_box_through_a_doorway_from_python() ->
 def test_an_unknown_runner_is_refused() -> None:
     with pytest.raises(tsd.ConfigError, match="runner"):
         tsd.TransportEnv(map="corridor", runner="fast")
+
+
+FLOORS = Path(__file__).resolve().parent.parent / "maps" / "buildings"
+
+
+def _greedy_episode(
+    env: tsd.TransportEnv, policy: tsd.Policy, seed: int, masked: bool = False
+) -> tuple[int, dict[str, Any], list[tuple[float, int, dict[str, Any]]]]:
+    """One episode with the policy's greedy action (its best allowed one when ``masked``):
+    the steps, the last info and per step ``(reward, sub-goals passed, info)``."""
+    obs, info = env.reset(seed=seed)
+    steps, done, log = 0, False, []
+    while not done:
+        if masked:
+            a = best_allowed_action(
+                policy.q_values(obs), env.native.transport_allowed_actions()
+            )
+        else:
+            a = int(policy.act(obs))
+        k, n = info["subgoal_index"], info["num_subgoals"]
+        obs, reward, terminated, truncated, info = env.step(a)
+        steps += 1
+        done = terminated or truncated
+        if info["replanned"]:
+            passed = -1  # a new plan: its indices do not continue the old ones
+        else:
+            passed = info["subgoal_index"] - k + int(info["is_success"])
+            assert info["num_subgoals"] == n
+        log.append((float(reward), passed, info))
+    return steps, info, log
+
+
+def test_the_reward_pays_one_exactly_once_per_subgoal_reached() -> None:
+    shipped_model("sle8")
+    policy = tsd.Policy.load("sle8")
+    for radius in (tsd.env.SUBGOAL_RADIUS_M, 0.2):
+        env = tsd.TransportEnv(
+            map="corridor", sle_size=8.0, max_subgoal_distance=2.0, subgoal_radius=radius
+        )
+        for seed in range(2):
+            _, info, log = _greedy_episode(env, policy, seed)
+            assert info["is_success"], f"radius {radius}, seed {seed}: the box did not arrive"
+            paid = sum(1 for r, _, _ in log if r >= 0.5)
+            for i, (r, passed, _) in enumerate(log):
+                if passed > 0:
+                    assert r == 1.0 * passed, f"radius {radius} step {i}: {passed} reached, {r}"
+                else:
+                    assert r < 0.5, f"radius {radius} step {i}: {r} paid, nothing reached"
+            assert paid == info["num_subgoals"], (
+                f"radius {radius}, seed {seed}: +1 paid {paid} times for "
+                f"{info['num_subgoals']} sub-goals"
+            )
+
+
+def test_a_budget_truncated_transport_reports_truncated() -> None:
+    for runner in ("paper", "buildings"):
+        env = tsd.TransportEnv(
+            map="corridor", max_subgoal_distance=2.0, subgoal_budget=4, runner=runner
+        )
+        env.reset(seed=0)
+        truncated = False
+        while not truncated:
+            _, _, terminated, truncated, info = env.step(3)  # turning on the spot
+            assert not terminated
+        assert info["end_reason"] == "truncated", f"{runner}: {info['end_reason']!r}"
+        assert not info["is_success"]
+
+
+def test_the_buildings_runner_masks_walls_without_decomposition_too() -> None:
+    for dmax in (4.0, None):
+        env = tsd.TransportEnv(
+            map="corridor", sle_size=12.0, max_subgoal_distance=dmax, runner="buildings"
+        )
+        masked = 0
+        for seed in range(5):
+            env.reset(seed=seed)
+            for _ in range(40):  # drive straight: the 2 m corridor's walls come quickly
+                masked += not all(env.native.transport_allowed_actions())
+                _, _, terminated, truncated, info = env.step(0)
+                assert info["end_reason"] != "collision", (
+                    f"d_max {dmax}, seed {seed}: the masked runner drove into the wall"
+                )
+                if terminated or truncated:
+                    break
+        assert masked > 0, f"d_max {dmax}: no action was ever masked"
+
+
+def test_the_paper_runner_masks_nothing() -> None:
+    env = tsd.TransportEnv(map="corridor", max_subgoal_distance=None)
+    env.reset(seed=0)
+    for _ in range(30):
+        assert all(env.native.transport_allowed_actions())
+        *_, terminated, truncated, _ = env.step(0)
+        if terminated or truncated:
+            break
+
+
+def test_reset_info_has_the_keys_of_step_info() -> None:
+    for runner in ("paper", "buildings"):
+        env = tsd.TransportEnv(map="corridor", max_subgoal_distance=2.0, runner=runner)
+        _, reset_info = env.reset(seed=0)
+        *_, step_info = env.step(3)
+        assert set(reset_info) == set(step_info), (
+            f"{runner}: reset lacks {set(step_info) - set(reset_info)}"
+        )
+        assert reset_info["replans"] == 0 and reset_info["replanned"] is False
+
+
+def test_transport_info_serialises_with_jsonable() -> None:
+    env = tsd.TransportEnv(map="corridor", max_subgoal_distance=2.0)
+    _, info = env.reset(seed=0)
+    with pytest.raises(TypeError):
+        json.dumps(info)
+    back = json.loads(json.dumps(tsd.jsonable(info)))
+    assert back["box_pos"] == pytest.approx(info["box_pos"].tolist())
+    assert back["plan"]["subgoals"] == pytest.approx(env.plan.subgoals.tolist())
+
+
+def test_a_new_episode_starts_from_the_plan_after_a_re_plan() -> None:
+    """The bug of issue 22: after an episode that re-planned, the next reset sent the re-plan's
+    sub-goals with the first plan's roles (ConfigError), or started from the re-plan."""
+    kw = dict(
+        map=str(FLOORS / "door080.yaml"), sle_size=12.0, max_subgoal_distance=4.0,
+        runner="buildings", subgoal_budget=30,
+    )
+    env = tsd.TransportEnv(**kw)
+    plan_subgoals = env.plan.subgoals.copy()
+    _, first = env.reset(seed=1)
+    replans = 0
+    for _ in range(200):  # turning on the spot: every budget spent re-plans
+        *_, terminated, truncated, info = env.step(3)
+        replans = info["replans"]
+        if terminated or truncated:
+            break
+    assert replans >= 1, "the budget was spent without a re-plan"
+    _, again = env.reset(seed=1)
+    assert np.array_equal(env.subgoals, plan_subgoals), "the reset kept the re-plan's sub-goals"
+    fresh = tsd.TransportEnv(**kw)
+    _, want = fresh.reset(seed=1)
+    assert tsd.jsonable({**again, "plan": None}) == tsd.jsonable({**want, "plan": None})
+    assert again["num_subgoals"] == len(plan_subgoals) == first["num_subgoals"]
+
+
+def test_the_buildings_evaluation_replays_through_transport_v0_trial_by_trial() -> None:
+    """``tsd.evaluate(runner="buildings")``'s trials, one by one through Transport-v0 with the
+    policy's best allowed action, on a floor where the runner re-plans."""
+    shipped_model("buildings12")
+    policy = tsd.Policy.load("buildings12")
+    kw = dict(map=str(FLOORS / REPLAN_FLOOR), sle_size=12.0, max_subgoal_distance=4.0)
+    report = tsd.evaluate(
+        model=policy, trials=REPLAN_TRIALS, seed=0, keep_trials=True, runner="buildings", **kw
+    )
+    trials = report["trial_results"]
+    assert sum(t["replans"] for t in trials) > 0, "no trial re-planned: pick another floor"
+    env = tsd.TransportEnv(runner="buildings", **kw)
+    for trial in trials:
+        steps, info, _ = _greedy_episode(env, policy, trial["seed"], masked=True)
+        assert steps == trial["steps"], f"trial {trial['seed']}: {steps} vs {trial['steps']}"
+        assert info["is_success"] == trial["success"], f"trial {trial['seed']}"
+        assert info["replans"] == trial["replans"], f"trial {trial['seed']}: replans differ"
+        reached = info["subgoal_index"] + int(info["is_success"])
+        assert reached == trial["subgoals_reached"], f"trial {trial['seed']} sub-goals differ"

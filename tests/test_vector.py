@@ -119,3 +119,36 @@ def test_render_returns_one_frame_per_sub_env() -> None:
     frames = venv.render()
     assert frames is not None and len(frames) == 2
     assert frames[0].dtype == np.uint8 and frames[0].shape[2] == 3
+
+
+def test_vector_info_has_every_key_its_docstring_lists_equal_to_the_single_envs() -> None:
+    n = 3
+    venv = tsd.PushBoxVectorEnv(n)
+    envs = [tsd.PushBoxEnv() for _ in range(n)]
+    _, vinfo = venv.reset(seed=7)
+    infos = [e.reset(seed=7 + i)[1] for i, e in enumerate(envs)]
+    for _ in range(3):
+        *_, vinfo = venv.step(np.array([0, 1, 3]))
+        infos = [e.step(a)[4] for e, a in zip(envs, [0, 1, 3])]
+    keys = (
+        "robot_pos", "robot_heading_rad", "box_pos", "box_yaw_rad", "goal",
+        "box_goal_distance_m", "robot_box_distance_m", "box_travel_m", "robot_travel_m",
+        "steps", "end_reason", "is_success",
+    )
+    for key in keys:
+        assert key in vinfo and f"_{key}" in vinfo, f"info lacks {key}"
+        assert key in (tsd.PushBoxVectorEnv.__doc__ or ""), f"the docstring omits {key}"
+        for i in range(n):
+            assert np.all(vinfo[key][i] == infos[i][key]), f"{key} of sub-env {i} differs"
+
+
+def test_vector_info_serialises_with_jsonable() -> None:
+    import json
+
+    venv = tsd.PushBoxVectorEnv(2)
+    _, info = venv.reset(seed=0)
+    with pytest.raises(TypeError):
+        json.dumps(info)
+    back = json.loads(json.dumps(tsd.jsonable(info)))
+    assert back["box_pos"] == pytest.approx(info["box_pos"].tolist())
+    assert back["end_reason"] == ["none", "none"]

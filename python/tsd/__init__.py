@@ -41,7 +41,7 @@ from tsd._tsd import (
     maps,
     soup,
 )
-from tsd.env import PushBoxEnv, TransportEnv
+from tsd.env import PushBoxEnv, TransportEnv, jsonable
 from tsd.training import EvalRecord, EvalResult, TrainReport, train, train_config
 from tsd.vector import PushBoxVectorEnv
 
@@ -70,6 +70,7 @@ __all__ = [
     "decompose",
     "evaluate",
     "export_onnx",
+    "jsonable",
     "load_map",
     "maps",
     "soup",

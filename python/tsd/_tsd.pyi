@@ -10,6 +10,8 @@ from numpy.typing import ArrayLike, NDArray
 
 __version__: str
 MAX_SUBGOAL_BUDGET: int
+SUBGOAL_RADIUS_M: float
+SUBGOAL_BUDGET: int
 __all__ = [
     "ActionError",
     "ConfigError",
@@ -26,6 +28,8 @@ __all__ = [
     "VectorPushEnv",
     "__version__",
     "MAX_SUBGOAL_BUDGET",
+    "SUBGOAL_BUDGET",
+    "SUBGOAL_RADIUS_M",
     "builtin_models",
     "decompose",
     "evaluate",
@@ -188,17 +192,18 @@ class PushEnv:
         self, box_start: tuple[float, float], first_subgoal: tuple[float, float], seed: int
     ) -> None: ...
     def set_step_limit(self, limit: Optional[int]) -> None: ...
-    def transport_start(
+    def transport_setup(
         self,
-        subgoals: list[tuple[float, float]],
-        roles: Optional[list[str]] = None,
+        plan: Optional[Plan] = None,
+        start: Optional[tuple[float, float]] = None,
+        goal: Optional[tuple[float, float]] = None,
         runner: str = "paper",
-        sle_size: float = 8.0,
-        max_subgoal_distance: Optional[float] = None,
-        subgoal_radius: float = 0.5,
-        subgoal_budget: int = 1000,
+        subgoal_radius: Optional[float] = None,
+        subgoal_budget: Optional[int] = None,
     ) -> None: ...
+    def transport_start(self, seed: int) -> None: ...
     def transport_step(self, action: int) -> tuple[_F32, float, bool, bool, dict[str, Any]]: ...
+    def transport_info(self) -> dict[str, Any]: ...
     def transport_allowed_actions(self) -> list[bool]: ...
     def transport_subgoals(self) -> list[tuple[float, float]]: ...
     def render(self, width: int = 480, plan: Optional[Plan] = None) -> NDArray[np.uint8]: ...

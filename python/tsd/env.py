@@ -18,12 +18,19 @@ from numpy.typing import NDArray
 from tsd import _tsd
 from tsd._tsd import ActionError, ConfigError, Map, Plan
 
-__all__ = ["PushBoxEnv", "TransportEnv", "observation_space", "native_seed"]
+__all__ = [
+    "PushBoxEnv",
+    "TransportEnv",
+    "best_allowed_action",
+    "jsonable",
+    "observation_space",
+    "native_seed",
+]
 
-#: Sub-goal tolerance ε_s of Algorithm 5, m.
-SUBGOAL_RADIUS_M = 0.5
-#: Step budget per sub-goal of Algorithm 5.
-SUBGOAL_BUDGET = 1000
+#: Sub-goal tolerance ε_s of Algorithm 5, m (the Rust runner's default).
+SUBGOAL_RADIUS_M: float = _tsd.SUBGOAL_RADIUS_M
+#: Step budget per sub-goal of Algorithm 5 (the Rust runner's default).
+SUBGOAL_BUDGET: int = _tsd.SUBGOAL_BUDGET
 
 ObsType = NDArray[np.float32]
 ActType = Union[int, np.integer]
@@ -31,6 +38,45 @@ ActType = Union[int, np.integer]
 
 def _is_bool(x: Any) -> bool:
     return isinstance(x, (bool, np.bool_))
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` (an ``info`` dict, a report) with its numpy arrays and scalars as lists and
+    Python numbers and a :class:`tsd.Plan` as the dict of its JSON, so that ``json.dumps``
+    takes it: ``json.dumps(tsd.jsonable(info))``. The ``info`` of every environment holds
+    float32 arrays (positions), which ``json.dumps`` refuses."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Plan):
+        return json.loads(value.to_json())
+    return value
+
+
+def best_allowed_action(q_values: Any, allowed: Any) -> int:
+    """The allowed action of the largest Q-value, ties to the lowest index: the choice of the
+    Rust runner (``act_masked``, what ``tsd.evaluate`` and ``tsd eval`` use with the buildings
+    runner's safety mask), with ``allowed`` from ``env.native.transport_allowed_actions()``.
+    A NaN never wins (all allowed values NaN: the first allowed action); nothing allowed:
+    the best of all, as ``Policy.act``. Unmasked, it is ``Policy.act`` and ``numpy.argmax``
+    (the first of equal values)."""
+    q = [float(v) for v in np.asarray(q_values, np.float32).reshape(-1)]
+    ok = [bool(x) for x in allowed]
+    if len(ok) != len(q):
+        raise ConfigError(f"allowed has {len(ok)} entries for {len(q)} Q-values")
+    best: Optional[int] = None
+    for a, v in enumerate(q):
+        if ok[a] and (best is None or v > q[best] or (math.isnan(q[best]) and not math.isnan(v))):
+            best = a
+    if best is None:
+        finite = [(-math.inf if math.isnan(v) else v) for v in q]
+        best = int(np.argmax(finite))
+    return best
 
 
 def native_seed(seed: Optional[int], rng: np.random.Generator) -> int:
@@ -193,7 +239,13 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
     holds the poses (``robot_pos``, ``robot_heading_rad``, ``box_pos``, ``box_yaw_rad``,
     ``goal``), the distances (``box_goal_distance_m``, ``robot_box_distance_m``), the travel
     (``box_travel_m``, ``robot_travel_m``), ``steps``, ``end_reason`` (``"none"``,
-    ``"success"``, ``"collision"``, ``"truncated"``) and ``is_success``.
+    ``"success"``, ``"collision"``, ``"truncated"``) and ``is_success``;
+    ``json.dumps(tsd.jsonable(info))`` serialises it (the positions are float32 arrays).
+
+    ``reset(seed=s)`` gives the same episode whatever ran before. A copy (``pickle``,
+    ``copy.deepcopy``) keeps the seed generator and ``np_random_seed`` and continues the
+    episode in progress: it replays the episode's seed, goal and actions (calls on ``native``
+    are not recorded).
 
     ## Arguments
 
@@ -241,6 +293,7 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
         self.action_space = spaces.Discrete(self._env.n_actions)
         self._n_actions = self._env.n_actions
         self._needs_reset = True
+        self._episode: Optional[_Episode] = None
 
     @property
     def native(self) -> _tsd.PushEnv:
@@ -255,11 +308,16 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
         goal = options.pop("goal", None)
         if options:
             raise ConfigError(f"invalid options: unknown keys {sorted(options)} (known: goal)")
-        obs = self._env.reset(native_seed(seed, self.np_random))
+        s = native_seed(seed, self.np_random)
+        self._episode = None
+        obs = self._env.reset(s)
+        g: Optional[tuple[float, float]] = None
         if goal is not None:
             x, y = goal
-            self._env.set_goal(float(x), float(y))
+            g = (float(x), float(y))
+            self._env.set_goal(*g)
             obs = self._env.observation()
+        self._episode = _Episode(s, g)
         self._needs_reset = False
         return obs, self._env.info()
 
@@ -268,9 +326,10 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
             raise gym.error.ResetNeeded(
                 "cannot call step() before reset() or after the episode ended: call reset()"
             )
-        obs, reward, terminated, truncated, info = self._env.step_info(
-            _action(action, self._n_actions)
-        )
+        a = _action(action, self._n_actions)
+        obs, reward, terminated, truncated, info = self._env.step_info(a)
+        if self._episode is not None:
+            self._episode.actions.append(a)
         if terminated or truncated:
             self._needs_reset = True
         return obs, reward, terminated, truncated, info
@@ -285,11 +344,18 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
         return self._env.render(self.render_width)
 
     def __getstate__(self) -> dict[str, Any]:
-        return {"init_args": self._init_args, "np_random": self._np_random}
+        return _state(self)
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__init__(**state["init_args"])  # type: ignore[misc]
-        self._np_random = state["np_random"]
+        _restore_rng(self, state)
+        ep: Optional[_Episode] = state["episode"]
+        if ep is not None:
+            self._env.reset(ep.seed)
+            if ep.goal is not None:
+                self._env.set_goal(*ep.goal)
+            self._needs_reset = _replay(self._env.step, ep)
+            self._episode = ep
 
 
 class TransportEnv(gym.Env[ObsType, ActType]):
@@ -317,8 +383,11 @@ class TransportEnv(gym.Env[ObsType, ActType]):
 
     ## Rewards
 
-    The SLE reward toward the current sub-goal: its progress terms, −0.05 on collision, and
-    +1.0 whenever the box's centre comes within 0.25 m of a sub-goal (the final goal included).
+    Paid by the native runner: +1.0 once for each sub-goal the box reaches in the step (the
+    runner moves past it: within ``subgoal_radius`` of an intermediate sub-goal, 0.3 m of a
+    passage entry with the buildings runner, 0.25 m of the final goal), else the progress terms
+    of the SLE reward toward the current sub-goal (paper Eq. 5); −0.05 on collision. Sub-goals
+    of a re-plan that the box already stands within are passed without pay.
 
     ## Starting State
 
@@ -329,9 +398,18 @@ class TransportEnv(gym.Env[ObsType, ActType]):
     ## Episode End
 
     Terminated on success (the box within 0.25 m of the final goal) or collision; truncated
-    when ``subgoal_budget`` (1000) steps pass without reaching the current sub-goal. ``info`` has
-    the keys of ``tsd/PushBox-v0`` plus ``subgoal_index``, ``num_subgoals``, ``subgoal`` and
-    ``plan`` (the :class:`tsd.Plan`, or None without decomposition).
+    (``end_reason`` ``"truncated"``) when ``subgoal_budget`` (1000) steps pass without reaching
+    the current sub-goal (the buildings runner first re-plans, within the plan's total budget).
+    ``info``, from ``reset`` and ``step`` alike, has the keys of ``tsd/PushBox-v0`` plus
+    ``subgoal_index``, ``num_subgoals``, ``subgoal`` (the current one), ``replans`` (plans made
+    after the first, this episode), ``replanned`` (during this step) and ``plan`` (the
+    :class:`tsd.Plan`, or None without decomposition). ``json.dumps(tsd.jsonable(info))``
+    serialises it (the positions are float32 arrays).
+
+    Every ``reset`` starts from the plan made at construction: a re-plan lasts until the end of
+    its episode, and ``reset(seed=s)`` gives the same episode whatever ran before.
+    A copy (``pickle``, ``copy.deepcopy``) continues the episode in progress: it replays the
+    episode's seed and actions (calls on ``native`` are not recorded).
 
     ## Arguments
 
@@ -345,9 +423,11 @@ class TransportEnv(gym.Env[ObsType, ActType]):
     - ``start``, ``goal``: the task, default the map's own.
     - ``subgoal_radius``, ``subgoal_budget``: ε_s and the step budget per sub-goal.
     - ``runner``: ``"paper"`` (Algorithm 5, the default) or ``"buildings"`` (doorway entries
-      within 0.3 m, re-planning from the box when it stalls, and actions that would touch a
-      wall replaced by the first allowed one; ``native.transport_allowed_actions()`` lists
-      them). Both are the native runner, ``tsd_sim::Transport``.
+      within 0.3 m, re-planning from the box when it stalls with the plan's own L, d_max and
+      clearance, and actions that would touch a wall replaced by the first allowed one, with
+      or without decomposition; ``native.transport_allowed_actions()`` lists them, and
+      :func:`tsd.env.best_allowed_action` picks a policy's best of them as ``tsd.evaluate``
+      does). Both are the native runner, ``tsd_sim::Transport``.
     - ``n_rays``, ``lidar_noise_std``, ``config``: the native configuration, as in PushBox.
     - ``render_mode``: ``None`` or ``"rgb_array"``; ``render_width``: frame width, px.
     """
@@ -400,18 +480,25 @@ class TransportEnv(gym.Env[ObsType, ActType]):
                 f"invalid subgoal_radius = {subgoal_radius!r}: must be a positive finite number"
             )
         self.subgoal_radius = float(subgoal_radius)
-        self._subgoal_radius_f32 = float(np.float32(subgoal_radius))
         self.subgoal_budget = check_int(
             "subgoal_budget", subgoal_budget, 1, _tsd.MAX_SUBGOAL_BUDGET
         )
         the_map = map if isinstance(map, Map) else _tsd.load_map(map)
         self.map = the_map
+        cfg = _merge_config(config, n_rays, None, lidar_noise_std)
+        self._env = _tsd.PushEnv(map=the_map, config=_config_json(cfg))
         self.plan: Optional[Plan]
         if max_subgoal_distance is None:
             s, g = _task(the_map, start, goal)
             self.plan = None
             self.start = np.asarray(s, np.float32)
-            self.subgoals = np.asarray([g], np.float32)
+            self._env.transport_setup(
+                start=s,
+                goal=g,
+                runner=runner,
+                subgoal_radius=self.subgoal_radius,
+                subgoal_budget=self.subgoal_budget,
+            )
         else:
             self.plan = _tsd.decompose(
                 the_map,
@@ -421,9 +508,14 @@ class TransportEnv(gym.Env[ObsType, ActType]):
                 max_subgoal_distance=max_subgoal_distance,
             )
             self.start = self.plan.start
-            self.subgoals = self.plan.subgoals
-        cfg = _merge_config(config, n_rays, None, lidar_noise_std)
-        self._env = _tsd.PushEnv(map=the_map, config=_config_json(cfg))
+            # The native runner keeps the plan; every reset starts from it (a re-plan lasts
+            # until the end of its episode), and re-plans use the plan's own decomposition.
+            self._env.transport_setup(
+                plan=self.plan,
+                runner=runner,
+                subgoal_radius=self.subgoal_radius,
+                subgoal_budget=self.subgoal_budget,
+            )
         self.observation_space = cast(
             "spaces.Space[ObsType]", observation_space(self._env.config, the_map.bounds)
         )
@@ -431,13 +523,7 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         self._n_actions = self._env.n_actions
         self._k = 0
         self._needs_reset = True
-        self._sle_size = float(sle_size)
-        self._max_subgoal_distance = (
-            None if max_subgoal_distance is None else float(max_subgoal_distance)
-        )
-        self._roles: Optional[list[str]] = (
-            None if self.plan is None else list(self.plan.subgoal_roles)
-        )
+        self._episode: Optional[_Episode] = None
 
     @property
     def native(self) -> _tsd.PushEnv:
@@ -445,14 +531,18 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         return self._env
 
     @property
+    def subgoals(self) -> NDArray[np.float32]:
+        """The sub-goals in force, ``(k, 2)`` float32: the plan's (the goal alone without
+        decomposition), or during an episode of the buildings runner its latest re-plan's."""
+        return np.asarray(self._env.transport_subgoals(), np.float32).reshape(-1, 2)
+
+    @property
     def subgoal_index(self) -> int:
         """Index of the current sub-goal in ``subgoals``."""
         return self._k
 
     def _info(self, info: dict[str, Any]) -> dict[str, Any]:
-        info["subgoal_index"] = self._k
-        info["num_subgoals"] = len(self.subgoals)
-        info["subgoal"] = self.subgoals[self._k].copy()
+        self._k = int(info["subgoal_index"])
         info["plan"] = self.plan
         return info
 
@@ -462,46 +552,24 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         super().reset(seed=seed)
         if options:
             raise ConfigError(f"invalid options: unknown keys {sorted(options)} (none known)")
-        first = self.subgoals[0]
-        self._env.place_for_transport(
-            (float(self.start[0]), float(self.start[1])),
-            (float(first[0]), float(first[1])),
-            native_seed(seed, self.np_random),
-        )
-        # Algorithm 5's bookkeeping is the native runner's (tsd_sim::Transport).
-        self._env.transport_start(
-            [(float(x), float(y)) for x, y in self.subgoals],
-            roles=self._roles,
-            runner=self.runner,
-            sle_size=self._sle_size,
-            max_subgoal_distance=self._max_subgoal_distance,
-            subgoal_radius=self._subgoal_radius_f32,
-            subgoal_budget=self.subgoal_budget,
-        )
-        self._k = self._subgoal_index_now()
+        # Placement and Algorithm 5's bookkeeping are the native runner's (tsd_sim::Transport),
+        # from the setup made once in __init__: nothing of an earlier episode is kept.
+        s = native_seed(seed, self.np_random)
+        self._episode = None
+        self._env.transport_start(s)
+        self._episode = _Episode(s)
         self._needs_reset = False
-        return self._env.observation(), self._info(self._env.info())
-
-    def _subgoal_index_now(self) -> int:
-        """The index of the sub-goal the native goal is set to."""
-        goal = self._env.info()["goal"]
-        subgoals = self._env.transport_subgoals()
-        for i, (x, y) in enumerate(subgoals):
-            if abs(goal[0] - x) < 1e-6 and abs(goal[1] - y) < 1e-6:
-                return i
-        return 0
+        return self._env.observation(), self._info(self._env.transport_info())
 
     def step(self, action: ActType) -> tuple[ObsType, SupportsFloat, bool, bool, dict[str, Any]]:
         if self._needs_reset:
             raise gym.error.ResetNeeded(
                 "cannot call step() before reset() or after the episode ended: call reset()"
             )
-        obs, reward, terminated, truncated, info = self._env.transport_step(
-            _action(action, self._n_actions)
-        )
-        self._k = int(info.pop("subgoal_index"))
-        if info.get("replanned"):
-            self.subgoals = np.asarray(self._env.transport_subgoals(), np.float32)
+        a = _action(action, self._n_actions)
+        obs, reward, terminated, truncated, info = self._env.transport_step(a)
+        if self._episode is not None:
+            self._episode.actions.append(a)
         if terminated or truncated:
             self._needs_reset = True
         return obs, reward, terminated, truncated, self._info(info)
@@ -516,11 +584,61 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         return self._env.render(self.render_width, self.plan)
 
     def __getstate__(self) -> dict[str, Any]:
-        return {"init_args": self._init_args, "np_random": self._np_random}
+        return _state(self)
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__init__(**state["init_args"])  # type: ignore[misc]
-        self._np_random = state["np_random"]
+        _restore_rng(self, state)
+        ep: Optional[_Episode] = state["episode"]
+        if ep is not None:
+            self._env.transport_start(ep.seed)
+            self._needs_reset = _replay(self._env.transport_step, ep)
+            self._k = int(self._env.transport_info()["subgoal_index"])
+            self._episode = ep
+
+
+class _Episode:
+    """What a copy of an environment needs to continue its episode: the native seed, the goal
+    set by ``reset`` options and the actions taken (a native episode is a function of them)."""
+
+    __slots__ = ("seed", "goal", "actions")
+
+    def __init__(self, seed: int, goal: Optional[tuple[float, float]] = None) -> None:
+        self.seed = seed
+        self.goal = goal
+        self.actions: list[int] = []
+
+    def __getstate__(self) -> tuple[int, Optional[tuple[float, float]], list[int]]:
+        return (self.seed, self.goal, self.actions)
+
+    def __setstate__(self, state: tuple[int, Optional[tuple[float, float]], list[int]]) -> None:
+        self.seed, self.goal, self.actions = state[0], state[1], list(state[2])
+
+
+def _state(env: Union[PushBoxEnv, TransportEnv]) -> dict[str, Any]:
+    """The pickled state of an environment: its arguments, its seed generator and seed, and
+    the episode in progress (replayed by the copy)."""
+    return {
+        "init_args": env._init_args,
+        "np_random": env._np_random,
+        "np_random_seed": env._np_random_seed,
+        "episode": env._episode,
+    }
+
+
+def _restore_rng(env: gym.Env[Any, Any], state: dict[str, Any]) -> None:
+    env._np_random = state["np_random"]
+    env._np_random_seed = state["np_random_seed"]
+
+
+def _replay(step: Any, ep: _Episode) -> bool:
+    """Take the episode's actions again with the native ``step`` (which returns ``(obs,
+    reward, terminated, truncated, ...)``); whether the episode has ended."""
+    ended = False
+    for a in ep.actions:
+        _, _, terminated, truncated, *_ = step(a)
+        ended = bool(terminated or truncated)
+    return ended
 
 
 def _task(

@@ -3,7 +3,7 @@ in Rust (the GIL released), with Gymnasium 1.x next-step autoreset."""
 
 from __future__ import annotations
 
-from typing import Any, Optional, Sequence, Union
+from typing import Any, Optional, Sequence, Union, cast
 
 import gymnasium as gym
 import numpy as np
@@ -43,8 +43,15 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
     from seed ``s + i`` is step for step the ``PushBoxEnv`` reset with ``seed=s + i``.
 
     ``info`` holds arrays over the sub-environments (each key ``k`` with its mask ``_k``):
-    ``robot_pos``, ``box_pos``, ``goal`` ``(N, 2)``; ``box_goal_distance_m``, ``box_travel_m``,
-    ``robot_travel_m``, ``steps``, ``end_reason``, ``is_success``, ``autoreset`` ``(N,)``.
+    ``robot_pos``, ``box_pos``, ``goal`` ``(N, 2)``; ``robot_heading_rad``, ``box_yaw_rad``,
+    ``box_goal_distance_m``, ``robot_box_distance_m``, ``box_travel_m``, ``robot_travel_m``,
+    ``steps``, ``end_reason``, ``is_success``, ``autoreset`` ``(N,)``;
+    ``json.dumps(tsd.jsonable(info))`` serialises it.
+
+    ``np_random_seed`` is the tuple of the sub-environments' seeds, as ``SyncVectorEnv``'s
+    (``(5, 6, 7)`` after ``reset(seed=5)`` with three). A copy (``pickle``,
+    ``copy.deepcopy``) keeps the seed generators and seeds but not the episodes in progress:
+    its ``step`` raises ``ResetNeeded`` until it is ``reset``.
 
     Arguments: ``num_envs``; ``sle_size``, ``n_rays``, ``max_steps``, ``lidar_noise_std``,
     ``config`` as in ``PushBoxEnv``; ``render_mode`` None or ``"rgb_array"`` (``render()``
@@ -95,8 +102,10 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._n_actions = self._native.n_actions
         self._rngs: list[Optional[np.random.Generator]] = [None] * self.num_envs
+        self._seeds: list[Optional[int]] = [None] * self.num_envs
         self._done = np.zeros(self.num_envs, dtype=bool)
         self._reset_called = False
+        self._copy = False
 
     @property
     def native(self) -> _tsd.VectorPushEnv:
@@ -106,21 +115,28 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
     @property
     def np_random(self) -> np.random.Generator:
         """The generator of sub-environment 0 (``VectorEnv`` API)."""
-        rng = self._rngs[0]
-        if rng is None:
-            rng, _ = seeding.np_random()
-            self._rngs[0] = rng
-        return rng
+        return self._rng(0)
 
     @np_random.setter
     def np_random(self, value: np.random.Generator) -> None:
         self._rngs[0] = value
+        self._seeds[0] = -1  # unknown, as Gymnasium's Env.np_random setter says
+
+    @property
+    def np_random_seed(self) -> tuple[int, ...]:  # type: ignore[override]
+        """The seed of each sub-environment's generator, as ``SyncVectorEnv`` gives them: ``s +
+        i`` after ``reset(seed=s)``, ``seed[i]`` after a list; a generator never seeded is
+        created from a random seed, as Gymnasium's ``Env.np_random_seed`` does; -1 when it was
+        set directly."""
+        for i in range(self.num_envs):
+            self._rng(i)
+        return tuple(int(cast(int, s)) for s in self._seeds)
 
     def _rng(self, i: int) -> np.random.Generator:
         rng = self._rngs[i]
         if rng is None:
-            rng, _ = seeding.np_random()
-            self._rngs[i] = rng
+            rng, seed = seeding.np_random()
+            self._rngs[i], self._seeds[i] = rng, seed
         return rng
 
     def reset(
@@ -146,11 +162,12 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
         seeds = [None if s is None else check_seed(s) for s in seeds]
         for i, s in enumerate(seeds):
             if s is not None:
-                self._rngs[i], _ = seeding.np_random(s)
+                self._rngs[i], self._seeds[i] = seeding.np_random(s)
         native = np.array([native_seed(s, self._rng(i)) for i, s in enumerate(seeds)], np.uint64)
         obs, info = self._native.reset(native)
         self._done = np.zeros(self.num_envs, dtype=bool)
         self._reset_called = True
+        self._copy = False
         return obs, info
 
     def step(
@@ -162,6 +179,11 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
         NDArray[np.bool_],
         dict[str, Any],
     ]:
+        if self._copy:
+            raise gym.error.ResetNeeded(
+                "this PushBoxVectorEnv is a copy (pickle or deepcopy), and a copy does not "
+                "continue the episodes in progress: call reset()"
+            )
         if not self._reset_called:
             raise gym.error.ResetNeeded("cannot call step() before reset(): call reset()")
         a = np.asarray(actions)
@@ -194,8 +216,15 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
         return tuple(self._native.render(i, self.render_width) for i in range(self.num_envs))
 
     def __getstate__(self) -> dict[str, Any]:
-        return {"init_args": self._init_args, "rngs": self._rngs}
+        return {
+            "init_args": self._init_args,
+            "rngs": self._rngs,
+            "seeds": self._seeds,
+            "mid_episode": self._reset_called,
+        }
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__init__(**state["init_args"])  # type: ignore[misc]
         self._rngs = state["rngs"]
+        self._seeds = state["seeds"]
+        self._copy = bool(state["mid_episode"])

@@ -434,11 +434,21 @@ impl tsd_sim::Policy for GreedyPolicy {
         argmax(self.q_values(obs))
     }
 
+    /// The allowed action of the largest Q-value, ties to the lowest index as in
+    /// [`argmax`] (NaN never wins; all NaN: the first allowed action); no action allowed:
+    /// the unmasked choice.
     fn act_masked(&mut self, obs: &[f32], allowed: &[bool]) -> usize {
         let q = self.q_values(obs);
-        let best = (0..q.len())
-            .filter(|a| allowed.get(*a).copied().unwrap_or(false))
-            .max_by(|a, b| q[*a].total_cmp(&q[*b]));
+        let mut best: Option<usize> = None;
+        for (a, &v) in q.iter().enumerate() {
+            if !allowed.get(a).copied().unwrap_or(false) {
+                continue;
+            }
+            match best {
+                Some(b) if !(v > q[b] || (q[b].is_nan() && !v.is_nan())) => {}
+                _ => best = Some(a),
+            }
+        }
         best.unwrap_or_else(|| argmax(q))
     }
 

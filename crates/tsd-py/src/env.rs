@@ -1,10 +1,12 @@
 //! The native pushing environment (`tsd._tsd.PushEnv`), wrapped by `tsd.PushBoxEnv` and
 //! `tsd.TransportEnv`, and the helpers shared with the vector environment.
 
+use std::sync::Arc;
+
 use numpy::{PyArray1, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use tsd_decomp::Map;
+use tsd_decomp::{Map, SubgoalRole, WallIndex};
 use tsd_sim::render::{BodySizes, LiveState, Pose, Scene};
 use tsd_sim::{EndReason, EnvConfig, PushEnv, StepInfo, Vec2};
 
@@ -177,8 +179,76 @@ pub fn render_env<'py>(
 pub struct PyPushEnv {
     env: PushEnv,
     trail: Vec<Vec2>,
+    /// What every transport episode starts from (`transport_setup`).
+    setup: Option<TransportSetup>,
     /// The transport in progress (`transport_start` … `transport_step`).
     transport: Option<tsd_sim::Transport>,
+    /// Whether the last transport step planned again.
+    replanned: bool,
+}
+
+/// The fixed part of a transport (`PushEnv.transport_setup`): the task, the runner, and the
+/// replanner or the walls, built once for every episode.
+struct TransportSetup {
+    box_start: Vec2,
+    subgoals: Vec<Vec2>,
+    roles: Vec<SubgoalRole>,
+    cfg: tsd_sim::RunnerConfig,
+    replanner: Option<Arc<tsd_sim::Replanner>>,
+    walls: Option<Arc<WallIndex>>,
+}
+
+impl TransportSetup {
+    /// Through `plan` (its sub-goals, roles, and its decomposition for re-plans), or without
+    /// one from `start` to `goal` (no re-plans; the safety mask still has the walls).
+    fn new(
+        map: &Map,
+        plan: Option<&tsd_decomp::Plan>,
+        start: Option<(f64, f64)>,
+        goal: Option<(f64, f64)>,
+        cfg: tsd_sim::RunnerConfig,
+    ) -> PyResult<TransportSetup> {
+        let (box_start, subgoals, roles) = match (plan, start, goal) {
+            (Some(p), None, None) => {
+                if p.map != map.name {
+                    return Err(config_err(
+                        "plan",
+                        &p.map,
+                        &format!("a plan of another map (the env's is {:?})", map.name),
+                    ));
+                }
+                let roles = (0..p.subgoals.len()).map(|i| p.subgoal_role(i)).collect();
+                (Vec2::new(p.start[0], p.start[1]), p.subgoal_points(), roles)
+            }
+            (None, Some(s), Some(g)) => (
+                finite_point("start", s)?,
+                vec![finite_point("goal", g)?],
+                Vec::new(),
+            ),
+            _ => {
+                return Err(ConfigError::new_err(
+                    "invalid transport: give a plan, or a start and a goal without a plan",
+                ))
+            }
+        };
+        let wants_walls = cfg.recovery || cfg.safety_margin_m.is_some();
+        let replanner = match plan {
+            Some(p) if wants_walls => Some(Arc::new(
+                tsd_sim::Replanner::for_plan(map, p).map_err(sim_err)?,
+            )),
+            _ => None,
+        };
+        let walls = (replanner.is_none() && cfg.safety_margin_m.is_some())
+            .then(|| Arc::new(WallIndex::new(map)));
+        Ok(TransportSetup {
+            box_start,
+            subgoals,
+            roles,
+            cfg,
+            replanner,
+            walls,
+        })
+    }
 }
 
 impl PyPushEnv {
@@ -202,6 +272,29 @@ impl PyPushEnv {
     fn started(&mut self) {
         self.trail.clear();
         self.trail.push(self.env.info().box_pos);
+        // A reset or a placement by hand ends the transport in progress.
+        self.transport = None;
+    }
+
+    /// `info` as a dict with the transport's keys.
+    fn transport_info_of<'py>(
+        &self,
+        py: Python<'py>,
+        info: &StepInfo,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let Some(t) = self.transport.as_ref() else {
+            return Err(crate::errors::ResetNeeded::new_err(
+                "no transport in progress: call transport_start",
+            ));
+        };
+        let d = info_dict(py, info)?;
+        let k = t.subgoal_index();
+        d.set_item("subgoal_index", k)?;
+        d.set_item("num_subgoals", t.subgoals().len())?;
+        d.set_item("subgoal", point_array(py, t.subgoals()[k]))?;
+        d.set_item("replans", t.replans())?;
+        d.set_item("replanned", self.replanned)?;
+        Ok(d)
     }
 }
 
@@ -218,7 +311,9 @@ impl PyPushEnv {
         Ok(PyPushEnv {
             env: make_env(sle_size, map, cfg)?,
             trail: Vec::new(),
+            setup: None,
             transport: None,
+            replanned: false,
         })
     }
 
@@ -303,71 +398,81 @@ impl PyPushEnv {
         Ok(())
     }
 
-    /// Start a transport (Algorithm 5, one step at a time: `tsd_sim::Transport`) through
-    /// `subgoals` from the current state (after `place_for_transport`). `roles` are the plan's
-    /// sub-goal roles (None: all on the path); `runner` is `paper` (Algorithm 5) or
-    /// `buildings` (entry radius, recovery by re-planning with `sle_size` and
-    /// `max_subgoal_distance`, wall-safe actions); `subgoal_radius` is ε_s and `subgoal_budget`
-    /// the step budget of each sub-goal.
-    #[pyo3(signature = (subgoals, roles = None, runner = "paper", sle_size = 8.0, max_subgoal_distance = None, subgoal_radius = 0.5, subgoal_budget = 1000))]
-    #[allow(clippy::too_many_arguments)] // keyword arguments of a Python method
-    fn transport_start(
+    /// Fix the transport every episode runs (paper Algorithm 5, `tsd_sim::Transport`): through
+    /// `plan`'s sub-goals with their roles, or, without a plan, from `start` straight to `goal`
+    /// (the "without TSD" baseline). `runner` is `paper` (Algorithm 5) or `buildings`
+    /// (passage entries, recovery by re-planning with the plan's own decomposition, wall-safe
+    /// actions); `subgoal_radius` is ε_s and `subgoal_budget` the step budget of each sub-goal
+    /// (None: `SUBGOAL_RADIUS_M` and `SUBGOAL_BUDGET`). The replanner and the walls are built
+    /// here, once; each `transport_start` starts from this setup, never from an earlier episode.
+    #[pyo3(signature = (plan = None, start = None, goal = None, runner = "paper", subgoal_radius = None, subgoal_budget = None))]
+    fn transport_setup(
         &mut self,
-        subgoals: Vec<(f64, f64)>,
-        roles: Option<Vec<String>>,
+        py: Python<'_>,
+        plan: Option<PyRef<'_, PyPlan>>,
+        start: Option<(f64, f64)>,
+        goal: Option<(f64, f64)>,
         runner: &str,
-        sle_size: f64,
-        max_subgoal_distance: Option<f64>,
-        subgoal_radius: f64,
-        subgoal_budget: u32,
+        subgoal_radius: Option<f64>,
+        subgoal_budget: Option<u32>,
     ) -> PyResult<()> {
-        let pts = subgoals
-            .iter()
-            .map(|p| finite_point("subgoal", *p))
-            .collect::<PyResult<Vec<_>>>()?;
-        let roles = roles
-            .unwrap_or_default()
-            .iter()
-            .map(|r| match r.as_str() {
-                "path" => Ok(tsd_decomp::SubgoalRole::Path),
-                "passage_entry" => Ok(tsd_decomp::SubgoalRole::PassageEntry),
-                "passage_exit" => Ok(tsd_decomp::SubgoalRole::PassageExit),
-                other => Err(config_err(
-                    "roles",
-                    other,
-                    "expected \"path\", \"passage_entry\" or \"passage_exit\"",
-                )),
-            })
-            .collect::<PyResult<Vec<_>>>()?;
         let base = tsd_sim::RunnerConfig::named(runner).map_err(sim_err)?;
-        let cfg = tsd_sim::RunnerConfig {
-            subgoal_radius_m: subgoal_radius as f32,
-            budget_per_subgoal: subgoal_budget,
+        let mut cfg = tsd_sim::RunnerConfig {
             trajectory_every: 0,
             ..base
         };
-        let mut t = tsd_sim::Transport::new(&mut self.env, &pts, &roles, &cfg).map_err(sim_err)?;
-        if let (true, Some(d), Some(goal)) = (
-            cfg.recovery || cfg.safety_margin_m.is_some(),
-            max_subgoal_distance,
-            pts.last(),
-        ) {
-            let dcfg = tsd_decomp::DecompConfig::new(sle_size as f32, d as f32);
-            let rp = tsd_sim::Replanner::new(self.env.map(), &dcfg, *goal).map_err(sim_err)?;
-            t = t.with_replanner(std::sync::Arc::new(rp));
+        if let Some(r) = subgoal_radius {
+            cfg.subgoal_radius_m = crate::plan::positive_arg("subgoal_radius", r)?;
         }
-        self.transport = Some(t);
+        if let Some(b) = subgoal_budget {
+            cfg.budget_per_subgoal = b;
+        }
+        cfg.validate().map_err(sim_err)?;
+        let plan = plan.as_ref().map(|p| &p.inner);
+        let setup = py.detach(|| TransportSetup::new(self.env.map(), plan, start, goal, cfg))?;
+        self.transport = None;
+        self.setup = Some(setup);
         Ok(())
     }
 
-    /// One step of the transport: `(observation, reward, terminated, truncated, info)`, with
-    /// `subgoal_index`, `replans` and `replanned` in `info`; terminated on success or
-    /// collision, truncated when a budget is spent.
+    /// Start an episode of the transport fixed by `transport_setup`: the evaluation
+    /// protocol's placement from `seed` (`place_for_transport`: the box at the start jittered by
+    /// ±0.25 m, the robot behind it) and a fresh runner at the first sub-goal.
+    fn transport_start(&mut self, seed: u64) -> PyResult<()> {
+        let Some(setup) = self.setup.as_ref() else {
+            return Err(crate::errors::ResetNeeded::new_err(
+                "no transport is set up: call transport_setup first",
+            ));
+        };
+        self.transport = None;
+        self.env
+            .place_for_transport(setup.box_start, setup.subgoals[0], seed)
+            .map_err(sim_err)?;
+        self.trail.clear();
+        self.trail.push(self.env.info().box_pos);
+        let mut t =
+            tsd_sim::Transport::new(&mut self.env, &setup.subgoals, &setup.roles, &setup.cfg)
+                .map_err(sim_err)?;
+        if let Some(rp) = &setup.replanner {
+            t = t.with_replanner(rp.clone());
+        } else if let Some(w) = &setup.walls {
+            t = t.with_walls(w.clone());
+        }
+        self.transport = Some(t);
+        self.replanned = false;
+        Ok(())
+    }
+
+    /// One step of the transport: `(observation, reward, terminated, truncated, info)`, `info`
+    /// as `transport_info` gives it; terminated on success or collision, truncated when a budget
+    /// is spent (`end_reason` `"truncated"`). The reward is the runner's: +1.0 once for each
+    /// sub-goal the step moves past (the final goal included), else the SLE reward's progress
+    /// terms toward the current sub-goal, or -0.05 on a collision.
     fn transport_step<'py>(&mut self, py: Python<'py>, action: i64) -> PyResult<StepTuple<'py>> {
         let a = checked_action(action, self.env.config().n_actions())?;
         let Some(t) = self.transport.as_mut() else {
             return Err(crate::errors::ResetNeeded::new_err(
-                "no transport in progress: call transport_start after place_for_transport",
+                "no transport in progress: call transport_start",
             ));
         };
         if t.is_done() {
@@ -385,18 +490,27 @@ impl PyPushEnv {
         };
         let s = t.step(&mut self.env, a).map_err(sim_err)?;
         self.trail.push(s.info.box_pos);
-        let info = info_dict(py, &s.info)?;
-        info.set_item("subgoal_index", t.subgoal_index())?;
-        info.set_item("replans", t.replans())?;
-        info.set_item("replanned", s.replanned)?;
-        if s.success {
-            info.set_item("end_reason", "success")?;
-            info.set_item("is_success", true)?;
-        }
+        self.replanned = s.replanned;
         let terminated =
             s.done && (s.success || s.failure == Some(tsd_sim::FailureCause::Collision));
         let truncated = s.done && s.failure == Some(tsd_sim::FailureCause::Budget);
+        let info = self.transport_info_of(py, &s.info)?;
         Ok((self.obs_array(py), s.reward, terminated, truncated, info))
+    }
+
+    /// The transport's state as a dict: the keys of `info()` (the end reason as the runner
+    /// sees it) plus `subgoal_index`, `num_subgoals`, `subgoal` (the current sub-goal),
+    /// `replans` (plans made after the first) and `replanned` (during the last step).
+    fn transport_info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let mut info = self.env.info();
+        if let Some(t) = self.transport.as_ref() {
+            // Before the first step, the env's own end reason is the runner's (none, or a
+            // success when the start already reaches the goal).
+            if t.is_done() && t.steps() == 0 {
+                info.end = EndReason::Success;
+            }
+        }
+        self.transport_info_of(py, &info)
     }
 
     /// The actions the transport's safety mask allows now (all with the paper's runner).
@@ -407,12 +521,15 @@ impl PyPushEnv {
         }
     }
 
-    /// The transport's current sub-goals (they change when the buildings runner re-plans).
+    /// The transport's current sub-goals (they change when the buildings runner re-plans);
+    /// before the first `transport_start`, those of the setup.
     fn transport_subgoals(&self) -> Vec<(f32, f32)> {
-        self.transport
-            .as_ref()
-            .map(|t| t.subgoals().iter().map(|p| (p.x, p.y)).collect())
-            .unwrap_or_default()
+        let pts: &[Vec2] = match (&self.transport, &self.setup) {
+            (Some(t), _) => t.subgoals(),
+            (None, Some(s)) => &s.subgoals,
+            (None, None) => &[],
+        };
+        pts.iter().map(|p| (p.x, p.y)).collect()
     }
 
     /// Override the step limit (None: unlimited) until the next reset.

@@ -38,6 +38,16 @@ mod _tsd {
         m.add(
             "MAX_SUBGOAL_BUDGET",
             tsd_sim::runner::MAX_BUDGET_PER_SUBGOAL,
+        )?;
+        // The runner's defaults (ε_s, m, and the step budget of a sub-goal), for the Python
+        // defaults of Transport-v0 and `evaluate`.
+        m.add(
+            "SUBGOAL_RADIUS_M",
+            f64::from(tsd_sim::runner::DEFAULT_SUBGOAL_RADIUS_M),
+        )?;
+        m.add(
+            "SUBGOAL_BUDGET",
+            tsd_sim::runner::DEFAULT_BUDGET_PER_SUBGOAL,
         )
     }
 }

@@ -62,7 +62,13 @@ fn info_arrays<'py>(
         pairs(|i| [i.box_pos.x, i.box_pos.y]),
     )?;
     put(intern!(py, "goal"), pairs(|i| [i.goal.x, i.goal.y]))?;
+    put(
+        intern!(py, "robot_heading_rad"),
+        scalars(|i| i.robot_heading_rad),
+    )?;
+    put(intern!(py, "box_yaw_rad"), scalars(|i| i.box_yaw_rad))?;
     put(intern!(py, "box_goal_distance_m"), scalars(|i| i.d_og_m))?;
+    put(intern!(py, "robot_box_distance_m"), scalars(|i| i.d_ro_m))?;
     put(intern!(py, "box_travel_m"), scalars(|i| i.box_travel_m))?;
     put(intern!(py, "robot_travel_m"), scalars(|i| i.robot_travel_m))?;
     let steps: Vec<u32> = infos.iter().map(|i| i.steps).collect();

@@ -45,6 +45,14 @@ pub const MAX_BUDGET_PER_SUBGOAL: u32 = 100_000;
 /// The most re-plans of one transport [`RunnerConfig::max_replans`] takes.
 pub const MAX_REPLANS: u32 = 1000;
 
+/// The sub-goal tolerance ε_s of Algorithm 5, m ([`RunnerConfig::subgoal_radius_m`]'s
+/// default; `tsd._tsd.SUBGOAL_RADIUS_M` in Python).
+pub const DEFAULT_SUBGOAL_RADIUS_M: f32 = 0.5;
+
+/// The step budget of each sub-goal of Algorithm 5 ([`RunnerConfig::budget_per_subgoal`]'s
+/// default; `tsd._tsd.SUBGOAL_BUDGET` in Python).
+pub const DEFAULT_BUDGET_PER_SUBGOAL: u32 = 1000;
+
 /// Parameters of [`run_transport`] and [`Transport`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -82,9 +90,9 @@ pub struct RunnerConfig {
 impl Default for RunnerConfig {
     fn default() -> Self {
         RunnerConfig {
-            subgoal_radius_m: 0.5,
+            subgoal_radius_m: DEFAULT_SUBGOAL_RADIUS_M,
             goal_radius_m: None,
-            budget_per_subgoal: 1000,
+            budget_per_subgoal: DEFAULT_BUDGET_PER_SUBGOAL,
             trajectory_every: 5,
             entry_radius_m: None,
             recovery: false,
@@ -248,6 +256,19 @@ impl Replanner {
         })
     }
 
+    /// A replanner for `plan`'s task (to its goal) on `map`, with the decomposition `plan`
+    /// records: its L, d_max and clearance (the settings a plan does not record are
+    /// [`DecompConfig`]'s defaults, those of [`tsd_decomp::decompose`] with L and d_max).
+    pub fn for_plan(map: &Map, plan: &Plan) -> Result<Replanner> {
+        let cfg = DecompConfig {
+            sle_size_m: plan.sle_size_m,
+            max_subgoal_distance_m: plan.max_subgoal_distance_m,
+            clearance_m: plan.clearance_m,
+            ..DecompConfig::default()
+        };
+        Replanner::new(map, &cfg, Vec2::new(plan.goal[0], plan.goal[1]))
+    }
+
     /// The map's wall index.
     pub fn walls(&self) -> &WallIndex {
         self.decomposer.walls()
@@ -332,6 +353,10 @@ pub struct Transport {
     stall_since: u32,
     allowed: Vec<bool>,
     plan: Option<Plan>,
+    /// The walls the safety mask keeps the robot from: the replanner's, else built from the
+    /// env's map on the first [`Transport::allowed_actions`] (without decomposition there is
+    /// no replanner, and the mask still applies).
+    walls: Option<Arc<WallIndex>>,
 }
 
 impl Transport {
@@ -400,6 +425,7 @@ impl Transport {
             stall_since: 0,
             allowed: vec![true; env.config().actions.len()],
             plan: None,
+            walls: None,
         };
         if let Err(e) = env.set_goal(t.subgoals[0]) {
             env.set_step_limit(saved_limit);
@@ -413,9 +439,17 @@ impl Transport {
         Ok(t)
     }
 
-    /// Give the transport a replanner (recovery and safety use it).
+    /// Give the transport a replanner (recovery uses it; the safety mask uses its walls).
     pub fn with_replanner(mut self, replanner: Arc<Replanner>) -> Transport {
+        self.walls = None;
         self.replanner = Some(replanner);
+        self
+    }
+
+    /// Give the safety mask the walls of the env's map, built once by the caller (without
+    /// them and without a replanner, the first [`Transport::allowed_actions`] builds them).
+    pub fn with_walls(mut self, walls: Arc<WallIndex>) -> Transport {
+        self.walls = Some(walls);
         self
     }
 
@@ -476,15 +510,23 @@ impl Transport {
         self.stall_since = 0;
     }
 
-    /// The actions allowed now (all, unless `safety_margin_m` is set and a replanner gives the
-    /// walls): an action is masked when the robot's predicted disc after half and after all of
-    /// the control period comes within the margin of a wall. Turning in place never is.
+    /// The actions allowed now (all, unless `safety_margin_m` is set): an action is masked when
+    /// the robot's predicted disc after half and after all of the control period comes within
+    /// the margin of a wall. Turning in place never is. The walls are the replanner's, else
+    /// those of the env's map (with or without decomposition alike).
     pub fn allowed_actions(&mut self, env: &PushEnv) -> &[bool] {
         self.allowed.fill(true);
-        let (Some(margin), Some(rp)) = (self.cfg.safety_margin_m, &self.replanner) else {
+        let Some(margin) = self.cfg.safety_margin_m else {
             return &self.allowed;
         };
-        let walls = rp.walls();
+        if self.replanner.is_none() && self.walls.is_none() {
+            self.walls = Some(Arc::new(WallIndex::new(env.map())));
+        }
+        let walls: &WallIndex = match (&self.replanner, &self.walls) {
+            (Some(rp), _) => rp.walls(),
+            (None, Some(w)) => w,
+            (None, None) => return &self.allowed,
+        };
         let cfg = env.config();
         let r = cfg.physics.robot_radius_m + cfg.physics.collision_margin_m + margin;
         let (p, th) = env.world().robot_pose();
@@ -528,6 +570,7 @@ impl Transport {
         if self.cfg.safety_margin_m.is_some() && self.allowed.iter().any(|x| !*x) {
             self.masked_steps += 1;
         }
+        let before_step = env.info();
         let r = env.step(action)?;
         self.steps += 1;
         self.budget_used += 1;
@@ -549,6 +592,7 @@ impl Transport {
         }
         let before = self.k;
         let success = self.advance(env)?;
+        out.reward = step_reward(env.config(), &before_step, &r, self.k - before);
         if self.k != before {
             self.budget_used = 0;
             out.advanced = true;
@@ -644,11 +688,18 @@ impl Transport {
         Ok(true)
     }
 
+    /// End the transport with this step; its info's end reason says how (a spent budget is
+    /// `Truncated`, as the env's own step limit would be).
     fn end(&mut self, mut out: TransportStep, failure: Option<FailureCause>) -> TransportStep {
         self.status = Status::Done(failure);
         out.done = true;
         out.success = failure.is_none();
         out.failure = failure;
+        out.info.end = match failure {
+            None => EndReason::Success,
+            Some(FailureCause::Collision) => EndReason::Collision,
+            Some(FailureCause::Budget) => EndReason::Truncated,
+        };
         out
     }
 
@@ -676,6 +727,32 @@ impl Transport {
             masked_steps: self.masked_steps,
             box_trajectory: trajectory,
         }
+    }
+}
+
+/// The reward of a transport step that was not a collision (the env's own reward is kept for
+/// those): the env's success reward (+1.0) once for each of the `reached` sub-goals the step
+/// moved past (the final goal included), else the progress terms of the SLE reward toward the
+/// sub-goal in force during the step (paper Eq. 5), `before` being the env's state before it.
+///
+/// The env alone would pay +1.0 only within its `success_radius_m` (0.25 m) of the current
+/// sub-goal, on every step the box spends there: never at an intermediate sub-goal left at
+/// ε_s = 0.5 m, and several times for one sub-goal with a smaller ε_s.
+fn step_reward(
+    cfg: &crate::EnvConfig,
+    before: &StepInfo,
+    r: &crate::StepResult,
+    reached: usize,
+) -> f32 {
+    if r.info.end == EndReason::Collision {
+        r.reward
+    } else if reached > 0 {
+        cfg.reward_success * reached as f32
+    } else if r.info.end == EndReason::Success {
+        // Within the env's radius but not the runner's: the progress, not the env's bonus.
+        cfg.w_o * (before.d_og_m - r.info.d_og_m) + cfg.w_r * (before.d_ro_m - r.info.d_ro_m)
+    } else {
+        r.reward
     }
 }
 
