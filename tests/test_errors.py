@@ -330,7 +330,11 @@ def test_numpy_numbers_are_numbers_and_floats_are_not_truncated_to_ints() -> Non
 def test_an_initial_model_of_other_sizes_names_hidden(tmp_path: Path) -> None:
     with pytest.raises(tsd.ConfigError, match="hidden.*initial model"):
         tsd.train(
-            6.0, init_model="sle6", config={"hidden": [8]}, max_episodes=1, progress=False,
+            6.0,
+            init_model="sle6",
+            config={"hidden": [8]},
+            max_episodes=1,
+            progress=False,
             out=tmp_path / "run",
         )
     assert not (tmp_path / "run").exists(), "a refused run left its folder behind"

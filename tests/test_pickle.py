@@ -113,7 +113,10 @@ def test_a_copy_made_mid_episode_continues_it(copier: Any) -> None:
         "Transport paper": lambda: tsd.TransportEnv(map="corridor", max_subgoal_distance=2.0),
         # Re-plans before the copy: the copy must continue from the re-plan.
         "Transport buildings": lambda: tsd.TransportEnv(
-            map=str(floor), sle_size=12.0, max_subgoal_distance=4.0, runner="buildings",
+            map=str(floor),
+            sle_size=12.0,
+            max_subgoal_distance=4.0,
+            runner="buildings",
             subgoal_budget=20,
         ),
     }

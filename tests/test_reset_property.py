@@ -75,8 +75,9 @@ def _episode(env: gym.Env[Any, Any], seed: int, action_seed: int) -> list[Any]:
     return out
 
 
-def _run_history(env: gym.Env[Any, Any], ops: list[tuple[Any, ...]]) -> None:
-    started = False
+def _run_history(env: gym.Env[Any, Any], ops: list[tuple[Any, ...]], started: bool) -> bool:
+    """Run ``ops`` on ``env`` (in an episode or not, as ``started`` says); whether it ends in
+    an episode."""
     for op in ops:
         if op[0] == "reset":
             env.reset(seed=op[1])
@@ -99,15 +100,18 @@ def _run_history(env: gym.Env[Any, Any], ops: list[tuple[Any, ...]]) -> None:
         else:
             with pytest.raises((tsd.ActionError, gym.error.ResetNeeded)):
                 env.step(op[1])
+    return started
 
 
 _reference: dict[tuple[str, int, int], list[Any]] = {}
 _envs: dict[str, gym.Env[Any, Any]] = {}
+#: Whether each shared environment is in an episode (after the example before).
+_in_episode: dict[str, bool] = {}
 
 
 @pytest.mark.parametrize("kind", list(SINGLE_ENVS))
 @settings(
-    max_examples=12,
+    max_examples=25,
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
     derandomize=True,
@@ -124,8 +128,9 @@ def test_reset_with_a_seed_replays_the_episode_whatever_came_before(
     if kind not in _envs:
         _envs[kind] = SINGLE_ENVS[kind]()
     env = _envs[kind]
-    _run_history(env, ops)
+    _run_history(env, ops, _in_episode.get(kind, False))
     got = _episode(env, seed, action_seed)
+    _in_episode[kind] = not (got[-1][2] or got[-1][3]) if len(got) > 2 else True
     want = _reference[key]
     assert len(got) == len(want), f"{kind}: {len(got) - 1} steps, a fresh env takes {len(want) - 1}"
     for i, (g, w) in enumerate(zip(got, want)):
@@ -194,7 +199,7 @@ def test_vector_reset_with_a_seed_replays_the_episodes_whatever_came_before(
     if "vector" not in _venvs:
         _venvs["vector"] = make()
     env = _venvs["vector"]
-    started = False
+    started = "vector" in _in_episode
     for op in ops:
         if op[0] == "reset":
             env.reset(seed=op[1])
@@ -212,6 +217,7 @@ def test_vector_reset_with_a_seed_replays_the_episodes_whatever_came_before(
             with pytest.raises((tsd.ActionError, gym.error.ResetNeeded)):
                 env.step(np.asarray(op[1]))
     got = _vector_episode(env, seed, action_seed)
+    _in_episode["vector"] = True
     want = _vreference[key]
     for i, (g, w) in enumerate(zip(got, want)):
         assert g == w, f"vector env: step {i} differs from a fresh env's after history {ops}"

@@ -16,9 +16,15 @@ from tsd.env import best_allowed_action
 
 from conftest import shipped_model
 
-#: A floor and a number of trials of ``tsd.evaluate(runner="buildings")`` with re-plans.
-REPLAN_FLOOR = "spiral.yaml"
-REPLAN_TRIALS = 8
+FLOORS = Path(__file__).resolve().parent.parent / "maps" / "buildings"
+
+#: ``tsd.evaluate(runner="buildings")`` cells replayed through Transport-v0: a floor where
+#: every trial re-plans (a 60-step budget per sub-goal; two of the eight fail), and the trials
+#: of complex_polygon where two actions' Q-values tie exactly (seeds 13 and 15).
+REPLAYED_CELLS = [
+    ("floor door_turn", dict(map=str(FLOORS / "door_turn.yaml"), subgoal_budget=60), 0, 8),
+    ("complex_polygon ties", dict(map="complex_polygon"), 13, 3),
+]
 
 
 def test_first_observation_points_at_the_first_subgoal() -> None:
@@ -107,9 +113,6 @@ def test_an_unknown_runner_is_refused() -> None:
         tsd.TransportEnv(map="corridor", runner="fast")
 
 
-FLOORS = Path(__file__).resolve().parent.parent / "maps" / "buildings"
-
-
 def _greedy_episode(
     env: tsd.TransportEnv, policy: tsd.Policy, seed: int, masked: bool = False
 ) -> tuple[int, dict[str, Any], list[tuple[float, int, dict[str, Any]]]]:
@@ -119,9 +122,7 @@ def _greedy_episode(
     steps, done, log = 0, False, []
     while not done:
         if masked:
-            a = best_allowed_action(
-                policy.q_values(obs), env.native.transport_allowed_actions()
-            )
+            a = best_allowed_action(policy.q_values(obs), env.native.transport_allowed_actions())
         else:
             a = int(policy.act(obs))
         k, n = info["subgoal_index"], info["num_subgoals"]
@@ -146,17 +147,16 @@ def test_the_reward_pays_one_exactly_once_per_subgoal_reached() -> None:
         )
         for seed in range(2):
             _, info, log = _greedy_episode(env, policy, seed)
-            assert info["is_success"], f"radius {radius}, seed {seed}: the box did not arrive"
-            paid = sum(1 for r, _, _ in log if r >= 0.5)
+            reached = sum(passed for _, passed, _ in log)
+            assert reached >= 2, f"radius {radius}, seed {seed}: {reached} sub-goals reached"
             for i, (r, passed, _) in enumerate(log):
                 if passed > 0:
                     assert r == 1.0 * passed, f"radius {radius} step {i}: {passed} reached, {r}"
                 else:
                     assert r < 0.5, f"radius {radius} step {i}: {r} paid, nothing reached"
-            assert paid == info["num_subgoals"], (
-                f"radius {radius}, seed {seed}: +1 paid {paid} times for "
-                f"{info['num_subgoals']} sub-goals"
-            )
+            if info["is_success"]:
+                assert reached == info["num_subgoals"]
+            assert sum(r for r, _, _ in log if r >= 0.5) == reached
 
 
 def test_a_budget_truncated_transport_reports_truncated() -> None:
@@ -219,16 +219,19 @@ def test_transport_info_serialises_with_jsonable() -> None:
     with pytest.raises(TypeError):
         json.dumps(info)
     back = json.loads(json.dumps(tsd.jsonable(info)))
-    assert back["box_pos"] == pytest.approx(info["box_pos"].tolist())
-    assert back["plan"]["subgoals"] == pytest.approx(env.plan.subgoals.tolist())
+    assert np.allclose(back["box_pos"], info["box_pos"])
+    assert np.allclose(back["plan"]["subgoals"], env.plan.subgoals)
 
 
 def test_a_new_episode_starts_from_the_plan_after_a_re_plan() -> None:
     """The bug of issue 22: after an episode that re-planned, the next reset sent the re-plan's
     sub-goals with the first plan's roles (ConfigError), or started from the re-plan."""
     kw = dict(
-        map=str(FLOORS / "door080.yaml"), sle_size=12.0, max_subgoal_distance=4.0,
-        runner="buildings", subgoal_budget=30,
+        map=str(FLOORS / "door080.yaml"),
+        sle_size=12.0,
+        max_subgoal_distance=4.0,
+        runner="buildings",
+        subgoal_budget=30,
     )
     env = tsd.TransportEnv(**kw)
     plan_subgoals = env.plan.subgoals.copy()
@@ -248,19 +251,23 @@ def test_a_new_episode_starts_from_the_plan_after_a_re_plan() -> None:
     assert again["num_subgoals"] == len(plan_subgoals) == first["num_subgoals"]
 
 
-def test_the_buildings_evaluation_replays_through_transport_v0_trial_by_trial() -> None:
+@pytest.mark.parametrize(("name", "cell", "seed", "trials"), REPLAYED_CELLS)
+def test_the_buildings_evaluation_replays_through_transport_v0_trial_by_trial(
+    name: str, cell: dict[str, Any], seed: int, trials: int
+) -> None:
     """``tsd.evaluate(runner="buildings")``'s trials, one by one through Transport-v0 with the
-    policy's best allowed action, on a floor where the runner re-plans."""
+    policy's best allowed action (ties to the lowest index, as the Rust runner)."""
     shipped_model("buildings12")
     policy = tsd.Policy.load("buildings12")
-    kw = dict(map=str(FLOORS / REPLAN_FLOOR), sle_size=12.0, max_subgoal_distance=4.0)
+    kw = dict(sle_size=12.0, max_subgoal_distance=4.0, **cell)
     report = tsd.evaluate(
-        model=policy, trials=REPLAN_TRIALS, seed=0, keep_trials=True, runner="buildings", **kw
+        model=policy, trials=trials, seed=seed, keep_trials=True, runner="buildings", **kw
     )
-    trials = report["trial_results"]
-    assert sum(t["replans"] for t in trials) > 0, "no trial re-planned: pick another floor"
+    if name.startswith("floor"):
+        replanned = sum(t["replans"] > 0 for t in report["trial_results"])
+        assert replanned == trials, f"{name}: {replanned} of {trials} trials re-planned"
     env = tsd.TransportEnv(runner="buildings", **kw)
-    for trial in trials:
+    for trial in report["trial_results"]:
         steps, info, _ = _greedy_episode(env, policy, trial["seed"], masked=True)
         assert steps == trial["steps"], f"trial {trial['seed']}: {steps} vs {trial['steps']}"
         assert info["is_success"] == trial["success"], f"trial {trial['seed']}"

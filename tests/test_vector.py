@@ -131,9 +131,18 @@ def test_vector_info_has_every_key_its_docstring_lists_equal_to_the_single_envs(
         *_, vinfo = venv.step(np.array([0, 1, 3]))
         infos = [e.step(a)[4] for e, a in zip(envs, [0, 1, 3])]
     keys = (
-        "robot_pos", "robot_heading_rad", "box_pos", "box_yaw_rad", "goal",
-        "box_goal_distance_m", "robot_box_distance_m", "box_travel_m", "robot_travel_m",
-        "steps", "end_reason", "is_success",
+        "robot_pos",
+        "robot_heading_rad",
+        "box_pos",
+        "box_yaw_rad",
+        "goal",
+        "box_goal_distance_m",
+        "robot_box_distance_m",
+        "box_travel_m",
+        "robot_travel_m",
+        "steps",
+        "end_reason",
+        "is_success",
     )
     for key in keys:
         assert key in vinfo and f"_{key}" in vinfo, f"info lacks {key}"
@@ -150,5 +159,5 @@ def test_vector_info_serialises_with_jsonable() -> None:
     with pytest.raises(TypeError):
         json.dumps(info)
     back = json.loads(json.dumps(tsd.jsonable(info)))
-    assert back["box_pos"] == pytest.approx(info["box_pos"].tolist())
+    assert np.allclose(back["box_pos"], info["box_pos"])
     assert back["end_reason"] == ["none", "none"]

@@ -90,9 +90,7 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
         self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_width = check_int("render_width", render_width)
         cfg = _merge_config(config, n_rays, max_steps, lidar_noise_std)
-        self._native = _tsd.VectorPushEnv(
-            num_envs, sle_size=sle_size, config=_config_json(cfg)
-        )
+        self._native = _tsd.VectorPushEnv(num_envs, sle_size=sle_size, config=_config_json(cfg))
         self.num_envs = num_envs
         self.sle_size = float(sle_size)
         bounds = _tsd.Map.square(float(sle_size)).bounds
