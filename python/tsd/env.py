@@ -349,7 +349,7 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__init__(**state["init_args"])  # type: ignore[misc]
         _restore_rng(self, state)
-        ep: Optional[_Episode] = state["episode"]
+        ep: Optional[_Episode] = state.get("episode")
         if ep is not None:
             self._env.reset(ep.seed)
             if ep.goal is not None:
@@ -589,7 +589,7 @@ class TransportEnv(gym.Env[ObsType, ActType]):
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__init__(**state["init_args"])  # type: ignore[misc]
         _restore_rng(self, state)
-        ep: Optional[_Episode] = state["episode"]
+        ep: Optional[_Episode] = state.get("episode")
         if ep is not None:
             self._env.transport_start(ep.seed)
             self._needs_reset = _replay(self._env.transport_step, ep)
@@ -628,7 +628,7 @@ def _state(env: Union[PushBoxEnv, TransportEnv]) -> dict[str, Any]:
 
 def _restore_rng(env: gym.Env[Any, Any], state: dict[str, Any]) -> None:
     env._np_random = state["np_random"]
-    env._np_random_seed = state["np_random_seed"]
+    env._np_random_seed = state.get("np_random_seed")
 
 
 def _replay(step: Any, ep: _Episode) -> bool:

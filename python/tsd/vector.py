@@ -224,5 +224,5 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__init__(**state["init_args"])  # type: ignore[misc]
         self._rngs = state["rngs"]
-        self._seeds = state["seeds"]
-        self._copy = bool(state["mid_episode"])
+        self._seeds = state.get("seeds", [None] * self.num_envs)
+        self._copy = bool(state.get("mid_episode", False))
