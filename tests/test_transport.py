@@ -19,11 +19,13 @@ from conftest import shipped_model
 FLOORS = Path(__file__).resolve().parent.parent / "maps" / "buildings"
 
 #: ``tsd.evaluate(runner="buildings")`` cells replayed through Transport-v0: a floor where
-#: every trial re-plans (a 60-step budget per sub-goal; two of the eight fail), and the trials
-#: of complex_polygon where two actions' Q-values tie exactly (seeds 13 and 15).
+#: every trial re-plans (a 60-step budget per sub-goal; two of the eight fail), and two trials
+#: whose steps the one tie rule changed (``tsd eval`` took the last of equal Q-values:
+#: door_turn trial 4 took 296 steps, now 295; switchback trial 17 926, now 911).
 REPLAYED_CELLS = [
     ("floor door_turn", dict(map=str(FLOORS / "door_turn.yaml"), subgoal_budget=60), 0, 8),
-    ("complex_polygon ties", dict(map="complex_polygon"), 13, 3),
+    ("tie door_turn", dict(map=str(FLOORS / "door_turn.yaml")), 4, 1),
+    ("tie switchback", dict(map=str(FLOORS / "switchback.yaml")), 17, 1),
 ]
 
 
