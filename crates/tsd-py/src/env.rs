@@ -406,6 +406,7 @@ impl PyPushEnv {
     /// (None: `SUBGOAL_RADIUS_M` and `SUBGOAL_BUDGET`). The replanner and the walls are built
     /// here, once; each `transport_start` starts from this setup, never from an earlier episode.
     #[pyo3(signature = (plan = None, start = None, goal = None, runner = "paper", subgoal_radius = None, subgoal_budget = None))]
+    #[allow(clippy::too_many_arguments)] // keyword arguments of a Python method
     fn transport_setup(
         &mut self,
         py: Python<'_>,

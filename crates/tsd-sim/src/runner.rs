@@ -258,7 +258,7 @@ impl Replanner {
 
     /// A replanner for `plan`'s task (to its goal) on `map`, with the decomposition `plan`
     /// records: its L, d_max and clearance (the settings a plan does not record are
-    /// [`DecompConfig`]'s defaults, those of [`tsd_decomp::decompose`] with L and d_max).
+    /// [`DecompConfig`]'s defaults, those of [`tsd_decomp::decompose()`] with L and d_max).
     pub fn for_plan(map: &Map, plan: &Plan) -> Result<Replanner> {
         let cfg = DecompConfig {
             sle_size_m: plan.sle_size_m,
