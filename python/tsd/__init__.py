@@ -16,6 +16,8 @@ runs and fans evaluation cells out as Ray tasks.
 
 from __future__ import annotations
 
+import os as _os
+
 import gymnasium as _gym
 
 from tsd._tsd import (
@@ -41,6 +43,7 @@ from tsd._tsd import (
     maps,
     soup,
 )
+from tsd._tsd import _THREAD_ENV as _thread_env
 from tsd.env import PushBoxEnv, TransportEnv, jsonable
 from tsd.training import EvalRecord, EvalResult, TrainReport, train, train_config
 from tsd.vector import PushBoxVectorEnv
@@ -79,7 +82,12 @@ __all__ = [
 ]
 
 
-def _register() -> None:
+def _register()
+
+# The extension pinned RAYON_NUM_THREADS (and TSD_PINNED_RAYON_NUM_THREADS) in the C
+# environment when it was loaded; Python's `os.environ`, read at start-up, shows them too.
+for _key, _value in _thread_env:
+    _os.environ.setdefault(_key, _value) -> None:
     """Register the Gymnasium ids (idempotent: re-importing does not warn)."""
     registry = _gym.envs.registration.registry
     if "tsd/PushBox-v0" not in registry:

@@ -10,6 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 __version__: str
 MAX_SUBGOAL_BUDGET: int
+_THREAD_ENV: list[tuple[str, str]]
 DEFAULT_SLE_SIZE_M: float
 SUBGOAL_RADIUS_M: float
 SUBGOAL_BUDGET: int
@@ -309,8 +310,8 @@ def evaluate(
     seed: int = 0,
     start: Optional[tuple[float, float]] = None,
     goal: Optional[tuple[float, float]] = None,
-    subgoal_radius: float = 0.5,
-    subgoal_budget: int = 1000,
+    subgoal_radius: float = ...,  # SUBGOAL_RADIUS_M
+    subgoal_budget: int = ...,  # SUBGOAL_BUDGET
     keep_trials: bool = False,
     runner: Optional[str] = None,
     models: Optional[str] = None,

@@ -418,8 +418,11 @@ class TransportEnv(gym.Env[ObsType, ActType]):
     ```
 
     - ``map``: a bundled name, a path to a map file, or a :class:`tsd.Map`.
-    - ``sle_size``, ``max_subgoal_distance``: the decomposition (``max_subgoal_distance`` at
-      most ``sle_size / 2``; None for no decomposition).
+    - ``sle_size``, ``max_subgoal_distance``: the decomposition, by default that of
+      ``tsd decompose``, ``tsd eval`` and ``tsd.decompose``: ``sle_size`` 12 m
+      (``_tsd.DEFAULT_SLE_SIZE_M``) and ``max_subgoal_distance="auto"``, min(``sle_size`` / 2,
+      4 m) (``_tsd.default_max_subgoal_distance``); a distance at most ``sle_size / 2``; None
+      for no decomposition.
     - ``start``, ``goal``: the task, default the map's own.
     - ``subgoal_radius``, ``subgoal_budget``: ε_s and the step budget per sub-goal.
     - ``runner``: ``"paper"`` (Algorithm 5, the default) or ``"buildings"`` (doorway entries
@@ -439,8 +442,8 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         render_mode: Optional[str] = None,
         *,
         map: Union[str, Map, Any] = "corridor",
-        sle_size: float = 8.0,
-        max_subgoal_distance: Optional[float] = 2.0,
+        sle_size: float = _tsd.DEFAULT_SLE_SIZE_M,
+        max_subgoal_distance: Union[float, None, str] = "auto",
         start: Optional[tuple[float, float]] = None,
         goal: Optional[tuple[float, float]] = None,
         subgoal_radius: float = SUBGOAL_RADIUS_M,
@@ -488,6 +491,11 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         cfg = _merge_config(config, n_rays, None, lidar_noise_std)
         self._env = _tsd.PushEnv(map=the_map, config=_config_json(cfg))
         self.plan: Optional[Plan]
+        if isinstance(max_subgoal_distance, str) and max_subgoal_distance != "auto":
+            raise ConfigError(
+                f"invalid max_subgoal_distance = {max_subgoal_distance!r}: expected a distance, "
+                "'auto' (min(sle_size / 2, 4 m)) or None (no decomposition)"
+            )
         if max_subgoal_distance is None:
             s, g = _task(the_map, start, goal)
             self.plan = None
@@ -505,7 +513,9 @@ class TransportEnv(gym.Env[ObsType, ActType]):
                 start=start,
                 goal=goal,
                 sle_size=sle_size,
-                max_subgoal_distance=max_subgoal_distance,
+                max_subgoal_distance=(
+                    None if max_subgoal_distance == "auto" else max_subgoal_distance
+                ),
             )
             self.start = self.plan.start
             # The native runner keeps the plan; every reset starts from it (a re-plan lasts

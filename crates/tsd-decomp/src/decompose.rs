@@ -21,8 +21,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::box_clearance::DEFAULT_CLEARANCE_M;
 use crate::clip::free_space_in_square;
-use crate::map::DEFAULT_CLEARANCE_M;
 use crate::midpoints::{arc_lengths, fill_segment, midpoint_chain, segment_clear, MidpointConfig};
 use crate::passages::{align_doorways, find_passages, SubgoalRole};
 use crate::{ClearanceField, DecompError, Map, Plan, Result, SubTaskSpace, Vec2, WallIndex};

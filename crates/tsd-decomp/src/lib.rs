@@ -4,6 +4,7 @@
 //! All coordinates are metres in the map frame, `f32`, as [`Vec2`] (glam's, re-exported by
 //! parry2d): the one math type of the project's public API.
 
+pub mod box_clearance;
 pub mod clearance;
 pub mod clip;
 pub mod coarse;

@@ -27,8 +27,7 @@ use serde::{Deserialize, Serialize};
 use crate::geometry::{self, orient, point_segment_distance, segments_intersect};
 use crate::{DecompError, Result, Vec2};
 
-/// The default clearance for a map's task: the box's half-diagonal (0.4 m box) plus 0.1 m.
-pub const DEFAULT_CLEARANCE_M: f32 = 0.282_842_7 + 0.1;
+pub use crate::box_clearance::DEFAULT_CLEARANCE_M;
 
 /// The largest coordinate of a map, m: beyond it the spacing of `f32` values exceeds 6 cm.
 pub const MAX_COORD_M: f32 = 1_000_000.0;
@@ -394,23 +393,6 @@ impl Map {
         BUNDLED.iter().map(|(n, _)| *n).collect()
     }
 
-    /// A bundled name, or else a path to a map file.
-    pub fn resolve(name_or_path: &str) -> Result<Map> {
-        if BUNDLED.iter().any(|(n, _)| *n == name_or_path) {
-            Map::bundled(name_or_path)
-        } else if crate::rosmap::is_ros_yaml(Path::new(name_or_path)) {
-            crate::rosmap::load_ros_map(
-                Path::new(name_or_path),
-                &crate::rosmap::RosImportConfig::default(),
-                None,
-            )
-        } else if Path::new(name_or_path).exists() || name_or_path.contains(['/', '.']) {
-            Map::load(name_or_path)
-        } else {
-            Map::bundled(name_or_path)
-        }
-    }
-
     /// The walled `size × size` square of the standard learning environment, corner at the origin.
     pub fn square(size: f32) -> Map {
         Map {
@@ -555,7 +537,7 @@ impl Map {
                     ));
                 }
                 let d = self.distance_to_walls(p);
-                let min = crate::MIN_CLEARANCE_M;
+                let min = crate::box_clearance::MIN_CLEARANCE_M;
                 if d < min {
                     return Err(err(
                         what.into(),

@@ -26,8 +26,9 @@ use std::collections::{BinaryHeap, HashMap};
 
 use serde::{Deserialize, Serialize};
 
+use crate::box_clearance::DEFAULT_CLEARANCE_M;
+pub use crate::box_clearance::MIN_CLEARANCE_M;
 use crate::grid_astar::{grid_astar, Goal};
-use crate::map::DEFAULT_CLEARANCE_M;
 use crate::{ClearanceField, DecompError, Map, Result, Vec2, WallIndex};
 
 /// Parameters of midpoint generation (Algorithm 2).
@@ -68,10 +69,6 @@ impl Default for MidpointConfig {
         }
     }
 }
-
-/// The least clearance a plan keeps by default where passages are narrow: the box's half-width
-/// (0.2 m) plus 5 cm, m. Squarely aligned, a box centred this far from a wall does not touch it.
-pub const MIN_CLEARANCE_M: f32 = 0.25;
 
 impl MidpointConfig {
     /// Check every field's range; errors are [`DecompError::BadParameter`].

@@ -87,6 +87,23 @@ use serde::{Deserialize, Serialize};
 
 use crate::{DecompError, Map, Polygon, Result, Task, Vec2};
 
+impl Map {
+    /// A bundled name, or else a path to a map file: a ROS map_server YAML (read with the
+    /// default import settings) or a TOML map.
+    pub fn resolve(name_or_path: &str) -> Result<Map> {
+        let path = Path::new(name_or_path);
+        if Map::bundled_names().contains(&name_or_path) {
+            Map::bundled(name_or_path)
+        } else if is_ros_yaml(path) {
+            load_ros_map(path, &RosImportConfig::default(), None)
+        } else if path.exists() || name_or_path.contains(['/', '.']) {
+            Map::load(name_or_path)
+        } else {
+            Map::bundled(name_or_path)
+        }
+    }
+}
+
 /// Options of the conversion from an occupancy grid to a [`Map`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

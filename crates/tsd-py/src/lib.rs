@@ -34,6 +34,13 @@ mod _tsd {
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
         tsd_dqn::pin_matmul_threads(false);
+        // What the pin set in the C environment, for `import tsd` to show in `os.environ`
+        // (which Python read once, at start-up).
+        let pinned: Vec<(String, String)> = ["RAYON_NUM_THREADS", tsd_dqn::PINNED_THREADS_VAR]
+            .into_iter()
+            .filter_map(|k| std::env::var(k).ok().map(|v| (k.to_string(), v)))
+            .collect();
+        m.add("_THREAD_ENV", pinned)?;
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
         m.add("DEFAULT_SLE_SIZE_M", tsd_decomp::DEFAULT_SLE_SIZE_M)?;
         m.add(

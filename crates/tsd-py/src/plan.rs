@@ -156,12 +156,14 @@ impl PyPlan {
     /// The role of each sub-goal: `"path"`, `"passage_entry"` (on a doorway's axis before it)
     /// or `"passage_exit"` (past it).
     #[getter]
-    fn subgoal_roles(&self) -> Vec<&'static str> {
+    fn subgoal_roles(&self) -> PyResult<Vec<String>> {
+        // The names are the enum's serde names, as in the plan's JSON.
         (0..self.inner.subgoals.len())
-            .map(|i| match self.inner.subgoal_role(i) {
-                tsd_decomp::SubgoalRole::Path => "path",
-                tsd_decomp::SubgoalRole::PassageEntry => "passage_entry",
-                tsd_decomp::SubgoalRole::PassageExit => "passage_exit",
+            .map(|i| match serde_json::to_value(self.inner.subgoal_role(i)) {
+                Ok(serde_json::Value::String(name)) => Ok(name),
+                other => Err(PlanError::new_err(format!(
+                    "sub-goal {i}: its role did not serialise to a name ({other:?})"
+                ))),
             })
             .collect()
     }

@@ -434,8 +434,7 @@ pub(crate) fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, E
 /// `warning` when L is not the model's own; `picture` is always None).
 #[pyfunction]
 #[pyo3(
-    signature = (map, model = None, sle_size = None, max_subgoal_distance = None, trials = 200, seed = 0, start = None, goal = None, subgoal_radius = 0.5, subgoal_budget = 1000, keep_trials = false, runner = None, models = None, paper = false, tsd = true, gif = None, gif_trial = 0, gif_every = None),
-    text_signature = "(map, model=None, sle_size=None, max_subgoal_distance=None, trials=200, seed=0, start=None, goal=None, subgoal_radius=0.5, subgoal_budget=1000, keep_trials=False, runner=None, models=None, paper=False, tsd=True, gif=None, gif_trial=0, gif_every=None)"
+    signature = (map, model = None, sle_size = None, max_subgoal_distance = None, trials = 200, seed = 0, start = None, goal = None, subgoal_radius = tsd_sim::runner::DEFAULT_SUBGOAL_RADIUS_M as f64, subgoal_budget = tsd_sim::runner::DEFAULT_BUDGET_PER_SUBGOAL, keep_trials = false, runner = None, models = None, paper = false, tsd = true, gif = None, gif_trial = 0, gif_every = None)
 )]
 #[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
 pub fn evaluate<'py>(
