@@ -82,12 +82,7 @@ __all__ = [
 ]
 
 
-def _register()
-
-# The extension pinned RAYON_NUM_THREADS (and TSD_PINNED_RAYON_NUM_THREADS) in the C
-# environment when it was loaded; Python's `os.environ`, read at start-up, shows them too.
-for _key, _value in _thread_env:
-    _os.environ.setdefault(_key, _value) -> None:
+def _register() -> None:
     """Register the Gymnasium ids (idempotent: re-importing does not warn)."""
     registry = _gym.envs.registration.registry
     if "tsd/PushBox-v0" not in registry:
@@ -101,3 +96,8 @@ for _key, _value in _thread_env:
 
 
 _register()
+
+# The extension pinned RAYON_NUM_THREADS (and TSD_PINNED_RAYON_NUM_THREADS) in the C
+# environment when it was loaded; Python's `os.environ`, read at start-up, shows them too.
+for _key, _value in _thread_env:
+    _os.environ.setdefault(_key, _value)
