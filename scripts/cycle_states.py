@@ -41,7 +41,9 @@ def main() -> None:
     if not rows:
         return
     d = np.array([r[:4] for r in rows])
-    print(f"box-goal distance d_og, m, quartiles: {np.round(np.percentile(d[:, 2], [0, 25, 50, 75, 100]), 2)}")
+    print(
+        f"box-goal distance d_og, m, quartiles: {np.round(np.percentile(d[:, 2], [0, 25, 50, 75, 100]), 2)}"
+    )
     print(
         f"box within 0.5 m of the goal: {(d[:, 2] < 0.5).mean():.2f}; within 0.35 m: "
         f"{(d[:, 2] < 0.35).mean():.2f}; robot touching the box (d_ro < 0.4 m): {(d[:, 0] < 0.4).mean():.2f}"

@@ -10,6 +10,7 @@ r + 0.99 (1 - done) max_a' Q_target(s', a'), Adam lr 1e-3, eps 1e-8), copying th
 TARGET_PERIOD steps; minibatch row k of step t is replay row splitmix64(t * 512 + k) mod len,
 as in the Rust example. Prints the same JSON lines (float64 sums of the float32 parameters).
 """
+
 import json
 import sys
 
@@ -33,31 +34,41 @@ def main() -> None:
     f = safe_open(path, "np")
     info = json.loads(f.metadata()["tsd_checkpoint"])
     sizes, n = info["sizes"], info["replay"]["len"]
-    t = {k: torch.from_numpy(f.get_tensor(k)[:n].copy()) for k in
-         ["replay.obs", "replay.next_obs", "replay.rewards", "replay.dones"]}
+    t = {
+        k: torch.from_numpy(f.get_tensor(k)[:n].copy())
+        for k in ["replay.obs", "replay.next_obs", "replay.rewards", "replay.dones"]
+    }
     acts = torch.from_numpy(f.get_tensor("replay.actions")[:n].astype(np.int64))
     flat = f.get_tensor("online")
     layers, off = [], 0
     for i in range(len(sizes) - 1):
         n_in, n_out = sizes[i], sizes[i + 1]
         lin = torch.nn.Linear(n_in, n_out)
-        w = flat[off:off + n_in * n_out].reshape(n_in, n_out)
+        w = flat[off : off + n_in * n_out].reshape(n_in, n_out)
         off += n_in * n_out
-        b = flat[off:off + n_out]
+        b = flat[off : off + n_out]
         off += n_out
         with torch.no_grad():
             lin.weight.copy_(torch.from_numpy(w.T.copy()))
             lin.bias.copy_(torch.from_numpy(b.copy()))
         layers += [lin] if i == len(sizes) - 2 else [lin, torch.nn.ReLU()]
     q = torch.nn.Sequential(*layers)
-    tq = torch.nn.Sequential(*[torch.nn.Linear(l.in_features, l.out_features)
-                               if isinstance(l, torch.nn.Linear) else torch.nn.ReLU() for l in layers])
+    tq = torch.nn.Sequential(
+        *[
+            torch.nn.Linear(l.in_features, l.out_features)
+            if isinstance(l, torch.nn.Linear)
+            else torch.nn.ReLU()
+            for l in layers
+        ]
+    )
     tq.load_state_dict(q.state_dict())
     opt = torch.optim.Adam(q.parameters(), lr=1e-3, betas=(0.9, 0.999), eps=1e-8)
     b = 512
     ks = np.arange(b, dtype=np.uint64)
     for step in range(steps):
-        idx = torch.from_numpy((splitmix64(np.uint64(step * b) + ks) % np.uint64(n)).astype(np.int64))
+        idx = torch.from_numpy(
+            (splitmix64(np.uint64(step * b) + ks) % np.uint64(n)).astype(np.int64)
+        )
         s, s2 = t["replay.obs"][idx], t["replay.next_obs"][idx]
         r, d, a = t["replay.rewards"][idx], t["replay.dones"][idx], acts[idx]
         with torch.no_grad():
@@ -71,8 +82,17 @@ def main() -> None:
             tq.load_state_dict(q.state_dict())
         if step % 100 == 99 or step == 0:
             p = torch.cat([x.detach().flatten() for x in q.parameters()]).double()
-            print(json.dumps({"step": step + 1, "loss": loss.item(), "mean_q": qa.mean().item(),
-                              "param_sum": p.sum().item(), "param_norm": p.norm().item()}))
+            print(
+                json.dumps(
+                    {
+                        "step": step + 1,
+                        "loss": loss.item(),
+                        "mean_q": qa.mean().item(),
+                        "param_sum": p.sum().item(),
+                        "param_norm": p.norm().item(),
+                    }
+                )
+            )
 
 
 if __name__ == "__main__":

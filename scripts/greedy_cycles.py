@@ -18,7 +18,6 @@ import gymnasium as gym
 import numpy as np
 import tsd
 
-
 HELD_OUT = 2_000_000_000
 
 

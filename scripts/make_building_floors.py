@@ -7,7 +7,7 @@ box (which must be refused with an error naming it).
 
 Run: python3 scripts/make_building_floors.py  (needs Pillow); writes maps/buildings/.
 """
-import math
+
 import os
 
 from PIL import Image, ImageDraw
@@ -35,7 +35,7 @@ class Floor:
     def corridor(self, pts, width):
         """Carve a corridor of `width` along the polyline `pts` (square ends and corners)."""
         hw = width / 2
-        for (x0, y0), (x1, y1) in zip(pts, pts[1:]):
+        for (x0, y0), (x1, y1) in zip(pts, pts[1:], strict=False):
             self.rect(min(x0, x1) - hw, min(y0, y1) - hw, max(x0, x1) + hw, max(y0, y1) + hw)
 
     def save(self, name, description, start, goal):
@@ -45,7 +45,7 @@ class Floor:
             f.write(
                 f"image: {name}.pgm\nresolution: {RES}\norigin: [0.0, 0.0, 0.0]\nnegate: 0\n"
                 "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
-                f"tsd:\n  name: {name}\n  description: \"{description}\"\n"
+                f'tsd:\n  name: {name}\n  description: "{description}"\n'
                 f"  task:\n    box_start: [{start[0]}, {start[1]}]\n"
                 f"    goal: [{goal[0]}, {goal[1]}]\n"
             )
@@ -58,8 +58,12 @@ def door_turn():
     f.rect(0.15, 0.15, 4.15, 4.15)
     f.rect(0.15, 4.30, 11.85, 5.80)  # the corridor, 1.5 m
     f.rect(1.60, 4.10, 2.40, 4.35)  # the door, 0.8 m
-    f.save("door_turn", "a room, a 0.8 m door, a 1.5 m corridor turning right after it",
-           (2.0, 1.5), (10.5, 5.05))
+    f.save(
+        "door_turn",
+        "a room, a 0.8 m door, a 1.5 m corridor turning right after it",
+        (2.0, 1.5),
+        (10.5, 5.05),
+    )
 
 
 def door080():
@@ -67,8 +71,12 @@ def door080():
     f.rect(0.15, 0.15, 4.15, 4.15)
     f.rect(4.30, 0.15, 9.30, 4.15)
     f.rect(4.10, 2.20, 4.35, 3.00)  # 0.8 m door, off the rooms' middle
-    f.save("door080", "two rooms joined by a 0.8 m doorway off their middle line",
-           (1.5, 1.2), (7.5, 3.2))
+    f.save(
+        "door080",
+        "two rooms joined by a 0.8 m doorway off their middle line",
+        (1.5, 1.2),
+        (7.5, 3.2),
+    )
 
 
 def corridor_1m():
@@ -80,8 +88,17 @@ def corridor_1m():
 def spiral():
     f = Floor(11.0, 11.0)
     w = 1.2
-    pts = [(1.0, 1.0), (10.0, 1.0), (10.0, 10.0), (1.0, 10.0), (1.0, 3.4), (7.6, 3.4),
-           (7.6, 7.6), (3.4, 7.6), (3.4, 5.6)]
+    pts = [
+        (1.0, 1.0),
+        (10.0, 1.0),
+        (10.0, 10.0),
+        (1.0, 10.0),
+        (1.0, 3.4),
+        (7.6, 3.4),
+        (7.6, 7.6),
+        (3.4, 7.6),
+        (3.4, 5.6),
+    ]
     f.corridor(pts, w)
     f.save("spiral", "a square spiral corridor 1.2 m wide", (1.0, 1.0), (3.4, 5.8))
 
@@ -89,11 +106,23 @@ def spiral():
 def switchback():
     f = Floor(10.0, 9.0)
     w = 1.2
-    pts = [(1.0, 1.0), (9.0, 1.0), (9.0, 3.0), (1.0, 3.0), (1.0, 5.0), (9.0, 5.0), (9.0, 7.0),
-           (1.0, 7.0)]
+    pts = [
+        (1.0, 1.0),
+        (9.0, 1.0),
+        (9.0, 3.0),
+        (1.0, 3.0),
+        (1.0, 5.0),
+        (9.0, 5.0),
+        (9.0, 7.0),
+        (1.0, 7.0),
+    ]
     f.corridor(pts, w)
-    f.save("switchback", "a switchback of 1.2 m corridors with four 180-degree turns",
-           (1.0, 1.0), (1.3, 7.0))
+    f.save(
+        "switchback",
+        "a switchback of 1.2 m corridors with four 180-degree turns",
+        (1.0, 1.0),
+        (1.3, 7.0),
+    )
 
 
 def pillar_lane():
@@ -110,8 +139,12 @@ def pillar_lane():
         for y in (1.6, 2.8, 4.0):
             a, b = f._px(x - half, y + half), f._px(x + half, y - half)
             f.d.rectangle([round(a[0]), round(a[1]), round(b[0]) - 1, round(b[1]) - 1], fill=0)
-    f.save("pillar_lane", "a hall with three rows of pillars; the box goes along a 0.8 m lane",
-           (0.8, 2.35), (9.6, 2.1))
+    f.save(
+        "pillar_lane",
+        "a hall with three rows of pillars; the box goes along a 0.8 m lane",
+        (0.8, 2.35),
+        (9.6, 2.1),
+    )
 
 
 def too_narrow():
@@ -119,8 +152,9 @@ def too_narrow():
     f.rect(0.15, 0.15, 4.15, 4.15)
     f.rect(4.30, 0.15, 9.30, 4.15)
     f.rect(4.10, 1.90, 4.35, 2.35)  # a 0.45 m gap: the box cannot pass
-    f.save("too_narrow", "two rooms joined by a 0.45 m gap the box cannot pass",
-           (2.0, 2.0), (7.0, 2.0))
+    f.save(
+        "too_narrow", "two rooms joined by a 0.45 m gap the box cannot pass", (2.0, 2.0), (7.0, 2.0)
+    )
 
 
 if __name__ == "__main__":

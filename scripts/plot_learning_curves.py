@@ -45,12 +45,18 @@ def main():
     ]
     for k in range(6):
         y = k / 5
-        out.append(f'<line x1="{ML}" x2="{W - MR}" y1="{sy(y):.1f}" y2="{sy(y):.1f}" stroke="#ddd"/>')
+        out.append(
+            f'<line x1="{ML}" x2="{W - MR}" y1="{sy(y):.1f}" y2="{sy(y):.1f}" stroke="#ddd"/>'
+        )
         out.append(f'<text x="{ML - 8}" y="{sy(y) + 4:.1f}" text-anchor="end">{y:.1f}</text>')
     step = 100_000
     for x in range(0, xmax + 1, step):
-        out.append(f'<text x="{sx(x):.1f}" y="{H - MB + 18}" text-anchor="middle">{x // 1000}k</text>')
-    out.append(f'<text x="{(ML + W - MR) / 2}" y="{H - 12}" text-anchor="middle">environment steps</text>')
+        out.append(
+            f'<text x="{sx(x):.1f}" y="{H - MB + 18}" text-anchor="middle">{x // 1000}k</text>'
+        )
+    out.append(
+        f'<text x="{(ML + W - MR) / 2}" y="{H - 12}" text-anchor="middle">environment steps</text>'
+    )
     out.append(
         f'<text x="16" y="{(MT + H - MB) / 2}" text-anchor="middle" '
         f'transform="rotate(-90 16 {(MT + H - MB) / 2})">success rate</text>'
@@ -59,7 +65,9 @@ def main():
         c = COLORS[size]
         stride = max(1, len(train) // 400)
         pts = " ".join(f"{sx(x):.1f},{sy(y):.1f}" for x, y in train[::stride])
-        out.append(f'<polyline points="{pts}" fill="none" stroke="{c}" stroke-width="1" opacity="0.6"/>')
+        out.append(
+            f'<polyline points="{pts}" fill="none" stroke="{c}" stroke-width="1" opacity="0.6"/>'
+        )
         for x, y in evals:
             out.append(f'<circle cx="{sx(x):.1f}" cy="{sy(y):.1f}" r="3.5" fill="{c}"/>')
         ly = MT + 20 + 22 * i

@@ -7,7 +7,9 @@ Prints wall time and greedy success on 100 fresh episodes.
 
 The SLE side is the optional third argument:
     sb3_fast_recipe.py STEPS SEED [L]   (L = 6 by default, the runs of docs/results.md)"""
-import sys, time
+
+import sys
+import time
 from pathlib import Path
 
 import tsd  # noqa: F401
@@ -19,12 +21,30 @@ from sb3_dqn_pushbox import greedy_successes  # noqa: E402
 
 steps = int(sys.argv[1]) if len(sys.argv) > 1 else 500_000
 L = float(sys.argv[3]) if len(sys.argv) > 3 else 6.0
-env = make_vec_env("tsd/PushBox-v0", n_envs=16, seed=int(sys.argv[2]) if len(sys.argv) > 2 else 0, env_kwargs={"sle_size": L})
-model = DQN("MlpPolicy", env, policy_kwargs={"net_arch": [256] * 4}, learning_rate=5e-4,
-            gamma=0.99, batch_size=256, buffer_size=200_000, learning_starts=5_000,
-            train_freq=4, gradient_steps=1, target_update_interval=250 * 64,
-            exploration_initial_eps=1.0, exploration_final_eps=0.1, exploration_fraction=1.0,
-            seed=int(sys.argv[2]) if len(sys.argv) > 2 else 0, verbose=0)
+env = make_vec_env(
+    "tsd/PushBox-v0",
+    n_envs=16,
+    seed=int(sys.argv[2]) if len(sys.argv) > 2 else 0,
+    env_kwargs={"sle_size": L},
+)
+model = DQN(
+    "MlpPolicy",
+    env,
+    policy_kwargs={"net_arch": [256] * 4},
+    learning_rate=5e-4,
+    gamma=0.99,
+    batch_size=256,
+    buffer_size=200_000,
+    learning_starts=5_000,
+    train_freq=4,
+    gradient_steps=1,
+    target_update_interval=250 * 64,
+    exploration_initial_eps=1.0,
+    exploration_final_eps=0.1,
+    exploration_fraction=1.0,
+    seed=int(sys.argv[2]) if len(sys.argv) > 2 else 0,
+    verbose=0,
+)
 t0 = time.perf_counter()
 model.learn(total_timesteps=steps)
 wall = time.perf_counter() - t0

@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import json
 import struct
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Optional, Sequence
+from typing import Any
 
 import numpy as np
 import pytest
@@ -25,10 +26,10 @@ def write_model(
     layers: Sequence[tuple[np.ndarray, np.ndarray]],
     *,
     obs_layout: str = DEFAULT_LAYOUT,
-    actions: Optional[list[list[float]]] = None,
+    actions: list[list[float]] | None = None,
     sle_size: float = 6.0,
-    env_config: Optional[dict[str, Any]] = None,
-    meta_overrides: Optional[dict[str, Any]] = None,
+    env_config: dict[str, Any] | None = None,
+    meta_overrides: dict[str, Any] | None = None,
 ) -> Path:
     """Write a model file as ``tsd-dqn`` does: tensors ``layers.{i}.weight`` ``[in, out]`` and
     ``layers.{i}.bias`` (float32), the metadata JSON under ``__metadata__["tsd"]``."""

@@ -26,7 +26,7 @@ def test_same_seed_gives_the_same_pushbox_rollout() -> None:
     a = rollout(tsd.PushBoxEnv(sle_size=6.0), seed=11, steps=600)
     b = rollout(tsd.PushBoxEnv(sle_size=6.0), seed=11, steps=600)
     assert len(a) == len(b)
-    for i, (x, y) in enumerate(zip(a, b)):
+    for i, (x, y) in enumerate(zip(a, b, strict=False)):
         assert data_equivalence(x, y, exact=True), f"rollouts differ at entry {i}"
 
 
@@ -43,7 +43,7 @@ def test_same_seed_gives_the_same_transport_rollout() -> None:
 
     a = rollout(make(), seed=5, steps=300)
     b = rollout(make(), seed=5, steps=300)
-    for i, (x, y) in enumerate(zip(a, b)):
+    for i, (x, y) in enumerate(zip(a, b, strict=False)):
         assert data_equivalence(x, y, exact=True), f"transport rollouts differ at entry {i}"
 
 

@@ -92,9 +92,8 @@ def test_onnx_matches_the_policy_on_real_observations(model_path: Path, tmp_path
         f"{model_path.stem}: {N_OBS} observations, max |dQ| = {worst:.3g} "
         f"(max |Q| = {scale:.3g}, relative {worst / scale:.3g})"
     )
-    assert worst <= ATOL, (
-        f"{model_path.stem}: max |dQ| = {worst} > {ATOL} at observation {int(dq.max(axis=1).argmax())}"
-    )
+    at = int(dq.max(axis=1).argmax())
+    assert worst <= ATOL, f"{model_path.stem}: max |dQ| = {worst} > {ATOL} at observation {at}"
     greedy_onnx = q_onnx.argmax(axis=1)
     greedy_rows = q_tsd.argmax(axis=1)
     greedy_batch = np.asarray(policy.act(obs))  # the batched (candle) path

@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import json
 import pickle
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import pytest
-
 import tsd
 
 ray = pytest.importorskip("ray", reason="Ray is not installed (pip install 'tsd[ray]')")
@@ -103,8 +103,8 @@ def test_evaluate_remote_equals_local(local_ray: None, tmp_path: Path) -> None:
     remote = tsd_ray.evaluate_remote(cells, num_cpus=1)
     local = [tsd.evaluate(**c) for c in cells]
     # Everything but the wall time (a measurement, not a result) is equal.
-    for r, l in zip(remote, local):
-        assert r.pop("wall_time_s") > 0 and l.pop("wall_time_s") > 0
+    for r, loc in zip(remote, local, strict=True):
+        assert r.pop("wall_time_s") > 0 and loc.pop("wall_time_s") > 0
     assert remote == local
     assert {r["map"] for r in remote} == {"corridor", "simple_polygon"}
 

@@ -5,8 +5,9 @@ buildings runner carried a re-plan into the next episode)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -133,7 +134,7 @@ def test_reset_with_a_seed_replays_the_episode_whatever_came_before(
     _in_episode[kind] = not (got[-1][2] or got[-1][3]) if len(got) > 2 else True
     want = _reference[key]
     assert len(got) == len(want), f"{kind}: {len(got) - 1} steps, a fresh env takes {len(want) - 1}"
-    for i, (g, w) in enumerate(zip(got, want)):
+    for i, (g, w) in enumerate(zip(got, want, strict=False)):
         assert g == w, f"{kind}: step {i} differs from a fresh env's after history {ops}"
 
 
@@ -219,5 +220,5 @@ def test_vector_reset_with_a_seed_replays_the_episodes_whatever_came_before(
     got = _vector_episode(env, seed, action_seed)
     _in_episode["vector"] = True
     want = _vreference[key]
-    for i, (g, w) in enumerate(zip(got, want)):
+    for i, (g, w) in enumerate(zip(got, want, strict=False)):
         assert g == w, f"vector env: step {i} differs from a fresh env's after history {ops}"

@@ -12,12 +12,8 @@ from conftest import linear_model
 
 
 def test_a_soup_averages_the_weights_and_lists_its_members(tmp_path: Path) -> None:
-    pa, wa, ba = linear_model(
-        tmp_path / "a.safetensors", seed=1, meta_overrides={"seed": 1}
-    )
-    pb, wb, bb = linear_model(
-        tmp_path / "b.safetensors", seed=2, meta_overrides={"seed": 2}
-    )
+    pa, wa, ba = linear_model(tmp_path / "a.safetensors", seed=1, meta_overrides={"seed": 1})
+    pb, wb, bb = linear_model(tmp_path / "b.safetensors", seed=2, meta_overrides={"seed": 2})
     out = tmp_path / "soup.safetensors"
     soup = tsd.soup([pa, tsd.Policy.load(pb)], out)
     assert out.is_file()

@@ -9,9 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import tsd
-from tsd.env import best_allowed_action
-
 from conftest import write_model
+from tsd.env import best_allowed_action
 
 
 def _constant_policy(tmp_path: Path, bias: list[float]) -> tsd.Policy:

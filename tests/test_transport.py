@@ -12,9 +12,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import tsd
-from tsd.env import best_allowed_action
-
 from conftest import shipped_model
+from tsd.env import best_allowed_action
 
 FLOORS = Path(__file__).resolve().parent.parent / "maps" / "buildings"
 

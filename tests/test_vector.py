@@ -129,7 +129,7 @@ def test_vector_info_has_every_key_its_docstring_lists_equal_to_the_single_envs(
     infos = [e.reset(seed=7 + i)[1] for i, e in enumerate(envs)]
     for _ in range(3):
         *_, vinfo = venv.step(np.array([0, 1, 3]))
-        infos = [e.step(a)[4] for e, a in zip(envs, [0, 1, 3])]
+        infos = [e.step(a)[4] for e, a in zip(envs, [0, 1, 3], strict=False)]
     keys = (
         "robot_pos",
         "robot_heading_rad",

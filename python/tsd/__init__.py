@@ -20,6 +20,7 @@ import os as _os
 
 import gymnasium as _gym
 
+from tsd._tsd import _THREAD_ENV as _thread_env
 from tsd._tsd import (
     ActionError,
     ConfigError,
@@ -43,7 +44,6 @@ from tsd._tsd import (
     maps,
     soup,
 )
-from tsd._tsd import _THREAD_ENV as _thread_env
 from tsd.env import PushBoxEnv, TransportEnv, jsonable
 from tsd.training import EvalRecord, EvalResult, TrainReport, train, train_config
 from tsd.vector import PushBoxVectorEnv

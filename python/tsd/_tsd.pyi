@@ -3,7 +3,8 @@
 
 import os
 import pathlib
-from typing import Any, Callable, Optional, Sequence, Union, final
+from collections.abc import Callable, Sequence
+from typing import Any, Union, final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -46,8 +47,8 @@ __all__ = [
     "train_config",
 ]
 
-_Path = Union[str, os.PathLike[str]]
-_MapArg = Union[Map, str, os.PathLike[str]]
+_Path = str | os.PathLike[str]
+_MapArg = Union[Map, str, os.PathLike[str]]  # noqa: UP007 (Map is defined below)
 _F32 = NDArray[np.float32]
 
 class TsdError(Exception):
@@ -98,9 +99,9 @@ class Map:
     @property
     def obstacle_names(self) -> list[str]: ...
     @property
-    def box_start(self) -> Optional[_F32]: ...
+    def box_start(self) -> _F32 | None: ...
     @property
-    def goal(self) -> Optional[_F32]: ...
+    def goal(self) -> _F32 | None: ...
     @property
     def bounds(self) -> tuple[_F32, _F32]: ...
     @property
@@ -121,7 +122,7 @@ class Plan:
 
     @staticmethod
     def from_json(text: str) -> Plan: ...
-    def to_json(self, indent: Optional[int] = None) -> str: ...
+    def to_json(self, indent: int | None = None) -> str: ...
     @property
     def map(self) -> str: ...
     @property
@@ -159,12 +160,12 @@ class Plan:
 
 def decompose(
     map: _MapArg,
-    start: Optional[tuple[float, float]] = None,
-    goal: Optional[tuple[float, float]] = None,
-    sle_size: Optional[float] = None,
-    max_subgoal_distance: Optional[float] = None,
-    clearance: Optional[float] = None,
-    cell: Optional[float] = None,
+    start: tuple[float, float] | None = None,
+    goal: tuple[float, float] | None = None,
+    sle_size: float | None = None,
+    max_subgoal_distance: float | None = None,
+    clearance: float | None = None,
+    cell: float | None = None,
 ) -> Plan:
     """Decompose the task start → goal of a map (paper Algorithms 2–4); by default with
     ``sle_size = DEFAULT_SLE_SIZE_M`` and ``default_max_subgoal_distance(sle_size)``, as
@@ -180,8 +181,8 @@ class PushEnv:
     def __new__(
         cls,
         sle_size: float = 6.0,
-        map: Optional[_MapArg] = None,
-        config: Optional[str] = None,
+        map: _MapArg | None = None,
+        config: str | None = None,
     ) -> PushEnv: ...
     def reset(self, seed: int) -> _F32: ...
     def step(self, action: int) -> tuple[_F32, float, bool, bool]: ...
@@ -200,22 +201,22 @@ class PushEnv:
     def place_for_transport(
         self, box_start: tuple[float, float], first_subgoal: tuple[float, float], seed: int
     ) -> None: ...
-    def set_step_limit(self, limit: Optional[int]) -> None: ...
+    def set_step_limit(self, limit: int | None) -> None: ...
     def transport_setup(
         self,
-        plan: Optional[Plan] = None,
-        start: Optional[tuple[float, float]] = None,
-        goal: Optional[tuple[float, float]] = None,
+        plan: Plan | None = None,
+        start: tuple[float, float] | None = None,
+        goal: tuple[float, float] | None = None,
         runner: str = "paper",
-        subgoal_radius: Optional[float] = None,
-        subgoal_budget: Optional[int] = None,
+        subgoal_radius: float | None = None,
+        subgoal_budget: int | None = None,
     ) -> None: ...
     def transport_start(self, seed: int) -> None: ...
     def transport_step(self, action: int) -> tuple[_F32, float, bool, bool, dict[str, Any]]: ...
     def transport_info(self) -> dict[str, Any]: ...
     def transport_allowed_actions(self) -> list[bool]: ...
     def transport_subgoals(self) -> list[tuple[float, float]]: ...
-    def render(self, width: int = 480, plan: Optional[Plan] = None) -> NDArray[np.uint8]: ...
+    def render(self, width: int = 480, plan: Plan | None = None) -> NDArray[np.uint8]: ...
     @property
     def obs_dim(self) -> int: ...
     @property
@@ -241,12 +242,12 @@ class VectorPushEnv:
         cls,
         num_envs: int,
         sle_size: float = 6.0,
-        map: Optional[_MapArg] = None,
-        config: Optional[str] = None,
+        map: _MapArg | None = None,
+        config: str | None = None,
     ) -> VectorPushEnv: ...
     def reset(self, seeds: NDArray[np.uint64]) -> tuple[_F32, dict[str, Any]]: ...
     def step(
-        self, actions: NDArray[np.int64], reset_seeds: Optional[NDArray[np.uint64]] = None
+        self, actions: NDArray[np.int64], reset_seeds: NDArray[np.uint64] | None = None
     ) -> tuple[_F32, NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], dict[str, Any]]: ...
     def needs_reset(self) -> NDArray[np.bool_]: ...
     def render(self, index: int, width: int = 480) -> NDArray[np.uint8]: ...
@@ -263,7 +264,7 @@ class Policy:
 
     @staticmethod
     def load(path: _Path) -> Policy: ...
-    def act(self, obs: ArrayLike) -> Union[int, NDArray[np.int64]]:
+    def act(self, obs: ArrayLike) -> int | NDArray[np.int64]:
         """An ``int`` for one observation, an int64 array for a batch ``(n, obs_dim)``."""
     def q_values(self, obs: ArrayLike) -> _F32: ...
     def check_compatible(self, env: Any) -> None: ...
@@ -282,19 +283,19 @@ class Policy:
     @property
     def sle_size(self) -> float: ...
     @property
-    def path(self) -> Optional[pathlib.Path]: ...
+    def path(self) -> pathlib.Path | None: ...
     @property
     def metadata(self) -> str: ...
     @property
     def env_config(self) -> str: ...
-    def __reduce__(self) -> tuple[Any, tuple[str, bytes, Optional[str]]]: ...
+    def __reduce__(self) -> tuple[Any, tuple[str, bytes, str | None]]: ...
     @staticmethod
-    def _from_state(metadata: str, params: bytes, path: Optional[_Path]) -> Policy: ...
+    def _from_state(metadata: str, params: bytes, path: _Path | None) -> Policy: ...
 
-def export_onnx(model: Union[Policy, _Path], path: _Path) -> None:
+def export_onnx(model: Policy | _Path, path: _Path) -> None:
     """Write a model's Q-network (a ``Policy``, a model name or a path) as an ONNX file."""
 
-def soup(models: Sequence[Union[Policy, _Path]], path: _Path) -> Policy:
+def soup(models: Sequence[Policy | _Path], path: _Path) -> Policy:
     """The weight average of models fine-tuned from one model (``tsd soup``), written to
     ``path``."""
 
@@ -303,23 +304,23 @@ def builtin_models() -> list[str]:
 
 def evaluate(
     map: _MapArg,
-    model: Optional[Union[Policy, _Path]] = None,
-    sle_size: Optional[float] = None,
-    max_subgoal_distance: Optional[float] = None,
+    model: Policy | _Path | None = None,
+    sle_size: float | None = None,
+    max_subgoal_distance: float | None = None,
     trials: int = 200,
     seed: int = 0,
-    start: Optional[tuple[float, float]] = None,
-    goal: Optional[tuple[float, float]] = None,
+    start: tuple[float, float] | None = None,
+    goal: tuple[float, float] | None = None,
     subgoal_radius: float = ...,  # SUBGOAL_RADIUS_M
     subgoal_budget: int = ...,  # SUBGOAL_BUDGET
     keep_trials: bool = False,
-    runner: Optional[str] = None,
-    models: Optional[str] = None,
+    runner: str | None = None,
+    models: str | None = None,
     paper: bool = False,
     tsd: bool = True,
-    gif: Optional[_Path] = None,
+    gif: _Path | None = None,
     gif_trial: int = 0,
-    gif_every: Optional[int] = None,
+    gif_every: int | None = None,
 ) -> dict[str, Any]:
     """Run the map evaluation protocol of ``tsd eval`` with its defaults (L: the model's own,
     12 m without a model; d_max = min(L/2, 4 m); the ``buildings`` runner and models);
@@ -328,32 +329,32 @@ def evaluate(
     ``warning``, ``picture``). With ``gif``, trial ``gif_trial`` is replayed and written there
     as an animated GIF (``tsd eval --gif``)."""
 
-def observation_elements(config: Optional[str] = None) -> str:
+def observation_elements(config: str | None = None) -> str:
     """The observation of an environment of configuration ``config`` (JSON of ``EnvConfig``
     fields), element by element, as JSON text: objects with ``index``, ``name``, ``meaning``,
     ``scale_m``, ``min`` and ``max`` (``null``: unbounded)."""
 
 def train(
-    sle_size: Optional[float] = None,
+    sle_size: float | None = None,
     preset: str = "fast",
-    config: Union[None, dict[str, Any], str, os.PathLike[str]] = None,
-    seed: Optional[int] = None,
-    total_timesteps: Optional[int] = None,
-    max_episodes: Optional[int] = None,
-    out: Optional[_Path] = None,
+    config: None | dict[str, Any] | str | os.PathLike[str] = None,
+    seed: int | None = None,
+    total_timesteps: int | None = None,
+    max_episodes: int | None = None,
+    out: _Path | None = None,
     resume: bool = False,
-    init_model: Optional[Union[Policy, _Path]] = None,
-    sle_regime: Optional[str] = None,
-    callback: Optional[Callable[[dict[str, Any]], Any]] = None,
+    init_model: Policy | _Path | None = None,
+    sle_regime: str | None = None,
+    callback: Callable[[dict[str, Any]], Any] | None = None,
 ) -> tuple[Policy, dict[str, Any]]:
     """Train a DQN in the SLE as ``tsd train`` (the GIL released); the report as a dict. See
     ``tsd.train`` for the arguments."""
 
 def train_config(
     preset: str = "fast",
-    config: Union[None, dict[str, Any], str, os.PathLike[str]] = None,
-    seed: Optional[int] = None,
-    total_timesteps: Optional[int] = None,
-    max_episodes: Optional[int] = None,
+    config: None | dict[str, Any] | str | os.PathLike[str] = None,
+    seed: int | None = None,
+    total_timesteps: int | None = None,
+    max_episodes: int | None = None,
 ) -> dict[str, Any]:
     """The resolved, validated DQN configuration ``train`` would run with."""

@@ -8,7 +8,7 @@ import json
 import math
 import numbers
 import operator
-from typing import Any, Optional, SupportsFloat, Union, cast
+from typing import Any, SupportsFloat, cast
 
 import gymnasium as gym
 import numpy as np
@@ -33,7 +33,7 @@ SUBGOAL_RADIUS_M: float = _tsd.SUBGOAL_RADIUS_M
 SUBGOAL_BUDGET: int = _tsd.SUBGOAL_BUDGET
 
 ObsType = NDArray[np.float32]
-ActType = Union[int, np.integer]
+ActType = int | np.integer
 
 
 def _is_bool(x: Any) -> bool:
@@ -69,7 +69,7 @@ def best_allowed_action(q_values: Any, allowed: Any) -> int:
     ok = [bool(x) for x in allowed]
     if len(ok) != len(q):
         raise ConfigError(f"allowed has {len(ok)} entries for {len(q)} Q-values")
-    best: Optional[int] = None
+    best: int | None = None
     for a, v in enumerate(q):
         if ok[a] and (best is None or v > q[best] or (math.isnan(q[best]) and not math.isnan(v))):
             best = a
@@ -79,7 +79,7 @@ def best_allowed_action(q_values: Any, allowed: Any) -> int:
     return best
 
 
-def native_seed(seed: Optional[int], rng: np.random.Generator) -> int:
+def native_seed(seed: int | None, rng: np.random.Generator) -> int:
     """The seed of the next native episode: ``seed`` itself when given (so that
     ``reset(seed=i)`` is episode ``i`` of the Rust side, e.g. trial ``i`` of ``tsd eval``), else
     a draw from the Gymnasium ``np_random`` generator.
@@ -103,10 +103,10 @@ def check_seed(seed: Any) -> int:
 
 
 def _merge_config(
-    config: Optional[dict[str, Any]],
-    n_rays: Optional[int],
-    max_steps: Optional[int],
-    lidar_noise_std: Optional[float],
+    config: dict[str, Any] | None,
+    n_rays: int | None,
+    max_steps: int | None,
+    lidar_noise_std: float | None,
 ) -> dict[str, Any]:
     """The native ``EnvConfig`` as a dict: ``config`` with the explicit arguments on top."""
     if config is not None and not isinstance(config, dict):
@@ -128,7 +128,7 @@ def _config_json(cfg: dict[str, Any]) -> str:
         raise ConfigError(f"invalid config = {cfg!r}: {e}") from None
 
 
-def observation_space(config_json: Optional[str], map_bounds: tuple[Any, Any]) -> spaces.Box:
+def observation_space(config_json: str | None, map_bounds: tuple[Any, Any]) -> spaces.Box:
     """The observation space of an environment of configuration ``config_json`` (JSON of its
     native configuration) on a map with bounds ``(min, max)``.
 
@@ -150,7 +150,7 @@ def observation_space(config_json: Optional[str], map_bounds: tuple[Any, Any]) -
     return spaces.Box(np.asarray(low, np.float32), np.asarray(high, np.float32), dtype=np.float32)
 
 
-def check_int(name: str, value: Any, lo: int = 1, hi: Optional[int] = None) -> int:
+def check_int(name: str, value: Any, lo: int = 1, hi: int | None = None) -> int:
     """``value`` as an ``int`` in [lo, hi] (a Python or numpy integer; a bool, a float or a
     string is refused, not truncated), or a ``ConfigError`` naming ``name``."""
     if _is_bool(value) or not isinstance(value, numbers.Integral):
@@ -175,7 +175,7 @@ def _action(action: Any, n: int) -> int:
     return a
 
 
-def _check_render_mode(render_mode: Optional[str], modes: list[str]) -> Optional[str]:
+def _check_render_mode(render_mode: str | None, modes: list[str]) -> str | None:
     if render_mode is not None and render_mode not in modes:
         raise ConfigError(f"invalid render_mode = {render_mode!r}: must be None or one of {modes}")
     return render_mode
@@ -264,13 +264,13 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
 
     def __init__(
         self,
-        render_mode: Optional[str] = None,
+        render_mode: str | None = None,
         *,
         sle_size: float = 6.0,
-        n_rays: Optional[int] = None,
-        max_steps: Optional[int] = None,
-        lidar_noise_std: Optional[float] = None,
-        config: Optional[dict[str, Any]] = None,
+        n_rays: int | None = None,
+        max_steps: int | None = None,
+        lidar_noise_std: float | None = None,
+        config: dict[str, Any] | None = None,
         render_width: int = 480,
     ) -> None:
         self._init_args: dict[str, Any] = dict(
@@ -293,7 +293,7 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
         self.action_space = spaces.Discrete(self._env.n_actions)
         self._n_actions = self._env.n_actions
         self._needs_reset = True
-        self._episode: Optional[_Episode] = None
+        self._episode: _Episode | None = None
 
     @property
     def native(self) -> _tsd.PushEnv:
@@ -301,7 +301,7 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
         return self._env
 
     def reset(
-        self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsType, dict[str, Any]]:
         super().reset(seed=seed)
         options = dict(options or {})
@@ -311,7 +311,7 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
         s = native_seed(seed, self.np_random)
         self._episode = None
         obs = self._env.reset(s)
-        g: Optional[tuple[float, float]] = None
+        g: tuple[float, float] | None = None
         if goal is not None:
             x, y = goal
             g = (float(x), float(y))
@@ -334,7 +334,7 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
             self._needs_reset = True
         return obs, reward, terminated, truncated, info
 
-    def render(self) -> Optional[NDArray[np.uint8]]:  # type: ignore[override]
+    def render(self) -> NDArray[np.uint8] | None:  # type: ignore[override]
         if self.render_mode is None:
             logger.warn(
                 "You are calling render method without specifying any render mode. "
@@ -349,7 +349,7 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__init__(**state["init_args"])  # type: ignore[misc]
         _restore_rng(self, state)
-        ep: Optional[_Episode] = state.get("episode")
+        ep: _Episode | None = state.get("episode")
         if ep is not None:
             self._env.reset(ep.seed)
             if ep.goal is not None:
@@ -439,18 +439,18 @@ class TransportEnv(gym.Env[ObsType, ActType]):
 
     def __init__(
         self,
-        render_mode: Optional[str] = None,
+        render_mode: str | None = None,
         *,
-        map: Union[str, Map, Any] = "corridor",
+        map: str | Map | Any = "corridor",
         sle_size: float = _tsd.DEFAULT_SLE_SIZE_M,
-        max_subgoal_distance: Union[float, None, str] = "auto",
-        start: Optional[tuple[float, float]] = None,
-        goal: Optional[tuple[float, float]] = None,
+        max_subgoal_distance: float | None | str = "auto",
+        start: tuple[float, float] | None = None,
+        goal: tuple[float, float] | None = None,
         subgoal_radius: float = SUBGOAL_RADIUS_M,
         subgoal_budget: int = SUBGOAL_BUDGET,
-        n_rays: Optional[int] = None,
-        lidar_noise_std: Optional[float] = None,
-        config: Optional[dict[str, Any]] = None,
+        n_rays: int | None = None,
+        lidar_noise_std: float | None = None,
+        config: dict[str, Any] | None = None,
         render_width: int = 640,
         runner: str = "paper",
     ) -> None:
@@ -490,7 +490,7 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         self.map = the_map
         cfg = _merge_config(config, n_rays, None, lidar_noise_std)
         self._env = _tsd.PushEnv(map=the_map, config=_config_json(cfg))
-        self.plan: Optional[Plan]
+        self.plan: Plan | None
         if isinstance(max_subgoal_distance, str) and max_subgoal_distance != "auto":
             raise ConfigError(
                 f"invalid max_subgoal_distance = {max_subgoal_distance!r}: expected a distance, "
@@ -533,7 +533,7 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         self._n_actions = self._env.n_actions
         self._k = 0
         self._needs_reset = True
-        self._episode: Optional[_Episode] = None
+        self._episode: _Episode | None = None
 
     @property
     def native(self) -> _tsd.PushEnv:
@@ -557,7 +557,7 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         return info
 
     def reset(
-        self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[ObsType, dict[str, Any]]:
         super().reset(seed=seed)
         if options:
@@ -584,7 +584,7 @@ class TransportEnv(gym.Env[ObsType, ActType]):
             self._needs_reset = True
         return obs, reward, terminated, truncated, self._info(info)
 
-    def render(self) -> Optional[NDArray[np.uint8]]:  # type: ignore[override]
+    def render(self) -> NDArray[np.uint8] | None:  # type: ignore[override]
         if self.render_mode is None:
             logger.warn(
                 "You are calling render method without specifying any render mode. "
@@ -599,7 +599,7 @@ class TransportEnv(gym.Env[ObsType, ActType]):
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__init__(**state["init_args"])  # type: ignore[misc]
         _restore_rng(self, state)
-        ep: Optional[_Episode] = state.get("episode")
+        ep: _Episode | None = state.get("episode")
         if ep is not None:
             self._env.transport_start(ep.seed)
             self._needs_reset = _replay(self._env.transport_step, ep)
@@ -613,19 +613,19 @@ class _Episode:
 
     __slots__ = ("seed", "goal", "actions")
 
-    def __init__(self, seed: int, goal: Optional[tuple[float, float]] = None) -> None:
+    def __init__(self, seed: int, goal: tuple[float, float] | None = None) -> None:
         self.seed = seed
         self.goal = goal
         self.actions: list[int] = []
 
-    def __getstate__(self) -> tuple[int, Optional[tuple[float, float]], list[int]]:
+    def __getstate__(self) -> tuple[int, tuple[float, float] | None, list[int]]:
         return (self.seed, self.goal, self.actions)
 
-    def __setstate__(self, state: tuple[int, Optional[tuple[float, float]], list[int]]) -> None:
+    def __setstate__(self, state: tuple[int, tuple[float, float] | None, list[int]]) -> None:
         self.seed, self.goal, self.actions = state[0], state[1], list(state[2])
 
 
-def _state(env: Union[PushBoxEnv, TransportEnv]) -> dict[str, Any]:
+def _state(env: PushBoxEnv | TransportEnv) -> dict[str, Any]:
     """The pickled state of an environment: its arguments, its seed generator and seed, and
     the episode in progress (replayed by the copy)."""
     return {
@@ -653,8 +653,8 @@ def _replay(step: Any, ep: _Episode) -> bool:
 
 def _task(
     the_map: Map,
-    start: Optional[tuple[float, float]],
-    goal: Optional[tuple[float, float]],
+    start: tuple[float, float] | None,
+    goal: tuple[float, float] | None,
 ) -> tuple[tuple[float, float], tuple[float, float]]:
     """The task's start and goal: the given points, else the map's default task."""
     s = start if start is not None else the_map.box_start

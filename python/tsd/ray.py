@@ -25,8 +25,9 @@ from __future__ import annotations
 import itertools
 import os
 import tempfile
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Optional, Sequence
+from typing import Any
 
 try:
     import ray
@@ -45,11 +46,18 @@ __all__ = [
 ]
 
 #: The keys of a trial's config that go to :func:`tsd.train` as they are.
-_TRAIN_KEYS = ("sle_size", "preset", "seed", "total_timesteps", "max_episodes", "sle_regime",
-               "init_model")
+_TRAIN_KEYS = (
+    "sle_size",
+    "preset",
+    "seed",
+    "total_timesteps",
+    "max_episodes",
+    "sle_regime",
+    "init_model",
+)
 
 
-def _set_threads(num_cpus: Optional[int]) -> None:
+def _set_threads(num_cpus: int | None) -> None:
     """Size the native thread pool of this worker (before its first native call)."""
     # `import tsd` pins RAYON_NUM_THREADS to its default and marks it as such; a worker
     # inherits both, and the pinned default gives way to num_cpus. A user's own setting stays.
@@ -75,7 +83,7 @@ def _eval_metrics(event: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
-def train_trainable(config: dict[str, Any], num_cpus: Optional[int] = None) -> None:
+def train_trainable(config: dict[str, Any], num_cpus: int | None = None) -> None:
     """A Ray Tune function trainable: one native training run per trial.
 
     ``config`` holds the arguments of :func:`tsd.train` (``sle_size``, optional with
@@ -118,17 +126,17 @@ def tune_sweep(
     sle_sizes: Sequence[float] = (6.0,),
     seeds: Sequence[int] = (0,),
     presets: Sequence[str] = ("fast",),
-    configs: Sequence[Optional[Mapping[str, Any]]] = (None,),
+    configs: Sequence[Mapping[str, Any] | None] = (None,),
     *,
-    total_timesteps: Optional[int] = None,
-    max_episodes: Optional[int] = None,
+    total_timesteps: int | None = None,
+    max_episodes: int | None = None,
     num_cpus: int = 1,
     metric: str = "success_rate",
     mode: str = "max",
-    storage_path: Optional[str] = None,
-    name: Optional[str] = None,
-    max_concurrent_trials: Optional[int] = None,
-) -> "tune.ResultGrid":
+    storage_path: str | None = None,
+    name: str | None = None,
+    max_concurrent_trials: int | None = None,
+) -> tune.ResultGrid:
     """Run a grid of training runs (every SLE size × seed × preset × DQN config dict) as Ray
     Tune trials of :func:`train_trainable`, ``num_cpus`` CPUs each, and return the
     ``ResultGrid`` (``results.get_best_result(metric, mode)``, or :func:`best_policy`).
@@ -160,8 +168,8 @@ def tune_sweep(
 
 
 def best_policy(
-    results: "tune.ResultGrid", metric: str = "success_rate", mode: str = "max"
-) -> tuple["tsd.Policy", "tune.Result"]:
+    results: tune.ResultGrid, metric: str = "success_rate", mode: str = "max"
+) -> tuple[tsd.Policy, tune.Result]:
     """The policy of the best trial (its checkpoint's ``model.safetensors``) and its result."""
     best = results.get_best_result(metric=metric, mode=mode)
     if best.checkpoint is None:
@@ -170,15 +178,15 @@ def best_policy(
         return tsd.Policy.load(Path(d) / "model.safetensors"), best
 
 
-def _evaluate_cell(cell: Mapping[str, Any], num_cpus: Optional[int]) -> dict[str, Any]:
+def _evaluate_cell(cell: Mapping[str, Any], num_cpus: int | None) -> dict[str, Any]:
     _set_threads(num_cpus)
     return tsd.evaluate(**cell)
 
 
 def grid_cells(
     maps: Iterable[Any],
-    sle_sizes: Iterable[Optional[float]] = (None,),
-    max_subgoal_distances: Iterable[Optional[float]] = (None,),
+    sle_sizes: Iterable[float | None] = (None,),
+    max_subgoal_distances: Iterable[float | None] = (None,),
     **common: Any,
 ) -> list[dict[str, Any]]:
     """Evaluation cells: every map × L × d_max (``None`` keeps ``tsd.evaluate``'s default), each

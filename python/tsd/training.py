@@ -9,9 +9,10 @@ from __future__ import annotations
 import os
 import sys
 import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping, Optional, Union
+from typing import Any
 
 from tsd import _tsd
 
@@ -31,7 +32,7 @@ class EvalResult:
     mean_length: float
 
     @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "EvalResult":
+    def from_dict(cls, d: Mapping[str, Any]) -> EvalResult:
         return cls(
             episodes=int(d["episodes"]),
             successes=int(d["successes"]),
@@ -54,7 +55,7 @@ class EvalRecord:
     result: EvalResult
 
     @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "EvalRecord":
+    def from_dict(cls, d: Mapping[str, Any]) -> EvalRecord:
         return cls(
             kind=str(d["kind"]),
             round=int(d["round"]),
@@ -82,18 +83,18 @@ class TrainReport:
     gradient_steps: int
     wall_s: float
     evals: list[EvalRecord]
-    final_eval: Optional[EvalResult]
-    test: Optional[EvalResult]
+    final_eval: EvalResult | None
+    test: EvalResult | None
     config: dict[str, Any] = field(default_factory=dict)
-    run_dir: Optional[Path] = None
-    model_path: Optional[Path] = None
+    run_dir: Path | None = None
+    model_path: Path | None = None
     #: Where the run's wall time went, in seconds (``env_step_s``, ``act_s``,
     #: ``replay_push_s``, ``replay_sample_s``, ``update_s``, ``eval_s``, ``checkpoint_s``,
     #: ``other_s``, ``wall_s``), as ``tsd train`` prints it.
     timings: dict[str, float] = field(default_factory=dict)
 
     @classmethod
-    def from_dict(cls, d: Mapping[str, Any]) -> "TrainReport":
+    def from_dict(cls, d: Mapping[str, Any]) -> TrainReport:
         return cls(
             stop_reason=str(d["stop_reason"]),
             episodes=int(d["episodes"]),
@@ -173,19 +174,19 @@ def _budget_steps(config: Mapping[str, Any]) -> int:
 
 
 def train(
-    sle_size: Optional[float] = None,
+    sle_size: float | None = None,
     preset: str = "fast",
-    config: Union[None, Mapping[str, Any], str, "os.PathLike[str]"] = None,
+    config: None | Mapping[str, Any] | str | os.PathLike[str] = None,
     *,
-    seed: Optional[int] = None,
-    total_timesteps: Optional[int] = None,
-    max_episodes: Optional[int] = None,
-    out: Union[None, str, "os.PathLike[str]"] = None,
+    seed: int | None = None,
+    total_timesteps: int | None = None,
+    max_episodes: int | None = None,
+    out: None | str | os.PathLike[str] = None,
     resume: bool = False,
-    init_model: Union[None, "_tsd.Policy", str, "os.PathLike[str]"] = None,
-    sle_regime: Optional[str] = None,
-    progress: Union[bool, Callable[[dict[str, Any]], Any]] = True,
-) -> tuple["_tsd.Policy", TrainReport]:
+    init_model: None | _tsd.Policy | str | os.PathLike[str] = None,
+    sle_regime: str | None = None,
+    progress: bool | Callable[[dict[str, Any]], Any] = True,
+) -> tuple[_tsd.Policy, TrainReport]:
     """Train a DQN in the standard learning environment of side ``sle_size`` m, as
     ``tsd train``; returns ``(policy, report)``.
 
@@ -225,8 +226,8 @@ def train(
     or out of range names its field. The run folder is made only once every check has passed:
     a refused run leaves none behind.
     """
-    bar: Optional[_TextBar] = None
-    callback: Optional[Callable[[dict[str, Any]], Any]]
+    bar: _TextBar | None = None
+    callback: Callable[[dict[str, Any]], Any] | None
     if callable(progress):
         callback = progress
     elif not isinstance(progress, bool):

@@ -3,7 +3,8 @@ in Rust (the GIL released), with Gymnasium 1.x next-step autoreset."""
 
 from __future__ import annotations
 
-from typing import Any, Optional, Sequence, Union, cast
+from collections.abc import Sequence
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -69,11 +70,11 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
         num_envs: int = 8,
         *,
         sle_size: float = 6.0,
-        n_rays: Optional[int] = None,
-        max_steps: Optional[int] = None,
-        lidar_noise_std: Optional[float] = None,
-        config: Optional[dict[str, Any]] = None,
-        render_mode: Optional[str] = None,
+        n_rays: int | None = None,
+        max_steps: int | None = None,
+        lidar_noise_std: float | None = None,
+        config: dict[str, Any] | None = None,
+        render_mode: str | None = None,
         render_width: int = 480,
     ) -> None:
         self._init_args: dict[str, Any] = dict(
@@ -99,8 +100,8 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._n_actions = self._native.n_actions
-        self._rngs: list[Optional[np.random.Generator]] = [None] * self.num_envs
-        self._seeds: list[Optional[int]] = [None] * self.num_envs
+        self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
+        self._seeds: list[int | None] = [None] * self.num_envs
         self._done = np.zeros(self.num_envs, dtype=bool)
         self._reset_called = False
         self._copy = False
@@ -140,12 +141,12 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
     def reset(
         self,
         *,
-        seed: Optional[Union[int, Sequence[Optional[int]]]] = None,
-        options: Optional[dict[str, Any]] = None,
+        seed: int | Sequence[int | None] | None = None,
+        options: dict[str, Any] | None = None,
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
         if options:
             raise ConfigError(f"invalid options: unknown keys {sorted(options)} (none known)")
-        seeds: list[Optional[int]]
+        seeds: list[int | None]
         if seed is None:
             seeds = [None] * self.num_envs
         elif isinstance(seed, (list, tuple, np.ndarray)):
@@ -204,7 +205,7 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
         self._done = terminated | truncated
         return obs, rewards, terminated, truncated, info
 
-    def render(self) -> Optional[tuple[NDArray[np.uint8], ...]]:
+    def render(self) -> tuple[NDArray[np.uint8], ...] | None:
         if self.render_mode is None:
             gym.logger.warn(
                 "You are calling render method without specifying any render mode. "
