@@ -94,7 +94,7 @@ def native_seed(seed: int | None, rng: np.random.Generator) -> int:
 
 def check_seed(seed: Any) -> int:
     """``seed`` as an ``int`` in [0, 2**64), or a ``ConfigError`` naming it: a float, a bool or
-    a string is refused, not truncated (``1.5`` once ran as seed 1)."""
+    a string is refused, not truncated."""
     if _is_bool(seed) or not isinstance(seed, numbers.Integral):
         raise ConfigError(f"invalid seed = {seed!r}: must be an integer, not {type(seed).__name__}")
     if not 0 <= seed < 2**64:
