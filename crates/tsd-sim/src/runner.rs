@@ -245,8 +245,8 @@ pub struct Replanner {
 
 impl Replanner {
     /// A replanner for the task ending at `goal` on `map` with the decomposition `cfg`.
-    /// The settings are checked as [`tsd_decomp::decompose`] checks them (a NaN L or d_max
-    /// was taken here and failed only at the first re-plan).
+    /// The settings are checked as [`tsd_decomp::decompose()`] checks them, here and not at
+    /// the first re-plan.
     pub fn new(map: &Map, cfg: &DecompConfig, goal: Vec2) -> Result<Replanner> {
         cfg.validate()?;
         Ok(Replanner {
