@@ -1,8 +1,8 @@
 //! Pictures of maps, plans and runs: an SVG writer and a raster (RGB / PNG) renderer.
 //!
 //! A [`Scene`] borrows plain data — a [`Map`](tsd_decomp::Map), optionally a
-//! [`Plan`](tsd_decomp::Plan), finished box [`Trajectory`]s and a [`LiveState`] (robot, box, goal, lidar beams) — and draws it the same
-//! way in both back ends:
+//! [`Plan`](tsd_decomp::Plan), finished box [`Trajectory`]s and a [`LiveState`] (robot, box,
+//! goal, lidar beams) — and draws it the same way in both back ends:
 //!
 //! - the free space white, the outside of the boundary and the obstacles dark grey;
 //! - the plan's sub-task spaces as translucent outlined squares, their free-space polygons
