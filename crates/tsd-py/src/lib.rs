@@ -40,7 +40,7 @@ mod _tsd {
             .into_iter()
             .filter_map(|k| std::env::var(k).ok().map(|v| (k.to_string(), v)))
             .collect();
-        m.add("_THREAD_ENV", pinned)?;
+        m.setattr("_THREAD_ENV", pinned)?; // not in `__all__`: private
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
         m.add("DEFAULT_SLE_SIZE_M", tsd_decomp::DEFAULT_SLE_SIZE_M)?;
         m.add(
