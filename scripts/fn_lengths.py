@@ -91,6 +91,21 @@ class Function:
     lines: int
 
 
+def _closing_brace(code: str, j: int) -> int:
+    """The index of the brace that closes the one at `j` (or `len(code)` if none does), in
+    code whose strings and comments `blank_code` has blanked."""
+    level, k = 0, j
+    while k < len(code):
+        if code[k] == "{":
+            level += 1
+        elif code[k] == "}":
+            level -= 1
+            if level == 0:
+                break
+        k += 1
+    return k
+
+
 def functions(path: Path) -> list[Function]:
     """The functions with a body in one file, with their lengths in lines."""
     text = path.read_text(encoding="utf-8")
@@ -114,15 +129,7 @@ def functions(path: Path) -> list[Function]:
             j += 1
         if j < 0 or j >= len(code):
             continue
-        level, k = 0, j
-        while k < len(code):
-            if code[k] == "{":
-                level += 1
-            elif code[k] == "}":
-                level -= 1
-                if level == 0:
-                    break
-            k += 1
+        k = _closing_brace(code, j)
         first = code.count("\n", 0, m.start()) + 1
         last = code.count("\n", 0, k) + 1
         found.append(Function(path, m.group(1), first, last - first + 1))
@@ -198,16 +205,7 @@ def _inline_mods_at(code: str) -> list[tuple[int, int, str]]:
     """The inline `mod name { … }` blocks of a file: (start, end, name)."""
     blocks = []
     for m in _MOD_OPEN.finditer(code):
-        level, k = 0, m.end() - 1
-        while k < len(code):
-            if code[k] == "{":
-                level += 1
-            elif code[k] == "}":
-                level -= 1
-                if level == 0:
-                    break
-            k += 1
-        blocks.append((m.start(), k, m.group(1)))
+        blocks.append((m.start(), _closing_brace(code, m.end() - 1), m.group(1)))
     return blocks
 
 
