@@ -24,6 +24,7 @@ use serde::{Deserialize, Serialize};
 use crate::box_clearance::DEFAULT_CLEARANCE_M;
 use crate::clip::free_space_in_square;
 use crate::midpoints::{arc_lengths, fill_segment, midpoint_chain, segment_clear, MidpointConfig};
+use crate::object::ObjectSpec;
 use crate::passages::{align_doorways, find_passages, SubgoalRole};
 use crate::{ClearanceField, DecompError, Map, Plan, Result, SubTaskSpace, Vec2, WallIndex};
 
@@ -127,6 +128,27 @@ impl Default for DecompConfig {
 }
 
 impl DecompConfig {
+    /// This configuration for pushing `object` with a robot of circumradius `robot_radius_m`:
+    /// the clearance is the object's comfortable clearance
+    /// ([`ObjectSpec::comfort_clearance_m`]), the least clearance its half-width plus 5 cm
+    /// ([`ObjectSpec::min_clearance_m`]); a configuration that closes narrow passages
+    /// (`min_clearance_m == clearance_m`, the paper's planner) keeps closing them. The paper's
+    /// box gives back `self` unchanged.
+    pub fn for_object(mut self, object: &ObjectSpec, robot_radius_m: f32) -> DecompConfig {
+        let _ = robot_radius_m;
+        let closes_narrow = self.min_clearance_m >= self.clearance_m;
+        if *object == ObjectSpec::default() {
+            return self;
+        }
+        self.clearance_m = object.comfort_clearance_m();
+        self.min_clearance_m = if closes_narrow {
+            self.clearance_m
+        } else {
+            object.min_clearance_m()
+        };
+        self
+    }
+
     /// The default configuration for SLE side `L` with the default `d_max` of that side
     /// ([`default_max_subgoal_distance`]).
     pub fn for_sle(sle_size_m: f32) -> DecompConfig {

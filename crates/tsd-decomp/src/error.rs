@@ -42,6 +42,16 @@ pub enum DecompError {
         /// The bundled names, comma-separated.
         available: String,
     },
+    /// An object or footprint specification is not usable (`--object`, `object=`, a profile).
+    #[error("{what} `{value}`: {problem}")]
+    BadObject {
+        /// `object`, `robot footprint`, ...
+        what: String,
+        /// The value at fault (the text given, or the field and its value).
+        value: String,
+        /// What is wrong with it.
+        problem: String,
+    },
     /// A point given for a task (start, goal) is not usable.
     #[error("{what} at ({x:.3}, {y:.3}): {problem}")]
     BadPoint {

@@ -15,6 +15,7 @@ pub mod geometry;
 mod grid_astar;
 pub mod map;
 pub mod midpoints;
+pub mod object;
 pub mod passages;
 pub mod plan;
 pub mod rosmap;
@@ -28,6 +29,7 @@ pub use decompose::{
 pub use error::{toml_error_line, DecompError, Result};
 pub use map::{Map, Polygon, Task};
 pub use midpoints::{midpoint_chain, MidpointChain, MidpointConfig, MIN_CLEARANCE_M};
+pub use object::{Footprint, ObjectSpec, Shape};
 pub use passages::{Passage, SubgoalRole, DOORWAY_MAX_LENGTH_M};
 pub use plan::{Plan, SubTaskSpace};
 pub use rosmap::{load_ros_map, OccupancyGrid, RosImportConfig};

@@ -93,7 +93,9 @@ pub fn decomp_err(err: DecompError) -> PyErr {
         DecompError::BadPoint { .. }
         | DecompError::Unreachable { .. }
         | DecompError::TooNarrow { .. } => PlanError::new_err(message),
-        DecompError::BadParameter { .. } => ConfigError::new_err(message),
+        DecompError::BadParameter { .. } | DecompError::BadObject { .. } => {
+            ConfigError::new_err(message)
+        }
     }
 }
 
@@ -107,6 +109,9 @@ pub fn sim_err(err: RustSimError) -> PyErr {
             ConfigError::new_err(message)
         }
         RustSimError::ResetNeeded => ResetNeeded::new_err(message),
+        RustSimError::Io { path, source } => {
+            io_error(&source, &path.display().to_string(), message)
+        }
         RustSimError::Placement { .. } | RustSimError::NonFinite { .. } => {
             SimError::new_err(message)
         }

@@ -31,6 +31,7 @@ pub use crate::placement::{
     BOX_WALL_MARGIN_M, GOAL_BOX_DISTANCE_M, GOAL_WALL_MARGIN_M, ROBOT_BOX_DISTANCE_M,
     TRANSPORT_JITTER_M, TRANSPORT_ROBOT_DISTANCE_M, TRANSPORT_ROBOT_SPREAD_RAD,
 };
+use crate::sensing::SensingConfig;
 use crate::world::{check_non_negative, check_positive};
 use crate::{Environment, Lidar, PhysicsConfig, Result, SimError, StepOutcome, Vec2, World};
 
@@ -84,6 +85,8 @@ pub struct EnvConfig {
     /// (doors, corridors, turns, pillars; [`crate::building_sle`]). Only SLE environments
     /// ([`PushEnv::sle`]) use it; an environment on a map keeps its map.
     pub sle_regime: SleRegime,
+    /// Realistic sensing and actuation conditions (all off by default; [`crate::sensing`]).
+    pub sensing: SensingConfig,
 }
 
 impl Default for EnvConfig {
@@ -105,6 +108,7 @@ impl Default for EnvConfig {
             distance_scale_m: 10.0,
             physics: PhysicsConfig::default(),
             sle_regime: SleRegime::Empty,
+            sensing: SensingConfig::default(),
         }
     }
 }
@@ -151,6 +155,7 @@ impl EnvConfig {
         check_positive("distance_scale_m", self.distance_scale_m)?;
         check_non_negative("lidar_noise_std_m", self.lidar_noise_std_m)?;
         self.physics.validate()?;
+        self.sensing.validate()?;
         if self.substeps == 0 || self.substeps > 100 {
             return Err(SimError::BadConfig {
                 name: "substeps".into(),
@@ -479,7 +484,7 @@ impl PushEnv {
                 ),
             });
         }
-        let r = self.cfg.physics.robot_radius_m;
+        let r = self.cfg.physics.robot_footprint.circumradius();
         if !self.map.is_free(robot_pos) || self.map.distance_to_walls(robot_pos) < r {
             return Err(SimError::Placement {
                 what: "robot".into(),

@@ -56,4 +56,12 @@ pub enum SimError {
         /// The episode's step.
         step: u32,
     },
+    /// A file (a robot profile, a sensing conditions file) could not be read.
+    #[error("{}: cannot read: {source}", path.display())]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
 }

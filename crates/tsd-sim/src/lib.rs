@@ -14,10 +14,13 @@ pub mod eval;
 pub mod fsio;
 pub mod lidar;
 pub mod obs;
+pub mod pair;
 pub mod placement;
 pub mod render;
 pub mod replay;
+pub mod robot;
 pub mod runner;
+pub mod sensing;
 pub mod soak;
 pub mod traits;
 pub mod world;
@@ -35,11 +38,15 @@ pub use eval::{
     MAX_TRIALS,
 };
 pub use lidar::Lidar;
+pub use pair::Pair;
+pub use robot::{LidarSpec, NoReturn, RobotProfile, BUILTIN_ROBOTS, DEFAULT_ROBOT};
 pub use runner::{
     run_transport, run_transport_observed, run_transport_with, FailureCause, GreedyPusher,
     Replanner, RunnerConfig, Transport, TransportOutcome, TransportStep,
 };
+pub use sensing::{SensingConfig, SENSING_SETS};
 pub use soak::{soak, soak_with, SoakReport};
 pub use traits::{Environment, Policy, StepOutcome};
 pub use tsd_decomp::Vec2;
+pub use tsd_decomp::{Footprint, ObjectSpec, Shape};
 pub use world::{PhysicsConfig, World};

@@ -60,7 +60,7 @@ pub(crate) struct Placer<'a> {
 impl Placer<'_> {
     /// How far the robot's centre keeps from the walls at a reset, m.
     fn robot_margin(&self) -> f32 {
-        self.physics.robot_radius_m + self.physics.collision_margin_m + 0.02
+        self.physics.robot_footprint.circumradius() + self.physics.collision_margin_m + 0.02
     }
 
     /// The SLE rules over the whole map (see the module's documentation).
@@ -251,7 +251,7 @@ impl Placer<'_> {
         }
         let iso = rapier2d::math::Pose::new(box_pos, box_yaw);
         let gap = self.world.box_shape().distance_to_point(&iso, p, true);
-        gap >= self.physics.robot_radius_m + 0.01
+        gap >= self.physics.robot_footprint.circumradius() + 0.01
     }
 
     /// Whether a box at `p` with `yaw` lies in the free space: its centre free and its square

@@ -528,7 +528,8 @@ impl Transport {
             (None, None) => return &self.allowed,
         };
         let cfg = env.config();
-        let r = cfg.physics.robot_radius_m + cfg.physics.collision_margin_m + margin;
+        let r =
+            cfg.physics.robot_footprint.circumradius() + cfg.physics.collision_margin_m + margin;
         let (p, th) = env.world().robot_pose();
         let dt = cfg.control_period_s;
         let now = walls.distance(p);

@@ -147,7 +147,7 @@ fn soak_map(map: &Map, steps: u64, seed: u64, cfg: &EnvConfig) -> (MapSoak, Vec<
     };
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let n_actions = env.config().actions.len();
-    let r = env.config().physics.robot_radius_m;
+    let r = env.config().physics.robot_footprint.circumradius();
     let mut episode_seed = 0;
     let mut action = 0;
     let mut need_reset = true;

@@ -26,35 +26,38 @@
 
 use rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
-use tsd_decomp::Map;
+use tsd_decomp::{Footprint, Map, ObjectSpec, Shape};
 
 use crate::{Result, SimError, Vec2};
 
 /// Physical parameters of the pushing world.
+///
+/// The robot's footprint and the object were `robot_radius_m`, `box_side_m`, `box_mass_kg` and
+/// `box_friction` before objects and robots became inputs; configurations and model metadata
+/// written that way still read (as a disc robot and a square box), and a file that gives both
+/// the old and the new form of one is refused.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(try_from = "PhysicsConfigFile")]
 pub struct PhysicsConfig {
-    /// Radius of the robot's disc, m (TurtleBot3 Burger footprint).
-    pub robot_radius_m: f32,
+    /// The robot's footprint (default: the paper's disc, r = 0.105 m, TurtleBot3 Burger's
+    /// navigation footprint).
+    pub robot_footprint: Footprint,
     /// Mass of the robot, kg.
     pub robot_mass_kg: f32,
-    /// Side of the square box, m.
-    pub box_side_m: f32,
-    /// Mass of the box, kg.
-    pub box_mass_kg: f32,
+    /// The pushed object: its shape, size, mass and friction (default: the paper's 0.4 m,
+    /// 0.5 kg box).
+    pub object: ObjectSpec,
     /// How far a box released at 0.3 m/s slides before it stops, m (floor friction).
     ///
     /// The box's linear and angular damping are derived from it for the physics time step.
     pub box_stop_distance_m: f32,
     /// Friction coefficient of the robot's collider.
     pub robot_friction: f32,
-    /// Friction coefficient of the box's collider.
-    pub box_friction: f32,
     /// Friction coefficient of the walls (pairs use the average of the two coefficients).
     pub wall_friction: f32,
     /// Rapier solver iterations (internal TGS substeps) per rapier step.
     pub solver_iterations: usize,
-    /// The robot touches a wall when its disc is within this distance of it, m.
+    /// The robot touches a wall when its footprint is within this distance of it, m.
     pub collision_margin_m: f32,
     /// Soft-CCD prediction distance of the robot and the box, m (speculative contacts).
     pub ccd_prediction_m: f32,
@@ -66,8 +69,8 @@ pub struct PhysicsConfig {
     pub wall_substeps: usize,
     /// Rapier solver iterations per rapier step while the box is near a wall.
     pub wall_solver_iterations: usize,
-    /// The box is near a wall when its square could come within this distance of one (its
-    /// centre closer than the half diagonal plus this), m.
+    /// The box is near a wall when its shape could come within this distance of one (its
+    /// centre closer than its turning radius plus this), m.
     pub wall_zone_m: f32,
     /// Natural frequency of the soft contact constraints, Hz (contacts with walls use twice it).
     pub contact_frequency_hz: f32,
@@ -78,13 +81,11 @@ pub struct PhysicsConfig {
 impl Default for PhysicsConfig {
     fn default() -> Self {
         PhysicsConfig {
-            robot_radius_m: 0.105,
+            robot_footprint: Footprint::default(),
             robot_mass_kg: 1.0,
-            box_side_m: 0.4,
-            box_mass_kg: 0.5,
+            object: ObjectSpec::default(),
             box_stop_distance_m: 0.08,
             robot_friction: 0.5,
-            box_friction: 0.5,
             wall_friction: 0.1,
             solver_iterations: 4,
             collision_margin_m: 0.01,
@@ -96,6 +97,116 @@ impl Default for PhysicsConfig {
             contact_frequency_hz: 30.0,
             contact_damping_ratio: 10.0,
         }
+    }
+}
+
+/// [`PhysicsConfig`] as files write it: today's fields, plus the fields it had before objects
+/// and robots became inputs (read into the new ones).
+#[derive(Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct PhysicsConfigFile {
+    robot_footprint: Option<Footprint>,
+    robot_mass_kg: f32,
+    object: Option<ObjectSpec>,
+    box_stop_distance_m: f32,
+    robot_friction: f32,
+    wall_friction: f32,
+    solver_iterations: usize,
+    collision_margin_m: f32,
+    ccd_prediction_m: f32,
+    prediction_distance_m: f32,
+    wall_substeps: usize,
+    wall_solver_iterations: usize,
+    wall_zone_m: f32,
+    contact_frequency_hz: f32,
+    contact_damping_ratio: f32,
+    // The fields before objects and robots became inputs.
+    robot_radius_m: Option<f32>,
+    box_side_m: Option<f32>,
+    box_mass_kg: Option<f32>,
+    box_friction: Option<f32>,
+}
+
+impl Default for PhysicsConfigFile {
+    fn default() -> Self {
+        let d = PhysicsConfig::default();
+        PhysicsConfigFile {
+            robot_footprint: None,
+            robot_mass_kg: d.robot_mass_kg,
+            object: None,
+            box_stop_distance_m: d.box_stop_distance_m,
+            robot_friction: d.robot_friction,
+            wall_friction: d.wall_friction,
+            solver_iterations: d.solver_iterations,
+            collision_margin_m: d.collision_margin_m,
+            ccd_prediction_m: d.ccd_prediction_m,
+            prediction_distance_m: d.prediction_distance_m,
+            wall_substeps: d.wall_substeps,
+            wall_solver_iterations: d.wall_solver_iterations,
+            wall_zone_m: d.wall_zone_m,
+            contact_frequency_hz: d.contact_frequency_hz,
+            contact_damping_ratio: d.contact_damping_ratio,
+            robot_radius_m: None,
+            box_side_m: None,
+            box_mass_kg: None,
+            box_friction: None,
+        }
+    }
+}
+
+impl TryFrom<PhysicsConfigFile> for PhysicsConfig {
+    type Error = String;
+
+    fn try_from(f: PhysicsConfigFile) -> std::result::Result<Self, String> {
+        let robot_footprint = match (f.robot_footprint, f.robot_radius_m) {
+            (Some(_), Some(_)) => {
+                return Err(
+                    "physics: give the robot as `robot_footprint` or as the older `robot_radius_m`, not both"
+                        .into(),
+                )
+            }
+            (Some(fp), None) => fp,
+            (None, Some(radius_m)) => Footprint::Disc { radius_m },
+            (None, None) => Footprint::default(),
+        };
+        let legacy_box =
+            f.box_side_m.is_some() || f.box_mass_kg.is_some() || f.box_friction.is_some();
+        let object = match (f.object, legacy_box) {
+            (Some(_), true) => {
+                return Err(
+                    "physics: give the object as `object` or as the older `box_side_m`/`box_mass_kg`/`box_friction`, not both"
+                        .into(),
+                )
+            }
+            (Some(o), false) => o,
+            (None, _) => {
+                let d = ObjectSpec::default();
+                ObjectSpec {
+                    shape: Shape::Square {
+                        side_m: f.box_side_m.unwrap_or(tsd_decomp::object::PAPER_BOX_SIDE_M),
+                    },
+                    mass_kg: f.box_mass_kg.unwrap_or(d.mass_kg),
+                    friction: f.box_friction.unwrap_or(d.friction),
+                }
+            }
+        };
+        Ok(PhysicsConfig {
+            robot_footprint,
+            robot_mass_kg: f.robot_mass_kg,
+            object,
+            box_stop_distance_m: f.box_stop_distance_m,
+            robot_friction: f.robot_friction,
+            wall_friction: f.wall_friction,
+            solver_iterations: f.solver_iterations,
+            collision_margin_m: f.collision_margin_m,
+            ccd_prediction_m: f.ccd_prediction_m,
+            prediction_distance_m: f.prediction_distance_m,
+            wall_substeps: f.wall_substeps,
+            wall_solver_iterations: f.wall_solver_iterations,
+            wall_zone_m: f.wall_zone_m,
+            contact_frequency_hz: f.contact_frequency_hz,
+            contact_damping_ratio: f.contact_damping_ratio,
+        })
     }
 }
 
@@ -131,13 +242,19 @@ pub(crate) fn check_non_negative(name: &str, value: f32) -> Result<()> {
 impl PhysicsConfig {
     /// Validate every field (NaN, negative, zero where it matters).
     pub fn validate(&self) -> Result<()> {
-        check_positive("physics.robot_radius_m", self.robot_radius_m)?;
+        self.robot_footprint.validate().map_err(|e| {
+            bad(
+                "physics.robot_footprint",
+                &self.robot_footprint,
+                &e.to_string(),
+            )
+        })?;
         check_positive("physics.robot_mass_kg", self.robot_mass_kg)?;
-        check_positive("physics.box_side_m", self.box_side_m)?;
-        check_positive("physics.box_mass_kg", self.box_mass_kg)?;
+        self.object
+            .validate()
+            .map_err(|e| bad("physics.object", self.object.spec_string(), &e.to_string()))?;
         check_positive("physics.box_stop_distance_m", self.box_stop_distance_m)?;
         check_non_negative("physics.robot_friction", self.robot_friction)?;
-        check_non_negative("physics.box_friction", self.box_friction)?;
         check_non_negative("physics.wall_friction", self.wall_friction)?;
         check_non_negative("physics.collision_margin_m", self.collision_margin_m)?;
         check_non_negative("physics.ccd_prediction_m", self.ccd_prediction_m)?;
@@ -236,6 +353,27 @@ pub fn wall_polyline(map: &Map) -> Polyline {
     Polyline::with_flags(vertices, Some(indices), PolylineFlags::ORIENTED)
 }
 
+/// The collider of the robot's footprint.
+fn robot_collider(fp: &Footprint) -> ColliderBuilder {
+    match *fp {
+        Footprint::Disc { radius_m } => ColliderBuilder::ball(radius_m),
+        Footprint::Rect { length_m, width_m } => {
+            ColliderBuilder::cuboid(length_m * 0.5, width_m * 0.5)
+        }
+    }
+}
+
+/// The collider of the object's shape.
+fn object_collider(shape: &Shape) -> ColliderBuilder {
+    match *shape {
+        Shape::Cylinder { diameter_m } => ColliderBuilder::ball(diameter_m * 0.5),
+        _ => {
+            let (hx, hy) = shape.half_extents();
+            ColliderBuilder::cuboid(hx, hy)
+        }
+    }
+}
+
 impl World {
     /// Build the world of `map`, the robot and the box parked at the map's first free corner
     /// region (callers place them with [`World::set_robot_pose`] / [`World::set_box_pose`]).
@@ -262,7 +400,7 @@ impl World {
         let wall_dt = control_period_s / wall_substeps as f32;
         let wall_box_damping = cfg.box_damping(wall_dt)?;
         let walls = SharedShape::new(wall_polyline(map));
-        let half = cfg.box_side_m * 0.5;
+        let (hx, hy) = cfg.object.shape.half_extents();
         let (min, max) = map.bounds();
         let centre = (min + max) * 0.5;
         let mut world = World {
@@ -270,7 +408,7 @@ impl World {
             robot: RigidBodyHandle::invalid(),
             object: RigidBodyHandle::invalid(),
             walls,
-            box_shape: Cuboid::new(Vec2::splat(half)),
+            box_shape: Cuboid::new(Vec2::new(hx, hy)),
             cfg: cfg.clone(),
             substeps,
             wall_substeps,
@@ -318,12 +456,11 @@ impl World {
                 .rotation(robot.1)
                 .soft_ccd_prediction(cfg.ccd_prediction_m)
                 .can_sleep(false),
-            ColliderBuilder::ball(cfg.robot_radius_m)
+            robot_collider(&cfg.robot_footprint)
                 .mass(cfg.robot_mass_kg)
                 .friction(cfg.robot_friction)
                 .restitution(0.0),
         );
-        let half = cfg.box_side_m * 0.5;
         let (box_handle, _) = pw.insert(
             RigidBodyBuilder::dynamic()
                 .translation(object.0)
@@ -334,9 +471,9 @@ impl World {
                 // A box woken from sleep by the robot sank its corners into walls: its contacts
                 // with the walls were stale. Two bodies never cost much awake.
                 .can_sleep(false),
-            ColliderBuilder::cuboid(half, half)
-                .mass(cfg.box_mass_kg)
-                .friction(cfg.box_friction)
+            object_collider(&cfg.object.shape)
+                .mass(cfg.object.mass_kg)
+                .friction(cfg.object.friction)
                 .restitution(0.0),
         );
         self.physics = pw;
@@ -438,7 +575,7 @@ impl World {
     /// Distance from the robot's disc to the nearest wall, m (negative when it overlaps).
     pub fn robot_wall_gap(&self) -> f32 {
         let (p, _) = self.robot_pose();
-        self.walls().distance_to_local_point(p, false) - self.cfg.robot_radius_m
+        self.walls().distance_to_local_point(p, false) - self.cfg.robot_footprint.circumradius()
     }
 
     /// Whether the robot's disc is within the collision margin of a wall.

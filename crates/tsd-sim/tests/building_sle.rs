@@ -37,7 +37,8 @@ fn building_resets_place_everything_in_the_free_space_of_varied_layouts() {
                 "L {size} seed {seed}: goal not free"
             );
             assert!(
-                map.distance_to_walls(info.robot_pos) > e.config().physics.robot_radius_m,
+                map.distance_to_walls(info.robot_pos)
+                    > e.config().physics.robot_footprint.circumradius(),
                 "L {size} seed {seed}: the robot overlaps a wall"
             );
             assert!(

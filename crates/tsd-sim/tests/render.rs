@@ -576,8 +576,8 @@ fn body_sizes_come_from_the_environment_config() {
         box_trail: &[],
     };
     let mut config = tsd_sim::EnvConfig::default();
-    config.physics.box_side_m = 1.2;
-    config.physics.robot_radius_m = 0.4;
+    config.physics.object = tsd_decomp::ObjectSpec::square(1.2);
+    config.physics.robot_footprint = tsd_decomp::Footprint::Disc { radius_m: 0.4 };
     let default = Scene::new(&map).with_state(state);
     let big = Scene::new(&map)
         .with_state(state)

@@ -178,9 +178,9 @@ impl RgbImage {
 /// picture matches the simulated world.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BodySizes {
-    /// Radius of the robot's disc, m ([`crate::PhysicsConfig::robot_radius_m`]).
+    /// Radius of the robot's disc, m (the circumradius of [`crate::PhysicsConfig::robot_footprint`]).
     pub robot_radius_m: f32,
-    /// Side of the square box, m ([`crate::PhysicsConfig::box_side_m`]).
+    /// Side of the square box, m (the length of [`crate::PhysicsConfig::object`]).
     pub box_side_m: f32,
     /// Radius of the ring drawn around goals, m: the success tolerance ε_g
     /// ([`EnvConfig::success_radius_m`]).
@@ -191,8 +191,8 @@ impl BodySizes {
     /// The sizes of `config`'s robot, box and success tolerance.
     pub fn from_config(config: &EnvConfig) -> Self {
         BodySizes {
-            robot_radius_m: config.physics.robot_radius_m,
-            box_side_m: config.physics.box_side_m,
+            robot_radius_m: config.physics.robot_footprint.circumradius(),
+            box_side_m: 2.0 * config.physics.object.shape.half_extents().0,
             goal_tolerance_m: config.success_radius_m,
         }
     }
