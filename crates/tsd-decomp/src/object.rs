@@ -279,6 +279,14 @@ impl ObjectSpec {
                     &format!("`{part}` is not KEY=VALUE (mass=KG or friction=MU)"),
                 )
             })?;
+            let key = key.trim();
+            if !matches!(key, "mass" | "mass_kg" | "friction" | "mu") {
+                return Err(bad(
+                    what,
+                    spec,
+                    &format!("unknown key `{key}` (expected mass or friction)"),
+                ));
+            }
             let v: f32 = value.trim().parse().map_err(|_| {
                 bad(
                     what,
@@ -286,25 +294,15 @@ impl ObjectSpec {
                     &format!("`{value}` is not a number (in `{part}`)"),
                 )
             })?;
-            let seen = match key.trim() {
-                "mass" | "mass_kg" => {
-                    obj.mass_kg = v;
-                    std::mem::replace(&mut mass, true)
-                }
-                "friction" | "mu" => {
-                    obj.friction = v;
-                    std::mem::replace(&mut friction, true)
-                }
-                other => {
-                    return Err(bad(
-                        what,
-                        spec,
-                        &format!("unknown key `{other}` (expected mass or friction)"),
-                    ))
-                }
+            let seen = if key.starts_with('m') && key != "mu" {
+                obj.mass_kg = v;
+                std::mem::replace(&mut mass, true)
+            } else {
+                obj.friction = v;
+                std::mem::replace(&mut friction, true)
             };
             if seen {
-                return Err(bad(what, spec, &format!("`{}` is given twice", key.trim())));
+                return Err(bad(what, spec, &format!("`{key}` is given twice")));
             }
         }
         obj.validate()?;
