@@ -387,6 +387,27 @@ mod tests {
     }
 
     #[test]
+    fn the_example_profiles_load() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/robots");
+        let mut n = 0;
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                let p = RobotProfile::resolve(path.to_str().unwrap()).unwrap();
+                assert!(!p.name.is_empty());
+                n += 1;
+            }
+        }
+        assert!(n >= 2, "expected the example profiles in {dir}");
+        let lds02 = RobotProfile::resolve(&format!("{dir}/tb3_burger_lds02.toml")).unwrap();
+        assert_eq!(lds02.lidar.no_return, NoReturn::NotFinite);
+        let mut cfg = EnvConfig::default();
+        lds02.apply(&mut cfg);
+        // The observation keeps the model's 3.5 m scale; the sensor's minimum is LDS-02's.
+        assert_eq!((cfg.lidar_range_m, cfg.lidar_min_range_m), (3.5, 0.16));
+    }
+
+    #[test]
     fn unknown_names_and_bad_files_are_named_errors() {
         let e = RobotProfile::resolve("roomba").unwrap_err().to_string();
         assert!(e.contains("roomba") && e.contains("tb3_burger"), "{e}");

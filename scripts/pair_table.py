@@ -1,0 +1,181 @@
+#!/usr/bin/env python3
+"""Evaluate models on objects x robots x floors (or sensing conditions x floors) with `tsd eval`.
+
+The tables of docs/results.md ("Today's models under other objects and robots" and "Sensing
+conditions") are made by this script; rerun it to check them:
+
+    cargo build --release -p tsd-cli
+    python3 scripts/pair_table.py pairs --trials 200 --out docs/pair_baseline.json
+    python3 scripts/pair_table.py conditions --trials 200 --out docs/sensing_matrix.json
+
+Each cell is one `tsd eval --map FLOOR --object OBJ --robot ROBOT [--perturb P] --trials N --json`
+at the defaults (the shipped `buildings12`, L = 12 m, d_max = 4 m, the buildings runner). A
+floor the planner refuses for an object is recorded with the refusal's message. Results are
+written to --out as they arrive; a rerun with the same --out skips the cells already there
+(--fresh starts over). The markdown table is printed at the end (and with `table`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures as cf
+import glob
+import json
+import os
+import platform
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+OBJECTS = ["box:0.3", "box:0.4", "box:0.55", "rect:0.6x0.3", "cylinder:0.4", "box:0.5,mass=2.0"]
+ROBOTS = ["paper", "tb3_burger", "tb3_waffle_pi"]
+CONDITIONS_DIR = ROOT / "examples" / "sensing"
+
+
+def floors() -> list[str]:
+    out = sorted(glob.glob(str(ROOT / "maps" / "buildings" / "*.yaml")))
+    out.append(str(ROOT / "maps" / "ros" / "turtlebot3_world.yaml"))
+    out += sorted(
+        f for f in glob.glob(str(ROOT / "maps" / "floors" / "*.yaml")) if "many_legs" not in f
+    )
+    out.append("maze")
+    return [os.path.relpath(f, ROOT) if os.path.isabs(f) else f for f in out]
+
+
+def conditions() -> list[str]:
+    named = ["none", "realistic"]
+    files = sorted(os.path.relpath(p, ROOT) for p in glob.glob(str(CONDITIONS_DIR / "*.toml")))
+    return named + files
+
+
+def cpu_name() -> str:
+    try:
+        for line in subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines():
+            if line.startswith("Model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def key(cell: dict) -> str:
+    return "|".join([cell["floor"], cell["object"], cell["robot"], cell["perturb"]])
+
+
+def run_cell(tsd: str, cell: dict, trials: int) -> dict:
+    cmd = [tsd, "eval", "--map", cell["floor"], "--trials", str(trials), "--json", "--no-picture"]
+    cmd += ["--object", cell["object"], "--robot", cell["robot"]]
+    if cell["perturb"] != "none":
+        cmd += ["--perturb", cell["perturb"]]
+    p = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+    out = dict(cell, trials=trials, command=" ".join(cmd[1:]))
+    if p.returncode == 0:
+        r = json.loads(p.stdout)
+        out.update(
+            successes=r["successes"],
+            success_rate=r["success_rate"],
+            mean_steps=r["mean_steps"],
+            wall_time_s=r["wall_time_s"],
+            warning=r.get("warning"),
+        )
+    else:
+        msg = p.stderr.strip().splitlines()
+        out["error"] = msg[-1] if msg else f"exit {p.returncode}"
+    return out
+
+
+def cells_for(mode: str, args: argparse.Namespace) -> list[dict]:
+    fl = args.floor or floors()
+    if mode == "pairs":
+        return [
+            {"floor": f, "object": o, "robot": r, "perturb": "none"}
+            for r in (args.robot or ROBOTS)
+            for o in (args.object or OBJECTS)
+            for f in fl
+        ]
+    return [
+        {"floor": f, "object": "box:0.4", "robot": "paper", "perturb": c}
+        for c in (args.perturb or conditions())
+        for f in fl
+    ]
+
+
+def short_floor(f: str) -> str:
+    return Path(f).stem if "/" in f else f
+
+
+def table(results: list[dict], mode: str) -> str:
+    fl = list(dict.fromkeys(r["floor"] for r in results))
+    if mode == "pairs":
+        cols = list(dict.fromkeys((r["robot"], r["object"]) for r in results))
+        head = [f"{rb} / {ob}" for rb, ob in cols]
+    else:
+        cols = list(dict.fromkeys(r["perturb"] for r in results))
+        head = [Path(c).stem if c.endswith(".toml") else c for c in cols]
+    by = {key(r): r for r in results}
+    lines = ["| floor | " + " | ".join(head) + " |", "|---" * (len(head) + 1) + "|"]
+    for f in fl:
+        row = [short_floor(f)]
+        for c in cols:
+            if mode == "pairs":
+                k = key({"floor": f, "object": c[1], "robot": c[0], "perturb": "none"})
+            else:
+                k = key({"floor": f, "object": "box:0.4", "robot": "paper", "perturb": c})
+            r = by.get(k)
+            if r is None:
+                row.append("")
+            elif "error" in r:
+                row.append("refused" if "no path" in r["error"] else "error")
+            else:
+                row.append(f"{r['success_rate']:.2f}")
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("mode", choices=["pairs", "conditions", "table"])
+    ap.add_argument("--trials", type=int, default=200)
+    ap.add_argument("--out", type=Path, required=True, help="JSON file of the results (resumed)")
+    ap.add_argument("--tsd", default=str(ROOT / "target" / "release" / "tsd"))
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--floor", action="append", help="only this floor (repeatable)")
+    ap.add_argument("--object", action="append", help="only this object (repeatable)")
+    ap.add_argument("--robot", action="append", help="only this robot (repeatable)")
+    ap.add_argument("--perturb", action="append", help="only this condition (repeatable)")
+    ap.add_argument("--fresh", action="store_true", help="ignore the results already in --out")
+    args = ap.parse_args()
+
+    doc = {"cpu": cpu_name(), "mode": args.mode, "results": []}
+    if args.out.exists() and not args.fresh:
+        doc = json.loads(args.out.read_text())
+    if args.mode == "table":
+        print(table(doc["results"], doc["mode"]))
+        return 0
+    doc["mode"] = args.mode
+    done = {key(r) for r in doc["results"] if r.get("trials") == args.trials}
+    todo = [c for c in cells_for(args.mode, args) if key(c) not in done]
+    lock = threading.Lock()
+    print(f"{len(todo)} cells to run ({len(done)} done), {args.jobs} at a time", file=sys.stderr)
+    with cf.ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        futs = [pool.submit(run_cell, args.tsd, c, args.trials) for c in todo]
+        for fut in cf.as_completed(futs):
+            r = fut.result()
+            with lock:
+                doc["results"] = [x for x in doc["results"] if key(x) != key(r)] + [r]
+                tmp = args.out.with_suffix(".tmp")
+                tmp.write_text(json.dumps(doc, indent=1) + "\n")
+                tmp.replace(args.out)
+            status = r.get("error", f"{r.get('success_rate', 0):.2f}")
+            print(f"{short_floor(r['floor'])} {r['robot']} {r['object']} {r['perturb']}: {status}", file=sys.stderr)
+    order = {key(c): i for i, c in enumerate(cells_for(args.mode, args))}
+    doc["results"].sort(key=lambda r: order.get(key(r), len(order)))
+    args.out.write_text(json.dumps(doc, indent=1) + "\n")
+    print(table(doc["results"], args.mode))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
