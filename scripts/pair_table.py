@@ -135,7 +135,9 @@ def table(results: list[dict], mode: str) -> str:
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("mode", choices=["pairs", "conditions", "table"])
     ap.add_argument("--trials", type=int, default=200)
     ap.add_argument("--out", type=Path, required=True, help="JSON file of the results (resumed)")
@@ -169,7 +171,10 @@ def main() -> int:
                 tmp.write_text(json.dumps(doc, indent=1) + "\n")
                 tmp.replace(args.out)
             status = r.get("error", f"{r.get('success_rate', 0):.2f}")
-            print(f"{short_floor(r['floor'])} {r['robot']} {r['object']} {r['perturb']}: {status}", file=sys.stderr)
+            print(
+                f"{short_floor(r['floor'])} {r['robot']} {r['object']} {r['perturb']}: {status}",
+                file=sys.stderr,
+            )
     order = {key(c): i for i, c in enumerate(cells_for(args.mode, args))}
     doc["results"].sort(key=lambda r: order.get(key(r), len(order)))
     args.out.write_text(json.dumps(doc, indent=1) + "\n")
