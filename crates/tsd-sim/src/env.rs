@@ -6,7 +6,9 @@
 //!   the maximum range; the box's centre seen from the robot `d_ro / D, cos θ_ro, sin θ_ro`; the
 //!   goal seen from the box's centre `d_og / D, cos θ_og, sin θ_og`; the box's yaw relative to the
 //!   robot modulo 90° `cos 4ψ, sin 4ψ`; `D = distance_scale_m` (10 m), distances not clipped.
-//!   A zero-length direction (the goal exactly at the box's centre) reads as `(1, 0)`.
+//!   A zero-length direction (the goal exactly at the box's centre) reads as `(1, 0)`. With
+//!   [`EnvConfig::object_descriptor`] (layout v2, `n_rays + 13`), the yaw pair follows the
+//!   object's symmetry and the object's shape and extents follow it ([`crate::obs`]).
 //! - **Reward** (Eq. 5): `reward_collision` (−0.05, terminal) when the robot touches a wall;
 //!   else `reward_success` (+1.0, terminal) when the box's centre is within `success_radius_m`
 //!   of the goal; else `w_o (d_og(t−1) − d_og(t)) + w_r (d_ro(t−1) − d_ro(t))`. A collision takes
@@ -21,7 +23,6 @@
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rapier2d::prelude::PointQuery;
 use serde::{Deserialize, Serialize};
 use tsd_decomp::Map;
 
@@ -87,6 +88,15 @@ pub struct EnvConfig {
     pub sle_regime: SleRegime,
     /// Realistic sensing and actuation conditions (all off by default; [`crate::sensing`]).
     pub sensing: SensingConfig,
+    /// Whether the observation describes the object (layout v2, `n_rays + 13` floats): the
+    /// yaw pair follows the object's symmetry and the object's shape and extents are appended
+    /// ([`crate::obs`]). Off by default: the paper's layout v1 (`n_rays + 8`), unchanged.
+    #[serde(skip_serializing_if = "is_false")]
+    pub object_descriptor: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 impl Default for EnvConfig {
@@ -109,6 +119,7 @@ impl Default for EnvConfig {
             physics: PhysicsConfig::default(),
             sle_regime: SleRegime::Empty,
             sensing: SensingConfig::default(),
+            object_descriptor: false,
         }
     }
 }
@@ -168,9 +179,14 @@ impl EnvConfig {
         Ok(())
     }
 
-    /// Length of an observation: `n_rays + 8`.
+    /// Length of an observation: `n_rays + 8` (layout v1), `n_rays + 13` with the object's
+    /// descriptor ([`EnvConfig::object_descriptor`], layout v2).
     pub fn obs_dim(&self) -> usize {
-        self.n_rays + 8
+        if self.object_descriptor {
+            self.n_rays + 8 + crate::obs::OBJECT_DESCRIPTOR_LEN
+        } else {
+            self.n_rays + 8
+        }
     }
 
     /// Number of actions.
@@ -178,15 +194,29 @@ impl EnvConfig {
         self.actions.len()
     }
 
-    /// A stable human-readable descriptor of the observation layout, e.g.
-    /// `lidar24/3.5m+box(d/10m,cos,sin)+goal_from_box(d/10m,cos,sin)+yaw4(cos,sin)`.
+    /// A stable human-readable descriptor of the observation layout.
+    ///
+    /// Layout v1 (the paper's, the default), e.g.
+    /// `lidar24/3.5m+box(d/10m,cos,sin)+goal_from_box(d/10m,cos,sin)+yaw4(cos,sin)`; layout v2
+    /// (with [`EnvConfig::object_descriptor`]), e.g.
+    /// `v2:lidar24/3.5m+box(d/10m,cos,sin)+goal_from_box(d/10m,cos,sin)+yaw_sym(cos,sin)+object(square,rect,cylinder,l/1m,w/1m)`.
+    /// The v2 descriptor does not name the object: one model may be run with any object, the
+    /// observation says which.
     ///
     /// Two configurations with the same layout produce observations that mean the same thing.
     pub fn obs_layout(&self) -> String {
-        format!(
-            "lidar{}/{}m+box(d/{}m,cos,sin)+goal_from_box(d/{}m,cos,sin)+yaw4(cos,sin)",
+        let v1 = format!(
+            "lidar{}/{}m+box(d/{}m,cos,sin)+goal_from_box(d/{}m,cos,sin)",
             self.n_rays, self.lidar_range_m, self.distance_scale_m, self.distance_scale_m
-        )
+        );
+        if self.object_descriptor {
+            format!(
+                "v2:{v1}+yaw_sym(cos,sin)+object(square,rect,cylinder,l/{s}m,w/{s}m)",
+                s = crate::obs::OBJECT_SCALE_M
+            )
+        } else {
+            format!("{v1}+yaw4(cos,sin)")
+        }
     }
 }
 
@@ -484,30 +514,29 @@ impl PushEnv {
                 ),
             });
         }
-        let r = self.cfg.physics.robot_footprint.circumradius();
-        if !self.map.is_free(robot_pos) || self.map.distance_to_walls(robot_pos) < r {
-            return Err(SimError::Placement {
-                what: "robot".into(),
-                problem: format!(
-                    "a robot at ({}, {}) overlaps a wall of map {:?} or lies outside it",
-                    robot_pos.x, robot_pos.y, self.map.name
-                ),
-            });
-        }
-        let iso = rapier2d::math::Pose::new(box_pos, box_yaw_rad);
-        if self
-            .world
-            .box_shape()
-            .distance_to_point(&iso, robot_pos, true)
-            < r
+        match self
+            .placer()
+            .robot_overlap(robot_pos, robot_heading_rad, box_pos, box_yaw_rad)
         {
-            return Err(SimError::Placement {
-                what: "robot".into(),
-                problem: format!(
-                    "a robot at ({}, {}) overlaps the box at ({}, {})",
-                    robot_pos.x, robot_pos.y, box_pos.x, box_pos.y
-                ),
-            });
+            Some("box") => {
+                return Err(SimError::Placement {
+                    what: "robot".into(),
+                    problem: format!(
+                        "a robot at ({}, {}) overlaps the box at ({}, {})",
+                        robot_pos.x, robot_pos.y, box_pos.x, box_pos.y
+                    ),
+                })
+            }
+            Some(_) => {
+                return Err(SimError::Placement {
+                    what: "robot".into(),
+                    problem: format!(
+                        "a robot at ({}, {}) overlaps a wall of map {:?} or lies outside it",
+                        robot_pos.x, robot_pos.y, self.map.name
+                    ),
+                })
+            }
+            None => {}
         }
         self.start(box_pos, box_yaw_rad, robot_pos, robot_heading_rad, goal);
         Ok(())
@@ -713,9 +742,17 @@ impl PushEnv {
         let tail = &mut self.obs[n..];
         polar(bp - rp, &mut tail[0..3]);
         polar(self.goal - bp, &mut tail[3..6]);
-        let psi4 = 4.0 * (yaw - heading);
-        tail[6] = psi4.cos();
-        tail[7] = psi4.sin();
+        if self.cfg.object_descriptor {
+            let shape = &self.cfg.physics.object.shape;
+            let (c, s) = crate::obs::yaw_pair(shape, yaw - heading);
+            tail[6] = c;
+            tail[7] = s;
+            crate::obs::object_descriptor(shape, &mut tail[8..8 + crate::obs::OBJECT_DESCRIPTOR_LEN]);
+        } else {
+            let psi4 = 4.0 * (yaw - heading);
+            tail[6] = psi4.cos();
+            tail[7] = psi4.sin();
+        }
         debug_assert!(
             self.obs.iter().all(|x| x.is_finite()),
             "non-finite observation {:?}",

@@ -49,4 +49,4 @@ pub use soak::{soak, soak_with, SoakReport};
 pub use traits::{Environment, Policy, StepOutcome};
 pub use tsd_decomp::Vec2;
 pub use tsd_decomp::{Footprint, ObjectSpec, Shape};
-pub use world::{PhysicsConfig, World};
+pub use world::{ObjectShape, PhysicsConfig, World};

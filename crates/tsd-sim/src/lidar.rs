@@ -1,8 +1,10 @@
-//! A 360° 2D lidar (TurtleBot3 LDS-01-like) cast with parry against the walls and the box.
+//! A 360° 2D lidar (TurtleBot3 LDS-01-like) cast with parry against the walls and the object.
 //!
 //! Beam `i` of `n` leaves the robot's centre at angle `heading + 2π i / n` (beam 0 looks straight
-//! ahead, the beams turn counter-clockwise). A beam reports the distance to the first wall or box
-//! surface it meets; the robot itself is not seen. Readings are clamped to
+//! ahead, the beams turn counter-clockwise). A beam reports the distance to the first wall or
+//! object surface it meets — the object's real shape ([`crate::ObjectShape`]: a box's
+//! rectangle, a cylinder's circle); only beams whose line passes within the object's bounding
+//! circle are cast against it. The robot itself is not seen. Readings are clamped to
 //! `[min_range_m, max_range_m]`: a beam with no hit within range reports the maximum range, a hit
 //! closer than the minimum range (only possible when touching) reports the minimum. Optional
 //! Gaussian noise (seeded, default off) is added before clamping.
@@ -107,9 +109,10 @@ impl Lidar {
         debug_assert_eq!(out.len(), self.dirs.len(), "lidar buffer length");
         let rot = Vec2::new(heading_rad.cos(), heading_rad.sin());
         let walls = world.walls();
-        let cuboid = world.box_shape();
+        let shape = world.object_shape();
         let box_iso = world.box_iso();
-        let half_diag = cuboid.half_extents.length();
+        // The object's bounding circle (a box's half diagonal, a cylinder's radius).
+        let half_diag = shape.turn_radius();
         let to_box = box_iso.translation - origin;
         // Whole-box rejection: the box is beyond the range.
         let box_in_range = to_box.length() - half_diag < self.max_range_m;
@@ -126,7 +129,7 @@ impl Lidar {
                 && to_box.dot(dir) > -half_diag
             {
                 let local = Ray::new(local_origin, box_iso.rotation.inverse_transform_vector(dir));
-                if let Some(t) = cuboid.cast_local_ray(&local, d, true) {
+                if let Some(t) = shape.cast_local_ray(&local, d, true) {
                     d = d.min(t);
                 }
             }

@@ -1,10 +1,63 @@
 //! The observation of [`crate::PushEnv`], element by element: what each value is, its scaling
 //! and its bounds (the source of the ONNX export's metadata and of the Python package's
 //! observation space).
+//!
+//! Two layouts ([`EnvConfig::obs_layout`] names them):
+//!
+//! - **v1** (the paper's, the default; `n_rays + 8`): the lidar, the box seen from the robot,
+//!   the goal seen from the box, and `cos 4ψ, sin 4ψ` of the box's yaw ψ relative to the
+//!   robot's heading — the yaw of a *square* modulo 90°. It is computed so for any object (a
+//!   model of layout v1 run with another object sees a yaw it was not trained on; the front
+//!   ends warn).
+//! - **v2** ([`EnvConfig::object_descriptor`]; `n_rays + 13`): the same first `n_rays + 6`
+//!   elements; then the yaw pair of the object's symmetry ([`yaw_pair`]): `cos 4ψ, sin 4ψ` for a
+//!   square (90°), `cos 2ψ, sin 2ψ` for a rectangle (180°: its long axis), and `0, 0` for a
+//!   cylinder, whose yaw cannot be seen (a point off the unit circle that no real yaw gives, so
+//!   "no yaw" cannot be mistaken for one); then the object's descriptor ([`object_descriptor`]):
+//!   the shape one-hot `(square, rect, cylinder)` and its length and width divided by
+//!   [`OBJECT_SCALE_M`] (a square: its side twice; a rectangle: L ≥ W; a cylinder: its
+//!   diameter twice).
 
 use serde::Serialize;
+use tsd_decomp::object::{MAX_EXTENT_M, MIN_EXTENT_M};
+use tsd_decomp::Shape;
 
 use crate::EnvConfig;
+
+/// Floats the object's descriptor appends in layout v2: the shape one-hot (3), the length and
+/// the width (2).
+pub const OBJECT_DESCRIPTOR_LEN: usize = 5;
+
+/// The divisor of the object's length and width in layout v2, m (a fixed 1 m, so that the
+/// value is the extent in metres and one model reads every object on one scale).
+pub const OBJECT_SCALE_M: f32 = 1.0;
+
+/// The yaw pair of layout v2 for `shape` at yaw `psi` relative to the robot's heading (rad):
+/// `(cos kψ, sin kψ)` with `k` the shape's symmetry (4 square, 2 rectangle), `(0, 0)` for a
+/// cylinder.
+pub fn yaw_pair(shape: &Shape, psi: f32) -> (f32, f32) {
+    match shape.symmetry() {
+        0 => (0.0, 0.0),
+        k => {
+            let a = k as f32 * psi;
+            (a.cos(), a.sin())
+        }
+    }
+}
+
+/// Write the object's descriptor of layout v2 into `out` ([`OBJECT_DESCRIPTOR_LEN`] floats):
+/// `[is_square, is_rect, is_cylinder, length / OBJECT_SCALE_M, width / OBJECT_SCALE_M]`.
+pub fn object_descriptor(shape: &Shape, out: &mut [f32]) {
+    debug_assert_eq!(out.len(), OBJECT_DESCRIPTOR_LEN, "descriptor buffer length");
+    let (onehot, l, w) = match *shape {
+        Shape::Square { side_m } => ([1.0, 0.0, 0.0], side_m, side_m),
+        Shape::Rect { length_m, width_m } => ([0.0, 1.0, 0.0], length_m, width_m),
+        Shape::Cylinder { diameter_m } => ([0.0, 0.0, 1.0], diameter_m, diameter_m),
+    };
+    out[..3].copy_from_slice(&onehot);
+    out[3] = l / OBJECT_SCALE_M;
+    out[4] = w / OBJECT_SCALE_M;
+}
 
 /// One element of the observation vector, as the environment computes it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -109,19 +162,64 @@ pub fn observation_elements(cfg: &EnvConfig) -> Vec<ObsElement> {
         -1.0,
         Some(1.0),
     );
+    if !cfg.object_descriptor {
+        push(
+            "yaw4_cos",
+            "cos(4 (box yaw - robot heading)): the box's yaw relative to the robot modulo 90 deg (the box is square)".into(),
+            None,
+            -1.0,
+            Some(1.0),
+        );
+        push(
+            "yaw4_sin",
+            "sin(4 (box yaw - robot heading))".into(),
+            None,
+            -1.0,
+            Some(1.0),
+        );
+        return out;
+    }
     push(
-        "yaw4_cos",
-        "cos(4 (box yaw - robot heading)): the box's yaw relative to the robot modulo 90 deg (the box is square)".into(),
+        "yaw_sym_cos",
+        "cos(k (object yaw - robot heading)) with k the object's symmetry: 4 for a square box (its yaw modulo 90 deg), 2 for a rectangle (modulo 180 deg, the long axis); 0 for a cylinder, whose yaw cannot be seen".into(),
         None,
         -1.0,
         Some(1.0),
     );
     push(
-        "yaw4_sin",
-        "sin(4 (box yaw - robot heading))".into(),
+        "yaw_sym_sin",
+        "sin(k (object yaw - robot heading)), k as for yaw_sym_cos; 0 for a cylinder".into(),
         None,
         -1.0,
         Some(1.0),
+    );
+    for (name, kind) in [
+        ("object_is_square", "a square box"),
+        ("object_is_rect", "a rectangular box"),
+        ("object_is_cylinder", "a cylinder"),
+    ] {
+        push(
+            name,
+            format!("1 when the object is {kind}, else 0 (the shape one-hot)"),
+            None,
+            0.0,
+            Some(1.0),
+        );
+    }
+    let (lo, hi) = (MIN_EXTENT_M / OBJECT_SCALE_M, MAX_EXTENT_M / OBJECT_SCALE_M);
+    push(
+        "object_length",
+        format!("the object's length, m, divided by {OBJECT_SCALE_M} m: a square's side, a rectangle's length (the longer side, along its x axis), a cylinder's diameter"),
+        Some(OBJECT_SCALE_M),
+        lo,
+        Some(hi),
+    );
+    push(
+        "object_width",
+        format!("the object's width, m, divided by {OBJECT_SCALE_M} m: a square's side, a rectangle's width (the shorter side), a cylinder's diameter"),
+        Some(OBJECT_SCALE_M),
+        lo,
+        Some(hi),
     );
     out
 }

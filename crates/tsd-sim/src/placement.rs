@@ -1,7 +1,8 @@
 //! Where an episode starts: the rules that place the box, the robot and the goal on a map and
 //! its world, drawn from the episode's random stream.
 //!
-//! - `Placer::random`: the SLE rules of the paper (box ≥ 0.6 m from walls, yaw uniform; robot
+//! - `Placer::random`: the SLE rules of the paper (box ≥ 0.6 m from walls — more for an object
+//!   whose turning radius plus 0.1 m is more —, yaw uniform; robot
 //!   0.4–1.0 m from the box in a uniform direction, not overlapping anything, heading uniform;
 //!   goal ≥ 0.5 m from walls and ≥ 1.0 m from the box), by rejection sampling over the map's
 //!   free space (for the SLE, exactly the uniform distribution);
@@ -15,8 +16,10 @@
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use rapier2d::prelude::PointQuery;
-use tsd_decomp::Map;
+use parry2d::query::{ShapeDistance, Unsupported};
+use parry2d::shape::Cuboid;
+use rapier2d::math::Pose;
+use tsd_decomp::{Footprint, Map};
 
 use crate::building_sle::{self, Doorway, LayoutKind};
 use crate::error::{Result, SimError};
@@ -53,14 +56,28 @@ pub(crate) struct Placer<'a> {
     pub map: &'a Map,
     /// The world on `map` (its walls and the box's shape).
     pub world: &'a World,
-    /// The robot's radius and collision margin.
+    /// The robot's footprint, the object and the collision margin.
     pub physics: &'a PhysicsConfig,
 }
 
 impl Placer<'_> {
-    /// How far the robot's centre keeps from the walls at a reset, m.
+    /// How far the robot's footprint keeps from the walls at a reset, m: for a disc, its
+    /// centre keeps its radius plus this; a rectangle at its heading keeps this from the walls.
     fn robot_margin(&self) -> f32 {
         self.physics.robot_footprint.circumradius() + self.physics.collision_margin_m + 0.02
+    }
+
+    /// How far the box's centre keeps from the walls at an SLE reset, m: the paper's
+    /// [`BOX_WALL_MARGIN_M`], or the object's comfortable clearance (its turning radius plus
+    /// 0.1 m) when that is more (a large object must be able to turn where it starts).
+    fn box_wall_margin(&self) -> f32 {
+        BOX_WALL_MARGIN_M.max(self.physics.object.comfort_clearance_m())
+    }
+
+    /// Whether the robot's footprint draws its heading with its position (a rectangle, whose
+    /// fit depends on it) rather than after (a disc, the paper's order of draws).
+    fn heading_first(&self) -> bool {
+        matches!(self.physics.robot_footprint, Footprint::Rect { .. })
     }
 
     /// The SLE rules over the whole map (see the module's documentation).
@@ -68,19 +85,21 @@ impl Placer<'_> {
         let (min, max) = self.map.bounds();
         let pi = std::f32::consts::PI;
         let robot_margin = self.robot_margin();
+        let box_margin = self.box_wall_margin();
         for _ in 0..PLACEMENT_TRIES {
             let b = Vec2::new(
                 rng.random_range(min.x..max.x),
                 rng.random_range(min.y..max.y),
             );
-            if !self.map.is_free(b) || self.map.distance_to_walls(b) < BOX_WALL_MARGIN_M {
+            if !self.map.is_free(b) || self.map.distance_to_walls(b) < box_margin {
                 continue;
             }
             let box_yaw = rng.random_range(-pi..pi);
-            let Some(robot) = self.draw_robot_near(b, box_yaw, robot_margin, rng) else {
+            let Some((robot, heading)) = self.draw_robot_near(b, box_yaw, robot_margin, rng)
+            else {
                 continue;
             };
-            let heading = rng.random_range(-pi..pi);
+            let heading = heading.unwrap_or_else(|| rng.random_range(-pi..pi));
             let mut goal = None;
             for _ in 0..200 {
                 let g = Vec2::new(
@@ -165,10 +184,11 @@ impl Placer<'_> {
             if !ok_margin || !self.box_fits(b, box_yaw) {
                 continue;
             }
-            let Some(robot) = self.draw_robot_near(b, box_yaw, robot_margin, rng) else {
+            let Some((robot, heading)) = self.draw_robot_near(b, box_yaw, robot_margin, rng)
+            else {
                 continue;
             };
-            let heading = rng.random_range(-pi..pi);
+            let heading = heading.unwrap_or_else(|| rng.random_range(-pi..pi));
             let goal_ok = |g: Vec2| {
                 self.map.is_free(g)
                     && self.map.distance_to_walls(g) >= 0.35
@@ -219,7 +239,7 @@ impl Placer<'_> {
             let d = rng.random_range(TRANSPORT_ROBOT_DISTANCE_M.0..=TRANSPORT_ROBOT_DISTANCE_M.1);
             let robot = b + Vec2::from_angle(spread).rotate(behind) * d;
             let heading = rng.random_range(-pi..pi);
-            if self.box_fits(b, yaw) && self.robot_fits(robot, b, yaw, margin) {
+            if self.box_fits(b, yaw) && self.robot_fits(robot, heading, b, yaw, margin) {
                 return Some((b, yaw, robot, heading, first_subgoal));
             }
         }
@@ -227,45 +247,127 @@ impl Placer<'_> {
     }
 
     /// The reset rule's robot: 0.4–1.0 m from the box at `b` in a uniform direction, clear of
-    /// the walls by `margin` and of the box (at most 50 draws).
+    /// the walls by `margin` and of the box (at most 50 draws). A rectangular robot draws its
+    /// heading (uniform) with each position and returns it; a disc robot returns `None` and its
+    /// heading is drawn afterwards, as the paper's resets always did.
     fn draw_robot_near(
         &self,
         b: Vec2,
         box_yaw: f32,
         margin: f32,
         rng: &mut ChaCha8Rng,
-    ) -> Option<Vec2> {
+    ) -> Option<(Vec2, Option<f32>)> {
         let pi = std::f32::consts::PI;
+        let heading_first = self.heading_first();
         (0..50).find_map(|_| {
             let a = rng.random_range(-pi..pi);
             let d = rng.random_range(ROBOT_BOX_DISTANCE_M.0..ROBOT_BOX_DISTANCE_M.1);
             let p = b + Vec2::new(a.cos(), a.sin()) * d;
-            self.robot_fits(p, b, box_yaw, margin).then_some(p)
+            let heading = heading_first.then(|| rng.random_range(-pi..pi));
+            self.robot_fits(p, heading.unwrap_or(0.0), b, box_yaw, margin)
+                .then_some((p, heading))
         })
     }
 
-    /// Whether a robot at `p` is in the free space, `margin` from the walls, clear of the box.
-    fn robot_fits(&self, p: Vec2, box_pos: Vec2, box_yaw: f32, margin: f32) -> bool {
-        if !self.map.is_free(p) || self.map.distance_to_walls(p) < margin {
-            return false;
+    /// Whether a robot at `p` with `heading` is in the free space, `margin` from the walls and
+    /// clear of the box at `box_pos`, `box_yaw` by 1 cm.
+    ///
+    /// A disc: its centre `margin` (its radius plus the collision margin and 2 cm) from the
+    /// walls, and the object's shape 1 cm beyond its radius from its centre (the heading plays
+    /// no part). A rectangle: its rectangle at `heading` is `margin` less its circumradius from
+    /// the walls, and 1 cm from the object's shape (parry distances between the shapes).
+    pub(crate) fn robot_fits(
+        &self,
+        p: Vec2,
+        heading: f32,
+        box_pos: Vec2,
+        box_yaw: f32,
+        margin: f32,
+    ) -> bool {
+        let box_iso = Pose::new(box_pos, box_yaw);
+        let object = self.world.object_shape();
+        match self.physics.robot_footprint {
+            Footprint::Disc { radius_m } => {
+                if !self.map.is_free(p) || self.map.distance_to_walls(p) < margin {
+                    return false;
+                }
+                let gap = object.distance_to_point(&box_iso, p, true);
+                gap >= radius_m + 0.01
+            }
+            Footprint::Rect { length_m, width_m } => {
+                if !self.map.is_free(p) {
+                    return false;
+                }
+                let rect = Cuboid::new(Vec2::new(length_m * 0.5, width_m * 0.5));
+                let pose = Pose::new(p, heading);
+                let wall_margin = margin - self.physics.robot_footprint.circumradius();
+                let clear_of = |d: Result<ShapeDistance, Unsupported>, by: f32| {
+                    d.is_ok_and(|d| d.distance >= by)
+                };
+                clear_of(
+                    parry2d::query::distance(&pose, &rect, &Pose::IDENTITY, self.world.walls()),
+                    wall_margin,
+                ) && clear_of(
+                    parry2d::query::distance(&pose, &rect, &box_iso, object.as_parry()),
+                    0.01,
+                )
+            }
         }
-        let iso = rapier2d::math::Pose::new(box_pos, box_yaw);
-        let gap = self.world.box_shape().distance_to_point(&iso, p, true);
-        gap >= self.physics.robot_footprint.circumradius() + 0.01
     }
 
-    /// Whether a box at `p` with `yaw` lies in the free space: its centre free and its square
-    /// at least 5 mm from every wall.
+    /// What a robot at `p` with `heading` overlaps, if anything: `Some("wall")` (outside the
+    /// free space or into a wall), `Some("box")` (the object at `box_pos`, `box_yaw`), `None`.
+    /// A caller's explicit placement ([`crate::PushEnv::set_state`]) is refused on it: no
+    /// margin, only real overlaps (a disc's centre closer to a wall or to the object than its
+    /// radius; a rectangle at its heading meeting a wall or the object).
+    pub(crate) fn robot_overlap(
+        &self,
+        p: Vec2,
+        heading: f32,
+        box_pos: Vec2,
+        box_yaw: f32,
+    ) -> Option<&'static str> {
+        let box_iso = Pose::new(box_pos, box_yaw);
+        let object = self.world.object_shape();
+        match self.physics.robot_footprint {
+            Footprint::Disc { radius_m } => {
+                if !self.map.is_free(p) || self.map.distance_to_walls(p) < radius_m {
+                    Some("wall")
+                } else if object.distance_to_point(&box_iso, p, true) < radius_m {
+                    Some("box")
+                } else {
+                    None
+                }
+            }
+            Footprint::Rect { length_m, width_m } => {
+                let rect = Cuboid::new(Vec2::new(length_m * 0.5, width_m * 0.5));
+                let pose = Pose::new(p, heading);
+                let touches = |pos2: &Pose, g2: &dyn parry2d::shape::Shape| {
+                    parry2d::query::intersection_test(&pose, &rect, pos2, g2).map_or(true, |i| i.intersecting)
+                };
+                if !self.map.is_free(p) || touches(&Pose::IDENTITY, self.world.walls()) {
+                    Some("wall")
+                } else if touches(&box_iso, object.as_parry()) {
+                    Some("box")
+                } else {
+                    None
+                }
+            }
+        }
+    }
+
+    /// Whether a box at `p` with `yaw` lies in the free space: its centre free and its shape
+    /// (a box's rectangle, a cylinder's circle) at least 5 mm from every wall.
     pub(crate) fn box_fits(&self, p: Vec2, yaw: f32) -> bool {
         if !self.map.is_free(p) {
             return false;
         }
-        let iso = rapier2d::math::Pose::new(p, yaw);
+        let iso = Pose::new(p, yaw);
         let walls = self.world.walls();
         parry2d::query::distance(
             &iso,
-            self.world.box_shape(),
-            &rapier2d::math::Pose::IDENTITY,
+            self.world.object_shape().as_parry(),
+            &Pose::IDENTITY,
             walls,
         )
         .is_ok_and(|d| d.distance > 0.005)

@@ -9,13 +9,19 @@
 //!
 //! - no NaN or infinity in the observation;
 //! - the robot's and the box's centres are in the free space (`Map::is_free`);
-//! - the robot's disc overlaps no wall by more than [`SOAK_TOLERANCE_M`];
-//! - no corner of the box lies beyond a wall by more than [`SOAK_TOLERANCE_M`].
+//! - the robot's footprint overlaps no wall by more than [`SOAK_TOLERANCE_M`];
+//! - the object overlaps no wall by more than [`SOAK_TOLERANCE_M`].
+//!
+//! How deep a body overlaps the walls, for each shape: a disc (the paper's robot, a cylinder)
+//! by its radius less the distance from its centre to the walls; a rectangle (a box, a
+//! rectangular robot) by the deepest of its corners beyond a wall and of the map's wall
+//! vertices inside it (a wall corner poking into a side, which no corner of the rectangle
+//! shows), measured to the rectangle's nearest side.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use tsd_decomp::Map;
+use tsd_decomp::{Footprint, Map, Shape};
 
 use crate::{EndReason, EnvConfig, PushEnv, Vec2};
 
@@ -56,9 +62,10 @@ pub struct MapSoak {
     pub successes: u64,
     /// Episodes truncated.
     pub truncations: u64,
-    /// The deepest overlap of the robot's disc with a wall seen, m.
+    /// The deepest overlap of the robot's footprint with a wall seen, m.
     pub max_robot_overlap_m: f32,
-    /// The deepest a box corner went beyond a wall, m.
+    /// The deepest the object overlapped a wall, m (a box: a corner beyond a wall or a wall
+    /// corner inside it; a cylinder: its rim).
     pub max_box_overlap_m: f32,
     /// Violations counted.
     pub violations: u64,
@@ -147,7 +154,17 @@ fn soak_map(map: &Map, steps: u64, seed: u64, cfg: &EnvConfig) -> (MapSoak, Vec<
     };
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let n_actions = env.config().actions.len();
-    let r = env.config().physics.robot_footprint.circumradius();
+    let robot_disc = match env.config().physics.robot_footprint {
+        Footprint::Disc { radius_m } => Some(radius_m),
+        Footprint::Rect { .. } => None,
+    };
+    let robot_r = env.config().physics.robot_footprint.circumradius();
+    let object_disc = match env.config().physics.object.shape {
+        Shape::Cylinder { diameter_m } => Some(diameter_m * 0.5),
+        _ => None,
+    };
+    let object_r = env.config().physics.object.shape.turn_radius();
+    let vertices = wall_vertices(map);
     let mut episode_seed = 0;
     let mut action = 0;
     let mut need_reset = true;
@@ -206,7 +223,10 @@ fn soak_map(map: &Map, steps: u64, seed: u64, cfg: &EnvConfig) -> (MapSoak, Vec<
                 rp.x, rp.y
             ));
         } else {
-            let overlap = r - map.distance_to_walls(rp);
+            let overlap = match robot_disc {
+                Some(r) => r - map.distance_to_walls(rp),
+                None => rect_overlap(map, &vertices, &env.world().robot_outline(), rp, robot_r),
+            };
             stats.max_robot_overlap_m = stats.max_robot_overlap_m.max(overlap);
             if overlap > SOAK_TOLERANCE_M {
                 problems.push(format!("the robot overlaps a wall by {overlap:.4} m"));
@@ -217,14 +237,27 @@ fn soak_map(map: &Map, steps: u64, seed: u64, cfg: &EnvConfig) -> (MapSoak, Vec<
                 "the box's centre ({}, {}) left the free space",
                 bp.x, bp.y
             ));
-        }
-        for (ci, c) in env.world().box_corners().iter().enumerate() {
-            if !map.is_free(*c) {
-                let depth = map.distance_to_walls(*c);
-                stats.max_box_overlap_m = stats.max_box_overlap_m.max(depth);
-                if depth > SOAK_TOLERANCE_M {
-                    problems.push(format!("box corner {ci} is {depth:.4} m beyond a wall"));
+        } else if let Some(r) = object_disc {
+            let depth = r - map.distance_to_walls(bp);
+            stats.max_box_overlap_m = stats.max_box_overlap_m.max(depth);
+            if depth > SOAK_TOLERANCE_M {
+                problems.push(format!("the cylinder overlaps a wall by {depth:.4} m"));
+            }
+        } else {
+            let corners = env.world().box_corners();
+            for (ci, c) in corners.iter().enumerate() {
+                if !map.is_free(*c) {
+                    let depth = map.distance_to_walls(*c);
+                    stats.max_box_overlap_m = stats.max_box_overlap_m.max(depth);
+                    if depth > SOAK_TOLERANCE_M {
+                        problems.push(format!("box corner {ci} is {depth:.4} m beyond a wall"));
+                    }
                 }
+            }
+            let depth = vertices_inside(&vertices, &corners, bp, object_r);
+            stats.max_box_overlap_m = stats.max_box_overlap_m.max(depth);
+            if depth > SOAK_TOLERANCE_M {
+                problems.push(format!("a wall corner is {depth:.4} m inside the box"));
             }
         }
         for what in problems {
@@ -244,6 +277,51 @@ fn soak_map(map: &Map, steps: u64, seed: u64, cfg: &EnvConfig) -> (MapSoak, Vec<
         }
     }
     (stats, found)
+}
+
+/// Every vertex of the map's walls (the boundary's and the obstacles').
+fn wall_vertices(map: &Map) -> Vec<Vec2> {
+    let mut v: Vec<Vec2> = map.boundary.points().to_vec();
+    for o in &map.obstacles {
+        v.extend_from_slice(o.points());
+    }
+    v
+}
+
+/// How deep the convex polygon `outline` (counter-clockwise, about `centre`, within `radius` of
+/// it) overlaps the walls of `map`: the deepest of its vertices beyond a wall and of the wall
+/// `vertices` inside it; 0 or less when it does not.
+fn rect_overlap(map: &Map, vertices: &[Vec2], outline: &[Vec2], centre: Vec2, radius: f32) -> f32 {
+    let mut depth = vertices_inside(vertices, outline, centre, radius);
+    for c in outline {
+        if !map.is_free(*c) {
+            depth = depth.max(map.distance_to_walls(*c));
+        }
+    }
+    depth
+}
+
+/// The deepest of `vertices` inside the convex polygon `outline` (counter-clockwise, within
+/// `radius` of `centre`), measured to its nearest side; 0 when none is inside.
+fn vertices_inside(vertices: &[Vec2], outline: &[Vec2], centre: Vec2, radius: f32) -> f32 {
+    let n = outline.len();
+    let mut deepest = 0.0f32;
+    for v in vertices {
+        if (*v - centre).length_squared() > radius * radius {
+            continue;
+        }
+        // Inside a convex counter-clockwise polygon: left of every side; the depth is the
+        // distance to the nearest side.
+        let mut inside = f32::INFINITY;
+        for i in 0..n {
+            let (a, b) = (outline[i], outline[(i + 1) % n]);
+            let e = b - a;
+            let d = e.perp_dot(*v - a) / e.length();
+            inside = inside.min(d);
+        }
+        deepest = deepest.max(inside);
+    }
+    deepest
 }
 
 fn record(found: &mut Vec<Violation>, stats: &mut MapSoak, v: Violation) {

@@ -1,4 +1,6 @@
-//! The rapier2d pushing world: static walls from a [`Map`], a disc robot and a square box.
+//! The rapier2d pushing world: static walls from a [`Map`], a robot (a disc or a rectangle,
+//! [`Footprint`]) and the pushed object (a square or rectangular box, or a cylinder,
+//! [`Shape`]).
 //!
 //! The walls of a map are one static collider: an *oriented* (one-sided) polyline holding every
 //! wall loop, wound so that the free space lies on its outward side (the boundary clockwise, the
@@ -22,8 +24,16 @@
 //! (`crate::soak`) checks all of it over all maps.
 //!
 //! Geometric queries (lidar, robot–wall contact) run directly on the wall polyline (which has its
-//! own BVH) and the box's cuboid with parry, so no query pipeline is rebuilt per step.
+//! own BVH) and the object's shape ([`ObjectShape`]: a cuboid or a ball, no allocation per
+//! query) with parry, so no query pipeline is rebuilt per step.
+//!
+//! The robot–wall gap of a disc robot is the distance from its centre to the walls minus its
+//! radius (one point query). A rectangular robot is first tested the same way against its
+//! circumradius, which settles every step where no wall is near; only within that distance is
+//! its rectangle, at its pose, queried against the wall polyline (parry's distance, and its
+//! contact for the depth of an overlap).
 
+use parry2d::shape::{Ball, Shape as ParryShape};
 use rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
 use tsd_decomp::{Footprint, Map, ObjectSpec, Shape};
@@ -311,6 +321,8 @@ pub struct World {
     object: RigidBodyHandle,
     walls: SharedShape,
     box_shape: Cuboid,
+    object_shape: ObjectShape,
+    robot_shape: Option<Cuboid>,
     cfg: PhysicsConfig,
     substeps: usize,
     wall_substeps: usize,
@@ -374,6 +386,109 @@ fn object_collider(shape: &Shape) -> ColliderBuilder {
     }
 }
 
+/// Sides of the polygon that outlines a disc or a cylinder ([`World::object_outline`]).
+pub const CYLINDER_OUTLINE_SIDES: usize = 24;
+
+/// The object's shape as parry sees it: a cuboid (a square or rectangular box) or a ball (a
+/// cylinder). An enum rather than a `dyn` shape, so that the hot queries (the lidar's rays, the
+/// wall-zone test) dispatch with a `match` and nothing is allocated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ObjectShape {
+    /// A square or rectangular box.
+    Cuboid(Cuboid),
+    /// A cylinder.
+    Ball(Ball),
+}
+
+impl ObjectShape {
+    /// The parry shape of `shape`.
+    pub fn of(shape: &Shape) -> ObjectShape {
+        match *shape {
+            Shape::Cylinder { diameter_m } => ObjectShape::Ball(Ball::new(diameter_m * 0.5)),
+            _ => {
+                let (hx, hy) = shape.half_extents();
+                ObjectShape::Cuboid(Cuboid::new(Vec2::new(hx, hy)))
+            }
+        }
+    }
+
+    /// The shape as a parry trait object (for parry's pairwise queries).
+    pub fn as_parry(&self) -> &dyn ParryShape {
+        match self {
+            ObjectShape::Cuboid(c) => c,
+            ObjectShape::Ball(b) => b,
+        }
+    }
+
+    /// The radius of the smallest disc about the centre holding the shape (the disc it sweeps
+    /// turning in place), m: a box's half diagonal, a cylinder's radius.
+    pub fn turn_radius(&self) -> f32 {
+        match self {
+            ObjectShape::Cuboid(c) => c.half_extents.length(),
+            ObjectShape::Ball(b) => b.radius,
+        }
+    }
+
+    /// The distance along `ray` (in the shape's frame) to the shape's surface, if within
+    /// `max_toi` (`solid`: a ray starting inside hits at 0).
+    #[inline]
+    pub fn cast_local_ray(&self, ray: &Ray, max_toi: f32, solid: bool) -> Option<f32> {
+        match self {
+            ObjectShape::Cuboid(c) => c.cast_local_ray(ray, max_toi, solid),
+            ObjectShape::Ball(b) => b.cast_local_ray(ray, max_toi, solid),
+        }
+    }
+
+    /// The distance from the shape at `pose` to the point `p`, m (`solid`: 0 inside).
+    pub fn distance_to_point(&self, pose: &Pose, p: Vec2, solid: bool) -> f32 {
+        match self {
+            ObjectShape::Cuboid(c) => c.distance_to_point(pose, p, solid),
+            ObjectShape::Ball(b) => b.distance_to_point(pose, p, solid),
+        }
+    }
+
+    /// The outline of the shape at `pose`: a box's four corners (counter-clockwise from
+    /// `(+hx, +hy)`), a [`CYLINDER_OUTLINE_SIDES`]-gon on a cylinder's rim.
+    pub fn outline(&self, pose: &Pose) -> Vec<Vec2> {
+        match self {
+            ObjectShape::Cuboid(c) => rect_outline(c.half_extents, pose).to_vec(),
+            ObjectShape::Ball(b) => circle_outline(b.radius, pose),
+        }
+    }
+}
+
+/// The corners of the rectangle of half extents `h` at `pose`, counter-clockwise from
+/// `(+hx, +hy)`.
+fn rect_outline(h: Vec2, pose: &Pose) -> [Vec2; 4] {
+    [
+        pose.transform_point(Vec2::new(h.x, h.y)),
+        pose.transform_point(Vec2::new(-h.x, h.y)),
+        pose.transform_point(Vec2::new(-h.x, -h.y)),
+        pose.transform_point(Vec2::new(h.x, -h.y)),
+    ]
+}
+
+/// A regular [`CYLINDER_OUTLINE_SIDES`]-gon with its vertices on the circle of `radius` about
+/// `pose`'s centre (the first at the pose's x axis).
+fn circle_outline(radius: f32, pose: &Pose) -> Vec<Vec2> {
+    (0..CYLINDER_OUTLINE_SIDES)
+        .map(|i| {
+            let a = std::f32::consts::TAU * i as f32 / CYLINDER_OUTLINE_SIDES as f32;
+            pose.transform_point(Vec2::new(a.cos(), a.sin()) * radius)
+        })
+        .collect()
+}
+
+/// The outline of the footprint `fp` at `pose` (see [`World::robot_outline`]).
+pub fn footprint_outline(fp: &Footprint, pose: &Pose) -> Vec<Vec2> {
+    match *fp {
+        Footprint::Disc { radius_m } => circle_outline(radius_m, pose),
+        Footprint::Rect { length_m, width_m } => {
+            rect_outline(Vec2::new(length_m * 0.5, width_m * 0.5), pose).to_vec()
+        }
+    }
+}
+
 impl World {
     /// Build the world of `map`, the robot and the box parked at the map's first free corner
     /// region (callers place them with [`World::set_robot_pose`] / [`World::set_box_pose`]).
@@ -409,6 +524,13 @@ impl World {
             object: RigidBodyHandle::invalid(),
             walls,
             box_shape: Cuboid::new(Vec2::new(hx, hy)),
+            object_shape: ObjectShape::of(&cfg.object.shape),
+            robot_shape: match cfg.robot_footprint {
+                Footprint::Disc { .. } => None,
+                Footprint::Rect { length_m, width_m } => {
+                    Some(Cuboid::new(Vec2::new(length_m * 0.5, width_m * 0.5)))
+                }
+            },
             cfg: cfg.clone(),
             substeps,
             wall_substeps,
@@ -503,10 +625,11 @@ impl World {
         self.last_substeps
     }
 
-    /// Whether the box's square could come within the wall zone of a wall.
+    /// Whether the object could come within the wall zone of a wall: its centre closer to one
+    /// than its turning radius plus [`PhysicsConfig::wall_zone_m`].
     pub fn box_near_wall(&self) -> bool {
         let (p, _) = self.box_pose();
-        let reach = self.box_shape.half_extents.length() + self.cfg.wall_zone_m;
+        let reach = self.object_shape.turn_radius() + self.cfg.wall_zone_m;
         self.walls().distance_to_local_point(p, false) < reach
     }
 
@@ -527,9 +650,21 @@ impl World {
             .expect("the wall shape is always a polyline")
     }
 
-    /// The box's shape (half extents), in its own frame.
+    /// The object's bounding box (half extents), in its own frame: the box itself for a square
+    /// or a rectangle, the bounding square of a cylinder. Geometric queries want
+    /// [`World::object_shape`], the object's real shape.
     pub fn box_shape(&self) -> &Cuboid {
         &self.box_shape
+    }
+
+    /// The object's real shape, in its own frame (a cuboid for a box, a ball for a cylinder).
+    pub fn object_shape(&self) -> &ObjectShape {
+        &self.object_shape
+    }
+
+    /// The robot's rectangle (half extents), in its own frame; `None` for a disc robot.
+    pub fn robot_rect(&self) -> Option<&Cuboid> {
+        self.robot_shape.as_ref()
     }
 
     /// Advance one control period with the command `v` (m/s, along the heading) and `omega`
@@ -572,15 +707,52 @@ impl World {
         touched
     }
 
-    /// Distance from the robot's disc to the nearest wall, m (negative when it overlaps).
+    /// Distance from the robot's footprint to the nearest wall, m (negative when it overlaps:
+    /// minus the depth of the overlap).
+    ///
+    /// A disc: the distance from its centre to the walls minus its radius. A rectangle: its
+    /// rectangle at the robot's pose against the wall polyline.
     pub fn robot_wall_gap(&self) -> f32 {
         let (p, _) = self.robot_pose();
-        self.walls().distance_to_local_point(p, false) - self.cfg.robot_footprint.circumradius()
+        match &self.robot_shape {
+            None => {
+                self.walls().distance_to_local_point(p, false)
+                    - self.cfg.robot_footprint.circumradius()
+            }
+            Some(rect) => self.rect_wall_gap(rect, self.physics.bodies[self.robot].position()),
+        }
     }
 
-    /// Whether the robot's disc is within the collision margin of a wall.
+    /// The signed gap between the rectangle `rect` at `pose` and the walls, m.
+    fn rect_wall_gap(&self, rect: &Cuboid, pose: &Pose) -> f32 {
+        let walls = self.walls();
+        match parry2d::query::distance(pose, rect, &Pose::IDENTITY, walls) {
+            Ok(d) if d.distance > 0.0 => d.distance,
+            _ => parry2d::query::contact(pose, rect, &Pose::IDENTITY, walls, 0.0)
+                .ok()
+                .flatten()
+                .map_or(0.0, |c| c.dist.min(0.0)),
+        }
+    }
+
+    /// Whether the robot's footprint is within the collision margin of a wall.
     pub fn robot_touches_wall(&self) -> bool {
-        self.robot_wall_gap() <= self.cfg.collision_margin_m
+        let margin = self.cfg.collision_margin_m;
+        match &self.robot_shape {
+            None => self.robot_wall_gap() <= margin,
+            Some(rect) => {
+                let rb = &self.physics.bodies[self.robot];
+                let pose = *rb.position();
+                let walls = self.walls();
+                // Far from every wall (its circumscribed disc clear by the margin): no query.
+                let centre_gap = walls.distance_to_local_point(pose.translation, false)
+                    - self.cfg.robot_footprint.circumradius();
+                if centre_gap > margin {
+                    return false;
+                }
+                self.rect_wall_gap(rect, &pose) <= margin
+            }
+        }
     }
 
     /// The robot's centre and heading (rad).
@@ -633,7 +805,26 @@ impl World {
         rb.set_angvel(angvel, true);
     }
 
-    /// The four corners of the box, in the map frame.
+    /// The object's outline in the map frame: the four corners of a box (as
+    /// [`World::box_corners`]), a regular [`CYLINDER_OUTLINE_SIDES`]-gon on a cylinder's rim.
+    pub fn object_outline(&self) -> Vec<Vec2> {
+        self.object_shape.outline(&self.box_iso())
+    }
+
+    /// The robot's outline in the map frame: the four corners of a rectangle, a regular
+    /// [`CYLINDER_OUTLINE_SIDES`]-gon on a disc's rim.
+    pub fn robot_outline(&self) -> Vec<Vec2> {
+        let pose = *self.physics.bodies[self.robot].position();
+        footprint_outline(&self.cfg.robot_footprint, &pose)
+    }
+
+    /// The robot's pose as a parry pose (for queries against its footprint).
+    pub fn robot_iso(&self) -> Pose {
+        *self.physics.bodies[self.robot].position()
+    }
+
+    /// The four corners of the box, in the map frame (of its bounding square for a cylinder;
+    /// [`World::object_outline`] follows the shape).
     pub fn box_corners(&self) -> [Vec2; 4] {
         let iso = self.box_iso();
         let h = self.box_shape.half_extents;

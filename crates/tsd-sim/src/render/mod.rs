@@ -10,11 +10,13 @@
 //!   (numbers in the SVG only), the goal as a star inside a ring of the goal tolerance;
 //! - trajectories green (success) or red (failure), translucent so that many overlapping runs
 //!   read as a density, each failure's last point marked;
-//! - the live state: lidar beams from the robot, the box (a square at its yaw), the robot (a
-//!   disc with a heading tick) and the current goal as a ring.
+//! - the live state: lidar beams from the robot, the object (a square or a rectangle at its
+//!   yaw, or a circle for a cylinder), the robot (a disc or a rectangle at its heading, with a
+//!   heading tick) and the current goal as a ring.
 //!
-//! Body sizes (robot radius, box side, goal tolerance) come from the environment's
-//! configuration through [`BodySizes`]; [`Scene::new`] uses the default configuration's.
+//! Body shapes and sizes (the robot's footprint, the object's shape, the goal tolerance) come
+//! from the environment's configuration through [`BodySizes`]; [`Scene::new`] uses the default
+//! configuration's.
 //!
 //! World coordinates are metres, y up. The SVG keeps them (x unchanged, y negated, so its
 //! `viewBox` reads in metres) and adds a title line and a legend line above the map. The raster
@@ -33,6 +35,8 @@ mod scene;
 mod svg;
 
 use std::path::PathBuf;
+
+use tsd_decomp::{Footprint, Shape};
 
 use crate::{EnvConfig, Vec2};
 
@@ -185,6 +189,12 @@ pub struct BodySizes {
     /// Radius of the ring drawn around goals, m: the success tolerance ε_g
     /// ([`EnvConfig::success_radius_m`]).
     pub goal_tolerance_m: f32,
+    /// The object's shape, drawn as it is: a square, a rectangle or a circle
+    /// ([`crate::PhysicsConfig::object`]).
+    pub object: Shape,
+    /// The robot's footprint, drawn as it is: a disc or a rectangle
+    /// ([`crate::PhysicsConfig::robot_footprint`]).
+    pub robot: Footprint,
 }
 
 impl BodySizes {
@@ -194,6 +204,8 @@ impl BodySizes {
             robot_radius_m: config.physics.robot_footprint.circumradius(),
             box_side_m: 2.0 * config.physics.object.shape.half_extents().0,
             goal_tolerance_m: config.success_radius_m,
+            object: config.physics.object.shape,
+            robot: config.physics.robot_footprint,
         }
     }
 }

@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use tsd_decomp::{Map, Plan};
+use tsd_decomp::{Footprint, Map, Plan, Shape};
 
 use super::canvas::{Canvas, Line, Style};
 use super::svg::trim_num;
@@ -308,20 +308,19 @@ impl<'a> Scene<'a> {
         c.end_group();
     }
 
-    /// The box's start: an outlined square of the box's size.
+    /// The box's start: the object's outline (axis-aligned), of its size.
     fn draw_start<C: Canvas>(&self, c: &mut C, s: Vec2) {
         let u = c.unit();
-        let h = self.bodies.box_side_m / 2.0;
-        c.polygon(
-            [
-                s + Vec2::new(-h, -h),
-                s + Vec2::new(h, -h),
-                s + Vec2::new(h, h),
-                s + Vec2::new(-h, h),
-            ],
-            Style::stroke(OUTLINE_RGB, 0.8, (1.5 * u).max(0.02)),
-            "start",
-        );
+        let style = Style::stroke(OUTLINE_RGB, 0.8, (1.5 * u).max(0.02));
+        match self.bodies.object {
+            Shape::Cylinder { diameter_m } => {
+                c.circles(std::iter::once(s), diameter_m * 0.5, style, "start");
+            }
+            shape => {
+                let (hx, hy) = shape.half_extents();
+                c.polygon(rect_corners(s, 0.0, hx, hy), style, "start");
+            }
+        }
     }
 
     /// The goal: a star inside a ring of the goal tolerance.
@@ -381,43 +380,61 @@ impl<'a> Scene<'a> {
         );
     }
 
-    /// The box: a filled square at its yaw.
+    /// The object: a filled square or rectangle at its yaw, or a filled circle (a cylinder).
     fn draw_box<C: Canvas>(&self, c: &mut C, b: Pose) {
         let u = c.unit();
-        let half = self.bodies.box_side_m / 2.0;
-        let (sin, cos) = b.yaw_rad.sin_cos();
-        let (ax, ay) = (Vec2::new(cos, sin) * half, Vec2::new(-sin, cos) * half);
-        let p = b.position;
-        c.polygon(
-            [p - ax - ay, p + ax - ay, p + ax + ay, p - ax + ay],
-            Style {
-                fill: Some((BOX_RGB, 1.0)),
-                stroke: Some(outline(u)),
-            },
-            "box",
-        );
+        let style = Style {
+            fill: Some((BOX_RGB, 1.0)),
+            stroke: Some(outline(u)),
+        };
+        match self.bodies.object {
+            Shape::Cylinder { diameter_m } => {
+                c.circles(std::iter::once(b.position), diameter_m * 0.5, style, "box");
+            }
+            shape => {
+                let (hx, hy) = shape.half_extents();
+                c.polygon(rect_corners(b.position, b.yaw_rad, hx, hy), style, "box");
+            }
+        }
     }
 
-    /// The robot: a filled disc with a tick from its centre along its heading.
+    /// The robot: a filled disc or rectangle (at its heading) with a tick from its centre
+    /// along its heading.
     fn draw_robot<C: Canvas>(&self, c: &mut C, robot: Pose) {
         let u = c.unit();
-        let r = self.bodies.robot_radius_m;
-        c.circles(
-            std::iter::once(robot.position),
-            r,
-            Style {
-                fill: Some((ROBOT_RGB, 1.0)),
-                stroke: Some(outline(u)),
-            },
-            "robot",
-        );
+        let style = Style {
+            fill: Some((ROBOT_RGB, 1.0)),
+            stroke: Some(outline(u)),
+        };
+        let tick = match self.bodies.robot {
+            Footprint::Disc { radius_m } => {
+                c.circles(std::iter::once(robot.position), radius_m, style, "robot");
+                radius_m
+            }
+            Footprint::Rect { length_m, width_m } => {
+                let (hx, hy) = (length_m * 0.5, width_m * 0.5);
+                c.polygon(
+                    rect_corners(robot.position, robot.yaw_rad, hx, hy),
+                    style,
+                    "robot",
+                );
+                hx
+            }
+        };
         let (sin, cos) = robot.yaw_rad.sin_cos();
         c.polyline(
-            [robot.position, robot.position + Vec2::new(cos, sin) * r],
+            [robot.position, robot.position + Vec2::new(cos, sin) * tick],
             Line::new(FREE_RGB, 1.0, (1.5 * u).max(0.025)),
             "heading",
         );
     }
+}
+
+/// The corners of the rectangle of half extents `hx` (along `yaw`) and `hy` about `p`.
+fn rect_corners(p: Vec2, yaw: f32, hx: f32, hy: f32) -> [Vec2; 4] {
+    let (sin, cos) = yaw.sin_cos();
+    let (ax, ay) = (Vec2::new(cos, sin) * hx, Vec2::new(-sin, cos) * hy);
+    [p - ax - ay, p + ax - ay, p + ax + ay, p - ax + ay]
 }
 
 /// The thin dark outline of filled shapes.
