@@ -747,7 +747,10 @@ impl PushEnv {
             let (c, s) = crate::obs::yaw_pair(shape, yaw - heading);
             tail[6] = c;
             tail[7] = s;
-            crate::obs::object_descriptor(shape, &mut tail[8..8 + crate::obs::OBJECT_DESCRIPTOR_LEN]);
+            crate::obs::object_descriptor(
+                shape,
+                &mut tail[8..8 + crate::obs::OBJECT_DESCRIPTOR_LEN],
+            );
         } else {
             let psi4 = 4.0 * (yaw - heading);
             tail[6] = psi4.cos();

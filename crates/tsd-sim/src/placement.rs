@@ -14,10 +14,10 @@
 //! [`crate::PushEnv`] owns the map and the world and calls these; what it does with a
 //! placement (rebuild the world, start the episode) stays there.
 
-use rand::Rng;
-use rand_chacha::ChaCha8Rng;
 use parry2d::query::{ShapeDistance, Unsupported};
 use parry2d::shape::Cuboid;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
 use rapier2d::math::Pose;
 use tsd_decomp::{Footprint, Map};
 
@@ -95,8 +95,7 @@ impl Placer<'_> {
                 continue;
             }
             let box_yaw = rng.random_range(-pi..pi);
-            let Some((robot, heading)) = self.draw_robot_near(b, box_yaw, robot_margin, rng)
-            else {
+            let Some((robot, heading)) = self.draw_robot_near(b, box_yaw, robot_margin, rng) else {
                 continue;
             };
             let heading = heading.unwrap_or_else(|| rng.random_range(-pi..pi));
@@ -184,8 +183,7 @@ impl Placer<'_> {
             if !ok_margin || !self.box_fits(b, box_yaw) {
                 continue;
             }
-            let Some((robot, heading)) = self.draw_robot_near(b, box_yaw, robot_margin, rng)
-            else {
+            let Some((robot, heading)) = self.draw_robot_near(b, box_yaw, robot_margin, rng) else {
                 continue;
             };
             let heading = heading.unwrap_or_else(|| rng.random_range(-pi..pi));
@@ -343,7 +341,8 @@ impl Placer<'_> {
                 let rect = Cuboid::new(Vec2::new(length_m * 0.5, width_m * 0.5));
                 let pose = Pose::new(p, heading);
                 let touches = |pos2: &Pose, g2: &dyn parry2d::shape::Shape| {
-                    parry2d::query::intersection_test(&pose, &rect, pos2, g2).map_or(true, |i| i.intersecting)
+                    parry2d::query::intersection_test(&pose, &rect, pos2, g2)
+                        .map_or(true, |i| i.intersecting)
                 };
                 if !self.map.is_free(p) || touches(&Pose::IDENTITY, self.world.walls()) {
                     Some("wall")

@@ -243,7 +243,7 @@ impl RobotProfile {
         }
         self.footprint
             .validate()
-            .map_err(|e| bad("robot.footprint", &self.footprint, &e.to_string()))?;
+            .map_err(|e| bad("robot.footprint", self.footprint, &e.to_string()))?;
         pos("mass_kg", self.mass_kg)?;
         pos("max_v_mps", self.max_v_mps)?;
         pos("max_omega_radps", self.max_omega_radps)?;

@@ -10,7 +10,8 @@
 //! A control period (0.2 s by default) is split into `substeps` rapier steps (default 1, with
 //! `solver_iterations` = 4 internal TGS substeps of 0.05 s). While the box is near a wall (its
 //! centre closer than its half diagonal plus `wall_zone_m` = 0.1 m), the period is split into
-//! `wall_substeps` = 6 rapier steps of one solver iteration each instead: with a single long step
+//! `wall_substeps` = 6 rapier steps of one solver iteration each instead (more iterations for a
+//! robot much heavier than the object: [`wall_iteration_factor`]): with a single long step
 //! a box squeezed between the robot and a wall, turning, sank a corner up to 5 cm into the wall
 //! (the contact points are only recomputed between rapier steps); with 6 short ones the soak's
 //! deepest overlap is about 1 cm. Away from walls one step costs a third as much. Before every
@@ -255,7 +256,7 @@ impl PhysicsConfig {
         self.robot_footprint.validate().map_err(|e| {
             bad(
                 "physics.robot_footprint",
-                &self.robot_footprint,
+                self.robot_footprint,
                 &e.to_string(),
             )
         })?;
@@ -326,6 +327,7 @@ pub struct World {
     cfg: PhysicsConfig,
     substeps: usize,
     wall_substeps: usize,
+    wall_iterations: usize,
     dt: f32,
     wall_dt: f32,
     box_damping: f32,
@@ -384,6 +386,25 @@ fn object_collider(shape: &Shape) -> ColliderBuilder {
             ColliderBuilder::cuboid(hx, hy)
         }
     }
+}
+
+/// The robot-to-object mass ratio of the paper's pair (1.0 kg robot, 0.5 kg box), for which the
+/// wall-zone solver settings were validated (see [`wall_iteration_factor`]).
+pub const PAPER_MASS_RATIO: f32 = 2.0;
+
+/// How many times [`PhysicsConfig::wall_solver_iterations`] the solver runs per rapier step
+/// near walls: `⌈(robot mass / object mass) / PAPER_MASS_RATIO⌉`, at least 1 (1 for the paper's
+/// pair and any lighter robot or heavier object).
+///
+/// A robot driven at its command pushes a box wedged against a wall with its whole momentum
+/// every step; the Gauss–Seidel solver's one iteration converges more slowly the heavier the
+/// robot is against the box, and the soak saw a 1.8 kg Waffle Pi sink a 0.5 kg box's corner
+/// 2.4 cm into a wall (the paper's pair: at most 1.6 cm). Scaling the iterations with the mass
+/// ratio keeps the solver as converged per unit of ratio as the paper's pair.
+pub fn wall_iteration_factor(cfg: &PhysicsConfig) -> usize {
+    let ratio = cfg.robot_mass_kg / cfg.object.mass_kg;
+    // Finite and positive: validated; at most 64 iterations in all.
+    ((ratio / PAPER_MASS_RATIO).ceil() as usize).clamp(1, 64 / cfg.wall_solver_iterations.max(1))
 }
 
 /// Sides of the polygon that outlines a disc or a cylinder ([`World::object_outline`]).
@@ -513,6 +534,7 @@ impl World {
             cfg.wall_substeps
         };
         let wall_dt = control_period_s / wall_substeps as f32;
+        let wall_iterations = cfg.wall_solver_iterations * wall_iteration_factor(cfg);
         let wall_box_damping = cfg.box_damping(wall_dt)?;
         let walls = SharedShape::new(wall_polyline(map));
         let (hx, hy) = cfg.object.shape.half_extents();
@@ -534,6 +556,7 @@ impl World {
             cfg: cfg.clone(),
             substeps,
             wall_substeps,
+            wall_iterations,
             dt,
             wall_dt,
             box_damping,
@@ -620,6 +643,12 @@ impl World {
         self.wall_substeps
     }
 
+    /// Solver iterations per rapier step near walls ([`wall_iteration_factor`] times
+    /// [`PhysicsConfig::wall_solver_iterations`]).
+    pub fn wall_solver_iterations(&self) -> usize {
+        self.wall_iterations
+    }
+
     /// Rapier steps taken by the last [`World::step`].
     pub fn last_substeps(&self) -> usize {
         self.last_substeps
@@ -677,7 +706,7 @@ impl World {
                 self.wall_substeps,
                 self.wall_dt,
                 self.wall_box_damping,
-                self.cfg.wall_solver_iterations,
+                self.wall_iterations,
             )
         } else {
             (

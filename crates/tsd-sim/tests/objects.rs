@@ -85,7 +85,11 @@ fn the_lidar_sees_a_cylinder_as_a_circle() {
             let t = (beam as f32).to_radians();
             // A ray from the origin at angle t meets the circle of radius r at distance d.
             let want = d * t.cos() - (r * r - (d * t.sin()).powi(2)).sqrt();
-            close(scan[beam], want, &format!("cylinder beam {beam} at yaw {yaw}"));
+            close(
+                scan[beam],
+                want,
+                &format!("cylinder beam {beam} at yaw {yaw}"),
+            );
         }
         // Beam 5.5° would graze a square's corner region; 6° misses the circle (d sin 6° > r).
         close(scan[6], 3.5, "beside the cylinder");
@@ -250,7 +254,10 @@ fn placements_never_overlap_for_any_object_and_robot() {
                 sle.reset(seed).unwrap();
                 assert_clear(&sle, &format!("{object} {robot} SLE seed {seed}"));
                 buildings.reset(seed).unwrap();
-                assert_clear(&buildings, &format!("{object} {robot} buildings seed {seed}"));
+                assert_clear(
+                    &buildings,
+                    &format!("{object} {robot} buildings seed {seed}"),
+                );
                 on_maze.reset(seed).unwrap();
                 assert_clear(&on_maze, &format!("{object} {robot} maze seed {seed}"));
             }
@@ -338,12 +345,19 @@ fn layout_v2_has_the_descriptor_and_describes_every_element() {
         let cfg = env.config().clone();
         assert_eq!(cfg.obs_dim(), cfg.n_rays + 8 + 5);
         assert_eq!(OBJECT_DESCRIPTOR_LEN, 5);
-        assert!(cfg.obs_layout().starts_with("v2:lidar24/3.5m+"), "{}", cfg.obs_layout());
+        assert!(
+            cfg.obs_layout().starts_with("v2:lidar24/3.5m+"),
+            "{}",
+            cfg.obs_layout()
+        );
         assert_ne!(cfg.obs_layout(), EnvConfig::default().obs_layout());
         let elems = observation_elements(&cfg);
         assert_eq!(elems.len(), cfg.obs_dim());
         assert!(elems.iter().enumerate().all(|(i, e)| e.index == i));
-        let names: Vec<&str> = elems[cfg.n_rays + 6..].iter().map(|e| e.name.as_str()).collect();
+        let names: Vec<&str> = elems[cfg.n_rays + 6..]
+            .iter()
+            .map(|e| e.name.as_str())
+            .collect();
         assert_eq!(
             names,
             [
@@ -387,7 +401,11 @@ fn layout_v2_yaw_follows_each_shapes_symmetry() {
     let pi = std::f32::consts::PI;
     let n = EnvConfig::default().n_rays;
     let mut rect = v2_env("rect:0.6x0.3");
-    assert_obs_eq(&obs_at(&mut rect, 0.4), &obs_at(&mut rect, 0.4 + pi), "rect by 180 deg");
+    assert_obs_eq(
+        &obs_at(&mut rect, 0.4),
+        &obs_at(&mut rect, 0.4 + pi),
+        "rect by 180 deg",
+    );
     let (a, b) = (obs_at(&mut rect, 0.4), obs_at(&mut rect, 0.4 + pi / 2.0));
     assert!(
         (a[n + 6] - b[n + 6]).abs() > 0.1,
@@ -404,7 +422,11 @@ fn layout_v2_yaw_follows_each_shapes_symmetry() {
     let mut cyl = v2_env("cylinder:0.4");
     let c0 = obs_at(&mut cyl, 0.0);
     for yaw in [0.3, 1.1, 2.5, -2.0] {
-        assert_obs_eq(&c0, &obs_at(&mut cyl, yaw), &format!("cylinder at yaw {yaw}"));
+        assert_obs_eq(
+            &c0,
+            &obs_at(&mut cyl, yaw),
+            &format!("cylinder at yaw {yaw}"),
+        );
     }
     assert_eq!((c0[n + 6], c0[n + 7]), (0.0, 0.0), "no yaw for a cylinder");
 }
