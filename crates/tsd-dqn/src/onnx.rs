@@ -477,8 +477,12 @@ mod tests {
     }
 
     fn test_model(hidden: &[usize], seed: u64) -> Model {
+        test_model_of(&EnvConfig::default(), hidden, seed)
+    }
+
+    fn test_model_of(cfg: &EnvConfig, hidden: &[usize], seed: u64) -> Model {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let cfg = EnvConfig::default();
+        let cfg = cfg.clone();
         let net = QNetwork::new(cfg.obs_dim(), hidden, cfg.n_actions(), &mut rng).unwrap();
         let meta = ModelMeta {
             obs_layout: cfg.obs_layout(),
@@ -616,6 +620,52 @@ mod tests {
             bytes_all(&graph, 5).len(),
             6,
             "a weight and a bias per layer"
+        );
+    }
+
+    #[test]
+    fn a_model_of_layout_v2_exports_the_object_descriptor_in_its_metadata() {
+        let mut cfg = EnvConfig::default();
+        cfg.physics.object = tsd_sim::ObjectSpec::parse("cylinder:0.4").unwrap();
+        cfg.object_descriptor = true;
+        let model = test_model_of(&cfg, &[8], 3);
+        // A v1 configuration is not this model's.
+        assert!(to_onnx(&model, &EnvConfig::default()).is_err());
+        let m = decode(&to_onnx(&model, &cfg).unwrap());
+        let props: BTreeMap<String, String> = bytes_all(&m, 14)
+            .iter()
+            .map(|e| {
+                let e = decode(e);
+                (string(&e, 1), string(&e, 2))
+            })
+            .collect();
+        assert_eq!(props["tsd.obs_layout"], cfg.obs_layout());
+        assert!(props["tsd.obs_layout"].starts_with("v2:"));
+        assert_eq!(props["tsd.obs_dim"], (cfg.n_rays + 13).to_string());
+        let obs: serde_json::Value = serde_json::from_str(&props["tsd.observation"]).unwrap();
+        let names: Vec<&str> = obs
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e["name"].as_str().unwrap())
+            .collect();
+        assert_eq!(names.len(), cfg.n_rays + 13);
+        assert_eq!(
+            names[cfg.n_rays + 6..],
+            [
+                "yaw_sym_cos",
+                "yaw_sym_sin",
+                "object_is_square",
+                "object_is_rect",
+                "object_is_cylinder",
+                "object_length",
+                "object_width"
+            ]
+        );
+        let env: EnvConfig = serde_json::from_str(&props["tsd.env_config"]).unwrap();
+        assert_eq!(
+            env, cfg,
+            "the configuration reads back, descriptor and object included"
         );
     }
 
