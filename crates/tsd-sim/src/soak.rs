@@ -330,3 +330,48 @@ fn record(found: &mut Vec<Violation>, stats: &mut MapSoak, v: Violation) {
         found.push(v);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The corners of an axis-aligned square of half side `h` about `c`, counter-clockwise.
+    fn square(c: Vec2, h: f32) -> [Vec2; 4] {
+        [
+            c + Vec2::new(h, h),
+            c + Vec2::new(-h, h),
+            c + Vec2::new(-h, -h),
+            c + Vec2::new(h, -h),
+        ]
+    }
+
+    #[test]
+    fn a_wall_corner_inside_a_box_side_is_an_overlap_its_corners_do_not_show() {
+        // A 0.1 m leg at (2..2.1, 2..2.1) and a 0.4 m box beside it.
+        let map = Map::from_toml_str(
+            "name = \"pillar\"\nboundary = [[0.0, 0.0], [6.0, 0.0], [6.0, 6.0], [0.0, 6.0]]\n[[obstacles]]\nname = \"leg\"\npoints = [[2.0, 2.0], [2.1, 2.0], [2.1, 2.1], [2.0, 2.1]]\n",
+            "pillar",
+        )
+        .unwrap();
+        let vertices = wall_vertices(&map);
+        let centre = Vec2::new(2.0 - 0.2 + 0.03, 1.85);
+        let corners = square(centre, 0.2);
+        // The box's top-right corner (2.03, 2.05) is 3 cm inside the leg.
+        let depth = rect_overlap(&map, &vertices, &corners, centre, 0.2 * 2f32.sqrt());
+        assert!(depth > 0.02, "depth {depth}");
+        assert!((depth - 0.03).abs() < 1e-4, "depth {depth}");
+        // Raised so that its right side spans the leg: its corners are all free, the leg's
+        // corners (2, 2) and (2, 2.1) are 3 cm inside its right side.
+        let centre = Vec2::new(2.0 - 0.2 + 0.03, 2.15);
+        let corners = square(centre, 0.2);
+        assert!(corners.iter().all(|c| map.is_free(*c)));
+        let depth = rect_overlap(&map, &vertices, &corners, centre, 0.2 * 2f32.sqrt());
+        assert!((depth - 0.03).abs() < 1e-4, "depth {depth}");
+        // Clear of the pillar: nothing.
+        let far = square(Vec2::new(1.0, 1.0), 0.2);
+        assert_eq!(
+            rect_overlap(&map, &vertices, &far, Vec2::new(1.0, 1.0), 0.3),
+            0.0
+        );
+    }
+}
