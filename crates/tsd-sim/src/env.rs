@@ -18,6 +18,9 @@
 //!   ≥ 1.0 m from the box), by rejection sampling over the map's free space (for the SLE this
 //!   is exactly the uniform distribution), or by the building regime's rules; the rules are
 //!   [`crate::placement`]'s.
+//! - **Sensing and actuation** (`sensing`, all off by default): lidar noise, lost returns and
+//!   angular jitter, a delay and velocity tracking of the command, noise of the box's pose in
+//!   the observation, drawn from the episode's seed ([`crate::sensing`]).
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -31,7 +34,7 @@ pub use crate::placement::{
     BOX_WALL_MARGIN_M, GOAL_BOX_DISTANCE_M, GOAL_WALL_MARGIN_M, ROBOT_BOX_DISTANCE_M,
     TRANSPORT_JITTER_M, TRANSPORT_ROBOT_DISTANCE_M, TRANSPORT_ROBOT_SPREAD_RAD,
 };
-use crate::sensing::SensingConfig;
+use crate::sensing::{Sensing, SensingConfig};
 use crate::world::{check_non_negative, check_positive};
 use crate::{Environment, Lidar, PhysicsConfig, Result, SimError, StepOutcome, Vec2, World};
 
@@ -252,6 +255,8 @@ pub struct PushEnv {
     map: Map,
     world: World,
     lidar: Lidar,
+    /// The sensing and actuation conditions at run time (`cfg.sensing`).
+    sensing: Sensing,
     goal: Vec2,
     obs: Vec<f32>,
     ranges: Vec<f32>,
@@ -306,8 +311,10 @@ impl PushEnv {
             cfg.lidar_range_m,
             cfg.lidar_noise_std_m,
         )?;
+        let sensing = Sensing::new(&cfg.sensing, cfg.lidar_range_m, cfg.lidar_noise_std_m)?;
         let step_limit = (cfg.max_steps > 0).then_some(cfg.max_steps);
         Ok(PushEnv {
+            sensing,
             obs: vec![0.0; cfg.obs_dim()],
             ranges: vec![0.0; cfg.n_rays],
             map,
@@ -389,6 +396,7 @@ impl PushEnv {
             _ => self.placer().random(&mut rng)?,
         };
         self.lidar.reseed(seed ^ 0x9e37_79b9_7f4a_7c15);
+        self.sensing.reseed(seed);
         self.start(box_pos, box_yaw, robot_pos, heading, goal);
         Ok(&self.obs)
     }
@@ -538,6 +546,7 @@ impl PushEnv {
             .for_transport(box_start, first_subgoal, &mut rng);
         if let Some((b, yaw, robot, heading, goal)) = placed {
             self.lidar.reseed(seed ^ 0x9e37_79b9_7f4a_7c15);
+            self.sensing.reseed(seed);
             self.start(b, yaw, robot, heading, goal);
             return Ok(());
         }
@@ -564,6 +573,7 @@ impl PushEnv {
         self.last_box = box_pos;
         self.last_robot = robot_pos;
         self.step_limit = (self.cfg.max_steps > 0).then_some(self.cfg.max_steps);
+        self.sensing.start_episode();
         let (d_og, d_ro) = self.distances();
         self.prev_d_og = d_og;
         self.prev_d_ro = d_ro;
@@ -639,7 +649,13 @@ impl PushEnv {
                 n_actions: self.cfg.actions.len(),
             });
         };
-        let touched = self.world.step(v, omega);
+        let a = self.sensing.actuate(v, omega);
+        let touched = if a.delay_periods > 0.0 {
+            self.world
+                .step_split(a.previous, a.delay_periods, a.executed)
+        } else {
+            self.world.step(a.executed.0, a.executed.1)
+        };
         self.steps += 1;
         let (rp, _) = self.world.robot_pose();
         let (bp, _) = self.world.box_pose();
@@ -687,14 +703,16 @@ impl PushEnv {
     }
 
     fn observe(&mut self) {
-        self.lidar.scan(&self.world, &mut self.ranges);
+        self.sensing
+            .scan(&mut self.lidar, &self.world, &mut self.ranges);
         let inv_max = 1.0 / self.cfg.lidar_range_m;
         let n = self.ranges.len();
         for (o, r) in self.obs[..n].iter_mut().zip(&self.ranges) {
             *o = r * inv_max;
         }
         let (rp, heading) = self.world.robot_pose();
-        let (bp, yaw) = self.world.box_pose();
+        // The box's pose as estimated (the true one with the sensing conditions off).
+        let (bp, yaw) = self.sensing.box_estimate(self.world.box_pose());
         // Rotation into the robot's frame: the conjugate of the heading.
         let to_robot = Vec2::new(heading.cos(), -heading.sin());
         let inv_d = 1.0 / self.cfg.distance_scale_m;

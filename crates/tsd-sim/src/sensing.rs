@@ -3,13 +3,44 @@
 //! (reproducible), and apply in training as at evaluation.
 //!
 //! `tsd eval --perturb NAME|FILE` and Python's `perturb=` take a named set ([`SENSING_SETS`]:
-//! `none`, `realistic`) or a TOML file of [`SensingConfig`]'s fields.
+//! `none`, `realistic`) or a TOML file of [`SensingConfig`]'s fields (one file per condition
+//! at the realistic level is in `examples/sensing/`).
+//!
+//! [`Sensing`] applies them in [`crate::PushEnv`]. It draws from its own stream, a ChaCha
+//! seeded from the episode's seed at each reset, apart from the placement's and the lidar's
+//! streams: with every condition off it draws nothing and the env is bit for bit what it is
+//! without it. Per step, in this order:
+//!
+//! 1. **Actuation.** The command `(v, ω)` is executed as `s · (v, ω)` with one factor
+//!    `s ~ U(velocity_scale_min, velocity_scale_max)` drawn for the step (a constant when the
+//!    two are equal). A delay `d ~ U(0, max_delay_periods)` control periods is drawn: for the
+//!    first `d` of the period the previous step's executed command is still executed, then the
+//!    new one ([`crate::World::step_split`]). The command before the first step of an episode
+//!    is a standstill.
+//! 2. **Lidar** (every scan, the first observation's included). With angular jitter each beam
+//!    `i` is cast at `heading + 2π i / n + U(±angle_jitter_rad)`. A reading that is a hit
+//!    (below the maximum range) gets Gaussian noise of σ = max(`range_noise_floor_m`,
+//!    `range_noise_fraction` · range) and is clamped to the lidar's `[min, max]` range (the
+//!    sensor's physical range, as the lidar's own noise is); a beam with no hit keeps reading
+//!    the maximum. Then each beam is lost with probability `dropout_prob` and reads the
+//!    maximum range.
+//! 3. **Box pose.** The observation's box position gets Gaussian noise of σ =
+//!    `box_position_noise_m` per axis and its yaw σ = `box_yaw_noise_rad`, drawn anew for each
+//!    observation; the physics, the reward, the success test and [`crate::StepInfo`] keep the
+//!    true pose.
 
 use std::path::Path;
 
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use crate::{Result, SimError};
+use crate::{Lidar, Result, SimError, Vec2, World};
+
+/// Mixed into the reset seed for the sensing stream (apart from the placement's and the
+/// lidar's streams).
+const SENSING_STREAM: u64 = 0x5e75_1e6b_a5ed_c0de;
 
 /// The named sets of conditions, in the order `tsd eval --help` lists them.
 pub const SENSING_SETS: [&str; 2] = ["none", "realistic"];
@@ -154,6 +185,176 @@ impl SensingConfig {
             ));
         }
         Ok(())
+    }
+}
+
+impl SensingConfig {
+    /// Whether a condition of the lidar (noise, dropout, jitter) is on.
+    pub fn lidar_on(&self) -> bool {
+        self.range_noise_floor_m > 0.0
+            || self.range_noise_fraction > 0.0
+            || self.dropout_prob > 0.0
+            || self.angle_jitter_rad > 0.0
+    }
+
+    /// Whether a condition of the actuation (delay, velocity tracking) is on.
+    pub fn actuation_on(&self) -> bool {
+        self.max_delay_periods > 0.0 || self.velocity_scale_min != 1.0 || self.velocity_scale_max != 1.0
+    }
+
+    /// Whether the box-pose estimate is noisy.
+    pub fn box_pose_on(&self) -> bool {
+        self.box_position_noise_m > 0.0 || self.box_yaw_noise_rad > 0.0
+    }
+}
+
+/// The command of one control period as [`Sensing::actuate`] has it executed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Actuation {
+    /// The command still executed at the start of the period (the previous step's), m/s and
+    /// rad/s.
+    pub previous: (f32, f32),
+    /// The fraction of the period (0..=1) during which `previous` is executed.
+    pub delay_periods: f32,
+    /// The command executed for the rest of the period (this step's, velocity-scaled).
+    pub executed: (f32, f32),
+}
+
+/// The sensing conditions of one env at run time: the configuration, the stream it draws
+/// from and the command being executed (see the module documentation).
+#[derive(Clone, Debug)]
+pub struct Sensing {
+    cfg: SensingConfig,
+    rng: ChaCha8Rng,
+    previous: (f32, f32),
+    /// A one-beam lidar cast at each jittered angle (made when jitter is on).
+    beam: Option<Lidar>,
+    /// The legacy lidar noise σ (`EnvConfig::lidar_noise_std_m`), added to jittered beams.
+    base_noise_m: f32,
+}
+
+impl Sensing {
+    /// The conditions `cfg` for a lidar with maximum range `max_range_m` and the legacy
+    /// Gaussian noise `base_noise_m` (the env's `lidar_noise_std_m`). Errors when `cfg` does
+    /// not validate.
+    pub fn new(cfg: &SensingConfig, max_range_m: f32, base_noise_m: f32) -> Result<Sensing> {
+        cfg.validate()?;
+        let beam = if cfg.angle_jitter_rad > 0.0 {
+            Some(Lidar::new(1, 0.0, max_range_m, 0.0)?)
+        } else {
+            None
+        };
+        Ok(Sensing {
+            cfg: cfg.clone(),
+            rng: ChaCha8Rng::seed_from_u64(SENSING_STREAM),
+            previous: (0.0, 0.0),
+            beam,
+            base_noise_m,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SensingConfig {
+        &self.cfg
+    }
+
+    /// Restart the stream from the episode's `seed`.
+    pub fn reseed(&mut self, seed: u64) {
+        self.rng = ChaCha8Rng::seed_from_u64(seed ^ SENSING_STREAM);
+    }
+
+    /// A new episode: the robot stands still (the command before its first step is `(0, 0)`).
+    pub fn start_episode(&mut self) {
+        self.previous = (0.0, 0.0);
+    }
+
+    /// What is executed in this period for the command `(v, ω)`; draws the velocity factor and
+    /// the delay. With the actuation conditions off: `(v, ω)` with no delay, nothing drawn.
+    pub fn actuate(&mut self, v: f32, omega: f32) -> Actuation {
+        if !self.cfg.actuation_on() {
+            return Actuation {
+                previous: (v, omega),
+                delay_periods: 0.0,
+                executed: (v, omega),
+            };
+        }
+        let (lo, hi) = (self.cfg.velocity_scale_min, self.cfg.velocity_scale_max);
+        let s = if lo < hi {
+            self.rng.random_range(lo..=hi)
+        } else {
+            lo
+        };
+        let delay = if self.cfg.max_delay_periods > 0.0 {
+            self.rng.random_range(0.0..=self.cfg.max_delay_periods)
+        } else {
+            0.0
+        };
+        let executed = (v * s, omega * s);
+        let a = Actuation {
+            previous: self.previous,
+            delay_periods: delay,
+            executed,
+        };
+        self.previous = executed;
+        a
+    }
+
+    /// Scan `world` with `lidar` into `ranges` (m) under the lidar conditions. With them off
+    /// this is `lidar.scan(world, ranges)`, nothing drawn.
+    pub fn scan(&mut self, lidar: &mut Lidar, world: &World, ranges: &mut [f32]) {
+        if !self.cfg.lidar_on() {
+            lidar.scan(world, ranges);
+            return;
+        }
+        let (min, max) = (lidar.min_range_m(), lidar.max_range_m());
+        if let Some(beam) = &mut self.beam {
+            // Beam i at heading + 2πi/n (the lidar's convention), jittered.
+            let (origin, heading) = world.robot_pose();
+            let n = ranges.len();
+            let j = self.cfg.angle_jitter_rad;
+            for (i, r) in ranges.iter_mut().enumerate() {
+                let a = heading + std::f32::consts::TAU * i as f32 / n as f32
+                    + self.rng.random_range(-j..=j);
+                let mut one = [0.0f32];
+                beam.scan_from(world, origin, a, &mut one);
+                let mut d = one[0];
+                if self.base_noise_m > 0.0 {
+                    let z: f32 = StandardNormal.sample(&mut self.rng);
+                    d += self.base_noise_m * z;
+                }
+                *r = d.clamp(min, max);
+            }
+        } else {
+            lidar.scan(world, ranges);
+        }
+        let (floor, frac) = (self.cfg.range_noise_floor_m, self.cfg.range_noise_fraction);
+        let noisy = floor > 0.0 || frac > 0.0;
+        let p = self.cfg.dropout_prob;
+        for r in ranges.iter_mut() {
+            if noisy && *r < max {
+                let sigma = floor.max(frac * *r);
+                let z: f32 = StandardNormal.sample(&mut self.rng);
+                *r = (*r + sigma * z).clamp(min, max);
+            }
+            if p > 0.0 && self.rng.random::<f32>() < p {
+                *r = max;
+            }
+        }
+    }
+
+    /// The observation's estimate of the box's pose `(position, yaw)`: the true pose with the
+    /// box-pose noise (returned unchanged, nothing drawn, when it is off).
+    pub fn box_estimate(&mut self, (pos, yaw): (Vec2, f32)) -> (Vec2, f32) {
+        if !self.cfg.box_pose_on() {
+            return (pos, yaw);
+        }
+        let mut z = || -> f32 { StandardNormal.sample(&mut self.rng) };
+        let (zx, zy, zy2) = (z(), z(), z());
+        let sp = self.cfg.box_position_noise_m;
+        (
+            pos + Vec2::new(sp * zx, sp * zy),
+            yaw + self.cfg.box_yaw_noise_rad * zy2,
+        )
     }
 }
 

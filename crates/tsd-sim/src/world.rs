@@ -646,6 +646,87 @@ impl World {
     }
 }
 
+/// A control period split between two commands: the sensing delay ([`crate::sensing`]).
+impl World {
+    /// Advance one control period executing the command `first` (m/s, rad/s) for its first
+    /// `split` (a fraction of the period, 0..=1) and `then` for the rest; returns whether the
+    /// robot touched a wall after any rapier step.
+    ///
+    /// The period's rapier steps are [`World::step`]'s (as many and as long, near a wall as
+    /// away from one); the step in which the command changes is cut in two at the change, each
+    /// piece with the box's damping for its length. A piece shorter than 1 % of the step is
+    /// not cut off: that step runs the other command whole. `split <= 0` is `step(then)` and
+    /// `split >= 1` is `step(first)`, exactly.
+    pub fn step_split(&mut self, first: (f32, f32), split: f32, then: (f32, f32)) -> bool {
+        if split.is_nan() || split <= 0.0 {
+            return self.step(then.0, then.1);
+        }
+        if split >= 1.0 {
+            return self.step(first.0, first.1);
+        }
+        let near = self.wall_substeps != self.substeps && self.box_near_wall();
+        let (n, dt, damping, iterations) = if near {
+            (
+                self.wall_substeps,
+                self.wall_dt,
+                self.wall_box_damping,
+                self.cfg.wall_solver_iterations,
+            )
+        } else {
+            (
+                self.substeps,
+                self.dt,
+                self.box_damping,
+                self.cfg.solver_iterations,
+            )
+        };
+        self.set_step_length(dt, damping, iterations);
+        self.last_substeps = n;
+        let at = split * n as f32;
+        let mut touched = false;
+        for k in 0..n {
+            let into = at - k as f32;
+            if into <= 0.01 {
+                touched |= self.rapier_step(then);
+            } else if into >= 0.99 {
+                touched |= self.rapier_step(first);
+            } else {
+                for (cmd, piece) in [(first, into), (then, 1.0 - into)] {
+                    let piece_dt = dt * piece;
+                    let piece_damping = self.cfg.box_damping(piece_dt).unwrap_or(damping);
+                    self.set_step_length(piece_dt, piece_damping, iterations);
+                    touched |= self.rapier_step(cmd);
+                }
+                self.set_step_length(dt, damping, iterations);
+            }
+        }
+        touched
+    }
+
+    /// Set the rapier step's length, the box's damping and the solver iterations.
+    fn set_step_length(&mut self, dt: f32, damping: f32, iterations: usize) {
+        if dt != self.current_dt {
+            self.current_dt = dt;
+            self.physics.integration_parameters.dt = dt;
+            self.physics.integration_parameters.num_solver_iterations = iterations;
+            let rb = &mut self.physics.bodies[self.object];
+            rb.set_linear_damping(damping);
+            rb.set_angular_damping(damping);
+        }
+    }
+
+    /// One rapier step with the robot's velocity set to the command `(v, ω)`, as in
+    /// [`World::step`]; whether the robot touches a wall after it.
+    fn rapier_step(&mut self, (v, omega): (f32, f32)) -> bool {
+        let rb = &mut self.physics.bodies[self.robot];
+        let heading = rb.rotation().angle();
+        rb.set_linvel(Vec2::new(heading.cos(), heading.sin()) * v, true);
+        rb.set_angvel(omega, true);
+        self.physics.step();
+        self.robot_touches_wall()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
