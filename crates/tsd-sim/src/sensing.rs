@@ -199,7 +199,9 @@ impl SensingConfig {
 
     /// Whether a condition of the actuation (delay, velocity tracking) is on.
     pub fn actuation_on(&self) -> bool {
-        self.max_delay_periods > 0.0 || self.velocity_scale_min != 1.0 || self.velocity_scale_max != 1.0
+        self.max_delay_periods > 0.0
+            || self.velocity_scale_min != 1.0
+            || self.velocity_scale_max != 1.0
     }
 
     /// Whether the box-pose estimate is noisy.
@@ -313,7 +315,8 @@ impl Sensing {
             let n = ranges.len();
             let j = self.cfg.angle_jitter_rad;
             for (i, r) in ranges.iter_mut().enumerate() {
-                let a = heading + std::f32::consts::TAU * i as f32 / n as f32
+                let a = heading
+                    + std::f32::consts::TAU * i as f32 / n as f32
                     + self.rng.random_range(-j..=j);
                 let mut one = [0.0f32];
                 beam.scan_from(world, origin, a, &mut one);
