@@ -29,12 +29,41 @@
 //! - the robot 0.4–1.0 m from the box in a uniform direction, clear of the walls and the box.
 //!
 //! The observation and the actions are the paper's, so one network runs in both regimes.
+//!
+//! ## Clutter (`SleRegime::BuildingsClutter`, `buildings_clutter`)
+//!
+//! The same layouts, drawn from the same stream, then furnished (only in this regime: the
+//! `buildings` regime's draws do not move; [`add_clutter`]):
+//! - 1 to `min(4, ⌈L² / 16⌉)` *tables*: four legs at the corners of a rectangle whose sides
+//!   are 0.45–0.6 m, each with a *chair* on each side with probability ½ (four legs, sides
+//!   0.3–0.45 m, 0.3–0.45 m from the table's row of legs), and 0–2 lone chairs;
+//! - a piece's legs alike: squares of side, or discs (octagons) of diameter, 3–8 cm
+//!   ([`LEG_SIZE_M`]); every two legs of the layout at least 0.3 m apart centre to centre, the
+//!   legs of a piece 0.3–0.6 m apart along its sides ([`LEG_SPACING_M`]); each piece turned
+//!   at random;
+//! - the legs keep 0.35 m from the layout's walls, and 0.8 m from a door's or a lane's
+//!   passage (its axis from 0.5 m before the opening to 0.5 m past its end), so clutter never
+//!   closes a doorway;
+//! - in half of the episodes whose first table could hold the object *the box starts under
+//!   it*: that table is 0.55–0.6 m across, the box's centre within 3 cm of the table's centre,
+//!   turned with the table ±0.05 rad (a box that does not fit there starts as in the other
+//!   episodes); the robot 0.4–1.0 m away clear of everything (between the legs or outside),
+//!   the goal at least 0.35 m from every wall and 1 m from the box, the straight segment to it
+//!   0.15 m from every wall and leg (between two legs, not through one);
+//! - a layout with no room for a piece (a narrow corridor) has none of it;
+//! - the other episodes are placed by the building regime's rules (with the legs as walls:
+//!   the box's "wall close by" is often a leg).
+//!
+//! A leg is a map obstacle named `table 0 leg 2`, `chair 0.1 leg 3` (the second chair of table
+//! 0), `chair 1 leg 0` (the second lone chair): the physics, the lidar and the planner see them as they
+//! see any wall.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use tsd_decomp::{Map, Polygon};
+use tsd_decomp::{Map, ObjectSpec, Polygon};
 
+use crate::placement::{Placement, Placer};
 use crate::Vec2;
 
 /// What the SLE's resets draw.
@@ -46,28 +75,44 @@ pub enum SleRegime {
     Empty,
     /// The building regime: doors, corridors, turns and pillars (see the module documentation).
     Buildings,
+    /// The building regime with clutter: its layouts furnished with tables and chairs, whose
+    /// legs the box may start among (see the module documentation).
+    BuildingsClutter,
 }
 
 impl SleRegime {
-    /// The regime's name (`empty`, `buildings`).
+    /// The regime's name (`empty`, `buildings`, `buildings_clutter`).
     pub fn name(self) -> &'static str {
         match self {
             SleRegime::Empty => "empty",
             SleRegime::Buildings => "buildings",
+            SleRegime::BuildingsClutter => "buildings_clutter",
         }
+    }
+
+    /// Whether the resets draw building layouts (`buildings`, `buildings_clutter`).
+    pub fn draws_layouts(self) -> bool {
+        self != SleRegime::Empty
+    }
+
+    /// Whether the layouts are furnished with clutter (`buildings_clutter`).
+    pub fn clutter(self) -> bool {
+        self == SleRegime::BuildingsClutter
     }
 }
 
 impl std::str::FromStr for SleRegime {
     type Err = String;
 
-    /// `empty` or `buildings` (`tsd train --sle-regime`, `tsd.train(sle_regime=...)`).
+    /// `empty`, `buildings` or `buildings_clutter` (`tsd train --sle-regime`,
+    /// `tsd.train(sle_regime=...)`).
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
             "empty" => Ok(SleRegime::Empty),
             "buildings" => Ok(SleRegime::Buildings),
+            "buildings_clutter" => Ok(SleRegime::BuildingsClutter),
             other => Err(format!(
-                "unknown SLE regime {other:?} (expected `empty` or `buildings`)"
+                "unknown SLE regime {other:?} (expected `empty`, `buildings` or `buildings_clutter`)"
             )),
         }
     }
@@ -124,6 +169,10 @@ pub struct Layout {
     pub map: Map,
     /// The doorway of a `door` layout, the entrance of a `lane` layout.
     pub doorway: Option<Doorway>,
+    /// The furniture whose legs [`add_clutter`] put in the map (none without clutter).
+    pub furniture: Vec<Furniture>,
+    /// The table of `furniture` the box starts under, if any.
+    pub box_under: Option<usize>,
 }
 
 /// Rotate `p` by `quarter` × 90° about `c`.
@@ -283,7 +332,282 @@ pub fn draw_layout(size: f32, rng: &mut ChaCha8Rng) -> Layout {
             });
         }
     }
-    Layout { kind, map, doorway }
+    Layout {
+        kind,
+        map,
+        doorway,
+        furniture: Vec::new(),
+        box_under: None,
+    }
+}
+
+/// The sizes of a leg (a square's side or a disc's diameter), m.
+pub const LEG_SIZE_M: (f32, f32) = (0.03, 0.08);
+/// The spacing of the legs of one piece of furniture along its sides, m; also the least
+/// distance between any two legs of a layout (the first value).
+pub const LEG_SPACING_M: (f32, f32) = (0.3, 0.6);
+/// How far the legs keep from the layout's walls, m.
+const LEG_WALL_CLEARANCE_M: f32 = 0.35;
+/// How far the legs keep from a doorway's or a lane's passage, m.
+const LEG_PASSAGE_CLEARANCE_M: f32 = 0.8;
+/// Draws of a piece's position before it is given up.
+const FURNITURE_TRIES: usize = 60;
+
+/// What a piece of furniture is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FurnitureKind {
+    /// A table (the box may start under one).
+    Table,
+    /// A chair.
+    Chair,
+}
+
+/// A piece of furniture: four legs at the corners of a rectangle.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Furniture {
+    /// A table or a chair.
+    pub kind: FurnitureKind,
+    /// The rectangle's centre, m.
+    pub center: Vec2,
+    /// The rectangle's turn, rad.
+    pub yaw_rad: f32,
+    /// The rectangle's sides (the spacing of the legs), m.
+    pub sides_m: (f32, f32),
+    /// A leg's size (a square's side, a disc's diameter), m.
+    pub leg_size_m: f32,
+    /// Whether the legs are discs (octagons) rather than squares.
+    pub round_legs: bool,
+    /// The legs' centres, m.
+    pub legs: [Vec2; 4],
+}
+
+impl Furniture {
+    /// A piece at `center` turned by `yaw` with `sides`; its legs' centres.
+    fn new(
+        kind: FurnitureKind,
+        center: Vec2,
+        yaw: f32,
+        sides: (f32, f32),
+        leg: f32,
+        round: bool,
+    ) -> Furniture {
+        let rot = Vec2::from_angle(yaw);
+        let (hx, hy) = (0.5 * sides.0, 0.5 * sides.1);
+        let legs = [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)]
+            .map(|(x, y)| center + rot.rotate(Vec2::new(x, y)));
+        Furniture {
+            kind,
+            center,
+            yaw_rad: yaw,
+            sides_m: sides,
+            leg_size_m: leg,
+            round_legs: round,
+            legs,
+        }
+    }
+
+    /// The polygon of leg `i`.
+    pub fn leg_polygon(&self, i: usize) -> Polygon {
+        let c = self.legs[i];
+        let h = 0.5 * self.leg_size_m;
+        let points = if self.round_legs {
+            (0..8)
+                .map(|k| {
+                    let a = self.yaw_rad + std::f32::consts::TAU * (k as f32 + 0.5) / 8.0;
+                    c + Vec2::from_angle(a) * h
+                })
+                .collect()
+        } else {
+            let rot = Vec2::from_angle(self.yaw_rad);
+            [(h, h), (-h, h), (-h, -h), (h, -h)]
+                .iter()
+                .map(|&(x, y)| c + rot.rotate(Vec2::new(x, y)))
+                .collect()
+        };
+        Polygon::new(points)
+    }
+
+    /// Whether `p` lies inside the rectangle of the legs' centres.
+    pub fn holds(&self, p: Vec2) -> bool {
+        let local = Vec2::from_angle(-self.yaw_rad).rotate(p - self.center);
+        local.x.abs() < 0.5 * self.sides_m.0 && local.y.abs() < 0.5 * self.sides_m.1
+    }
+}
+
+/// Distance from `p` to the segment `a → b`.
+fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let t = if ab.length_squared() > 0.0 {
+        ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + ab * t - p).length()
+}
+
+/// The most the box under a table is turned from the table, rad.
+const UNDER_TABLE_TURN_RAD: f32 = 0.05;
+
+/// Whether a box of `object` could start under a table of `sides` with legs of `leg` m,
+/// turned with it (the inner gap leaves 1 cm a side at the worst turn).
+fn fits_under(object: &ObjectSpec, sides: (f32, f32), leg: f32) -> bool {
+    let (hx, hy) = object.shape.half_extents();
+    let (s, c) = (UNDER_TABLE_TURN_RAD.sin(), UNDER_TABLE_TURN_RAD.cos());
+    let (ex, ey) = (hx * c + hy * s, hx * s + hy * c);
+    2.0 * ex + leg + 0.02 <= sides.0 && 2.0 * ey + leg + 0.02 <= sides.1
+}
+
+/// Furnish `layout` (in an `size × size` square) with tables and chairs drawn from `rng`, and
+/// decide whether the box starts under the first table (when `object` fits there); see the
+/// module documentation. The layout's map stays valid.
+pub fn add_clutter(layout: &mut Layout, size: f32, object: &ObjectSpec, rng: &mut ChaCha8Rng) {
+    let base = layout.map.clone();
+    let passage = layout.doorway.map(|d| {
+        (
+            d.center - d.axis * 0.5,
+            d.center + d.axis * (d.length_m + 0.5),
+        )
+    });
+    let mut legs: Vec<Vec2> = Vec::new();
+    let mut pieces: Vec<Furniture> = Vec::new();
+    // Names: table i, chair i.k (the k-th chair of table i), chair j (a lone chair).
+    let mut names: Vec<String> = Vec::new();
+    let (mut tables, mut lone) = (0usize, 0usize);
+    let fits = |f: &Furniture, legs: &[Vec2]| {
+        f.legs.iter().all(|&p| {
+            base.is_free(p)
+                && base.distance_to_walls(p) >= LEG_WALL_CLEARANCE_M
+                && passage.is_none_or(|(a, b)| segment_distance(p, a, b) >= LEG_PASSAGE_CLEARANCE_M)
+                && legs.iter().all(|q| (p - *q).length() >= LEG_SPACING_M.0)
+        })
+    };
+    let under = rng.random_bool(0.5);
+    let n_tables = rng.random_range(1..=((size * size / 16.0).ceil() as usize).clamp(1, 4));
+    let (lo, hi) = base.bounds();
+    for t in 0..n_tables + rng.random_range(0..=2usize) {
+        let table = t < n_tables;
+        let host = table && t == 0 && under;
+        let (kind, range) = if host {
+            (FurnitureKind::Table, (0.55, 0.6))
+        } else if table {
+            (FurnitureKind::Table, (0.45, 0.6))
+        } else {
+            (FurnitureKind::Chair, (0.3, 0.45))
+        };
+        let sides = (
+            rng.random_range(range.0..=range.1),
+            rng.random_range(range.0..=range.1),
+        );
+        let leg = rng.random_range(LEG_SIZE_M.0..=LEG_SIZE_M.1);
+        let round = rng.random_bool(0.5);
+        let placed = (0..FURNITURE_TRIES).find_map(|_| {
+            let c = Vec2::new(rng.random_range(lo.x..hi.x), rng.random_range(lo.y..hi.y));
+            let yaw = rng.random_range(0.0..std::f32::consts::FRAC_PI_2);
+            let f = Furniture::new(kind, c, yaw, sides, leg, round);
+            fits(&f, &legs).then_some(f)
+        });
+        let Some(f) = placed else { continue };
+        if host && fits_under(object, sides, leg) {
+            layout.box_under = Some(pieces.len());
+        }
+        legs.extend(f.legs);
+        names.push(if table {
+            tables += 1;
+            format!("table {}", tables - 1)
+        } else {
+            lone += 1;
+            format!("chair {}", lone - 1)
+        });
+        let (centre, yaw) = (f.center, f.yaw_rad);
+        let half = (0.5 * f.sides_m.0, 0.5 * f.sides_m.1);
+        pieces.push(f);
+        if !table {
+            continue;
+        }
+        // A chair on each side with probability ½, its row of legs 0.3–0.45 m from the table's.
+        let mut chairs = 0;
+        for side in 0..4u32 {
+            if !rng.random_bool(0.5) {
+                continue;
+            }
+            let chair = (
+                rng.random_range(0.3..=0.45f32),
+                rng.random_range(0.3..=0.45f32),
+            );
+            let gap = rng.random_range(0.3..=0.45f32);
+            let leg = rng.random_range(LEG_SIZE_M.0..=LEG_SIZE_M.1);
+            let round = rng.random_bool(0.5);
+            let a = yaw + std::f32::consts::FRAC_PI_2 * side as f32;
+            // Along the side's normal: the table's half size, the gap, the chair's half depth.
+            let (reach, depth) = if side % 2 == 0 {
+                (half.0, chair.0)
+            } else {
+                (half.1, chair.1)
+            };
+            let c = centre + Vec2::from_angle(a) * (reach + gap + 0.5 * depth);
+            let f = Furniture::new(FurnitureKind::Chair, c, yaw, chair, leg, round);
+            if fits(&f, &legs) {
+                legs.extend(f.legs);
+                pieces.push(f);
+                names.push(format!("chair {}.{chairs}", tables - 1));
+                chairs += 1;
+            }
+        }
+    }
+    for (f, name) in pieces.iter().zip(&names) {
+        for k in 0..4 {
+            layout.map.obstacles.push(f.leg_polygon(k));
+            layout.map.obstacle_names.push(format!("{name} leg {k}"));
+        }
+    }
+    layout.furniture = pieces;
+}
+
+/// The clutter regime's placement with the box under the table `table`: the box's centre
+/// within 3 cm of the table's centre, turned with it ±0.05 rad; the robot near it; a goal in
+/// sight (see the module documentation). `None` when no draw fits.
+pub(crate) fn place_under_table(
+    placer: &Placer<'_>,
+    table: &Furniture,
+    rng: &mut ChaCha8Rng,
+) -> Option<Placement> {
+    let pi = std::f32::consts::PI;
+    let (min, max) = placer.map.bounds();
+    let margin = placer.robot_margin();
+    for _ in 0..40 {
+        let b = table.center
+            + Vec2::new(
+                rng.random_range(-0.03..=0.03),
+                rng.random_range(-0.03..=0.03),
+            );
+        let yaw = table.yaw_rad
+            + std::f32::consts::FRAC_PI_2 * rng.random_range(0..4u32) as f32
+            + rng.random_range(-UNDER_TABLE_TURN_RAD..=UNDER_TABLE_TURN_RAD);
+        if !placer.box_fits(b, yaw) {
+            continue;
+        }
+        let Some(robot) = placer.draw_robot_near(b, yaw, margin, rng) else {
+            continue;
+        };
+        let heading = rng.random_range(-pi..pi);
+        let goal = (0..200)
+            .map(|_| {
+                Vec2::new(
+                    rng.random_range(min.x..max.x),
+                    rng.random_range(min.y..max.y),
+                )
+            })
+            .find(|&g| {
+                placer.map.is_free(g)
+                    && placer.map.distance_to_walls(g) >= 0.35
+                    && (g - b).length() >= crate::placement::GOAL_BOX_DISTANCE_M
+                    && segment_clear(placer.map, b, g, 0.15)
+            });
+        if let Some(goal) = goal {
+            return Some((b, yaw, robot, heading, goal));
+        }
+    }
+    None
 }
 
 /// Whether the straight segment `a → b` keeps at least `c` from every wall of `map` (sampled

@@ -390,7 +390,7 @@ impl PushEnv {
     pub fn reset(&mut self, seed: u64) -> Result<&[f32]> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (box_pos, box_yaw, robot_pos, heading, goal) = match self.sle_size {
-            Some(size) if self.cfg.sle_regime == SleRegime::Buildings => {
+            Some(size) if self.cfg.sle_regime.draws_layouts() => {
                 self.sample_building_episode(size, &mut rng)?
             }
             _ => self.placer().random(&mut rng)?,
@@ -417,7 +417,10 @@ impl PushEnv {
         // is redrawn, from the same stream, so a reset never fails on a drawn layout.
         let mut last = LayoutKind::Empty;
         for _ in 0..LAYOUT_TRIES {
-            let layout = building_sle::draw_layout(size, rng);
+            let mut layout = building_sle::draw_layout(size, rng);
+            if self.cfg.sle_regime.clutter() {
+                building_sle::add_clutter(&mut layout, size, &self.cfg.physics.object, rng);
+            }
             last = layout.kind;
             if let Some(p) = self.place_in_layout(size, layout, rng)? {
                 return Ok(p);
@@ -439,7 +442,7 @@ impl PushEnv {
         layout: building_sle::Layout,
         rng: &mut ChaCha8Rng,
     ) -> Result<Option<Placement>> {
-        if layout.kind == LayoutKind::Empty {
+        if layout.kind == LayoutKind::Empty && layout.furniture.is_empty() {
             let (lo, hi) = self.map.bounds();
             let square = lo == Vec2::ZERO && hi == Vec2::splat(size);
             if !square || self.map.boundary.points().len() != 4 || !self.map.obstacles.is_empty() {
@@ -460,6 +463,11 @@ impl PushEnv {
             self.cfg.substeps,
         )?;
         self.map = layout.map;
+        if let Some(table) = layout.box_under.map(|i| &layout.furniture[i]) {
+            if let Some(p) = building_sle::place_under_table(&self.placer(), table, rng) {
+                return Ok(Some(p));
+            }
+        }
         Ok(self.placer().in_layout(layout.kind, layout.doorway, rng))
     }
 

@@ -59,7 +59,7 @@ pub(crate) struct Placer<'a> {
 
 impl Placer<'_> {
     /// How far the robot's centre keeps from the walls at a reset, m.
-    fn robot_margin(&self) -> f32 {
+    pub(crate) fn robot_margin(&self) -> f32 {
         self.physics.robot_footprint.circumradius() + self.physics.collision_margin_m + 0.02
     }
 
@@ -228,7 +228,7 @@ impl Placer<'_> {
 
     /// The reset rule's robot: 0.4–1.0 m from the box at `b` in a uniform direction, clear of
     /// the walls by `margin` and of the box (at most 50 draws).
-    fn draw_robot_near(
+    pub(crate) fn draw_robot_near(
         &self,
         b: Vec2,
         box_yaw: f32,
