@@ -16,13 +16,25 @@ pub struct BenchArgs {
 enum BenchWhat {
     /// Simulator steps per second: one env, and the trainer's batch stepper on one thread and
     /// on several (the fastest of a few alternating rounds of each); the cost of building an
-    /// env and of a reset. In the 6 m SLE, or on a map (--map).
+    /// env and of a reset. In the 6 m SLE, or on a map (--map); with the paper's box and robot,
+    /// or another object (--object) and robot (--robot), to compare their step costs.
     Sim {
         /// A map to run on instead of the SLE: a bundled name, a map file (TOML) or a ROS
         /// map_server YAML. Episodes are placed at random over the whole map, as the soak's,
         /// so no task is needed.
         #[arg(long)]
         map: Option<String>,
+        /// The pushed object: `box:SIDE`, `rect:LxW` or `cylinder:D`, each with an optional
+        /// `,mass=KG,friction=MU` (default: the paper's 0.4 m box).
+        #[arg(long)]
+        object: Option<String>,
+        /// The robot: a profile's name (`tsd robots`) or a profile file (TOML) (default:
+        /// `paper`).
+        #[arg(long)]
+        robot: Option<String>,
+        /// Sensing conditions: a named set (`none`, `realistic`) or a TOML file (default: none).
+        #[arg(long)]
+        perturb: Option<String>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -121,6 +133,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     match &args.what {
         BenchWhat::Sim {
             map: map_spec,
+            object,
+            robot,
+            perturb,
             json,
             single_steps,
             batch_steps,
@@ -133,9 +148,18 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 .as_deref()
                 .map(|spec| crate::common::load_map(spec, None))
                 .transpose()?;
+            let pair = tsd_sim::Pair::resolve(
+                object.as_deref(),
+                robot.as_deref(),
+                perturb.as_deref(),
+            )
+            .context("tsd bench sim: --object, --robot or --perturb")?;
+            let mut env = EnvConfig::default();
+            pair.apply_env(&mut env);
             bench_sim_cmd(
                 &SimBenchConfig {
                     map,
+                    env,
                     single_steps: *single_steps,
                     batch_steps: *batch_steps,
                     n_envs: *n_envs,
@@ -170,8 +194,14 @@ fn bench_sim_cmd(cfg: &SimBenchConfig, map_spec: Option<&str>, json: bool) -> Re
         println!("{}", serde_json::to_string(&b)?);
     } else {
         println!(
-            "map {}: {} wall segments, env built in {:.2} ms",
-            b.map, b.wall_segments, b.ms_env_build
+            "map {}: {} wall segments, {} obstacles, env built in {:.2} ms; object {}, robot footprint {}{}",
+            b.map,
+            b.wall_segments,
+            b.obstacles,
+            b.ms_env_build,
+            b.object,
+            b.robot_footprint,
+            if b.sensing_off { "" } else { ", sensing conditions on" }
         );
         println!(
             "reset ({} timed):            {:>8.1} µs median, {:.1} µs mean, {:.1} µs max (world rebuild alone {:.1} µs)",

@@ -80,6 +80,14 @@ pub struct SimBench {
     pub map: String,
     /// Wall segments of the map (the edges of its boundary and obstacles).
     pub wall_segments: usize,
+    /// Obstacles of the map (at a building regime's SLE: of the last layout drawn).
+    pub obstacles: usize,
+    /// The pushed object (its spec string, e.g. `cylinder:0.4`).
+    pub object: String,
+    /// The robot's footprint.
+    pub robot_footprint: String,
+    /// Whether every sensing condition was off.
+    pub sensing_off: bool,
     /// Milliseconds to build one env on the map (map validation, the wall polyline and its
     /// tree, the rapier world).
     pub ms_env_build: f64,
@@ -378,6 +386,10 @@ pub fn bench_sim(cfg: &SimBenchConfig) -> Result<SimBench> {
     Ok(SimBench {
         map: env.map().name.clone(),
         wall_segments: env.map().wall_segments().len(),
+        obstacles: env.map().obstacles.len(),
+        object: cfg.env.physics.object.spec_string(),
+        robot_footprint: cfg.env.physics.robot_footprint.to_string(),
+        sensing_off: cfg.env.sensing.is_off(),
         ms_env_build,
         resets: cfg.resets.max(1),
         us_per_reset_mean: resets.mean,
