@@ -148,12 +148,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 .as_deref()
                 .map(|spec| crate::common::load_map(spec, None))
                 .transpose()?;
-            let pair = tsd_sim::Pair::resolve(
-                object.as_deref(),
-                robot.as_deref(),
-                perturb.as_deref(),
-            )
-            .context("tsd bench sim: --object, --robot or --perturb")?;
+            let pair =
+                tsd_sim::Pair::resolve(object.as_deref(), robot.as_deref(), perturb.as_deref())
+                    .context("tsd bench sim: --object, --robot or --perturb")?;
             let mut env = EnvConfig::default();
             pair.apply_env(&mut env);
             bench_sim_cmd(

@@ -23,6 +23,7 @@ pub mod runner;
 pub mod sensing;
 pub mod soak;
 pub mod traits;
+pub mod wall_rays;
 pub mod world;
 
 pub use batch::{AutoReset, BatchEnv, EnvStep};

@@ -106,7 +106,6 @@ impl Lidar {
     pub fn scan_from(&mut self, world: &World, origin: Vec2, heading_rad: f32, out: &mut [f32]) {
         debug_assert_eq!(out.len(), self.dirs.len(), "lidar buffer length");
         let rot = Vec2::new(heading_rad.cos(), heading_rad.sin());
-        let walls = world.walls();
         let cuboid = world.box_shape();
         let box_iso = world.box_iso();
         let half_diag = cuboid.half_extents.length();
@@ -116,10 +115,13 @@ impl Lidar {
         // The ray in the box's frame: origin and directions rotated once.
         let local_origin = box_iso.inverse_transform_point(origin);
         let max = self.max_range_m;
+        // The walls first (the polyline's readings, cheap among many small obstacles).
+        world
+            .wall_rays()
+            .cast(origin, rot, &self.dirs, max, &mut out[..self.dirs.len()]);
         for (dir_rel, o) in self.dirs.iter().zip(out.iter_mut()) {
             let dir = rot.rotate(*dir_rel);
-            let ray = Ray::new(origin, dir);
-            let mut d = walls.cast_local_ray(&ray, max, true).unwrap_or(max);
+            let mut d = *o;
             // Cheap test: the beam's line passes within the box's circumscribed circle, ahead.
             if box_in_range
                 && to_box.perp_dot(dir).abs() <= half_diag

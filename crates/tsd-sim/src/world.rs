@@ -28,6 +28,7 @@ use rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
 use tsd_decomp::{Footprint, Map, ObjectSpec, Shape};
 
+use crate::wall_rays::WallRays;
 use crate::{Result, SimError, Vec2};
 
 /// Physical parameters of the pushing world.
@@ -310,6 +311,8 @@ pub struct World {
     robot: RigidBodyHandle,
     object: RigidBodyHandle,
     walls: SharedShape,
+    /// The walls as the lidar casts them ([`crate::wall_rays`]).
+    wall_rays: WallRays,
     box_shape: Cuboid,
     cfg: PhysicsConfig,
     substeps: usize,
@@ -408,6 +411,7 @@ impl World {
             robot: RigidBodyHandle::invalid(),
             object: RigidBodyHandle::invalid(),
             walls,
+            wall_rays: WallRays::new(map),
             box_shape: Cuboid::new(Vec2::new(hx, hy)),
             cfg: cfg.clone(),
             substeps,
@@ -525,6 +529,12 @@ impl World {
         self.walls
             .as_polyline()
             .expect("the wall shape is always a polyline")
+    }
+
+    /// The walls as the lidar casts them: the same readings as [`World::walls`], cheaper on
+    /// floors of many small obstacles ([`crate::wall_rays`]).
+    pub fn wall_rays(&self) -> &WallRays {
+        &self.wall_rays
     }
 
     /// The box's shape (half extents), in its own frame.

@@ -1,0 +1,179 @@
+//! The lidar's casts against the walls, cheap on floors of many small obstacles (table and
+//! chair legs).
+//!
+//! The walls of a map are one polyline with its own tree ([`crate::World::walls`]); a beam
+//! cast through a floor of hundreds of legs visits many of the tree's nodes. Here the walls
+//! are split in two: the boundary and the large obstacles stay in a polyline with a tree,
+//! and each *small* obstacle (at most [`SMALL_MAX_SEGMENTS`] edges, within
+//! [`SMALL_MAX_RADIUS_M`] of its centroid) is kept on its own with its bounding circle. A scan
+//! casts every beam against the polyline, then, for each small obstacle within range, only
+//! the beams whose line passes through its circle against its edges.
+//!
+//! The readings are exactly the single polyline's: each edge's time of impact is computed by
+//! the same segment cast, and a beam's reading is the least of them (the circle test only
+//! skips edges a beam cannot reach, with a margin for rounding).
+
+use rapier2d::prelude::{Polyline, PolylineFlags, Ray, RayCast, Segment};
+use tsd_decomp::Map;
+
+use crate::Vec2;
+
+/// The most edges an obstacle kept apart as small may have.
+pub const SMALL_MAX_SEGMENTS: usize = 32;
+/// The largest bounding-circle radius of an obstacle kept apart as small, m.
+pub const SMALL_MAX_RADIUS_M: f32 = 0.5;
+
+/// A small obstacle: its bounding circle and its edges.
+#[derive(Clone, Debug)]
+struct Small {
+    centre: Vec2,
+    radius: f32,
+    edges: Vec<Segment>,
+}
+
+/// The walls of a map as the lidar casts them (see the module documentation).
+#[derive(Clone, Debug)]
+pub struct WallRays {
+    big: Polyline,
+    small: Vec<Small>,
+}
+
+fn closed_loop(points: &[Vec2], vertices: &mut Vec<Vec2>, indices: &mut Vec<[u32; 2]>) {
+    let start = vertices.len() as u32;
+    vertices.extend_from_slice(points);
+    let n = points.len() as u32;
+    for i in 0..n {
+        indices.push([start + i, start + (i + 1) % n]);
+    }
+}
+
+impl WallRays {
+    /// The walls of `map` (a valid map).
+    pub fn new(map: &Map) -> WallRays {
+        // Wound as [`crate::world::wall_polyline`] winds them (the boundary reversed), so that
+        // every edge is the same segment, end for end.
+        let (mut vertices, mut indices) = (Vec::new(), Vec::new());
+        let boundary: Vec<Vec2> = map.boundary.points().iter().rev().copied().collect();
+        closed_loop(&boundary, &mut vertices, &mut indices);
+        let mut small = Vec::new();
+        for o in &map.obstacles {
+            let pts = o.points();
+            let centre = pts.iter().copied().sum::<Vec2>() / pts.len().max(1) as f32;
+            let radius = pts
+                .iter()
+                .map(|p| (*p - centre).length())
+                .fold(0.0, f32::max);
+            if pts.len() <= SMALL_MAX_SEGMENTS && radius <= SMALL_MAX_RADIUS_M {
+                let n = pts.len();
+                let edges = (0..n)
+                    .map(|i| Segment::new(pts[i], pts[(i + 1) % n]))
+                    .collect();
+                small.push(Small {
+                    centre,
+                    // Rounding of the circle test.
+                    radius: radius + 1e-4,
+                    edges,
+                });
+            } else {
+                closed_loop(pts, &mut vertices, &mut indices);
+            }
+        }
+        WallRays {
+            big: Polyline::with_flags(vertices, Some(indices), PolylineFlags::ORIENTED),
+            small,
+        }
+    }
+
+    /// How many obstacles are kept apart as small.
+    pub fn small_obstacles(&self) -> usize {
+        self.small.len()
+    }
+
+    /// The distance along each beam from `origin` to the first wall, at most `max_m`: beam
+    /// `i` points along `rot.rotate(dirs[i])`; written into `out` (as long as `dirs`).
+    pub fn cast(&self, origin: Vec2, rot: Vec2, dirs: &[Vec2], max_m: f32, out: &mut [f32]) {
+        for (dir_rel, o) in dirs.iter().zip(out.iter_mut()) {
+            let ray = Ray::new(origin, rot.rotate(*dir_rel));
+            *o = self.big.cast_local_ray(&ray, max_m, true).unwrap_or(max_m);
+        }
+        for s in &self.small {
+            let c = s.centre - origin;
+            if c.length() - s.radius >= max_m {
+                continue;
+            }
+            for (dir_rel, o) in dirs.iter().zip(out.iter_mut()) {
+                let dir = rot.rotate(*dir_rel);
+                if c.dot(dir) < -s.radius || c.perp_dot(dir).abs() > s.radius {
+                    continue;
+                }
+                let ray = Ray::new(origin, dir);
+                for e in &s.edges {
+                    if let Some(t) = e.cast_local_ray(&ray, *o, true) {
+                        *o = o.min(t);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::building_sle::{add_clutter, draw_layout};
+    use crate::world::wall_polyline;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Every beam reads exactly what the single wall polyline reads, on furnished layouts
+    /// (small obstacles kept apart) and on the bundled maps (none small).
+    #[test]
+    fn the_casts_are_the_wall_polylines_bit_for_bit() {
+        let mut maps: Vec<Map> = Map::bundled_names()
+            .into_iter()
+            .map(|n| Map::bundled(n).unwrap())
+            .collect();
+        for seed in 0..30u64 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut lay = draw_layout(8.0, &mut rng);
+            add_clutter(&mut lay, 8.0, &tsd_decomp::ObjectSpec::default(), &mut rng);
+            maps.push(lay.map);
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let n = 48;
+        let dirs: Vec<Vec2> = (0..n)
+            .map(|i| Vec2::from_angle(std::f32::consts::TAU * i as f32 / n as f32))
+            .collect();
+        let (mut kept_apart, mut hits) = (0, 0);
+        for map in &maps {
+            let rays = WallRays::new(map);
+            kept_apart += rays.small_obstacles();
+            let walls = wall_polyline(map);
+            let (lo, hi) = map.bounds();
+            let mut out = vec![0.0; n];
+            for _ in 0..200 {
+                let o = Vec2::new(rng.random_range(lo.x..hi.x), rng.random_range(lo.y..hi.y));
+                if !map.is_free(o) {
+                    continue;
+                }
+                let rot = Vec2::from_angle(rng.random_range(-3.2..3.2f32));
+                rays.cast(o, rot, &dirs, 3.5, &mut out);
+                for (d, got) in dirs.iter().zip(&out) {
+                    let ray = Ray::new(o, rot.rotate(*d));
+                    let want = walls.cast_local_ray(&ray, 3.5, true).unwrap_or(3.5);
+                    assert_eq!(
+                        got.to_bits(),
+                        want.to_bits(),
+                        "{}: {got} != {want}",
+                        map.name
+                    );
+                    hits += usize::from(want < 3.5);
+                }
+            }
+        }
+        assert!(
+            kept_apart > 500 && hits > 10_000,
+            "{kept_apart} small obstacles, {hits} hits"
+        );
+    }
+}
