@@ -42,6 +42,7 @@ use rand_chacha::ChaCha8Rng;
 use tsd_decomp::Map;
 use tsd_sim::{EnvConfig, Lidar, PushEnv};
 
+#[allow(clippy::print_stdout)] // the example's output is its measurement
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let map = match args.get(1).map(String::as_str) {
