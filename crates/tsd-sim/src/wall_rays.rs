@@ -90,23 +90,52 @@ impl WallRays {
     }
 
     /// The distance along each beam from `origin` to the first wall, at most `max_m`: beam
-    /// `i` points along `rot.rotate(dirs[i])`; written into `out` (as long as `dirs`).
-    pub fn cast(&self, origin: Vec2, rot: Vec2, dirs: &[Vec2], max_m: f32, out: &mut [f32]) {
-        for (dir_rel, o) in dirs.iter().zip(out.iter_mut()) {
-            let ray = Ray::new(origin, rot.rotate(*dir_rel));
+    /// `i` points along `rot.rotate(dirs[i])`, where `dirs[i]` is at the angle `2π i / n` of
+    /// `n = dirs.len()` beams (as [`crate::Lidar`] builds them); written into `out` (as long
+    /// as `dirs`).
+    pub(crate) fn cast(&self, origin: Vec2, rot: Vec2, dirs: &[Vec2], max_m: f32, out: &mut [f32]) {
+        let world_dirs: Vec<Vec2> = dirs.iter().map(|d| rot.rotate(*d)).collect();
+        for (dir, o) in world_dirs.iter().zip(out.iter_mut()) {
+            let ray = Ray::new(origin, *dir);
             *o = self.big.cast_local_ray(&ray, max_m, true).unwrap_or(max_m);
         }
+        let n = world_dirs.len();
+        if n == 0 {
+            return;
+        }
+        let step = std::f32::consts::TAU / n as f32;
+        // Into the frame of beam 0.
+        let to_local = Vec2::new(rot.x, -rot.y);
         for s in &self.small {
             let c = s.centre - origin;
-            if c.length() - s.radius >= max_m {
+            let reach = max_m + s.radius + 1e-3;
+            if c.length_squared() > reach * reach {
                 continue;
             }
-            for (dir_rel, o) in dirs.iter().zip(out.iter_mut()) {
-                let dir = rot.rotate(*dir_rel);
+            let d = c.length();
+            // The beams whose angle may fall within the circle's angular half-width (a beam
+            // of margin for rounding); every beam when the origin is inside the circle.
+            let (first, count) = if d <= s.radius || n <= 8 {
+                (0, n)
+            } else {
+                let local = to_local.rotate(c);
+                let centre = local.y.atan2(local.x) / step;
+                let half = (s.radius / d).min(1.0).asin() / step + 1.0;
+                let lo = (centre - half).floor() as i64;
+                let hi = (centre + half).ceil() as i64;
+                (
+                    lo.rem_euclid(n as i64) as usize,
+                    ((hi - lo + 1) as usize).min(n),
+                )
+            };
+            for k in 0..count {
+                let i = (first + k) % n;
+                let dir = world_dirs[i];
                 if c.dot(dir) < -s.radius || c.perp_dot(dir).abs() > s.radius {
                     continue;
                 }
                 let ray = Ray::new(origin, dir);
+                let o = &mut out[i];
                 for e in &s.edges {
                     if let Some(t) = e.cast_local_ray(&ray, *o, true) {
                         *o = o.min(t);
@@ -133,6 +162,11 @@ mod tests {
             .into_iter()
             .map(|n| Map::bundled(n).unwrap())
             .collect();
+        let hall = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../maps/bench/legs_hall.toml"
+        );
+        maps.push(Map::load(hall).unwrap());
         for seed in 0..30u64 {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let mut lay = draw_layout(8.0, &mut rng);
@@ -140,18 +174,24 @@ mod tests {
             maps.push(lay.map);
         }
         let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let n = 48;
-        let dirs: Vec<Vec2> = (0..n)
-            .map(|i| Vec2::from_angle(std::f32::consts::TAU * i as f32 / n as f32))
-            .collect();
+        let beams = |n: usize| -> Vec<Vec2> {
+            (0..n)
+                .map(|i| {
+                    let a = std::f32::consts::TAU * i as f32 / n as f32;
+                    Vec2::new(a.cos(), a.sin())
+                })
+                .collect()
+        };
         let (mut kept_apart, mut hits) = (0, 0);
         for map in &maps {
             let rays = WallRays::new(map);
             kept_apart += rays.small_obstacles();
             let walls = wall_polyline(map);
             let (lo, hi) = map.bounds();
-            let mut out = vec![0.0; n];
-            for _ in 0..200 {
+            for k in 0..200 {
+                let n = [24, 360, 1, 48][k % 4];
+                let dirs = beams(n);
+                let mut out = vec![0.0; n];
                 let o = Vec2::new(rng.random_range(lo.x..hi.x), rng.random_range(lo.y..hi.y));
                 if !map.is_free(o) {
                     continue;
