@@ -20,6 +20,9 @@
 //!   ≥ 1.0 m from the box), by rejection sampling over the map's free space (for the SLE this
 //!   is exactly the uniform distribution), or by the building regime's rules; the rules are
 //!   [`crate::placement`]'s.
+//! - **Sensing and actuation** (`sensing`, all off by default): lidar noise, lost returns and
+//!   angular jitter, a delay and velocity tracking of the command, noise of the box's pose in
+//!   the observation, drawn from the episode's seed ([`crate::sensing`]).
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -32,7 +35,7 @@ pub use crate::placement::{
     BOX_WALL_MARGIN_M, GOAL_BOX_DISTANCE_M, GOAL_WALL_MARGIN_M, ROBOT_BOX_DISTANCE_M,
     TRANSPORT_JITTER_M, TRANSPORT_ROBOT_DISTANCE_M, TRANSPORT_ROBOT_SPREAD_RAD,
 };
-use crate::sensing::SensingConfig;
+use crate::sensing::{Sensing, SensingConfig};
 use crate::world::{check_non_negative, check_positive};
 use crate::{Environment, Lidar, PhysicsConfig, Result, SimError, StepOutcome, Vec2, World};
 
@@ -282,6 +285,8 @@ pub struct PushEnv {
     map: Map,
     world: World,
     lidar: Lidar,
+    /// The sensing and actuation conditions at run time (`cfg.sensing`).
+    sensing: Sensing,
     goal: Vec2,
     obs: Vec<f32>,
     ranges: Vec<f32>,
@@ -336,8 +341,10 @@ impl PushEnv {
             cfg.lidar_range_m,
             cfg.lidar_noise_std_m,
         )?;
+        let sensing = Sensing::new(&cfg.sensing, cfg.lidar_range_m, cfg.lidar_noise_std_m)?;
         let step_limit = (cfg.max_steps > 0).then_some(cfg.max_steps);
         Ok(PushEnv {
+            sensing,
             obs: vec![0.0; cfg.obs_dim()],
             ranges: vec![0.0; cfg.n_rays],
             map,
@@ -413,12 +420,13 @@ impl PushEnv {
     pub fn reset(&mut self, seed: u64) -> Result<&[f32]> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (box_pos, box_yaw, robot_pos, heading, goal) = match self.sle_size {
-            Some(size) if self.cfg.sle_regime == SleRegime::Buildings => {
+            Some(size) if self.cfg.sle_regime.draws_layouts() => {
                 self.sample_building_episode(size, &mut rng)?
             }
             _ => self.placer().random(&mut rng)?,
         };
         self.lidar.reseed(seed ^ 0x9e37_79b9_7f4a_7c15);
+        self.sensing.reseed(seed);
         self.start(box_pos, box_yaw, robot_pos, heading, goal);
         Ok(&self.obs)
     }
@@ -439,7 +447,10 @@ impl PushEnv {
         // is redrawn, from the same stream, so a reset never fails on a drawn layout.
         let mut last = LayoutKind::Empty;
         for _ in 0..LAYOUT_TRIES {
-            let layout = building_sle::draw_layout(size, rng);
+            let mut layout = building_sle::draw_layout(size, rng);
+            if self.cfg.sle_regime.clutter() {
+                building_sle::add_clutter(&mut layout, size, &self.cfg.physics.object, rng);
+            }
             last = layout.kind;
             if let Some(p) = self.place_in_layout(size, layout, rng)? {
                 return Ok(p);
@@ -461,7 +472,7 @@ impl PushEnv {
         layout: building_sle::Layout,
         rng: &mut ChaCha8Rng,
     ) -> Result<Option<Placement>> {
-        if layout.kind == LayoutKind::Empty {
+        if layout.kind == LayoutKind::Empty && layout.furniture.is_empty() {
             let (lo, hi) = self.map.bounds();
             let square = lo == Vec2::ZERO && hi == Vec2::splat(size);
             if !square || self.map.boundary.points().len() != 4 || !self.map.obstacles.is_empty() {
@@ -482,6 +493,11 @@ impl PushEnv {
             self.cfg.substeps,
         )?;
         self.map = layout.map;
+        if let Some(table) = layout.box_under.map(|i| &layout.furniture[i]) {
+            if let Some(p) = building_sle::place_under_table(&self.placer(), table, rng) {
+                return Ok(Some(p));
+            }
+        }
         Ok(self.placer().in_layout(layout.kind, layout.doorway, rng))
     }
 
@@ -567,6 +583,7 @@ impl PushEnv {
             .for_transport(box_start, first_subgoal, &mut rng);
         if let Some((b, yaw, robot, heading, goal)) = placed {
             self.lidar.reseed(seed ^ 0x9e37_79b9_7f4a_7c15);
+            self.sensing.reseed(seed);
             self.start(b, yaw, robot, heading, goal);
             return Ok(());
         }
@@ -593,6 +610,7 @@ impl PushEnv {
         self.last_box = box_pos;
         self.last_robot = robot_pos;
         self.step_limit = (self.cfg.max_steps > 0).then_some(self.cfg.max_steps);
+        self.sensing.start_episode();
         let (d_og, d_ro) = self.distances();
         self.prev_d_og = d_og;
         self.prev_d_ro = d_ro;
@@ -668,7 +686,13 @@ impl PushEnv {
                 n_actions: self.cfg.actions.len(),
             });
         };
-        let touched = self.world.step(v, omega);
+        let a = self.sensing.actuate(v, omega);
+        let touched = if a.delay_periods > 0.0 {
+            self.world
+                .step_split(a.previous, a.delay_periods, a.executed)
+        } else {
+            self.world.step(a.executed.0, a.executed.1)
+        };
         self.steps += 1;
         let (rp, _) = self.world.robot_pose();
         let (bp, _) = self.world.box_pose();
@@ -716,14 +740,16 @@ impl PushEnv {
     }
 
     fn observe(&mut self) {
-        self.lidar.scan(&self.world, &mut self.ranges);
+        self.sensing
+            .scan(&mut self.lidar, &self.world, &mut self.ranges);
         let inv_max = 1.0 / self.cfg.lidar_range_m;
         let n = self.ranges.len();
         for (o, r) in self.obs[..n].iter_mut().zip(&self.ranges) {
             *o = r * inv_max;
         }
         let (rp, heading) = self.world.robot_pose();
-        let (bp, yaw) = self.world.box_pose();
+        // The box's pose as estimated (the true one with the sensing conditions off).
+        let (bp, yaw) = self.sensing.box_estimate(self.world.box_pose());
         // Rotation into the robot's frame: the conjugate of the heading.
         let to_robot = Vec2::new(heading.cos(), -heading.sin());
         let inv_d = 1.0 / self.cfg.distance_scale_m;

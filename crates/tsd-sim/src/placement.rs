@@ -63,7 +63,7 @@ pub(crate) struct Placer<'a> {
 impl Placer<'_> {
     /// How far the robot's footprint keeps from the walls at a reset, m: for a disc, its
     /// centre keeps its radius plus this; a rectangle at its heading keeps this from the walls.
-    fn robot_margin(&self) -> f32 {
+    pub(crate) fn robot_margin(&self) -> f32 {
         self.physics.robot_footprint.circumradius() + self.physics.collision_margin_m + 0.02
     }
 
@@ -248,7 +248,7 @@ impl Placer<'_> {
     /// the walls by `margin` and of the box (at most 50 draws). A rectangular robot draws its
     /// heading (uniform) with each position and returns it; a disc robot returns `None` and its
     /// heading is drawn afterwards, as the paper's resets always did.
-    fn draw_robot_near(
+    pub(crate) fn draw_robot_near(
         &self,
         b: Vec2,
         box_yaw: f32,
