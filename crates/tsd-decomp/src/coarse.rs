@@ -292,13 +292,16 @@ fn with_task(e: DecompError, start: Vec2, goal: Vec2) -> DecompError {
             clearance_m,
         },
         DecompError::TooNarrow {
+            object,
             x,
             y,
             width_m,
             needed_m,
             min_clearance_m,
+            cell_m,
             ..
         } => DecompError::TooNarrow {
+            object,
             sx: start.x,
             sy: start.y,
             gx: goal.x,
@@ -308,6 +311,7 @@ fn with_task(e: DecompError, start: Vec2, goal: Vec2) -> DecompError {
             width_m,
             needed_m,
             min_clearance_m,
+            cell_m,
         },
         other => other,
     }

@@ -25,7 +25,9 @@ use crate::box_clearance::DEFAULT_CLEARANCE_M;
 use crate::clip::free_space_in_square;
 use crate::midpoints::{arc_lengths, fill_segment, midpoint_chain, segment_clear, MidpointConfig};
 use crate::object::ObjectSpec;
-use crate::passages::{align_doorways, find_passages, SubgoalRole};
+use crate::box_clearance::MIN_CLEARANCE_M;
+use crate::object::PAPER_ROBOT_RADIUS_M;
+use crate::passages::{align_doorways, find_passages, SubgoalRole, DOORWAY_MAX_LENGTH_M};
 use crate::{ClearanceField, DecompError, Map, Plan, Result, SubTaskSpace, Vec2, WallIndex};
 
 /// The smallest `d_max` accepted, m.
@@ -102,6 +104,14 @@ pub struct DecompConfig {
     /// (clearance below `narrow_width_m / 2`), m (default 1.0; at most `d_max` is used): short
     /// hops keep re-centring a box that drifts toward a wall close by.
     pub passage_subgoal_distance_m: f32,
+    /// A narrow passage this long or shorter (chain arc length) is a doorway, entered straight
+    /// on its axis, m (default [`DOORWAY_MAX_LENGTH_M`], 2).
+    pub doorway_max_length_m: f32,
+    /// The object this configuration was made for by [`DecompConfig::for_object`] (`None`: the
+    /// paper's box). Not read from or written to files: it names the object in a refusal
+    /// ([`DecompError::TooNarrow`]) and sizes the search for a doorway's middle.
+    #[serde(skip)]
+    pub object: Option<ObjectSpec>,
 }
 
 impl Default for DecompConfig {
@@ -123,30 +133,103 @@ impl Default for DecompConfig {
             narrow_width_m: 1.2,
             passage_approach_m: 0.8,
             passage_subgoal_distance_m: 1.0,
+            doorway_max_length_m: DOORWAY_MAX_LENGTH_M,
+            object: None,
         }
     }
 }
 
 impl DecompConfig {
-    /// This configuration for pushing `object` with a robot of circumradius `robot_radius_m`:
-    /// the clearance is the object's comfortable clearance
-    /// ([`ObjectSpec::comfort_clearance_m`]), the least clearance its half-width plus 5 cm
-    /// ([`ObjectSpec::min_clearance_m`]); a configuration that closes narrow passages
-    /// (`min_clearance_m == clearance_m`, the paper's planner) keeps closing them. The paper's
-    /// box gives back `self` unchanged.
+    /// This configuration for pushing `object` with a robot of circumradius `robot_radius_m`.
+    ///
+    /// Every distance that was sized for the paper's 0.4 m box and 0.105 m robot follows the
+    /// pair; `self`'s values are read as the paper box's, so a tuned configuration stays
+    /// tuned (e.g. the TurtleBot3 world's `clearance_m = 0.25`, the paper box's least
+    /// clearance, becomes the new object's least clearance):
+    ///
+    /// - **clearances** (`clearance_m`, `min_clearance_m`, `comfort_clearance_m`, and half of
+    ///   `narrow_width_m`) go through one monotone map `f` with `f(0.25) = ` the object's
+    ///   [`ObjectSpec::min_clearance_m`] (half-width + 5 cm), `f(0.383) = ` its
+    ///   [`ObjectSpec::comfort_clearance_m`] (turning radius + 0.1 m), linear between them and
+    ///   shifted by the same amounts below and above. A configuration that closes narrow
+    ///   passages (`min_clearance_m == clearance_m`, the paper's planner) keeps closing them;
+    ///   `narrow_width_m = 0` (passage handling off) stays off;
+    /// - **lengths along the path**: `passage_approach_m` (the box must be square on a
+    ///   doorway's axis before it, with the robot behind it, and clear of it after) grows by the
+    ///   object's turning radius and the robot's radius beyond the paper pair's;
+    ///   `passage_subgoal_distance_m` and `doorway_max_length_m` (a wider object's narrow run
+    ///   around a doorway is longer) by the turning radius, twice for the doorway length;
+    ///   `margin_m` (room in the SLE square for the object and the robot behind it) by the
+    ///   turning radius and the robot's diameter;
+    /// - unchanged: the SLE side, `d_max`, the cell, the midpoint spacing, the sight margin and
+    ///   the weights (they belong to the policy and the grid, not to the object).
+    ///
+    /// The paper's box with the paper robot gives back `self` unchanged.
     pub fn for_object(mut self, object: &ObjectSpec, robot_radius_m: f32) -> DecompConfig {
-        let _ = robot_radius_m;
-        let closes_narrow = self.min_clearance_m >= self.clearance_m;
-        if *object == ObjectSpec::default() {
+        let paper = ObjectSpec::default();
+        let robot_delta = if robot_radius_m.is_finite() && robot_radius_m > 0.0 {
+            robot_radius_m - PAPER_ROBOT_RADIUS_M
+        } else {
+            0.0
+        };
+        if object.shape == paper.shape && robot_delta == 0.0 {
+            // Mass and friction do not change the geometry.
+            if *object != paper {
+                self.object = Some(*object);
+            }
             return self;
         }
-        self.clearance_m = object.comfort_clearance_m();
+        let (min0, comfort0) = (MIN_CLEARANCE_M, DEFAULT_CLEARANCE_M);
+        let (min1, comfort1) = (object.min_clearance_m(), object.comfort_clearance_m());
+        let f = |c: f32| -> f32 {
+            if c == min0 {
+                min1
+            } else if c == comfort0 {
+                comfort1
+            } else if c < min0 {
+                c - min0 + min1
+            } else if c > comfort0 {
+                c - comfort0 + comfort1
+            } else {
+                min1 + (c - min0) / (comfort0 - min0) * (comfort1 - min1)
+            }
+        };
+        let closes_narrow = self.min_clearance_m >= self.clearance_m;
+        let turn_delta = object.shape.turn_radius() - paper.shape.turn_radius();
+        self.clearance_m = f(self.clearance_m).max(f32::EPSILON);
         self.min_clearance_m = if closes_narrow {
             self.clearance_m
         } else {
-            object.min_clearance_m()
+            f(self.min_clearance_m).clamp(f32::EPSILON, self.clearance_m)
         };
+        self.comfort_clearance_m = f(self.comfort_clearance_m).max(0.0);
+        if self.narrow_width_m > 0.0 {
+            self.narrow_width_m = (2.0 * f(0.5 * self.narrow_width_m)).max(0.0);
+        }
+        self.passage_approach_m = (self.passage_approach_m + turn_delta + robot_delta).max(0.0);
+        self.passage_subgoal_distance_m = (self.passage_subgoal_distance_m + turn_delta).max(0.25);
+        self.doorway_max_length_m = (self.doorway_max_length_m + 2.0 * turn_delta).max(0.0);
+        self.margin_m = (self.margin_m + turn_delta + 2.0 * robot_delta).max(0.0);
+        self.object = Some(*object);
         self
+    }
+
+    /// How a refusal names the object planned for: `the box 0.60 × 0.60 m`.
+    pub fn object_description(&self) -> String {
+        crate::midpoints::describe_object(self.object.as_ref())
+    }
+
+    /// How far to either side of a doorway's narrowest chain point its middle is looked for,
+    /// m: 0.4 for the paper's box, plus the object's turning radius beyond it.
+    fn doorway_centre_span_m(&self) -> f32 {
+        const PAPER_SPAN_M: f32 = 0.4;
+        match &self.object {
+            None => PAPER_SPAN_M,
+            Some(o) => {
+                PAPER_SPAN_M + o.shape.turn_radius() - ObjectSpec::default().shape.turn_radius()
+            }
+        }
+        .max(0.05)
     }
 
     /// The default configuration for SLE side `L` with the default `d_max` of that side
@@ -257,6 +340,7 @@ impl DecompConfig {
         for (name, v) in [
             ("narrow_width_m", self.narrow_width_m),
             ("passage_approach_m", self.passage_approach_m),
+            ("doorway_max_length_m", self.doorway_max_length_m),
         ] {
             if !v.is_finite() || v < 0.0 {
                 return Err(bad(name, v, "must be a finite length >= 0".into()));
@@ -515,7 +599,7 @@ impl Decomposer {
                 start,
                 goal,
                 &cfg.midpoint_config(),
-            )?
+            )
         } else {
             midpoint_chain(
                 &self.map,
@@ -524,8 +608,36 @@ impl Decomposer {
                 start,
                 goal,
                 &cfg.midpoint_config(),
-            )?
+            )
         };
+        let chain = chain.map_err(|e| match e {
+            DecompError::TooNarrow {
+                sx,
+                sy,
+                gx,
+                gy,
+                x,
+                y,
+                width_m,
+                needed_m,
+                min_clearance_m,
+                cell_m,
+                ..
+            } => DecompError::TooNarrow {
+                object: cfg.object_description(),
+                sx,
+                sy,
+                gx,
+                gy,
+                x,
+                y,
+                width_m,
+                needed_m,
+                min_clearance_m,
+                cell_m,
+            },
+            other => other,
+        })?;
         let (points, clearance, roles, aligned_centres) = if cfg.narrow_width_m > 0.0 {
             let al = align_doorways(
                 &chain.points,
@@ -534,6 +646,8 @@ impl Decomposer {
                 cfg.narrow_width_m,
                 cfg.min_clearance_m,
                 cfg.passage_approach_m,
+                cfg.doorway_max_length_m,
+                cfg.doorway_centre_span_m(),
                 0.5 * self.cell_m,
             );
             let (pts, roles) = resample_with_roles(&al.vertices, &al.roles, cfg.spacing_m);
@@ -555,6 +669,7 @@ impl Decomposer {
                 &self.walls,
                 cfg.narrow_width_m,
                 cfg.clearance_m,
+                cfg.doorway_max_length_m,
                 &aligned_centres,
             )
         } else {

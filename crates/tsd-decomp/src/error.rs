@@ -80,11 +80,19 @@ pub enum DecompError {
         /// The clearance that was required.
         clearance_m: f32,
     },
-    /// The start and the goal are connected, but only through a gap too narrow for the box.
+    /// The start and the goal are connected, but only through a gap too narrow for the object.
+    ///
+    /// The message names the object, the width the planner needs and the narrowest gap of
+    /// the widest way: `no path for the box 0.60 × 0.60 m from (1.00, 2.00) to (8.00, 2.00):
+    /// it needs a gap of at least 0.90 m (min_clearance_m 0.350 m plus two 0.050 m grid cells
+    /// on each side); the widest way passes about 0.62 m at (4.18, 2.12)`.
     #[error(
-        "no path for the box from ({sx:.2}, {sy:.2}) to ({gx:.2}, {gy:.2}): the widest way passes a gap about {width_m:.2} m wide at ({x:.2}, {y:.2}), and the box needs at least {needed_m:.2} m (min_clearance_m {min_clearance_m:.3} m plus two grid cells on each side)"
+        "no path for {object} from ({sx:.2}, {sy:.2}) to ({gx:.2}, {gy:.2}): it needs a gap of at least {needed_m:.2} m (min_clearance_m {min_clearance_m:.3} m plus two {cell_m:.3} m grid cells on each side); the widest way passes about {width_m:.2} m at ({x:.2}, {y:.2})"
     )]
     TooNarrow {
+        /// The object planned for, as the message names it: `the box 0.60 × 0.60 m`,
+        /// `the rect 0.60 × 0.30 m`, `the cylinder ⌀ 0.40 m`.
+        object: String,
         /// Start x.
         sx: f32,
         /// Start y.
@@ -99,10 +107,12 @@ pub enum DecompError {
         y: f32,
         /// The gap's width (twice the clearance at its middle), m.
         width_m: f32,
-        /// The width the planner needs, m.
+        /// The width the planner needs, m: twice `min_clearance_m` plus two grid cells.
         needed_m: f32,
         /// The minimum clearance in force, m.
         min_clearance_m: f32,
+        /// The planner's grid cell, m.
+        cell_m: f32,
     },
     /// A ROS occupancy grid (map_server YAML + image) is invalid, or a point does not fit it.
     #[error("{file}: {field}: {problem}")]

@@ -247,6 +247,7 @@ fn unreachable_error(
     };
     match widest_route_bottleneck(field, start, goal) {
         Some((at, clearance)) => DecompError::TooNarrow {
+            object: describe_object(None),
             sx: start.x,
             sy: start.y,
             gx: goal.x,
@@ -256,9 +257,16 @@ fn unreachable_error(
             width_m: 2.0 * clearance,
             needed_m: 2.0 * (cfg.min_clearance_m + 2.0 * h),
             min_clearance_m: cfg.min_clearance_m,
+            cell_m: h,
         },
         None => unreachable,
     }
+}
+
+/// How a "no path" error names the object: `the box 0.60 × 0.60 m` (the paper's box when
+/// `None`, the object every configuration plans for unless it was made for another one).
+pub(crate) fn describe_object(object: Option<&crate::ObjectSpec>) -> String {
+    format!("the {}", object.copied().unwrap_or_default().shape)
 }
 
 /// The narrowest cell (its centre and clearance) on the route from `start` to `goal` whose

@@ -20,7 +20,9 @@ use serde::{Deserialize, Serialize};
 use crate::midpoints::{arc_lengths, segment_clear};
 use crate::{Vec2, WallIndex};
 
-/// A passage this long or shorter (chain arc length) is treated as a doorway, m.
+/// A passage this long or shorter (chain arc length) is treated as a doorway by default, m
+/// ([`DecompConfig::doorway_max_length_m`](crate::DecompConfig::doorway_max_length_m); it
+/// grows with the object).
 pub const DOORWAY_MAX_LENGTH_M: f32 = 2.0;
 
 /// A narrow passage of a plan's chain.
@@ -96,9 +98,10 @@ fn across_passage(walls: &WallIndex, p: Vec2) -> Vec2 {
 }
 
 /// The middle of the passage across `p` along `n`: the point of the line `p + s·n`,
-/// `|s| ≤ 0.4 m`, farthest from the walls (1 cm steps).
-fn centre_across(walls: &WallIndex, p: Vec2, n: Vec2) -> Vec2 {
-    (-40..=40)
+/// `|s| ≤ span_m` (0.4 m for the paper's box), farthest from the walls (1 cm steps).
+fn centre_across(walls: &WallIndex, p: Vec2, n: Vec2, span_m: f32) -> Vec2 {
+    let k = (span_m / 0.01).round() as i32;
+    (-k..=k)
         .map(|i| p + n * (i as f32 * 0.01))
         .max_by(|a, b| walls.distance(*a).total_cmp(&walls.distance(*b)))
         .expect("probes")
@@ -122,6 +125,8 @@ pub(crate) fn align_doorways(
     narrow_width_m: f32,
     min_clearance_m: f32,
     approach_m: f32,
+    doorway_max_length_m: f32,
+    centre_span_m: f32,
     step: f32,
 ) -> Aligned {
     let mut vertices: Vec<Vec2> = Vec::with_capacity(points.len() + 8);
@@ -131,14 +136,14 @@ pub(crate) fn align_doorways(
     let mut next = 0usize; // the first original index not yet copied
     let mut centres = Vec::new();
     for (a, b) in narrow_runs(clearance, 0.5 * narrow_width_m) {
-        if arc[b] - arc[a] > DOORWAY_MAX_LENGTH_M || a == 0 || b == last {
+        if arc[b] - arc[a] > doorway_max_length_m || a == 0 || b == last {
             continue;
         }
         let k = (a..=b)
             .min_by(|i, j| clearance[*i].total_cmp(&clearance[*j]))
             .expect("a run has a point");
         let n = across_passage(walls, points[k]);
-        let c = centre_across(walls, points[k], n);
+        let c = centre_across(walls, points[k], n, centre_span_m);
         let mut u = Vec2::new(-n.y, n.x);
         if u.dot(points[b.min(last)] - points[a]) < 0.0 {
             u = -u;
@@ -196,6 +201,7 @@ pub(crate) fn find_passages(
     walls: &WallIndex,
     narrow_width_m: f32,
     comfort_clearance_m: f32,
+    doorway_max_length_m: f32,
     aligned_centres: &[Vec2],
 ) -> Vec<Passage> {
     let arc = arc_lengths(points);
@@ -216,7 +222,7 @@ pub(crate) fn find_passages(
                 u = -u;
             }
             let length = arc[b] - arc[a];
-            let doorway = length <= DOORWAY_MAX_LENGTH_M;
+            let doorway = length <= doorway_max_length_m;
             let aligned = doorway && aligned_centres.iter().any(|e| (*e - c).length() < 0.5);
             Passage {
                 midpoint_range: [a, b],
