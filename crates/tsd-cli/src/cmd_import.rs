@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use tsd_decomp::{load_ros_map, RosImportConfig, Vec2};
+use tsd_decomp::{load_ros_map, OccupancyGrid, RosImportConfig, Vec2};
 
 use crate::common::{check_outputs, parse_point, write_atomic};
 
@@ -26,6 +26,11 @@ pub struct ImportArgs {
     /// Treat unknown cells as free (default: as obstacles).
     #[arg(long)]
     unknown_is_free: bool,
+    /// Erase obstacle specks smaller than this many m² (fill them as free) and list what was
+    /// erased. Default: every occupied cell stays an obstacle (table and chair legs are one or
+    /// two cells at 5 cm); 0.01 erases what the importer erased before (SLAM noise and legs).
+    #[arg(long, value_name = "M2")]
+    erase_specks_below: Option<f32>,
 }
 
 /// Run `tsd import-map`.
@@ -36,7 +41,29 @@ pub fn run(args: &ImportArgs) -> Result<()> {
     )?;
     let cfg = RosImportConfig {
         unknown_is_free: args.unknown_is_free,
+        min_obstacle_area_m2: args.erase_specks_below.unwrap_or(0.0),
         ..RosImportConfig::default()
+    };
+    if let Some(a) = args.erase_specks_below {
+        if !a.is_finite() || a < 0.0 {
+            anyhow::bail!("--erase-specks-below {a}: must be an area in m², finite and >= 0");
+        }
+    }
+    let erased_report = if cfg.min_obstacle_area_m2 > 0.0 {
+        let grid = OccupancyGrid::load(&args.input)
+            .with_context(|| format!("importing {}", args.input.display()))?;
+        let hint = args.start.or(grid.task().map(|t| t.box_start));
+        let region = grid
+            .free_region(&cfg, hint)
+            .with_context(|| format!("importing {}", args.input.display()))?;
+        Some(region.erased_report(20).unwrap_or_else(|| {
+            format!(
+                "erased no obstacle speck (none below {} m²)",
+                cfg.min_obstacle_area_m2
+            )
+        }))
+    } else {
+        None
     };
     let t0 = std::time::Instant::now();
     let mut map = load_ros_map(&args.input, &cfg, args.start)
@@ -60,5 +87,8 @@ pub fn run(args: &ImportArgs) -> Result<()> {
         map.free_area(),
         ms
     );
+    if let Some(r) = erased_report {
+        println!("{r}");
+    }
     Ok(())
 }

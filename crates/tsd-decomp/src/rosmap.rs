@@ -55,8 +55,13 @@
 //!    passes there). The component containing the task's start is chosen, else the largest; it
 //!    must cover at least `min_free_area_m2`. Every other free cell (free pockets inside walls,
 //!    pinholes, free space behind a wall) becomes obstacle.
-//! 2. **Noise.** Holes in the region (8-connected groups of non-region cells not reaching the
-//!    image border) smaller than `min_obstacle_area_m2` are SLAM specks: they are filled as free.
+//! 2. **Specks.** Every occupied cell inside the region stays an obstacle by default, however
+//!    small: at 5 cm per cell a table or chair leg is one or two cells, and a box pushed through
+//!    it would hit a real leg. Erasing specks is explicit: with
+//!    [`RosImportConfig::min_obstacle_area_m2`] above 0 (TOML also `erase_specks_below_m2`,
+//!    `tsd import-map --erase-specks-below M2`), holes in the region (8-connected groups of
+//!    non-region cells not reaching the image border) smaller than it are filled as free, and
+//!    [`FreeRegion::erased_specks`] lists each one (cells, area, position).
 //!    Where two region cells touch only diagonally (a 2 × 2 block with free cells on one
 //!    diagonal and obstacles on the other), one of them is made obstacle, so that the region's
 //!    outline never touches itself; the region is then taken again as one 4-connected component.
@@ -110,8 +115,13 @@ impl Map {
 pub struct RosImportConfig {
     /// Treat unknown cells as free (default `false`: unknown is obstacle).
     pub unknown_is_free: bool,
-    /// Obstacle specks inside the free region smaller than this are filled as free, m²
-    /// (default 0.01, a 10 cm square: 4 cells at 5 cm).
+    /// Obstacle specks inside the free region smaller than this are erased (filled as free),
+    /// m² (default 0: every obstacle is kept, the 3–5 cm legs of tables and chairs included).
+    /// A configuration that sets it keeps its meaning: 0.01 (the default before thin
+    /// obstacles were kept, a 10 cm square: 4 cells at 5 cm) erases SLAM noise and legs alike.
+    /// Also read as `erase_specks_below_m2`. What was erased is reported by
+    /// [`FreeRegion::erased_specks`].
+    #[serde(alias = "erase_specks_below_m2")]
     pub min_obstacle_area_m2: f32,
     /// The chosen free region must be at least this large, m² (default 0.25).
     pub min_free_area_m2: f32,
@@ -123,7 +133,7 @@ impl Default for RosImportConfig {
     fn default() -> Self {
         RosImportConfig {
             unknown_is_free: false,
-            min_obstacle_area_m2: 0.01,
+            min_obstacle_area_m2: 0.0,
             min_free_area_m2: 0.25,
             simplify_tolerance_m: None,
         }
@@ -609,11 +619,21 @@ impl OccupancyGrid {
                 ),
             ),
         })?;
+        let erased = mask
+            .specks
+            .iter()
+            .map(|&(cells, [c, r])| ErasedSpeck {
+                cells,
+                area_m2: cells as f64 * res2,
+                at: self.lattice_to_world([c + 0.5, r + 0.5]),
+            })
+            .collect();
         Ok(FreeRegion {
             width: self.width,
             height: self.height,
             resolution_m: self.resolution_m,
             mask,
+            erased,
         })
     }
 
@@ -832,6 +852,18 @@ pub struct FreeRegion {
     height: usize,
     resolution_m: f64,
     mask: region::RegionMask,
+    erased: Vec<ErasedSpeck>,
+}
+
+/// An obstacle speck erased by [`RosImportConfig::min_obstacle_area_m2`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErasedSpeck {
+    /// Its cells.
+    pub cells: usize,
+    /// Its area, cells × resolution², m².
+    pub area_m2: f64,
+    /// The mean of its cells' centres, map frame, m.
+    pub at: Vec2,
 }
 
 impl FreeRegion {
@@ -853,6 +885,38 @@ impl FreeRegion {
     /// Obstacle specks filled as free (holes below `min_obstacle_area_m2`).
     pub fn filled_specks(&self) -> usize {
         self.mask.filled_specks
+    }
+
+    /// Every speck erased (filled as free) by `min_obstacle_area_m2`, in raster order: none at
+    /// the default.
+    pub fn erased_specks(&self) -> &[ErasedSpeck] {
+        &self.erased
+    }
+
+    /// A one-paragraph report of the erased specks for humans: their count, total area and
+    /// positions (the first `max_listed`), or `None` when none was erased.
+    pub fn erased_report(&self, max_listed: usize) -> Option<String> {
+        if self.erased.is_empty() {
+            return None;
+        }
+        let area: f64 = self.erased.iter().map(|s| s.area_m2).sum();
+        let mut out = format!(
+            "erased {} obstacle speck(s) below min_obstacle_area_m2, {:.4} m² in all:",
+            self.erased.len(),
+            area
+        );
+        for s in self.erased.iter().take(max_listed) {
+            out.push_str(&format!(
+                " ({:.2}, {:.2}) {:.4} m²;",
+                s.at.x, s.at.y, s.area_m2
+            ));
+        }
+        if self.erased.len() > max_listed {
+            out.push_str(&format!(" and {} more", self.erased.len() - max_listed));
+        } else {
+            out.pop();
+        }
+        Some(out)
     }
 
     /// Cells taken out of the region to remove diagonal pinches (or cut off by that).

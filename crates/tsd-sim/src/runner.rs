@@ -275,7 +275,8 @@ impl Replanner {
     }
 
     /// A plan from the box at `p` to the goal. A box closer to a wall than the minimum
-    /// clearance is planned from the nearest point (within 0.6 m) that has it.
+    /// clearance is planned from the nearest point (within 0.6 m, or twice the minimum
+    /// clearance for an object that needs more) that has it.
     pub fn plan_from(&self, p: Vec2) -> Result<Plan> {
         let walls = self.decomposer.walls();
         let need = self.cfg.min_clearance_m + 0.02;
@@ -283,7 +284,9 @@ impl Replanner {
             p
         } else {
             let mut found = None;
-            'rings: for ring in 1..=12 {
+            // 12 rings of 5 cm (0.6 m) for the paper's box (min clearance 0.25 m).
+            let rings = ((2.0 * self.cfg.min_clearance_m / 0.05).ceil() as usize).max(12);
+            'rings: for ring in 1..=rings {
                 let r = ring as f32 * 0.05;
                 for k in 0..(8 * ring) {
                     let a = k as f32 * std::f32::consts::TAU / (8 * ring) as f32;
@@ -851,6 +854,10 @@ pub struct GreedyPusher {
     pub distance_scale_m: f32,
     /// Steering gain on the push-line error.
     pub gain: f32,
+    /// Farther than this from the box's centre the robot heads straight for the box, m (0.8
+    /// for the paper's box and robot; the object's turning radius and the robot's radius
+    /// beyond theirs are added).
+    pub near_box_m: f32,
     /// Indices of the actions it uses: forward, forward-left, forward-right, turn left, turn
     /// right (found by their (v, ω) in the action table).
     pub actions: [usize; 5],
@@ -898,10 +905,21 @@ impl GreedyPusher {
                 v == 0.0 && w < 0.0
             })?,
         ];
+        let paper = tsd_decomp::ObjectSpec::default();
+        let near_box_m = if cfg.physics.object.shape == paper.shape
+            && cfg.physics.robot_footprint == tsd_decomp::Footprint::default()
+        {
+            0.8
+        } else {
+            0.8 + (cfg.physics.object.shape.turn_radius() - paper.shape.turn_radius())
+                + (cfg.physics.robot_footprint.circumradius()
+                    - tsd_decomp::Footprint::default().circumradius())
+        };
         Ok(GreedyPusher {
             n_rays: cfg.n_rays,
             distance_scale_m: cfg.distance_scale_m,
             gain: 0.8,
+            near_box_m: near_box_m.max(0.3),
             actions,
         })
     }
@@ -915,7 +933,7 @@ impl crate::Policy for GreedyPusher {
         let d_ro = t[0] * self.distance_scale_m;
         let mut err = bearing_goal - bearing_box;
         err = (err + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU) - std::f32::consts::PI;
-        let target = if d_ro > 0.8 {
+        let target = if d_ro > self.near_box_m {
             bearing_box
         } else {
             bearing_box - self.gain * err.clamp(-1.2, 1.2)

@@ -28,6 +28,8 @@ pub(crate) struct RegionMask {
     pub cells: usize,
     /// Obstacle specks filled as free.
     pub filled_specks: usize,
+    /// Each filled speck: its cell count and the mean of its cells' (col, row).
+    pub specks: Vec<(usize, [f64; 2])>,
     /// Region cells given up to remove diagonal pinches or left disconnected by that.
     pub removed_cells: usize,
 }
@@ -116,15 +118,21 @@ pub(crate) fn label4(mask: &[bool], w: usize, h: usize) -> (Vec<u32>, Vec<usize>
 }
 
 /// Fill every 8-connected component of non-region cells that does not reach the grid's border
-/// (a hole) and has fewer than `min_cells` cells. Returns the number of holes filled.
-fn fill_small_holes(inside: &mut [bool], w: usize, h: usize, min_cells: usize) -> usize {
+/// (a hole) and has fewer than `min_cells` cells. Returns each hole filled: its cell count and
+/// the mean (col, row) of its cells.
+fn fill_small_holes(
+    inside: &mut [bool],
+    w: usize,
+    h: usize,
+    min_cells: usize,
+) -> Vec<(usize, [f64; 2])> {
+    let mut filled = Vec::new();
     if min_cells == 0 {
-        return 0;
+        return filled;
     }
     let mut seen = vec![false; w * h];
     let mut stack: Vec<usize> = Vec::new();
     let mut members: Vec<usize> = Vec::new();
-    let mut filled = 0;
     for seed in 0..w * h {
         if inside[seed] || seen[seed] {
             continue;
@@ -155,10 +163,14 @@ fn fill_small_holes(inside: &mut [bool], w: usize, h: usize, min_cells: usize) -
             }
         }
         if !touches_border && members.len() < min_cells {
+            let (mut sc, mut sr) = (0.0f64, 0.0f64);
             for &i in &members {
                 inside[i] = true;
+                sc += (i % w) as f64;
+                sr += (i / w) as f64;
             }
-            filled += 1;
+            let n = members.len() as f64;
+            filled.push((members.len(), [sc / n, sr / n]));
         }
     }
     filled
@@ -239,7 +251,8 @@ pub(crate) fn build_region(
     }
     let mut inside: Vec<bool> = labels.iter().map(|&l| l == chosen).collect();
     drop(labels);
-    let filled_specks = fill_small_holes(&mut inside, w, h, min_obstacle_cells);
+    let specks = fill_small_holes(&mut inside, w, h, min_obstacle_cells);
+    let filled_specks = specks.len();
     let mut removed_cells = remove_pinches(&mut inside, w, h, hint);
     // Taking cells out may have cut the region: keep one component again (this cannot create
     // new pinches, since a cut-off cell never shares an edge with a kept one).
@@ -265,6 +278,7 @@ pub(crate) fn build_region(
         inside,
         cells,
         filled_specks,
+        specks,
         removed_cells,
     })
 }

@@ -1,0 +1,411 @@
+//! Planning for the object: for every object of issue 24's list and every shipped floor, a plan
+//! is made or the refusal is [`DecompError::TooNarrow`] naming the object and the gap, and the
+//! geometry is checked both ways against the map itself, not against the planner's clearance
+//! field:
+//!
+//! - the widest way between the start and the goal is measured here, independently: the exact
+//!   distance to the walls ([`Map::distance_to_walls`], brute force over every wall edge) on a
+//!   grid of [`S`] = 2.5 cm over the free space, and a maximin (bottleneck) flood fill over it;
+//! - a **refused** task's widest way really is narrower than what the refusal says the object
+//!   needs, the width it reports is that bottleneck's, and the point it names is a narrow one;
+//! - an **accepted** plan keeps the object's least clearance ([`DecompConfig::min_clearance_m`]
+//!   after [`DecompConfig::for_object`]) along its whole chain and along every straight hop
+//!   between consecutive sub-goals, sampled every centimetre.
+//!
+//! Tolerances, from how the planner and this test measure:
+//! - [`S`]: the test's own grid. A 4-connected route of grid points is a polyline whose
+//!   clearance dips at most `S / 2` below its points' between two of them, and any route of the
+//!   plane has a grid route within `S / √2` of it: the grid bottleneck is the true one within
+//!   `S`.
+//! - `h` (the planner's cell, 5 cm): its field is within `[-h/2, +h]` of the true distance, and
+//!   its refusal threshold (`needed_m`, twice `min_clearance_m` plus two cells) is met cell by
+//!   cell, so a refused way may be up to `h` wider than `needed_m / 2` per side (one cell of
+//!   field error), plus half a diagonal cell (0.71 h) between cell centres.
+//! - The chain's and the hops' segments are checked by the planner every half cell, so between
+//!   two checked points the distance may dip by a quarter cell: an accepted plan must keep
+//!   `min_clearance_m - h / 2` at every centimetre (half a cell, twice the worst dip).
+//!
+//! The table of object × floor (planned, with the least clearance kept, or refused, with the
+//! width of the gap) is printed; `cargo test --release -p tsd-decomp --test objects --
+//! --nocapture` shows it.
+
+use std::collections::BinaryHeap;
+use std::path::PathBuf;
+
+use tsd_decomp::{
+    load_ros_map, DecompConfig, DecompError, Decomposer, Map, ObjectSpec, RosImportConfig, Vec2,
+};
+
+/// The objects of issue 24's acceptance list.
+const OBJECTS: [&str; 6] = [
+    "box:0.3",
+    "box:0.4",
+    "box:0.55",
+    "rect:0.6x0.3",
+    "cylinder:0.4",
+    "box:0.5,mass=2.0",
+];
+
+/// The paper robot's radius, m.
+const ROBOT_RADIUS_M: f32 = 0.105;
+
+/// The test's own sampling grid for the widest way, m.
+const S: f32 = 0.025;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn yamls(dir: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(repo().join(dir))
+        .unwrap_or_else(|e| panic!("{dir}: {e}"))
+        .map(|e| e.expect("dir entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "yaml"))
+        .collect();
+    v.sort();
+    v
+}
+
+/// Every floor with the base configuration it is planned with: maps/buildings and
+/// maps/floors at L = 12 m, d_max = 4 m (the issue's buildings runs), the TurtleBot3 world at
+/// L = 6 m, d_max = 2 m with its own decomposition file (the README's settings).
+fn floors() -> Vec<(String, Map, DecompConfig)> {
+    let mut out = Vec::new();
+    for p in yamls("maps/buildings").into_iter().chain(yamls("maps/floors")) {
+        let map = load_ros_map(&p, &RosImportConfig::default(), None)
+            .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        let name = format!(
+            "{}/{}",
+            p.parent().unwrap().file_name().unwrap().to_string_lossy(),
+            p.file_stem().unwrap().to_string_lossy()
+        );
+        out.push((name, map, DecompConfig::new(12.0, 4.0)));
+    }
+    let tb3 = repo().join("maps/ros/turtlebot3_world.yaml");
+    let map = load_ros_map(&tb3, &RosImportConfig::default(), None).expect("tb3 world loads");
+    let text = std::fs::read_to_string(repo().join("maps/ros/turtlebot3_world.decomp.toml"))
+        .expect("tb3 decomposition settings");
+    let cfg: DecompConfig = toml::from_str(&text).expect("tb3 decomposition settings parse");
+    let cfg = DecompConfig {
+        sle_size_m: 6.0,
+        max_subgoal_distance_m: 2.0,
+        ..cfg
+    };
+    out.push(("ros/turtlebot3_world".into(), map, cfg));
+    out
+}
+
+/// The widest way from `start` to `goal`, measured on the test's own grid: the largest `B`
+/// such that a 4-connected route of grid points, each with exact distance to the walls at
+/// least `B`, joins the grid points nearest the start and the goal (their own distances
+/// included). `None` when no route of free points joins them.
+fn widest_way(map: &Map, start: Vec2, goal: Vec2) -> Option<f32> {
+    let (lo, hi) = map.bounds();
+    let nx = ((hi.x - lo.x) / S).ceil() as usize + 1;
+    let ny = ((hi.y - lo.y) / S).ceil() as usize + 1;
+    let at = |ix: usize, iy: usize| lo + Vec2::new(ix as f32, iy as f32) * S;
+    let mut d = vec![-1.0f32; nx * ny];
+    for iy in 0..ny {
+        for ix in 0..nx {
+            let p = at(ix, iy);
+            if map.is_free(p) {
+                d[iy * nx + ix] = map.distance_to_walls(p);
+            }
+        }
+    }
+    let cell = |p: Vec2| {
+        let ix = ((p.x - lo.x) / S).round() as usize;
+        let iy = ((p.y - lo.y) / S).round() as usize;
+        iy * nx + ix
+    };
+    let (s, g) = (cell(start), cell(goal));
+    if d[s] < 0.0 || d[g] < 0.0 {
+        return None;
+    }
+    let mut best = vec![f32::NEG_INFINITY; nx * ny];
+    let mut heap = BinaryHeap::new();
+    best[s] = d[s];
+    heap.push((d[s].to_bits(), s));
+    while let Some((b, i)) = heap.pop() {
+        let b = f32::from_bits(b);
+        if b < best[i] {
+            continue;
+        }
+        if i == g {
+            return Some(b);
+        }
+        let (ix, iy) = (i % nx, i / nx);
+        let mut next = |j: usize| {
+            let v = b.min(d[j]);
+            if d[j] >= 0.0 && v > best[j] {
+                best[j] = v;
+                heap.push((v.to_bits(), j));
+            }
+        };
+        if ix > 0 {
+            next(i - 1);
+        }
+        if ix + 1 < nx {
+            next(i + 1);
+        }
+        if iy > 0 {
+            next(i - nx);
+        }
+        if iy + 1 < ny {
+            next(i + nx);
+        }
+    }
+    None
+}
+
+/// The least exact distance to the walls along the polyline `pts`, sampled every centimetre.
+fn least_clearance(map: &Map, pts: &[Vec2]) -> (f32, Vec2) {
+    let mut worst = (f32::INFINITY, pts[0]);
+    for w in pts.windows(2) {
+        let n = ((w[1] - w[0]).length() / 0.01).ceil().max(1.0) as usize;
+        for k in 0..=n {
+            let p = w[0].lerp(w[1], k as f32 / n as f32);
+            let c = map.distance_to_walls(p);
+            if c < worst.0 {
+                worst = (c, p);
+            }
+        }
+    }
+    worst
+}
+
+/// One cell of the table.
+enum Outcome {
+    Planned { kept_m: f32, min_m: f32 },
+    Refused { width_m: f32, needed_m: f32 },
+}
+
+#[test]
+fn every_object_on_every_floor_plans_or_is_refused_for_a_gap_really_too_narrow() {
+    let floors = floors();
+    assert!(floors.len() >= 12, "the shipped floors are missing: {}", floors.len());
+    let mut table: Vec<(String, Vec<Outcome>)> = Vec::new();
+    let mut failures: Vec<String> = Vec::new();
+    for (name, map, base) in &floors {
+        let task = map.task.unwrap_or_else(|| panic!("{name} has no task"));
+        let (start, goal) = (task.box_start, task.goal);
+        let widest = widest_way(map, start, goal)
+            .unwrap_or_else(|| panic!("{name}: start and goal are not joined by free space"));
+        let dec = Decomposer::new(map, base.cell_m).expect("a decomposer");
+        let h = base.cell_m;
+        let mut row = Vec::new();
+        for spec in OBJECTS {
+            let object = ObjectSpec::parse(spec).expect("a valid object");
+            let cfg = base.clone().for_object(&object, ROBOT_RADIUS_M);
+            let what = format!("{name}, {spec}");
+            match dec.plan(start, goal, &cfg) {
+                Ok(plan) => {
+                    let chain: Vec<Vec2> =
+                        plan.midpoints.iter().map(|p| Vec2::new(p[0], p[1])).collect();
+                    let mut hops = vec![start];
+                    hops.extend(plan.subgoals.iter().map(|p| Vec2::new(p[0], p[1])));
+                    let (c_chain, at_chain) = least_clearance(map, &chain);
+                    let (c_hops, at_hops) = least_clearance(map, &hops);
+                    let floor = cfg.min_clearance_m - 0.5 * h;
+                    if c_chain < floor {
+                        failures.push(format!(
+                            "{what}: the chain keeps only {c_chain:.3} m at {at_chain} \
+                             (min_clearance_m {:.3} m)",
+                            cfg.min_clearance_m
+                        ));
+                    }
+                    if c_hops < floor {
+                        failures.push(format!(
+                            "{what}: a sub-goal hop keeps only {c_hops:.3} m at {at_hops} \
+                             (min_clearance_m {:.3} m)",
+                            cfg.min_clearance_m
+                        ));
+                    }
+                    // The plan cannot keep more than the widest way allows.
+                    if c_chain.min(c_hops) > widest + S {
+                        failures.push(format!(
+                            "{what}: the plan keeps {:.3} m but the widest way is {widest:.3} m",
+                            c_chain.min(c_hops)
+                        ));
+                    }
+                    // And it keeps what the object physically needs, squarely: its half-width.
+                    assert!(
+                        c_chain >= object.shape.half_width(),
+                        "{what}: the object would touch a wall at {at_chain}"
+                    );
+                    row.push(Outcome::Planned {
+                        kept_m: c_chain.min(c_hops),
+                        min_m: cfg.min_clearance_m,
+                    });
+                }
+                Err(e @ DecompError::TooNarrow { .. }) => {
+                    let msg = e.to_string();
+                    let DecompError::TooNarrow {
+                        object: named,
+                        x,
+                        y,
+                        width_m,
+                        needed_m,
+                        min_clearance_m,
+                        sx,
+                        sy,
+                        gx,
+                        gy,
+                        ..
+                    } = e
+                    else {
+                        unreachable!()
+                    };
+                    let shape = object.shape.to_string();
+                    if !named.contains(&shape) || !msg.contains(&shape) {
+                        failures.push(format!("{what}: the refusal does not name {shape}: {msg}"));
+                    }
+                    if !msg.contains(&format!("{width_m:.2} m at ({x:.2}, {y:.2})"))
+                        || !msg.contains(&format!("at least {needed_m:.2} m"))
+                    {
+                        failures.push(format!("{what}: the refusal does not name the gap: {msg}"));
+                    }
+                    assert_eq!([sx, sy, gx, gy], [start.x, start.y, goal.x, goal.y], "{msg}");
+                    assert!(
+                        (min_clearance_m - cfg.min_clearance_m).abs() < 1e-6,
+                        "{what}: {msg}"
+                    );
+                    // The widest way really is narrower than the refusal says is needed
+                    // (within the planner's field error and cell step, and our grid's).
+                    if 2.0 * widest > needed_m + 2.0 * (1.71 * h + S) {
+                        failures.push(format!(
+                            "{what}: refused, but a way {:.3} m wide joins start and goal \
+                             (needs {needed_m:.3} m): {msg}",
+                            2.0 * widest
+                        ));
+                    }
+                    // The reported width is that bottleneck's.
+                    if (width_m - 2.0 * widest).abs() > 2.0 * h + 2.0 * S {
+                        failures.push(format!(
+                            "{what}: reports a gap of {width_m:.3} m, the widest way's \
+                             bottleneck measures {:.3} m: {msg}",
+                            2.0 * widest
+                        ));
+                    }
+                    // The named point is in a gap that narrow.
+                    let here = 2.0 * map.distance_to_walls(Vec2::new(x, y));
+                    if here > needed_m + 2.0 * h {
+                        failures.push(format!(
+                            "{what}: the named point is {here:.3} m across, not a narrow gap: {msg}"
+                        ));
+                    }
+                    row.push(Outcome::Refused { width_m, needed_m });
+                }
+                Err(other) => failures.push(format!("{what}: neither a plan nor TooNarrow: {other}")),
+            }
+        }
+        table.push((name.clone(), row));
+    }
+    print_table(&table);
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+fn print_table(table: &[(String, Vec<Outcome>)]) {
+    println!("object × floor (planned: least clearance kept / needed; refused: gap / needed width)");
+    print!("| floor |");
+    for o in OBJECTS {
+        print!(" {o} |");
+    }
+    println!();
+    println!("|---|{}", "---|".repeat(OBJECTS.len()));
+    for (name, row) in table {
+        print!("| {name} |");
+        for c in row {
+            match c {
+                Outcome::Planned { kept_m, min_m } => {
+                    print!(" planned, keeps {kept_m:.2} ≥ {min_m:.2} m |")
+                }
+                Outcome::Refused { width_m, needed_m } => {
+                    print!(" refused: {width_m:.2} m < {needed_m:.2} m |")
+                }
+            }
+        }
+        println!();
+    }
+}
+
+#[test]
+fn a_refusal_for_a_big_box_names_it_and_the_default_box_is_named_too() {
+    // A 0.75 m door between two rooms: the 0.4 m box passes, the 0.6 m box does not.
+    let map = Map::from_toml_str(
+        r#"
+name = "door075"
+boundary = [[0.0, 0.0], [4.0, 0.0], [4.0, 1.625], [4.15, 1.625], [4.15, 0.0], [8.15, 0.0],
+            [8.15, 4.0], [4.15, 4.0], [4.15, 2.375], [4.0, 2.375], [4.0, 4.0], [0.0, 4.0]]
+"#,
+        "<door075>",
+    )
+    .expect("a valid map");
+    let (s, g) = (Vec2::new(2.0, 2.0), Vec2::new(6.0, 2.0));
+    let base = DecompConfig::new(8.0, 2.0);
+    let big = ObjectSpec::parse("box:0.6").unwrap();
+    let e = tsd_decomp::decompose(&map, s, g, &base.clone().for_object(&big, ROBOT_RADIUS_M))
+        .expect_err("a 0.6 m box does not pass a 0.75 m door");
+    let msg = e.to_string();
+    assert!(
+        msg.starts_with("no path for the box 0.60 × 0.60 m from (2.00, 2.00) to (6.00, 2.00)"),
+        "{msg}"
+    );
+    assert!(msg.contains("it needs a gap of at least 0.90 m"), "{msg}");
+    assert!(msg.contains("the widest way passes about 0.7"), "{msg}");
+    tsd_decomp::decompose(&map, s, g, &base).expect("the paper's box passes a 0.75 m door");
+    // The paper's planner closes it for the paper's box too, and says which box.
+    let e = tsd_decomp::decompose(&map, s, g, &DecompConfig::paper(8.0, 2.0)).unwrap_err();
+    assert!(e.to_string().starts_with("no path for the box 0.40 × 0.40 m"), "{e}");
+}
+
+#[test]
+fn for_object_leaves_the_paper_pair_alone_and_scales_the_rest() {
+    for base in [
+        DecompConfig::new(12.0, 4.0),
+        DecompConfig::paper(8.0, 2.0),
+        DecompConfig {
+            clearance_m: 0.25,
+            ..DecompConfig::new(6.0, 2.0)
+        },
+    ] {
+        let same = base.clone().for_object(&ObjectSpec::default(), ROBOT_RADIUS_M);
+        assert_eq!(same, base, "the paper pair must not move the configuration");
+    }
+    let base = DecompConfig::new(12.0, 4.0);
+    let big = ObjectSpec::parse("box:0.6").unwrap();
+    let c = base.clone().for_object(&big, ROBOT_RADIUS_M);
+    assert!((c.clearance_m - big.comfort_clearance_m()).abs() < 1e-6);
+    assert!((c.min_clearance_m - big.min_clearance_m()).abs() < 1e-6);
+    assert!(c.narrow_width_m > base.narrow_width_m);
+    assert!(c.passage_approach_m > base.passage_approach_m);
+    assert!(c.passage_subgoal_distance_m > base.passage_subgoal_distance_m);
+    assert!(c.doorway_max_length_m > base.doorway_max_length_m);
+    assert!(c.margin_m > base.margin_m);
+    c.validate().expect("a valid configuration");
+    // A bigger robot needs more room behind the box before a doorway and in the square.
+    let c2 = base.clone().for_object(&ObjectSpec::default(), 0.21);
+    assert!(c2.passage_approach_m > base.passage_approach_m);
+    assert!(c2.margin_m > base.margin_m);
+    assert_eq!(c2.clearance_m, base.clearance_m, "the robot does not change the box's clearance");
+    // The paper planner keeps closing narrow passages for any object.
+    let p = DecompConfig::paper(8.0, 2.0).for_object(&big, ROBOT_RADIUS_M);
+    assert_eq!(p.min_clearance_m, p.clearance_m);
+    assert_eq!(p.narrow_width_m, 0.0);
+    // A tuned clearance stays tuned: the TurtleBot3 world's 0.25 m (the paper box's least
+    // clearance) becomes the object's least clearance.
+    let tb3 = DecompConfig {
+        clearance_m: 0.25,
+        ..DecompConfig::new(6.0, 2.0)
+    }
+    .for_object(&ObjectSpec::parse("cylinder:0.4").unwrap(), ROBOT_RADIUS_M);
+    assert!((tb3.clearance_m - 0.25).abs() < 1e-6, "{}", tb3.clearance_m);
+    for spec in OBJECTS {
+        let o = ObjectSpec::parse(spec).unwrap();
+        for base in [DecompConfig::new(12.0, 4.0), DecompConfig::paper(6.0, 2.0)] {
+            let c = base.for_object(&o, 0.2);
+            c.validate().unwrap_or_else(|e| panic!("{spec}: {e}"));
+            assert!(c.min_clearance_m >= o.shape.half_width(), "{spec}");
+        }
+    }
+}
