@@ -181,8 +181,12 @@ impl DecompConfig {
         }
         let (min0, comfort0) = (MIN_CLEARANCE_M, DEFAULT_CLEARANCE_M);
         let (min1, comfort1) = (object.min_clearance_m(), object.comfort_clearance_m());
+        let same_shape = object.shape == paper.shape;
         let f = |c: f32| -> f32 {
-            if c == min0 {
+            if same_shape {
+                // Only the robot differs: the object's clearances stay as they are.
+                c
+            } else if c == min0 {
                 min1
             } else if c == comfort0 {
                 comfort1
