@@ -22,10 +22,10 @@
 use serde::{Deserialize, Serialize};
 
 use crate::box_clearance::DEFAULT_CLEARANCE_M;
+use crate::box_clearance::MIN_CLEARANCE_M;
 use crate::clip::free_space_in_square;
 use crate::midpoints::{arc_lengths, fill_segment, midpoint_chain, segment_clear, MidpointConfig};
 use crate::object::ObjectSpec;
-use crate::box_clearance::MIN_CLEARANCE_M;
 use crate::object::PAPER_ROBOT_RADIUS_M;
 use crate::passages::{align_doorways, find_passages, SubgoalRole, DOORWAY_MAX_LENGTH_M};
 use crate::{ClearanceField, DecompError, Map, Plan, Result, SubTaskSpace, Vec2, WallIndex};

@@ -32,7 +32,7 @@ pub use midpoints::{midpoint_chain, MidpointChain, MidpointConfig, MIN_CLEARANCE
 pub use object::{Footprint, ObjectSpec, Shape};
 pub use passages::{Passage, SubgoalRole, DOORWAY_MAX_LENGTH_M};
 pub use plan::{Plan, SubTaskSpace};
-pub use rosmap::{load_ros_map, OccupancyGrid, RosImportConfig};
+pub use rosmap::{load_ros_map, ErasedSpeck, OccupancyGrid, RosImportConfig};
 
 /// The project's 2D vector type: glam's `Vec2`, as parry2d and rapier2d use it.
 pub use parry2d::math::Vector as Vec2;

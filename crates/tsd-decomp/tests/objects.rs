@@ -71,7 +71,10 @@ fn yamls(dir: &str) -> Vec<PathBuf> {
 /// L = 6 m, d_max = 2 m with its own decomposition file (the README's settings).
 fn floors() -> Vec<(String, Map, DecompConfig)> {
     let mut out = Vec::new();
-    for p in yamls("maps/buildings").into_iter().chain(yamls("maps/floors")) {
+    for p in yamls("maps/buildings")
+        .into_iter()
+        .chain(yamls("maps/floors"))
+    {
         let map = load_ros_map(&p, &RosImportConfig::default(), None)
             .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
         let name = format!(
@@ -183,7 +186,11 @@ enum Outcome {
 #[test]
 fn every_object_on_every_floor_plans_or_is_refused_for_a_gap_really_too_narrow() {
     let floors = floors();
-    assert!(floors.len() >= 12, "the shipped floors are missing: {}", floors.len());
+    assert!(
+        floors.len() >= 12,
+        "the shipped floors are missing: {}",
+        floors.len()
+    );
     let mut table: Vec<(String, Vec<Outcome>)> = Vec::new();
     let mut failures: Vec<String> = Vec::new();
     for (name, map, base) in &floors {
@@ -200,8 +207,11 @@ fn every_object_on_every_floor_plans_or_is_refused_for_a_gap_really_too_narrow()
             let what = format!("{name}, {spec}");
             match dec.plan(start, goal, &cfg) {
                 Ok(plan) => {
-                    let chain: Vec<Vec2> =
-                        plan.midpoints.iter().map(|p| Vec2::new(p[0], p[1])).collect();
+                    let chain: Vec<Vec2> = plan
+                        .midpoints
+                        .iter()
+                        .map(|p| Vec2::new(p[0], p[1]))
+                        .collect();
                     let mut hops = vec![start];
                     hops.extend(plan.subgoals.iter().map(|p| Vec2::new(p[0], p[1])));
                     let (c_chain, at_chain) = least_clearance(map, &chain);
@@ -265,7 +275,11 @@ fn every_object_on_every_floor_plans_or_is_refused_for_a_gap_really_too_narrow()
                     {
                         failures.push(format!("{what}: the refusal does not name the gap: {msg}"));
                     }
-                    assert_eq!([sx, sy, gx, gy], [start.x, start.y, goal.x, goal.y], "{msg}");
+                    assert_eq!(
+                        [sx, sy, gx, gy],
+                        [start.x, start.y, goal.x, goal.y],
+                        "{msg}"
+                    );
                     assert!(
                         (min_clearance_m - cfg.min_clearance_m).abs() < 1e-6,
                         "{what}: {msg}"
@@ -296,7 +310,9 @@ fn every_object_on_every_floor_plans_or_is_refused_for_a_gap_really_too_narrow()
                     }
                     row.push(Outcome::Refused { width_m, needed_m });
                 }
-                Err(other) => failures.push(format!("{what}: neither a plan nor TooNarrow: {other}")),
+                Err(other) => {
+                    failures.push(format!("{what}: neither a plan nor TooNarrow: {other}"))
+                }
             }
         }
         table.push((name.clone(), row));
@@ -306,7 +322,9 @@ fn every_object_on_every_floor_plans_or_is_refused_for_a_gap_really_too_narrow()
 }
 
 fn print_table(table: &[(String, Vec<Outcome>)]) {
-    println!("object × floor (planned: least clearance kept / needed; refused: gap / needed width)");
+    println!(
+        "object × floor (planned: least clearance kept / needed; refused: gap / needed width)"
+    );
     print!("| floor |");
     for o in OBJECTS {
         print!(" {o} |");
@@ -356,7 +374,11 @@ boundary = [[0.0, 0.0], [4.0, 0.0], [4.0, 1.625], [4.15, 1.625], [4.15, 0.0], [8
     tsd_decomp::decompose(&map, s, g, &base).expect("the paper's box passes a 0.75 m door");
     // The paper's planner closes it for the paper's box too, and says which box.
     let e = tsd_decomp::decompose(&map, s, g, &DecompConfig::paper(8.0, 2.0)).unwrap_err();
-    assert!(e.to_string().starts_with("no path for the box 0.40 × 0.40 m"), "{e}");
+    assert!(
+        e.to_string()
+            .starts_with("no path for the box 0.40 × 0.40 m"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -369,7 +391,9 @@ fn for_object_leaves_the_paper_pair_alone_and_scales_the_rest() {
             ..DecompConfig::new(6.0, 2.0)
         },
     ] {
-        let same = base.clone().for_object(&ObjectSpec::default(), ROBOT_RADIUS_M);
+        let same = base
+            .clone()
+            .for_object(&ObjectSpec::default(), ROBOT_RADIUS_M);
         assert_eq!(same, base, "the paper pair must not move the configuration");
     }
     let base = DecompConfig::new(12.0, 4.0);
@@ -387,7 +411,10 @@ fn for_object_leaves_the_paper_pair_alone_and_scales_the_rest() {
     let c2 = base.clone().for_object(&ObjectSpec::default(), 0.21);
     assert!(c2.passage_approach_m > base.passage_approach_m);
     assert!(c2.margin_m > base.margin_m);
-    assert_eq!(c2.clearance_m, base.clearance_m, "the robot does not change the box's clearance");
+    assert_eq!(
+        c2.clearance_m, base.clearance_m,
+        "the robot does not change the box's clearance"
+    );
     // The paper planner keeps closing narrow passages for any object.
     let p = DecompConfig::paper(8.0, 2.0).for_object(&big, ROBOT_RADIUS_M);
     assert_eq!(p.min_clearance_m, p.clearance_m);
@@ -408,4 +435,50 @@ fn for_object_leaves_the_paper_pair_alone_and_scales_the_rest() {
             assert!(c.min_clearance_m >= o.shape.half_width(), "{spec}");
         }
     }
+}
+
+#[test]
+fn erasing_specks_is_explicit_and_says_what_it_erased() {
+    use tsd_decomp::OccupancyGrid;
+    let grid = OccupancyGrid::load(repo().join("maps/floors/dining_room.yaml")).expect("loads");
+    let kept = grid.free_region(&RosImportConfig::default(), None).unwrap();
+    assert!(
+        kept.erased_specks().is_empty(),
+        "nothing is erased by default"
+    );
+    assert_eq!(kept.erased_report(5), None);
+    // A configuration written before, with the old default spelled out, keeps its meaning;
+    // the new name reads the same field.
+    for text in [
+        "min_obstacle_area_m2 = 0.01",
+        "erase_specks_below_m2 = 0.01",
+    ] {
+        let cfg: RosImportConfig = toml::from_str(text).expect(text);
+        let region = grid.free_region(&cfg, None).unwrap();
+        let specks = region.erased_specks();
+        assert_eq!(specks.len(), 28, "{text}: the 28 legs are erased");
+        for s in specks {
+            assert!(
+                (1..=4).contains(&s.cells),
+                "a leg is one to four cells: {s:?}"
+            );
+            assert!((s.area_m2 - s.cells as f64 * 0.0025).abs() < 1e-9);
+            // Every leg stands around the table, in x 1.8..4.6, y 1.4..3.5.
+            assert!(
+                (1.7..=4.7).contains(&s.at.x) && (1.3..=3.6).contains(&s.at.y),
+                "{s:?}"
+            );
+        }
+        let report = region.erased_report(3).unwrap();
+        assert!(
+            report.starts_with("erased 28 obstacle speck(s)"),
+            "{report}"
+        );
+        assert!(report.ends_with("and 25 more"), "{report}");
+    }
+    // Kept legs are valid map polygons (the import validates the map).
+    let map = grid.to_map(&RosImportConfig::default(), None).unwrap();
+    map.validate().expect("a valid map");
+    let tiny = map.obstacles.iter().filter(|o| o.area() < 0.01).count();
+    assert_eq!(tiny, 28);
 }

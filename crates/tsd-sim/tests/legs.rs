@@ -65,7 +65,11 @@ fn the_dining_room_keeps_all_28_legs_and_the_cabinet() {
         min_obstacle_area_m2: 0.01,
         ..RosImportConfig::default()
     });
-    assert_eq!(erased.obstacles.len(), 1, "the old import keeps only the cabinet");
+    assert_eq!(
+        erased.obstacles.len(),
+        1,
+        "the old import keeps only the cabinet"
+    );
 }
 
 #[test]
@@ -79,9 +83,10 @@ fn a_transport_planned_without_the_legs_never_pushes_the_box_through_one() {
     let task = kept.task.expect("the floor has a task");
     // With the legs kept, the planner refuses: no gap between the legs lets the box out.
     let dcfg = DecompConfig::new(12.0, 4.0);
-    let refused = Decomposer::new(&kept, dcfg.cell_m)
-        .unwrap()
-        .plan(task.box_start, task.goal, &dcfg);
+    let refused =
+        Decomposer::new(&kept, dcfg.cell_m)
+            .unwrap()
+            .plan(task.box_start, task.goal, &dcfg);
     assert!(
         matches!(refused, Err(tsd_decomp::DecompError::TooNarrow { .. })),
         "the legs should close the way out from under the table: {refused:?}"
@@ -126,7 +131,10 @@ fn a_transport_planned_without_the_legs_never_pushes_the_box_through_one() {
         );
     }
     assert!(steps > 100, "the transports hardly ran ({steps} steps)");
-    assert!(met_any, "the box never came near a leg: the test shows nothing");
+    assert!(
+        met_any,
+        "the box never came near a leg: the test shows nothing"
+    );
 }
 
 #[test]
