@@ -118,6 +118,7 @@ pub(crate) struct Aligned {
 }
 
 /// Rebuild `points` (a resampled chain with its exact `clearance`) through every doorway.
+#[allow(clippy::too_many_arguments)] // the chain's parallel arrays and the doorway's sizes
 pub(crate) fn align_doorways(
     points: &[Vec2],
     clearance: &[f32],

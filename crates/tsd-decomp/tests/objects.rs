@@ -321,30 +321,33 @@ fn every_object_on_every_floor_plans_or_is_refused_for_a_gap_really_too_narrow()
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// Print the table (the test's output shows it with `--nocapture`).
+#[allow(clippy::print_stdout)] // the table is what the test reports
 fn print_table(table: &[(String, Vec<Outcome>)]) {
-    println!(
-        "object × floor (planned: least clearance kept / needed; refused: gap / needed width)"
+    use std::fmt::Write as _;
+    let mut out = String::from(
+        "object × floor (planned: least clearance kept ≥ the object's least clearance; \
+         refused: the gap < the width needed)\n| floor |",
     );
-    print!("| floor |");
     for o in OBJECTS {
-        print!(" {o} |");
+        let _ = write!(out, " {o} |");
     }
-    println!();
-    println!("|---|{}", "---|".repeat(OBJECTS.len()));
+    let _ = writeln!(out, "\n|---|{}", "---|".repeat(OBJECTS.len()));
     for (name, row) in table {
-        print!("| {name} |");
+        let _ = write!(out, "| {name} |");
         for c in row {
-            match c {
+            let _ = match c {
                 Outcome::Planned { kept_m, min_m } => {
-                    print!(" planned, keeps {kept_m:.2} ≥ {min_m:.2} m |")
+                    write!(out, " planned, keeps {kept_m:.2} ≥ {min_m:.2} m |")
                 }
                 Outcome::Refused { width_m, needed_m } => {
-                    print!(" refused: {width_m:.2} m < {needed_m:.2} m |")
+                    write!(out, " refused: {width_m:.2} m < {needed_m:.2} m |")
                 }
-            }
+            };
         }
-        println!();
+        out.push('\n');
     }
+    println!("{out}");
 }
 
 #[test]
