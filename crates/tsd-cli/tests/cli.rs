@@ -961,8 +961,10 @@ fn a_gap_too_narrow_for_the_box_and_a_bad_runner_config_are_refused_clearly() {
         "2",
     ]);
     assert!(
-        err.contains("gap about") && err.contains("wide at ("),
-        "the narrow gap is not named: {err}"
+        err.contains("the box 0.40 × 0.40 m")
+            && err.contains("needs a gap of at least 0.70 m")
+            && err.contains("the widest way passes about 0.45 m at ("),
+        "the object, what it needs and the narrow gap are not named: {err}"
     );
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("runner.toml");
