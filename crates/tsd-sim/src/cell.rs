@@ -1,6 +1,8 @@
 //! One evaluation cell, built the same way for `tsd eval` and `tsd.evaluate`: which shipped
 //! model by default, the L and d_max defaults, the `paper` override (the paper's planner,
-//! runner and empty-SLE models), the runner and when it plans again, and the report's fields.
+//! runner and empty-SLE models), the runner and when it plans again, the object, the robot
+//! and the sensing conditions (laid over the model's environment, [`crate::pair`]), and the
+//! report's fields.
 //! The front ends only translate their arguments into [`CellArgs`] and print or return the
 //! [`CellReport`]; loading the model is tsd-dqn's (`tsd_dqn::resolve`).
 
@@ -9,6 +11,8 @@ use tsd_decomp::{decompose, DecompConfig, Map, Plan};
 
 use crate::eval::{defaults, evaluate_plan, EvalConfig, EvalReport};
 pub use crate::eval::{needs_replanner, replanner_for};
+use crate::pair::{decomp_config_of, pair_warning, PairArgs, PairLabels};
+use crate::sensing::SensingConfig;
 use crate::{EnvConfig, Policy, Result, RunnerConfig, SimError, Vec2};
 
 /// The shipped model families: `paper` (`sle<L>`, trained in the empty SLE as the paper) and
@@ -69,6 +73,14 @@ pub struct CellArgs {
     pub models: Option<String>,
     /// The runner, `buildings` (default) or `paper`.
     pub runner: Option<String>,
+    /// The object (`box:0.55`, `rect:0.6x0.3`, `cylinder:0.4`, with an optional
+    /// `,mass=KG,friction=MU`; default: the model's own).
+    pub object: Option<String>,
+    /// The robot profile, a name or a TOML file (default: the model's own).
+    pub robot: Option<String>,
+    /// The sensing conditions, a named set or a TOML file (default: none, whatever the model
+    /// was trained with).
+    pub perturb: Option<String>,
 }
 
 impl CellArgs {
@@ -123,22 +135,42 @@ impl CellArgs {
         Ok(self.family()?.model_name(sle))
     }
 
-    /// The cell's settings for a model trained at SLE side `model_sle_m`: L (the given one,
-    /// else the model's own), d_max (the given one, else L/2 capped at 4 m; `None` without
-    /// TSD), the planner (the paper's with `paper`, else the default) and the runner.
-    pub fn settings(&self, model_sle_m: f32) -> Result<CellSettings> {
+    /// The object, the robot and the sensing conditions asked for (each optional).
+    pub fn pair_args(&self) -> PairArgs {
+        PairArgs {
+            object: self.object.clone(),
+            robot: self.robot.clone(),
+            perturb: self.perturb.clone(),
+        }
+    }
+
+    /// The cell's settings for a model trained at SLE side `model_sle_m` with the environment
+    /// `model_env` (its metadata's): L (the given one, else the model's own), d_max (the
+    /// given one, else L/2 capped at 4 m; `None` without TSD), the environment (the model's,
+    /// the object, robot and sensing conditions given laid over it, the conditions off when
+    /// none are given), the planner (the paper's with `paper`, else the default; with the
+    /// clearances of the object and the robot) and the runner.
+    pub fn settings(&self, model_sle_m: f32, model_env: &EnvConfig) -> Result<CellSettings> {
         self.check()?;
+        let mut env = EnvConfig {
+            sensing: SensingConfig::default(),
+            ..model_env.clone()
+        };
+        let labels = self.pair_args().apply_env(&mut env)?;
         let sle = self.sle_size.unwrap_or(model_sle_m);
         let dmax = (!self.no_tsd).then(|| {
             self.max_subgoal_distance
                 .unwrap_or_else(|| defaults::max_subgoal_distance(sle))
         });
         let plan_dmax = dmax.unwrap_or(sle / 2.0);
-        let decomp = if self.paper {
-            DecompConfig::paper(sle, plan_dmax)
-        } else {
-            DecompConfig::new(sle, plan_dmax)
-        };
+        let decomp = decomp_config_of(
+            &env,
+            if self.paper {
+                DecompConfig::paper(sle, plan_dmax)
+            } else {
+                DecompConfig::new(sle, plan_dmax)
+            },
+        );
         let runner = if self.paper {
             RunnerConfig::paper()
         } else {
@@ -150,7 +182,9 @@ impl CellArgs {
             decomp,
             runner,
             model_sle_size: model_sle_m,
-            warning: sle_warning(model_sle_m, sle),
+            warning: join_warnings(sle_warning(model_sle_m, sle), pair_warning(model_env, &env)),
+            env,
+            labels,
         })
     }
 }
@@ -160,6 +194,14 @@ pub fn sle_warning(model_sle_m: f32, sle_m: f32) -> Option<String> {
     (model_sle_m != sle_m).then(|| {
         format!("the model was trained for L = {model_sle_m} m and is run at L = {sle_m} m")
     })
+}
+
+/// Two optional warnings as one (`; ` between them).
+fn join_warnings(a: Option<String>, b: Option<String>) -> Option<String> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(format!("{a}; {b}")),
+        (a, b) => a.or(b),
+    }
 }
 
 /// The settings of a cell ([`CellArgs::settings`]); a front end may lay its own files or
@@ -177,8 +219,14 @@ pub struct CellSettings {
     pub runner: RunnerConfig,
     /// The SLE side the model was trained at, m.
     pub model_sle_size: f32,
-    /// Set when L is not the model's own ([`sle_warning`]).
+    /// Set when L is not the model's own ([`sle_warning`]), or the object or the robot not
+    /// the model's ([`crate::pair::pair_warning`]).
     pub warning: Option<String>,
+    /// The environment of the cell: the model's, with the object, robot and sensing
+    /// conditions asked for.
+    pub env: EnvConfig,
+    /// The names of the cell's object, robot and sensing conditions.
+    pub labels: PairLabels,
 }
 
 impl CellSettings {
@@ -284,7 +332,7 @@ impl EvalCell<'_> {
 
 /// The report of a map evaluation, the same fields from `tsd eval --json` and
 /// `tsd.evaluate`: the [`EvalReport`]'s (its `trial_results` only when kept), the model and
-/// its L, the warning and the picture written.
+/// its L, the warning, the object, robot and sensing conditions, and the picture written.
 #[derive(Clone, Debug, Serialize)]
 pub struct CellReport {
     /// The evaluation's summary.
@@ -294,8 +342,14 @@ pub struct CellReport {
     pub model: Option<String>,
     /// The SLE side the model was trained at, m.
     pub model_sle_size: f32,
-    /// Set when the cell's L is not the model's own.
+    /// Set when the cell's L, object or robot is not the model's own.
     pub warning: Option<String>,
+    /// The object, its canonical text form (`box:0.4,mass=0.5,friction=0.5`).
+    pub object: String,
+    /// The robot profile's name (`custom` for settings no built-in profile has).
+    pub robot: String,
+    /// The sensing conditions (`none`, `realistic`, the file given, or `custom`).
+    pub perturb: String,
     /// The picture written, if any.
     pub picture: Option<String>,
 }
@@ -318,6 +372,9 @@ impl CellReport {
             model,
             model_sle_size: settings.model_sle_size,
             warning: settings.warning.clone(),
+            object: settings.labels.object.clone(),
+            robot: settings.labels.robot.clone(),
+            perturb: settings.labels.perturb.clone(),
             picture,
         }
     }
@@ -329,7 +386,7 @@ mod tests {
 
     #[test]
     fn l_is_the_models_own_unless_given_and_d_max_follows_it() {
-        let s = CellArgs::default().settings(6.0).unwrap();
+        let s = CellArgs::default().settings(6.0, &EnvConfig::default()).unwrap();
         assert_eq!(
             (s.sle, s.dmax, s.warning.as_deref()),
             (6.0, Some(3.0), None)
@@ -340,16 +397,76 @@ mod tests {
             sle_size: Some(12.0),
             ..CellArgs::default()
         };
-        let s = args.settings(6.0).unwrap();
+        let s = args.settings(6.0, &EnvConfig::default()).unwrap();
         assert_eq!((s.sle, s.dmax), (12.0, Some(4.0)), "d_max is capped at 4 m");
         assert!(s.warning.unwrap().contains("trained for L = 6 m"));
         let args = CellArgs {
             no_tsd: true,
             ..CellArgs::default()
         };
-        let s = args.settings(8.0).unwrap();
+        let s = args.settings(8.0, &EnvConfig::default()).unwrap();
         assert_eq!(s.dmax, None);
         assert_eq!(s.decomp.max_subgoal_distance_m, 4.0, "L/2 for the plan");
+    }
+
+    #[test]
+    fn the_pair_is_laid_over_the_models_environment_and_named_in_the_report() {
+        let d = EnvConfig::default();
+        let s = CellArgs::default().settings(12.0, &d).unwrap();
+        assert_eq!(s.env, d, "nothing given: the model's environment");
+        assert_eq!(s.decomp, DecompConfig::new(12.0, 4.0));
+        assert_eq!(
+            (s.labels.robot.as_str(), s.labels.perturb.as_str()),
+            ("paper", "none")
+        );
+        let args = CellArgs {
+            object: Some("box:0.6".into()),
+            robot: Some("tb3_burger".into()),
+            perturb: Some("realistic".into()),
+            ..CellArgs::default()
+        };
+        let s = args.settings(12.0, &d).unwrap();
+        assert_eq!(s.env.physics.object, tsd_decomp::ObjectSpec::square(0.6));
+        assert_eq!(s.env.sensing, SensingConfig::realistic());
+        assert!(s.decomp.min_clearance_m > DecompConfig::new(12.0, 4.0).min_clearance_m);
+        let w = s.warning.clone().unwrap();
+        assert!(w.contains("box:0.6") && w.contains("tb3_burger"), "{w}");
+        let plan = tsd_decomp::decompose(
+            &Map::square(12.0),
+            Vec2::new(2.0, 6.0),
+            Vec2::new(10.0, 6.0),
+            &s.decomp,
+        )
+        .unwrap();
+        let report = EvalReport {
+            map: "m".into(),
+            sle_size: 12.0,
+            max_subgoal_distance: Some(4.0),
+            trials: 0,
+            successes: 0,
+            success_rate: 0.0,
+            mean_object_travel_m: None,
+            mean_robot_travel_m: None,
+            shortest_path_m: f64::from(plan.path_length_m),
+            mean_steps: 0.0,
+            mean_steps_success: None,
+            n_subgoals: plan.subgoals.len(),
+            failures: Default::default(),
+            wall_time_s: 0.0,
+            trial_results: Vec::new(),
+        };
+        let r = CellReport::new(report, &s, None, None, false);
+        assert_eq!(
+            (r.object.as_str(), r.robot.as_str(), r.perturb.as_str()),
+            ("box:0.6,mass=0.5,friction=0.5", "tb3_burger", "realistic")
+        );
+        // A model trained with realistic sensing is evaluated without it unless asked.
+        let trained = EnvConfig {
+            sensing: SensingConfig::realistic(),
+            ..EnvConfig::default()
+        };
+        let s = CellArgs::default().settings(12.0, &trained).unwrap();
+        assert!(s.env.sensing.is_off() && s.warning.is_none());
     }
 
     #[test]
@@ -359,7 +476,7 @@ mod tests {
             ..CellArgs::default()
         };
         assert_eq!(args.default_model().unwrap(), "sle12");
-        let s = args.settings(12.0).unwrap();
+        let s = args.settings(12.0, &EnvConfig::default()).unwrap();
         assert_eq!(s.decomp, DecompConfig::paper(12.0, 4.0));
         assert_eq!(s.runner, RunnerConfig::paper());
         assert_eq!(CellArgs::default().default_model().unwrap(), "buildings12");
@@ -412,7 +529,7 @@ mod tests {
                 "sle_size",
             ),
         ] {
-            let e = args.settings(12.0).unwrap_err().to_string();
+            let e = args.settings(12.0, &EnvConfig::default()).unwrap_err().to_string();
             assert!(e.contains(words), "{args:?}: {e}");
         }
     }

@@ -6,10 +6,11 @@
 //! `tsd.train`, `tsd.decompose`) goes through [`Pair::resolve`], so the text forms are parsed in
 //! one place and mean the same thing everywhere.
 
+use serde::Serialize;
 use tsd_decomp::{DecompConfig, ObjectSpec};
 
 use crate::robot::{RobotProfile, DEFAULT_ROBOT};
-use crate::sensing::SensingConfig;
+use crate::sensing::{SensingConfig, SENSING_SETS};
 use crate::{EnvConfig, Result};
 
 /// The object, the robot and the sensing conditions of a run.
@@ -43,19 +44,11 @@ impl Pair {
         perturb: Option<&str>,
     ) -> Result<Pair> {
         let d = Pair::default();
+        let given = PairArgs::new(object, robot, perturb).resolve()?;
         Ok(Pair {
-            object: match object {
-                Some(s) => ObjectSpec::parse(s)?,
-                None => d.object,
-            },
-            robot: match robot {
-                Some(s) => RobotProfile::resolve(s)?,
-                None => d.robot,
-            },
-            sensing: match perturb {
-                Some(s) => SensingConfig::resolve(s)?,
-                None => d.sensing,
-            },
+            object: given.object.unwrap_or(d.object),
+            robot: given.robot.unwrap_or(d.robot),
+            sensing: given.sensing.unwrap_or(d.sensing),
         })
     }
 
@@ -76,5 +69,295 @@ impl Pair {
     /// (see `DecompConfig::for_object`).
     pub fn decomp_config(&self, base: DecompConfig) -> DecompConfig {
         base.for_object(&self.object, self.robot.footprint.circumradius())
+    }
+}
+
+/// The text forms a front end was given for the pair, each optional: `object` (`box:0.55`,
+/// `rect:0.6x0.3`, `cylinder:0.4`, each with an optional `,mass=KG,friction=MU`), `robot`
+/// (a profile's name or a TOML file) and `perturb` (a named set of sensing conditions or a
+/// TOML file). A part left out keeps what the configuration it is laid over holds: the
+/// default configuration's (the paper's box and robot, ideal sensing) for a new environment
+/// or a training run, the model's own for an evaluation.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct PairArgs {
+    /// The object's text form.
+    pub object: Option<String>,
+    /// The robot profile's name or file.
+    pub robot: Option<String>,
+    /// The sensing conditions' name or file.
+    pub perturb: Option<String>,
+}
+
+/// The parts of a pair a front end gave, resolved ([`PairArgs::resolve`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GivenPair {
+    /// The object, if given.
+    pub object: Option<ObjectSpec>,
+    /// The robot, if given.
+    pub robot: Option<RobotProfile>,
+    /// The sensing conditions, if given.
+    pub sensing: Option<SensingConfig>,
+    /// The `perturb` text as given (a named set's name or a file's path).
+    pub perturb: Option<String>,
+}
+
+/// How a report names a run's pair: the object's canonical text form, the robot profile's
+/// name and the sensing conditions' name (a named set's, else the file given, else
+/// `custom`).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct PairLabels {
+    /// The object, e.g. `box:0.4,mass=0.5,friction=0.5`.
+    pub object: String,
+    /// The robot: a built-in profile's name, a profile file's `name`, or `custom` when the
+    /// configuration matches no built-in profile.
+    pub robot: String,
+    /// The sensing conditions: `none`, `realistic`, the file given, or `custom`.
+    pub perturb: String,
+}
+
+impl PairArgs {
+    /// The text forms from borrowed strings.
+    pub fn new(object: Option<&str>, robot: Option<&str>, perturb: Option<&str>) -> PairArgs {
+        PairArgs {
+            object: object.map(str::to_string),
+            robot: robot.map(str::to_string),
+            perturb: perturb.map(str::to_string),
+        }
+    }
+
+    /// Whether nothing was given.
+    pub fn is_empty(&self) -> bool {
+        self.object.is_none() && self.robot.is_none() && self.perturb.is_none()
+    }
+
+    /// Parse the given parts: [`ObjectSpec::parse`], [`RobotProfile::resolve`],
+    /// [`SensingConfig::resolve`]. Errors name the value and what is wrong with it (a missing
+    /// profile or conditions file is [`crate::SimError::Io`], naming the file).
+    pub fn resolve(&self) -> Result<GivenPair> {
+        Ok(GivenPair {
+            object: self.object.as_deref().map(ObjectSpec::parse).transpose()?,
+            robot: self.robot.as_deref().map(RobotProfile::resolve).transpose()?,
+            sensing: self
+                .perturb
+                .as_deref()
+                .map(SensingConfig::resolve)
+                .transpose()?,
+            perturb: self.perturb.clone(),
+        })
+    }
+
+    /// Resolve the given parts and put them into `cfg` ([`GivenPair::apply_env`]); the labels
+    /// of the resulting pair.
+    pub fn apply_env(&self, cfg: &mut EnvConfig) -> Result<PairLabels> {
+        Ok(self.resolve()?.apply_env(cfg))
+    }
+
+    /// The planner's configuration for the object and the robot given (the paper's box and
+    /// robot for a part left out): `base` with their clearances ([`Pair::decomp_config`]).
+    /// `perturb` plays no part in planning and is not read.
+    pub fn decomp_config(&self, base: DecompConfig) -> Result<DecompConfig> {
+        let pair = Pair::resolve(self.object.as_deref(), self.robot.as_deref(), None)?;
+        Ok(pair.decomp_config(base))
+    }
+}
+
+impl GivenPair {
+    /// Put the given parts into `cfg` (the robot's profile with [`RobotProfile::apply`], the
+    /// object, the sensing conditions); the parts left out keep `cfg`'s. The labels of the
+    /// resulting pair ([`labels_of`], the given robot's and conditions' names).
+    pub fn apply_env(&self, cfg: &mut EnvConfig) -> PairLabels {
+        if let Some(r) = &self.robot {
+            r.apply(cfg);
+        }
+        if let Some(o) = self.object {
+            cfg.physics.object = o;
+        }
+        if let Some(s) = &self.sensing {
+            cfg.sensing = s.clone();
+        }
+        let mut labels = labels_of(cfg);
+        if let Some(r) = &self.robot {
+            labels.robot = r.name.clone();
+        }
+        if let (Some(p), Some(s)) = (&self.perturb, &self.sensing) {
+            if sensing_name(s).is_none() {
+                labels.perturb = p.clone();
+            }
+        }
+        labels
+    }
+}
+
+/// The built-in robot profile whose settings `cfg` holds (its actions, footprint, mass,
+/// beams, minimum range and control period, as [`RobotProfile::apply`] puts them), if any.
+pub fn robot_name_of(cfg: &EnvConfig) -> Option<String> {
+    RobotProfile::builtins().into_iter().find_map(|p| {
+        let mut c = cfg.clone();
+        p.apply(&mut c);
+        (c == *cfg).then_some(p.name)
+    })
+}
+
+/// The named set of sensing conditions equal to `s` (`none`, `realistic`), if any.
+pub fn sensing_name(s: &SensingConfig) -> Option<&'static str> {
+    SENSING_SETS
+        .into_iter()
+        .find(|n| SensingConfig::named(n).as_ref() == Some(s))
+}
+
+/// How a report names the pair of `cfg`: its object's canonical text form, its robot's
+/// built-in profile ([`robot_name_of`], else `custom`), its conditions' named set
+/// ([`sensing_name`], else `custom`).
+pub fn labels_of(cfg: &EnvConfig) -> PairLabels {
+    PairLabels {
+        object: cfg.physics.object.spec_string(),
+        robot: robot_name_of(cfg).unwrap_or_else(|| "custom".into()),
+        perturb: sensing_name(&cfg.sensing).unwrap_or("custom").into(),
+    }
+}
+
+/// The planner's configuration for the object and the robot of `cfg`: `base` with their
+/// clearances (`DecompConfig::for_object` with the object and the robot footprint's
+/// circumradius; the paper's box and robot leave `base` unchanged).
+pub fn decomp_config_of(cfg: &EnvConfig, base: DecompConfig) -> DecompConfig {
+    base.for_object(
+        &cfg.physics.object,
+        cfg.physics.robot_footprint.circumradius(),
+    )
+}
+
+/// The warnings of a model trained with `model_env` run with `run_env`: a different object
+/// (when the model's observation has no object descriptor: it cannot tell the objects
+/// apart), a different robot (footprint, actions or control period). `None` when both match.
+pub fn pair_warning(model_env: &EnvConfig, run_env: &EnvConfig) -> Option<String> {
+    let mut out = Vec::new();
+    if model_env.physics.object != run_env.physics.object && !has_object_descriptor(model_env) {
+        out.push(format!(
+            "the model was trained with the object {} and is run with {} (its observation has no object descriptor)",
+            model_env.physics.object.spec_string(),
+            run_env.physics.object.spec_string()
+        ));
+    }
+    let robot = |c: &EnvConfig| {
+        (
+            c.physics.robot_footprint,
+            c.actions.clone(),
+            c.control_period_s,
+        )
+    };
+    if robot(model_env) != robot(run_env) {
+        out.push(format!(
+            "the model was trained with the robot {} and is run with {}",
+            robot_text(model_env),
+            robot_text(run_env)
+        ));
+    }
+    (!out.is_empty()).then(|| out.join("; "))
+}
+
+/// A robot in words: its profile's name (when built in), footprint, actions' v and ω and
+/// control period.
+fn robot_text(cfg: &EnvConfig) -> String {
+    let name = robot_name_of(cfg).unwrap_or_else(|| "custom".into());
+    let v = cfg.actions.iter().map(|a| a.0.abs()).fold(0.0f32, f32::max);
+    let w = cfg.actions.iter().map(|a| a.1.abs()).fold(0.0f32, f32::max);
+    format!(
+        "{name} ({}, actions at {v} m/s and {w} rad/s, {} s per action)",
+        cfg.physics.robot_footprint, cfg.control_period_s
+    )
+}
+
+/// Whether `cfg`'s observation carries the object's descriptor (an `object_descriptor: true`
+/// setting, in configurations that have one).
+fn has_object_descriptor(cfg: &EnvConfig) -> bool {
+    serde_json::to_value(cfg)
+        .ok()
+        .and_then(|v| v.get("object_descriptor").and_then(|d| d.as_bool()))
+        .unwrap_or(false)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nothing_given_leaves_the_configuration_and_names_the_paper_pair() {
+        let mut cfg = EnvConfig::default();
+        let labels = PairArgs::default().apply_env(&mut cfg).unwrap();
+        assert_eq!(cfg, EnvConfig::default());
+        assert_eq!(
+            labels,
+            PairLabels {
+                object: "box:0.4,mass=0.5,friction=0.5".into(),
+                robot: "paper".into(),
+                perturb: "none".into(),
+            }
+        );
+        let mut d = EnvConfig::default();
+        Pair::default().apply_env(&mut d);
+        assert_eq!(d, EnvConfig::default(), "the default pair is the default config");
+    }
+
+    #[test]
+    fn given_parts_are_applied_and_named_the_rest_kept() {
+        let mut cfg = EnvConfig::default();
+        let args = PairArgs::new(Some("cylinder:0.4"), Some("tb3_burger"), Some("realistic"));
+        let labels = args.apply_env(&mut cfg).unwrap();
+        assert_eq!(labels.object, "cylinder:0.4,mass=0.5,friction=0.5");
+        assert_eq!((labels.robot.as_str(), labels.perturb.as_str()), ("tb3_burger", "realistic"));
+        let mut want = EnvConfig::default();
+        Pair::resolve(Some("cylinder:0.4"), Some("tb3_burger"), Some("realistic"))
+            .unwrap()
+            .apply_env(&mut want);
+        assert_eq!(cfg, want, "the same as Pair::resolve + apply_env over the default");
+        // Over that, only the object: the robot and the conditions stay.
+        let labels = PairArgs::new(Some("box:0.55"), None, None)
+            .apply_env(&mut cfg)
+            .unwrap();
+        assert_eq!(cfg.actions, RobotProfile::builtin("tb3_burger").unwrap().actions());
+        assert_eq!((labels.robot.as_str(), labels.perturb.as_str()), ("tb3_burger", "realistic"));
+    }
+
+    #[test]
+    fn warnings_name_the_object_and_the_robot_that_differ() {
+        let model = EnvConfig::default();
+        assert_eq!(pair_warning(&model, &model), None);
+        let mut run = model.clone();
+        PairArgs::new(Some("rect:0.6x0.3"), None, None)
+            .apply_env(&mut run)
+            .unwrap();
+        let w = pair_warning(&model, &run).unwrap();
+        assert!(w.contains("box:0.4") && w.contains("rect:0.6x0.3"), "{w}");
+        assert!(!w.contains("robot"), "{w}");
+        let mut run = model.clone();
+        PairArgs::new(None, Some("tb3_waffle_pi"), Some("realistic"))
+            .apply_env(&mut run)
+            .unwrap();
+        let w = pair_warning(&model, &run).unwrap();
+        assert!(w.contains("paper") && w.contains("tb3_waffle_pi"), "{w}");
+        assert!(!w.contains("object"), "sensing is no mismatch: {w}");
+    }
+
+    #[test]
+    fn bad_values_are_named_errors() {
+        for (args, words) in [
+            (PairArgs::new(Some("sphere:0.4"), None, None), "sphere"),
+            (PairArgs::new(None, Some("roomba"), None), "roomba"),
+            (PairArgs::new(None, None, Some("stormy")), "stormy"),
+            (PairArgs::new(None, Some("/nonexistent/r.toml"), None), "/nonexistent/r.toml"),
+        ] {
+            let e = args.resolve().unwrap_err().to_string();
+            assert!(e.contains(words), "{args:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn the_planner_follows_the_object() {
+        let base = DecompConfig::new(12.0, 4.0);
+        assert_eq!(PairArgs::default().decomp_config(base.clone()).unwrap(), base);
+        let big = PairArgs::new(Some("box:0.6"), None, None)
+            .decomp_config(base.clone())
+            .unwrap();
+        assert!(big.min_clearance_m > base.min_clearance_m, "{big:?}");
     }
 }
