@@ -10,7 +10,8 @@ use tsd_decomp::{
 use tsd_sim::render::Scene;
 
 use crate::common::{
-    check_outputs, load_decomp_config, load_map_and_task, parse_point, parse_positive, write_atomic,
+    check_outputs, load_decomp_config, load_map_and_task, parse_object, parse_point,
+    parse_positive, parse_robot, write_atomic,
 };
 
 /// Arguments of `tsd decompose`.
@@ -38,6 +39,14 @@ pub struct DecomposeArgs {
     /// too, so the plan keeps it everywhere.
     #[arg(long, value_parser = parse_positive)]
     clearance: Option<f32>,
+    /// The object the plan is for, whose size sets the clearances: box:SIDE, rect:LxW or
+    /// cylinder:DIAMETER (m), optionally ,mass=KG,friction=MU (default: the paper's box:0.4).
+    #[arg(long, value_name = "SPEC", value_parser = parse_object)]
+    object: Option<String>,
+    /// The robot pushing it: a built-in profile (paper, tb3_burger, tb3_waffle_pi) or a
+    /// profile file (TOML); its footprint enters the clearances (default: paper).
+    #[arg(long, value_name = "NAME|FILE", value_parser = parse_robot)]
+    robot: Option<String>,
     /// Decomposition settings (a TOML file of `DecompConfig` fields); the flags override it.
     #[arg(long)]
     decomp_config: Option<PathBuf>,
@@ -88,18 +97,29 @@ pub fn run(args: &DecomposeArgs) -> Result<()> {
     Ok(())
 }
 
-/// The decomposition settings: the file's (if any) over the defaults, then L and d_max from
-/// the flags or tsd-decomp's defaults (`DEFAULT_SLE_SIZE_M`, `default_max_subgoal_distance`),
-/// then `--clearance`.
+/// The decomposition settings: the clearances of `--object` and `--robot` (tsd-sim's
+/// `PairArgs::decomp_config`), the file's (if any) over them, then L and d_max from the flags
+/// or tsd-decomp's defaults (`DEFAULT_SLE_SIZE_M`, `default_max_subgoal_distance`), then
+/// `--clearance`.
 fn decomp_config(args: &DecomposeArgs) -> Result<DecompConfig> {
     let sle = args.sle_size.unwrap_or(DEFAULT_SLE_SIZE_M);
     let d_max = args
         .max_subgoal_distance
         .unwrap_or_else(|| default_max_subgoal_distance(sle));
+    let pair = tsd_sim::pair::PairArgs {
+        object: args.object.clone(),
+        robot: args.robot.clone(),
+        perturb: None,
+    };
+    let base = pair.decomp_config(DecompConfig {
+        sle_size_m: sle,
+        max_subgoal_distance_m: d_max,
+        ..DecompConfig::default()
+    })?;
     let mut cfg = DecompConfig {
         sle_size_m: sle,
         max_subgoal_distance_m: d_max,
-        ..load_decomp_config(args.decomp_config.as_deref(), DecompConfig::default())?
+        ..load_decomp_config(args.decomp_config.as_deref(), base)?
     };
     if let Some(c) = args.clearance {
         cfg.clearance_m = c;

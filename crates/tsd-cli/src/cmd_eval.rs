@@ -13,7 +13,7 @@ use tsd_sim::{EnvConfig, EvalConfig, EvalReport, PushEnv, RunnerConfig};
 
 use crate::common::{
     check_outputs, load_decomp_config, load_map_and_task, load_model, overlay_toml, parse_point,
-    parse_positive, parse_trials,
+    parse_positive, parse_trials, PairFlags,
 };
 use crate::eval_gif::{map_gif, sle_gif, sle_watch_seed, GifArgs, GifNote};
 use crate::picture::picture_of;
@@ -98,6 +98,8 @@ pub struct EvalArgs {
     #[arg(long, value_parser = crate::cmd_train::parse_regime, conflicts_with = "map")]
     sle_regime: Option<tsd_sim::SleRegime>,
     #[command(flatten)]
+    pair: PairFlags,
+    #[command(flatten)]
     gif: GifArgs,
 }
 
@@ -111,6 +113,9 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         paper: args.paper,
         models: args.models.clone(),
         runner: args.runner.clone(),
+        object: args.pair.object.clone(),
+        robot: args.pair.robot.clone(),
+        perturb: args.pair.perturb.clone(),
     };
     let (model, mut env_cfg) = match &args.model {
         Some(p) => load_model("--model", p)?,
@@ -125,10 +130,11 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     if let Some(r) = args.sle_regime {
         env_cfg.sle_regime = r;
     }
-    let settings = cell_args.settings(model.meta.sle_size_m)?;
+    let settings = cell_args.settings(model.meta.sle_size_m, &env_cfg)?;
     if let (Some(w), false) = (&settings.warning, args.json) {
         eprintln!("warning: {w}");
     }
+    let env_cfg = settings.env.clone();
     match &args.map {
         None => eval_sle(args, &model, &env_cfg, &settings),
         Some(spec) => {
@@ -137,6 +143,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 println!("{}", report_json(&out, &model)?);
             } else {
                 println!("model trained for L = {} m", model.meta.sle_size_m);
+                print_pair(&out.settings);
                 print_table(std::slice::from_ref(&out.report));
                 if let Some(p) = &out.picture {
                     println!("picture: {}", p.display());
@@ -232,6 +239,9 @@ fn eval_sle(
         "sle_regime": env_cfg.sle_regime.name(),
         "model_sle_size": model.meta.sle_size_m,
         "warning": settings.warning,
+        "object": settings.labels.object,
+        "robot": settings.labels.robot,
+        "perturb": settings.labels.perturb,
         "model": model.path,
         "trials": r.episodes,
         "successes": r.successes,
@@ -249,7 +259,7 @@ fn eval_sle(
     if args.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        print_sle_row(model, env_cfg, sle, &r);
+        print_sle_row(model, env_cfg, sle, &r, settings);
         if let Some(g) = &gif {
             println!("{}", g.line());
         }
@@ -272,8 +282,15 @@ fn sle_seed_base(seed: u64, trials: usize) -> Result<u64> {
 }
 
 /// The table row of an SLE evaluation.
-fn print_sle_row(model: &Model, env_cfg: &EnvConfig, sle: f32, r: &tsd_dqn::EvalResult) {
+fn print_sle_row(
+    model: &Model,
+    env_cfg: &EnvConfig,
+    sle: f32,
+    r: &tsd_dqn::EvalResult,
+    settings: &CellSettings,
+) {
     println!("model trained for L = {} m", model.meta.sle_size_m);
+    print_pair(settings);
     println!(
         "| SLE | regime | successes / trials | success rate | training episodes | mean steps |"
     );
@@ -287,6 +304,18 @@ fn print_sle_row(model: &Model, env_cfg: &EnvConfig, sle: f32, r: &tsd_dqn::Eval
         model.meta.episodes,
         r.mean_length
     );
+}
+
+/// The object, the robot and the sensing conditions of the run, on one line, unless they are
+/// the paper's box and robot with ideal sensing.
+fn print_pair(settings: &CellSettings) {
+    let l = &settings.labels;
+    if l != &tsd_sim::pair::labels_of(&EnvConfig::default()) {
+        println!(
+            "object {}, robot {}, sensing {}",
+            l.object, l.robot, l.perturb
+        );
+    }
 }
 
 /// A map evaluation: the report, the cell's settings, the picture written (if any) and the

@@ -12,7 +12,7 @@ use tsd_dqn::run::{self, ArgNames, InitModel, RunHooks, RunRequest, Settings};
 use tsd_dqn::{ConfigLayer, DqnConfig, EvalRecord, Progress};
 use tsd_sim::SleRegime;
 
-use crate::common::{check_output_file, parse_positive};
+use crate::common::{check_output_file, parse_positive, PairFlags};
 
 /// Arguments of `tsd train`.
 #[derive(Args)]
@@ -31,6 +31,8 @@ pub struct TrainArgs {
     /// `buildings` preset, else `empty`.
     #[arg(long, value_parser = parse_regime)]
     sle_regime: Option<SleRegime>,
+    #[command(flatten)]
+    pair: PairFlags,
     /// A TOML file of DQN settings (cleanrl names) over the preset; flags override it.
     #[arg(long)]
     config: Option<PathBuf>,
@@ -169,6 +171,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         },
         sle_size: args.sle_size.map(f64::from),
         sle_regime: args.sle_regime,
+        pair: args.pair.args(),
         out: Some(args.out.clone()),
         resume: args.resume,
         init_model: args.init_model.as_deref().map(init_model).transpose()?,

@@ -3,9 +3,63 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
+use clap::Args;
 use tsd_decomp::{load_ros_map, DecompConfig, Map, RosImportConfig, Vec2};
 use tsd_dqn::Model;
+use tsd_sim::pair::PairArgs;
 use tsd_sim::EnvConfig;
+
+/// `--object`, `--robot` and `--perturb` of `tsd eval` and `tsd train`: the text forms, checked
+/// by tsd-sim's one parser ([`PairArgs::resolve`]) as the flags are read, passed down as given.
+#[derive(Args, Clone, Debug, Default)]
+pub struct PairFlags {
+    /// The pushed object: box:SIDE (a square box, e.g. box:0.55), rect:LENGTHxWIDTH (e.g.
+    /// rect:0.6x0.3) or cylinder:DIAMETER (e.g. cylinder:0.4), in metres, each with an optional
+    /// ,mass=KG,friction=MU (e.g. box:0.5,mass=2.0). Default: the paper's box:0.4 (0.5 kg,
+    /// friction 0.5); for `tsd eval`, the model's own.
+    #[arg(long, value_name = "SPEC", value_parser = parse_object)]
+    pub object: Option<String>,
+    /// The robot: a built-in profile (paper, tb3_burger, tb3_waffle_pi; see `tsd robots`) or
+    /// a profile file (TOML). Default: paper; for `tsd eval`, the model's own.
+    #[arg(long, value_name = "NAME|FILE", value_parser = parse_robot)]
+    pub robot: Option<String>,
+    /// Sensing and actuation conditions: a named set (none, realistic: lidar noise, lost
+    /// returns, jitter, delay, velocity tracking, box-pose noise) or a TOML file of their
+    /// fields. Default: none.
+    #[arg(long, value_name = "NAME|FILE", value_parser = parse_perturb)]
+    pub perturb: Option<String>,
+}
+
+impl PairFlags {
+    /// The flags as tsd-sim's [`PairArgs`].
+    pub fn args(&self) -> PairArgs {
+        PairArgs {
+            object: self.object.clone(),
+            robot: self.robot.clone(),
+            perturb: self.perturb.clone(),
+        }
+    }
+}
+
+/// Check `--object` with tsd-sim's parser; the text as given.
+pub fn parse_object(s: &str) -> Result<String, String> {
+    check_pair(PairArgs::new(Some(s), None, None))
+}
+
+/// Check `--robot` (a profile's name or file) with tsd-sim's resolver; the text as given.
+pub fn parse_robot(s: &str) -> Result<String, String> {
+    check_pair(PairArgs::new(None, Some(s), None))
+}
+
+/// Check `--perturb` (a named set or a file) with tsd-sim's resolver; the text as given.
+pub fn parse_perturb(s: &str) -> Result<String, String> {
+    check_pair(PairArgs::new(None, None, Some(s)))
+}
+
+fn check_pair(args: PairArgs) -> Result<String, String> {
+    args.resolve().map_err(|e| e.to_string())?;
+    Ok(args.object.or(args.robot).or(args.perturb).unwrap_or_default())
+}
 
 /// Parse `X,Y` (metres).
 pub fn parse_point(s: &str) -> Result<Vec2, String> {

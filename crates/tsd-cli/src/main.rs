@@ -13,6 +13,7 @@ mod cmd_export;
 mod cmd_import;
 mod cmd_maps;
 mod cmd_reproduce;
+mod cmd_robots;
 mod cmd_soup;
 mod cmd_train;
 mod common;
@@ -45,6 +46,8 @@ enum Command {
     Bench(cmd_bench::BenchArgs),
     /// List the bundled maps with their size and default task.
     Maps(cmd_maps::MapsArgs),
+    /// List the built-in robot profiles (--robot NAME): footprint, mass, limits, lidar.
+    Robots(cmd_robots::RobotsArgs),
     /// Convert a ROS map_server occupancy grid (YAML + PGM/PNG) into a map file.
     ImportMap(cmd_import::ImportArgs),
     /// Export a model's Q-network as an ONNX file (docs/deploy.md).
@@ -77,6 +80,7 @@ fn main() {
         Command::Reproduce(a) => cmd_reproduce::run(&a),
         Command::Bench(a) => cmd_bench::run(&a),
         Command::Maps(a) => cmd_maps::run(&a),
+        Command::Robots(a) => cmd_robots::run(&a),
         Command::ImportMap(a) => cmd_import::run(&a),
         Command::Export(a) => cmd_export::run(&a),
         Command::Soup(a) => cmd_soup::run(&a),

@@ -20,6 +20,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use serde_json::Value;
+use tsd_sim::pair::PairArgs;
 use tsd_sim::{EnvConfig, PushEnv, SleRegime};
 
 use crate::run_folder::{self, FolderInUse, CHECKPOINT_FILE};
@@ -41,6 +42,15 @@ pub struct ArgNames {
 }
 
 impl ArgNames {
+    /// The names of the object, the robot and the sensing conditions' arguments.
+    pub fn pair_names(&self) -> &'static str {
+        if self.out == "--out" {
+            "--object, --robot and --perturb"
+        } else {
+            "object, robot and perturb"
+        }
+    }
+
     /// `tsd train`'s flags.
     pub const CLI: ArgNames = ArgNames {
         sle_size: "--sle-size",
@@ -137,6 +147,11 @@ pub struct RunRequest {
     pub sle_size: Option<f64>,
     /// What the SLE's resets draw (`None`: [`default_regime`]).
     pub sle_regime: Option<SleRegime>,
+    /// The object, the robot and the sensing conditions to train with (each `None`: the
+    /// paper's box, the `paper` robot, no perturbation), laid over the default environment
+    /// ([`PairArgs::apply_env`]); recorded in `config.toml` and the model's metadata through
+    /// the environment configuration.
+    pub pair: PairArgs,
     /// The run folder (`None`: nothing is written, no checkpoint kept).
     pub out: Option<PathBuf>,
     /// Continue the run in `out` from its checkpoint.
@@ -247,15 +262,28 @@ pub fn prepare(req: RunRequest) -> Result<PreparedRun, RunError> {
         )));
     }
     let cfg = req.settings.resolve()?;
-    let env_cfg = EnvConfig {
+    let mut env_cfg = EnvConfig {
         sle_regime: req
             .sle_regime
             .unwrap_or_else(|| default_regime(&req.settings.preset)),
         ..EnvConfig::default()
     };
     let resumed = if req.resume {
-        Some(resumed_sle(req.out.as_deref(), n)?)
+        let (sle, text) = resumed_run(req.out.as_deref(), n)?;
+        if !req.pair.is_empty() {
+            return Err(RunError::Refused(format!(
+                "{}: the run keeps the object, the robot and the sensing conditions it was \
+                 started with: drop {}",
+                n.resume,
+                n.pair_names()
+            )));
+        }
+        if let Some(run_env) = run_env_config(&text) {
+            keep_pair(&run_env, &mut env_cfg);
+        }
+        Some(sle)
     } else {
+        req.pair.apply_env(&mut env_cfg).map_err(DqnError::from)?;
         None
     };
     let sle = sle_side(&req, resumed)?;
@@ -293,9 +321,29 @@ pub fn prepare(req: RunRequest) -> Result<PreparedRun, RunError> {
     })
 }
 
+/// The environment configuration a run folder's `config.toml` records (its `env` table),
+/// if it has a readable one.
+fn run_env_config(config_toml: &str) -> Option<EnvConfig> {
+    let v: toml::Value = toml::from_str(config_toml).ok()?;
+    v.get("env")?.clone().try_into().ok()
+}
+
+/// Copy the object, the robot's settings and the sensing conditions of `from` into `to`.
+fn keep_pair(from: &EnvConfig, to: &mut EnvConfig) {
+    to.physics.object = from.physics.object;
+    to.physics.robot_footprint = from.physics.robot_footprint;
+    to.physics.robot_mass_kg = from.physics.robot_mass_kg;
+    to.actions = from.actions.clone();
+    to.n_rays = from.n_rays;
+    to.lidar_min_range_m = from.lidar_min_range_m;
+    to.lidar_range_m = from.lidar_range_m;
+    to.control_period_s = from.control_period_s;
+    to.sensing = from.sensing.clone();
+}
+
 /// The SLE side of the run in `out` that `resume` continues (its `config.toml`'s), once its
-/// checkpoint is known to exist.
-fn resumed_sle(out: Option<&Path>, n: ArgNames) -> Result<f64, RunError> {
+/// checkpoint is known to exist, with the text of that `config.toml`.
+fn resumed_run(out: Option<&Path>, n: ArgNames) -> Result<(f64, String), RunError> {
     let Some(out) = out else {
         return Err(RunError::Refused(format!(
             "{} needs {}: the run folder to continue",
@@ -317,13 +365,14 @@ fn resumed_sle(out: Option<&Path>, n: ArgNames) -> Result<f64, RunError> {
             e,
         )
     })?;
-    run_folder::run_sle_size(&text).ok_or_else(|| {
+    let sle = run_folder::run_sle_size(&text).ok_or_else(|| {
         RunError::Refused(format!(
             "{}: {} has no sle_size_m: the SLE side of the run is unknown",
             n.resume,
             path.display()
         ))
-    })
+    })?;
+    Ok((sle, text))
 }
 
 /// The SLE side: the request's, else the initial model's, else the resumed run's; a request
@@ -488,6 +537,12 @@ impl PreparedRun {
         self.sle
     }
 
+    /// The environment configuration the run trains with (the object, the robot and the
+    /// sensing conditions in it).
+    pub fn env_config(&self) -> &EnvConfig {
+        &self.env_cfg
+    }
+
     /// Train on the calling thread until solved, out of budget or stopped, then finish.
     pub fn train(mut self, hooks: &mut dyn RunHooks) -> Result<RunOutcome, RunError> {
         let mut rec = Recorder {
@@ -550,5 +605,64 @@ impl PreparedRun {
             config: self.cfg,
             out: self.out,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn request(pair: PairArgs) -> RunRequest {
+        RunRequest {
+            settings: Settings::preset("fast"),
+            sle_size: Some(6.0),
+            sle_regime: None,
+            pair,
+            out: None,
+            resume: false,
+            init_model: None,
+            model_out: None,
+            stop: None,
+            names: ArgNames::PYTHON,
+        }
+    }
+
+    #[test]
+    fn the_pair_enters_the_training_environment() {
+        let run = prepare(request(PairArgs::default())).unwrap();
+        assert_eq!(run.env_config(), &EnvConfig::default());
+        let pair = PairArgs::new(Some("rect:0.6x0.3"), Some("tb3_waffle_pi"), Some("realistic"));
+        let run = prepare(request(pair.clone())).unwrap();
+        let mut want = EnvConfig::default();
+        pair.apply_env(&mut want).unwrap();
+        assert_eq!(run.env_config(), &want);
+        assert_eq!(
+            run.env_config().actions,
+            tsd_sim::robot::RobotProfile::builtin("tb3_waffle_pi")
+                .unwrap()
+                .actions()
+        );
+    }
+
+    #[test]
+    fn a_bad_pair_is_refused_naming_the_value() {
+        for (pair, words) in [
+            (PairArgs::new(Some("box:-1"), None, None), "box:-1"),
+            (PairArgs::new(None, Some("roomba"), None), "roomba"),
+            (PairArgs::new(None, None, Some("stormy")), "stormy"),
+        ] {
+            let e = prepare(request(pair)).err().expect("refused").to_string();
+            assert!(e.contains(words), "{e}");
+        }
+    }
+
+    #[test]
+    fn the_default_pair_leaves_every_built_in_models_environment_alone() {
+        for name in crate::resolve::built_in_names() {
+            let (_, env) = crate::resolve::load_with_env(Path::new(name)).unwrap();
+            let mut cfg = env.clone();
+            tsd_sim::Pair::default().apply_env(&mut cfg);
+            assert_eq!(cfg, env, "{name}: the paper pair is the shipped models' own");
+        }
     }
 }

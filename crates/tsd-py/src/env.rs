@@ -37,6 +37,40 @@ pub fn env_config(config_json: Option<&str>) -> PyResult<EnvConfig> {
     Ok(cfg)
 }
 
+/// The environment configuration (JSON text) of `config` (JSON of `EnvConfig` fields, missing
+/// fields taking their defaults) with the object, the robot and the sensing conditions given
+/// laid over it (tsd-sim's `PairArgs::apply_env`: `object` `box:0.55`, `rect:0.6x0.3`,
+/// `cylinder:0.4`, optionally `,mass=KG,friction=MU`; `robot` a profile's name or TOML file;
+/// `perturb` a named set of sensing conditions or a TOML file; None keeps `config`'s) and the
+/// SLE regime (`empty` or `buildings`). What the Gymnasium environments build their native
+/// environments and spaces from.
+#[pyfunction]
+#[pyo3(signature = (config = None, object = None, robot = None, perturb = None, sle_regime = None))]
+pub fn resolve_env_config(
+    config: Option<&str>,
+    object: Option<String>,
+    robot: Option<String>,
+    perturb: Option<String>,
+    sle_regime: Option<&str>,
+) -> PyResult<String> {
+    let mut cfg = env_config(config)?;
+    tsd_sim::pair::PairArgs {
+        object,
+        robot,
+        perturb,
+    }
+    .apply_env(&mut cfg)
+    .map_err(sim_err)?;
+    if let Some(r) = sle_regime {
+        cfg.sle_regime = r
+            .parse()
+            .map_err(|e: String| config_err("sle_regime", format!("{r:?}"), &e))?;
+    }
+    cfg.validate().map_err(sim_err)?;
+    serde_json::to_string(&cfg)
+        .map_err(|e| ConfigError::new_err(format!("cannot serialise the config: {e}")))
+}
+
 /// The observation of an environment of configuration `config` (JSON of `EnvConfig` fields, as
 /// `PushEnv(config=...)` takes), element by element, as JSON text: a list of objects with
 /// `index`, `name`, `meaning`, `scale_m` (the divisor of a length, or null), `min` and `max`

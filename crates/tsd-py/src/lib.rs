@@ -15,7 +15,7 @@ mod _tsd {
     use pyo3::prelude::*;
 
     #[pymodule_export]
-    use crate::env::{observation_elements, PyPushEnv};
+    use crate::env::{observation_elements, resolve_env_config, PyPushEnv};
     #[pymodule_export]
     use crate::errors::{
         ActionError, ConfigError, MapError, ModelError, PlanError, ResetNeeded, SimError, TsdError,
@@ -25,7 +25,7 @@ mod _tsd {
     #[pymodule_export]
     use crate::plan::{decompose, default_max_subgoal_distance, PyPlan};
     #[pymodule_export]
-    use crate::policy::{builtin_models, evaluate, export_onnx, soup, PyPolicy};
+    use crate::policy::{builtin_models, evaluate, export_onnx, robots, soup, PyPolicy};
     #[pymodule_export]
     use crate::train::{train, train_config};
     #[pymodule_export]

@@ -220,9 +220,12 @@ pub fn default_max_subgoal_distance(sle_size: f64) -> PyResult<f64> {
 /// sub-goals at most `max_subgoal_distance` apart (paper Algorithms 2–4). `start` and `goal`
 /// default to the map's task; `sle_size` to `DEFAULT_SLE_SIZE_M` (12 m),
 /// `max_subgoal_distance` to `default_max_subgoal_distance(sle_size)`: the defaults of
-/// `tsd decompose`, which gives the same plan.
+/// `tsd decompose`, which gives the same plan. `object` (`box:0.55`, `rect:0.6x0.3`,
+/// `cylinder:0.4`, optionally `,mass=KG,friction=MU`) and `robot` (a profile's name or a
+/// TOML file) set the clearances (default: the paper's box and robot), as `tsd decompose
+/// --object --robot`.
 #[pyfunction]
-#[pyo3(signature = (map, start = None, goal = None, sle_size = None, max_subgoal_distance = None, clearance = None, cell = None))]
+#[pyo3(signature = (map, start = None, goal = None, sle_size = None, max_subgoal_distance = None, clearance = None, cell = None, object = None, robot = None))]
 #[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
 pub fn decompose(
     py: Python<'_>,
@@ -233,7 +236,14 @@ pub fn decompose(
     max_subgoal_distance: Option<f64>,
     clearance: Option<f64>,
     cell: Option<f64>,
+    object: Option<String>,
+    robot: Option<String>,
 ) -> PyResult<PyPlan> {
+    let pair = tsd_sim::pair::PairArgs {
+        object,
+        robot,
+        perturb: None,
+    };
     let map = map.into_map()?;
     let (start, goal) = task_points(&map, start, goal)?;
     let sle_size = sle_size.unwrap_or(f64::from(tsd_decomp::DEFAULT_SLE_SIZE_M));
@@ -241,21 +251,28 @@ pub fn decompose(
         Some(d) => d,
         None => default_max_subgoal_distance(sle_size)?,
     };
-    let cfg = decomp_config(sle_size, max_subgoal_distance, clearance, cell)?;
+    let cfg = decomp_config(&pair, sle_size, max_subgoal_distance, clearance, cell)?;
     let plan = py
         .detach(|| tsd_decomp::decompose(&map, start, goal, &cfg))
         .map_err(decomp_err)?;
     Ok(PyPlan { inner: plan })
 }
 
-/// The decomposition configuration from Python arguments (validated by the Rust side).
+/// The decomposition configuration from Python arguments (validated by the Rust side): the
+/// clearances of the object and the robot of `pair`, then `clearance` and `cell`.
 pub fn decomp_config(
+    pair: &tsd_sim::pair::PairArgs,
     sle_size: f64,
     max_subgoal_distance: f64,
     clearance: Option<f64>,
     cell: Option<f64>,
 ) -> PyResult<DecompConfig> {
-    let mut cfg = DecompConfig::new(sle_size as f32, max_subgoal_distance as f32);
+    let mut cfg = pair
+        .decomp_config(DecompConfig::new(
+            sle_size as f32,
+            max_subgoal_distance as f32,
+        ))
+        .map_err(crate::errors::sim_err)?;
     if let Some(c) = clearance {
         cfg.clearance_m = positive_arg("clearance", c)?;
     }

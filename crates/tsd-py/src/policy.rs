@@ -429,12 +429,15 @@ pub(crate) fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, E
 /// With `paper=True`, the paper's pipeline exactly (its planner, its runner, the empty-SLE
 /// models), as `tsd reproduce`. With `gif`, trial `gif_trial` is replayed from its seed and
 /// written there as an animated GIF (a frame every `gif_every` steps; `tsd eval --gif`), the
-/// report's `gif` entry saying whether the replay ended as the evaluated trial. Returns the
-/// report as a dict, with the fields of `tsd eval --json` (`model`, `model_sle_size`, and
-/// `warning` when L is not the model's own; `picture` is always None).
+/// report's `gif` entry saying whether the replay ended as the evaluated trial. `object`,
+/// `robot` and `perturb` are `tsd eval`'s `--object`, `--robot` and `--perturb` (default: the
+/// model's object and robot, no perturbation). Returns the report as a dict, with the fields
+/// of `tsd eval --json` (`model`, `model_sle_size`, `object`, `robot`, `perturb`, and
+/// `warning` when L, the object or the robot is not the model's own; `picture` is always
+/// None).
 #[pyfunction]
 #[pyo3(
-    signature = (map, model = None, sle_size = None, max_subgoal_distance = None, trials = 200, seed = 0, start = None, goal = None, subgoal_radius = tsd_sim::runner::DEFAULT_SUBGOAL_RADIUS_M as f64, subgoal_budget = tsd_sim::runner::DEFAULT_BUDGET_PER_SUBGOAL, keep_trials = false, runner = None, models = None, paper = false, tsd = true, gif = None, gif_trial = 0, gif_every = None)
+    signature = (map, model = None, sle_size = None, max_subgoal_distance = None, trials = 200, seed = 0, start = None, goal = None, subgoal_radius = tsd_sim::runner::DEFAULT_SUBGOAL_RADIUS_M as f64, subgoal_budget = tsd_sim::runner::DEFAULT_BUDGET_PER_SUBGOAL, keep_trials = false, runner = None, models = None, paper = false, tsd = true, gif = None, gif_trial = 0, gif_every = None, object = None, robot = None, perturb = None)
 )]
 #[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
 pub fn evaluate<'py>(
@@ -457,6 +460,9 @@ pub fn evaluate<'py>(
     gif: Option<PathBuf>,
     gif_trial: usize,
     gif_every: Option<u32>,
+    object: Option<String>,
+    robot: Option<String>,
+    perturb: Option<String>,
 ) -> PyResult<Bound<'py, PyAny>> {
     if trials == 0 {
         return Err(config_err("trials", trials, "must be at least 1"));
@@ -487,6 +493,9 @@ pub fn evaluate<'py>(
         paper,
         models,
         runner,
+        object,
+        robot,
+        perturb,
     };
     let subgoal_radius = positive_arg("subgoal_radius", subgoal_radius)?;
     let map = map.into_map()?;
@@ -494,8 +503,11 @@ pub fn evaluate<'py>(
         Some(m) => m,
         None => ModelArg::Path(PathBuf::from(cell_args.default_model().map_err(sim_err)?)),
     };
-    let (model, env_cfg) = load_policy(py, model)?;
-    let settings = cell_args.settings(model.meta.sle_size_m).map_err(sim_err)?;
+    let (model, model_env) = load_policy(py, model)?;
+    let settings = cell_args
+        .settings(model.meta.sle_size_m, &model_env)
+        .map_err(sim_err)?;
+    let env_cfg = settings.env.clone();
     let (start, goal) = task_points(&map, start, goal)?;
     let cfg = EvalConfig {
         trials,
@@ -659,4 +671,19 @@ fn gif_entry(
         "seed": r.seed, "steps": r.outcome.steps, "success": r.outcome.success,
         "replay_matches_evaluation": r.matches(&report.trial_results[trial]),
     }))
+}
+
+/// The built-in robot profiles (`robot=` names, `tsd robots --json`), each a dict of every
+/// field of the profile (`name`, `description`, `footprint`, `mass_kg`, `max_v_mps`,
+/// `max_omega_radps`, `action_v_mps`, `action_omega_radps`, `lidar`, `control_period_s`),
+/// with the five `actions` as `[v, ω]` pairs and `footprint_text` in words.
+#[pyfunction]
+pub fn robots(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    let list: Vec<tsd_sim::pair::RobotSummary> = tsd_sim::robot::RobotProfile::builtins()
+        .iter()
+        .map(tsd_sim::pair::RobotSummary::of)
+        .collect();
+    let text = serde_json::to_string(&list)
+        .map_err(|e| ConfigError::new_err(format!("cannot serialise the profiles: {e}")))?;
+    py.import("json")?.call_method1("loads", (text,))
 }

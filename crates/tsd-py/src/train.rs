@@ -248,8 +248,8 @@ fn returned<'py>(py: Python<'py>, outcome: RunOutcome) -> PyResult<(PyPolicy, Bo
 /// `(Policy, report dict)`. See `tsd.train` (python/tsd/training.py) for the arguments.
 #[pyfunction]
 #[pyo3(
-    signature = (sle_size = None, preset = "fast", config = None, seed = None, total_timesteps = None, max_episodes = None, out = None, resume = false, init_model = None, sle_regime = None, callback = None),
-    text_signature = "(sle_size=None, preset='fast', config=None, seed=None, total_timesteps=None, max_episodes=None, out=None, resume=False, init_model=None, sle_regime=None, callback=None)"
+    signature = (sle_size = None, preset = "fast", config = None, seed = None, total_timesteps = None, max_episodes = None, out = None, resume = false, init_model = None, sle_regime = None, callback = None, object = None, robot = None, perturb = None),
+    text_signature = "(sle_size=None, preset='fast', config=None, seed=None, total_timesteps=None, max_episodes=None, out=None, resume=False, init_model=None, sle_regime=None, callback=None, object=None, robot=None, perturb=None)"
 )]
 #[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
 pub fn train<'py>(
@@ -265,6 +265,9 @@ pub fn train<'py>(
     init_model: Option<ModelArg>,
     sle_regime: Option<String>,
     callback: Option<Py<PyAny>>,
+    object: Option<String>,
+    robot: Option<String>,
+    perturb: Option<String>,
 ) -> PyResult<(PyPolicy, Bound<'py, PyAny>)> {
     if let Some(cb) = &callback {
         if !cb.bind(py).is_callable() {
@@ -283,6 +286,11 @@ pub fn train<'py>(
         settings: settings(preset, config.as_ref(), seed, total_timesteps, max_episodes)?,
         sle_size,
         sle_regime,
+        pair: tsd_sim::pair::PairArgs {
+            object,
+            robot,
+            perturb,
+        },
         out,
         resume,
         init_model: init_model.map(|m| self::init_model(py, m)).transpose()?,

@@ -267,12 +267,62 @@ fn robot_text(cfg: &EnvConfig) -> String {
     )
 }
 
+/// A robot profile as `tsd robots --json` and Python's `tsd.robots()` give it: the profile's
+/// fields, the actions' v and ω resolved and the five actions as `(v, ω)` pairs.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RobotSummary {
+    /// The profile's name.
+    pub name: String,
+    /// One line on what it is.
+    pub description: String,
+    /// The footprint.
+    pub footprint: tsd_decomp::Footprint,
+    /// The footprint in words (`disc r 0.105 m`, `rect 0.281 × 0.306 m`).
+    pub footprint_text: String,
+    /// Mass, kg.
+    pub mass_kg: f32,
+    /// Maximum linear velocity, m/s.
+    pub max_v_mps: f32,
+    /// Maximum angular velocity, rad/s.
+    pub max_omega_radps: f32,
+    /// The driving actions' forward speed, m/s.
+    pub action_v_mps: f32,
+    /// The turning actions' turn rate, rad/s.
+    pub action_omega_radps: f32,
+    /// The five actions, `(v, ω)`.
+    pub actions: Vec<(f32, f32)>,
+    /// The lidar.
+    pub lidar: crate::robot::LidarSpec,
+    /// One action is held this long, s.
+    pub control_period_s: f32,
+}
+
+impl RobotSummary {
+    /// The summary of `p`.
+    pub fn of(p: &RobotProfile) -> RobotSummary {
+        RobotSummary {
+            name: p.name.clone(),
+            description: p.description.clone(),
+            footprint: p.footprint,
+            footprint_text: p.footprint.to_string(),
+            mass_kg: p.mass_kg,
+            max_v_mps: p.max_v_mps,
+            max_omega_radps: p.max_omega_radps,
+            action_v_mps: p.action_v(),
+            action_omega_radps: p.action_omega(),
+            actions: p.actions(),
+            lidar: p.lidar.clone(),
+            control_period_s: p.control_period_s,
+        }
+    }
+}
+
 /// Whether `cfg`'s observation carries the object's descriptor (an `object_descriptor: true`
 /// setting, in configurations that have one).
 fn has_object_descriptor(cfg: &EnvConfig) -> bool {
-    serde_json::to_value(cfg)
+    toml::Table::try_from(cfg)
         .ok()
-        .and_then(|v| v.get("object_descriptor").and_then(|d| d.as_bool()))
+        .and_then(|t| t.get("object_descriptor").and_then(toml::Value::as_bool))
         .unwrap_or(false)
 }
 
@@ -359,5 +409,16 @@ mod tests {
             .decomp_config(base.clone())
             .unwrap();
         assert!(big.min_clearance_m > base.min_clearance_m, "{big:?}");
+    }
+}
+
+#[cfg(test)]
+mod descriptor_tests {
+    use super::*;
+
+    #[test]
+    fn todays_configurations_have_no_object_descriptor() {
+        assert!(toml::Table::try_from(EnvConfig::default()).is_ok());
+        assert!(!has_object_descriptor(&EnvConfig::default()));
     }
 }
