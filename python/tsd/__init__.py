@@ -42,6 +42,7 @@ from tsd._tsd import (
     export_onnx,
     load_map,
     maps,
+    robots,
     soup,
 )
 from tsd.env import PushBoxEnv, TransportEnv, jsonable
@@ -76,6 +77,7 @@ __all__ = [
     "jsonable",
     "load_map",
     "maps",
+    "robots",
     "soup",
     "train",
     "train_config",

@@ -166,10 +166,14 @@ def decompose(
     max_subgoal_distance: float | None = None,
     clearance: float | None = None,
     cell: float | None = None,
+    object: str | None = None,
+    robot: str | None = None,
 ) -> Plan:
     """Decompose the task start → goal of a map (paper Algorithms 2–4); by default with
     ``sle_size = DEFAULT_SLE_SIZE_M`` and ``default_max_subgoal_distance(sle_size)``, as
-    ``tsd decompose``."""
+    ``tsd decompose``. ``object`` (``"box:0.55"``, ``"rect:0.6x0.3"``, ``"cylinder:0.4"``,
+    optionally ``",mass=KG,friction=MU"``) and ``robot`` (a profile's name or TOML file) set
+    the clearances, as ``tsd decompose --object --robot``."""
 
 def default_max_subgoal_distance(sle_size: float) -> float:
     """The default d_max for an SLE side, m: ``min(sle_size / 2, 4)``."""
@@ -321,13 +325,33 @@ def evaluate(
     gif: _Path | None = None,
     gif_trial: int = 0,
     gif_every: int | None = None,
+    object: str | None = None,
+    robot: str | None = None,
+    perturb: str | None = None,
 ) -> dict[str, Any]:
     """Run the map evaluation protocol of ``tsd eval`` with its defaults (L: the model's own,
     12 m without a model; d_max = min(L/2, 4 m); the ``buildings`` runner and models);
     ``tsd=False`` is the "without TSD" baseline, ``paper=True`` the paper's pipeline exactly.
-    The report has the fields of ``tsd eval --json`` (``model``, ``model_sle_size``,
-    ``warning``, ``picture``). With ``gif``, trial ``gif_trial`` is replayed and written there
+    ``object``, ``robot`` and ``perturb`` are ``--object``, ``--robot`` and ``--perturb``
+    (default: the model's object and robot, no perturbation). The report has the fields of
+    ``tsd eval --json`` (``model``, ``model_sle_size``, ``object``, ``robot``, ``perturb``,
+    ``warning``, ``picture``); an object or robot other than the model's is also a
+    ``UserWarning``. With ``gif``, trial ``gif_trial`` is replayed and written there
     as an animated GIF (``tsd eval --gif``)."""
+
+def resolve_env_config(
+    config: str | None = None,
+    object: str | None = None,
+    robot: str | None = None,
+    perturb: str | None = None,
+    sle_regime: str | None = None,
+) -> str:
+    """The environment configuration (JSON) of ``config`` with the object, the robot, the
+    sensing conditions and the SLE regime given laid over it (None keeps ``config``'s)."""
+
+def robots() -> list[dict[str, Any]]:
+    """The built-in robot profiles (``tsd robots --json``), each a dict of its fields with
+    the five ``actions`` as ``[v, ω]`` pairs."""
 
 def observation_elements(config: str | None = None) -> str:
     """The observation of an environment of configuration ``config`` (JSON of ``EnvConfig``
@@ -346,6 +370,9 @@ def train(
     init_model: Policy | _Path | None = None,
     sle_regime: str | None = None,
     callback: Callable[[dict[str, Any]], Any] | None = None,
+    object: str | None = None,
+    robot: str | None = None,
+    perturb: str | None = None,
 ) -> tuple[Policy, dict[str, Any]]:
     """Train a DQN in the SLE as ``tsd train`` (the GIL released); the report as a dict. See
     ``tsd.train`` for the arguments."""

@@ -128,6 +128,39 @@ def _config_json(cfg: dict[str, Any]) -> str:
         raise ConfigError(f"invalid config = {cfg!r}: {e}") from None
 
 
+def _pair_config(
+    config: dict[str, Any] | None,
+    n_rays: int | None,
+    max_steps: int | None,
+    lidar_noise_std: float | None,
+    *,
+    object: str | None = None,
+    robot: str | None = None,
+    perturb: str | None = None,
+    sle_regime: str | None = None,
+) -> str:
+    """The native ``EnvConfig`` as JSON: ``config``, the object, robot and sensing conditions
+    and the SLE regime laid over it by the native core (``_tsd.resolve_env_config``, the one
+    reader of their text forms), then the explicit shortcuts on top."""
+    if config is not None and not isinstance(config, dict):
+        raise ConfigError(f"invalid config = {config!r}: must be a dict of EnvConfig fields")
+    for name, value in (
+        ("object", object),
+        ("robot", robot),
+        ("perturb", perturb),
+        ("sle_regime", sle_regime),
+    ):
+        if value is not None and not isinstance(value, str):
+            raise ConfigError(f"invalid {name} = {value!r}: must be a string or None")
+    base = _config_json(dict(config or {}))
+    if object is not None or robot is not None or perturb is not None or sle_regime is not None:
+        base = _tsd.resolve_env_config(
+            base, object=object, robot=robot, perturb=perturb, sle_regime=sle_regime
+        )
+    cfg = _merge_config(json.loads(base), n_rays, max_steps, lidar_noise_std)
+    return _config_json(cfg)
+
+
 def observation_space(config_json: str | None, map_bounds: tuple[Any, Any]) -> spaces.Box:
     """The observation space of an environment of configuration ``config_json`` (JSON of its
     native configuration) on a map with bounds ``(min, max)``.
@@ -256,6 +289,16 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
     - ``sle_size``: side of the square, m (≥ 3; the paper trains at 6, 8 and 12).
     - ``n_rays``, ``max_steps``, ``lidar_noise_std``: shortcuts for the native configuration.
     - ``config``: a dict of native ``EnvConfig`` fields (e.g. ``{"actions": [[0.3, 0.0], ...]}``).
+    - ``object``: the pushed object, ``"box:0.55"``, ``"rect:0.6x0.3"`` or ``"cylinder:0.4"``
+      (metres), each with an optional ``",mass=KG,friction=MU"``; ``robot``: a built-in robot
+      profile (``"paper"``, ``"tb3_burger"``, ``"tb3_waffle_pi"``; :func:`tsd.robots`) or a
+      TOML profile file, which sets the actions' speeds, the footprint, the mass, the beams
+      and the control period; ``perturb``: sensing conditions, ``"none"``, ``"realistic"`` or
+      a TOML file. None keeps ``config``'s (by default the paper's box and robot, ideal
+      sensing); ``tsd eval --object --robot --perturb`` read the same forms.
+    - ``sle_regime``: what the resets draw, ``"empty"`` (the paper's square, the default) or
+      ``"buildings"`` (doors, corridors, turns, pillars, walls close to the box; the regime of
+      the ``buildings`` models), so that any trainer (e.g. Stable-Baselines3) can train in it.
     - ``render_mode``: ``None`` or ``"rgb_array"`` (``(H, W, 3)`` uint8 frames drawn in Rust).
     - ``render_width``: width of the frames, px.
     """
@@ -272,6 +315,10 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
         lidar_noise_std: float | None = None,
         config: dict[str, Any] | None = None,
         render_width: int = 480,
+        object: str | None = None,
+        robot: str | None = None,
+        perturb: str | None = None,
+        sle_regime: str | None = None,
     ) -> None:
         self._init_args: dict[str, Any] = dict(
             render_mode=render_mode,
@@ -281,11 +328,24 @@ class PushBoxEnv(gym.Env[ObsType, ActType]):
             lidar_noise_std=lidar_noise_std,
             config=config,
             render_width=render_width,
+            object=object,
+            robot=robot,
+            perturb=perturb,
+            sle_regime=sle_regime,
         )
         self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_width = check_int("render_width", render_width)
-        cfg = _merge_config(config, n_rays, max_steps, lidar_noise_std)
-        self._env = _tsd.PushEnv(sle_size=sle_size, config=_config_json(cfg))
+        cfg = _pair_config(
+            config,
+            n_rays,
+            max_steps,
+            lidar_noise_std,
+            object=object,
+            robot=robot,
+            perturb=perturb,
+            sle_regime=sle_regime,
+        )
+        self._env = _tsd.PushEnv(sle_size=sle_size, config=cfg)
         self.sle_size = float(sle_size)
         self.observation_space = cast(
             "spaces.Space[ObsType]", observation_space(self._env.config, self._env.map.bounds)
@@ -432,6 +492,9 @@ class TransportEnv(gym.Env[ObsType, ActType]):
       :func:`tsd.env.best_allowed_action` picks a policy's best of them as ``tsd.evaluate``
       does). Both are the native runner, ``tsd_sim::Transport``.
     - ``n_rays``, ``lidar_noise_std``, ``config``: the native configuration, as in PushBox.
+    - ``object``, ``robot``, ``perturb``: the object, the robot and the sensing conditions, as
+      in PushBox; the plan keeps the clearances of the object and the robot (as
+      ``tsd.decompose(object=, robot=)``).
     - ``render_mode``: ``None`` or ``"rgb_array"``; ``render_width``: frame width, px.
     """
 
@@ -453,6 +516,9 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         config: dict[str, Any] | None = None,
         render_width: int = 640,
         runner: str = "paper",
+        object: str | None = None,
+        robot: str | None = None,
+        perturb: str | None = None,
     ) -> None:
         self._init_args: dict[str, Any] = dict(
             render_mode=render_mode,
@@ -468,6 +534,9 @@ class TransportEnv(gym.Env[ObsType, ActType]):
             config=config,
             render_width=render_width,
             runner=runner,
+            object=object,
+            robot=robot,
+            perturb=perturb,
         )
         if runner not in ("paper", "buildings"):
             raise ConfigError(f"invalid runner = {runner!r}: expected 'paper' or 'buildings'")
@@ -488,8 +557,10 @@ class TransportEnv(gym.Env[ObsType, ActType]):
         )
         the_map = map if isinstance(map, Map) else _tsd.load_map(map)
         self.map = the_map
-        cfg = _merge_config(config, n_rays, None, lidar_noise_std)
-        self._env = _tsd.PushEnv(map=the_map, config=_config_json(cfg))
+        cfg = _pair_config(
+            config, n_rays, None, lidar_noise_std, object=object, robot=robot, perturb=perturb
+        )
+        self._env = _tsd.PushEnv(map=the_map, config=cfg)
         self.plan: Plan | None
         if isinstance(max_subgoal_distance, str) and max_subgoal_distance != "auto":
             raise ConfigError(
@@ -516,6 +587,8 @@ class TransportEnv(gym.Env[ObsType, ActType]):
                 max_subgoal_distance=(
                     None if max_subgoal_distance == "auto" else max_subgoal_distance
                 ),
+                object=object,
+                robot=robot,
             )
             self.start = self.plan.start
             # The native runner keeps the plan; every reset starts from it (a re-plan lasts

@@ -186,6 +186,9 @@ def train(
     init_model: None | _tsd.Policy | str | os.PathLike[str] = None,
     sle_regime: str | None = None,
     progress: bool | Callable[[dict[str, Any]], Any] = True,
+    object: str | None = None,
+    robot: str | None = None,
+    perturb: str | None = None,
 ) -> tuple[_tsd.Policy, TrainReport]:
     """Train a DQN in the standard learning environment of side ``sle_size`` m, as
     ``tsd train``; returns ``(policy, report)``.
@@ -206,6 +209,12 @@ def train(
     - ``init_model``: start from a model's weights (a ``Policy``, a path or a shipped name).
     - ``sle_regime``: ``"empty"`` or ``"buildings"`` (default: ``buildings`` with the
       ``buildings`` preset, else ``empty``).
+    - ``object``, ``robot``, ``perturb``: the object (``"box:0.55"``, ``"rect:0.6x0.3"``,
+      ``"cylinder:0.4"``, optionally ``",mass=KG,friction=MU"``), the robot profile (a name,
+      :func:`tsd.robots`, or a TOML file) and the sensing conditions (``"none"``,
+      ``"realistic"`` or a TOML file) to train with, as ``tsd train --object --robot
+      --perturb`` (default: the paper's box and robot, ideal sensing); recorded in the model's
+      metadata. A resumed run keeps its own: they are refused with ``resume=True``.
     - ``progress``: ``True`` shows a bar on stderr (a log line every 10 s when stderr is not a
       terminal), ``False`` nothing; a callable is called with every metrics line as a dict:
       ``type == "episode"`` (the ``Progress`` fields: episodes, env_steps, gradient_steps,
@@ -253,6 +262,9 @@ def train(
             init_model,
             sle_regime,
             callback,
+            object,
+            robot,
+            perturb,
         )
     finally:
         if bar is not None:

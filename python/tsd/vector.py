@@ -18,8 +18,7 @@ from tsd import _tsd
 from tsd._tsd import ActionError, ConfigError
 from tsd.env import (
     _check_render_mode,
-    _config_json,
-    _merge_config,
+    _pair_config,
     check_int,
     check_seed,
     native_seed,
@@ -55,7 +54,7 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
     its ``step`` raises ``ResetNeeded`` until it is ``reset``.
 
     Arguments: ``num_envs``; ``sle_size``, ``n_rays``, ``max_steps``, ``lidar_noise_std``,
-    ``config`` as in ``PushBoxEnv``; ``render_mode`` None or ``"rgb_array"`` (``render()``
+    ``config``, ``object``, ``robot``, ``perturb``, ``sle_regime`` as in ``PushBoxEnv``; ``render_mode`` None or ``"rgb_array"`` (``render()``
     returns a tuple of frames, one per sub-environment); ``render_width``.
     """
 
@@ -76,6 +75,10 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
         config: dict[str, Any] | None = None,
         render_mode: str | None = None,
         render_width: int = 480,
+        object: str | None = None,
+        robot: str | None = None,
+        perturb: str | None = None,
+        sle_regime: str | None = None,
     ) -> None:
         self._init_args: dict[str, Any] = dict(
             num_envs=num_envs,
@@ -86,16 +89,29 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
             config=config,
             render_mode=render_mode,
             render_width=render_width,
+            object=object,
+            robot=robot,
+            perturb=perturb,
+            sle_regime=sle_regime,
         )
         num_envs = check_int("num_envs", num_envs)
         self.render_mode = _check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_width = check_int("render_width", render_width)
-        cfg = _merge_config(config, n_rays, max_steps, lidar_noise_std)
-        self._native = _tsd.VectorPushEnv(num_envs, sle_size=sle_size, config=_config_json(cfg))
+        cfg = _pair_config(
+            config,
+            n_rays,
+            max_steps,
+            lidar_noise_std,
+            object=object,
+            robot=robot,
+            perturb=perturb,
+            sle_regime=sle_regime,
+        )
+        self._native = _tsd.VectorPushEnv(num_envs, sle_size=sle_size, config=cfg)
         self.num_envs = num_envs
         self.sle_size = float(sle_size)
         bounds = _tsd.Map.square(float(sle_size)).bounds
-        self.single_observation_space = observation_space(_config_json(cfg), bounds)
+        self.single_observation_space = observation_space(cfg, bounds)
         self.single_action_space = spaces.Discrete(self._native.n_actions)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)

@@ -529,6 +529,11 @@ pub fn evaluate<'py>(
         env_cfg: &env_cfg,
     };
     let value = py.detach(|| run.report(keep_trials, gif.as_deref(), gif_trial, gif_every))?;
+    if let Some(w) = &settings.pair_warning {
+        let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+        py.import("warnings")?
+            .call_method1("warn", (w.as_str(), category, 2))?;
+    }
     let text = value.to_string();
     let json = py.import("json")?;
     json.call_method1("loads", (text,))

@@ -157,6 +157,7 @@ impl CellArgs {
             ..model_env.clone()
         };
         let labels = self.pair_args().apply_env(&mut env)?;
+        let mismatch = pair_warning(model_env, &env);
         let sle = self.sle_size.unwrap_or(model_sle_m);
         let dmax = (!self.no_tsd).then(|| {
             self.max_subgoal_distance
@@ -182,7 +183,8 @@ impl CellArgs {
             decomp,
             runner,
             model_sle_size: model_sle_m,
-            warning: join_warnings(sle_warning(model_sle_m, sle), pair_warning(model_env, &env)),
+            warning: join_warnings(sle_warning(model_sle_m, sle), mismatch.clone()),
+            pair_warning: mismatch,
             env,
             labels,
         })
@@ -222,6 +224,9 @@ pub struct CellSettings {
     /// Set when L is not the model's own ([`sle_warning`]), or the object or the robot not
     /// the model's ([`crate::pair::pair_warning`]).
     pub warning: Option<String>,
+    /// The part of `warning` on the object or the robot ([`crate::pair::pair_warning`]),
+    /// which Python also raises as a `UserWarning`.
+    pub pair_warning: Option<String>,
     /// The environment of the cell: the model's, with the object, robot and sensing
     /// conditions asked for.
     pub env: EnvConfig,
