@@ -54,8 +54,9 @@ class PushBoxVectorEnv(gym.vector.VectorEnv[NDArray[np.float32], NDArray[np.int6
     its ``step`` raises ``ResetNeeded`` until it is ``reset``.
 
     Arguments: ``num_envs``; ``sle_size``, ``n_rays``, ``max_steps``, ``lidar_noise_std``,
-    ``config``, ``object``, ``robot``, ``perturb``, ``sle_regime`` as in ``PushBoxEnv``; ``render_mode`` None or ``"rgb_array"`` (``render()``
-    returns a tuple of frames, one per sub-environment); ``render_width``.
+    ``config``, ``object``, ``robot``, ``perturb``, ``sle_regime`` as in ``PushBoxEnv``;
+    ``render_mode`` None or ``"rgb_array"`` (``render()`` returns a tuple of frames, one per
+    sub-environment); ``render_width``.
     """
 
     metadata = {

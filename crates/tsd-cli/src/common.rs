@@ -58,7 +58,11 @@ pub fn parse_perturb(s: &str) -> Result<String, String> {
 
 fn check_pair(args: PairArgs) -> Result<String, String> {
     args.resolve().map_err(|e| e.to_string())?;
-    Ok(args.object.or(args.robot).or(args.perturb).unwrap_or_default())
+    Ok(args
+        .object
+        .or(args.robot)
+        .or(args.perturb)
+        .unwrap_or_default())
 }
 
 /// Parse `X,Y` (metres).

@@ -631,7 +631,11 @@ mod tests {
     fn the_pair_enters_the_training_environment() {
         let run = prepare(request(PairArgs::default())).unwrap();
         assert_eq!(run.env_config(), &EnvConfig::default());
-        let pair = PairArgs::new(Some("rect:0.6x0.3"), Some("tb3_waffle_pi"), Some("realistic"));
+        let pair = PairArgs::new(
+            Some("rect:0.6x0.3"),
+            Some("tb3_waffle_pi"),
+            Some("realistic"),
+        );
         let run = prepare(request(pair.clone())).unwrap();
         let mut want = EnvConfig::default();
         pair.apply_env(&mut want).unwrap();
@@ -662,7 +666,10 @@ mod tests {
             let (_, env) = crate::resolve::load_with_env(Path::new(name)).unwrap();
             let mut cfg = env.clone();
             tsd_sim::Pair::default().apply_env(&mut cfg);
-            assert_eq!(cfg, env, "{name}: the paper pair is the shipped models' own");
+            assert_eq!(
+                cfg, env,
+                "{name}: the paper pair is the shipped models' own"
+            );
         }
     }
 }

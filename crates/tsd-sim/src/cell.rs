@@ -391,7 +391,9 @@ mod tests {
 
     #[test]
     fn l_is_the_models_own_unless_given_and_d_max_follows_it() {
-        let s = CellArgs::default().settings(6.0, &EnvConfig::default()).unwrap();
+        let s = CellArgs::default()
+            .settings(6.0, &EnvConfig::default())
+            .unwrap();
         assert_eq!(
             (s.sle, s.dmax, s.warning.as_deref()),
             (6.0, Some(3.0), None)
@@ -534,7 +536,10 @@ mod tests {
                 "sle_size",
             ),
         ] {
-            let e = args.settings(12.0, &EnvConfig::default()).unwrap_err().to_string();
+            let e = args
+                .settings(12.0, &EnvConfig::default())
+                .unwrap_err()
+                .to_string();
             assert!(e.contains(words), "{args:?}: {e}");
         }
     }

@@ -136,7 +136,11 @@ impl PairArgs {
     pub fn resolve(&self) -> Result<GivenPair> {
         Ok(GivenPair {
             object: self.object.as_deref().map(ObjectSpec::parse).transpose()?,
-            robot: self.robot.as_deref().map(RobotProfile::resolve).transpose()?,
+            robot: self
+                .robot
+                .as_deref()
+                .map(RobotProfile::resolve)
+                .transpose()?,
             sensing: self
                 .perturb
                 .as_deref()
@@ -345,7 +349,11 @@ mod tests {
         );
         let mut d = EnvConfig::default();
         Pair::default().apply_env(&mut d);
-        assert_eq!(d, EnvConfig::default(), "the default pair is the default config");
+        assert_eq!(
+            d,
+            EnvConfig::default(),
+            "the default pair is the default config"
+        );
     }
 
     #[test]
@@ -354,18 +362,30 @@ mod tests {
         let args = PairArgs::new(Some("cylinder:0.4"), Some("tb3_burger"), Some("realistic"));
         let labels = args.apply_env(&mut cfg).unwrap();
         assert_eq!(labels.object, "cylinder:0.4,mass=0.5,friction=0.5");
-        assert_eq!((labels.robot.as_str(), labels.perturb.as_str()), ("tb3_burger", "realistic"));
+        assert_eq!(
+            (labels.robot.as_str(), labels.perturb.as_str()),
+            ("tb3_burger", "realistic")
+        );
         let mut want = EnvConfig::default();
         Pair::resolve(Some("cylinder:0.4"), Some("tb3_burger"), Some("realistic"))
             .unwrap()
             .apply_env(&mut want);
-        assert_eq!(cfg, want, "the same as Pair::resolve + apply_env over the default");
+        assert_eq!(
+            cfg, want,
+            "the same as Pair::resolve + apply_env over the default"
+        );
         // Over that, only the object: the robot and the conditions stay.
         let labels = PairArgs::new(Some("box:0.55"), None, None)
             .apply_env(&mut cfg)
             .unwrap();
-        assert_eq!(cfg.actions, RobotProfile::builtin("tb3_burger").unwrap().actions());
-        assert_eq!((labels.robot.as_str(), labels.perturb.as_str()), ("tb3_burger", "realistic"));
+        assert_eq!(
+            cfg.actions,
+            RobotProfile::builtin("tb3_burger").unwrap().actions()
+        );
+        assert_eq!(
+            (labels.robot.as_str(), labels.perturb.as_str()),
+            ("tb3_burger", "realistic")
+        );
     }
 
     #[test]
@@ -394,7 +414,10 @@ mod tests {
             (PairArgs::new(Some("sphere:0.4"), None, None), "sphere"),
             (PairArgs::new(None, Some("roomba"), None), "roomba"),
             (PairArgs::new(None, None, Some("stormy")), "stormy"),
-            (PairArgs::new(None, Some("/nonexistent/r.toml"), None), "/nonexistent/r.toml"),
+            (
+                PairArgs::new(None, Some("/nonexistent/r.toml"), None),
+                "/nonexistent/r.toml",
+            ),
         ] {
             let e = args.resolve().unwrap_err().to_string();
             assert!(e.contains(words), "{args:?}: {e}");
@@ -404,7 +427,10 @@ mod tests {
     #[test]
     fn the_planner_follows_the_object() {
         let base = DecompConfig::new(12.0, 4.0);
-        assert_eq!(PairArgs::default().decomp_config(base.clone()).unwrap(), base);
+        assert_eq!(
+            PairArgs::default().decomp_config(base.clone()).unwrap(),
+            base
+        );
         let big = PairArgs::new(Some("box:0.6"), None, None)
             .decomp_config(base.clone())
             .unwrap();

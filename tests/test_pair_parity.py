@@ -1,0 +1,114 @@
+"""``tsd eval --object --robot --perturb`` and ``tsd.evaluate(object=, robot=, perturb=)`` run
+the same cell (tsd-sim's ``Pair`` laid over the model's environment, the planner's clearances
+from the object) and give the same trials: trial for trial the same success, failure and steps,
+and the same report. A pair that is not the model's is warned about in both."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+import pytest
+import tsd
+
+ROOT = Path(__file__).resolve().parent.parent
+CLI = ROOT / "target" / "release" / "tsd"
+TIMING_KEYS = {"wall_time_s"}
+
+COMBOS = [
+    ("corridor", ["cylinder:0.4", "tb3_burger", "realistic"]),
+    ("corridor", ["rect:0.6x0.3", "tb3_waffle_pi", "none"]),
+    ("maps/buildings/door_turn.yaml", ["box:0.5,mass=2.0", "paper", "realistic"]),
+]
+TRIALS = 3
+
+
+def cli_eval(*args: str) -> dict:
+    if not CLI.is_file():
+        pytest.skip(f"{CLI} is not built (cargo build --release -p tsd-cli)")
+    out = subprocess.run(
+        [str(CLI), "eval", "--json", "--no-picture", *args],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=ROOT,
+    ).stdout
+    return json.loads(out)
+
+
+@pytest.mark.parametrize(("floor", "pair"), COMBOS)
+def test_cli_and_python_give_the_same_trials_with_the_pair(floor: str, pair: list[str]) -> None:
+    obj, robot, perturb = pair
+    flags = ["--object", obj, "--robot", robot, "--perturb", perturb]
+    spec = floor if not floor.endswith(".yaml") else str(ROOT / floor)
+    with pytest.warns(UserWarning, match="the model was trained with"):
+        py = tsd.evaluate(
+            map=spec,
+            trials=TRIALS,
+            keep_trials=True,
+            object=obj,
+            robot=robot,
+            perturb=perturb,
+        )
+    trials = py.pop("trial_results")
+    assert [t["seed"] for t in trials] == list(range(TRIALS))
+    cli = cli_eval("--map", spec, "--trials", str(TRIALS), *flags)
+    assert set(cli) == set(py), set(cli) ^ set(py)
+    for key in set(cli) - TIMING_KEYS:
+        assert cli[key] == py[key], f"{key}: CLI {cli[key]!r}, Python {py[key]!r}"
+    assert (py["robot"], py["perturb"]) == (robot, perturb)
+    assert py["object"].startswith(obj.split(",")[0])
+    # Trial by trial: `tsd eval --trials 1 --seed s` is trial s of the Python run.
+    for t in trials:
+        one = cli_eval("--map", spec, "--trials", "1", "--seed", str(t["seed"]), *flags)
+        assert one["successes"] == int(t["success"]), (t, one)
+        assert one["mean_steps"] == t["steps"], (t, one)
+        failed = {k for k, n in one["failures"].items() if n}
+        assert failed == ({t["failure"]} if t["failure"] else set()), (t, one)
+
+
+def test_the_default_pair_is_the_models_and_moves_nothing() -> None:
+    plain = tsd.evaluate(map="corridor", trials=2, keep_trials=True)
+    named = tsd.evaluate(
+        map="corridor",
+        trials=2,
+        keep_trials=True,
+        object="box:0.4",
+        robot="paper",
+        perturb="none",
+    )
+    for r in (plain, named):
+        r.pop("wall_time_s")
+    assert plain == named
+    assert plain["warning"] is None
+    assert (plain["object"], plain["robot"], plain["perturb"]) == (
+        "box:0.4,mass=0.5,friction=0.5",
+        "paper",
+        "none",
+    )
+
+
+def test_a_perturbed_evaluation_is_reproducible() -> None:
+    runs = [
+        tsd.evaluate(map="corridor", trials=2, keep_trials=True, perturb="realistic")
+        for _ in range(2)
+    ]
+    assert runs[0]["perturb"] == "realistic" and runs[0]["warning"] is None
+    assert runs[0]["trial_results"] == runs[1]["trial_results"], "the same seeds, the same trials"
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "words"),
+    [
+        ({"object": "sphere:0.4"}, tsd.ConfigError, "sphere"),
+        ({"robot": "roomba"}, tsd.ConfigError, "roomba"),
+        ({"robot": "missing/robot.toml"}, FileNotFoundError, "missing/robot.toml"),
+        ({"perturb": "stormy"}, tsd.ConfigError, "stormy"),
+    ],
+)
+def test_bad_values_raise_the_named_errors(kwargs: dict, error: type, words: str) -> None:
+    with pytest.raises(error, match=words):
+        tsd.evaluate(map="corridor", trials=1, **kwargs)
+    with pytest.raises(error, match=words):
+        tsd.train(sle_size=3.0, total_timesteps=10, progress=False, **kwargs)
