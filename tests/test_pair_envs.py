@@ -30,7 +30,7 @@ def test_pushbox_passes_the_checker_with_each_object_and_robot(obj: str, robot: 
     check_env(env.unwrapped)
     cfg = native_config(env)
     profile = next(p for p in tsd.robots() if p["name"] == robot)
-    assert cfg["actions"] == pytest.approx(profile["actions"])
+    np.testing.assert_allclose(cfg["actions"], profile["actions"], rtol=1e-6)
     assert cfg["physics"]["robot_footprint"] == profile["footprint"]
     env.close()
 

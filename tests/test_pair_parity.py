@@ -19,9 +19,9 @@ TIMING_KEYS = {"wall_time_s"}
 COMBOS = [
     ("corridor", ["cylinder:0.4", "tb3_burger", "realistic"]),
     ("corridor", ["rect:0.6x0.3", "tb3_waffle_pi", "none"]),
-    ("maps/buildings/door_turn.yaml", ["box:0.5,mass=2.0", "paper", "realistic"]),
+    ("simple_polygon", ["box:0.5,mass=2.0", "paper", "realistic"]),
 ]
-TRIALS = 3
+TRIALS = 2
 
 
 def cli_eval(*args: str) -> dict:

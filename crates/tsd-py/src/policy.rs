@@ -529,14 +529,21 @@ pub fn evaluate<'py>(
         env_cfg: &env_cfg,
     };
     let value = py.detach(|| run.report(keep_trials, gif.as_deref(), gif_trial, gif_every))?;
-    if let Some(w) = &settings.pair_warning {
-        let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
-        py.import("warnings")?
-            .call_method1("warn", (w.as_str(), category, 2))?;
-    }
+    warn_pair(py, settings.pair_warning.as_deref())?;
     let text = value.to_string();
     let json = py.import("json")?;
     json.call_method1("loads", (text,))
+}
+
+/// An object or a robot other than the model's, as a Python `UserWarning` (besides the
+/// report's `warning`).
+fn warn_pair(py: Python<'_>, warning: Option<&str>) -> PyResult<()> {
+    if let Some(w) = warning {
+        let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+        py.import("warnings")?
+            .call_method1("warn", (w, category, 2))?;
+    }
+    Ok(())
 }
 
 /// One `evaluate` call's cell, its settings and its model.

@@ -135,7 +135,7 @@ impl PairArgs {
     /// profile or conditions file is [`crate::SimError::Io`], naming the file).
     pub fn resolve(&self) -> Result<GivenPair> {
         Ok(GivenPair {
-            object: self.object.as_deref().map(ObjectSpec::parse).transpose()?,
+            object: self.object.as_deref().map(parse_object).transpose()?,
             robot: self
                 .robot
                 .as_deref()
@@ -190,6 +190,23 @@ impl GivenPair {
         }
         labels
     }
+}
+
+/// [`ObjectSpec::parse`], its error naming the text given when it names only the part at
+/// fault (`object `side_m 0``: ... for `box:0`).
+fn parse_object(spec: &str) -> Result<ObjectSpec> {
+    ObjectSpec::parse(spec).map_err(|e| {
+        let text = e.to_string();
+        if text.contains(spec) {
+            e.into()
+        } else {
+            crate::SimError::BadConfig {
+                name: "object".into(),
+                value: spec.into(),
+                problem: text,
+            }
+        }
+    })
 }
 
 /// The built-in robot profile whose settings `cfg` holds (its actions, footprint, mass,
@@ -412,6 +429,7 @@ mod tests {
     fn bad_values_are_named_errors() {
         for (args, words) in [
             (PairArgs::new(Some("sphere:0.4"), None, None), "sphere"),
+            (PairArgs::new(Some("box:0"), None, None), "box:0"),
             (PairArgs::new(None, Some("roomba"), None), "roomba"),
             (PairArgs::new(None, None, Some("stormy")), "stormy"),
             (
