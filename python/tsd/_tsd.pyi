@@ -43,6 +43,8 @@ __all__ = [
     "load_map",
     "maps",
     "observation_elements",
+    "resolve_env_config",
+    "robots",
     "train",
     "train_config",
 ]

@@ -211,9 +211,24 @@ fn train_records_the_pair_in_the_run_folder_and_refuses_it_on_resume() {
         "--robot",
         "tb3_waffle_pi",
     ]);
-    let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
-    assert!(config.contains("length_m = 0.6"), "{config}");
-    assert!(config.contains("0.26"), "the Waffle Pi's speed: {config}");
+    let text = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    let config: toml::Value = toml::from_str(&text).unwrap();
+    let env = &config["env"];
+    let near = |v: &toml::Value, want: f64| (v.as_float().unwrap() - want).abs() < 1e-6;
+    let shape = &env["physics"]["object"]["shape"];
+    assert!(
+        near(&shape["length_m"], 0.6) && near(&shape["width_m"], 0.3),
+        "{text}"
+    );
+    assert!(
+        near(&env["actions"][0][0], 0.26),
+        "the Waffle Pi's speed: {text}"
+    );
+    let foot = &env["physics"]["robot_footprint"];
+    assert!(
+        near(&foot["length_m"], 0.281),
+        "the Waffle Pi's footprint: {text}"
+    );
     let err = fails(&["train", "--resume", "--out", &o, "--object", "box:0.3"]);
     assert!(
         err.contains("--object") && err.contains("--resume"),
