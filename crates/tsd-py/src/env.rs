@@ -348,6 +348,38 @@ impl PyPushEnv {
         ))
     }
 
+    /// Execute the velocity command `(v, omega)` (m/s, rad/s) for one control period, as an
+    /// action's command is executed (the simulated robot of `tsd.ros.sim` follows `cmd_vel`
+    /// with it; the robot profile's limits are the caller's to apply): `(observation, reward,
+    /// terminated, truncated, info)`.
+    fn step_command<'py>(
+        &mut self,
+        py: Python<'py>,
+        v: f64,
+        omega: f64,
+    ) -> PyResult<StepTuple<'py>> {
+        let r = self
+            .env
+            .step_command(v as f32, omega as f32)
+            .map_err(sim_err)?;
+        self.trail.push(r.info.box_pos);
+        Ok((
+            self.obs_array(py),
+            r.reward,
+            r.terminated,
+            r.truncated,
+            info_dict(py, &r.info)?,
+        ))
+    }
+
+    /// A noiseless lidar scan of `n` evenly spaced beams from the robot's centre (beam 0 along
+    /// the heading, counter-clockwise), m, within the env's lidar range; no return reads as
+    /// the maximum range.
+    fn scan_beams<'py>(&self, py: Python<'py>, n: usize) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let out = self.env.scan_beams(n).map_err(sim_err)?;
+        Ok(PyArray1::from_vec(py, out))
+    }
+
     /// The state of the episode as a dict (poses, distances, travel, steps, end reason).
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         info_dict(py, &self.env.info())

@@ -1,6 +1,7 @@
 //! Python bindings of tsd: the native module `tsd._tsd`, wrapped by the `tsd` package
 //! (`python/tsd`). Bindings only: every piece of logic lives in the Rust crates below.
 
+mod controller;
 mod env;
 mod errors;
 mod map;
@@ -14,6 +15,8 @@ mod vector;
 mod _tsd {
     use pyo3::prelude::*;
 
+    #[pymodule_export]
+    use crate::controller::{robot_profile, PyController};
     #[pymodule_export]
     use crate::env::{observation_elements, PyPushEnv};
     #[pymodule_export]

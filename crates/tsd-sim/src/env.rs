@@ -267,6 +267,9 @@ pub struct PushEnv {
     last_robot: Vec2,
     /// The SLE side when this is an SLE environment (its resets follow `cfg.sle_regime`).
     sle_size: Option<f32>,
+    /// Observed lidar ranges, m, that the observation uses instead of casting the lidar in the
+    /// map ([`PushEnv::step_observed`], [`PushEnv::set_observed_lidar`]).
+    observed_ranges: Option<Vec<f32>>,
 }
 
 fn wrap_angle(a: f32) -> f32 {
@@ -325,6 +328,7 @@ impl PushEnv {
             last_box: Vec2::ZERO,
             last_robot: Vec2::ZERO,
             sle_size: None,
+            observed_ranges: None,
             cfg,
         })
     }
@@ -559,6 +563,7 @@ impl PushEnv {
         self.steps = 0;
         self.end = EndReason::None;
         self.started = true;
+        self.observed_ranges = None;
         self.box_travel = 0.0;
         self.robot_travel = 0.0;
         self.last_box = box_pos;
@@ -639,7 +644,95 @@ impl PushEnv {
                 n_actions: self.cfg.actions.len(),
             });
         };
+        self.observed_ranges = None;
         let touched = self.world.step(v, omega);
+        self.observe();
+        self.conclude_step(touched)
+    }
+
+    /// Execute the velocity command `(v, omega)` (m/s, rad/s) for one control period, as
+    /// [`PushEnv::step`] executes an action's: the simulated robot of the ROS nodes, which
+    /// follows `cmd_vel`. The command must be finite; limits are the caller's (the robot
+    /// profile's firmware clamp).
+    pub fn step_command(&mut self, v: f32, omega: f32) -> Result<StepResult> {
+        if self.needs_reset() {
+            return Err(SimError::ResetNeeded);
+        }
+        check_finite("command.v", v)?;
+        check_finite("command.omega", omega)?;
+        self.observed_ranges = None;
+        let touched = self.world.step(v, omega);
+        self.observe();
+        self.conclude_step(touched)
+    }
+
+    /// Take an observed state as the outcome of the last control period, without simulating
+    /// it: the robot's and the box's poses (from odometry and a box-pose source) and, when
+    /// given, the lidar part of the observation (`n_rays` values, ranges divided by the maximum
+    /// range, as [`crate::obs`] describes them; else the lidar is cast in this env's map). The
+    /// reward, the collision check (the robot's footprint against the map's walls), the success
+    /// check and the step count follow as after [`PushEnv::step`]. The transport controller of
+    /// the ROS nodes ([`crate::controller`]) drives the runner with it.
+    pub fn step_observed(
+        &mut self,
+        robot: (Vec2, f32),
+        object: (Vec2, f32),
+        lidar: Option<&[f32]>,
+    ) -> Result<StepResult> {
+        if self.needs_reset() {
+            return Err(SimError::ResetNeeded);
+        }
+        for (name, v) in [
+            ("robot.x", robot.0.x),
+            ("robot.y", robot.0.y),
+            ("robot.yaw", robot.1),
+            ("box.x", object.0.x),
+            ("box.y", object.0.y),
+            ("box.yaw", object.1),
+        ] {
+            check_finite(name, v)?;
+        }
+        self.world.set_robot_pose(robot.0, wrap_angle(robot.1));
+        self.world.set_box_pose(object.0, wrap_angle(object.1));
+        let touched = self.world.robot_touches_wall();
+        self.observed_ranges = None;
+        if let Some(l) = lidar {
+            self.set_observed_lidar(l)?;
+        } else {
+            self.observe();
+        }
+        self.conclude_step(touched)
+    }
+
+    /// Read the lidar part of the observation from `lidar` (`n_rays` values, ranges divided by
+    /// the maximum range) instead of casting it in the map, until the next reset,
+    /// [`PushEnv::set_state`] or [`PushEnv::step`]; the observation is made again with it.
+    pub fn set_observed_lidar(&mut self, lidar: &[f32]) -> Result<()> {
+        if lidar.len() != self.cfg.n_rays {
+            return Err(SimError::BadLength {
+                what: "observed lidar".into(),
+                expected: self.cfg.n_rays,
+                got: lidar.len(),
+            });
+        }
+        if let Some(i) = lidar.iter().position(|x| !x.is_finite()) {
+            return Err(SimError::BadConfig {
+                name: format!("observed lidar[{i}]"),
+                value: lidar[i].to_string(),
+                problem: "must be finite (a beam with no return reads as 1.0)".into(),
+            });
+        }
+        let max = self.cfg.lidar_range_m;
+        self.observed_ranges = Some(lidar.iter().map(|x| x * max).collect());
+        if self.started {
+            self.observe();
+        }
+        Ok(())
+    }
+
+    /// The bookkeeping after a control period (the world moved, the observation is made): the
+    /// step count, the distances travelled, the reward and why the episode ended.
+    fn conclude_step(&mut self, touched: bool) -> Result<StepResult> {
         self.steps += 1;
         let (rp, _) = self.world.robot_pose();
         let (bp, _) = self.world.box_pose();
@@ -670,7 +763,6 @@ impl PushEnv {
         }
         self.prev_d_og = d_og;
         self.prev_d_ro = d_ro;
-        self.observe();
         if let Some(i) = self.obs.iter().position(|x| !x.is_finite()) {
             self.end = EndReason::Collision;
             return Err(SimError::NonFinite {
@@ -686,8 +778,21 @@ impl PushEnv {
         })
     }
 
+    /// A lidar scan of `n` evenly spaced beams from the robot's centre (beam 0 along the
+    /// heading, counter-clockwise), m, with this env's range limits and no noise: what the
+    /// simulated robot of the ROS nodes publishes (a beam with no return reads as the maximum).
+    pub fn scan_beams(&self, n: usize) -> Result<Vec<f32>> {
+        let mut lidar = Lidar::new(n, self.cfg.lidar_min_range_m, self.cfg.lidar_range_m, 0.0)?;
+        let mut out = vec![0.0; n];
+        lidar.scan(&self.world, &mut out);
+        Ok(out)
+    }
+
     fn observe(&mut self) {
-        self.lidar.scan(&self.world, &mut self.ranges);
+        match &self.observed_ranges {
+            Some(r) => self.ranges.copy_from_slice(r),
+            None => self.lidar.scan(&self.world, &mut self.ranges),
+        }
         let inv_max = 1.0 / self.cfg.lidar_range_m;
         let n = self.ranges.len();
         for (o, r) in self.obs[..n].iter_mut().zip(&self.ranges) {

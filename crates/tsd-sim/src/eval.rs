@@ -317,6 +317,11 @@ impl PlanTask {
         })
     }
 
+    /// The sub-goals, their roles and the replanner, owned (the transport controller's).
+    pub(crate) fn into_parts(self) -> (Vec<Vec2>, Vec<SubgoalRole>, Option<Arc<Replanner>>) {
+        (self.subgoals, self.roles, self.replanner)
+    }
+
     /// The task these pieces make on `map` from `plan`'s start.
     pub(crate) fn task<'a>(
         &'a self,

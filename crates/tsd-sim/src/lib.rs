@@ -7,6 +7,7 @@ pub mod batch;
 pub mod bench;
 pub mod building_sle;
 pub mod cell;
+pub mod controller;
 mod crew;
 pub mod env;
 pub mod error;
@@ -28,6 +29,7 @@ pub mod world;
 pub use batch::{AutoReset, BatchEnv, EnvStep};
 pub use bench::{bench_sim, SimBench, SimBenchConfig};
 pub use building_sle::SleRegime;
+pub use controller::{Command, Controller, Observed};
 pub use env::{
     EndReason, EnvConfig, PushEnv, StepInfo, StepResult, MAX_SLE_SIDE_M, MIN_SLE_SIDE_M,
     PAPER_ACTIONS,

@@ -35,7 +35,7 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 use tsd_decomp::{DecompConfig, Decomposer, Map, Plan, SubgoalRole, WallIndex};
 
-use crate::{EndReason, Policy, PushEnv, Result, SimError, StepInfo, Vec2};
+use crate::{EndReason, Policy, PushEnv, Result, SimError, StepInfo, StepResult, Vec2};
 
 /// The largest step budget of one sub-goal: 100 times the paper's 1000 (a trial of a few
 /// sub-goals at this budget already runs for minutes; 2^32 - 1 ran for hours and could not be
@@ -565,6 +565,29 @@ impl Transport {
     /// Take one step with `action`. Errors: a transport that has ended, an action outside the
     /// action set, a failed re-plan that is not a planning failure.
     pub fn step(&mut self, env: &mut PushEnv, action: usize) -> Result<TransportStep> {
+        self.step_with(env, |env| env.step(action))
+    }
+
+    /// Take one step whose outcome was observed rather than simulated: the robot's and the
+    /// box's poses and the lidar after the last command (see [`PushEnv::step_observed`]). The
+    /// sub-goal advance, the re-plans, the budgets and the masks are [`Transport::step`]'s:
+    /// the transport controller of the ROS nodes ([`crate::controller`]) runs this runner on a
+    /// real (or separately simulated) robot.
+    pub fn step_observed(
+        &mut self,
+        env: &mut PushEnv,
+        robot: (Vec2, f32),
+        object: (Vec2, f32),
+        lidar: Option<&[f32]>,
+    ) -> Result<TransportStep> {
+        self.step_with(env, |env| env.step_observed(robot, object, lidar))
+    }
+
+    fn step_with(
+        &mut self,
+        env: &mut PushEnv,
+        advance_env: impl FnOnce(&mut PushEnv) -> Result<StepResult>,
+    ) -> Result<TransportStep> {
         if self.is_done() {
             return Err(SimError::ResetNeeded);
         }
@@ -572,7 +595,7 @@ impl Transport {
             self.masked_steps += 1;
         }
         let before_step = env.info();
-        let r = env.step(action)?;
+        let r = advance_env(env)?;
         self.steps += 1;
         self.budget_used += 1;
         let every = u64::from(self.cfg.trajectory_every);
@@ -739,12 +762,7 @@ impl Transport {
 /// The env alone would pay +1.0 only within its `success_radius_m` (0.25 m) of the current
 /// sub-goal, on every step the box spends there: never at an intermediate sub-goal left at
 /// ε_s = 0.5 m, and several times for one sub-goal with a smaller ε_s.
-fn step_reward(
-    cfg: &crate::EnvConfig,
-    before: &StepInfo,
-    r: &crate::StepResult,
-    reached: usize,
-) -> f32 {
+fn step_reward(cfg: &crate::EnvConfig, before: &StepInfo, r: &StepResult, reached: usize) -> f32 {
     if r.info.end == EndReason::Collision {
         r.reward
     } else if reached > 0 {

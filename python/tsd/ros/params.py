@@ -1,0 +1,59 @@
+"""Parsing of the nodes' private parameters (``_goal:=X,Y`` and friends), with errors that name
+the parameter: a node that is given a bad value says so and exits, it never guesses."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+
+class ParamError(ValueError):
+    """A node's parameter is missing or malformed."""
+
+
+def point(name: str, value: Any) -> tuple[float, float]:
+    """``"X,Y"`` (or a list of two numbers) as a finite point."""
+    if isinstance(value, str):
+        parts = value.replace("(", "").replace(")", "").split(",")
+    elif isinstance(value, (list, tuple)):
+        parts = list(value)
+    else:
+        raise ParamError(f"_{name}:={value!r}: expected X,Y in metres, e.g. _{name}:=3.5,1.0")
+    if len(parts) != 2:
+        raise ParamError(f"_{name}:={value!r}: expected two numbers X,Y")
+    try:
+        x, y = float(parts[0]), float(parts[1])
+    except (TypeError, ValueError):
+        raise ParamError(f"_{name}:={value!r}: X and Y must be numbers") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ParamError(f"_{name}:={value!r}: X and Y must be finite")
+    return (x, y)
+
+
+def number(name: str, value: Any, lo: float | None = None) -> float:
+    """A finite number, at least ``lo`` when given."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParamError(f"_{name}:={value!r}: expected a number") from None
+    if not math.isfinite(v) or (lo is not None and v < lo):
+        raise ParamError(f"_{name}:={value!r}: must be a finite number of at least {lo}")
+    return v
+
+
+def flag(name: str, value: Any) -> bool:
+    """A boolean (``true``/``false``, ``1``/``0``)."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, (int, float)) and value in (0, 1):
+        return bool(value)
+    if isinstance(value, str) and value.lower() in ("true", "false", "1", "0", "yes", "no"):
+        return value.lower() in ("true", "1", "yes")
+    raise ParamError(f"_{name}:={value!r}: expected true or false")
+
+
+def choice(name: str, value: Any, options: tuple[str, ...]) -> str:
+    """One of ``options``."""
+    if value not in options:
+        raise ParamError(f"_{name}:={value!r}: expected one of {', '.join(options)}")
+    return str(value)
