@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use tsd_decomp::{decompose, DecompConfig, Map};
-use tsd_sim::{run_transport_with, Controller, EvalConfig, Observed, PushEnv, RunnerConfig, Vec2};
+use tsd_sim::{run_transport_with, Controller, Observed, PushEnv, RunnerConfig, Vec2};
 
 fn floor(name: &str) -> Map {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))

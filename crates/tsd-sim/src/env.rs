@@ -653,8 +653,13 @@ impl PushEnv {
     /// Execute the velocity command `(v, omega)` (m/s, rad/s) for one control period, as
     /// [`PushEnv::step`] executes an action's: the simulated robot of the ROS nodes, which
     /// follows `cmd_vel`. The command must be finite; limits are the caller's (the robot
-    /// profile's firmware clamp).
+    /// profile's firmware clamp). A simulated robot keeps driving after the box reaches the
+    /// env's goal or the step limit (the controller decides when a transport ends): only a
+    /// collision, or no episode started, ends it.
     pub fn step_command(&mut self, v: f32, omega: f32) -> Result<StepResult> {
+        if matches!(self.end, EndReason::Success | EndReason::Truncated) {
+            self.end = EndReason::None;
+        }
         if self.needs_reset() {
             return Err(SimError::ResetNeeded);
         }
