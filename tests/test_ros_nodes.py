@@ -71,8 +71,9 @@ def master():
         proc.kill()
 
 
-def run_pair(env, map_path, start, goal, seed, sim_first=True, mode="lockstep", timeout=240):
-    """Start both nodes; the sim node's summary (it exits when the transport ends)."""
+def run_pair(env, logs, map_path, start, goal, seed, sim_first=True, mode="lockstep", timeout=240):
+    """Start both nodes (their output in `logs`); the sim node's summary (it exits when the
+    transport ends) and the push node's last status."""
     sim = [
         sys.executable,
         "-m",
@@ -92,28 +93,33 @@ def run_pair(env, map_path, start, goal, seed, sim_first=True, mode="lockstep", 
         f"_goal:={goal[0]},{goal[1]}",
         f"__name:=tsd_push_{seed}",
     ]
-    procs = []
+    names = {"sim": sim, "push": push}
+    order = ["sim", "push"] if sim_first else ["push", "sim"]
+    procs, files = {}, {}
     try:
-        for cmd in (sim, push) if sim_first else (push, sim):
-            procs.append(
-                subprocess.Popen(
-                    cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-                )
+        for name in order:
+            files[name] = open(logs / f"{name}_{seed}_{mode}.log", "w")  # noqa: SIM115
+            procs[name] = subprocess.Popen(
+                names[name], env=env, stdout=files[name], stderr=subprocess.STDOUT, text=True
             )
             time.sleep(0.3)
-        s = procs[0] if sim_first else procs[1]
-        out, err = s.communicate(timeout=timeout)
-        line = [x for x in out.splitlines() if x.startswith("{")]
-        assert line, f"sim node printed no summary:\nstdout:\n{out}\nstderr:\n{err[-3000:]}"
-        return json.loads(line[-1])
+        procs["sim"].wait(timeout=timeout)
     finally:
-        for p in procs:
+        for p in procs.values():
             if p.poll() is None:
                 p.terminate()
                 try:
                     p.wait(10)
                 except subprocess.TimeoutExpired:
                     p.kill()
+                    p.wait()
+        for f in files.values():
+            f.close()
+    out = (logs / f"sim_{seed}_{mode}.log").read_text()
+    line = [x for x in out.splitlines() if x.startswith("{")]
+    push_log = (logs / f"push_{seed}_{mode}.log").read_text()
+    assert line, f"sim node printed no summary:\n{out[-3000:]}\npush node:\n{push_log[-3000:]}"
+    return json.loads(line[-1])
 
 
 def eval_trials(map_path, seeds):
@@ -122,14 +128,26 @@ def eval_trials(map_path, seeds):
 
 
 @pytest.mark.parametrize("map_path", [DOOR_TURN, TB3], ids=["door_turn", "turtlebot3_world"])
-def test_closed_loop_matches_the_evaluation(master, map_path):
+def test_closed_loop_matches_the_evaluation(master, map_path, tmp_path):
     m = tsd.load_map(map_path)
     start, goal = [float(v) for v in m.box_start], [float(v) for v in m.goal]
     seeds = list(range(int(os.environ.get("TSD_ROS_SEEDS", "10"))))
     want = eval_trials(map_path, seeds)
     got = {}
     for i, seed in enumerate(seeds):
-        got[seed] = run_pair(master, map_path, start, goal, seed, sim_first=i % 2 == 0)
+        got[seed] = run_pair(master, tmp_path, map_path, start, goal, seed, sim_first=i % 2 == 0)
     succ = {s: got[s]["outcome"] == "success" for s in seeds}
     want_succ = {s: bool(want[s]["success"]) for s in seeds}
     assert succ == want_succ, {s: (got[s], want[s]["steps"]) for s in seeds}
+
+
+@pytest.mark.parametrize("map_path", [DOOR_TURN, TB3], ids=["door_turn", "turtlebot3_world"])
+def test_a_real_time_run_succeeds(master, map_path, tmp_path):
+    """Real time: the world steps every 0.2 s of wall time with the latest command (about a
+    minute on door_turn). Seed 0 succeeds in lockstep on both maps (the test above)."""
+    m = tsd.load_map(map_path)
+    start, goal = [float(v) for v in m.box_start], [float(v) for v in m.goal]
+    got = run_pair(master, tmp_path, map_path, start, goal, 0, mode="realtime", timeout=400)
+    assert got["outcome"] == "success", got
+    lat = (got.get("push_status") or {}).get("latency_ms")
+    print(f"{Path(map_path).stem} real time: {got['steps']} steps, scan -> cmd_vel {lat}")

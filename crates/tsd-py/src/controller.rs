@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use tsd_dqn::GreedyPolicy;
 use tsd_sim::cell::CellArgs;
-use tsd_sim::{Controller, Observed, Pair, Vec2};
+use tsd_sim::{Controller, Observed, Vec2};
 
 use crate::errors::{config_err, sim_err};
 use crate::map::MapArg;
@@ -74,6 +74,8 @@ impl PyController {
             },
             max_subgoal_distance: max_subgoal_distance.map(|d| d as f32),
             runner: Some(runner.unwrap_or_else(|| "buildings".into())),
+            object,
+            robot,
             ..CellArgs::default()
         };
         cell_args.check().map_err(sim_err)?;
@@ -82,11 +84,17 @@ impl PyController {
             Some(m) => m,
             None => ModelArg::Path(PathBuf::from(cell_args.default_model().map_err(sim_err)?)),
         };
-        let (model, mut env_cfg) = load_policy(py, model)?;
-        let pair = Pair::resolve(object.as_deref(), robot.as_deref(), None).map_err(sim_err)?;
-        pair.apply_env(&mut env_cfg);
-        let mut settings = cell_args.settings(model.meta.sle_size_m).map_err(sim_err)?;
-        settings.decomp = pair.decomp_config(settings.decomp.clone());
+        let (model, model_env) = load_policy(py, model)?;
+        let robot_name = tsd_sim::RobotProfile::resolve(
+            cell_args.robot.as_deref().unwrap_or(tsd_sim::DEFAULT_ROBOT),
+        )
+        .map_err(sim_err)?
+        .name;
+        let settings = cell_args
+            .settings(model.meta.sle_size_m, &model_env)
+            .map_err(sim_err)?;
+        crate::policy::warn_pair(py, settings.pair_warning.as_deref())?;
+        let env_cfg = settings.env.clone();
         let (start, goal) = (point("start", start)?, point("goal", goal)?);
         let cell = settings.cell(&map, start, goal);
         let plan = cell.plan().map_err(sim_err)?;
@@ -103,7 +111,7 @@ impl PyController {
         Ok(PyController {
             inner,
             plan,
-            robot: pair.robot.name.clone(),
+            robot: robot_name,
         })
     }
 
@@ -200,7 +208,7 @@ impl PyController {
 /// file, as a dict of its fields (what the ROS nodes read their lidar and limits from).
 #[pyfunction]
 #[pyo3(signature = (spec = None))]
-pub fn robot_profile(py: Python<'_>, spec: Option<&str>) -> PyResult<Bound<'_, PyAny>> {
+pub fn robot_profile<'py>(py: Python<'py>, spec: Option<&str>) -> PyResult<Bound<'py, PyAny>> {
     let profile =
         tsd_sim::RobotProfile::resolve(spec.unwrap_or(tsd_sim::DEFAULT_ROBOT)).map_err(sim_err)?;
     let text = serde_json::to_string(&profile)

@@ -537,7 +537,7 @@ pub fn evaluate<'py>(
 
 /// An object or a robot other than the model's, as a Python `UserWarning` (besides the
 /// report's `warning`).
-fn warn_pair(py: Python<'_>, warning: Option<&str>) -> PyResult<()> {
+pub(crate) fn warn_pair(py: Python<'_>, warning: Option<&str>) -> PyResult<()> {
     if let Some(w) = warning {
         let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
         py.import("warnings")?

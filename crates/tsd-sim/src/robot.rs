@@ -5,7 +5,7 @@
 //!
 //! | profile | footprint | mass | v, ω limits | lidar |
 //! |---|---|---|---|---|
-//! | `paper` | disc r 0.105 m | 1 kg | 0.3 m/s, 1.0 rad/s | 0.12–3.5 m, ideal |
+//! | `paper` | disc r 0.105 m | 1 kg | 0.3 m/s, 1.0 rad/s | LDS-01, noiseless |
 //! | `tb3_burger` | 138 × 178 mm | 1 kg | 0.22 m/s, 2.84 rad/s | LDS-01 |
 //! | `tb3_waffle_pi` | 281 × 306 mm | 1.8 kg | 0.26 m/s, 1.82 rad/s | LDS-01 |
 //!
@@ -130,18 +130,18 @@ impl RobotProfile {
         let p = match name {
             "paper" => RobotProfile {
                 name: "paper".into(),
-                description: "the paper's robot: a disc of r = 0.105 m at 0.3 m/s and 1.0 rad/s, an ideal 0.12-3.5 m lidar".into(),
+                description: "the paper's robot: a disc of r = 0.105 m at 0.3 m/s and 1.0 rad/s, an ideal LDS-01 lidar (0.12-3.5 m)".into(),
                 footprint: Footprint::default(),
                 mass_kg: 1.0,
                 max_v_mps: 0.3,
                 max_omega_radps: 1.0,
                 action_v_mps: None,
                 action_omega_radps: None,
+                // An ideal LDS-01: its range, samples and "no return" reading, no noise.
                 lidar: LidarSpec {
-                    model: "ideal".into(),
+                    model: "LDS-01 (ideal)".into(),
                     noise_floor_m: 0.0,
                     noise_fraction: 0.0,
-                    no_return: NoReturn::MaxRange,
                     ..lds01()
                 },
                 control_period_s: 0.2,

@@ -73,6 +73,7 @@ class SimNode:
         self.outcome: str | None = None
         self.steps = 0
         self.toward = args["toward"]
+        self.push_status: dict[str, Any] | None = None
         m = msgs
         self.clock_pub = rospy.Publisher("/clock", m["Clock"], queue_size=10)
         self.scan_pub = rospy.Publisher("scan", m["LaserScan"], queue_size=1)
@@ -101,6 +102,7 @@ class SimNode:
             with self.lock:
                 if self.outcome is None:
                     self.outcome = s["outcome"]
+                self.push_status = s
                 self.lock.notify_all()
 
     def on_cmd(self, msg: Any) -> None:
@@ -186,7 +188,7 @@ class SimNode:
         _obs, _r, terminated, _trunc, info = self.env.step_command(v, w)
         self.t += self.period
         self.steps += 1
-        if terminated and info["end"] == "collision":
+        if terminated and info["end_reason"] == "collision":
             self.outcome = self.outcome or "failed: collision (simulated robot touched a wall)"
             return False
         return True
@@ -228,8 +230,9 @@ class SimNode:
             "outcome": self.outcome,
             "steps": self.steps,
             "seed": self.args["seed"],
-            "box": list(info["box_pos"]),
+            "box": [float(v) for v in info["box_pos"]],
             "mode": self.args["mode"],
+            "push_status": self.push_status,
         }
 
 
