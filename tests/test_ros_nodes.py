@@ -19,7 +19,6 @@ import time
 from pathlib import Path
 
 import pytest
-
 import tsd
 from tsd.ros import _rospath  # noqa: F401
 
@@ -151,4 +150,3 @@ def test_a_real_time_run_succeeds(master, map_path, tmp_path):
     assert got["outcome"] == "success", got
     lat = (got.get("push_status") or {}).get("latency_ms")
     print(f"{Path(map_path).stem} real time: {got['steps']} steps, scan -> cmd_vel {lat}")
-

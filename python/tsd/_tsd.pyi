@@ -18,6 +18,7 @@ SUBGOAL_BUDGET: int
 __all__ = [
     "ActionError",
     "ConfigError",
+    "Controller",
     "Map",
     "MapError",
     "ModelError",
@@ -44,6 +45,7 @@ __all__ = [
     "maps",
     "observation_elements",
     "resolve_env_config",
+    "robot_profile",
     "robots",
     "train",
     "train_config",
@@ -193,6 +195,10 @@ class PushEnv:
     def reset(self, seed: int) -> _F32: ...
     def step(self, action: int) -> tuple[_F32, float, bool, bool]: ...
     def step_info(self, action: int) -> tuple[_F32, float, bool, bool, dict[str, Any]]: ...
+    def step_command(
+        self, v: float, omega: float
+    ) -> tuple[_F32, float, bool, bool, dict[str, Any]]: ...
+    def scan_beams(self, n: int) -> _F32: ...
     def info(self) -> dict[str, Any]: ...
     def observation(self) -> _F32: ...
     def set_goal(self, x: float, y: float) -> None: ...
@@ -263,6 +269,50 @@ class VectorPushEnv:
     def obs_dim(self) -> int: ...
     @property
     def n_actions(self) -> int: ...
+
+@final
+class Controller:
+    """The transport controller of the ROS nodes: the buildings runner on observed poses."""
+
+    def __new__(
+        cls,
+        map: _MapArg,
+        start: tuple[float, float],
+        goal: tuple[float, float],
+        model: Policy | _Path | None = None,
+        robot: str | None = None,
+        object: str | None = None,
+        sle_size: float | None = None,
+        max_subgoal_distance: float | None = None,
+        runner: str | None = None,
+    ) -> Controller: ...
+    def act(
+        self,
+        robot: tuple[float, float, float],
+        box: tuple[float, float, float],
+        lidar: Sequence[float] | None = None,
+    ) -> dict[str, Any]: ...
+    @property
+    def plan(self) -> Plan: ...
+    @property
+    def subgoals(self) -> list[tuple[float, float]]: ...
+    @property
+    def n_beams(self) -> int: ...
+    @property
+    def lidar_range(self) -> tuple[float, float]: ...
+    @property
+    def control_period(self) -> float: ...
+    @property
+    def robot(self) -> str: ...
+    @property
+    def actions(self) -> list[tuple[float, float]]: ...
+    @property
+    def outcome(self) -> str | None: ...
+    @property
+    def obs(self) -> list[float]: ...
+
+def robot_profile(spec: str | None = None) -> dict[str, Any]:
+    """A robot profile by name or TOML file, as a dict of its fields."""
 
 @final
 class Policy:

@@ -31,7 +31,7 @@ pub const PAPER_ROBOT_RADIUS_M: f32 = 0.105;
 /// box's half-diagonal plus this is [`crate::box_clearance::DEFAULT_CLEARANCE_M`]).
 pub const COMFORT_MARGIN_M: f32 = 0.1;
 /// The margin the least clearance keeps beyond the object's half-width, m (the paper box's
-/// half-width plus this is [`crate::MIN_CLEARANCE_M`]).
+/// half-width plus this is [`crate::box_clearance::MIN_CLEARANCE_M`]).
 pub const TIGHT_MARGIN_M: f32 = 0.05;
 
 /// Smallest object or footprint extent accepted, m.
@@ -458,7 +458,7 @@ impl fmt::Display for Footprint {
 mod tests {
     use super::*;
     use crate::box_clearance::DEFAULT_CLEARANCE_M;
-    use crate::MIN_CLEARANCE_M;
+    use crate::box_clearance::MIN_CLEARANCE_M;
 
     #[test]
     fn the_paper_box_gives_todays_clearances() {

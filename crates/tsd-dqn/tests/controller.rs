@@ -18,7 +18,7 @@ fn floor(name: &str) -> Map {
 fn the_controller_on_observed_poses_is_the_evaluations_runner() {
     let (model, model_cfg) = tsd_dqn::resolve::load_with_env(Path::new("buildings12")).unwrap();
     let map = floor("door_turn.yaml");
-    let task = map.task.clone().expect("door_turn has a task");
+    let task = map.task.expect("door_turn has a task");
     let decomp = DecompConfig::default();
     let plan = decompose(&map, task.box_start, task.goal, &decomp).unwrap();
     let runner = RunnerConfig::buildings();

@@ -63,7 +63,6 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use tsd_decomp::{Map, ObjectSpec, Polygon};
 
-use crate::placement::{Placement, Placer};
 use crate::Vec2;
 
 /// What the SLE's resets draw.
@@ -446,7 +445,7 @@ fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
 }
 
 /// The most the box under a table is turned from the table, rad.
-const UNDER_TABLE_TURN_RAD: f32 = 0.05;
+pub(crate) const UNDER_TABLE_TURN_RAD: f32 = 0.05;
 
 /// Whether a box of `object` could start under a table of `sides` with legs of `leg` m,
 /// turned with it (the inner gap leaves 1 cm a side at the worst turn).
@@ -561,53 +560,6 @@ pub fn add_clutter(layout: &mut Layout, size: f32, object: &ObjectSpec, rng: &mu
         }
     }
     layout.furniture = pieces;
-}
-
-/// The clutter regime's placement with the box under the table `table`: the box's centre
-/// within 3 cm of the table's centre, turned with it ±0.05 rad; the robot near it; a goal in
-/// sight (see the module documentation). `None` when no draw fits.
-pub(crate) fn place_under_table(
-    placer: &Placer<'_>,
-    table: &Furniture,
-    rng: &mut ChaCha8Rng,
-) -> Option<Placement> {
-    let pi = std::f32::consts::PI;
-    let (min, max) = placer.map.bounds();
-    let margin = placer.robot_margin();
-    for _ in 0..40 {
-        let b = table.center
-            + Vec2::new(
-                rng.random_range(-0.03..=0.03),
-                rng.random_range(-0.03..=0.03),
-            );
-        let yaw = table.yaw_rad
-            + std::f32::consts::FRAC_PI_2 * rng.random_range(0..4u32) as f32
-            + rng.random_range(-UNDER_TABLE_TURN_RAD..=UNDER_TABLE_TURN_RAD);
-        if !placer.box_fits(b, yaw) {
-            continue;
-        }
-        let Some((robot, heading)) = placer.draw_robot_near(b, yaw, margin, rng) else {
-            continue;
-        };
-        let heading = heading.unwrap_or_else(|| rng.random_range(-pi..pi));
-        let goal = (0..200)
-            .map(|_| {
-                Vec2::new(
-                    rng.random_range(min.x..max.x),
-                    rng.random_range(min.y..max.y),
-                )
-            })
-            .find(|&g| {
-                placer.map.is_free(g)
-                    && placer.map.distance_to_walls(g) >= 0.35
-                    && (g - b).length() >= crate::placement::GOAL_BOX_DISTANCE_M
-                    && segment_clear(placer.map, b, g, 0.15)
-            });
-        if let Some(goal) = goal {
-            return Some((b, yaw, robot, heading, goal));
-        }
-    }
-    None
 }
 
 /// Whether the straight segment `a → b` keeps at least `c` from every wall of `map` (sampled

@@ -8,7 +8,7 @@
 //!   robot modulo 90° `cos 4ψ, sin 4ψ`; `D = distance_scale_m` (10 m), distances not clipped.
 //!   A zero-length direction (the goal exactly at the box's centre) reads as `(1, 0)`. With
 //!   [`EnvConfig::object_descriptor`] (layout v2, `n_rays + 13`), the yaw pair follows the
-//!   object's symmetry and the object's shape and extents follow it ([`crate::obs`]).
+//!   object's symmetry and the object's shape and extents follow it (the `obs` module).
 //! - **Reward** (Eq. 5): `reward_collision` (−0.05, terminal) when the robot touches a wall;
 //!   else `reward_success` (+1.0, terminal) when the box's centre is within `success_radius_m`
 //!   of the goal; else `w_o (d_og(t−1) − d_og(t)) + w_r (d_ro(t−1) − d_ro(t))`. A collision takes
@@ -93,7 +93,7 @@ pub struct EnvConfig {
     pub sensing: SensingConfig,
     /// Whether the observation describes the object (layout v2, `n_rays + 13` floats): the
     /// yaw pair follows the object's symmetry and the object's shape and extents are appended
-    /// ([`crate::obs`]). Off by default: the paper's layout v1 (`n_rays + 8`), unchanged.
+    /// (the `obs` module). Off by default: the paper's layout v1 (`n_rays + 8`), unchanged.
     #[serde(skip_serializing_if = "is_false")]
     pub object_descriptor: bool,
 }
@@ -186,7 +186,7 @@ impl EnvConfig {
     /// descriptor ([`EnvConfig::object_descriptor`], layout v2).
     pub fn obs_dim(&self) -> usize {
         if self.object_descriptor {
-            self.n_rays + 8 + crate::obs::OBJECT_DESCRIPTOR_LEN
+            self.n_rays + 8 + crate::obs_object::OBJECT_DESCRIPTOR_LEN
         } else {
             self.n_rays + 8
         }
@@ -215,7 +215,7 @@ impl EnvConfig {
         if self.object_descriptor {
             format!(
                 "v2:{v1}+yaw_sym(cos,sin)+object(square,rect,cylinder,l/{s}m,w/{s}m)",
-                s = crate::obs::OBJECT_SCALE_M
+                s = crate::obs_object::OBJECT_SCALE_M
             )
         } else {
             format!("{v1}+yaw4(cos,sin)")
@@ -498,7 +498,7 @@ impl PushEnv {
         )?;
         self.map = layout.map;
         if let Some(table) = layout.box_under.map(|i| &layout.furniture[i]) {
-            if let Some(p) = building_sle::place_under_table(&self.placer(), table, rng) {
+            if let Some(p) = self.placer().under_table(table, rng) {
                 return Ok(Some(p));
             }
         }
@@ -733,7 +733,7 @@ impl PushEnv {
     /// Take an observed state as the outcome of the last control period, without simulating
     /// it: the robot's and the box's poses (from odometry and a box-pose source) and, when
     /// given, the lidar part of the observation (`n_rays` values, ranges divided by the maximum
-    /// range, as [`crate::obs`] describes them; else the lidar is cast in this env's map). The
+    /// range, as the `obs` module describes them; else the lidar is cast in this env's map). The
     /// reward, the collision check (the robot's footprint against the map's walls), the success
     /// check and the step count follow as after [`PushEnv::step`]. The transport controller of
     /// the ROS nodes ([`crate::controller`]) drives the runner with it.
@@ -887,12 +887,12 @@ impl PushEnv {
         polar(self.goal - bp, &mut tail[3..6]);
         if self.cfg.object_descriptor {
             let shape = &self.cfg.physics.object.shape;
-            let (c, s) = crate::obs::yaw_pair(shape, yaw - heading);
+            let (c, s) = crate::obs_object::yaw_pair(shape, yaw - heading);
             tail[6] = c;
             tail[7] = s;
-            crate::obs::object_descriptor(
+            crate::obs_object::object_descriptor(
                 shape,
-                &mut tail[8..8 + crate::obs::OBJECT_DESCRIPTOR_LEN],
+                &mut tail[8..8 + crate::obs_object::OBJECT_DESCRIPTOR_LEN],
             );
         } else {
             let psi4 = 4.0 * (yaw - heading);

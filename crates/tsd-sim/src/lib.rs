@@ -15,6 +15,7 @@ pub mod eval;
 pub mod fsio;
 pub mod lidar;
 pub mod obs;
+pub mod obs_object;
 pub mod pair;
 pub mod placement;
 pub mod render;

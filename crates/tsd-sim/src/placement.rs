@@ -61,6 +61,56 @@ pub(crate) struct Placer<'a> {
 }
 
 impl Placer<'_> {
+    /// The clutter regime's placement with the box under the table `table`: the box's centre
+    /// within 3 cm of the table's centre, turned with it ±0.05 rad; the robot near it; a goal in
+    /// sight (see the module documentation). `None` when no draw fits.
+    pub(crate) fn under_table(
+        &self,
+        table: &building_sle::Furniture,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Placement> {
+        let placer = self;
+        let pi = std::f32::consts::PI;
+        let (min, max) = placer.map.bounds();
+        let margin = placer.robot_margin();
+        for _ in 0..40 {
+            let b = table.center
+                + Vec2::new(
+                    rng.random_range(-0.03..=0.03),
+                    rng.random_range(-0.03..=0.03),
+                );
+            let yaw = table.yaw_rad
+                + std::f32::consts::FRAC_PI_2 * rng.random_range(0..4u32) as f32
+                + rng.random_range(
+                    -building_sle::UNDER_TABLE_TURN_RAD..=building_sle::UNDER_TABLE_TURN_RAD,
+                );
+            if !placer.box_fits(b, yaw) {
+                continue;
+            }
+            let Some((robot, heading)) = placer.draw_robot_near(b, yaw, margin, rng) else {
+                continue;
+            };
+            let heading = heading.unwrap_or_else(|| rng.random_range(-pi..pi));
+            let goal = (0..200)
+                .map(|_| {
+                    Vec2::new(
+                        rng.random_range(min.x..max.x),
+                        rng.random_range(min.y..max.y),
+                    )
+                })
+                .find(|&g| {
+                    placer.map.is_free(g)
+                        && placer.map.distance_to_walls(g) >= 0.35
+                        && (g - b).length() >= GOAL_BOX_DISTANCE_M
+                        && building_sle::segment_clear(placer.map, b, g, 0.15)
+                });
+            if let Some(goal) = goal {
+                return Some((b, yaw, robot, heading, goal));
+            }
+        }
+        None
+    }
+
     /// How far the robot's footprint keeps from the walls at a reset, m: for a disc, its
     /// centre keeps its radius plus this; a rectangle at its heading keeps this from the walls.
     pub(crate) fn robot_margin(&self) -> f32 {

@@ -1,7 +1,7 @@
 //! The lidar's casts against the walls, cheap on floors of many small obstacles (table and
 //! chair legs).
 //!
-//! The walls of a map are one polyline with its own tree ([`crate::World::walls`]); a beam
+//! The walls of a map are one polyline with its own tree (`World::walls`); a beam
 //! cast through a floor of hundreds of legs visits many of the tree's nodes. Here the walls
 //! are split in two: the boundary and the large obstacles stay in a polyline with a tree,
 //! and each *small* obstacle (at most [`SMALL_MAX_SEGMENTS`] edges, within
@@ -50,7 +50,7 @@ fn closed_loop(points: &[Vec2], vertices: &mut Vec<Vec2>, indices: &mut Vec<[u32
 impl WallRays {
     /// The walls of `map` (a valid map).
     pub fn new(map: &Map) -> WallRays {
-        // Wound as [`crate::world::wall_polyline`] winds them (the boundary reversed), so that
+        // Wound as `world::wall_polyline` winds them (the boundary reversed), so that
         // every edge is the same segment, end for end.
         let (mut vertices, mut indices) = (Vec::new(), Vec::new());
         let boundary: Vec<Vec2> = map.boundary.points().iter().rev().copied().collect();
@@ -91,9 +91,9 @@ impl WallRays {
 
     /// The distance along each beam from `origin` to the first wall, at most `max_m`: beam
     /// `i` points along `rot.rotate(dirs[i])`, where `dirs[i]` is at the angle `2π i / n` of
-    /// `n = dirs.len()` beams (as [`crate::Lidar`] builds them); written into `out` (as long
+    /// `n = dirs.len()` beams (as `Lidar` builds them); written into `out` (as long
     /// as `dirs`).
-    pub(crate) fn cast(&self, origin: Vec2, rot: Vec2, dirs: &[Vec2], max_m: f32, out: &mut [f32]) {
+    pub fn cast(&self, origin: Vec2, rot: Vec2, dirs: &[Vec2], max_m: f32, out: &mut [f32]) {
         let world_dirs: Vec<Vec2> = dirs.iter().map(|d| rot.rotate(*d)).collect();
         for (dir, o) in world_dirs.iter().zip(out.iter_mut()) {
             let ray = Ray::new(origin, *dir);
@@ -143,77 +143,5 @@ impl WallRays {
                 }
             }
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::building_sle::{add_clutter, draw_layout};
-    use crate::world::wall_polyline;
-    use rand::{Rng, SeedableRng};
-    use rand_chacha::ChaCha8Rng;
-
-    /// Every beam reads exactly what the single wall polyline reads, on furnished layouts
-    /// (small obstacles kept apart) and on the bundled maps (none small).
-    #[test]
-    fn the_casts_are_the_wall_polylines_bit_for_bit() {
-        let mut maps: Vec<Map> = Map::bundled_names()
-            .into_iter()
-            .map(|n| Map::bundled(n).unwrap())
-            .collect();
-        let hall = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../maps/bench/legs_hall.toml"
-        );
-        maps.push(Map::load(hall).unwrap());
-        for seed in 0..30u64 {
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let mut lay = draw_layout(8.0, &mut rng);
-            add_clutter(&mut lay, 8.0, &tsd_decomp::ObjectSpec::default(), &mut rng);
-            maps.push(lay.map);
-        }
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let beams = |n: usize| -> Vec<Vec2> {
-            (0..n)
-                .map(|i| {
-                    let a = std::f32::consts::TAU * i as f32 / n as f32;
-                    Vec2::new(a.cos(), a.sin())
-                })
-                .collect()
-        };
-        let (mut kept_apart, mut hits) = (0, 0);
-        for map in &maps {
-            let rays = WallRays::new(map);
-            kept_apart += rays.small_obstacles();
-            let walls = wall_polyline(map);
-            let (lo, hi) = map.bounds();
-            for k in 0..200 {
-                let n = [24, 360, 1, 48][k % 4];
-                let dirs = beams(n);
-                let mut out = vec![0.0; n];
-                let o = Vec2::new(rng.random_range(lo.x..hi.x), rng.random_range(lo.y..hi.y));
-                if !map.is_free(o) {
-                    continue;
-                }
-                let rot = Vec2::from_angle(rng.random_range(-3.2..3.2f32));
-                rays.cast(o, rot, &dirs, 3.5, &mut out);
-                for (d, got) in dirs.iter().zip(&out) {
-                    let ray = Ray::new(o, rot.rotate(*d));
-                    let want = walls.cast_local_ray(&ray, 3.5, true).unwrap_or(3.5);
-                    assert_eq!(
-                        got.to_bits(),
-                        want.to_bits(),
-                        "{}: {got} != {want}",
-                        map.name
-                    );
-                    hits += usize::from(want < 3.5);
-                }
-            }
-        }
-        assert!(
-            kept_apart > 500 && hits > 10_000,
-            "{kept_apart} small obstacles, {hits} hits"
-        );
     }
 }

@@ -324,6 +324,7 @@ def main() -> int:
     if args["start"] is not None:
         with node.lock:
             node.make_controller()
+
     # A wall-clock watch (a rospy.Timer follows /clock, which stops when the robot does).
     def watch_loop() -> None:
         while not rospy.is_shutdown():
