@@ -106,30 +106,48 @@ def short_floor(f: str) -> str:
     return Path(f).stem if "/" in f else f
 
 
+def _cell(r: dict | None) -> str:
+    if r is None:
+        return "not run"
+    if "error" in r:
+        return "refused" if "no path" in r["error"] else "error"
+    return f"{r['success_rate']:.2f}"
+
+
 def table(results: list[dict], mode: str) -> str:
+    """Markdown: for `pairs` one table per robot (floors x objects), for `conditions` one
+    table (floors x conditions); a cell not in `results` reads `not run`."""
+    by = {key(r): r for r in results}
     fl = list(dict.fromkeys(r["floor"] for r in results))
     if mode == "pairs":
-        cols = list(dict.fromkeys((r["robot"], r["object"]) for r in results))
-        head = [f"{rb} / {ob}" for rb, ob in cols]
-    else:
-        cols = list(dict.fromkeys(r["perturb"] for r in results))
-        head = [Path(c).stem if c.endswith(".toml") else c for c in cols]
-    by = {key(r): r for r in results}
+        robots = list(dict.fromkeys(r["robot"] for r in results))
+        objects = list(dict.fromkeys(r["object"] for r in results))
+        out = []
+        for rb in robots:
+            lines = [f"**{rb}**", "", "| floor | " + " | ".join(objects) + " |"]
+            lines.append("|---" * (len(objects) + 1) + "|")
+            for f in fl:
+                row = [short_floor(f)]
+                for ob in objects:
+                    row.append(
+                        _cell(
+                            by.get(key({"floor": f, "object": ob, "robot": rb, "perturb": "none"}))
+                        )
+                    )
+                lines.append("| " + " | ".join(row) + " |")
+            out.append("\n".join(lines))
+        return "\n\n".join(out)
+    cols = list(dict.fromkeys(r["perturb"] for r in results))
+    head = [Path(c).stem if c.endswith(".toml") else c for c in cols]
     lines = ["| floor | " + " | ".join(head) + " |", "|---" * (len(head) + 1) + "|"]
     for f in fl:
         row = [short_floor(f)]
         for c in cols:
-            if mode == "pairs":
-                k = key({"floor": f, "object": c[1], "robot": c[0], "perturb": "none"})
-            else:
-                k = key({"floor": f, "object": "box:0.4", "robot": "paper", "perturb": c})
-            r = by.get(k)
-            if r is None:
-                row.append("")
-            elif "error" in r:
-                row.append("refused" if "no path" in r["error"] else "error")
-            else:
-                row.append(f"{r['success_rate']:.2f}")
+            row.append(
+                _cell(
+                    by.get(key({"floor": f, "object": "box:0.4", "robot": "paper", "perturb": c}))
+                )
+            )
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines)
 
