@@ -425,6 +425,8 @@ def train(
     object: str | None = None,
     robot: str | None = None,
     perturb: str | None = None,
+    obs_layout: str | None = None,
+    object_draw: str | None = None,
 ) -> tuple[Policy, dict[str, Any]]:
     """Train a DQN in the SLE as ``tsd train`` (the GIL released); the report as a dict. See
     ``tsd.train`` for the arguments."""

@@ -189,6 +189,8 @@ def train(
     object: str | None = None,
     robot: str | None = None,
     perturb: str | None = None,
+    obs_layout: str | None = None,
+    object_draw: str | None = None,
 ) -> tuple[_tsd.Policy, TrainReport]:
     """Train a DQN in the standard learning environment of side ``sle_size`` m, as
     ``tsd train``; returns ``(policy, report)``.
@@ -215,6 +217,13 @@ def train(
       ``"realistic"`` or a TOML file) to train with, as ``tsd train --object --robot
       --perturb`` (default: the paper's box and robot, ideal sensing); recorded in the model's
       metadata. A resumed run keeps its own: they are refused with ``resume=True``.
+    - ``obs_layout``: ``"v1"`` (the paper's observation) or ``"v2"`` (with the object's shape
+      and extents); default ``"v2"`` with ``object_draw``, else ``"v1"``. A layout v1
+      ``init_model`` is widened to v2 (its weights kept, the descriptor's zero).
+    - ``object_draw``: draw each SLE episode's object from a distribution, ``"mixed"``
+      (squares 0.3-0.6 m, rectangles up to 2:1 within that, cylinders 0.3-0.5 m, mass
+      0.25-2 kg, friction 0.3-0.9) or a TOML file of its fields, as ``tsd train
+      --object-draw``; needs layout v2, not with ``object``.
     - ``progress``: ``True`` shows a bar on stderr (a log line every 10 s when stderr is not a
       terminal), ``False`` nothing; a callable is called with every metrics line as a dict:
       ``type == "episode"`` (the ``Progress`` fields: episodes, env_steps, gradient_steps,
@@ -265,6 +274,8 @@ def train(
             object,
             robot,
             perturb,
+            obs_layout,
+            object_draw,
         )
     finally:
         if bar is not None:

@@ -8,7 +8,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::Value;
-use tsd_dqn::run::{self, ArgNames, InitModel, RunHooks, RunRequest, Settings};
+use tsd_dqn::run::{self, ArgNames, InitModel, ObjectArgs, RunHooks, RunRequest, Settings};
 use tsd_dqn::{ConfigLayer, DqnConfig, EvalRecord, Progress};
 use tsd_sim::SleRegime;
 
@@ -33,6 +33,16 @@ pub struct TrainArgs {
     sle_regime: Option<SleRegime>,
     #[command(flatten)]
     pair: PairFlags,
+    /// The observation layout: `v1` (the paper's, `n_rays + 8`) or `v2` (with the object's
+    /// shape and extents, `n_rays + 13`). Default: `v2` with --object-draw, else `v1`. A `v1`
+    /// --init-model is widened to `v2` (its weights kept, the descriptor's zero).
+    #[arg(long)]
+    obs_layout: Option<String>,
+    /// Draw each SLE episode's object from a distribution: `mixed` (squares 0.3–0.6 m,
+    /// rectangles up to 2:1 within that, cylinders 0.3–0.5 m, mass 0.25–2 kg, friction
+    /// 0.3–0.9) or a TOML file of its fields. Needs layout v2; not with --object.
+    #[arg(long)]
+    object_draw: Option<String>,
     /// A TOML file of DQN settings (cleanrl names) over the preset; flags override it.
     #[arg(long)]
     config: Option<PathBuf>,
@@ -172,6 +182,10 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         sle_size: args.sle_size.map(f64::from),
         sle_regime: args.sle_regime,
         pair: args.pair.args(),
+        objects: ObjectArgs {
+            obs_layout: args.obs_layout.clone(),
+            object_draw: args.object_draw.clone(),
+        },
         out: Some(args.out.clone()),
         resume: args.resume,
         init_model: args.init_model.as_deref().map(init_model).transpose()?,

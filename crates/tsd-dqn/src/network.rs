@@ -189,6 +189,29 @@ impl QNetwork {
         Ok(())
     }
 
+    /// This network with `obs_dim` inputs (at least its own): the first layer's weights of
+    /// the existing inputs kept, those of the new inputs (appended after them) zero, every
+    /// other parameter kept. On observations whose new elements are anything, it computes
+    /// what this network computes on the first elements.
+    pub fn widen_inputs(&self, obs_dim: usize) -> Result<QNetwork> {
+        let n_in = self.obs_dim();
+        if obs_dim < n_in {
+            return Err(DqnError::config(
+                "obs_dim",
+                obs_dim.to_string(),
+                format!("a network of {n_in} inputs cannot be narrowed"),
+            ));
+        }
+        let first = &self.spans[0];
+        let mut params = Vec::with_capacity(self.params.len() + (obs_dim - n_in) * first.n_out);
+        params.extend_from_slice(&self.params[first.w..first.b]);
+        params.resize(obs_dim * first.n_out, 0.0);
+        params.extend_from_slice(&self.params[first.b..]);
+        let mut sizes = self.sizes.clone();
+        sizes[0] = obs_dim;
+        QNetwork::from_params(&sizes, params)
+    }
+
     /// Layer sizes `[obs_dim, hidden…, n_actions]`.
     pub fn sizes(&self) -> &[usize] {
         &self.sizes
@@ -607,6 +630,25 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn a_widened_network_ignores_its_new_inputs() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let net = QNetwork::new(6, &[16, 16], 3, &mut rng).unwrap();
+        let wide = net.widen_inputs(9).unwrap();
+        assert_eq!(wide.sizes(), &[9, 16, 16, 3]);
+        for _ in 0..20 {
+            let obs: Vec<f32> = (0..6).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut extra = obs.clone();
+            extra.extend((0..3).map(|_| rng.random_range(-2.0..2.0f32)));
+            let (mut q, mut qw) = (vec![0.0; 3], vec![0.0; 3]);
+            net.q_values(&obs, &mut q).unwrap();
+            wide.q_values(&extra, &mut qw).unwrap();
+            assert_eq!(q, qw);
+        }
+        assert!(net.widen_inputs(5).is_err());
+        assert_eq!(net.widen_inputs(6).unwrap().params(), net.params());
+    }
 
     #[test]
     fn small_batch_loop_and_candle_path_agree() {

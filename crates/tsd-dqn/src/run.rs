@@ -25,7 +25,8 @@ use tsd_sim::{EnvConfig, PushEnv, SleRegime};
 
 use crate::run_folder::{self, FolderInUse, CHECKPOINT_FILE};
 use crate::{
-    ConfigLayer, DqnConfig, DqnError, EvalRecord, Model, Progress, TrainHooks, TrainReport, Trainer,
+    ConfigLayer, DqnConfig, DqnError, EvalRecord, Model, Progress, QNetwork, TrainHooks,
+    TrainReport, Trainer,
 };
 
 /// How a front end spells its arguments, for the messages of the errors.
@@ -152,6 +153,8 @@ pub struct RunRequest {
     /// ([`PairArgs::apply_env`]); recorded in `config.toml` and the model's metadata through
     /// the environment configuration.
     pub pair: PairArgs,
+    /// The observation layout and the object distribution ([`ObjectArgs`]).
+    pub objects: ObjectArgs,
     /// The run folder (`None`: nothing is written, no checkpoint kept).
     pub out: Option<PathBuf>,
     /// Continue the run in `out` from its checkpoint.
@@ -164,6 +167,56 @@ pub struct RunRequest {
     pub stop: Option<Arc<AtomicBool>>,
     /// The front end's names of its arguments.
     pub names: ArgNames,
+}
+
+/// How a run sees and draws its objects: the observation layout (`v1`, the paper's; `v2`, with
+/// the object's descriptor) and a distribution the SLE's resets draw the object from (a
+/// built-in name such as `mixed`, or a TOML file; [`tsd_sim::ObjectDraw::resolve`]). Both
+/// `None`: layout v1 and the one object of the pair.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ObjectArgs {
+    /// `v1` or `v2` (`None`: `v2` with a distribution, else `v1`).
+    pub obs_layout: Option<String>,
+    /// The object distribution's name or file.
+    pub object_draw: Option<String>,
+}
+
+impl ObjectArgs {
+    /// Whether nothing was asked.
+    pub fn is_empty(&self) -> bool {
+        self.obs_layout.is_none() && self.object_draw.is_none()
+    }
+
+    /// Put the layout and the distribution into `cfg`. A distribution with layout `v1`, a
+    /// distribution beside a fixed object (`object_given`), an unknown layout or distribution
+    /// are refused.
+    fn apply(&self, cfg: &mut EnvConfig, object_given: bool) -> Result<(), RunError> {
+        let v2 = match self.obs_layout.as_deref() {
+            None => self.object_draw.is_some(),
+            Some("v1") => false,
+            Some("v2") => true,
+            Some(other) => {
+                return Err(RunError::Refused(format!(
+                    "unknown observation layout `{other}` (expected v1, the paper's, or v2, with the object's descriptor)"
+                )))
+            }
+        };
+        if let Some(spec) = &self.object_draw {
+            if !v2 {
+                return Err(RunError::Refused(format!(
+                    "the object distribution `{spec}` needs observation layout v2 (the object's descriptor): a layout v1 policy cannot tell the objects apart"
+                )));
+            }
+            if object_given {
+                return Err(RunError::Refused(format!(
+                    "the object distribution `{spec}` draws the object of every episode: leave out the fixed object"
+                )));
+            }
+            cfg.object_draw = Some(tsd_sim::ObjectDraw::resolve(spec).map_err(DqnError::from)?);
+        }
+        cfg.object_descriptor = v2;
+        Ok(())
+    }
 }
 
 /// Why a run was refused or failed.
@@ -270,7 +323,7 @@ pub fn prepare(req: RunRequest) -> Result<PreparedRun, RunError> {
     };
     let resumed = if req.resume {
         let (sle, text) = resumed_run(req.out.as_deref(), n)?;
-        if !req.pair.is_empty() {
+        if !req.pair.is_empty() || !req.objects.is_empty() {
             return Err(RunError::Refused(format!(
                 "{}: the run keeps the object, the robot and the sensing conditions it was \
                  started with: drop {}",
@@ -284,19 +337,21 @@ pub fn prepare(req: RunRequest) -> Result<PreparedRun, RunError> {
         Some(sle)
     } else {
         req.pair.apply_env(&mut env_cfg).map_err(DqnError::from)?;
+        req.objects.apply(&mut env_cfg, req.pair.object.is_some())?;
         None
     };
     let sle = sle_side(&req, resumed)?;
     // A bad environment is refused before any folder is touched.
     PushEnv::sle(sle, env_cfg.clone()).map_err(DqnError::from)?;
-    if let Some(init) = &req.init_model {
-        init.model
-            .check_compatible(env_cfg.obs_dim(), &env_cfg.obs_layout(), &env_cfg.actions)?;
-    }
+    let init_net = req
+        .init_model
+        .as_ref()
+        .map(|init| init_network(&init.model, &env_cfg))
+        .transpose()?;
     if let (false, Some(out)) = (req.resume, &req.out) {
         check_fresh(out, n)?;
     }
-    let mut trainer = build_trainer(&req, &cfg, &env_cfg, sle)?;
+    let mut trainer = build_trainer(&req, &cfg, &env_cfg, sle, init_net.as_ref())?;
     trainer.set_stop_flag(req.stop.clone().unwrap_or_default());
     let label = req.init_model.as_ref().and_then(|m| m.label.clone());
     let metrics = match &req.out {
@@ -321,6 +376,36 @@ pub fn prepare(req: RunRequest) -> Result<PreparedRun, RunError> {
     })
 }
 
+/// The network a run of `env_cfg` starts from, given the initial model: its own when the model
+/// fits the environment ([`Model::check_compatible`]); widened when the model is of layout v1
+/// and the run of layout v2 (the v2 observation keeps v1's first elements and its yaw pair
+/// for a square, so the model's input weights are kept and the descriptor's are zero: the
+/// widened network computes for a square box what the model did); and a model of another
+/// robot's action set of as many actions (the same five motions at another speed) is
+/// fine-tuned to the run's.
+fn init_network(model: &Model, env_cfg: &EnvConfig) -> Result<QNetwork, DqnError> {
+    let same_count = model.meta.actions.len() == env_cfg.actions.len();
+    let actions: &[(f32, f32)] = if same_count {
+        &model.meta.actions
+    } else {
+        &env_cfg.actions
+    };
+    let as_v1 = EnvConfig {
+        object_descriptor: false,
+        object_draw: None,
+        ..env_cfg.clone()
+    };
+    if env_cfg.object_descriptor
+        && model.meta.obs_layout == as_v1.obs_layout()
+        && model.meta.obs_dim == as_v1.obs_dim()
+    {
+        model.check_compatible(as_v1.obs_dim(), &as_v1.obs_layout(), actions)?;
+        return model.network.widen_inputs(env_cfg.obs_dim());
+    }
+    model.check_compatible(env_cfg.obs_dim(), &env_cfg.obs_layout(), actions)?;
+    Ok(model.network.clone())
+}
+
 /// The environment configuration a run folder's `config.toml` records (its `env` table),
 /// if it has a readable one.
 fn run_env_config(config_toml: &str) -> Option<EnvConfig> {
@@ -339,6 +424,8 @@ fn keep_pair(from: &EnvConfig, to: &mut EnvConfig) {
     to.lidar_range_m = from.lidar_range_m;
     to.control_period_s = from.control_period_s;
     to.sensing = from.sensing.clone();
+    to.object_descriptor = from.object_descriptor;
+    to.object_draw = from.object_draw.clone();
 }
 
 /// The SLE side of the run in `out` that `resume` continues (its `config.toml`'s), once its
@@ -457,6 +544,7 @@ fn build_trainer(
     cfg: &DqnConfig,
     env_cfg: &EnvConfig,
     sle: f32,
+    init: Option<&QNetwork>,
 ) -> Result<Trainer<PushEnv>, DqnError> {
     let make_env = {
         let env_cfg = env_cfg.clone();
@@ -466,8 +554,8 @@ fn build_trainer(
         (Some(out), true) => Trainer::resume(make_env, &out.join(CHECKPOINT_FILE), Some(cfg)),
         _ => {
             let mut t = Trainer::new(make_env, cfg)?;
-            if let Some(init) = &req.init_model {
-                t.init_weights(&init.model.network)?;
+            if let Some(init) = init {
+                t.init_weights(init)?;
             }
             Ok(t)
         }

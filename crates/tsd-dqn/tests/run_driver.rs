@@ -35,6 +35,7 @@ fn request(settings: Settings, sle: Option<f64>, out: Option<&Path>) -> RunReque
         sle_size: sle,
         sle_regime: None,
         pair: Default::default(),
+        objects: Default::default(),
         out: out.map(Path::to_path_buf),
         resume: false,
         init_model: None,

@@ -248,8 +248,8 @@ fn returned<'py>(py: Python<'py>, outcome: RunOutcome) -> PyResult<(PyPolicy, Bo
 /// `(Policy, report dict)`. See `tsd.train` (python/tsd/training.py) for the arguments.
 #[pyfunction]
 #[pyo3(
-    signature = (sle_size = None, preset = "fast", config = None, seed = None, total_timesteps = None, max_episodes = None, out = None, resume = false, init_model = None, sle_regime = None, callback = None, object = None, robot = None, perturb = None),
-    text_signature = "(sle_size=None, preset='fast', config=None, seed=None, total_timesteps=None, max_episodes=None, out=None, resume=False, init_model=None, sle_regime=None, callback=None, object=None, robot=None, perturb=None)"
+    signature = (sle_size = None, preset = "fast", config = None, seed = None, total_timesteps = None, max_episodes = None, out = None, resume = false, init_model = None, sle_regime = None, callback = None, object = None, robot = None, perturb = None, obs_layout = None, object_draw = None),
+    text_signature = "(sle_size=None, preset='fast', config=None, seed=None, total_timesteps=None, max_episodes=None, out=None, resume=False, init_model=None, sle_regime=None, callback=None, object=None, robot=None, perturb=None, obs_layout=None, object_draw=None)"
 )]
 #[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
 pub fn train<'py>(
@@ -268,6 +268,8 @@ pub fn train<'py>(
     object: Option<String>,
     robot: Option<String>,
     perturb: Option<String>,
+    obs_layout: Option<String>,
+    object_draw: Option<String>,
 ) -> PyResult<(PyPolicy, Bound<'py, PyAny>)> {
     if let Some(cb) = &callback {
         if !cb.bind(py).is_callable() {
@@ -290,6 +292,10 @@ pub fn train<'py>(
             object,
             robot,
             perturb,
+        },
+        objects: tsd_dqn::run::ObjectArgs {
+            obs_layout,
+            object_draw,
         },
         out,
         resume,

@@ -195,8 +195,25 @@ fn poly(points: &[(f32, f32)], c: Vec2, quarter: u32) -> Polygon {
     )
 }
 
-/// Draw one layout of the building regime in an `size × size` square (`size ≥ 3`).
+/// Draw one layout of the building regime in an `size × size` square (`size ≥ 3`), for the
+/// paper's box.
 pub fn draw_layout(size: f32, rng: &mut ChaCha8Rng) -> Layout {
+    draw_layout_for(size, &ObjectSpec::default(), rng)
+}
+
+/// The passage width `w` drawn for a layout, widened for an object larger than the paper's
+/// box: at least the object's largest extent plus `margin_m` (for the paper's box no drawn
+/// width is below that, so its layouts do not move).
+fn passage_for(w: f32, object: &ObjectSpec, margin_m: f32) -> f32 {
+    let (hx, hy) = object.shape.half_extents();
+    w.max(2.0 * hx.max(hy) + margin_m)
+}
+
+/// Draw one layout of the building regime in an `size × size` square (`size ≥ 3`) for
+/// `object`: the layouts of [`draw_layout`], from the same stream, with a doorway at least
+/// the object's largest extent + 0.2 m wide and a lane at least its extent + 0.25 m (the
+/// paper's box: 0.6 and 0.65 m, below every drawn width).
+pub fn draw_layout_for(size: f32, object: &ObjectSpec, rng: &mut ChaCha8Rng) -> Layout {
     let total: f32 = LAYOUT_WEIGHTS.iter().map(|(_, w)| w).sum();
     let mut u = rng.random_range(0.0..total);
     let mut kind = LayoutKind::Empty;
@@ -218,7 +235,7 @@ pub fn draw_layout(size: f32, rng: &mut ChaCha8Rng) -> Layout {
         LayoutKind::Door => {
             let t = rng.random_range(0.1..0.2f32);
             let a = rng.random_range(0.35 * l..0.65 * l - t);
-            let w = rng.random_range(0.8..1.0f32);
+            let w = passage_for(rng.random_range(0.8..1.0f32), object, 0.2);
             let d0 = rng.random_range(0.5..l - 0.5 - w);
             let d1 = d0 + w;
             map.boundary = poly(
@@ -299,7 +316,7 @@ pub fn draw_layout(size: f32, rng: &mut ChaCha8Rng) -> Layout {
             }
         }
         LayoutKind::Lane => {
-            let w = rng.random_range(0.65..1.0f32);
+            let w = passage_for(rng.random_range(0.65..1.0f32), object, 0.25);
             let half = 0.5 * rng.random_range(0.3..0.5f32);
             let gap = rng.random_range(0.5..1.0f32);
             let pitch = 2.0 * half + gap;

@@ -15,36 +15,66 @@ use crate::pair::{decomp_config_of, pair_warning, PairArgs, PairLabels};
 use crate::sensing::SensingConfig;
 use crate::{EnvConfig, Policy, Result, RunnerConfig, SimError, Vec2};
 
-/// The shipped model families: `paper` (`sle<L>`, trained in the empty SLE as the paper) and
-/// `buildings` (`buildings<L>`, trained in the SLE's building regime).
+/// The shipped model families: `paper` (`sle<L>`, trained in the empty SLE as the paper),
+/// `buildings` (`buildings<L>`, trained in the SLE's building regime with the paper's box and
+/// robot) and `any` (`any_<robot><L>`, one per built-in robot profile: layout v2, trained in
+/// the building regime with clutter, objects drawn from `mixed` and realistic sensing;
+/// shipped at L = 12 m only, [`ANY_FAMILY_SLE_M`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ModelFamily {
     /// `sle<L>`: the empty SLE, as the paper.
     Paper,
     /// `buildings<L>`: the SLE's building regime.
     Buildings,
+    /// `any_<robot><L>`: any object, per robot.
+    Any,
 }
 
+/// The SLE sides the `any` family is shipped at, m.
+pub const ANY_FAMILY_SLE_M: &[f32] = &[12.0];
+
 impl ModelFamily {
-    /// The family called `name` (`paper` or `buildings`).
+    /// The family called `name` (`paper`, `buildings` or `any`).
     pub fn named(name: &str) -> Result<ModelFamily> {
         match name {
             "paper" => Ok(ModelFamily::Paper),
             "buildings" => Ok(ModelFamily::Buildings),
+            "any" => Ok(ModelFamily::Any),
             other => Err(bad(
                 "models",
                 other,
-                "unknown model family (expected `paper` or `buildings`)",
+                "unknown model family (expected `paper`, `buildings` or `any`)",
             )),
         }
     }
 
     /// The family's shipped model for SLE side `sle_m`: `sle<L>` or `buildings<L>`, L rounded
-    /// to whole metres.
+    /// to whole metres; for `any`, the paper robot's (`any_paper<L>`; see
+    /// [`ModelFamily::model_name_for`]).
     pub fn model_name(self, sle_m: f32) -> String {
+        self.model_name_for(sle_m, crate::robot::DEFAULT_ROBOT)
+    }
+
+    /// The family's shipped model for SLE side `sle_m` and the built-in robot profile
+    /// `robot`: `any_<robot><L>` for `any` at a side it is shipped at, else (another side,
+    /// or a robot with no family of its own) `buildings<L>`, or `any_paper<L>` for a robot
+    /// that is not built in; the other families do not depend on the robot.
+    pub fn model_name_for(self, sle_m: f32, robot: &str) -> String {
         let family = match self {
             ModelFamily::Paper => "paper",
             ModelFamily::Buildings => "buildings",
+            ModelFamily::Any => {
+                let l = sle_m.round();
+                if !ANY_FAMILY_SLE_M.contains(&l) {
+                    return ModelFamily::Buildings.model_name(sle_m);
+                }
+                let robot = if crate::robot::BUILTIN_ROBOTS.contains(&robot) {
+                    robot
+                } else {
+                    crate::robot::DEFAULT_ROBOT
+                };
+                return format!("any_{robot}{}", l as i64);
+            }
         };
         defaults::model_name(family, sle_m).expect("both families are known to model_name")
     }
@@ -124,15 +154,28 @@ impl CellArgs {
         if self.paper {
             return Ok(ModelFamily::Paper);
         }
-        ModelFamily::named(self.models.as_deref().unwrap_or(defaults::MODEL_FAMILY))
+        if let Some(m) = &self.models {
+            return ModelFamily::named(m);
+        }
+        if self.robot.is_some() || self.object.is_some() {
+            return Ok(ModelFamily::Any);
+        }
+        ModelFamily::named(defaults::MODEL_FAMILY)
     }
 
     /// The shipped model used when the caller gives none: the family's model for L (the given
-    /// L, else [`defaults::SLE_SIZE_M`]), e.g. `buildings12`.
+    /// L, else [`defaults::SLE_SIZE_M`]) and the robot, e.g. `buildings12`; with a robot or
+    /// an object given (and no family), the `any` family's model of the robot, e.g.
+    /// `any_tb3_burger12` ([`ModelFamily::model_name_for`]; a profile file's robot takes its
+    /// `name` when it is a built-in's, else `any_paper12`).
     pub fn default_model(&self) -> Result<String> {
         self.check()?;
         let sle = self.sle_size.unwrap_or(defaults::SLE_SIZE_M);
-        Ok(self.family()?.model_name(sle))
+        let robot = match &self.robot {
+            Some(r) => crate::robot::RobotProfile::resolve(r)?.name,
+            None => crate::robot::DEFAULT_ROBOT.to_string(),
+        };
+        Ok(self.family()?.model_name_for(sle, &robot))
     }
 
     /// The object, the robot and the sensing conditions asked for (each optional).
@@ -493,6 +536,44 @@ mod tests {
             ..CellArgs::default()
         };
         assert_eq!(args.default_model().unwrap(), "sle6");
+    }
+
+    #[test]
+    fn a_robot_or_an_object_picks_the_any_family_of_the_robot() {
+        let with = |robot: Option<&str>, object: Option<&str>, sle: Option<f32>| CellArgs {
+            robot: robot.map(str::to_string),
+            object: object.map(str::to_string),
+            sle_size: sle,
+            ..CellArgs::default()
+        };
+        let name = |a: CellArgs| a.default_model().unwrap();
+        assert_eq!(
+            name(with(Some("tb3_burger"), None, None)),
+            "any_tb3_burger12"
+        );
+        assert_eq!(
+            name(with(Some("tb3_waffle_pi"), Some("box:0.55"), None)),
+            "any_tb3_waffle_pi12"
+        );
+        assert_eq!(name(with(None, Some("cylinder:0.4"), None)), "any_paper12");
+        assert_eq!(name(with(Some("paper"), None, None)), "any_paper12");
+        // The family is shipped at 12 m only: another side keeps the building models.
+        assert_eq!(
+            name(with(Some("tb3_burger"), None, Some(8.0))),
+            "buildings8"
+        );
+        // The paper's pipeline and an explicit family win.
+        let paper = CellArgs {
+            paper: true,
+            ..with(Some("tb3_burger"), None, None)
+        };
+        assert_eq!(name(paper), "sle12");
+        let fam = CellArgs {
+            models: Some("buildings".into()),
+            ..with(Some("tb3_burger"), None, None)
+        };
+        assert_eq!(name(fam), "buildings12");
+        assert!(with(Some("roomba"), None, None).default_model().is_err());
     }
 
     #[test]

@@ -30,6 +30,7 @@ use serde::{Deserialize, Serialize};
 use tsd_decomp::Map;
 
 use crate::building_sle::{self, LayoutKind, SleRegime};
+use crate::object_draw::ObjectDraw;
 use crate::placement::{Placement, Placer};
 pub use crate::placement::{
     BOX_WALL_MARGIN_M, GOAL_BOX_DISTANCE_M, GOAL_WALL_MARGIN_M, ROBOT_BOX_DISTANCE_M,
@@ -96,6 +97,13 @@ pub struct EnvConfig {
     /// (the `obs` module). Off by default: the paper's layout v1 (`n_rays + 8`), unchanged.
     #[serde(skip_serializing_if = "is_false")]
     pub object_descriptor: bool,
+    /// The distribution the SLE's resets draw the object from, one per episode
+    /// ([`crate::object_draw`]; `None`, the default: every episode pushes
+    /// `physics.object`). Needs [`EnvConfig::object_descriptor`] (the policy must see which
+    /// object it pushes). Only SLE environments ([`PushEnv::sle`]) draw; an environment on a
+    /// map keeps `physics.object`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub object_draw: Option<ObjectDraw>,
 }
 
 fn is_false(b: &bool) -> bool {
@@ -123,6 +131,7 @@ impl Default for EnvConfig {
             sle_regime: SleRegime::Empty,
             sensing: SensingConfig::default(),
             object_descriptor: false,
+            object_draw: None,
         }
     }
 }
@@ -170,6 +179,16 @@ impl EnvConfig {
         check_non_negative("lidar_noise_std_m", self.lidar_noise_std_m)?;
         self.physics.validate()?;
         self.sensing.validate()?;
+        if let Some(draw) = &self.object_draw {
+            draw.validate()?;
+            if !self.object_descriptor {
+                return Err(SimError::BadConfig {
+                    name: "object_draw".into(),
+                    value: "set".into(),
+                    problem: "an object distribution needs the object's descriptor in the observation (object_descriptor = true, layout v2): a layout v1 policy cannot tell the objects apart".into(),
+                });
+            }
+        }
         if self.substeps == 0 || self.substeps > 100 {
             return Err(SimError::BadConfig {
                 name: "substeps".into(),
@@ -423,6 +442,7 @@ impl PushEnv {
     /// Start an episode with random placements drawn from `seed`; returns the first observation.
     pub fn reset(&mut self, seed: u64) -> Result<&[f32]> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        self.draw_object(seed)?;
         let (box_pos, box_yaw, robot_pos, heading, goal) = match self.sle_size {
             Some(size) if self.cfg.sle_regime.draws_layouts() => {
                 self.sample_building_episode(size, &mut rng)?
@@ -433,6 +453,25 @@ impl PushEnv {
         self.sensing.reseed(seed);
         self.start(box_pos, box_yaw, robot_pos, heading, goal);
         Ok(&self.obs)
+    }
+
+    /// An SLE with an object distribution: draw the episode's object (its own stream of
+    /// `seed`) and rebuild the world around it. Nothing is drawn otherwise.
+    fn draw_object(&mut self, seed: u64) -> Result<()> {
+        let (Some(_), Some(draw)) = (self.sle_size, &self.cfg.object_draw) else {
+            return Ok(());
+        };
+        let object = draw.draw_for_seed(seed);
+        if object != self.cfg.physics.object {
+            self.cfg.physics.object = object;
+            self.world = World::new(
+                &self.map,
+                &self.cfg.physics,
+                self.cfg.control_period_s,
+                self.cfg.substeps,
+            )?;
+        }
+        Ok(())
     }
 
     /// The placement rules on the env's map and world.
@@ -451,7 +490,7 @@ impl PushEnv {
         // is redrawn, from the same stream, so a reset never fails on a drawn layout.
         let mut last = LayoutKind::Empty;
         for _ in 0..LAYOUT_TRIES {
-            let mut layout = building_sle::draw_layout(size, rng);
+            let mut layout = building_sle::draw_layout_for(size, &self.cfg.physics.object, rng);
             if self.cfg.sle_regime.clutter() {
                 building_sle::add_clutter(&mut layout, size, &self.cfg.physics.object, rng);
             }

@@ -14,6 +14,7 @@ pub mod error;
 pub mod eval;
 pub mod fsio;
 pub mod lidar;
+pub mod object_draw;
 pub mod obs;
 pub mod obs_object;
 pub mod pair;
@@ -42,6 +43,7 @@ pub use eval::{
     MAX_TRIALS,
 };
 pub use lidar::Lidar;
+pub use object_draw::{ObjectDraw, OBJECT_DRAWS};
 pub use pair::Pair;
 pub use robot::{LidarSpec, NoReturn, RobotProfile, BUILTIN_ROBOTS, DEFAULT_ROBOT};
 pub use runner::{
