@@ -9,7 +9,11 @@ conditions") are made by this script; rerun it to check them:
     python3 scripts/pair_table.py conditions --trials 200 --out docs/sensing_matrix.json
 
 Each cell is one `tsd eval --map FLOOR --object OBJ --robot ROBOT [--perturb P] --trials N --json`
-at the defaults (the shipped `buildings12`, L = 12 m, d_max = 4 m, the buildings runner). A
+at the defaults (L = 12 m, d_max = 4 m, the buildings runner) with the model `tsd eval` picks
+for the robot (the `any` family's `any_<robot>12`), or the family `--models` names
+(`--models buildings`: the shipped `buildings12`, the baseline tables), or `--model M` (a
+path or a name; `{robot}` in it is replaced by the cell's robot). In `pairs` mode,
+`--perturb P` evaluates every pair under the sensing conditions P as well. A
 floor the planner refuses for an object is recorded with the refusal's message. Results are
 written to --out as they arrive; a rerun with the same --out skips the cells already there
 (--fresh starts over). The markdown table is printed at the end (and with `table`).
@@ -64,9 +68,13 @@ def key(cell: dict) -> str:
     return "|".join([cell["floor"], cell["object"], cell["robot"], cell["perturb"]])
 
 
-def run_cell(tsd: str, cell: dict, trials: int) -> dict:
+def run_cell(tsd: str, cell: dict, trials: int, models: str | None, model: str | None) -> dict:
     cmd = [tsd, "eval", "--map", cell["floor"], "--trials", str(trials), "--json", "--no-picture"]
     cmd += ["--object", cell["object"], "--robot", cell["robot"]]
+    if model:
+        cmd += ["--model", model.replace("{robot}", cell["robot"])]
+    elif models:
+        cmd += ["--models", models]
     if cell["perturb"] != "none":
         cmd += ["--perturb", cell["perturb"]]
     p = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
@@ -79,6 +87,7 @@ def run_cell(tsd: str, cell: dict, trials: int) -> dict:
             mean_steps=r["mean_steps"],
             wall_time_s=r["wall_time_s"],
             warning=r.get("warning"),
+            model=r.get("model"),
         )
     else:
         msg = p.stderr.strip().splitlines()
@@ -89,8 +98,10 @@ def run_cell(tsd: str, cell: dict, trials: int) -> dict:
 def cells_for(mode: str, args: argparse.Namespace) -> list[dict]:
     fl = args.floor or floors()
     if mode == "pairs":
+        perturbs = ["none"] + [p for p in (args.perturb or []) if p != "none"]
         return [
-            {"floor": f, "object": o, "robot": r, "perturb": "none"}
+            {"floor": f, "object": o, "robot": r, "perturb": c}
+            for c in perturbs
             for r in (args.robot or ROBOTS)
             for o in (args.object or OBJECTS)
             for f in fl
@@ -122,20 +133,20 @@ def table(results: list[dict], mode: str) -> str:
     if mode == "pairs":
         robots = list(dict.fromkeys(r["robot"] for r in results))
         objects = list(dict.fromkeys(r["object"] for r in results))
+        perturbs = list(dict.fromkeys(r["perturb"] for r in results))
         out = []
-        for rb in robots:
-            lines = [f"**{rb}**", "", "| floor | " + " | ".join(objects) + " |"]
-            lines.append("|---" * (len(objects) + 1) + "|")
-            for f in fl:
-                row = [short_floor(f)]
-                for ob in objects:
-                    row.append(
-                        _cell(
-                            by.get(key({"floor": f, "object": ob, "robot": rb, "perturb": "none"}))
-                        )
-                    )
-                lines.append("| " + " | ".join(row) + " |")
-            out.append("\n".join(lines))
+        for pt in perturbs:
+            for rb in robots:
+                title = f"**{rb}**" if pt == "none" else f"**{rb}, --perturb {pt}**"
+                lines = [title, "", "| floor | " + " | ".join(objects) + " |"]
+                lines.append("|---" * (len(objects) + 1) + "|")
+                for f in fl:
+                    row = [short_floor(f)]
+                    for ob in objects:
+                        cell = {"floor": f, "object": ob, "robot": rb, "perturb": pt}
+                        row.append(_cell(by.get(key(cell))))
+                    lines.append("| " + " | ".join(row) + " |")
+                out.append("\n".join(lines))
         return "\n\n".join(out)
     cols = list(dict.fromkeys(r["perturb"] for r in results))
     head = [Path(c).stem if c.endswith(".toml") else c for c in cols]
@@ -166,6 +177,8 @@ def main() -> int:
     ap.add_argument("--robot", action="append", help="only this robot (repeatable)")
     ap.add_argument("--perturb", action="append", help="only this condition (repeatable)")
     ap.add_argument("--fresh", action="store_true", help="ignore the results already in --out")
+    ap.add_argument("--models", help="the shipped family tsd eval picks from (any, buildings)")
+    ap.add_argument("--model", help="a model path or name for every cell ({robot} replaced)")
     args = ap.parse_args()
 
     doc = {"cpu": cpu_name(), "mode": args.mode, "results": []}
@@ -175,12 +188,15 @@ def main() -> int:
         print(table(doc["results"], doc["mode"]))
         return 0
     doc["mode"] = args.mode
+    doc["models"] = args.model or args.models or "tsd eval's default for the robot"
     done = {key(r) for r in doc["results"] if r.get("trials") == args.trials}
     todo = [c for c in cells_for(args.mode, args) if key(c) not in done]
     lock = threading.Lock()
     print(f"{len(todo)} cells to run ({len(done)} done), {args.jobs} at a time", file=sys.stderr)
     with cf.ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        futs = [pool.submit(run_cell, args.tsd, c, args.trials) for c in todo]
+        futs = [
+            pool.submit(run_cell, args.tsd, c, args.trials, args.models, args.model) for c in todo
+        ]
         for fut in cf.as_completed(futs):
             r = fut.result()
             with lock:

@@ -23,9 +23,10 @@ pub struct PairFlags {
     /// a profile file (TOML). Default: paper; for `tsd eval`, the model's own.
     #[arg(long, value_name = "NAME|FILE", value_parser = parse_robot)]
     pub robot: Option<String>,
-    /// Sensing and actuation conditions: a named set (none, realistic: lidar noise, lost
-    /// returns, jitter, delay, velocity tracking, box-pose noise) or a TOML file of their
-    /// fields. Default: none.
+    /// Sensing and actuation conditions: a named set (none; realistic: lidar noise, lost
+    /// returns, jitter, delay, velocity tracking, box-pose noise; mixed: realistic in half of
+    /// the episodes, none in the other half, for training) or a TOML file of their fields.
+    /// Default: none.
     #[arg(long, value_name = "NAME|FILE", value_parser = parse_perturb)]
     pub perturb: Option<String>,
 }

@@ -165,3 +165,97 @@ fn the_sle_side_comes_from_the_init_model_or_the_resumed_run() {
         "{err}"
     );
 }
+
+fn objects(layout: Option<&str>, draw: Option<&str>) -> run::ObjectArgs {
+    run::ObjectArgs {
+        obs_layout: layout.map(str::to_string),
+        object_draw: draw.map(str::to_string),
+    }
+}
+
+#[test]
+fn a_layout_v1_model_fine_tunes_into_a_drawn_objects_run_of_another_robot() {
+    let v1 = run::prepare(request(tiny(serde_json::json!({})), Some(3.0), None))
+        .unwrap()
+        .train(&mut Quiet)
+        .unwrap()
+        .model;
+    assert_eq!(v1.meta.obs_dim, 32);
+    let mut tune = request(
+        tiny(serde_json::json!({"total_timesteps": 100})),
+        None,
+        None,
+    );
+    tune.objects = objects(None, Some("mixed"));
+    tune.pair.robot = Some("tb3_burger".into());
+    tune.init_model = Some(InitModel {
+        model: v1.clone(),
+        label: Some("v1".into()),
+    });
+    let out = run::prepare(tune).unwrap().train(&mut Quiet).unwrap();
+    let m = out.model;
+    assert_eq!(m.meta.obs_dim, 37);
+    assert!(
+        m.meta.obs_layout.starts_with("v2:"),
+        "{}",
+        m.meta.obs_layout
+    );
+    assert!(
+        (m.meta.actions[0].0 - 0.22).abs() < 1e-6,
+        "{:?}",
+        m.meta.actions
+    );
+    let env = m.meta.env_config.as_ref().expect("the env is recorded");
+    assert!(env["object_draw"].is_object(), "{env}");
+    assert_eq!(env["object_descriptor"], true);
+
+    // Layout v1 with a distribution, or a distribution beside a fixed object: refused.
+    let dir = tempfile::tempdir().unwrap();
+    let folder = dir.path().join("run");
+    let mut v1_draw = request(tiny(serde_json::json!({})), Some(3.0), Some(&folder));
+    v1_draw.objects = objects(Some("v1"), Some("mixed"));
+    assert!(refused(v1_draw).contains("needs observation layout v2"));
+    let mut fixed = request(tiny(serde_json::json!({})), Some(3.0), Some(&folder));
+    fixed.objects = objects(None, Some("mixed"));
+    fixed.pair.object = Some("box:0.5".into());
+    assert!(refused(fixed).contains("leave out the fixed object"));
+    let mut unknown = request(tiny(serde_json::json!({})), Some(3.0), Some(&folder));
+    unknown.objects = objects(Some("v3"), None);
+    assert!(refused(unknown).contains("unknown observation layout `v3`"));
+    let mut no_dist = request(tiny(serde_json::json!({})), Some(3.0), Some(&folder));
+    no_dist.objects = objects(None, Some("boxes"));
+    assert!(refused(no_dist).contains("mixed"));
+}
+
+#[test]
+fn the_widened_network_starts_as_the_v1_model_on_a_square_box() {
+    use tsd_sim::{EnvConfig, PushEnv};
+    let v1 = run::prepare(request(tiny(serde_json::json!({})), Some(3.0), None))
+        .unwrap()
+        .train(&mut Quiet)
+        .unwrap()
+        .model;
+    let wide = v1.network.widen_inputs(37).unwrap();
+    let mut env1 = PushEnv::sle(3.0, EnvConfig::default()).unwrap();
+    let mut env2 = PushEnv::sle(
+        3.0,
+        EnvConfig {
+            object_descriptor: true,
+            ..EnvConfig::default()
+        },
+    )
+    .unwrap();
+    for seed in 0..5 {
+        let o1 = env1.reset(seed).unwrap().to_vec();
+        let o2 = env2.reset(seed).unwrap().to_vec();
+        assert_eq!(
+            &o2[..32],
+            &o1[..],
+            "v2 keeps v1's elements for a square box"
+        );
+        let (mut q1, mut q2) = (vec![0.0; 5], vec![0.0; 5]);
+        v1.network.q_values(&o1, &mut q1).unwrap();
+        wide.q_values(&o2, &mut q2).unwrap();
+        assert_eq!(q1, q2);
+    }
+}

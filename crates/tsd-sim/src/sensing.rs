@@ -43,7 +43,7 @@ use crate::{Lidar, Result, SimError, Vec2, World};
 const SENSING_STREAM: u64 = 0x5e75_1e6b_a5ed_c0de;
 
 /// The named sets of conditions, in the order `tsd eval --help` lists them.
-pub const SENSING_SETS: [&str; 2] = ["none", "realistic"];
+pub const SENSING_SETS: [&str; 3] = ["none", "realistic", "mixed"];
 
 /// Sensing and actuation conditions (all off by default).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -69,6 +69,15 @@ pub struct SensingConfig {
     pub box_position_noise_m: f32,
     /// Noise of the box's yaw estimate (Gaussian σ), rad.
     pub box_yaw_noise_rad: f32,
+    /// The probability that an episode runs with every condition off (drawn at each reset
+    /// from the episode's sensing stream; 0, the default, draws nothing): a policy trained
+    /// with it sees clean and perturbed episodes both (the `mixed` set).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub episode_off_prob: f32,
+}
+
+fn is_zero(x: &f32) -> bool {
+    *x == 0.0
 }
 
 impl Default for SensingConfig {
@@ -83,6 +92,7 @@ impl Default for SensingConfig {
             velocity_scale_max: 1.0,
             box_position_noise_m: 0.0,
             box_yaw_noise_rad: 0.0,
+            episode_off_prob: 0.0,
         }
     }
 }
@@ -110,6 +120,17 @@ impl SensingConfig {
             velocity_scale_max: 1.0,
             box_position_noise_m: 0.02,
             box_yaw_noise_rad: 0.05,
+            episode_off_prob: 0.0,
+        }
+    }
+
+    /// The `mixed` set, for training: `realistic` in half of the episodes, every condition off
+    /// in the other half ([`SensingConfig::episode_off_prob`] 0.5), so that a policy trained
+    /// with it runs both with and without the conditions.
+    pub fn mixed() -> SensingConfig {
+        SensingConfig {
+            episode_off_prob: 0.5,
+            ..SensingConfig::realistic()
         }
     }
 
@@ -118,6 +139,7 @@ impl SensingConfig {
         match name {
             "none" => Some(SensingConfig::default()),
             "realistic" => Some(SensingConfig::realistic()),
+            "mixed" => Some(SensingConfig::mixed()),
             _ => None,
         }
     }
@@ -171,6 +193,7 @@ impl SensingConfig {
         for (name, v) in [
             ("sensing.dropout_prob", self.dropout_prob),
             ("sensing.max_delay_periods", self.max_delay_periods),
+            ("sensing.episode_off_prob", self.episode_off_prob),
         ] {
             if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
                 return Err(bad(name, v, "must be in 0..=1"));
@@ -227,6 +250,9 @@ pub struct Actuation {
 #[derive(Clone, Debug)]
 pub struct Sensing {
     cfg: SensingConfig,
+    /// This episode's conditions: `cfg`'s, or all off in an episode drawn off
+    /// ([`SensingConfig::episode_off_prob`]).
+    now: SensingConfig,
     rng: ChaCha8Rng,
     previous: (f32, f32),
     /// A one-beam lidar cast at each jittered angle (made when jitter is on).
@@ -248,6 +274,7 @@ impl Sensing {
         };
         Ok(Sensing {
             cfg: cfg.clone(),
+            now: cfg.clone(),
             rng: ChaCha8Rng::seed_from_u64(SENSING_STREAM),
             previous: (0.0, 0.0),
             beam,
@@ -260,9 +287,23 @@ impl Sensing {
         &self.cfg
     }
 
-    /// Restart the stream from the episode's `seed`.
+    /// Restart the stream from the episode's `seed`; with an
+    /// [`SensingConfig::episode_off_prob`], draw whether this episode runs with the
+    /// conditions off (the first draw of the stream).
     pub fn reseed(&mut self, seed: u64) {
         self.rng = ChaCha8Rng::seed_from_u64(seed ^ SENSING_STREAM);
+        let off =
+            self.cfg.episode_off_prob > 0.0 && self.rng.random::<f32>() < self.cfg.episode_off_prob;
+        self.now = if off {
+            SensingConfig::default()
+        } else {
+            self.cfg.clone()
+        };
+    }
+
+    /// The conditions of the current episode (all off in an episode drawn off).
+    pub fn episode_config(&self) -> &SensingConfig {
+        &self.now
     }
 
     /// A new episode: the robot stands still (the command before its first step is `(0, 0)`).
@@ -273,21 +314,21 @@ impl Sensing {
     /// What is executed in this period for the command `(v, ω)`; draws the velocity factor and
     /// the delay. With the actuation conditions off: `(v, ω)` with no delay, nothing drawn.
     pub fn actuate(&mut self, v: f32, omega: f32) -> Actuation {
-        if !self.cfg.actuation_on() {
+        if !self.now.actuation_on() {
             return Actuation {
                 previous: (v, omega),
                 delay_periods: 0.0,
                 executed: (v, omega),
             };
         }
-        let (lo, hi) = (self.cfg.velocity_scale_min, self.cfg.velocity_scale_max);
+        let (lo, hi) = (self.now.velocity_scale_min, self.now.velocity_scale_max);
         let s = if lo < hi {
             self.rng.random_range(lo..=hi)
         } else {
             lo
         };
-        let delay = if self.cfg.max_delay_periods > 0.0 {
-            self.rng.random_range(0.0..=self.cfg.max_delay_periods)
+        let delay = if self.now.max_delay_periods > 0.0 {
+            self.rng.random_range(0.0..=self.now.max_delay_periods)
         } else {
             0.0
         };
@@ -304,7 +345,7 @@ impl Sensing {
     /// Scan `world` with `lidar` into `ranges` (m) under the lidar conditions. With them off
     /// this is `lidar.scan(world, ranges)`, nothing drawn.
     pub fn scan(&mut self, lidar: &mut Lidar, world: &World, ranges: &mut [f32]) {
-        if !self.cfg.lidar_on() {
+        if !self.now.lidar_on() {
             lidar.scan(world, ranges);
             return;
         }
@@ -313,7 +354,7 @@ impl Sensing {
             // Beam i at heading + 2πi/n (the lidar's convention), jittered.
             let (origin, heading) = world.robot_pose();
             let n = ranges.len();
-            let j = self.cfg.angle_jitter_rad;
+            let j = self.now.angle_jitter_rad;
             for (i, r) in ranges.iter_mut().enumerate() {
                 let a = heading
                     + std::f32::consts::TAU * i as f32 / n as f32
@@ -330,9 +371,9 @@ impl Sensing {
         } else {
             lidar.scan(world, ranges);
         }
-        let (floor, frac) = (self.cfg.range_noise_floor_m, self.cfg.range_noise_fraction);
+        let (floor, frac) = (self.now.range_noise_floor_m, self.now.range_noise_fraction);
         let noisy = floor > 0.0 || frac > 0.0;
-        let p = self.cfg.dropout_prob;
+        let p = self.now.dropout_prob;
         for r in ranges.iter_mut() {
             if noisy && *r < max {
                 let sigma = floor.max(frac * *r);
@@ -348,15 +389,15 @@ impl Sensing {
     /// The observation's estimate of the box's pose `(position, yaw)`: the true pose with the
     /// box-pose noise (returned unchanged, nothing drawn, when it is off).
     pub fn box_estimate(&mut self, (pos, yaw): (Vec2, f32)) -> (Vec2, f32) {
-        if !self.cfg.box_pose_on() {
+        if !self.now.box_pose_on() {
             return (pos, yaw);
         }
         let mut z = || -> f32 { StandardNormal.sample(&mut self.rng) };
         let (zx, zy, zy2) = (z(), z(), z());
-        let sp = self.cfg.box_position_noise_m;
+        let sp = self.now.box_position_noise_m;
         (
             pos + Vec2::new(sp * zx, sp * zy),
-            yaw + self.cfg.box_yaw_noise_rad * zy2,
+            yaw + self.now.box_yaw_noise_rad * zy2,
         )
     }
 }

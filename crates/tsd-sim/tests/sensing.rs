@@ -471,3 +471,56 @@ fn each_example_file_is_one_condition_and_together_they_are_realistic() {
         "the six files together are not the realistic set"
     );
 }
+
+/// One episode's words of [`trajectory_words`].
+fn episode_words(cfg: &EnvConfig, seed: u64) -> Vec<u32> {
+    trajectory_words(cfg.clone(), seed..seed + 1, 60)
+}
+
+#[test]
+fn mixed_runs_half_of_the_episodes_clean_and_the_others_realistic() {
+    let with = |s: SensingConfig| EnvConfig {
+        sensing: s,
+        ..EnvConfig::default()
+    };
+    let (clean, real, mixed) = (
+        with(SensingConfig::default()),
+        with(SensingConfig::realistic()),
+        with(SensingConfig::resolve("mixed").unwrap()),
+    );
+    let mut off = 0;
+    for seed in 0..40u64 {
+        let m = episode_words(&mixed, seed);
+        let c = episode_words(&clean, seed);
+        if m == c {
+            off += 1;
+        } else {
+            // A perturbed episode is not the clean one (and the stream it draws from is the
+            // episode's: the same seed gives the same episode).
+            assert_eq!(m, episode_words(&mixed, seed), "seed {seed}");
+            assert_ne!(m, c);
+        }
+    }
+    assert!((10..=30).contains(&off), "{off} of 40 episodes clean");
+    // Every episode off, or never off: the clean env and `realistic`'s conditions.
+    let always_off = with(SensingConfig {
+        episode_off_prob: 1.0,
+        ..SensingConfig::realistic()
+    });
+    for seed in 0..5u64 {
+        assert_eq!(
+            episode_words(&always_off, seed),
+            episode_words(&clean, seed)
+        );
+    }
+    assert_ne!(episode_words(&real, 1), episode_words(&clean, 1));
+    let bad = SensingConfig {
+        episode_off_prob: 1.5,
+        ..SensingConfig::default()
+    };
+    assert!(bad
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("episode_off_prob"));
+}
