@@ -282,39 +282,13 @@ fn plan_windows(
 }
 
 /// A window's error restated for the whole task (its start and goal).
-fn with_task(e: DecompError, start: Vec2, goal: Vec2) -> DecompError {
-    match e {
-        DecompError::Unreachable { clearance_m, .. } => DecompError::Unreachable {
-            sx: start.x,
-            sy: start.y,
-            gx: goal.x,
-            gy: goal.y,
-            clearance_m,
-        },
-        DecompError::TooNarrow {
-            object,
-            x,
-            y,
-            width_m,
-            needed_m,
-            min_clearance_m,
-            cell_m,
-            ..
-        } => DecompError::TooNarrow {
-            object,
-            sx: start.x,
-            sy: start.y,
-            gx: goal.x,
-            gy: goal.y,
-            x,
-            y,
-            width_m,
-            needed_m,
-            min_clearance_m,
-            cell_m,
-        },
-        other => other,
+fn with_task(mut e: DecompError, start: Vec2, goal: Vec2) -> DecompError {
+    if let DecompError::Unreachable { sx, sy, gx, gy, .. }
+    | DecompError::TooNarrow { sx, sy, gx, gy, .. } = &mut e
+    {
+        (*sx, *sy, *gx, *gy) = (start.x, start.y, goal.x, goal.y);
     }
+    e
 }
 
 /// Indices into `route` where it is cut: 0, then about every [`WINDOW_STRETCH_M`] the point
@@ -409,6 +383,7 @@ fn coarse_route(
     let cells = grid_astar(
         field,
         passable,
+        |_, _| true,
         |j| factor(clr[j]),
         |j| HEURISTIC_WEIGHT * (goal - centre(j)).length(),
         &[(s, 0.0)],

@@ -271,6 +271,7 @@ impl DecompConfig {
             clearance_weight: self.clearance_weight,
             min_clearance_m: self.min_clearance_m,
             tight_weight: self.tight_weight,
+            exact_gaps: self.object.is_some(),
         }
     }
 
@@ -614,33 +615,17 @@ impl Decomposer {
                 &cfg.midpoint_config(),
             )
         };
-        let chain = chain.map_err(|e| match e {
-            DecompError::TooNarrow {
-                sx,
-                sy,
-                gx,
-                gy,
-                x,
-                y,
-                width_m,
-                needed_m,
-                min_clearance_m,
-                cell_m,
+        let chain = chain.map_err(|mut e| {
+            if let DecompError::TooNarrow {
+                object,
+                object_width_m,
                 ..
-            } => DecompError::TooNarrow {
-                object: cfg.object_description(),
-                sx,
-                sy,
-                gx,
-                gy,
-                x,
-                y,
-                width_m,
-                needed_m,
-                min_clearance_m,
-                cell_m,
-            },
-            other => other,
+            } = &mut e
+            {
+                *object = cfg.object_description();
+                *object_width_m = cfg.object.unwrap_or_default().shape.min_width();
+            }
+            e
         })?;
         let (points, clearance, roles, aligned_centres) = if cfg.narrow_width_m > 0.0 {
             let al = align_doorways(

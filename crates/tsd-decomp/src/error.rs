@@ -83,11 +83,16 @@ pub enum DecompError {
     /// The start and the goal are connected, but only through a gap too narrow for the object.
     ///
     /// The message names the object, the width the planner needs and the narrowest gap of
-    /// the widest way: `no path for the box 0.60 × 0.60 m from (1.00, 2.00) to (8.00, 2.00):
-    /// it needs a gap of at least 0.90 m (min_clearance_m 0.350 m plus two 0.050 m grid cells
-    /// on each side); the widest way passes about 0.62 m at (4.18, 2.12)`.
+    /// the widest way. For any object or robot but the paper pair the gaps are exact
+    /// ([`crate::MidpointConfig::exact_gaps`]) and the need is the object's least width plus
+    /// its margin on each side: `no path for the box 0.60 × 0.60 m from (1.00, 2.00) to
+    /// (8.00, 2.00): it needs a gap of at least 0.70 m (its width 0.60 m plus 0.050 m on each
+    /// side: min_clearance_m 0.350 m); the widest way passes about 0.65 m at (4.18, 2.12)`.
+    /// The paper pair's planner keeps its grid margin: `… it needs a gap of at least 0.70 m
+    /// (min_clearance_m 0.250 m plus two 0.050 m grid cells on each side); …`.
     #[error(
-        "no path for {object} from ({sx:.2}, {sy:.2}) to ({gx:.2}, {gy:.2}): it needs a gap of at least {needed_m:.2} m (min_clearance_m {min_clearance_m:.3} m plus two {cell_m:.3} m grid cells on each side); the widest way passes about {width_m:.2} m at ({x:.2}, {y:.2})"
+        "no path for {object} from ({sx:.2}, {sy:.2}) to ({gx:.2}, {gy:.2}): it needs a gap of at least {needed_m:.2} m ({}); the widest way passes about {width_m:.2} m at ({x:.2}, {y:.2})",
+        need_text(*.exact, *.min_clearance_m, *.cell_m, *.object_width_m)
     )]
     TooNarrow {
         /// The object planned for, as the message names it: `the box 0.60 × 0.60 m`,
@@ -107,12 +112,18 @@ pub enum DecompError {
         y: f32,
         /// The gap's width (twice the clearance at its middle), m.
         width_m: f32,
-        /// The width the planner needs, m: twice `min_clearance_m` plus two grid cells.
+        /// The width the planner needs, m: twice `min_clearance_m` (exact gaps), or twice
+        /// `min_clearance_m` plus two grid cells (the paper pair's grid).
         needed_m: f32,
         /// The minimum clearance in force, m.
         min_clearance_m: f32,
         /// The planner's grid cell, m.
         cell_m: f32,
+        /// Whether the gaps were measured exactly (the need is `2 · min_clearance_m`), not on
+        /// the grid.
+        exact: bool,
+        /// The object's least width (the narrowest gap it passes pushed squarely), m.
+        object_width_m: f32,
     },
     /// A ROS occupancy grid (map_server YAML + image) is invalid, or a point does not fit it.
     #[error("{file}: {field}: {problem}")]
@@ -156,6 +167,20 @@ pub fn toml_error_line(text: &str, e: &toml::de::Error) -> String {
     format!("line {line_no}, column {column}: {message} (in `{shown}{ellipsis}`)")
 }
 
+/// What a [`DecompError::TooNarrow`] says the width needed is made of.
+fn need_text(exact: bool, min_clearance_m: f32, cell_m: f32, object_width_m: f32) -> String {
+    if exact {
+        format!(
+            "its width {object_width_m:.2} m plus {:.3} m on each side: min_clearance_m {min_clearance_m:.3} m",
+            min_clearance_m - 0.5 * object_width_m
+        )
+    } else {
+        format!(
+            "min_clearance_m {min_clearance_m:.3} m plus two {cell_m:.3} m grid cells on each side"
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -170,3 +195,4 @@ mod tests {
         assert!(line.contains("(in `b = [1, 2`)"), "{line}");
     }
 }
+

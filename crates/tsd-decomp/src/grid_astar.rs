@@ -36,7 +36,8 @@ const STEPS: [(i64, i64); 8] = [
 const FROM_START: u32 = u32::MAX;
 
 /// A* over the cells of `field` (indices `iy * width + ix`) that are `passable`, from the
-/// `sources` (each a passable cell and the cost of reaching it from the start) to `goal`.
+/// `sources` (each a passable cell and the cost of reaching it from the start) to `goal`,
+/// stepping from cell `i` to cell `j` only where `step_ok(i, j)`.
 /// Entering cell `j` costs the step's length (a cell, or a cell times √2) times `factor(j)`;
 /// `heuristic(j)` estimates the cost from cell `j` to the goal. Returns the cells of the
 /// cheapest path in order, from a source to [`Goal::Cell`]'s cell or to the last cell before
@@ -45,6 +46,7 @@ const FROM_START: u32 = u32::MAX;
 pub(crate) fn grid_astar(
     field: &ClearanceField,
     passable: impl Fn(usize) -> bool,
+    step_ok: impl Fn(usize, usize) -> bool,
     factor: impl Fn(usize) -> f32,
     heuristic: impl Fn(usize) -> f32,
     sources: &[(usize, f32)],
@@ -110,6 +112,9 @@ pub(crate) fn grid_astar(
                 && !(passable(iy as usize * nx + jx as usize)
                     && passable(jy as usize * nx + ix as usize))
             {
+                continue;
+            }
+            if !step_ok(id, j) {
                 continue;
             }
             let len = if diagonal {

@@ -55,6 +55,15 @@ pub struct MidpointConfig {
     /// `clearance_m` (default 20): the chain goes below the comfortable clearance only where
     /// it must, or where the way round is more than about this many times longer.
     pub tight_weight: f32,
+    /// Whether a task the grid finds no way for (its cells need `min_clearance_m` plus two
+    /// cells of margin) is searched again with exact gaps: a cell is then also passable when a
+    /// point of it keeps `min_clearance_m` from the walls exactly, and steps through such cells
+    /// are checked against the real walls, so the chain passes any gap of `2 ·
+    /// min_clearance_m` (within a centimetre) and a refusal measures the gap exactly (default
+    /// false, the paper's planner; [`crate::DecompConfig::for_object`] turns it on for any
+    /// other object or robot). Not read from or written to files.
+    #[serde(skip)]
+    pub exact_gaps: bool,
 }
 
 impl Default for MidpointConfig {
@@ -66,6 +75,7 @@ impl Default for MidpointConfig {
             clearance_weight: 2.0,
             min_clearance_m: MIN_CLEARANCE_M,
             tight_weight: 20.0,
+            exact_gaps: false,
         }
     }
 }
@@ -214,9 +224,13 @@ pub fn midpoint_chain(
     let c = cfg.min_clearance_m;
     check_point(map, walls, "box start", start, c)?;
     check_point(map, walls, "goal", goal, c)?;
-    let Some(raw) = grid_path(field, walls, start, goal, cfg) else {
-        return Err(unreachable_error(field, start, goal, cfg));
-    };
+    let raw = grid_path(map, field, walls, start, goal, cfg, false)
+        .or_else(|| {
+            cfg.exact_gaps
+                .then(|| grid_path(map, field, walls, start, goal, cfg, true))
+                .flatten()
+        })
+        .ok_or_else(|| unreachable_error(map, field, walls, start, goal, cfg))?;
     let pulled = string_pull(field, walls, &raw, c);
     let points = resample(&pulled, cfg.spacing_m);
     let clearance_m = points.iter().map(|p| walls.distance(*p)).collect();
@@ -230,36 +244,52 @@ pub fn midpoint_chain(
 
 /// The error for a task with no grid path: [`DecompError::TooNarrow`] naming the narrowest gap
 /// of the widest route when the start and the goal are connected at all, else
-/// [`DecompError::Unreachable`].
+/// [`DecompError::Unreachable`]. With [`MidpointConfig::exact_gaps`] the gap is measured on the
+/// real walls ([`exact_gap`]) and the width needed is `2 · min_clearance_m`; without, it is the
+/// grid's (its clearance field, and two cells of margin a side).
 fn unreachable_error(
+    map: &Map,
     field: &ClearanceField,
+    walls: &WallIndex,
     start: Vec2,
     goal: Vec2,
     cfg: &MidpointConfig,
 ) -> DecompError {
     let h = field.cell_m();
-    let unreachable = DecompError::Unreachable {
-        sx: start.x,
-        sy: start.y,
-        gx: goal.x,
-        gy: goal.y,
-        clearance_m: cfg.min_clearance_m,
-    };
-    match widest_route_bottleneck(field, start, goal) {
-        Some((at, clearance)) => DecompError::TooNarrow {
-            object: describe_object(None),
+    let Some((path, gap)) = widest_route(field, start, goal) else {
+        return DecompError::Unreachable {
             sx: start.x,
             sy: start.y,
             gx: goal.x,
             gy: goal.y,
-            x: at.x,
-            y: at.y,
-            width_m: 2.0 * clearance,
-            needed_m: 2.0 * (cfg.min_clearance_m + 2.0 * h),
-            min_clearance_m: cfg.min_clearance_m,
-            cell_m: h,
-        },
-        None => unreachable,
+            clearance_m: cfg.min_clearance_m,
+        };
+    };
+    let nx = field.width();
+    let grid = (
+        field.cell_center(path[gap] % nx, path[gap] / nx),
+        field.clearances()[path[gap]],
+    );
+    let (at, clearance) = if cfg.exact_gaps {
+        exact_gap(map, field, walls, &path, gap).unwrap_or(grid)
+    } else {
+        grid
+    };
+    let grid_margin_m = if cfg.exact_gaps { 0.0 } else { 2.0 * h };
+    DecompError::TooNarrow {
+        object: describe_object(None),
+        sx: start.x,
+        sy: start.y,
+        gx: goal.x,
+        gy: goal.y,
+        x: at.x,
+        y: at.y,
+        width_m: 2.0 * clearance,
+        needed_m: 2.0 * (cfg.min_clearance_m + grid_margin_m),
+        min_clearance_m: cfg.min_clearance_m,
+        cell_m: h,
+        exact: cfg.exact_gaps,
+        object_width_m: crate::ObjectSpec::default().shape.min_width(),
     }
 }
 
@@ -269,10 +299,10 @@ pub(crate) fn describe_object(object: Option<&crate::ObjectSpec>) -> String {
     format!("the {}", object.copied().unwrap_or_default().shape)
 }
 
-/// The narrowest cell (its centre and clearance) on the route from `start` to `goal` whose
-/// narrowest cell is widest (a maximin search over the free cells); `None` when no free route
-/// joins them.
-fn widest_route_bottleneck(field: &ClearanceField, start: Vec2, goal: Vec2) -> Option<(Vec2, f32)> {
+/// The route from `start` to `goal` whose narrowest cell is widest (a maximin search over the
+/// free cells, 4-connected), as its cells from the start's to the goal's, with the index in it
+/// of its narrowest cell (the first from the start); `None` when no free route joins them.
+fn widest_route(field: &ClearanceField, start: Vec2, goal: Vec2) -> Option<(Vec<usize>, usize)> {
     let (nx, ny) = (field.width(), field.height());
     let clr = field.clearances();
     let free = field.free_cells();
@@ -282,11 +312,40 @@ fn widest_route_bottleneck(field: &ClearanceField, start: Vec2, goal: Vec2) -> O
     if !free[s] || !free[g] {
         return None;
     }
+    let parent = maximin(nx, ny, |i| free[i].then_some(clr[i]), s, g)?;
+    // Behind the narrowest gap every cell of the route has more clearance (the route comes
+    // there by wide ways); past it, ties with cells along walls are possible. So the gap is the
+    // first cell from the start whose clearance is the route's bottleneck.
+    let mut path = vec![g];
+    let mut cur = g;
+    while cur != s {
+        cur = parent[cur] as usize;
+        path.push(cur);
+    }
+    path.reverse();
+    let bottleneck = path.iter().map(|c| clr[*c]).fold(f32::INFINITY, f32::min);
+    let gap = path
+        .iter()
+        .position(|c| clr[*c] <= bottleneck + 1e-6)
+        .unwrap_or(path.len() - 1);
+    Some((path, gap))
+}
+
+/// A maximin (widest path) search over an `nx × ny` 4-connected lattice whose node `i` has the
+/// value `value(i)` (`None`: not passable), from `s` to `g`: the parent of every node reached
+/// (`u32::MAX` for the others and `s`), `None` when `g` is not reached.
+fn maximin(
+    nx: usize,
+    ny: usize,
+    value: impl Fn(usize) -> Option<f32>,
+    s: usize,
+    g: usize,
+) -> Option<Vec<u32>> {
     let mut best = vec![f32::NEG_INFINITY; nx * ny];
     let mut parent = vec![u32::MAX; nx * ny];
     let mut heap: BinaryHeap<(u32, u32)> = BinaryHeap::new();
-    best[s] = clr[s];
-    heap.push((clr[s].max(0.0).to_bits(), s as u32));
+    best[s] = value(s)?;
+    heap.push((best[s].max(0.0).to_bits(), s as u32));
     let mut done = vec![false; nx * ny];
     while let Some((_, id)) = heap.pop() {
         let id = id as usize;
@@ -304,10 +363,10 @@ fn widest_route_bottleneck(field: &ClearanceField, start: Vec2, goal: Vec2) -> O
                 continue;
             }
             let j = jy as usize * nx + jx as usize;
-            if done[j] || !free[j] {
+            let Some(vj) = value(j).filter(|_| !done[j]) else {
                 continue;
-            }
-            let b = best[id].min(clr[j]);
+            };
+            let b = best[id].min(vj);
             if b > best[j] {
                 best[j] = b;
                 parent[j] = id as u32;
@@ -315,27 +374,61 @@ fn widest_route_bottleneck(field: &ClearanceField, start: Vec2, goal: Vec2) -> O
             }
         }
     }
-    if !done[g] {
-        return None;
-    }
-    // Behind the narrowest gap every cell of the route has more clearance (the route comes
-    // there by wide ways); past it, ties with cells along walls are possible. So the gap is the
-    // first cell from the start whose clearance is the route's bottleneck.
-    let bottleneck = best[g];
-    let mut path = vec![g];
+    done[g].then_some(parent)
+}
+
+/// Half-side of the window around the grid's narrowest cell that [`exact_gap`] searches, in
+/// cells.
+const GAP_WINDOW_CELLS: usize = 4;
+
+/// Points per cell of [`exact_gap`]'s lattice (5: 1 cm at the default 5 cm cell).
+const GAP_LATTICE_PER_CELL: usize = 5;
+
+/// The narrowest gap of the widest way measured on the real walls: a maximin over a lattice of
+/// a fifth of a cell, with exact distances to the walls, inside the square of
+/// [`GAP_WINDOW_CELLS`] cells around the grid route's narrowest cell `path[gap]`, from where
+/// the route enters the square to where it leaves it. The gap's point and its clearance (the
+/// lattice bottleneck: at most the true one, and within 0.71 of a lattice step of it).
+fn exact_gap(
+    map: &Map,
+    field: &ClearanceField,
+    walls: &WallIndex,
+    path: &[usize],
+    gap: usize,
+) -> Option<(Vec2, f32)> {
+    let (h, nx) = (field.cell_m(), field.width());
+    let centre = |i: usize| field.cell_center(i % nx, i / nx);
+    let middle = centre(path[gap]);
+    let half = GAP_WINDOW_CELLS as f32 * h;
+    let inside = |i: usize| {
+        let d = centre(i) - middle;
+        d.x.abs() <= half && d.y.abs() <= half
+    };
+    let first = (0..=gap).rev().take_while(|k| inside(path[*k])).last()?;
+    let last = (gap..path.len()).take_while(|k| inside(path[*k])).last()?;
+    let step = h / GAP_LATTICE_PER_CELL as f32;
+    let n = 2 * GAP_WINDOW_CELLS * GAP_LATTICE_PER_CELL + 1;
+    let origin = middle - Vec2::splat(half);
+    let point = |k: usize| origin + Vec2::new((k % n) as f32, (k / n) as f32) * step;
+    let dist: Vec<Option<f32>> = (0..n * n)
+        .map(|k| map.is_free(point(k)).then(|| walls.distance(point(k))))
+        .collect();
+    let node = |p: Vec2| {
+        let q = ((p - origin) / step).round();
+        (q.y.clamp(0.0, (n - 1) as f32) as usize) * n + q.x.clamp(0.0, (n - 1) as f32) as usize
+    };
+    let (s, g) = (node(centre(path[first])), node(centre(path[last])));
+    let parent = maximin(n, n, |k| dist[k], s, g)?;
+    let mut worst = (g, dist[g]?);
     let mut cur = g;
     while cur != s {
         cur = parent[cur] as usize;
-        path.push(cur);
+        let d = dist[cur]?;
+        if d <= worst.1 {
+            worst = (cur, d);
+        }
     }
-    let gap = path
-        .iter()
-        .rev()
-        .copied()
-        .find(|c| clr[*c] <= bottleneck + 1e-6)
-        .unwrap_or(g);
-    let worst = (gap, clr[gap]);
-    Some((field.cell_center(worst.0 % nx, worst.0 / nx), worst.1))
+    Some((point(worst.0), worst.1))
 }
 
 /// Whether the segment `[a, b]` keeps clearance `c` from the walls (exact, sampled every
@@ -352,13 +445,94 @@ struct RawPoint {
     clearance: f32,
 }
 
-/// A* over the safe cells, with the start and goal joined to nearby safe cells.
+/// The A* nodes of the cells of a [`ClearanceField`]: a cell whose field value keeps the
+/// least clearance plus two cells of margin is passable at its centre (every grid step between
+/// such cells is clear of the walls); with `exact`, a cell of less but at least the least
+/// clearance less 1.5 cells is passable too, at its point of most clearance ([`best_in_cell`])
+/// if that keeps the least clearance from the real walls, and a step into or out of such a
+/// cell is checked against the real walls.
+struct Nodes<'a> {
+    map: &'a Map,
+    field: &'a ClearanceField,
+    walls: &'a WallIndex,
+    /// The least clearance, m.
+    c: f32,
+    /// The field value a cell needs to be passable at its centre, m.
+    safe_t: f32,
+    exact: bool,
+    /// The tight cells looked at so far, with their point (`None`: not passable).
+    tight: std::cell::RefCell<HashMap<usize, Option<Vec2>>>,
+}
+
+impl Nodes<'_> {
+    /// Whether cell `i` is passable only through [`Nodes::exact`] (its field value is below
+    /// the margin).
+    fn is_tight(&self, i: usize) -> bool {
+        self.field.clearances()[i] < self.safe_t
+    }
+
+    /// The point of cell `i` the path goes through, `None` when the cell is not passable.
+    fn node(&self, i: usize) -> Option<Vec2> {
+        let (nx, h) = (self.field.width(), self.field.cell_m());
+        let centre = self.field.cell_center(i % nx, i / nx);
+        let g = self.field.clearances()[i];
+        if g >= self.safe_t {
+            return Some(centre);
+        }
+        if !self.exact || g < self.c - 1.5 * h || !self.field.free_cells()[i] {
+            return None;
+        }
+        *self.tight.borrow_mut().entry(i).or_insert_with(|| {
+            let (p, d) = best_in_cell(self.walls, centre, h);
+            (d >= self.c && self.map.is_free(p)).then_some(p)
+        })
+    }
+
+    /// Whether the step from cell `i` to cell `j` (both passable) keeps the least clearance.
+    fn step_ok(&self, i: usize, j: usize) -> bool {
+        if !self.exact || !(self.is_tight(i) || self.is_tight(j)) {
+            return true;
+        }
+        match (self.node(i), self.node(j)) {
+            (Some(a), Some(b)) => segment_clear(self.walls, a, b, self.c, 0.1 * self.field.cell_m()),
+            _ => false,
+        }
+    }
+}
+
+/// The point of the cell of side `h` centred at `centre` farthest from the walls, with its
+/// distance: the best of a 5 × 5 lattice over the cell, then of a 5 × 5 lattice a quarter as
+/// fine around it (a fortieth of a cell apart, 1.25 mm at the default cell).
+fn best_in_cell(walls: &WallIndex, centre: Vec2, h: f32) -> (Vec2, f32) {
+    let mut best = (centre, walls.distance(centre));
+    for spread in [0.2 * h, 0.05 * h] {
+        let around = best.0;
+        for ky in -2i32..=2 {
+            for kx in -2i32..=2 {
+                let p = around + Vec2::new(kx as f32, ky as f32) * spread;
+                let inside = (p - centre).abs().max_element() <= 0.5 * h;
+                if inside {
+                    let d = walls.distance(p);
+                    if d > best.1 {
+                        best = (p, d);
+                    }
+                }
+            }
+        }
+    }
+    best
+}
+
+/// A* over the safe cells, with the start and goal joined to nearby safe cells; with `exact`,
+/// over the cells [`Nodes`] admits with exact gaps.
 fn grid_path(
+    map: &Map,
     field: &ClearanceField,
     walls: &WallIndex,
     start: Vec2,
     goal: Vec2,
     cfg: &MidpointConfig,
+    exact: bool,
 ) -> Option<Vec<RawPoint>> {
     let h = field.cell_m();
     let (nx, ny) = (field.width(), field.height());
@@ -368,8 +542,18 @@ fn grid_path(
     let safe_t = c + 2.0 * h;
     let comfort_t = cfg.clearance_m + 2.0 * h;
     let clr = field.clearances();
-    let safe = |i: usize| clr[i] >= safe_t;
+    let nodes = Nodes {
+        map,
+        field,
+        walls,
+        c,
+        safe_t,
+        exact,
+        tight: Default::default(),
+    };
     let factor = |g: f32| {
+        // Tight cells of exact gaps may read below the margin (never 0: they are free).
+        let g = g.max(0.5 * h);
         let spread = if cfg.comfort_clearance_m > 0.0 {
             1.0 + cfg.clearance_weight * (cfg.comfort_clearance_m / g - 1.0).max(0.0)
         } else {
@@ -394,9 +578,11 @@ fn grid_path(
         for iy in cy.saturating_sub(r)..=(cy + r).min(ny - 1) {
             for ix in cx.saturating_sub(r)..=(cx + r).min(nx - 1) {
                 let i = iy * nx + ix;
-                let q = field.cell_center(ix, iy);
+                let Some(q) = nodes.node(i) else {
+                    continue;
+                };
                 let d = (q - p).length();
-                if d <= connect_r && safe(i) && segment_clear(walls, p, q, c, sample) {
+                if d <= connect_r && segment_clear(walls, p, q, c, sample) {
                     out.push((i, d));
                 }
             }
@@ -414,7 +600,8 @@ fn grid_path(
     let centre = |i: usize| field.cell_center(i % nx, i / nx);
     let cells = grid_astar(
         field,
-        safe,
+        |i| nodes.node(i).is_some(),
+        |i, j| nodes.step_ok(i, j),
         |i| factor(clr[i]),
         |i| (goal - centre(i)).length(),
         &start_links,
@@ -430,7 +617,7 @@ fn grid_path(
     let mut raw = Vec::with_capacity(cells.len() + 2);
     raw.push(end(start));
     raw.extend(cells.into_iter().map(|i| RawPoint {
-        p: centre(i),
+        p: nodes.node(i).unwrap_or_else(|| centre(i)),
         clearance: clr[i],
     }));
     raw.push(end(goal));
