@@ -377,18 +377,71 @@ fn maximin(
     done[g].then_some(parent)
 }
 
-/// Half-side of the window around the grid's narrowest cell that [`exact_gap`] searches, in
-/// cells.
-const GAP_WINDOW_CELLS: usize = 4;
-
 /// Points per cell of [`exact_gap`]'s lattice (5: 1 cm at the default 5 cm cell).
 const GAP_LATTICE_PER_CELL: usize = 5;
 
-/// The narrowest gap of the widest way measured on the real walls: a maximin over a lattice of
-/// a fifth of a cell, with exact distances to the walls, inside the square of
-/// [`GAP_WINDOW_CELLS`] cells around the grid route's narrowest cell `path[gap]`, from where
-/// the route enters the square to where it leaves it. The gap's point and its clearance (the
-/// lattice bottleneck: at most the true one, and within 0.71 of a lattice step of it).
+/// A square lattice of points with their exact distances to the walls, computed when first
+/// asked (`None`: the point is not in the free space).
+struct Lattice<'a> {
+    map: &'a Map,
+    walls: &'a WallIndex,
+    origin: Vec2,
+    step: f32,
+    n: usize,
+    dist: std::cell::RefCell<Vec<Option<Option<f32>>>>,
+}
+
+impl Lattice<'_> {
+    fn point(&self, k: usize) -> Vec2 {
+        self.origin + Vec2::new((k % self.n) as f32, (k / self.n) as f32) * self.step
+    }
+
+    fn node(&self, p: Vec2) -> usize {
+        let last = (self.n - 1) as f32;
+        let q = ((p - self.origin) / self.step).round();
+        q.y.clamp(0.0, last) as usize * self.n + q.x.clamp(0.0, last) as usize
+    }
+
+    fn dist(&self, k: usize) -> Option<f32> {
+        *self.dist.borrow_mut()[k].get_or_insert_with(|| {
+            let p = self.point(k);
+            self.map.is_free(p).then(|| self.walls.distance(p))
+        })
+    }
+
+    /// From node `k`, up the distance to the walls (to the best of the 8 neighbours while it
+    /// is better) to a local maximum or the lattice's edge.
+    fn climb(&self, mut k: usize) -> usize {
+        let n = self.n as i64;
+        while let Some(here) = self.dist(k) {
+            let (x, y) = ((k % self.n) as i64, (k / self.n) as i64);
+            let mut best = (k, here);
+            for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)] {
+                let (jx, jy) = (x + dx, y + dy);
+                if jx < 0 || jy < 0 || jx >= n || jy >= n {
+                    continue;
+                }
+                let j = (jy * n + jx) as usize;
+                if let Some(d) = self.dist(j).filter(|d| *d > best.1) {
+                    best = (j, d);
+                }
+            }
+            if best.0 == k {
+                break;
+            }
+            k = best.0;
+        }
+        k
+    }
+}
+
+/// The narrowest gap of the widest way measured on the real walls. Around the grid route's
+/// narrowest cell `path[gap]` (field value `E`), a square lattice of a fifth of a cell and
+/// half-side `E` + 5 cells; from the last route cells inside it (2 cells from its edge) on
+/// either side of the gap, up the exact distance to the walls to where the way is widest
+/// ([`Lattice::climb`], which never crosses the gap); between those two, a maximin over the
+/// lattice with exact distances. The gap's point and its clearance (the lattice bottleneck:
+/// at most the true one, within 0.71 of a lattice step of it).
 fn exact_gap(
     map: &Map,
     field: &ClearanceField,
@@ -399,36 +452,33 @@ fn exact_gap(
     let (h, nx) = (field.cell_m(), field.width());
     let centre = |i: usize| field.cell_center(i % nx, i / nx);
     let middle = centre(path[gap]);
-    let half = GAP_WINDOW_CELLS as f32 * h;
-    let inside = |i: usize| {
-        let d = centre(i) - middle;
-        d.x.abs() <= half && d.y.abs() <= half
-    };
-    let first = (0..=gap).rev().take_while(|k| inside(path[*k])).last()?;
-    let last = (gap..path.len()).take_while(|k| inside(path[*k])).last()?;
+    let half = field.clearances()[path[gap]] + 5.0 * h;
+    let inside = |k: &usize| (centre(path[*k]) - middle).abs().max_element() <= half - 2.0 * h;
+    let first = (0..=gap).rev().take_while(inside).last()?;
+    let last = (gap..path.len()).take_while(inside).last()?;
     let step = h / GAP_LATTICE_PER_CELL as f32;
-    let n = 2 * GAP_WINDOW_CELLS * GAP_LATTICE_PER_CELL + 1;
-    let origin = middle - Vec2::splat(half);
-    let point = |k: usize| origin + Vec2::new((k % n) as f32, (k / n) as f32) * step;
-    let dist: Vec<Option<f32>> = (0..n * n)
-        .map(|k| map.is_free(point(k)).then(|| walls.distance(point(k))))
-        .collect();
-    let node = |p: Vec2| {
-        let q = ((p - origin) / step).round();
-        (q.y.clamp(0.0, (n - 1) as f32) as usize) * n + q.x.clamp(0.0, (n - 1) as f32) as usize
+    let n = (2.0 * half / step).ceil() as usize + 1;
+    let lattice = Lattice {
+        map,
+        walls,
+        origin: middle - Vec2::splat(half),
+        step,
+        n,
+        dist: std::cell::RefCell::new(vec![None; n * n]),
     };
-    let (s, g) = (node(centre(path[first])), node(centre(path[last])));
-    let parent = maximin(n, n, |k| dist[k], s, g)?;
-    let mut worst = (g, dist[g]?);
+    let s = lattice.climb(lattice.node(centre(path[first])));
+    let g = lattice.climb(lattice.node(centre(path[last])));
+    let parent = maximin(n, n, |k| lattice.dist(k), s, g)?;
+    let mut worst = (g, lattice.dist(g)?);
     let mut cur = g;
     while cur != s {
         cur = parent[cur] as usize;
-        let d = dist[cur]?;
+        let d = lattice.dist(cur)?;
         if d <= worst.1 {
             worst = (cur, d);
         }
     }
-    Some((point(worst.0), worst.1))
+    Some((lattice.point(worst.0), worst.1))
 }
 
 /// Whether the segment `[a, b]` keeps clearance `c` from the walls (exact, sampled every

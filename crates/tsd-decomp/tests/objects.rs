@@ -18,8 +18,9 @@
 //!   plane has a grid route within `S / √2` of it: the grid bottleneck is the true one within
 //!   `S`.
 //! - `h` (the planner's cell, 5 cm): its field is within `[-h/2, +h]` of the true distance, and
-//!   its refusal threshold (`needed_m`, twice `min_clearance_m` plus two cells) is met cell by
-//!   cell, so a refused way may be up to `h` wider than `needed_m / 2` per side (one cell of
+//!   its refusal threshold (`needed_m`, twice `min_clearance_m` plus two cells for the paper
+//!   pair; twice `min_clearance_m` with the exact gaps of every other pair, see the door test
+//!   below for their tight bounds) is met cell by cell, so a refused way may be up to `h` wider than `needed_m / 2` per side (one cell of
 //!   field error), plus half a diagonal cell (0.71 h) between cell centres.
 //! - The chain's and the hops' segments are checked by the planner every half cell, so between
 //!   two checked points the distance may dip by a quarter cell: an accepted plan must keep
@@ -352,7 +353,8 @@ fn print_table(table: &[(String, Vec<Outcome>)]) {
 
 #[test]
 fn a_refusal_for_a_big_box_names_it_and_the_default_box_is_named_too() {
-    // A 0.75 m door between two rooms: the 0.4 m box passes, the 0.6 m box does not.
+    // A 0.75 m door between two rooms: the 0.4 m box and the 0.6 m box pass it (the 0.6 m
+    // box needs 0.70 m); a 0.65 m door refuses the 0.6 m box.
     let map = Map::from_toml_str(
         r#"
 name = "door075"
@@ -365,15 +367,20 @@ boundary = [[0.0, 0.0], [4.0, 0.0], [4.0, 1.625], [4.15, 1.625], [4.15, 0.0], [8
     let (s, g) = (Vec2::new(2.0, 2.0), Vec2::new(6.0, 2.0));
     let base = DecompConfig::new(8.0, 2.0);
     let big = ObjectSpec::parse("box:0.6").unwrap();
-    let e = tsd_decomp::decompose(&map, s, g, &base.clone().for_object(&big, ROBOT_RADIUS_M))
-        .expect_err("a 0.6 m box does not pass a 0.75 m door");
+    let big_cfg = base.clone().for_object(&big, ROBOT_RADIUS_M);
+    tsd_decomp::decompose(&map, s, g, &big_cfg).expect("a 0.6 m box passes a 0.75 m door");
+    let e = tsd_decomp::decompose(&door_map(0.65, 2.0), s, g, &big_cfg)
+        .expect_err("a 0.6 m box does not pass a 0.65 m door");
     let msg = e.to_string();
     assert!(
         msg.starts_with("no path for the box 0.60 × 0.60 m from (2.00, 2.00) to (6.00, 2.00)"),
         "{msg}"
     );
-    assert!(msg.contains("it needs a gap of at least 0.90 m"), "{msg}");
-    assert!(msg.contains("the widest way passes about 0.7"), "{msg}");
+    assert!(
+        msg.contains("it needs a gap of at least 0.70 m (its width 0.60 m plus 0.050 m on each side: min_clearance_m 0.350 m)"),
+        "{msg}"
+    );
+    assert!(msg.contains("the widest way passes about 0.6"), "{msg}");
     tsd_decomp::decompose(&map, s, g, &base).expect("the paper's box passes a 0.75 m door");
     // The paper's planner closes it for the paper's box too, and says which box.
     let e = tsd_decomp::decompose(&map, s, g, &DecompConfig::paper(8.0, 2.0)).unwrap_err();
@@ -484,4 +491,149 @@ fn erasing_specks_is_explicit_and_says_what_it_erased() {
     map.validate().expect("a valid map");
     let tiny = map.obstacles.iter().filter(|o| o.area() < 0.01).count();
     assert_eq!(tiny, 28);
+}
+
+/// Two 4 × 4 m rooms joined through a 0.15 m thick wall by a door `width` wide centred at
+/// `y_mid`.
+fn door_map(width: f32, y_mid: f32) -> Map {
+    let (lo, hi) = (y_mid - 0.5 * width, y_mid + 0.5 * width);
+    let text = format!(
+        "name = \"door\"\nboundary = [[0.0, 0.0], [4.0, 0.0], [4.0, {lo}], [4.15, {lo}], \
+         [4.15, 0.0], [8.15, 0.0], [8.15, 4.0], [4.15, 4.0], [4.15, {hi}], [4.0, {hi}], \
+         [4.0, 4.0], [0.0, 4.0]]\n"
+    );
+    Map::from_toml_str(&text, "<door>").expect("a valid door map")
+}
+
+/// The objects of the door test and the robot radius each is planned with: squares,
+/// rectangles (written length × width, length ≥ width: the planner plans them pushed long side
+/// first, so the width is what must pass), cylinders; the paper's box with a heavier mass and with the Burger's
+/// footprint (the paper pair itself keeps the paper's grid planner, see the next test).
+const DOOR_OBJECTS: [(&str, f32); 13] = [
+    ("box:0.3", ROBOT_RADIUS_M),
+    ("box:0.35", ROBOT_RADIUS_M),
+    ("box:0.4,mass=2.0", ROBOT_RADIUS_M),
+    ("box:0.4", 0.113),
+    ("box:0.45", ROBOT_RADIUS_M),
+    ("box:0.5", ROBOT_RADIUS_M),
+    ("box:0.55", ROBOT_RADIUS_M),
+    ("box:0.6", ROBOT_RADIUS_M),
+    ("rect:0.6x0.3", ROBOT_RADIUS_M),
+    ("rect:0.5x0.35", ROBOT_RADIUS_M),
+    ("cylinder:0.3", ROBOT_RADIUS_M),
+    ("cylinder:0.4", ROBOT_RADIUS_M),
+    ("cylinder:0.5", ROBOT_RADIUS_M),
+];
+
+/// How much wider than the need a door must be for the planner to be required to pass it, m.
+/// Narrower than the need it must always refuse (its chain keeps the least clearance,
+/// checked against the real walls); in between either is right. The planner's exact gaps look
+/// for the best point of a cell to 1.25 mm and check steps every 5 mm; refusals measure the
+/// gap on a 1 cm lattice (within 0.71 cm of its half-width, so 2 cm is asked of the width).
+const DOOR_TOLERANCE_M: f32 = 0.005;
+
+/// The rule: an object passes a door when the door is at least its least width (the side of
+/// a box, the narrower side of a rectangle, pushed long side first, the diameter of a
+/// cylinder) plus 2 × 0.05 m (`2 · ObjectSpec::min_clearance_m`). For doors from 0.30 to
+/// 1.00 m (0.05 m steps, and 10 and 2 mm below, 5 and 10 mm above each object's need), centred on a cell
+/// boundary of the planner's grid and off it: the planner accepts every door at least
+/// [`DOOR_TOLERANCE_M`] wider than the need and refuses every door narrower than the need; a
+/// refusal names the door within 2 cm of its true width, at the door; an accepted plan's
+/// chain and sub-goal hops keep the object's least clearance within 5 mm.
+#[test]
+fn doors_pass_every_object_at_least_its_width_plus_the_margin_and_refuse_the_rest() {
+    let (s, g) = (Vec2::new(2.0, 2.0), Vec2::new(6.15, 2.0));
+    let base = DecompConfig::new(8.0, 2.0);
+    let mut failures = Vec::new();
+    let mut checked = (0, 0);
+    for (spec, robot_r) in DOOR_OBJECTS {
+        let object = ObjectSpec::parse(spec).expect("a valid object");
+        let cfg = base.clone().for_object(&object, robot_r);
+        let need = object.shape.min_width() + 2.0 * 0.05;
+        assert!((need - 2.0 * cfg.min_clearance_m).abs() < 1e-5, "{spec}");
+        let mut widths: Vec<f32> = (6..=20).map(|k| k as f32 * 0.05).collect();
+        widths.extend([need - 0.01, need - 0.002, need + 0.005, need + 0.01]);
+        for width in widths {
+            for y_mid in [2.0, 2.017] {
+                let map = door_map(width, y_mid);
+                let what = format!("{spec} at a {width:.3} m door centred at y = {y_mid}");
+                match tsd_decomp::decompose(&map, s, g, &cfg) {
+                    Ok(plan) => {
+                        checked.0 += 1;
+                        if width < need - 1e-4 {
+                            failures.push(format!("{what}: planned, needs {need:.3} m"));
+                        }
+                        let chain = plan.midpoint_points();
+                        let mut hops = vec![s];
+                        hops.extend(plan.subgoal_points());
+                        for (line, pts) in [("chain", chain), ("hop", hops)] {
+                            let (kept, at) = least_clearance(&map, &pts);
+                            if kept < cfg.min_clearance_m - 0.005 {
+                                failures.push(format!(
+                                    "{what}: the {line} keeps {kept:.4} m at {at} (needs {:.4})",
+                                    cfg.min_clearance_m
+                                ));
+                            }
+                        }
+                    }
+                    Err(e @ DecompError::TooNarrow { .. }) => {
+                        checked.1 += 1;
+                        let msg = e.to_string();
+                        let DecompError::TooNarrow {
+                            x,
+                            y,
+                            width_m,
+                            needed_m,
+                            ..
+                        } = e
+                        else {
+                            unreachable!()
+                        };
+                        if width >= need + DOOR_TOLERANCE_M {
+                            failures.push(format!("{what}: refused, needs {need:.3} m: {msg}"));
+                        }
+                        if (width_m - width).abs() > 0.02 {
+                            failures.push(format!("{what}: reports a {width_m:.3} m gap: {msg}"));
+                        }
+                        if !((3.95..=4.2).contains(&x) && (y - y_mid).abs() < 0.5 * width) {
+                            failures.push(format!("{what}: names ({x}, {y}), not the door"));
+                        }
+                        if (needed_m - need).abs() > 1e-4
+                            || !msg.contains(&format!("at least {need:.2} m (its width"))
+                        {
+                            failures.push(format!("{what}: does not state the need: {msg}"));
+                        }
+                    }
+                    Err(other) => failures.push(format!("{what}: {other}")),
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(
+        checked.0 > 100 && checked.1 > 50,
+        "planned {}, refused {}: the doors do not test both ways",
+        checked.0,
+        checked.1
+    );
+}
+
+/// The paper pair (the 0.4 m box, the paper robot) keeps the paper's grid planner and its
+/// plans: it still needs its least clearance plus two grid cells a side (0.70 m), and says so.
+#[test]
+fn the_paper_pair_keeps_the_grid_planner_and_its_message() {
+    let (s, g) = (Vec2::new(2.0, 2.0), Vec2::new(6.15, 2.0));
+    let cfg = DecompConfig::new(8.0, 2.0).for_object(&ObjectSpec::default(), ROBOT_RADIUS_M);
+    assert!(!cfg.midpoint_config().exact_gaps);
+    let e = tsd_decomp::decompose(&door_map(0.6, 2.0), s, g, &cfg).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("it needs a gap of at least 0.70 m (min_clearance_m 0.250 m plus two 0.050 m grid cells on each side)"),
+        "{msg}"
+    );
+    // With another robot the same box gets exact gaps, and passes.
+    let burger = DecompConfig::new(8.0, 2.0).for_object(&ObjectSpec::default(), 0.113);
+    assert!(burger.midpoint_config().exact_gaps);
+    tsd_decomp::decompose(&door_map(0.6, 2.0), s, g, &burger)
+        .expect("the 0.4 m box passes a 0.60 m door (needs 0.50 m)");
 }
