@@ -8,6 +8,7 @@ pub mod box_clearance;
 pub mod clearance;
 pub mod clip;
 pub mod coarse;
+pub mod config;
 pub mod decompose;
 pub mod error;
 pub mod fsio;
@@ -31,7 +32,7 @@ pub use map::{Map, Polygon, Task};
 pub use midpoints::{midpoint_chain, MidpointChain, MidpointConfig, MIN_CLEARANCE_M};
 pub use object::{Footprint, ObjectSpec, Shape};
 pub use passages::{Passage, SubgoalRole, DOORWAY_MAX_LENGTH_M};
-pub use plan::{Plan, SubTaskSpace};
+pub use plan::{Plan, PlannedFor, SubTaskSpace};
 pub use rosmap::{load_ros_map, ErasedSpeck, OccupancyGrid, RosImportConfig};
 
 /// The project's 2D vector type: glam's `Vec2`, as parry2d and rapier2d use it.

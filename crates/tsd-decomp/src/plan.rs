@@ -3,7 +3,8 @@
 use serde::{Deserialize, Serialize};
 
 use crate::passages::{Passage, SubgoalRole};
-use crate::Vec2;
+use crate::config::DecompConfig;
+use crate::{ObjectSpec, Vec2};
 
 /// One sub-task space: an `L × L` square (its pose) intersected with the free space.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -61,6 +62,33 @@ pub struct Plan {
     pub passages: Vec<Passage>,
     /// Arc length of the midpoint chain, m: the shortest box path this plan follows.
     pub path_length_m: f32,
+    /// What the plan was made for when that is not the paper pair (the 0.4 m box pushed by
+    /// the paper's robot): the object and the whole decomposition (its clearances follow the
+    /// object, [`crate::DecompConfig::for_object`]), so that a re-plan plans for the same
+    /// object ([`PlannedFor::config`]). Absent (`None`) for the paper pair, whose plans are
+    /// written as before, and in plans written before it existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planned_for: Option<PlannedFor>,
+}
+
+/// The object and the decomposition a [`Plan`] was made with (see [`Plan::planned_for`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannedFor {
+    /// The object planned for.
+    pub object: ObjectSpec,
+    /// The decomposition, as [`crate::DecompConfig`]'s fields (without its `object`).
+    pub decomposition: DecompConfig,
+}
+
+impl PlannedFor {
+    /// The decomposition with its object: what [`crate::Decomposer::plan`] was given.
+    pub fn config(&self) -> DecompConfig {
+        DecompConfig {
+            object: Some(self.object),
+            ..self.decomposition.clone()
+        }
+    }
 }
 
 impl Plan {
@@ -172,6 +200,21 @@ impl Plan {
             }
         }
         Ok(())
+    }
+
+    /// The decomposition to plan this plan's task again with: [`PlannedFor::config`] when the
+    /// plan records it, else [`DecompConfig`]'s defaults with the plan's L, d_max and clearance
+    /// (the paper pair's, and what plans written before recorded).
+    pub fn decomposition(&self) -> DecompConfig {
+        match &self.planned_for {
+            Some(p) => p.config(),
+            None => DecompConfig {
+                sle_size_m: self.sle_size_m,
+                max_subgoal_distance_m: self.max_subgoal_distance_m,
+                clearance_m: self.clearance_m,
+                ..DecompConfig::default()
+            },
+        }
     }
 
     /// The midpoint chain as vectors.

@@ -257,16 +257,21 @@ impl Replanner {
     }
 
     /// A replanner for `plan`'s task (to its goal) on `map`, with the decomposition `plan`
-    /// records: its L, d_max and clearance (the settings a plan does not record are
-    /// [`DecompConfig`]'s defaults, those of [`tsd_decomp::decompose()`] with L and d_max).
+    /// records ([`Plan::decomposition`]): for a plan made for another object or robot than the
+    /// paper pair, the whole decomposition it was made with (its object's clearances); else its
+    /// L, d_max and clearance (the settings such a plan does not record are [`DecompConfig`]'s
+    /// defaults, those of [`tsd_decomp::decompose()`] with L and d_max).
     pub fn for_plan(map: &Map, plan: &Plan) -> Result<Replanner> {
-        let cfg = DecompConfig {
-            sle_size_m: plan.sle_size_m,
-            max_subgoal_distance_m: plan.max_subgoal_distance_m,
-            clearance_m: plan.clearance_m,
-            ..DecompConfig::default()
-        };
-        Replanner::new(map, &cfg, Vec2::new(plan.goal[0], plan.goal[1]))
+        Replanner::new(
+            map,
+            &plan.decomposition(),
+            Vec2::new(plan.goal[0], plan.goal[1]),
+        )
+    }
+
+    /// The decomposition re-plans are made with.
+    pub fn config(&self) -> &DecompConfig {
+        &self.cfg
     }
 
     /// The map's wall index.

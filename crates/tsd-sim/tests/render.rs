@@ -94,6 +94,7 @@ points = [[5.0, 3.0], [7.0, 3.0], [7.0, 3.8], [5.0, 3.8]]
         subgoal_roles: Vec::new(),
         passages: Vec::new(),
         path_length_m: 10.0,
+        planned_for: None,
     };
     (map, plan)
 }
