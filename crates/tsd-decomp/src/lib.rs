@@ -15,6 +15,7 @@ pub mod fsio;
 pub mod geometry;
 mod grid_astar;
 pub mod map;
+pub mod map_index;
 pub mod midpoints;
 pub mod object;
 pub mod passages;
@@ -29,6 +30,7 @@ pub use decompose::{
 };
 pub use error::{toml_error_line, DecompError, Result};
 pub use map::{Map, Polygon, Task};
+pub use map_index::MapIndex;
 pub use midpoints::{midpoint_chain, MidpointChain, MidpointConfig, MIN_CLEARANCE_M};
 pub use object::{Footprint, ObjectSpec, Shape};
 pub use passages::{Passage, SubgoalRole, DOORWAY_MAX_LENGTH_M};

@@ -283,6 +283,9 @@ pub struct StepResult {
 pub struct PushEnv {
     cfg: EnvConfig,
     map: Map,
+    /// The map's index for the resets' placement queries, built at the first one after the
+    /// map changed.
+    index: std::sync::OnceLock<tsd_decomp::MapIndex>,
     world: World,
     lidar: Lidar,
     /// The sensing and actuation conditions at run time (`cfg.sensing`).
@@ -351,6 +354,7 @@ impl PushEnv {
             obs: vec![0.0; cfg.obs_dim()],
             ranges: vec![0.0; cfg.n_rays],
             map,
+            index: std::sync::OnceLock::new(),
             world,
             lidar,
             goal: Vec2::ZERO,
@@ -439,6 +443,9 @@ impl PushEnv {
     fn placer(&self) -> Placer<'_> {
         Placer {
             map: &self.map,
+            index: self
+                .index
+                .get_or_init(|| tsd_decomp::MapIndex::new(&self.map)),
             world: &self.world,
             physics: &self.cfg.physics,
         }
@@ -481,6 +488,7 @@ impl PushEnv {
             let square = lo == Vec2::ZERO && hi == Vec2::splat(size);
             if !square || self.map.boundary.points().len() != 4 || !self.map.obstacles.is_empty() {
                 self.map = Map::square(size);
+                self.index = std::sync::OnceLock::new();
                 self.world = World::new(
                     &self.map,
                     &self.cfg.physics,
@@ -497,6 +505,7 @@ impl PushEnv {
             self.cfg.substeps,
         )?;
         self.map = layout.map;
+        self.index = std::sync::OnceLock::new();
         if let Some(table) = layout.box_under.map(|i| &layout.furniture[i]) {
             if let Some(p) = self.placer().under_table(table, rng) {
                 return Ok(Some(p));

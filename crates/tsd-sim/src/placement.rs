@@ -19,7 +19,7 @@ use parry2d::shape::Cuboid;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rapier2d::math::Pose;
-use tsd_decomp::{Footprint, Map};
+use tsd_decomp::{Footprint, Map, MapIndex};
 
 use crate::building_sle::{self, Doorway, LayoutKind};
 use crate::error::{Result, SimError};
@@ -50,10 +50,23 @@ const TRANSPORT_TRIES: usize = 1000;
 /// A reset's placement: box centre, box yaw, robot centre, robot heading, goal.
 pub(crate) type Placement = (Vec2, f32, Vec2, f32, Vec2);
 
+/// [`building_sle::segment_clear`] through the map's index: whether every point of `a → b`,
+/// 5 cm apart, is free with clearance `c`.
+fn segment_clear(index: &MapIndex, a: Vec2, b: Vec2, c: f32) -> bool {
+    let n = ((b - a).length() / 0.05).ceil().max(1.0) as usize;
+    (0..=n).all(|k| {
+        let p = a.lerp(b, k as f32 / n as f32);
+        index.is_free(p) && index.distance_to_walls(p) >= c
+    })
+}
+
 /// The placement rules on one map and the world built on it.
 pub(crate) struct Placer<'a> {
-    /// The map (its free space and wall distances).
+    /// The map (its bounds and name).
     pub map: &'a Map,
+    /// The map's free space and wall distances, through indexes (the same answers as the
+    /// map's own queries, without going over every obstacle).
+    pub index: &'a MapIndex,
     /// The world on `map` (its walls and the box's shape).
     pub world: &'a World,
     /// The robot's footprint, the object and the collision margin.
@@ -99,10 +112,10 @@ impl Placer<'_> {
                     )
                 })
                 .find(|&g| {
-                    placer.map.is_free(g)
-                        && placer.map.distance_to_walls(g) >= 0.35
+                    placer.index.is_free(g)
+                        && placer.index.distance_to_walls(g) >= 0.35
                         && (g - b).length() >= GOAL_BOX_DISTANCE_M
-                        && building_sle::segment_clear(placer.map, b, g, 0.15)
+                        && segment_clear(placer.index, b, g, 0.15)
                 });
             if let Some(goal) = goal {
                 return Some((b, yaw, robot, heading, goal));
@@ -141,7 +154,7 @@ impl Placer<'_> {
                 rng.random_range(min.x..max.x),
                 rng.random_range(min.y..max.y),
             );
-            if !self.map.is_free(b) || self.map.distance_to_walls(b) < box_margin {
+            if !self.index.is_free(b) || self.index.distance_to_walls(b) < box_margin {
                 continue;
             }
             let box_yaw = rng.random_range(-pi..pi);
@@ -155,8 +168,8 @@ impl Placer<'_> {
                     rng.random_range(min.x..max.x),
                     rng.random_range(min.y..max.y),
                 );
-                if self.map.is_free(g)
-                    && self.map.distance_to_walls(g) >= GOAL_WALL_MARGIN_M
+                if self.index.is_free(g)
+                    && self.index.distance_to_walls(g) >= GOAL_WALL_MARGIN_M
                     && (g - b).length() >= GOAL_BOX_DISTANCE_M
                 {
                     goal = Some(g);
@@ -218,10 +231,10 @@ impl Placer<'_> {
                 );
                 (b, None)
             };
-            if !self.map.is_free(b) {
+            if !self.index.is_free(b) {
                 continue;
             }
-            let wall_d = self.map.distance_to_walls(b);
+            let wall_d = self.index.distance_to_walls(b);
             let ok_margin = if through_door.is_some() {
                 wall_d >= 0.3
             } else if near_wall {
@@ -238,10 +251,10 @@ impl Placer<'_> {
             };
             let heading = heading.unwrap_or_else(|| rng.random_range(-pi..pi));
             let goal_ok = |g: Vec2| {
-                self.map.is_free(g)
-                    && self.map.distance_to_walls(g) >= 0.35
+                self.index.is_free(g)
+                    && self.index.distance_to_walls(g) >= 0.35
                     && (g - b).length() >= GOAL_BOX_DISTANCE_M
-                    && building_sle::segment_clear(self.map, b, g, 0.25)
+                    && segment_clear(self.index, b, g, 0.25)
             };
             let goal = match goal {
                 Some(g) => goal_ok(g).then_some(g),
@@ -336,14 +349,14 @@ impl Placer<'_> {
         let object = self.world.object_shape();
         match self.physics.robot_footprint {
             Footprint::Disc { radius_m } => {
-                if !self.map.is_free(p) || self.map.distance_to_walls(p) < margin {
+                if !self.index.is_free(p) || self.index.distance_to_walls(p) < margin {
                     return false;
                 }
                 let gap = object.distance_to_point(&box_iso, p, true);
                 gap >= radius_m + 0.01
             }
             Footprint::Rect { length_m, width_m } => {
-                if !self.map.is_free(p) {
+                if !self.index.is_free(p) {
                     return false;
                 }
                 let rect = Cuboid::new(Vec2::new(length_m * 0.5, width_m * 0.5));
@@ -379,7 +392,7 @@ impl Placer<'_> {
         let object = self.world.object_shape();
         match self.physics.robot_footprint {
             Footprint::Disc { radius_m } => {
-                if !self.map.is_free(p) || self.map.distance_to_walls(p) < radius_m {
+                if !self.index.is_free(p) || self.index.distance_to_walls(p) < radius_m {
                     Some("wall")
                 } else if object.distance_to_point(&box_iso, p, true) < radius_m {
                     Some("box")
@@ -394,7 +407,7 @@ impl Placer<'_> {
                     parry2d::query::intersection_test(&pose, &rect, pos2, g2)
                         .map_or(true, |i| i.intersecting)
                 };
-                if !self.map.is_free(p) || touches(&Pose::IDENTITY, self.world.walls()) {
+                if !self.index.is_free(p) || touches(&Pose::IDENTITY, self.world.walls()) {
                     Some("wall")
                 } else if touches(&box_iso, object.as_parry()) {
                     Some("box")
@@ -408,7 +421,7 @@ impl Placer<'_> {
     /// Whether a box at `p` with `yaw` lies in the free space: its centre free and its shape
     /// (a box's rectangle, a cylinder's circle) at least 5 mm from every wall.
     pub(crate) fn box_fits(&self, p: Vec2, yaw: f32) -> bool {
-        if !self.map.is_free(p) {
+        if !self.index.is_free(p) {
             return false;
         }
         let iso = Pose::new(p, yaw);
