@@ -23,7 +23,12 @@ pub struct MapIndex {
     /// meets it.
     starts: Vec<u32>,
     cells: Vec<u32>,
+    /// The number of wall segments.
+    segments: usize,
 }
+
+/// Below this many wall segments [`MapIndex::distance_to_walls`] goes over every wall.
+pub const BRUTE_FORCE_SEGMENTS: usize = 64;
 
 /// The obstacle buckets' side, m (more for huge maps: at most 1024 buckets a side).
 const OBSTACLE_BUCKET_M: f32 = 0.5;
@@ -64,6 +69,7 @@ impl MapIndex {
             ny,
             starts,
             cells,
+            segments: map.wall_segments().len(),
         }
     }
 
@@ -85,9 +91,18 @@ impl MapIndex {
             .any(|&i| self.obstacles[i as usize].contains(p))
     }
 
-    /// [`Map::distance_to_walls`]: the distance from `p` to the nearest wall segment, m.
+    /// [`Map::distance_to_walls`]: the distance from `p` to the nearest wall segment, m
+    /// (through the wall index, or over every wall of a map of fewer than
+    /// [`BRUTE_FORCE_SEGMENTS`], where that is quicker than the index's rings of buckets).
     pub fn distance_to_walls(&self, p: Vec2) -> f32 {
-        self.walls.distance(p)
+        if self.segments < BRUTE_FORCE_SEGMENTS {
+            self.obstacles
+                .iter()
+                .map(|o| o.distance_to_edges(p))
+                .fold(self.boundary.distance_to_edges(p), f32::min)
+        } else {
+            self.walls.distance(p)
+        }
     }
 
     /// The wall index.
