@@ -19,12 +19,11 @@
 //! hop that is not is split at the midpoint nearest its middle, recursively, so extra
 //! sub-goals appear only around corners. The last sub-goal is the goal.
 
-
+use crate::clip::free_space_in_square;
 pub use crate::config::{
     default_max_subgoal_distance, DecompConfig, DEFAULT_SLE_SIZE_M, MAX_DEFAULT_SUBGOAL_DISTANCE_M,
     MIN_SPACING_M, MIN_SUBGOAL_DISTANCE_M,
 };
-use crate::clip::free_space_in_square;
 use crate::midpoints::{arc_lengths, fill_segment, midpoint_chain, segment_clear};
 use crate::passages::{align_doorways, find_passages, SubgoalRole};
 use crate::{ClearanceField, DecompError, Map, Plan, Result, SubTaskSpace, Vec2, WallIndex};

@@ -195,4 +195,3 @@ mod tests {
         assert!(line.contains("(in `b = [1, 2`)"), "{line}");
     }
 }
-

@@ -108,13 +108,10 @@ pub(crate) fn grid_astar(
                 continue;
             }
             let diagonal = dx != 0 && dy != 0;
-            if diagonal
+            let corner_cut = diagonal
                 && !(passable(iy as usize * nx + jx as usize)
-                    && passable(jy as usize * nx + ix as usize))
-            {
-                continue;
-            }
-            if !step_ok(id, j) {
+                    && passable(jy as usize * nx + ix as usize));
+            if corner_cut || !step_ok(id, j) {
                 continue;
             }
             let len = if diagonal {

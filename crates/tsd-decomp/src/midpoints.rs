@@ -416,7 +416,16 @@ impl Lattice<'_> {
         while let Some(here) = self.dist(k) {
             let (x, y) = ((k % self.n) as i64, (k / self.n) as i64);
             let mut best = (k, here);
-            for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)] {
+            for (dx, dy) in [
+                (1, 0),
+                (-1, 0),
+                (0, 1),
+                (0, -1),
+                (1, 1),
+                (1, -1),
+                (-1, 1),
+                (-1, -1),
+            ] {
                 let (jx, jy) = (x + dx, y + dy);
                 if jx < 0 || jy < 0 || jx >= n || jy >= n {
                     continue;
@@ -544,7 +553,9 @@ impl Nodes<'_> {
             return true;
         }
         match (self.node(i), self.node(j)) {
-            (Some(a), Some(b)) => segment_clear(self.walls, a, b, self.c, 0.1 * self.field.cell_m()),
+            (Some(a), Some(b)) => {
+                segment_clear(self.walls, a, b, self.c, 0.1 * self.field.cell_m())
+            }
             _ => false,
         }
     }

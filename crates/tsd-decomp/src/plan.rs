@@ -2,8 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::passages::{Passage, SubgoalRole};
 use crate::config::DecompConfig;
+use crate::passages::{Passage, SubgoalRole};
 use crate::{ObjectSpec, Vec2};
 
 /// One sub-task space: an `L × L` square (its pose) intersected with the free space.

@@ -52,7 +52,10 @@ fn a_replan_for_a_big_box_never_takes_the_door_its_plan_refused() {
     let big = ObjectSpec::parse("box:0.75").unwrap();
     let cfg = DecompConfig::new(8.0, 2.0).for_object(&big, ROBOT_RADIUS_M);
     let plan = tsd_decomp::decompose(&map, start, goal, &cfg).expect("the long way is open");
-    assert!(!through_the_door(&plan.midpoints), "the plan takes the door");
+    assert!(
+        !through_the_door(&plan.midpoints),
+        "the plan takes the door"
+    );
     let replanner = Replanner::for_plan(&map, &plan).expect("a replanner");
     assert_eq!(
         replanner.config(),

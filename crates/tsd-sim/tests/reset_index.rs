@@ -64,5 +64,8 @@ fn the_building_clutter_regime_draws_as_before() {
     };
     let mut env = PushEnv::sle(8.0, cfg).expect("an env");
     let got = placements_hash(&mut env, 200);
-    assert_eq!(got, 0x07a4_b5ab_b2cb_0b4d, "the clutter regime's resets moved");
+    assert_eq!(
+        got, 0x07a4_b5ab_b2cb_0b4d,
+        "the clutter regime's resets moved"
+    );
 }
