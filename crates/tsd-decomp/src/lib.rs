@@ -8,12 +8,14 @@ pub mod box_clearance;
 pub mod clearance;
 pub mod clip;
 pub mod coarse;
+pub mod config;
 pub mod decompose;
 pub mod error;
 pub mod fsio;
 pub mod geometry;
 mod grid_astar;
 pub mod map;
+pub mod map_index;
 pub mod midpoints;
 pub mod object;
 pub mod passages;
@@ -28,10 +30,11 @@ pub use decompose::{
 };
 pub use error::{toml_error_line, DecompError, Result};
 pub use map::{Map, Polygon, Task};
+pub use map_index::MapIndex;
 pub use midpoints::{midpoint_chain, MidpointChain, MidpointConfig, MIN_CLEARANCE_M};
 pub use object::{Footprint, ObjectSpec, Shape};
 pub use passages::{Passage, SubgoalRole, DOORWAY_MAX_LENGTH_M};
-pub use plan::{Plan, SubTaskSpace};
+pub use plan::{Plan, PlannedFor, SubTaskSpace};
 pub use rosmap::{load_ros_map, ErasedSpeck, OccupancyGrid, RosImportConfig};
 
 /// The project's 2D vector type: glam's `Vec2`, as parry2d and rapier2d use it.
