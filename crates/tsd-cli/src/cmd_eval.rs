@@ -16,6 +16,7 @@ use crate::common::{
     parse_positive, parse_trials, PairFlags,
 };
 use crate::eval_gif::{map_gif, sle_gif, sle_watch_seed, GifArgs, GifNote};
+use crate::eval_mcap::{map_mcap, McapArgs};
 use crate::picture::picture_of;
 
 /// Arguments of `tsd eval`.
@@ -101,6 +102,8 @@ pub struct EvalArgs {
     pair: PairFlags,
     #[command(flatten)]
     gif: GifArgs,
+    #[command(flatten)]
+    mcap: McapArgs,
 }
 
 /// Run `tsd eval`.
@@ -151,8 +154,14 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                 if let Some(g) = &out.gif {
                     println!("{}", g.line());
                 }
+                if let Some(m) = &out.mcap {
+                    println!("{}", crate::eval_mcap::line(m));
+                }
             }
-            out.gif.as_ref().map_or(Ok(()), GifNote::ensure_matches)
+            out.gif.as_ref().map_or(Ok(()), GifNote::ensure_matches)?;
+            out.mcap
+                .as_ref()
+                .map_or(Ok(()), crate::eval_mcap::ensure_matches)
         }
     }
 }
@@ -174,6 +183,7 @@ fn check_files(args: &EvalArgs) -> Result<()> {
             ("--svg", args.svg.as_deref()),
             ("--png", args.png.as_deref()),
             ("--gif", args.gif.gif.as_deref()),
+            ("--mcap", args.mcap.mcap.as_deref()),
         ],
         &inputs,
     )?;
@@ -194,6 +204,9 @@ fn report_json(out: &MapEval, model: &Model) -> Result<String> {
     let mut v = serde_json::to_value(&report)?;
     if let (Some(g), Some(obj)) = (&out.gif, v.as_object_mut()) {
         obj.insert("gif".into(), g.json());
+    }
+    if let (Some(m), Some(obj)) = (&out.mcap, v.as_object_mut()) {
+        obj.insert("mcap".into(), m.json());
     }
     Ok(serde_json::to_string_pretty(&v)?)
 }
@@ -329,6 +342,8 @@ pub struct MapEval {
     pub picture: Option<PathBuf>,
     /// The GIF written.
     pub gif: Option<GifNote>,
+    /// The MCAP file written (with `--mcap`).
+    pub mcap: Option<tsd_sim::mcap_out::McapRecord>,
 }
 
 /// Evaluate on a map with the cell's `settings` (the TOML files of `--decomp-config` and
@@ -383,11 +398,13 @@ pub fn eval_map(
             .with_context(|| format!("writing {}", png.display()))?;
     }
     let gif = map_gif(&args.gif, &cell, &plan, model, env_cfg, &cfg, &report)?;
+    let mcap = map_mcap(&args.mcap, &cell, &plan, model, env_cfg, &cfg, &report)?;
     Ok(MapEval {
         report,
         settings,
         picture,
         gif,
+        mcap,
     })
 }
 

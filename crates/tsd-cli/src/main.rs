@@ -18,6 +18,7 @@ mod cmd_soup;
 mod cmd_train;
 mod common;
 mod eval_gif;
+mod eval_mcap;
 mod picture;
 
 use anyhow::Result;

@@ -14,6 +14,8 @@ pub mod error;
 pub mod eval;
 pub mod fsio;
 pub mod lidar;
+#[cfg(feature = "mcap")]
+pub mod mcap_out;
 pub mod obs;
 pub mod obs_object;
 pub mod pair;

@@ -48,6 +48,9 @@ pub struct Recording {
     pub lidar: Vec<Vec2>,
     /// The plans made by recovery, in order.
     pub replans: Vec<Plan>,
+    /// The sub-goals in force under each plan: the first plan's, then each re-plan's
+    /// (`plans[s.plan_index]` at step `s`; empty in the SLE, which has no plan).
+    pub plans: Vec<Vec<Vec2>>,
     /// Whether the run succeeded, once it has ended (`None` while it runs).
     pub success: Option<bool>,
     /// The world rectangle `(min, max)` an animation shows (`None`: the map's bounds; in the
@@ -65,6 +68,7 @@ impl Recording {
             steps: Vec::new(),
             lidar: Vec::new(),
             replans: Vec::new(),
+            plans: Vec::new(),
             success: None,
             view: None,
         }
@@ -170,9 +174,13 @@ pub fn replay_trial(
         policy,
         &cfg.runner,
         &mut |env, t, step| {
+            if rec.plans.is_empty() {
+                rec.plans.push(t.subgoals().to_vec());
+            }
             if step.is_some_and(|s| s.replanned) {
                 if let Some(p) = t.replan() {
                     rec.replans.push(p.clone());
+                    rec.plans.push(t.subgoals().to_vec());
                 }
             }
             let k = t.subgoal_index();
