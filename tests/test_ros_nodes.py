@@ -150,3 +150,120 @@ def test_a_real_time_run_succeeds(master, map_path, tmp_path):
     assert got["outcome"] == "success", got
     lat = (got.get("push_status") or {}).get("latency_ms")
     print(f"{Path(map_path).stem} real time: {got['steps']} steps, scan -> cmd_vel {lat}")
+
+
+# A stand-in robot for the stop tests: it publishes /odom, /box_pose and a 360-sample /scan at
+# 5 Hz (stamped alike, wall time), then, per scenario, stops the scans, stops the box pose or
+# moves the box back and forth by 1 m, and records every /cmd_vel and /tsd/status it hears
+# (wall time).
+FAKE_ROBOT = r"""
+import json, math, sys, time
+from tsd.ros import _rospath  # noqa: F401
+import rospy
+from geometry_msgs.msg import PoseStamped, Twist
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import LaserScan
+from std_msgs.msg import String
+
+scenario = sys.argv[1]
+rospy.init_node("tsd_fake_robot")
+cmds, statuses = [], []
+rospy.Subscriber("cmd_vel", Twist, lambda m: cmds.append((time.time(), m.linear.x, m.angular.z)))
+rospy.Subscriber("tsd/status", String, lambda m: statuses.append((time.time(), m.data)))
+pubs = {
+    "odom": rospy.Publisher("odom", Odometry, queue_size=1),
+    "box": rospy.Publisher("box_pose", PoseStamped, queue_size=1),
+    "scan": rospy.Publisher("scan", LaserScan, queue_size=1),
+}
+
+def send(what, box_x=2.0):
+    now = rospy.Time.now()
+    if "odom" in what:
+        o = Odometry()
+        o.header.stamp, o.header.frame_id = now, "odom"
+        o.pose.pose.position.x, o.pose.pose.position.y = 2.0, 1.0
+        q = o.pose.pose.orientation
+        q.z, q.w = math.sin(math.pi / 4), math.cos(math.pi / 4)
+        pubs["odom"].publish(o)
+    if "box" in what:
+        b = PoseStamped()
+        b.header.stamp, b.header.frame_id = now, "map"
+        b.pose.position.x, b.pose.position.y, b.pose.orientation.w = box_x, 1.5, 1.0
+        pubs["box"].publish(b)
+    if "scan" in what:
+        s = LaserScan()
+        s.header.stamp, s.header.frame_id = now, "base_scan"
+        s.angle_min, s.angle_increment = 0.0, 2 * math.pi / 360
+        s.angle_max, s.range_min, s.range_max = 2 * math.pi - s.angle_increment, 0.12, 3.5
+        s.ranges = [1.0] * 360
+        pubs["scan"].publish(s)
+    return time.time()
+
+deadline = time.time() + 30
+while time.time() < deadline and not (
+    all(p.get_num_connections() > 0 for p in pubs.values())
+    and any('"running"' in d for _, d in statuses)
+):
+    time.sleep(0.05)
+rate = rospy.Rate(5)
+for _ in range(4):
+    last = send(("odom", "box", "scan"))
+    rate.sleep()
+change = None
+for k in range(5):
+    if scenario == "stale_scan":
+        t = send(("odom", "box"))
+        change = change or last
+    elif scenario == "lost_box":
+        t = send(("odom", "scan"))
+        change = change or last
+    else:  # box_jump: 1 m one way, then back, ...: every estimate jumps
+        t = send(("odom", "box", "scan"), box_x=3.0 if k % 2 == 0 else 2.0)
+        change = change or t
+    rate.sleep()
+print(json.dumps({"change": change, "cmds": cmds, "statuses": statuses}), flush=True)
+"""
+
+
+@pytest.mark.parametrize(
+    "scenario, reason, limit_s",
+    [
+        # Stale inputs stop once older than two periods (0.4 s), within one more period.
+        ("stale_scan", "scan older than the allowed age", 0.6),
+        ("lost_box", "box pose lost", 0.6),
+        # A jump stops at the first check after the jumped pose, within one period.
+        ("box_jump", "box pose jumped", 0.2),
+    ],
+)
+def test_the_push_node_stops_the_robot_over_ros(master, tmp_path, scenario, reason, limit_s):
+    """The push node (a subprocess, as deployed) against a stand-in robot (another
+    subprocess): its last input goes stale / the box is lost / the box jumps, and a zero
+    cmd_vel follows within the limit, with the stop's reason on /tsd/status."""
+    push = [
+        sys.executable, "-m", "tsd.ros.push", "_model:=buildings12", f"_map:={DOOR_TURN}",
+        "_goal:=10.5,5.05", "_start:=2.0,1.5", f"__name:=tsd_push_stop_{scenario}",
+    ]  # fmt: skip
+    log = open(tmp_path / "push.log", "w")  # noqa: SIM115
+    node = subprocess.Popen(push, env=master, stdout=log, stderr=subprocess.STDOUT)
+    try:
+        fake = subprocess.run(
+            [sys.executable, "-c", FAKE_ROBOT, scenario, f"__name:=tsd_fake_{scenario}"],
+            env=master, capture_output=True, text=True, timeout=90,
+        )  # fmt: skip
+    finally:
+        node.terminate()
+        node.wait(10)
+        log.close()
+    assert fake.returncode == 0, fake.stderr[-3000:]
+    got = json.loads(fake.stdout.strip().splitlines()[-1])
+    change, cmds = got["change"], got["cmds"]
+    before = [c for c in cmds if c[0] < change]
+    after = [c for c in cmds if c[0] >= change]
+    assert any(v != 0.0 or w != 0.0 for _, v, w in before), ("never drove", cmds)
+    zeros = [t for t, v, w in after if v == 0.0 and w == 0.0]
+    assert zeros, ("no zero cmd_vel after the change", after)
+    assert zeros[0] - change <= limit_s, (zeros[0] - change, after)
+    first = cmds.index(next(c for c in after if c[0] == zeros[0]))
+    assert all(v == 0.0 and w == 0.0 for _, v, w in cmds[first:]), "it drove again"
+    assert any(reason in d for _, d in got["statuses"]), got["statuses"][-3:]
+    print(f"{scenario}: zero cmd_vel {1000 * (zeros[0] - change):.0f} ms after the change")

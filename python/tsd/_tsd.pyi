@@ -380,6 +380,7 @@ def evaluate(
     object: str | None = None,
     robot: str | None = None,
     perturb: str | None = None,
+    mcap: _Path | None = None,
 ) -> dict[str, Any]:
     """Run the map evaluation protocol of ``tsd eval`` with its defaults (L: the model's own,
     12 m without a model; d_max = min(L/2, 4 m); the ``buildings`` runner and models);
@@ -389,7 +390,9 @@ def evaluate(
     ``tsd eval --json`` (``model``, ``model_sle_size``, ``object``, ``robot``, ``perturb``,
     ``warning``, ``picture``); an object or robot other than the model's is also a
     ``UserWarning``. With ``gif``, trial ``gif_trial`` is replayed and written there
-    as an animated GIF (``tsd eval --gif``)."""
+    as an animated GIF (``tsd eval --gif``). With ``mcap``, the first trial (trial 0) is
+    replayed and written there as MCAP (``tsd eval --mcap``), described by the report's
+    ``mcap`` entry."""
 
 def resolve_env_config(
     config: str | None = None,

@@ -431,13 +431,15 @@ pub(crate) fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, E
 /// written there as an animated GIF (a frame every `gif_every` steps; `tsd eval --gif`), the
 /// report's `gif` entry saying whether the replay ended as the evaluated trial. `object`,
 /// `robot` and `perturb` are `tsd eval`'s `--object`, `--robot` and `--perturb` (default: the
-/// model's object and robot, no perturbation). Returns the report as a dict, with the fields
+/// model's object and robot, no perturbation). With `mcap`, the first trial (trial 0) is
+/// replayed and written there as MCAP (`tsd eval --mcap`: Foxglove's schemas, JSON
+/// messages, log times = sim time), described by the report's `mcap` entry. Returns the report as a dict, with the fields
 /// of `tsd eval --json` (`model`, `model_sle_size`, `object`, `robot`, `perturb`, and
 /// `warning` when L, the object or the robot is not the model's own; `picture` is always
 /// None).
 #[pyfunction]
 #[pyo3(
-    signature = (map, model = None, sle_size = None, max_subgoal_distance = None, trials = 200, seed = 0, start = None, goal = None, subgoal_radius = tsd_sim::runner::DEFAULT_SUBGOAL_RADIUS_M as f64, subgoal_budget = tsd_sim::runner::DEFAULT_BUDGET_PER_SUBGOAL, keep_trials = false, runner = None, models = None, paper = false, tsd = true, gif = None, gif_trial = 0, gif_every = None, object = None, robot = None, perturb = None)
+    signature = (map, model = None, sle_size = None, max_subgoal_distance = None, trials = 200, seed = 0, start = None, goal = None, subgoal_radius = tsd_sim::runner::DEFAULT_SUBGOAL_RADIUS_M as f64, subgoal_budget = tsd_sim::runner::DEFAULT_BUDGET_PER_SUBGOAL, keep_trials = false, runner = None, models = None, paper = false, tsd = true, gif = None, gif_trial = 0, gif_every = None, object = None, robot = None, perturb = None, mcap = None)
 )]
 #[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
 pub fn evaluate<'py>(
@@ -463,11 +465,13 @@ pub fn evaluate<'py>(
     object: Option<String>,
     robot: Option<String>,
     perturb: Option<String>,
+    mcap: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
     if trials == 0 {
         return Err(config_err("trials", trials, "must be at least 1"));
     }
     check_gif_args(gif.as_deref(), gif_trial, gif_every, trials)?;
+    check_out_file("mcap", mcap.as_deref())?;
     if subgoal_budget == 0 {
         return Err(config_err(
             "subgoal_budget",
@@ -528,7 +532,8 @@ pub fn evaluate<'py>(
         model: &model,
         env_cfg: &env_cfg,
     };
-    let value = py.detach(|| run.report(keep_trials, gif.as_deref(), gif_trial, gif_every))?;
+    let gif = gif.as_deref().map(|p| (p, gif_trial, gif_every));
+    let value = py.detach(|| run.report(keep_trials, gif, mcap.as_deref()))?;
     warn_pair(py, settings.pair_warning.as_deref())?;
     let text = value.to_string();
     let json = py.import("json")?;
@@ -558,14 +563,14 @@ struct MapRun<'a> {
 }
 
 impl MapRun<'_> {
-    /// Plan, evaluate, and write the GIF asked for: the report (tsd-sim's `CellReport`, the
-    /// fields of `tsd eval --json`), with its `gif` entry.
+    /// Plan, evaluate, and write the GIF (path, trial, frame interval) and the MCAP file asked
+    /// for: the report (tsd-sim's `CellReport`, the fields of `tsd eval --json`), with its
+    /// `gif` and `mcap` entries.
     fn report(
         &self,
         keep_trials: bool,
-        gif: Option<&Path>,
-        gif_trial: usize,
-        gif_every: Option<u32>,
+        gif: Option<(&Path, usize, Option<u32>)>,
+        mcap: Option<&Path>,
     ) -> PyResult<serde_json::Value> {
         let cell = tsd_sim::cell::EvalCell {
             runner: &self.cfg.runner,
@@ -575,28 +580,35 @@ impl MapRun<'_> {
         let report = cell
             .evaluate(&plan, self.env_cfg, || self.model.policy(), self.cfg)
             .map_err(sim_err)?;
+        let decomp = cell.decomp_config();
+        let gc = GifCell {
+            map: self.map,
+            plan: &plan,
+            decomp: &decomp,
+            dmax: cell.dmax,
+            env_cfg: self.env_cfg,
+            cfg: self.cfg,
+        };
         let entry = match gif {
-            Some(path) => {
-                let gc = GifCell {
-                    map: self.map,
-                    plan: &plan,
-                    decomp: &cell.decomp_config(),
-                    dmax: cell.dmax,
-                    env_cfg: self.env_cfg,
-                    cfg: self.cfg,
-                };
-                Some(gif_entry(
-                    &gc, self.model, &report, path, gif_trial, gif_every,
-                )?)
+            Some((path, trial, every)) => {
+                Some(gif_entry(&gc, self.model, &report, path, trial, every)?)
             }
+            None => None,
+        };
+        let mcap_entry = match mcap {
+            Some(path) => Some(mcap_entry(&gc, self.model, &report, path)?),
             None => None,
         };
         let model_path = self.model.path.as_ref().map(|p| p.display().to_string());
         let out = CellReport::new(report, self.settings, model_path, None, keep_trials);
         let mut value = serde_json::to_value(&out)
             .map_err(|e| ConfigError::new_err(format!("cannot serialise the report: {e}")))?;
-        if let (Some(e), Some(obj)) = (entry, value.as_object_mut()) {
-            obj.insert("gif".into(), e);
+        if let Some(obj) = value.as_object_mut() {
+            for (k, e) in [("gif", entry), ("mcap", mcap_entry)] {
+                if let Some(e) = e {
+                    obj.insert(k.into(), e);
+                }
+            }
         }
         Ok(value)
     }
@@ -636,6 +648,54 @@ fn check_gif_args(
         return Err(config_err("gif_every", 0, "must be at least 1"));
     }
     Ok(())
+}
+
+/// An output file argument (`mcap`), checked before anything runs: a file path in an
+/// existing folder.
+fn check_out_file(name: &str, path: Option<&Path>) -> PyResult<()> {
+    let Some(path) = path else {
+        return Ok(());
+    };
+    if path.file_name().is_none() || path.is_dir() {
+        return Err(config_err(name, path.display(), "not a file path"));
+    }
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            return Err(config_err(name, path.display(), "its folder does not exist"));
+        }
+    }
+    Ok(())
+}
+
+/// Replay trial 0 of the evaluation `report` of `cell` and write it to `path` as MCAP
+/// (`tsd eval --mcap`); the report's `mcap` entry.
+fn mcap_entry(
+    cell: &GifCell<'_>,
+    model: &Model,
+    report: &tsd_sim::EvalReport,
+    path: &Path,
+) -> PyResult<serde_json::Value> {
+    let task = tsd_sim::mcap_out::PlannedMap {
+        map: cell.map,
+        plan: cell.plan,
+        decomp: cell.decomp,
+        dmax: cell.dmax,
+    };
+    let evaluated = &report.trial_results[0];
+    let mut policy = model.policy();
+    let rec = tsd_sim::mcap_out::record_first_trial(
+        path,
+        &task,
+        cell.env_cfg,
+        &mut policy,
+        cell.cfg,
+        evaluated,
+    )
+    .map_err(|e| match e {
+        tsd_sim::mcap_out::McapWriteError::Replay(e) => sim_err(e),
+        e => pyo3::exceptions::PyOSError::new_err(e.to_string()),
+    })?;
+    Ok(rec.json())
 }
 
 /// What `evaluate(gif=...)` replays: the evaluation's map, plan, settings.
