@@ -4,7 +4,7 @@
 //! The file has JSON messages (`json` encoding) under Foxglove's well-known schema names, each
 //! with a JSON schema (`jsonschema` encoding) of the fields written, all in the frame `map`
 //! (the map's metres); the log and publish time of entry `i` of the [`Recording`] is
-//! `i` control periods (sim time, from 0):
+//! `i` control periods (sim time from 0; the period rounded to the microsecond):
 //!
 //! | topic | schema | messages |
 //! |---|---|---|
@@ -193,9 +193,10 @@ pub fn write_mcap(
     })
 }
 
-/// A control period in whole nanoseconds.
+/// A control period in nanoseconds, rounded to the microsecond (an `f32` 0.2 s is
+/// 0.200000003 s: its log times would drift off the 0.2 s grid).
 fn period_ns(period_s: f32) -> u64 {
-    (f64::from(period_s) * 1e9).round() as u64
+    (f64::from(period_s) * 1e6).round() as u64 * 1000
 }
 
 /// The writer, its channel ids (in [`channels`]' order) and the messages written on each.
@@ -358,17 +359,13 @@ mod msg {
         })
     }
 
-    /// A body as a cube (a rectangle's footprint) or a cylinder (a disc's), 0.2 m tall.
+    /// A body 0.2 m tall: a cube for a rectangle's footprint, a flat ellipsoid for a disc's
+    /// (spheres and cubes are in every version of Foxglove's SceneEntity; cylinders became
+    /// cones in later ones).
     fn body(p: Pose, half: (f32, f32), round: bool, c: Value) -> (&'static str, Value) {
         let (x, y) = (2.0 * f64::from(half.0), 2.0 * f64::from(half.1));
-        let size = json!({"x": x, "y": y, "z": 0.2});
-        let pose = pose(p.position, p.yaw_rad, 0.1);
-        if round {
-            let v = json!({"pose": pose, "size": size, "bottom_scale": 1.0, "top_scale": 1.0, "color": c});
-            ("cylinders", v)
-        } else {
-            ("cubes", json!({"pose": pose, "size": size, "color": c}))
-        }
+        let v = json!({"pose": pose(p.position, p.yaw_rad, 0.1), "size": {"x": x, "y": y, "z": 0.2}, "color": c});
+        (if round { "spheres" } else { "cubes" }, v)
     }
 
     pub(super) fn bodies(rec: &Recording, i: usize, t_ns: u64) -> Value {
@@ -398,12 +395,14 @@ mod msg {
 mod schema {
     use serde_json::{json, Value};
 
-    /// The primitive lists of a `foxglove.SceneEntity`.
-    pub(super) const PRIMITIVES: [&str; 8] = [
+    /// The primitive lists of a `foxglove.SceneEntity` (`cylinders` of older versions,
+    /// `cones` of newer ones: both written, empty).
+    pub(super) const PRIMITIVES: [&str; 9] = [
         "arrows",
         "cubes",
         "spheres",
         "cylinders",
+        "cones",
         "lines",
         "triangles",
         "texts",
@@ -491,9 +490,6 @@ mod schema {
 
     fn primitives() -> Value {
         let sized = |t: &str| obj(t, json!({"pose": pose(), "size": xyz("foxglove.Vector3"), "color": color()}));
-        let mut cyl = sized("foxglove.CylinderPrimitive");
-        cyl["properties"]["bottom_scale"] = num();
-        cyl["properties"]["top_scale"] = num();
         let line = obj(
             "foxglove.LinePrimitive",
             json!({"type": {"type": "integer", "enum": [0, 1, 2]}, "pose": pose(),
@@ -504,10 +500,9 @@ mod schema {
         let mut p = json!({
             "cubes": array(sized("foxglove.CubePrimitive")),
             "spheres": array(sized("foxglove.SpherePrimitive")),
-            "cylinders": array(cyl),
             "lines": array(line),
         });
-        for k in ["arrows", "triangles", "texts", "models"] {
+        for k in ["arrows", "cylinders", "cones", "triangles", "texts", "models"] {
             p[k] = array(json!({"type": "object"}));
         }
         p

@@ -5,7 +5,10 @@ adapter:
 
 - :func:`tsd.ros.scan.beams_from_scan`: a ``sensor_msgs/LaserScan`` (its ranges, angles and
   limits, and the laser's mounting on the robot) into the model's lidar beams, binned by angle;
-- :class:`tsd.ros.safety.Watchdog`: the stops (a stale scan or pose, a lost or jumping box pose).
+- :class:`tsd.ros.safety.Watchdog`: the stops (a stale scan or pose, a lost or jumping box pose);
+- :mod:`tsd.ros.core`: the push node's logic (:class:`tsd.ros.core.PushCore`) and the message
+  conversions, for any object with the ROS message's fields (ROS 1's :mod:`tsd.ros.push` and
+  ROS 2's :mod:`tsd.ros2.push` are thin adapters over it).
 """
 
 from tsd.ros.safety import StopReason, Watchdog
