@@ -32,7 +32,11 @@ fn read_back(path: &Path) -> Topics {
     let mut topics = Topics::new();
     for m in mcap::MessageStream::new(&bytes).expect("an MCAP file") {
         let m = m.expect("a valid message");
-        let schema = m.channel.schema.as_ref().expect("every channel has a schema");
+        let schema = m
+            .channel
+            .schema
+            .as_ref()
+            .expect("every channel has a schema");
         let entry = topics.entry(m.channel.topic.clone()).or_insert_with(|| {
             (
                 schema.name.clone(),
@@ -44,14 +48,19 @@ fn read_back(path: &Path) -> Topics {
         });
         assert_eq!(m.log_time, m.publish_time);
         entry.3.push(m.log_time);
-        entry.4.push(serde_json::from_slice(&m.data).expect("a JSON message"));
+        entry
+            .4
+            .push(serde_json::from_slice(&m.data).expect("a JSON message"));
     }
     topics
 }
 
 fn xy(v: &serde_json::Value) -> (f32, f32) {
     let p = &v["pose"]["position"];
-    (p["x"].as_f64().unwrap() as f32, p["y"].as_f64().unwrap() as f32)
+    (
+        p["x"].as_f64().unwrap() as f32,
+        p["y"].as_f64().unwrap() as f32,
+    )
 }
 
 #[test]
@@ -106,15 +115,25 @@ fn a_maze_trial_reads_back_from_its_mcap_file() {
         ("/bodies", "foxglove.SceneUpdate"),
     ] {
         assert_eq!(schema(t), s, "{t}");
-        assert_eq!((topics[t].1.as_str(), topics[t].2.as_str()), ("jsonschema", "json"));
+        assert_eq!(
+            (topics[t].1.as_str(), topics[t].2.as_str()),
+            ("jsonschema", "json")
+        );
     }
     let period_ns = 200_000_000u64;
     let entries = trial.steps as usize + 1;
     for t in ["/scan", "/robot", "/box", "/tf", "/bodies"] {
         let times = &topics[t].3;
         assert_eq!(times.len(), entries, "{t}: the start and one per step");
-        assert!(times.windows(2).all(|w| w[1] > w[0]), "{t}: log times increase");
-        assert_eq!(*times.last().unwrap(), trial.steps * period_ns, "{t}: sim time");
+        assert!(
+            times.windows(2).all(|w| w[1] > w[0]),
+            "{t}: log times increase"
+        );
+        assert_eq!(
+            *times.last().unwrap(),
+            trial.steps * period_ns,
+            "{t}: sim time"
+        );
     }
     assert_eq!(topics["/map"].3, vec![0]);
     let plans = 1 + trial.replans as usize;
@@ -125,7 +144,10 @@ fn a_maze_trial_reads_back_from_its_mcap_file() {
     // The box's first and last pose are the evaluated trial's (its trajectory, kept by the
     // evaluation itself, not by the replay).
     let boxes = &topics["/box"].4;
-    assert_eq!(xy(&boxes[0]), (trial.trajectory[0].x, trial.trajectory[0].y));
+    assert_eq!(
+        xy(&boxes[0]),
+        (trial.trajectory[0].x, trial.trajectory[0].y)
+    );
     let end = trial.trajectory.last().unwrap();
     assert_eq!(xy(boxes.last().unwrap()), (end.x, end.y));
     assert!(trial.success, "the maze's trial 0 succeeds");
@@ -137,7 +159,10 @@ fn a_maze_trial_reads_back_from_its_mcap_file() {
         .iter()
         .map(|p| {
             let q = &p["position"];
-            (q["x"].as_f64().unwrap() as f32, q["y"].as_f64().unwrap() as f32)
+            (
+                q["x"].as_f64().unwrap() as f32,
+                q["y"].as_f64().unwrap() as f32,
+            )
         })
         .collect();
     let want: Vec<(f32, f32)> = plan.subgoals.iter().map(|g| (g[0], g[1])).collect();
@@ -200,7 +225,13 @@ fn bad_mcap_paths_are_refused_before_the_evaluation() {
             "--mcap",
         ),
         (
-            vec!["eval", "--map", "maze", "--mcap", dir.path().to_str().unwrap()],
+            vec![
+                "eval",
+                "--map",
+                "maze",
+                "--mcap",
+                dir.path().to_str().unwrap(),
+            ],
             "not a file path",
         ),
         (vec!["eval", "--mcap", "x.mcap"], "--map"),

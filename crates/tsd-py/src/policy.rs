@@ -661,7 +661,11 @@ fn check_out_file(name: &str, path: Option<&Path>) -> PyResult<()> {
     }
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         if !dir.is_dir() {
-            return Err(config_err(name, path.display(), "its folder does not exist"));
+            return Err(config_err(
+                name,
+                path.display(),
+                "its folder does not exist",
+            ));
         }
     }
     Ok(())

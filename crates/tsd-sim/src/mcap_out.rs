@@ -338,7 +338,10 @@ mod msg {
     /// The beams of an entry from its lidar hits (beam `i` at `2π i / n` from the heading).
     pub(super) fn laser_scan(robot: Pose, hits: &[Vec2], t_ns: u64) -> Value {
         let n = hits.len().max(1) as f64;
-        let ranges: Vec<f32> = hits.iter().map(|h| (*h - robot.position).length()).collect();
+        let ranges: Vec<f32> = hits
+            .iter()
+            .map(|h| (*h - robot.position).length())
+            .collect();
         json!({
             "timestamp": time(t_ns), "frame_id": FRAME,
             "pose": pose(robot.position, robot.yaw_rad, 0.0),
@@ -381,7 +384,10 @@ mod msg {
         let r = body(s.robot, robot.0, robot.1, color(0.2, 0.4, 0.9, 1.0));
         let b = body(s.box_pose, object.0, object.1, color(0.6, 0.4, 0.2, 1.0));
         let d = 2.0 * f64::from(rec.bodies.goal_tolerance_m);
-        let g = ("spheres", vec![sphere(s.goal, d, color(0.9, 0.1, 0.1, 0.6))]);
+        let g = (
+            "spheres",
+            vec![sphere(s.goal, d, color(0.9, 0.1, 0.1, 0.6))],
+        );
         scene(vec![
             entity("robot", t_ns, &[(r.0, vec![r.1])]),
             entity("box", t_ns, &[(b.0, vec![b.1])]),
@@ -489,7 +495,12 @@ mod schema {
     }
 
     fn primitives() -> Value {
-        let sized = |t: &str| obj(t, json!({"pose": pose(), "size": xyz("foxglove.Vector3"), "color": color()}));
+        let sized = |t: &str| {
+            obj(
+                t,
+                json!({"pose": pose(), "size": xyz("foxglove.Vector3"), "color": color()}),
+            )
+        };
         let line = obj(
             "foxglove.LinePrimitive",
             json!({"type": {"type": "integer", "enum": [0, 1, 2]}, "pose": pose(),
@@ -502,7 +513,14 @@ mod schema {
             "spheres": array(sized("foxglove.SpherePrimitive")),
             "lines": array(line),
         });
-        for k in ["arrows", "cylinders", "cones", "triangles", "texts", "models"] {
+        for k in [
+            "arrows",
+            "cylinders",
+            "cones",
+            "triangles",
+            "texts",
+            "models",
+        ] {
             p[k] = array(json!({"type": "object"}));
         }
         p

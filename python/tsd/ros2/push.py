@@ -289,6 +289,8 @@ def main(argv: list[str] | None = None) -> int:
         args = read_params(lambda n: node.get_parameter(n).value)
     except ParamError as e:
         node.get_logger().fatal(str(e))
+        node.destroy_node()
+        rclpy.shutdown()
         return 2
     push = Ros2PushNode(node, _rclpy_modules(), args)
     node.get_logger().info(f"tsd push node: cmd_vel as {args['cmd_vel_type']}")
