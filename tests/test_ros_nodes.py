@@ -152,12 +152,12 @@ def test_a_real_time_run_succeeds(master, map_path, tmp_path):
     print(f"{Path(map_path).stem} real time: {got['steps']} steps, scan -> cmd_vel {lat}")
 
 
-# A stand-in robot for the stop tests: it publishes /odom, /box_pose and a 360-sample /scan at
-# 5 Hz (stamped alike, wall time), then, per scenario, stops the scans, stops the box pose or
-# moves the box back and forth by 1 m, and records every /cmd_vel and /tsd/status it hears
-# (wall time).
+# A stand-in robot for the stop test: it publishes /odom, /box_pose and a 360-sample /scan at
+# 5 Hz (stamped alike, wall time) through phases: all inputs; no scans; all; no box pose; all;
+# the box moved back and forth by 1 m. It records every /cmd_vel and /tsd/status it hears
+# (wall time) and when each phase's input changed (the last scan or box pose, the first jump).
 FAKE_ROBOT = r"""
-import json, math, sys, time
+import json, math, time
 from tsd.ros import _rospath  # noqa: F401
 import rospy
 from geometry_msgs.msg import PoseStamped, Twist
@@ -165,7 +165,6 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import String
 
-scenario = sys.argv[1]
 rospy.init_node("tsd_fake_robot")
 cmds, statuses = [], []
 rospy.Subscriber("cmd_vel", Twist, lambda m: cmds.append((time.time(), m.linear.x, m.angular.z)))
@@ -175,6 +174,8 @@ pubs = {
     "box": rospy.Publisher("box_pose", PoseStamped, queue_size=1),
     "scan": rospy.Publisher("scan", LaserScan, queue_size=1),
 }
+ALL = ("odom", "box", "scan")
+
 
 def send(what, box_x=2.0):
     now = rospy.Time.now()
@@ -199,56 +200,55 @@ def send(what, box_x=2.0):
         pubs["scan"].publish(s)
     return time.time()
 
-deadline = time.time() + 30
+
+deadline = time.time() + 60
 while time.time() < deadline and not (
     all(p.get_num_connections() > 0 for p in pubs.values())
     and any('"running"' in d for _, d in statuses)
 ):
     time.sleep(0.05)
 rate = rospy.Rate(5)
-for _ in range(4):
-    last = send(("odom", "box", "scan"))
-    rate.sleep()
-change = None
-for k in range(5):
-    if scenario == "stale_scan":
-        t = send(("odom", "box"))
-        change = change or last
-    elif scenario == "lost_box":
-        t = send(("odom", "scan"))
-        change = change or last
-    else:  # box_jump: 1 m one way, then back, ...: every estimate jumps
-        t = send(("odom", "box", "scan"), box_x=3.0 if k % 2 == 0 else 2.0)
-        change = change or t
-    rate.sleep()
-print(json.dumps({"change": change, "cmds": cmds, "statuses": statuses}), flush=True)
+phases = [
+    ("drive", ALL, 4), ("stale_scan", ("odom", "box"), 4), ("resume_1", ALL, 3),
+    ("lost_box", ("odom", "scan"), 4), ("resume_2", ALL, 3), ("box_jump", ALL, 4),
+]
+changes, last = {}, None
+for name, what, periods in phases:
+    for k in range(periods):
+        jump = name == "box_jump"
+        t = send(what, box_x=(3.0 if k % 2 == 0 else 2.0) if jump else 2.0)
+        if k == 0:
+            changes[name] = t if jump or name.startswith(("drive", "resume")) else last
+        last = t
+        rate.sleep()
+changes["end"] = time.time()
+print(json.dumps({"changes": changes, "cmds": cmds, "statuses": statuses}), flush=True)
 """
 
+STOPS = [
+    # Stale inputs stop once older than two periods (0.4 s), within one more period.
+    ("stale_scan", "scan older than the allowed age", 0.6),
+    ("lost_box", "box pose lost", 0.6),
+    # A jump stops at the first check after the jumped pose, within one period.
+    ("box_jump", "box pose jumped", 0.2),
+]
 
-@pytest.mark.parametrize(
-    "scenario, reason, limit_s",
-    [
-        # Stale inputs stop once older than two periods (0.4 s), within one more period.
-        ("stale_scan", "scan older than the allowed age", 0.6),
-        ("lost_box", "box pose lost", 0.6),
-        # A jump stops at the first check after the jumped pose, within one period.
-        ("box_jump", "box pose jumped", 0.2),
-    ],
-)
-def test_the_push_node_stops_the_robot_over_ros(master, tmp_path, scenario, reason, limit_s):
+
+def test_the_push_node_stops_the_robot_over_ros(master, tmp_path):
     """The push node (a subprocess, as deployed) against a stand-in robot (another
-    subprocess): its last input goes stale / the box is lost / the box jumps, and a zero
-    cmd_vel follows within the limit, with the stop's reason on /tsd/status."""
+    subprocess): when the scans stop, the box pose is lost or the box jumps, a zero cmd_vel
+    follows within the limit and holds, with the stop's reason on /tsd/status; with fresh
+    inputs again it drives again."""
     push = [
         sys.executable, "-m", "tsd.ros.push", "_model:=buildings12", f"_map:={DOOR_TURN}",
-        "_goal:=10.5,5.05", "_start:=2.0,1.5", f"__name:=tsd_push_stop_{scenario}",
+        "_goal:=10.5,5.05", "_start:=2.0,1.5", "__name:=tsd_push_stops",
     ]  # fmt: skip
     log = open(tmp_path / "push.log", "w")  # noqa: SIM115
     node = subprocess.Popen(push, env=master, stdout=log, stderr=subprocess.STDOUT)
     try:
         fake = subprocess.run(
-            [sys.executable, "-c", FAKE_ROBOT, scenario, f"__name:=tsd_fake_{scenario}"],
-            env=master, capture_output=True, text=True, timeout=90,
+            [sys.executable, "-c", FAKE_ROBOT, "__name:=tsd_fake_robot"],
+            env=master, capture_output=True, text=True, timeout=120,
         )  # fmt: skip
     finally:
         node.terminate()
@@ -256,14 +256,23 @@ def test_the_push_node_stops_the_robot_over_ros(master, tmp_path, scenario, reas
         log.close()
     assert fake.returncode == 0, fake.stderr[-3000:]
     got = json.loads(fake.stdout.strip().splitlines()[-1])
-    change, cmds = got["change"], got["cmds"]
-    before = [c for c in cmds if c[0] < change]
-    after = [c for c in cmds if c[0] >= change]
-    assert any(v != 0.0 or w != 0.0 for _, v, w in before), ("never drove", cmds)
-    zeros = [t for t, v, w in after if v == 0.0 and w == 0.0]
-    assert zeros, ("no zero cmd_vel after the change", after)
-    assert zeros[0] - change <= limit_s, (zeros[0] - change, after)
-    first = cmds.index(next(c for c in after if c[0] == zeros[0]))
-    assert all(v == 0.0 and w == 0.0 for _, v, w in cmds[first:]), "it drove again"
-    assert any(reason in d for _, d in got["statuses"]), got["statuses"][-3:]
-    print(f"{scenario}: zero cmd_vel {1000 * (zeros[0] - change):.0f} ms after the change")
+    ch, cmds = got["changes"], got["cmds"]
+
+    def between(a, b):
+        return [c for c in cmds if ch[a] <= c[0] < ch[b]]
+
+    order = list(ch)
+    for name in ("drive", "resume_1", "resume_2"):
+        nxt = order[order.index(name) + 1]
+        assert any(v != 0.0 or w != 0.0 for _, v, w in between(name, nxt)), (name, cmds)
+    for name, reason, limit_s in STOPS:
+        nxt = order[order.index(name) + 1]
+        # From the change to the next phase's first input (a resumed robot may drive then).
+        phase = between(name, nxt)
+        zeros = [i for i, (_, v, w) in enumerate(phase) if v == 0.0 and w == 0.0]
+        assert zeros, (name, "no zero cmd_vel", phase)
+        delay = phase[zeros[0]][0] - ch[name]
+        assert delay <= limit_s, (name, delay, phase)
+        assert all(v == 0.0 and w == 0.0 for _, v, w in phase[zeros[0] :]), (name, phase)
+        assert any(reason in d for t, d in got["statuses"] if t >= ch[name]), name
+        print(f"{name}: zero cmd_vel {1000 * delay:.0f} ms after the change")
