@@ -289,7 +289,13 @@ def test_the_parameters_are_read_and_checked():
     assert ros2.default_cmd_vel_type("jazzy") == "TwistStamped"
     with pytest.raises(ParamError, match="goal is required"):
         ros2.read_params({"map": "maze"}.get)
-    with pytest.raises(ParamError, match="cmd_vel_type"):
+    with pytest.raises(ParamError, match=r"^goal:='7,x': X and Y must be numbers"):
+        ros2.read_params({"map": "maze", "goal": "7,x"}.get)
+    # The ROS 1 node names its private params with the underscore.
+    ros1_given = {"map": "maze", "goal": "7,x"}
+    with pytest.raises(ParamError, match=r"^_goal:='7,x'"):
+        ros1.read_args(type("R", (), {"get_param": lambda n, d: ros1_given.get(n[1:], d)}))
+    with pytest.raises(ParamError, match="^cmd_vel_type:='Twisty'"):
         ros2.read_params({"map": "maze", "goal": "7,2", "cmd_vel_type": "Twisty"}.get)
 
 

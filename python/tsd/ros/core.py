@@ -268,13 +268,13 @@ def common_args(get: Callable[[str, Any], Any], prefix: str = "_") -> dict[str, 
         raise ParamError(f"{prefix}laser_mount:={mount!r}: expected X,Y,YAW (m, m, rad)")
     return {
         "map": str(m),
-        "goal": point("goal", g),
-        "start": None if start is None else point("start", start),
+        "goal": point("goal", g, prefix),
+        "start": None if start is None else point("start", start, prefix),
         "model": get("model", None),
         "robot": get("robot", None),
         "object": get("object", None),
         "runner": get("runner", "buildings"),
-        "max_box_jump": number("max_box_jump", get("max_box_jump", 0.3), lo=0.01),
-        "sync_wait": number("sync_wait", get("sync_wait", 0.05), lo=0.0),
-        "laser_mount": tuple(number("laser_mount", p) for p in parts),
+        "max_box_jump": number("max_box_jump", get("max_box_jump", 0.3), 0.01, prefix),
+        "sync_wait": number("sync_wait", get("sync_wait", 0.05), 0.0, prefix),
+        "laser_mount": tuple(number("laser_mount", p, None, prefix) for p in parts),
     }

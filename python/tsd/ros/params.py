@@ -11,33 +11,36 @@ class ParamError(ValueError):
     """A node's parameter is missing or malformed."""
 
 
-def point(name: str, value: Any) -> tuple[float, float]:
-    """``"X,Y"`` (or a list of two numbers) as a finite point."""
+def point(name: str, value: Any, prefix: str = "_") -> tuple[float, float]:
+    """``"X,Y"`` (or a list of two numbers) as a finite point. Errors name the parameter as
+    ``{prefix}{name}`` (``_goal`` for a ROS 1 private param, ``goal`` for a ROS 2 one)."""
+    name = prefix + name
     if isinstance(value, str):
         parts = value.replace("(", "").replace(")", "").split(",")
     elif isinstance(value, (list, tuple)):
         parts = list(value)
     else:
-        raise ParamError(f"_{name}:={value!r}: expected X,Y in metres, e.g. _{name}:=3.5,1.0")
+        raise ParamError(f"{name}:={value!r}: expected X,Y in metres, e.g. {name}:=3.5,1.0")
     if len(parts) != 2:
-        raise ParamError(f"_{name}:={value!r}: expected two numbers X,Y")
+        raise ParamError(f"{name}:={value!r}: expected two numbers X,Y")
     try:
         x, y = float(parts[0]), float(parts[1])
     except (TypeError, ValueError):
-        raise ParamError(f"_{name}:={value!r}: X and Y must be numbers") from None
+        raise ParamError(f"{name}:={value!r}: X and Y must be numbers") from None
     if not (math.isfinite(x) and math.isfinite(y)):
-        raise ParamError(f"_{name}:={value!r}: X and Y must be finite")
+        raise ParamError(f"{name}:={value!r}: X and Y must be finite")
     return (x, y)
 
 
-def number(name: str, value: Any, lo: float | None = None) -> float:
+def number(name: str, value: Any, lo: float | None = None, prefix: str = "_") -> float:
     """A finite number, at least ``lo`` when given."""
+    name = prefix + name
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ParamError(f"_{name}:={value!r}: expected a number") from None
+        raise ParamError(f"{name}:={value!r}: expected a number") from None
     if not math.isfinite(v) or (lo is not None and v < lo):
-        raise ParamError(f"_{name}:={value!r}: must be a finite number of at least {lo}")
+        raise ParamError(f"{name}:={value!r}: must be a finite number of at least {lo}")
     return v
 
 
@@ -52,8 +55,9 @@ def flag(name: str, value: Any) -> bool:
     raise ParamError(f"_{name}:={value!r}: expected true or false")
 
 
-def choice(name: str, value: Any, options: tuple[str, ...]) -> str:
+def choice(name: str, value: Any, options: tuple[str, ...], prefix: str = "_") -> str:
     """One of ``options``."""
+    name = prefix + name
     if value not in options:
-        raise ParamError(f"_{name}:={value!r}: expected one of {', '.join(options)}")
+        raise ParamError(f"{name}:={value!r}: expected one of {', '.join(options)}")
     return str(value)

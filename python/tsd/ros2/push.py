@@ -109,7 +109,7 @@ def read_params(value: Any) -> dict[str, Any]:
 
     args = common_args(get, prefix="")
     kind = get("cmd_vel_type", None) or default_cmd_vel_type()
-    args["cmd_vel_type"] = choice("cmd_vel_type", kind, CMD_VEL_TYPES)
+    args["cmd_vel_type"] = choice("cmd_vel_type", kind, CMD_VEL_TYPES, prefix="")
     args["twist_stamped"] = args["cmd_vel_type"] == "TwistStamped"
     return args
 
