@@ -191,6 +191,7 @@ def train(
     perturb: str | None = None,
     obs_layout: str | None = None,
     object_draw: str | None = None,
+    lidar_sector_samples: int | None = None,
 ) -> tuple[_tsd.Policy, TrainReport]:
     """Train a DQN in the standard learning environment of side ``sle_size`` m, as
     ``tsd train``; returns ``(policy, report)``.
@@ -224,6 +225,10 @@ def train(
       (squares 0.3-0.6 m, rectangles up to 2:1 within that, cylinders 0.3-0.5 m, mass
       0.25-2 kg, friction 0.3-0.9) or a TOML file of its fields, as ``tsd train
       --object-draw``; needs layout v2, not with ``object``.
+    - ``lidar_sector_samples``: rays cast per lidar beam, the beam reading their minimum over
+      its sector, as the ROS nodes bin a real scan (15: a TurtleBot3's 360-sample LDS-01 as
+      24 beams, which sees the table legs between two beams' centres); default 1, the
+      paper's one ray per beam. Recorded in the model's metadata.
     - ``progress``: ``True`` shows a bar on stderr (a log line every 10 s when stderr is not a
       terminal), ``False`` nothing; a callable is called with every metrics line as a dict:
       ``type == "episode"`` (the ``Progress`` fields: episodes, env_steps, gradient_steps,
@@ -276,6 +281,7 @@ def train(
             perturb,
             obs_layout,
             object_draw,
+            lidar_sector_samples,
         )
     finally:
         if bar is not None:

@@ -30,8 +30,7 @@ pub struct EvalArgs {
     /// ./model.safetensors) or a shipped model's name (sle6, buildings12, ...), looked up in
     /// $TSD_MODELS_DIR, then among the models built into tsd; the working directory's
     /// models/ is not searched. Default: buildings<L> (with --models paper or --paper: sle<L>;
-    /// with --robot or --object: any_<robot>12, the robot's family for any object), L from
-    /// --sle-size, else 12.
+    /// with --models any: any_<robot>12), L from --sle-size, else 12.
     #[arg(long)]
     model: Option<PathBuf>,
     /// SLE side L, m: picks the shipped model and the sub-task square size (default: the
@@ -88,9 +87,10 @@ pub struct EvalArgs {
     /// Which shipped model when --model is not given: `buildings` (the default: buildings<L>,
     /// trained in the SLE's building regime, the better on building floors), `paper`
     /// (sle<L>, trained in the empty SLE as in the paper; the models of Tables 3 to 5) or
-    /// `any` (any_<robot>12: one per built-in robot, trained with objects of every shape and
-    /// size, clutter and realistic sensing; the default when --robot or --object is given;
-    /// at another L, buildings<L>). L is --sle-size, else 12.
+    /// `any` (any_<robot>12, one per robot profile, trained with objects of every shape and
+    /// size, clutter and realistic sensing by the recipe in models/README.md; not shipped
+    /// yet: looked up in $TSD_MODELS_DIR; at another L, buildings<L>). L is --sle-size,
+    /// else 12.
     #[arg(long, value_parser = ["paper", "buildings", "any"], conflicts_with = "model")]
     models: Option<String>,
     /// The paper's pipeline exactly, as `tsd reproduce` runs it: its planner (the clearance

@@ -43,6 +43,12 @@ pub struct TrainArgs {
     /// 0.3–0.9) or a TOML file of its fields. Needs layout v2; not with --object.
     #[arg(long)]
     object_draw: Option<String>,
+    /// Rays cast per lidar beam, the beam reading their minimum over its sector, as the ROS
+    /// nodes bin a real scan (15: a TurtleBot3's 360-sample LDS-01 as 24 beams; thin
+    /// obstacles between two beams' centres are seen). Default 1, the paper's: one ray per
+    /// beam. Recorded in the model; `tsd eval` uses the model's.
+    #[arg(long, value_name = "K")]
+    lidar_sector_samples: Option<usize>,
     /// A TOML file of DQN settings (cleanrl names) over the preset; flags override it.
     #[arg(long)]
     config: Option<PathBuf>,
@@ -185,6 +191,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
         objects: ObjectArgs {
             obs_layout: args.obs_layout.clone(),
             object_draw: args.object_draw.clone(),
+            lidar_sector_samples: args.lidar_sector_samples,
         },
         out: Some(args.out.clone()),
         resume: args.resume,

@@ -228,7 +228,7 @@ pub fn metadata(model: &Model, cfg: &EnvConfig) -> Result<Vec<(String, String)>>
         .collect();
     let n = cfg.n_rays;
     let angles: Vec<f64> = (0..n).map(|i| dec(beam_angle_rad(i, n))).collect();
-    let lidar = json!({
+    let mut lidar = json!({
         "n_beams": n,
         "obs_indices": [0, n],
         "angles_rad": angles,
@@ -241,6 +241,13 @@ pub fn metadata(model: &Model, cfg: &EnvConfig) -> Result<Vec<(String, String)>>
         "obs_value": "range_m / max_range_m, the range clamped to [min_range_m, max_range_m]; no return reads as max_range_m",
         "trained_noise_std_m": dec(cfg.lidar_noise_std_m),
     });
+    if cfg.lidar_sector_samples > 1 {
+        // Trained on binned beams: feed it a real scan binned the same way.
+        lidar["sector_samples"] = json!(cfg.lidar_sector_samples);
+        lidar["beam_value"] = json!(
+            "the minimum range over the beam's sector [angle - increment/2, angle + increment/2) (trained on sector_samples rays per beam, evenly over the sector)"
+        );
+    }
     // Serialised as text directly: f32 fields print in their shortest form.
     let env_json = text("env_config", serde_json::to_string(cfg))?;
     let meta_json = text("tsd", serde_json::to_string(meta))?;

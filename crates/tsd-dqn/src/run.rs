@@ -179,12 +179,17 @@ pub struct ObjectArgs {
     pub obs_layout: Option<String>,
     /// The object distribution's name or file.
     pub object_draw: Option<String>,
+    /// Rays per lidar beam, the beam reading their minimum (`EnvConfig::lidar_sector_samples`;
+    /// `None`: 1, the beam's centre).
+    pub lidar_sector_samples: Option<usize>,
 }
 
 impl ObjectArgs {
     /// Whether nothing was asked.
     pub fn is_empty(&self) -> bool {
-        self.obs_layout.is_none() && self.object_draw.is_none()
+        self.obs_layout.is_none()
+            && self.object_draw.is_none()
+            && self.lidar_sector_samples.is_none()
     }
 
     /// Put the layout and the distribution into `cfg`. A distribution with layout `v1`, a
@@ -215,6 +220,9 @@ impl ObjectArgs {
             cfg.object_draw = Some(tsd_sim::ObjectDraw::resolve(spec).map_err(DqnError::from)?);
         }
         cfg.object_descriptor = v2;
+        if let Some(k) = self.lidar_sector_samples {
+            cfg.lidar_sector_samples = k;
+        }
         Ok(())
     }
 }
@@ -426,6 +434,7 @@ fn keep_pair(from: &EnvConfig, to: &mut EnvConfig) {
     to.sensing = from.sensing.clone();
     to.object_descriptor = from.object_descriptor;
     to.object_draw = from.object_draw.clone();
+    to.lidar_sector_samples = from.lidar_sector_samples;
 }
 
 /// The SLE side of the run in `out` that `resume` continues (its `config.toml`'s), once its
@@ -706,6 +715,7 @@ mod tests {
             sle_size: Some(6.0),
             sle_regime: None,
             pair,
+            objects: ObjectArgs::default(),
             out: None,
             resume: false,
             init_model: None,

@@ -170,6 +170,7 @@ fn objects(layout: Option<&str>, draw: Option<&str>) -> run::ObjectArgs {
     run::ObjectArgs {
         obs_layout: layout.map(str::to_string),
         object_draw: draw.map(str::to_string),
+        lidar_sector_samples: None,
     }
 }
 

@@ -157,17 +157,16 @@ impl CellArgs {
         if let Some(m) = &self.models {
             return ModelFamily::named(m);
         }
-        if self.robot.is_some() || self.object.is_some() {
-            return Ok(ModelFamily::Any);
-        }
+        // A robot or an object keeps the default family: the `any` models are not shipped
+        // yet (models/README.md has their recipe), so `any` is asked for by name.
         ModelFamily::named(defaults::MODEL_FAMILY)
     }
 
     /// The shipped model used when the caller gives none: the family's model for L (the given
-    /// L, else [`defaults::SLE_SIZE_M`]) and the robot, e.g. `buildings12`; with a robot or
-    /// an object given (and no family), the `any` family's model of the robot, e.g.
-    /// `any_tb3_burger12` ([`ModelFamily::model_name_for`]; a profile file's robot takes its
-    /// `name` when it is a built-in's, else `any_paper12`).
+    /// L, else [`defaults::SLE_SIZE_M`]) and the robot, e.g. `buildings12`; with the `any`
+    /// family asked for, that family's model of the robot, e.g. `any_tb3_burger12`
+    /// ([`ModelFamily::model_name_for`]; a profile file's robot takes its `name` when it is a
+    /// built-in's, else `any_paper12`), looked up like any other name (`$TSD_MODELS_DIR`).
     pub fn default_model(&self) -> Result<String> {
         self.check()?;
         let sle = self.sle_size.unwrap_or(defaults::SLE_SIZE_M);
@@ -539,11 +538,12 @@ mod tests {
     }
 
     #[test]
-    fn a_robot_or_an_object_picks_the_any_family_of_the_robot() {
+    fn the_any_family_is_picked_by_name_per_robot_and_a_robot_alone_keeps_the_default() {
         let with = |robot: Option<&str>, object: Option<&str>, sle: Option<f32>| CellArgs {
             robot: robot.map(str::to_string),
             object: object.map(str::to_string),
             sle_size: sle,
+            models: Some("any".into()),
             ..CellArgs::default()
         };
         let name = |a: CellArgs| a.default_model().unwrap();
@@ -557,22 +557,23 @@ mod tests {
         );
         assert_eq!(name(with(None, Some("cylinder:0.4"), None)), "any_paper12");
         assert_eq!(name(with(Some("paper"), None, None)), "any_paper12");
-        // The family is shipped at 12 m only: another side keeps the building models.
+        // The family is made at 12 m only: another side keeps the building models.
         assert_eq!(
             name(with(Some("tb3_burger"), None, Some(8.0))),
             "buildings8"
         );
-        // The paper's pipeline and an explicit family win.
+        // Without a family, a robot or an object keeps the default one; the paper's pipeline
+        // keeps its models.
+        let plain = CellArgs {
+            models: None,
+            ..with(Some("tb3_burger"), Some("box:0.55"), None)
+        };
+        assert_eq!(name(plain.clone()), "buildings12");
         let paper = CellArgs {
             paper: true,
-            ..with(Some("tb3_burger"), None, None)
+            ..plain
         };
         assert_eq!(name(paper), "sle12");
-        let fam = CellArgs {
-            models: Some("buildings".into()),
-            ..with(Some("tb3_burger"), None, None)
-        };
-        assert_eq!(name(fam), "buildings12");
         assert!(with(Some("roomba"), None, None).default_model().is_err());
     }
 

@@ -64,6 +64,12 @@ pub struct EnvConfig {
     pub lidar_min_range_m: f32,
     /// Standard deviation of the Gaussian lidar noise, m (0: no noise).
     pub lidar_noise_std_m: f32,
+    /// Rays cast per beam, the beam reading their minimum over its sector, as the ROS nodes
+    /// bin a real scan (`crate::lidar`; 15 for a TurtleBot3's 360-sample LDS-01 read as 24
+    /// beams). 1, the default and the paper's: the beam's centre ray only, which passes
+    /// between thin obstacles (table legs) the real binned scan sees.
+    #[serde(skip_serializing_if = "is_one")]
+    pub lidar_sector_samples: usize,
     /// The discrete action set: `(v m/s, ω rad/s)` per action.
     pub actions: Vec<(f32, f32)>,
     /// Duration of one step (a command is held this long), s.
@@ -110,6 +116,10 @@ fn is_false(b: &bool) -> bool {
     !*b
 }
 
+fn is_one(n: &usize) -> bool {
+    *n == 1
+}
+
 impl Default for EnvConfig {
     fn default() -> Self {
         EnvConfig {
@@ -117,6 +127,7 @@ impl Default for EnvConfig {
             lidar_range_m: 3.5,
             lidar_min_range_m: 0.12,
             lidar_noise_std_m: 0.0,
+            lidar_sector_samples: 1,
             actions: PAPER_ACTIONS.to_vec(),
             control_period_s: 0.2,
             substeps: 1,
@@ -152,8 +163,9 @@ impl EnvConfig {
     /// Validate every field: NaN, infinities, negative or zero values where they make no sense.
     pub fn validate(&self) -> Result<()> {
         // The lidar checks its own fields.
-        Lidar::new(
+        Lidar::binned(
             self.n_rays,
+            self.lidar_sector_samples,
             self.lidar_min_range_m,
             self.lidar_range_m,
             self.lidar_noise_std_m,
@@ -360,8 +372,9 @@ impl PushEnv {
         cfg.validate()?;
         map.validate()?;
         let world = World::new(&map, &cfg.physics, cfg.control_period_s, cfg.substeps)?;
-        let lidar = Lidar::new(
+        let lidar = Lidar::binned(
             cfg.n_rays,
+            cfg.lidar_sector_samples,
             cfg.lidar_min_range_m,
             cfg.lidar_range_m,
             cfg.lidar_noise_std_m,
