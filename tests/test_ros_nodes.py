@@ -16,6 +16,7 @@ import socket
 import subprocess
 import sys
 import time
+import xmlrpc.client
 from pathlib import Path
 
 import pytest
@@ -178,6 +179,8 @@ ALL = ("odom", "box", "scan")
 
 
 def send(what, box_x=2.0):
+    # The time before publishing: a reply to these inputs is never recorded before it.
+    sent = time.time()
     now = rospy.Time.now()
     if "odom" in what:
         o = Odometry()
@@ -198,13 +201,14 @@ def send(what, box_x=2.0):
         s.angle_max, s.range_min, s.range_max = 2 * math.pi - s.angle_increment, 0.12, 3.5
         s.ranges = [1.0] * 360
         pubs["scan"].publish(s)
-    return time.time()
+    return sent
 
 
 deadline = time.time() + 60
 while time.time() < deadline and not (
     all(p.get_num_connections() > 0 for p in pubs.values())
-    and any('"running"' in d for _, d in statuses)
+    # Planned: running, or already stopped by its watch for want of inputs (latched status).
+    and any(not json.loads(d)["state"].startswith("waiting") for _, d in statuses)
 ):
     time.sleep(0.05)
 rate = rospy.Rate(5)
@@ -238,7 +242,12 @@ def test_the_push_node_stops_the_robot_over_ros(master, tmp_path):
     """The push node (a subprocess, as deployed) against a stand-in robot (another
     subprocess): when the scans stop, the box pose is lost or the box jumps, a zero cmd_vel
     follows within the limit and holds, with the stop's reason on /tsd/status; with fresh
-    inputs again it drives again."""
+    inputs again it drives again. The sims of the tests before put the master's
+    /use_sim_time back as they found it (unset), so these wall-clock nodes are not left
+    waiting for a /clock."""
+    with xmlrpc.client.ServerProxy(master["ROS_MASTER_URI"]) as master_api:
+        code, _, has = master_api.hasParam("/tsd_test", "/use_sim_time")
+    assert code == 1 and not has, "a sim node left /use_sim_time set on the master"
     push = [
         sys.executable, "-m", "tsd.ros.push", "_model:=buildings12", f"_map:={DOOR_TURN}",
         "_goal:=10.5,5.05", "_start:=2.0,1.5", "__name:=tsd_push_stops",

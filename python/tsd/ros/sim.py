@@ -264,6 +264,26 @@ def read_args(rospy: Any) -> dict[str, Any]:
 
 def main() -> int:
     import rospy
+
+    rospy.init_node("tsd_sim")
+    # Sim time for every node on the master while the sim runs; put back as it was when the
+    # sim ends (else later nodes on the master wait for a /clock nobody publishes).
+    had_sim_time = rospy.has_param("/use_sim_time")
+    before = rospy.get_param("/use_sim_time") if had_sim_time else None
+    rospy.set_param("/use_sim_time", True)
+    try:
+        return _run(rospy)
+    finally:
+        try:
+            if had_sim_time:
+                rospy.set_param("/use_sim_time", before)
+            else:
+                rospy.delete_param("/use_sim_time")
+        except Exception as e:  # the master is gone: nothing to put back
+            print(f"tsd.ros.sim: /use_sim_time not restored: {e}", file=sys.stderr)
+
+
+def _run(rospy: Any) -> int:
     from geometry_msgs.msg import PointStamped, PoseStamped, TransformStamped, Twist, TwistStamped
     from nav_msgs.msg import Odometry, Path
     from rosgraph_msgs.msg import Clock
@@ -271,8 +291,6 @@ def main() -> int:
     from std_msgs.msg import String
     from tf2_msgs.msg import TFMessage
 
-    rospy.init_node("tsd_sim")
-    rospy.set_param("/use_sim_time", True)
     try:
         args = read_args(rospy)
     except ParamError as e:
