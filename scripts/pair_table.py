@@ -10,8 +10,8 @@ conditions") are made by this script; rerun it to check them:
 
 Each cell is one `tsd eval --map FLOOR --object OBJ --robot ROBOT [--perturb P] --trials N --json`
 at the defaults (L = 12 m, d_max = 4 m, the buildings runner) with the model `tsd eval` picks
-for the robot (the `any` family's `any_<robot>12`), or the family `--models` names
-(`--models buildings`: the shipped `buildings12`, the baseline tables), or `--model M` (a
+(the shipped `buildings12`), or the family `--models` names (`--models any`: the
+`any_<robot>12` models in `$TSD_MODELS_DIR`, not shipped), or `--model M` (a
 path or a name; `{robot}` in it is replaced by the cell's robot). In `pairs` mode,
 `--perturb P` evaluates every pair under the sensing conditions P as well. A
 floor the planner refuses for an object is recorded with the refusal's message. Results are
