@@ -431,6 +431,7 @@ def train(
     obs_layout: str | None = None,
     object_draw: str | None = None,
     lidar_sector_samples: int | None = None,
+    reward_turn_in_place: float | None = None,
 ) -> tuple[Policy, dict[str, Any]]:
     """Train a DQN in the SLE as ``tsd train`` (the GIL released); the report as a dict. See
     ``tsd.train`` for the arguments."""

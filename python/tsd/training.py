@@ -192,6 +192,7 @@ def train(
     obs_layout: str | None = None,
     object_draw: str | None = None,
     lidar_sector_samples: int | None = None,
+    reward_turn_in_place: float | None = None,
 ) -> tuple[_tsd.Policy, TrainReport]:
     """Train a DQN in the standard learning environment of side ``sle_size`` m, as
     ``tsd train``; returns ``(policy, report)``.
@@ -229,6 +230,9 @@ def train(
       its sector, as the ROS nodes bin a real scan (15: a TurtleBot3's 360-sample LDS-01 as
       24 beams, which sees the table legs between two beams' centres); default 1, the
       paper's one ray per beam. Recorded in the model's metadata.
+    - ``reward_turn_in_place``: a reward added to every step that turns in place (e.g.
+      ``-0.01``, a cost against the greedy policy's turn cycle; models/README.md); default 0,
+      the paper's reward. Recorded in the model's metadata.
     - ``progress``: ``True`` shows a bar on stderr (a log line every 10 s when stderr is not a
       terminal), ``False`` nothing; a callable is called with every metrics line as a dict:
       ``type == "episode"`` (the ``Progress`` fields: episodes, env_steps, gradient_steps,
@@ -282,6 +286,7 @@ def train(
             obs_layout,
             object_draw,
             lidar_sector_samples,
+            reward_turn_in_place,
         )
     finally:
         if bar is not None:

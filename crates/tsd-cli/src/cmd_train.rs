@@ -49,6 +49,11 @@ pub struct TrainArgs {
     /// beam. Recorded in the model; `tsd eval` uses the model's.
     #[arg(long, value_name = "K")]
     lidar_sector_samples: Option<usize>,
+    /// A reward added to every step that turns in place (v = 0), e.g. -0.01: a cost that
+    /// keeps the greedy policy out of the turn-left, turn-right cycle (models/README.md).
+    /// Default 0, the paper's reward. Recorded in the model.
+    #[arg(long, value_name = "R", allow_hyphen_values = true)]
+    reward_turn_in_place: Option<f32>,
     /// A TOML file of DQN settings (cleanrl names) over the preset; flags override it.
     #[arg(long)]
     config: Option<PathBuf>,
@@ -192,6 +197,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             obs_layout: args.obs_layout.clone(),
             object_draw: args.object_draw.clone(),
             lidar_sector_samples: args.lidar_sector_samples,
+            reward_turn_in_place: args.reward_turn_in_place,
         },
         out: Some(args.out.clone()),
         resume: args.resume,

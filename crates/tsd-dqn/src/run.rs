@@ -173,7 +173,7 @@ pub struct RunRequest {
 /// the object's descriptor) and a distribution the SLE's resets draw the object from (a
 /// built-in name such as `mixed`, or a TOML file; [`tsd_sim::ObjectDraw::resolve`]). Both
 /// `None`: layout v1 and the one object of the pair.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct ObjectArgs {
     /// `v1` or `v2` (`None`: `v2` with a distribution, else `v1`).
     pub obs_layout: Option<String>,
@@ -182,6 +182,9 @@ pub struct ObjectArgs {
     /// Rays per lidar beam, the beam reading their minimum (`EnvConfig::lidar_sector_samples`;
     /// `None`: 1, the beam's centre).
     pub lidar_sector_samples: Option<usize>,
+    /// The reward added to each step that turns in place (`EnvConfig::reward_turn_in_place`;
+    /// `None`: 0, the paper's).
+    pub reward_turn_in_place: Option<f32>,
 }
 
 impl ObjectArgs {
@@ -190,6 +193,7 @@ impl ObjectArgs {
         self.obs_layout.is_none()
             && self.object_draw.is_none()
             && self.lidar_sector_samples.is_none()
+            && self.reward_turn_in_place.is_none()
     }
 
     /// Put the layout and the distribution into `cfg`. A distribution with layout `v1`, a
@@ -222,6 +226,9 @@ impl ObjectArgs {
         cfg.object_descriptor = v2;
         if let Some(k) = self.lidar_sector_samples {
             cfg.lidar_sector_samples = k;
+        }
+        if let Some(r) = self.reward_turn_in_place {
+            cfg.reward_turn_in_place = r;
         }
         Ok(())
     }
@@ -435,6 +442,7 @@ fn keep_pair(from: &EnvConfig, to: &mut EnvConfig) {
     to.object_descriptor = from.object_descriptor;
     to.object_draw = from.object_draw.clone();
     to.lidar_sector_samples = from.lidar_sector_samples;
+    to.reward_turn_in_place = from.reward_turn_in_place;
 }
 
 /// The SLE side of the run in `out` that `resume` continues (its `config.toml`'s), once its

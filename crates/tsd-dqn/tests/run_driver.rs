@@ -171,6 +171,7 @@ fn objects(layout: Option<&str>, draw: Option<&str>) -> run::ObjectArgs {
         obs_layout: layout.map(str::to_string),
         object_draw: draw.map(str::to_string),
         lidar_sector_samples: None,
+        reward_turn_in_place: None,
     }
 }
 

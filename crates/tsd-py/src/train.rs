@@ -248,8 +248,8 @@ fn returned<'py>(py: Python<'py>, outcome: RunOutcome) -> PyResult<(PyPolicy, Bo
 /// `(Policy, report dict)`. See `tsd.train` (python/tsd/training.py) for the arguments.
 #[pyfunction]
 #[pyo3(
-    signature = (sle_size = None, preset = "fast", config = None, seed = None, total_timesteps = None, max_episodes = None, out = None, resume = false, init_model = None, sle_regime = None, callback = None, object = None, robot = None, perturb = None, obs_layout = None, object_draw = None, lidar_sector_samples = None),
-    text_signature = "(sle_size=None, preset='fast', config=None, seed=None, total_timesteps=None, max_episodes=None, out=None, resume=False, init_model=None, sle_regime=None, callback=None, object=None, robot=None, perturb=None, obs_layout=None, object_draw=None, lidar_sector_samples=None)"
+    signature = (sle_size = None, preset = "fast", config = None, seed = None, total_timesteps = None, max_episodes = None, out = None, resume = false, init_model = None, sle_regime = None, callback = None, object = None, robot = None, perturb = None, obs_layout = None, object_draw = None, lidar_sector_samples = None, reward_turn_in_place = None),
+    text_signature = "(sle_size=None, preset='fast', config=None, seed=None, total_timesteps=None, max_episodes=None, out=None, resume=False, init_model=None, sle_regime=None, callback=None, object=None, robot=None, perturb=None, obs_layout=None, object_draw=None, lidar_sector_samples=None, reward_turn_in_place=None)"
 )]
 #[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
 pub fn train<'py>(
@@ -271,6 +271,7 @@ pub fn train<'py>(
     obs_layout: Option<String>,
     object_draw: Option<String>,
     lidar_sector_samples: Option<usize>,
+    reward_turn_in_place: Option<f32>,
 ) -> PyResult<(PyPolicy, Bound<'py, PyAny>)> {
     if let Some(cb) = &callback {
         if !cb.bind(py).is_callable() {
@@ -298,6 +299,7 @@ pub fn train<'py>(
             obs_layout,
             object_draw,
             lidar_sector_samples,
+            reward_turn_in_place,
         },
         out,
         resume,

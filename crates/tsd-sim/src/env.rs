@@ -88,6 +88,12 @@ pub struct EnvConfig {
     pub w_o: f32,
     /// Weight of the robot's progress toward the box.
     pub w_r: f32,
+    /// Added to the reward of every step whose action turns in place (`v = 0`) and does not
+    /// end the episode; 0, the default and the paper's: turning in place earns nothing. A
+    /// negative value gives the cycle of two opposite in-place turns, which the greedy policy
+    /// can be caught in (docs/results.md), a negative value of its own.
+    #[serde(skip_serializing_if = "is_zero_f32")]
+    pub reward_turn_in_place: f32,
     /// The distance scale D of the observation, m.
     pub distance_scale_m: f32,
     /// Physical parameters of the world.
@@ -120,6 +126,10 @@ fn is_one(n: &usize) -> bool {
     *n == 1
 }
 
+fn is_zero_f32(x: &f32) -> bool {
+    *x == 0.0
+}
+
 impl Default for EnvConfig {
     fn default() -> Self {
         EnvConfig {
@@ -137,6 +147,7 @@ impl Default for EnvConfig {
             reward_collision: -0.05,
             w_o: 1.0,
             w_r: 0.1,
+            reward_turn_in_place: 0.0,
             distance_scale_m: 10.0,
             physics: PhysicsConfig::default(),
             sle_regime: SleRegime::Empty,
@@ -186,6 +197,7 @@ impl EnvConfig {
         check_finite("reward_success", self.reward_success)?;
         check_finite("reward_collision", self.reward_collision)?;
         check_finite("w_o", self.w_o)?;
+        check_finite("reward_turn_in_place", self.reward_turn_in_place)?;
         check_finite("w_r", self.w_r)?;
         check_positive("distance_scale_m", self.distance_scale_m)?;
         check_non_negative("lidar_noise_std_m", self.lidar_noise_std_m)?;
@@ -755,7 +767,12 @@ impl PushEnv {
         self.observed_ranges = None;
         let touched = self.execute(v, omega);
         self.observe();
-        self.conclude_step(touched)
+        let turn_cost = if v == 0.0 {
+            self.cfg.reward_turn_in_place
+        } else {
+            0.0
+        };
+        self.conclude_step(touched, turn_cost)
     }
 
     /// Execute `(v, omega)` for one control period through the actuation conditions (delay,
@@ -788,7 +805,12 @@ impl PushEnv {
         self.observed_ranges = None;
         let touched = self.execute(v, omega);
         self.observe();
-        self.conclude_step(touched)
+        let turn_cost = if v == 0.0 {
+            self.cfg.reward_turn_in_place
+        } else {
+            0.0
+        };
+        self.conclude_step(touched, turn_cost)
     }
 
     /// Take an observed state as the outcome of the last control period, without simulating
@@ -826,7 +848,7 @@ impl PushEnv {
         } else {
             self.observe();
         }
-        self.conclude_step(touched)
+        self.conclude_step(touched, 0.0)
     }
 
     /// Read the lidar part of the observation from `lidar` (`n_rays` values, ranges divided by
@@ -857,7 +879,7 @@ impl PushEnv {
 
     /// The bookkeeping after a control period (the world moved, the observation is made): the
     /// step count, the distances travelled, the reward and why the episode ended.
-    fn conclude_step(&mut self, touched: bool) -> Result<StepResult> {
+    fn conclude_step(&mut self, touched: bool, turn_cost: f32) -> Result<StepResult> {
         self.steps += 1;
         let (rp, _) = self.world.robot_pose();
         let (bp, _) = self.world.box_pose();
@@ -878,8 +900,9 @@ impl PushEnv {
             truncated = false;
             self.end = EndReason::Success;
         } else {
-            reward =
-                self.cfg.w_o * (self.prev_d_og - d_og) + self.cfg.w_r * (self.prev_d_ro - d_ro);
+            reward = self.cfg.w_o * (self.prev_d_og - d_og)
+                + self.cfg.w_r * (self.prev_d_ro - d_ro)
+                + turn_cost;
             terminated = false;
             truncated = self.step_limit.is_some_and(|l| self.steps >= l);
             if truncated {
