@@ -240,13 +240,15 @@ mod tests {
         let d = ObjectDraw::default();
         let mut counts = [0usize; 3];
         let (mut light, mut heavy) = (0, 0);
+        // The median of a log-uniform mass on [0.25, 2] kg: the geometric mean.
+        let median = (0.25f32 * 2.0).sqrt();
         for seed in 0..3000u64 {
             let o = d.draw_for_seed(seed);
             o.validate().unwrap();
             assert!((0.25..=2.0).contains(&o.mass_kg), "{o:?}");
             assert!((0.3..=0.9).contains(&o.friction), "{o:?}");
-            light += usize::from(o.mass_kg < 0.7071);
-            heavy += usize::from(o.mass_kg >= 0.7071);
+            light += usize::from(o.mass_kg < median);
+            heavy += usize::from(o.mass_kg >= median);
             match o.shape {
                 Shape::Square { side_m } => {
                     counts[0] += 1;

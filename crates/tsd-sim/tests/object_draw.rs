@@ -81,7 +81,10 @@ fn a_distribution_needs_layout_v2() {
         object_draw: Some(ObjectDraw::default()),
         ..EnvConfig::default()
     };
-    let e = PushEnv::sle(12.0, cfg).err().expect("refused").to_string();
+    let Err(e) = PushEnv::sle(12.0, cfg) else {
+        panic!("a distribution without the descriptor was accepted")
+    };
+    let e = e.to_string();
     assert!(e.contains("object_draw") && e.contains("v2"), "{e}");
 }
 
