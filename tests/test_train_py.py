@@ -297,6 +297,8 @@ def test_text_progress_on_stderr(capsys: pytest.CaptureFixture[str]) -> None:
         ({"progress": 3}, tsd.ConfigError, "callback"),
         ({"init_model": "no_such_model"}, FileNotFoundError, "no_such_model"),
         ({"seed": -1}, OverflowError, "negative"),
+        ({"lidar_sector_samples": 0}, tsd.ConfigError, "lidar_sector_samples"),
+        ({"reward_turn_in_place": float("nan")}, tsd.ConfigError, "reward_turn_in_place"),
     ],
 )
 def test_bad_input_is_a_python_exception(kwargs: dict[str, Any], exc: type, match: str) -> None:
@@ -498,3 +500,40 @@ def test_report_matches_the_cli(tmp_path: Path) -> None:
     assert (cli_out / "model.safetensors").read_bytes() == (
         py_out / "model.safetensors"
     ).read_bytes()
+
+
+def test_the_env_options_reach_the_model_alike_from_python_and_the_cli(tmp_path: Path) -> None:
+    """`lidar_sector_samples=` / `--lidar-sector-samples` and `reward_turn_in_place=` /
+    `--reward-turn-in-place`: the same environment in both models' metadata, and a reward
+    that differs from the paper's only on in-place turns."""
+    if not CLI.is_file():
+        pytest.skip(f"{CLI} is not built (cargo build --release -p tsd-cli)")
+    cli_out, py_out = tmp_path / "cli", tmp_path / "py"
+    subprocess.run(
+        [str(CLI), "train", "--sle-size", "6", "--total-timesteps", "300", "--seed", "1",
+         "--lidar-sector-samples", "15", "--reward-turn-in-place", "-0.03",
+         "--out", str(cli_out), "--quiet"],
+        check=True, capture_output=True, text=True, cwd=ROOT,
+    )  # fmt: skip
+    policy, _ = tsd.train(
+        6.0,
+        total_timesteps=300,
+        seed=1,
+        out=py_out,
+        progress=False,
+        lidar_sector_samples=15,
+        reward_turn_in_place=-0.03,
+    )
+    py_env = json.loads(policy.env_config)
+    cli_env = json.loads(tsd.Policy.load(cli_out / "model.safetensors").env_config)
+    assert py_env == cli_env
+    assert py_env["lidar_sector_samples"] == 15
+    assert py_env["reward_turn_in_place"] == pytest.approx(-0.03)
+    # The option's env against the paper's, from one state: only turning in place differs.
+    for action, extra in ((0, 0.0), (3, -0.03), (4, -0.03)):
+        rewards = []
+        for cfg in ({}, {"reward_turn_in_place": -0.03}):
+            env = tsd.PushBoxEnv(sle_size=6.0, config=cfg)
+            env.reset(seed=3)
+            rewards.append(env.step(action)[1])
+        assert rewards[1] - rewards[0] == pytest.approx(extra, abs=1e-6), action
