@@ -108,9 +108,20 @@ pub fn resolve_in(spec: &Path, models_dir: Option<&Path>) -> Result<ModelSource>
     if let Some((n, bytes)) = built_in().iter().find(|(n, _)| *n == name) {
         return Ok(ModelSource::BuiltIn(n, bytes));
     }
+    // The `any` family's names (`tsd eval --models any`) are not shipped: say how to get one.
+    let hint = if name.starts_with("any_") {
+        format!(
+            "; the `any` family is not shipped with tsd: train one with the recipe in models/README.md (\"The any family\") and put it in $TSD_MODELS_DIR as {name}.safetensors"
+        )
+    } else {
+        String::new()
+    };
     Err(not_found(
         spec,
-        format!("no model named {name:?}: {}", known_models(models_dir)),
+        format!(
+            "no model named {name:?}: {}{hint}",
+            known_models(models_dir)
+        ),
     ))
 }
 
@@ -285,6 +296,17 @@ mod tests {
         }
         assert!(
             matches!(&e, DqnError::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound)
+        );
+        assert!(!text.contains("`any` family"), "{text}");
+        // An `any` family name that is not there says the family is not shipped, and where a
+        // trained one goes.
+        let any = resolve_in(Path::new("any_tb3_burger12"), Some(dir.path()))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            any.contains("`any` family is not shipped")
+                && any.contains("TSD_MODELS_DIR as any_tb3_burger12.safetensors"),
+            "{any}"
         );
         let missing = dir.path().join("missing.safetensors");
         let e = resolve_in(&missing, None).unwrap_err().to_string();
