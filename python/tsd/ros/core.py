@@ -246,6 +246,26 @@ class PushCore:
         return out
 
 
+def subgoal_markers(
+    marker_array: Any, marker: Any, subgoals: list[tuple[float, float]], stamp: Any
+) -> Any:
+    """The sub-goals as a visualization_msgs/MarkerArray in ``map`` (an orange sphere each),
+    built from the message classes given (ROS 1's genpy ones or rclpy's: both are
+    default-constructible with settable fields); ``stamp`` is the message time of either."""
+    arr = marker_array()
+    for i, (x, y) in enumerate(subgoals):
+        mk = marker()
+        mk.header.frame_id = "map"
+        mk.header.stamp = stamp
+        mk.ns, mk.id, mk.type, mk.action = "tsd_subgoals", i, mk.SPHERE, mk.ADD
+        mk.pose.position.x, mk.pose.position.y = float(x), float(y)
+        mk.pose.orientation.w = 1.0
+        mk.scale.x = mk.scale.y = mk.scale.z = 0.25
+        mk.color.r, mk.color.g, mk.color.b, mk.color.a = 1.0, 0.5, 0.0, 0.9
+        arr.markers.append(mk)
+    return arr
+
+
 def common_args(get: Callable[[str, Any], Any], prefix: str = "_") -> dict[str, Any]:
     """The push node's parameters both adapters read (``get(name, default)``; ``prefix`` is
     how errors name them: ``_goal`` for ROS 1's private params, ``goal`` for ROS 2's)."""

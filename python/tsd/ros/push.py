@@ -28,7 +28,16 @@ import time
 from typing import Any
 
 from tsd.ros import _rospath  # noqa: F401  (makes Debian's rospy importable)
-from tsd.ros.core import PushCore, box_of, common_args, odom_of, scan_of, stamp_s, yaw_of
+from tsd.ros.core import (
+    PushCore,
+    box_of,
+    common_args,
+    odom_of,
+    scan_of,
+    stamp_s,
+    subgoal_markers,
+    yaw_of,
+)
 from tsd.ros.params import ParamError, flag
 
 __all__ = ["PushNode", "main", "read_args", "stamp_s", "yaw_of"]
@@ -95,18 +104,7 @@ class PushNode:
             ps.pose.orientation.w = 1.0
             path.poses.append(ps)
         self.plan_pub.publish(path)
-        arr = m["MarkerArray"]()
-        for i, (x, y) in enumerate(subgoals):
-            mk = m["Marker"]()
-            mk.header.frame_id = "map"
-            mk.header.stamp = now
-            mk.ns, mk.id, mk.type, mk.action = "tsd_subgoals", i, mk.SPHERE, mk.ADD
-            mk.pose.position.x, mk.pose.position.y = float(x), float(y)
-            mk.pose.orientation.w = 1.0
-            mk.scale.x = mk.scale.y = mk.scale.z = 0.25
-            mk.color.r, mk.color.g, mk.color.b, mk.color.a = 1.0, 0.5, 0.0, 0.9
-            arr.markers.append(mk)
-        self.marker_pub.publish(arr)
+        self.marker_pub.publish(subgoal_markers(m["MarkerArray"], m["Marker"], subgoals, now))
 
     def cmd(self, v: float, omega: float) -> None:
         m = self.msgs

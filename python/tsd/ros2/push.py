@@ -35,7 +35,16 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-from tsd.ros.core import PushCore, box_of, common_args, odom_of, scan_of, stamp_s, yaw_of
+from tsd.ros.core import (
+    PushCore,
+    box_of,
+    common_args,
+    odom_of,
+    scan_of,
+    stamp_s,
+    subgoal_markers,
+    yaw_of,
+)
 from tsd.ros.params import ParamError, choice
 
 __all__ = [
@@ -209,18 +218,8 @@ class Ros2PushNode:
     def plan(self, points: list[tuple[float, float]], subgoals: list[tuple[float, float]]) -> None:
         stamp = self.now()
         self.plan_pub.publish(path_message(self.t, points, stamp))
-        arr = self.m["MarkerArray"]()
-        for i, (x, y) in enumerate(subgoals):
-            mk = self.m["Marker"]()
-            mk.header.frame_id = "map"
-            mk.header.stamp = stamp
-            mk.ns, mk.id, mk.type, mk.action = "tsd_subgoals", i, mk.SPHERE, mk.ADD
-            mk.pose.position.x, mk.pose.position.y = float(x), float(y)
-            mk.pose.orientation.w = 1.0
-            mk.scale.x = mk.scale.y = mk.scale.z = 0.25
-            mk.color.r, mk.color.g, mk.color.b, mk.color.a = 1.0, 0.5, 0.0, 0.9
-            arr.markers.append(mk)
-        self.marker_pub.publish(arr)
+        markers = subgoal_markers(self.m["MarkerArray"], self.m["Marker"], subgoals, stamp)
+        self.marker_pub.publish(markers)
 
 
 def _rclpy_modules() -> dict[str, Any]:
