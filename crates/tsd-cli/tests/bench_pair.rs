@@ -1,20 +1,8 @@
 //! `tsd bench sim --object/--robot/--perturb/--map`: the report names what ran, and bad values
 //! are refused by name.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn tsd(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tsd"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .expect("tsd runs")
-}
+mod common;
+use common::tsd;
 
 const TINY: [&str; 13] = [
     "bench",

@@ -3,17 +3,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn tsd(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tsd"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .expect("the tsd binary runs")
-}
+mod common;
+use common::{repo, tsd};
 
 fn ok(args: &[&str]) -> String {
     let out = tsd(args);

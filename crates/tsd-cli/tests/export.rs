@@ -1,19 +1,7 @@
 //! End-to-end tests of `tsd export`: the ONNX file of a shipped model, and the refusals.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn tsd(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tsd"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .expect("the tsd binary runs")
-}
+mod common;
+use common::{repo, tsd};
 
 fn fails(args: &[&str]) -> String {
     let out = tsd(args);

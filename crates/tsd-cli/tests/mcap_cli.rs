@@ -4,25 +4,16 @@
 //! refused before anything runs.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
 use tsd_decomp::Map;
 use tsd_sim::cell::CellArgs;
 use tsd_sim::mcap_out::{record_first_trial, PlannedMap};
 use tsd_sim::EvalConfig;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn tsd(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tsd"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .expect("the tsd binary runs")
-}
+mod common;
+use common::tsd;
 
 /// Per topic: (schema name, schema encoding, message encoding, log times, messages as JSON).
 type Topics = BTreeMap<String, (String, String, String, Vec<u64>, Vec<serde_json::Value>)>;

@@ -2,20 +2,10 @@
 //! folder; the SLE side comes from `--init-model` (or the resumed run) when `--sle-size` is
 //! left out, and a side other than theirs is refused.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn tsd(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tsd"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .expect("the tsd binary runs")
-}
+mod common;
+use common::tsd;
 
 fn ok(args: &[&str]) -> serde_json::Value {
     let out = tsd(args);
