@@ -382,6 +382,19 @@ pub struct WallIndex {
     cells: Vec<u32>,
 }
 
+/// Per-bucket lists of indices laid end to end: `(starts, cells)`, bucket `b`'s list being
+/// `cells[starts[b]..starts[b + 1]]`.
+pub(crate) fn flatten_buckets(lists: &[Vec<u32>]) -> (Vec<u32>, Vec<u32>) {
+    let mut starts = Vec::with_capacity(lists.len() + 1);
+    let mut cells = Vec::with_capacity(lists.iter().map(Vec::len).sum());
+    starts.push(0);
+    for l in lists {
+        cells.extend_from_slice(l);
+        starts.push(cells.len() as u32);
+    }
+    (starts, cells)
+}
+
 impl WallIndex {
     /// Index the wall segments of `map` with buckets of about 1 m (fewer for huge maps).
     pub fn new(map: &Map) -> WallIndex {
@@ -414,13 +427,7 @@ impl WallIndex {
                 }
             }
         }
-        let mut starts = Vec::with_capacity(nx * ny + 1);
-        let mut cells = Vec::new();
-        starts.push(0);
-        for l in &lists {
-            cells.extend_from_slice(l);
-            starts.push(cells.len() as u32);
-        }
+        let (starts, cells) = flatten_buckets(&lists);
         WallIndex {
             origin,
             bucket_m,

@@ -21,7 +21,7 @@ pub(crate) enum Goal<'a> {
 }
 
 /// The steps to the 8 neighbours of a cell: the orthogonal ones first.
-const STEPS: [(i64, i64); 8] = [
+pub(crate) const STEPS: [(i64, i64); 8] = [
     (1, 0),
     (-1, 0),
     (0, 1),

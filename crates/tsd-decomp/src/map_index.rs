@@ -12,7 +12,9 @@ use crate::{Map, Polygon, Vec2, WallIndex};
 /// afterwards (a change to the map needs a new index).
 #[derive(Clone, Debug)]
 pub struct MapIndex {
-    walls: WallIndex,
+    /// The wall index, built only for maps of at least [`BRUTE_FORCE_SEGMENTS`] segments
+    /// (below, every wall is looked at).
+    walls: Option<WallIndex>,
     boundary: Polygon,
     obstacles: Vec<Polygon>,
     origin: Vec2,
@@ -23,8 +25,6 @@ pub struct MapIndex {
     /// meets it.
     starts: Vec<u32>,
     cells: Vec<u32>,
-    /// The number of wall segments.
-    segments: usize,
 }
 
 /// Below this many wall segments [`MapIndex::distance_to_walls`] goes over every wall.
@@ -52,15 +52,15 @@ impl MapIndex {
                 }
             }
         }
-        let mut starts = Vec::with_capacity(nx * ny + 1);
-        let mut cells = Vec::new();
-        starts.push(0);
-        for l in &lists {
-            cells.extend_from_slice(l);
-            starts.push(cells.len() as u32);
-        }
+        let (starts, cells) = crate::clearance::flatten_buckets(&lists);
+        let segments = map.boundary.points().len()
+            + map
+                .obstacles
+                .iter()
+                .map(|o| o.points().len())
+                .sum::<usize>();
         MapIndex {
-            walls: WallIndex::new(map),
+            walls: (segments >= BRUTE_FORCE_SEGMENTS).then(|| WallIndex::new(map)),
             boundary: map.boundary.clone(),
             obstacles: map.obstacles.clone(),
             origin: min,
@@ -69,7 +69,6 @@ impl MapIndex {
             ny,
             starts,
             cells,
-            segments: map.wall_segments().len(),
         }
     }
 
@@ -95,19 +94,19 @@ impl MapIndex {
     /// (through the wall index, or over every wall of a map of fewer than
     /// [`BRUTE_FORCE_SEGMENTS`], where that is quicker than the index's rings of buckets).
     pub fn distance_to_walls(&self, p: Vec2) -> f32 {
-        if self.segments < BRUTE_FORCE_SEGMENTS {
-            self.obstacles
+        match &self.walls {
+            Some(walls) => walls.distance(p),
+            None => self
+                .obstacles
                 .iter()
                 .map(|o| o.distance_to_edges(p))
-                .fold(self.boundary.distance_to_edges(p), f32::min)
-        } else {
-            self.walls.distance(p)
+                .fold(self.boundary.distance_to_edges(p), f32::min),
         }
     }
 
-    /// The wall index.
-    pub fn walls(&self) -> &WallIndex {
-        &self.walls
+    /// The wall index (`None` below [`BRUTE_FORCE_SEGMENTS`] segments, where none is built).
+    pub fn walls(&self) -> Option<&WallIndex> {
+        self.walls.as_ref()
     }
 }
 

@@ -416,16 +416,7 @@ impl Lattice<'_> {
         while let Some(here) = self.dist(k) {
             let (x, y) = ((k % self.n) as i64, (k / self.n) as i64);
             let mut best = (k, here);
-            for (dx, dy) in [
-                (1, 0),
-                (-1, 0),
-                (0, 1),
-                (0, -1),
-                (1, 1),
-                (1, -1),
-                (-1, 1),
-                (-1, -1),
-            ] {
+            for (dx, dy) in crate::grid_astar::STEPS {
                 let (jx, jy) = (x + dx, y + dy);
                 if jx < 0 || jy < 0 || jx >= n || jy >= n {
                     continue;

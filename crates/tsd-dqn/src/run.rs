@@ -169,10 +169,12 @@ pub struct RunRequest {
     pub names: ArgNames,
 }
 
-/// How a run sees and draws its objects: the observation layout (`v1`, the paper's; `v2`, with
-/// the object's descriptor) and a distribution the SLE's resets draw the object from (a
-/// built-in name such as `mixed`, or a TOML file; [`tsd_sim::ObjectDraw::resolve`]). Both
-/// `None`: layout v1 and the one object of the pair.
+/// How a run sees and draws its objects, beyond the pair: the observation layout (`v1`, the
+/// paper's; `v2`, with the object's descriptor), a distribution the SLE's resets draw the
+/// object from (a built-in name such as `mixed`, or a TOML file;
+/// [`tsd_sim::ObjectDraw::resolve`]), the lidar's rays per beam and the cost of turning in
+/// place. All `None`: layout v1, the one object of the pair, one ray per beam, the paper's
+/// reward.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ObjectArgs {
     /// `v1` or `v2` (`None`: `v2` with a distribution, else `v1`).
@@ -196,7 +198,8 @@ impl ObjectArgs {
             && self.reward_turn_in_place.is_none()
     }
 
-    /// Put the layout and the distribution into `cfg`. A distribution with layout `v1`, a
+    /// Put the layout, the distribution, the rays per beam and the turn cost into `cfg`
+    /// (validated with the rest of the environment). A distribution with layout `v1`, a
     /// distribution beside a fixed object (`object_given`), an unknown layout or distribution
     /// are refused.
     fn apply(&self, cfg: &mut EnvConfig, object_given: bool) -> Result<(), RunError> {

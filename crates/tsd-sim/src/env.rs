@@ -767,12 +767,7 @@ impl PushEnv {
         self.observed_ranges = None;
         let touched = self.execute(v, omega);
         self.observe();
-        let turn_cost = if v == 0.0 {
-            self.cfg.reward_turn_in_place
-        } else {
-            0.0
-        };
-        self.conclude_step(touched, turn_cost)
+        self.conclude_step(touched, self.turn_cost(v))
     }
 
     /// Execute `(v, omega)` for one control period through the actuation conditions (delay,
@@ -805,12 +800,7 @@ impl PushEnv {
         self.observed_ranges = None;
         let touched = self.execute(v, omega);
         self.observe();
-        let turn_cost = if v == 0.0 {
-            self.cfg.reward_turn_in_place
-        } else {
-            0.0
-        };
-        self.conclude_step(touched, turn_cost)
+        self.conclude_step(touched, self.turn_cost(v))
     }
 
     /// Take an observed state as the outcome of the last control period, without simulating
@@ -875,6 +865,16 @@ impl PushEnv {
             self.observe();
         }
         Ok(())
+    }
+
+    /// What a step at speed `v` adds to the reward for turning in place
+    /// ([`EnvConfig::reward_turn_in_place`]; 0 when it drives).
+    fn turn_cost(&self, v: f32) -> f32 {
+        if v == 0.0 {
+            self.cfg.reward_turn_in_place
+        } else {
+            0.0
+        }
     }
 
     /// The bookkeeping after a control period (the world moved, the observation is made): the

@@ -161,30 +161,15 @@ impl Lidar {
     /// Scan `world` from an arbitrary pose (the robot's body is never seen).
     pub fn scan_from(&mut self, world: &World, origin: Vec2, heading_rad: f32, out: &mut [f32]) {
         debug_assert_eq!(out.len(), self.n_rays(), "lidar buffer length");
+        let (dirs, max) = (&self.dirs, self.max_range_m);
         if self.samples == 1 {
-            cast_rays(
-                world,
-                origin,
-                heading_rad,
-                &self.dirs,
-                self.max_range_m,
-                out,
-            );
+            cast_rays(world, origin, heading_rad, dirs, max, out);
         } else {
-            let mut scratch = std::mem::take(&mut self.scratch);
             let first = heading_rad + self.first_ray_rad;
-            cast_rays(
-                world,
-                origin,
-                first,
-                &self.dirs,
-                self.max_range_m,
-                &mut scratch,
-            );
-            for (o, sector) in out.iter_mut().zip(scratch.chunks_exact(self.samples)) {
+            cast_rays(world, origin, first, dirs, max, &mut self.scratch);
+            for (o, sector) in out.iter_mut().zip(self.scratch.chunks_exact(self.samples)) {
                 *o = sector.iter().copied().fold(f32::INFINITY, f32::min);
             }
-            self.scratch = scratch;
         }
         for o in out.iter_mut() {
             let mut d = *o;
@@ -255,12 +240,10 @@ mod tests {
         let a = 5f32.to_radians();
         let c = Vec2::new(1.0 + a.cos(), 3.0 + a.sin());
         let h = 0.02;
-        map.obstacles.push(tsd_decomp::Polygon::new(vec![
-            c + Vec2::new(-h, -h),
-            c + Vec2::new(h, -h),
-            c + Vec2::new(h, h),
-            c + Vec2::new(-h, h),
-        ]));
+        map.obstacles.push(tsd_decomp::Polygon::rect(
+            c - Vec2::splat(h),
+            c + Vec2::splat(h),
+        ));
         let mut w = World::new(&map, &PhysicsConfig::default(), 0.2, 1).unwrap();
         w.set_box_pose(Vec2::new(5.0, 5.0), 0.0);
         let origin = Vec2::new(1.0, 3.0);

@@ -76,12 +76,8 @@ fn binned_beams_see_a_leg_between_two_beam_centres() {
     let a = 5f32.to_radians();
     let c = Vec2::new(1.5 + a.cos(), 4.5 + a.sin());
     let h = 0.02;
-    map.obstacles.push(Polygon::new(vec![
-        c + Vec2::new(-h, -h),
-        c + Vec2::new(h, -h),
-        c + Vec2::new(h, h),
-        c + Vec2::new(-h, h),
-    ]));
+    map.obstacles
+        .push(Polygon::rect(c - Vec2::splat(h), c + Vec2::splat(h)));
     let beam0 = |k: usize| {
         let cfg = EnvConfig {
             lidar_sector_samples: k,
