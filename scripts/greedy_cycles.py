@@ -5,7 +5,8 @@
 
 Runs EPISODES episodes (held-out seeds 2,000,000,000 + j, as `tsd eval --sle-size L` uses)
 with ε = 0, 0.02, 0.05 and 0.1 and prints the successes, the mean length and the commonest last
-six actions of the failed episodes: a greedy policy caught in a cycle of in-place turns ends
+six actions of the failed episodes, and how many failures were collisions (ended before the
+1000-step limit) and how many end in the turn cycle: a greedy policy caught in a cycle of in-place turns ends
 its episodes in (3, 4, 3, 4, 3, 4) (actions: 0 forward, 1 forward-left, 2 forward-right, 3 turn
 left, 4 turn right). A last row, "greedy, no turn back", acts greedily but never turns in
 place right after an in-place turn the other way (the best other action instead): it shows how
@@ -92,16 +93,20 @@ def main() -> None:
     policy, env, episodes = setup(50)
     rng = np.random.default_rng(0)
     for eps, no_back in ((0.0, False), (0.02, False), (0.05, False), (0.1, False), (0.0, True)):
-        wins, lengths, tails = 0, [], collections.Counter()
+        wins, lengths, tails, early = 0, [], collections.Counter(), 0
         for j in range(episodes):
             actions, success, _ = episode(env, policy, HELD_OUT + j, eps, rng, no_back)
             wins += success
             lengths.append(len(actions))
             if not success:
                 tails[tuple(actions[-6:])] += 1
+                # Ended before the 1000-step limit without success: the robot touched a wall.
+                early += len(actions) < 1000
+        cycle = tails[(3, 4, 3, 4, 3, 4)] + tails[(4, 3, 4, 3, 4, 3)]
         name = "greedy, no turn back" if no_back else f"eps {eps}"
         print(
             f"{name}: {wins}/{episodes} successes, mean length {np.mean(lengths):.0f}; "
+            f"failures: {early} collisions, {cycle} ending in the turn cycle; "
             f"commonest last 6 actions of the failures: {tails.most_common(3)}"
         )
 
