@@ -4,6 +4,8 @@
 //! - `Placer::random`: the SLE rules of the paper (box ≥ 0.6 m from walls — more for an object
 //!   whose turning radius plus 0.1 m is more —, yaw uniform; robot
 //!   0.4–1.0 m from the box in a uniform direction, not overlapping anything, heading uniform;
+//!   the robot's centre keeps its footprint's circumradius plus a margin from the walls in
+//!   every rule, so it can turn in place where it starts;
 //!   goal ≥ 0.5 m from walls and ≥ 1.0 m from the box), by rejection sampling over the map's
 //!   free space (for the SLE, exactly the uniform distribution);
 //! - `Placer::in_layout`: the building regime's rules on a drawn layout (through the door or
@@ -14,7 +16,7 @@
 //! [`crate::PushEnv`] owns the map and the world and calls these; what it does with a
 //! placement (rebuild the world, start the episode) stays there.
 
-use parry2d::query::{ShapeDistance, Unsupported};
+use parry2d::query::ShapeDistance;
 use parry2d::shape::Cuboid;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -124,8 +126,11 @@ impl Placer<'_> {
         None
     }
 
-    /// How far the robot's footprint keeps from the walls at a reset, m: for a disc, its
-    /// centre keeps its radius plus this; a rectangle at its heading keeps this from the walls.
+    /// How far the robot's centre keeps from the walls at a reset, m: its footprint's
+    /// circumradius plus the collision margin and 2 cm, for a disc and a rectangle alike, so
+    /// that the robot can turn in place where it starts (a rectangle placed by its footprint at
+    /// its heading alone could start facing a wall it can neither drive into nor turn beside:
+    /// there is no reverse action).
     pub(crate) fn robot_margin(&self) -> f32 {
         self.physics.robot_footprint.circumradius() + self.physics.collision_margin_m + 0.02
     }
@@ -333,10 +338,11 @@ impl Placer<'_> {
     /// Whether a robot at `p` with `heading` is in the free space, `margin` from the walls and
     /// clear of the box at `box_pos`, `box_yaw` by 1 cm.
     ///
-    /// A disc: its centre `margin` (its radius plus the collision margin and 2 cm) from the
-    /// walls, and the object's shape 1 cm beyond its radius from its centre (the heading plays
-    /// no part). A rectangle: its rectangle at `heading` is `margin` less its circumradius from
-    /// the walls, and 1 cm from the object's shape (parry distances between the shapes).
+    /// Its centre `margin` ([`Placer::robot_margin`]: the circumradius plus the collision margin
+    /// and 2 cm) from the walls, so that it can turn in place. A disc: the object's shape 1 cm
+    /// beyond its radius from its centre (the heading plays no part). A rectangle: its
+    /// rectangle at `heading` 1 cm from the object's shape (parry's distance between the
+    /// shapes), so that it can start close behind the box.
     pub(crate) fn robot_fits(
         &self,
         p: Vec2,
@@ -356,22 +362,13 @@ impl Placer<'_> {
                 gap >= radius_m + 0.01
             }
             Footprint::Rect { length_m, width_m } => {
-                if !self.index.is_free(p) {
+                if !self.index.is_free(p) || self.index.distance_to_walls(p) < margin {
                     return false;
                 }
                 let rect = Cuboid::new(Vec2::new(length_m * 0.5, width_m * 0.5));
                 let pose = Pose::new(p, heading);
-                let wall_margin = margin - self.physics.robot_footprint.circumradius();
-                let clear_of = |d: Result<ShapeDistance, Unsupported>, by: f32| {
-                    d.is_ok_and(|d| d.distance >= by)
-                };
-                clear_of(
-                    parry2d::query::distance(&pose, &rect, &Pose::IDENTITY, self.world.walls()),
-                    wall_margin,
-                ) && clear_of(
-                    parry2d::query::distance(&pose, &rect, &box_iso, object.as_parry()),
-                    0.01,
-                )
+                parry2d::query::distance(&pose, &rect, &box_iso, object.as_parry())
+                    .is_ok_and(|d: ShapeDistance| d.distance >= 0.01)
             }
         }
     }

@@ -277,6 +277,64 @@ fn placements_never_overlap_for_any_object_and_robot() {
     }
 }
 
+/// The robot can turn in place where it starts: its footprint's circumscribed circle clears
+/// the walls by the collision margin.
+fn assert_can_turn(env: &PushEnv, what: &str) {
+    let cfg = env.config();
+    let info = env.info();
+    let need = cfg.physics.robot_footprint.circumradius() + cfg.physics.collision_margin_m;
+    let got = env.map().distance_to_walls(info.robot_pos);
+    assert!(
+        got >= need,
+        "{what}: the robot starts {got:.3} m from a wall, it needs {need:.3} m to turn in place"
+    );
+}
+
+#[test]
+fn every_robot_starts_where_it_can_turn_in_place() {
+    let corridor = Map::resolve(&format!(
+        "{}/../../maps/buildings/corridor_1m.yaml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .expect("corridor_1m loads");
+    for robot in ROBOTS {
+        let cfg = pair_config("box:0.4", robot);
+        for (regime, size) in [
+            (SleRegime::Empty, 6.0),
+            (SleRegime::Buildings, 8.0),
+            (SleRegime::BuildingsClutter, 8.0),
+        ] {
+            let mut env = PushEnv::sle(
+                size,
+                EnvConfig {
+                    sle_regime: regime,
+                    ..cfg.clone()
+                },
+            )
+            .unwrap();
+            for seed in 0..100 {
+                env.reset(seed).unwrap();
+                assert_can_turn(&env, &format!("{robot} {} seed {seed}", regime.name()));
+            }
+        }
+        // The case that showed it: the box starts 0.5 m from the corridor's end wall and the
+        // robot behind it, between the box and the wall. A Waffle Pi placed by its rectangle
+        // alone started there facing the wall in 9 of 40 trials and collided at its first turn.
+        let mut env = PushEnv::on_map(corridor.clone(), cfg.clone()).unwrap();
+        let start = corridor.task.expect("corridor_1m has a task").box_start;
+        let towards = start + Vec2::new(2.5, 0.0);
+        for seed in 0..40 {
+            env.place_for_transport(start, towards, seed).unwrap();
+            let what = format!("{robot} corridor_1m transport seed {seed}");
+            assert_can_turn(&env, &what);
+            for k in 0..32 {
+                let r = env.step(3).unwrap();
+                assert!(!r.terminated, "{what}: turning in place ended the episode at turn {k}");
+            }
+        }
+    }
+}
+
 #[test]
 fn the_paper_pair_places_as_the_default_config_does() {
     let mut a = PushEnv::sle(6.0, EnvConfig::default()).unwrap();
