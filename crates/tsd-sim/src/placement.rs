@@ -281,12 +281,33 @@ impl Placer<'_> {
     /// The map evaluation protocol's placement (the paper's evaluation, Sec. V): the box at
     /// `box_start` jittered by ±0.25 m in x and y, yaw uniform; the robot 0.4–0.8 m behind the
     /// box (opposite the direction to `first_subgoal`, ±45°), heading uniform; the goal at
-    /// `first_subgoal`. `None` when a bounded number of draws all overlap a wall or the box.
+    /// `first_subgoal`. The robot keeps room to turn in place ([`Placer::robot_fits`]); where
+    /// no draw leaves a rectangular robot that room (a large box near a corridor's end wall,
+    /// the robot between them), a second round of draws asks only that its rectangle at its
+    /// heading keep the collision margin and 2 cm from the walls. `None` when every draw
+    /// overlaps a wall or the box.
     pub(crate) fn for_transport(
         &self,
         box_start: Vec2,
         first_subgoal: Vec2,
         rng: &mut ChaCha8Rng,
+    ) -> Option<Placement> {
+        self.draw_for_transport(box_start, first_subgoal, rng, true)
+            .or_else(|| {
+                self.heading_first()
+                    .then(|| self.draw_for_transport(box_start, first_subgoal, rng, false))
+                    .flatten()
+            })
+    }
+
+    /// One round of [`Placer::for_transport`]'s draws; `turn`: the robot must have room to turn
+    /// in place, else (a rectangle) only its rectangle at its heading must clear the walls.
+    fn draw_for_transport(
+        &self,
+        box_start: Vec2,
+        first_subgoal: Vec2,
+        rng: &mut ChaCha8Rng,
+        turn: bool,
     ) -> Option<Placement> {
         let pi = std::f32::consts::PI;
         let j = TRANSPORT_JITTER_M;
@@ -305,7 +326,12 @@ impl Placer<'_> {
             let d = rng.random_range(TRANSPORT_ROBOT_DISTANCE_M.0..=TRANSPORT_ROBOT_DISTANCE_M.1);
             let robot = b + Vec2::from_angle(spread).rotate(behind) * d;
             let heading = rng.random_range(-pi..pi);
-            if self.box_fits(b, yaw) && self.robot_fits(robot, heading, b, yaw, margin) {
+            let fits = if turn {
+                self.robot_fits(robot, heading, b, yaw, margin)
+            } else {
+                self.rect_fits_at_heading(robot, heading, b, yaw)
+            };
+            if self.box_fits(b, yaw) && fits {
                 return Some((b, yaw, robot, heading, first_subgoal));
             }
         }
@@ -371,6 +397,29 @@ impl Placer<'_> {
                     .is_ok_and(|d: ShapeDistance| d.distance >= 0.01)
             }
         }
+    }
+
+    /// Whether a rectangular robot at `p` with `heading` keeps the collision margin and 2 cm
+    /// from the walls and 1 cm from the box (its rectangle, not its circumcircle: it may have
+    /// no room to turn there); false for a disc.
+    fn rect_fits_at_heading(&self, p: Vec2, heading: f32, box_pos: Vec2, box_yaw: f32) -> bool {
+        let Footprint::Rect { length_m, width_m } = self.physics.robot_footprint else {
+            return false;
+        };
+        if !self.index.is_free(p) {
+            return false;
+        }
+        let rect = Cuboid::new(Vec2::new(length_m * 0.5, width_m * 0.5));
+        let pose = Pose::new(p, heading);
+        let clear = |pos2: &Pose, g2: &dyn parry2d::shape::Shape, by: f32| {
+            parry2d::query::distance(&pose, &rect, pos2, g2).is_ok_and(|d| d.distance >= by)
+        };
+        let box_iso = Pose::new(box_pos, box_yaw);
+        clear(
+            &Pose::IDENTITY,
+            self.world.walls(),
+            self.physics.collision_margin_m + 0.02,
+        ) && clear(&box_iso, self.world.object_shape().as_parry(), 0.01)
     }
 
     /// What a robot at `p` with `heading` overlaps, if anything: `Some("wall")` (outside the

@@ -128,3 +128,26 @@ fn layouts_make_room_for_a_large_object_and_keep_the_paper_box_layouts() {
     }
     assert!(doors > 10 && lanes > 10, "{doors} doors, {lanes} lanes");
 }
+
+#[test]
+fn every_robot_resets_with_drawn_objects_where_it_can_turn_in_place() {
+    for robot in ["paper", "tb3_burger", "tb3_waffle_pi"] {
+        for regime in [SleRegime::Buildings, SleRegime::BuildingsClutter] {
+            let pair = tsd_sim::Pair::resolve(None, Some(robot), None).expect("a robot");
+            let mut cfg = drawing(regime);
+            pair.apply_env(&mut cfg);
+            let need = cfg.physics.robot_footprint.circumradius() + cfg.physics.collision_margin_m;
+            let mut env = PushEnv::sle(12.0, cfg).unwrap();
+            for seed in 0..300u64 {
+                env.reset(seed)
+                    .unwrap_or_else(|e| panic!("{robot} {regime:?} seed {seed}: {e}"));
+                let got = env.map().distance_to_walls(env.info().robot_pos);
+                assert!(
+                    got >= need,
+                    "{robot} {regime:?} seed {seed}: the robot starts {got:.3} m from a wall, \
+                     it needs {need:.3} m to turn in place"
+                );
+            }
+        }
+    }
+}

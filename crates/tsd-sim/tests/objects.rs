@@ -332,6 +332,16 @@ fn every_robot_starts_where_it_can_turn_in_place() {
                 assert!(!r.terminated, "{what}: turning in place ended the episode at turn {k}");
             }
         }
+        // Where no start leaves a rectangle room to turn (the 0.55 m box there, the Waffle Pi
+        // between it and the wall), the start is still placed, by the rectangle at its heading.
+        for object in OBJECTS {
+            let mut env = PushEnv::on_map(corridor.clone(), pair_config(object, robot)).unwrap();
+            for seed in 0..20 {
+                env.place_for_transport(start, towards, seed)
+                    .unwrap_or_else(|e| panic!("{object} {robot} corridor_1m seed {seed}: {e}"));
+                assert_clear(&env, &format!("{object} {robot} corridor_1m seed {seed}"));
+            }
+        }
     }
 }
 
