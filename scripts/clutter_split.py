@@ -40,7 +40,7 @@ def start_kind(env: gym.Env, box_pos: np.ndarray) -> str:
     names = list(m.obstacle_names)
     table = [
         np.mean(np.asarray(p, dtype=np.float64), axis=0)
-        for name, p in zip(names, m.obstacles)
+        for name, p in zip(names, m.obstacles, strict=True)
         if name.startswith("table 0 leg")
     ]
     if len(table) == 4 and np.linalg.norm(np.mean(table, axis=0) - box_pos) < UNDER_TABLE_M:

@@ -329,7 +329,10 @@ fn every_robot_starts_where_it_can_turn_in_place() {
             assert_can_turn(&env, &what);
             for k in 0..32 {
                 let r = env.step(3).unwrap();
-                assert!(!r.terminated, "{what}: turning in place ended the episode at turn {k}");
+                assert!(
+                    !r.terminated,
+                    "{what}: turning in place ended the episode at turn {k}"
+                );
             }
         }
         // Where no start leaves a rectangle room to turn (the 0.55 m box there, the Waffle Pi
