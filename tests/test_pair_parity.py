@@ -21,6 +21,9 @@ COMBOS = [
     ("corridor", ["rect:0.6x0.3", "tb3_waffle_pi", "none"]),
     ("simple_polygon", ["box:0.5,mass=2.0", "paper", "realistic"]),
 ]
+#: The robots with a shipped model of their own (``buildings_<robot>12``, objects drawn): the
+#: default model is that one, trained with the robot and these objects, so nothing is warned.
+OWN_MODEL = {"tb3_waffle_pi"}
 TRIALS = 2
 
 
@@ -42,8 +45,9 @@ def test_cli_and_python_give_the_same_trials_with_the_pair(floor: str, pair: lis
     obj, robot, perturb = pair
     flags = ["--object", obj, "--robot", robot, "--perturb", perturb]
     spec = floor if not floor.endswith(".yaml") else str(ROOT / floor)
-    with pytest.warns(UserWarning, match="the model was trained with"):
-        py = tsd.evaluate(
+
+    def run() -> dict:
+        return tsd.evaluate(
             map=spec,
             trials=TRIALS,
             keep_trials=True,
@@ -51,6 +55,14 @@ def test_cli_and_python_give_the_same_trials_with_the_pair(floor: str, pair: lis
             robot=robot,
             perturb=perturb,
         )
+
+    if robot in OWN_MODEL:
+        py = run()
+        assert py["warning"] is None, py["warning"]
+        assert py["model"] == f"<built-in>/buildings_{robot}12.safetensors", py["model"]
+    else:
+        with pytest.warns(UserWarning, match="the model was trained with"):
+            py = run()
     trials = py.pop("trial_results")
     assert [t["seed"] for t in trials] == list(range(TRIALS))
     cli = cli_eval("--map", spec, "--trials", str(TRIALS), *flags)

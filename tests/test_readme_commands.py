@@ -14,6 +14,7 @@ import re
 import shlex
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -32,6 +33,10 @@ NOT_RUN = {
     ("pip", "install"): ".ci/run installs the wheel exactly so",
     ("maturin", "build"): ".ci/run builds the wheel exactly so",
 }
+
+#: Repository scripts the docs' blocks run (short: they run as written, with the installed
+#: wheel).
+SCRIPTS = {"scripts/clutter_split.py"}
 
 #: Commands the docs show failing, and what their error must say.
 FAILS = {
@@ -158,6 +163,21 @@ def test_shell_block_runs(doc: str, index: int, block: str, tmp_path: Path) -> N
             )
     for cmd in commands(block):
         if not_run(cmd):
+            continue
+        if cmd[0] == "python" and cmd[1] in SCRIPTS:
+            # A repository script, run as written with this interpreter (the installed wheel).
+            done = subprocess.run(
+                [sys.executable, str(REPO / cmd[1]), *cmd[2:]],
+                cwd=cwd,
+                capture_output=True,
+                text=True,
+                timeout=600,
+            )
+            assert done.returncode == 0, (
+                f"{doc}, block {index}: `{shlex.join(cmd)}` failed with {done.returncode}:\n"
+                f"{done.stderr[-2000:]}"
+            )
+            ran += 1
             continue
         args = shrink(tsd_args(cmd))
         done = subprocess.run(

@@ -232,6 +232,30 @@ mod tests {
     use super::*;
 
     #[test]
+    fn every_robot_building_model_is_built_in_and_was_trained_with_its_robot_and_side() {
+        for (robot, sides) in tsd_sim::cell::ROBOT_BUILDINGS_MODELS {
+            for l in *sides {
+                let name = format!("buildings_{robot}{}", l.round() as i64);
+                let source = resolve_in(Path::new(&name), None).expect("built in");
+                assert!(matches!(source, ModelSource::BuiltIn(..)), "{name}");
+                let model = source.load().expect("loads");
+                let env = env_config_of(&model).expect("its environment");
+                let mut want = EnvConfig::default();
+                tsd_sim::Pair::resolve(None, Some(robot), None)
+                    .expect("a built-in robot")
+                    .apply_env(&mut want);
+                assert_eq!(
+                    env.physics.robot_footprint, want.physics.robot_footprint,
+                    "{name}"
+                );
+                assert_eq!(env.actions, want.actions, "{name}");
+                assert_eq!(model.meta.sle_size_m, *l, "{name}");
+                assert!(env.object_descriptor, "{name}: layout v2");
+            }
+        }
+    }
+
+    #[test]
     fn paths_have_a_separator_or_the_suffix_and_names_have_neither() {
         for p in [
             "./m",

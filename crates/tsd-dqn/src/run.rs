@@ -771,14 +771,19 @@ mod tests {
 
     #[test]
     fn the_default_pair_leaves_every_built_in_models_environment_alone() {
+        // A robot's own building model (`buildings_<robot><L>`) was trained with its robot:
+        // that robot's pair leaves it alone; every other shipped model is the paper pair's.
         for name in crate::resolve::built_in_names() {
             let (_, env) = crate::resolve::load_with_env(Path::new(name)).unwrap();
+            let robot = tsd_sim::cell::ROBOT_BUILDINGS_MODELS
+                .iter()
+                .map(|(r, _)| *r)
+                .find(|r| name.starts_with(&format!("buildings_{r}")));
             let mut cfg = env.clone();
-            tsd_sim::Pair::default().apply_env(&mut cfg);
-            assert_eq!(
-                cfg, env,
-                "{name}: the paper pair is the shipped models' own"
-            );
+            tsd_sim::Pair::resolve(None, robot, None)
+                .unwrap()
+                .apply_env(&mut cfg);
+            assert_eq!(cfg, env, "{name}: the pair is the shipped model's own");
         }
     }
 }

@@ -33,6 +33,13 @@ pub enum ModelFamily {
 /// The SLE sides the `any` family is shipped at, m.
 pub const ANY_FAMILY_SLE_M: &[f32] = &[12.0];
 
+/// The robot profiles with a `buildings` model of their own, `buildings_<robot><L>`, and the
+/// SLE sides it is shipped at, m: fine-tuned from `buildings<L>` in the building regime with
+/// that robot and objects drawn from `mixed` (layout v2; models/README.md has the recipe and
+/// its figures). `tsd eval --robot` picks it in the `buildings` family; the other robots and
+/// sides keep `buildings<L>`.
+pub const ROBOT_BUILDINGS_MODELS: &[(&str, &[f32])] = &[("tb3_waffle_pi", &[12.0])];
+
 impl ModelFamily {
     /// The family called `name` (`paper`, `buildings` or `any`).
     pub fn named(name: &str) -> Result<ModelFamily> {
@@ -58,11 +65,22 @@ impl ModelFamily {
     /// The family's shipped model for SLE side `sle_m` and the built-in robot profile
     /// `robot`: `any_<robot><L>` for `any` at a side it is shipped at, else (another side,
     /// or a robot with no family of its own) `buildings<L>`, or `any_paper<L>` for a robot
-    /// that is not built in; the other families do not depend on the robot.
+    /// that is not built in; for `buildings`, `buildings_<robot><L>` where
+    /// [`ROBOT_BUILDINGS_MODELS`] has one, else `buildings<L>`; `paper` does not depend on the
+    /// robot.
     pub fn model_name_for(self, sle_m: f32, robot: &str) -> String {
         let family = match self {
             ModelFamily::Paper => "paper",
-            ModelFamily::Buildings => "buildings",
+            ModelFamily::Buildings => {
+                let l = sle_m.round();
+                if ROBOT_BUILDINGS_MODELS
+                    .iter()
+                    .any(|(r, sides)| *r == robot && sides.contains(&l))
+                {
+                    return format!("buildings_{robot}{}", l as i64);
+                }
+                "buildings"
+            }
             ModelFamily::Any => {
                 let l = sle_m.round();
                 if !ANY_FAMILY_SLE_M.contains(&l) {
@@ -157,13 +175,15 @@ impl CellArgs {
         if let Some(m) = &self.models {
             return ModelFamily::named(m);
         }
-        // A robot or an object keeps the default family: the `any` models are not shipped
-        // yet (models/README.md has their recipe), so `any` is asked for by name.
+        // A robot or an object keeps the default family (with the robot's own building
+        // model where one is shipped): the `any` models are not shipped (models/README.md
+        // has what was tried), so `any` is asked for by name.
         ModelFamily::named(defaults::MODEL_FAMILY)
     }
 
     /// The shipped model used when the caller gives none: the family's model for L (the given
-    /// L, else [`defaults::SLE_SIZE_M`]) and the robot, e.g. `buildings12`; with the `any`
+    /// L, else [`defaults::SLE_SIZE_M`]) and the robot, e.g. `buildings12`, or
+    /// `buildings_tb3_waffle_pi12` for the Waffle Pi ([`ROBOT_BUILDINGS_MODELS`]); with the `any`
     /// family asked for, that family's model of the robot, e.g. `any_tb3_burger12`
     /// ([`ModelFamily::model_name_for`]; a profile file's robot takes its `name` when it is a
     /// built-in's, else `any_paper12`), looked up like any other name (`$TSD_MODELS_DIR`).
@@ -575,6 +595,41 @@ mod tests {
         };
         assert_eq!(name(paper), "sle12");
         assert!(with(Some("roomba"), None, None).default_model().is_err());
+    }
+
+    #[test]
+    fn a_robot_with_a_building_model_of_its_own_gets_it_at_the_sides_it_is_shipped_at() {
+        let with = |robot: Option<&str>, sle: Option<f32>, models: Option<&str>| CellArgs {
+            robot: robot.map(str::to_string),
+            sle_size: sle,
+            models: models.map(str::to_string),
+            object: Some("box:0.55".into()),
+            ..CellArgs::default()
+        };
+        let name = |a: CellArgs| a.default_model().unwrap();
+        assert_eq!(
+            name(with(Some("tb3_waffle_pi"), None, None)),
+            "buildings_tb3_waffle_pi12"
+        );
+        assert_eq!(
+            name(with(Some("tb3_waffle_pi"), None, Some("buildings"))),
+            "buildings_tb3_waffle_pi12"
+        );
+        assert_eq!(
+            name(with(Some("tb3_waffle_pi"), Some(8.0), None)),
+            "buildings8"
+        );
+        assert_eq!(name(with(Some("tb3_burger"), None, None)), "buildings12");
+        assert_eq!(name(with(None, None, None)), "buildings12");
+        assert_eq!(
+            name(with(Some("tb3_waffle_pi"), None, Some("paper"))),
+            "sle12"
+        );
+        let paper = CellArgs {
+            paper: true,
+            ..with(Some("tb3_waffle_pi"), None, None)
+        };
+        assert_eq!(name(paper), "sle12");
     }
 
     #[test]
