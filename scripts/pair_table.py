@@ -5,12 +5,14 @@ The tables of docs/results.md ("Today's models under other objects and robots" a
 conditions") are made by this script; rerun it to check them:
 
     cargo build --release -p tsd-cli
-    python3 scripts/pair_table.py pairs --trials 200 --out docs/pair_baseline.json
+    python3 scripts/pair_table.py pairs --trials 200 --model buildings12 --out docs/pair_baseline.json
+    python3 scripts/pair_table.py pairs --trials 200 --robot tb3_waffle_pi --out docs/pair_waffle.json
     python3 scripts/pair_table.py conditions --trials 200 --out docs/sensing_matrix.json
 
 Each cell is one `tsd eval --map FLOOR --object OBJ --robot ROBOT [--perturb P] --trials N --json`
 at the defaults (L = 12 m, d_max = 4 m, the buildings runner) with the model `tsd eval` picks
-(the shipped `buildings12`), or the family `--models` names (`--models any`: the
+(the shipped `buildings12`, or a robot's own `buildings_<robot>12` where one is shipped), or
+the family `--models` names (`--models any`: the
 `any_<robot>12` models in `$TSD_MODELS_DIR`, not shipped), or `--model M` (a
 path or a name; `{robot}` in it is replaced by the cell's robot). In `pairs` mode,
 `--perturb P` evaluates every pair under the sensing conditions P as well. A
