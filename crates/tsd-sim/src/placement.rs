@@ -52,6 +52,20 @@ const TRANSPORT_TRIES: usize = 1000;
 /// A reset's placement: box centre, box yaw, robot centre, robot heading, goal.
 pub(crate) type Placement = (Vec2, f32, Vec2, f32, Vec2);
 
+/// Whether a `length × width` rectangle at `pose` keeps at least `by` from `shape` at
+/// `shape_pose` (parry's distance between the shapes; an unsupported pair is not clear).
+fn rect_clear(
+    (length_m, width_m): (f32, f32),
+    pose: Pose,
+    shape_pose: &Pose,
+    shape: &dyn parry2d::shape::Shape,
+    by: f32,
+) -> bool {
+    let rect = Cuboid::new(Vec2::new(length_m * 0.5, width_m * 0.5));
+    parry2d::query::distance(&pose, &rect, shape_pose, shape)
+        .is_ok_and(|d: ShapeDistance| d.distance >= by)
+}
+
 /// [`building_sle::segment_clear`] through the map's index: whether every point of `a → b`,
 /// 5 cm apart, is free with clearance `c`.
 fn segment_clear(index: &MapIndex, a: Vec2, b: Vec2, c: f32) -> bool {
@@ -388,13 +402,15 @@ impl Placer<'_> {
                 gap >= radius_m + 0.01
             }
             Footprint::Rect { length_m, width_m } => {
-                if !self.index.is_free(p) || self.index.distance_to_walls(p) < margin {
-                    return false;
-                }
-                let rect = Cuboid::new(Vec2::new(length_m * 0.5, width_m * 0.5));
-                let pose = Pose::new(p, heading);
-                parry2d::query::distance(&pose, &rect, &box_iso, object.as_parry())
-                    .is_ok_and(|d: ShapeDistance| d.distance >= 0.01)
+                self.index.is_free(p)
+                    && self.index.distance_to_walls(p) >= margin
+                    && rect_clear(
+                        (length_m, width_m),
+                        Pose::new(p, heading),
+                        &box_iso,
+                        object.as_parry(),
+                        0.01,
+                    )
             }
         }
     }
@@ -406,20 +422,17 @@ impl Placer<'_> {
         let Footprint::Rect { length_m, width_m } = self.physics.robot_footprint else {
             return false;
         };
-        if !self.index.is_free(p) {
-            return false;
-        }
-        let rect = Cuboid::new(Vec2::new(length_m * 0.5, width_m * 0.5));
-        let pose = Pose::new(p, heading);
-        let clear = |pos2: &Pose, g2: &dyn parry2d::shape::Shape, by: f32| {
-            parry2d::query::distance(&pose, &rect, pos2, g2).is_ok_and(|d| d.distance >= by)
-        };
-        let box_iso = Pose::new(box_pos, box_yaw);
-        clear(
-            &Pose::IDENTITY,
-            self.world.walls(),
-            self.physics.collision_margin_m + 0.02,
-        ) && clear(&box_iso, self.world.object_shape().as_parry(), 0.01)
+        let (size, pose) = ((length_m, width_m), Pose::new(p, heading));
+        let wall_margin = self.physics.collision_margin_m + 0.02;
+        self.index.is_free(p)
+            && rect_clear(size, pose, &Pose::IDENTITY, self.world.walls(), wall_margin)
+            && rect_clear(
+                size,
+                pose,
+                &Pose::new(box_pos, box_yaw),
+                self.world.object_shape().as_parry(),
+                0.01,
+            )
     }
 
     /// What a robot at `p` with `heading` overlaps, if anything: `Some("wall")` (outside the
