@@ -8,8 +8,8 @@ runner, L = 12 m and d_max = 4 m (``tsd eval``'s defaults), the model's own envi
 OBJECT and ROBOT laid over it; each step takes the policy's best allowed action, or with
 probability EPS a uniformly random allowed one. With EPS = 0 the trials are ``tsd eval``'s,
 trial for trial (tests/test_transport.py checks that replay). The model defaults to the one
-``tsd eval --robot ROBOT`` picks (``buildings_tb3_waffle_pi12`` for the Waffle Pi, else
-``buildings12``). docs/results.md cites its figures.
+``tsd eval --robot ROBOT`` picks (``tsd.default_model(robot=ROBOT)``:
+``buildings_tb3_waffle_pi12`` for the Waffle Pi, else ``buildings12``). docs/results.md cites its figures.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ def main() -> None:
     a = ap.parse_args()
     if not 0.0 <= a.eps <= 1.0:
         ap.error(f"EPS must be in [0, 1], got {a.eps}")
-    name = a.model or ("buildings_tb3_waffle_pi12" if a.robot == "tb3_waffle_pi" else "buildings12")
+    name = a.model or tsd.default_model(robot=a.robot)
     policy = tsd.Policy.load(name)
     cfg = json.loads(policy.env_config)
     cfg.pop("object_draw", None)  # the transport pushes the one object given

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import subprocess
+import warnings
 from pathlib import Path
 
 import pytest
@@ -38,6 +39,44 @@ def cli_eval(*args: str) -> dict:
         cwd=ROOT,
     ).stdout
     return json.loads(out)
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        {"robot": "tb3_waffle_pi"},
+        {"robot": "tb3_burger"},
+        {"robot": "tb3_waffle_pi", "sle_size": 6.0},
+        {"robot": "tb3_waffle_pi", "paper": True},
+        {"robot": "tb3_waffle_pi", "models": "paper"},
+        {"sle_size": 8.0},
+        {},
+    ],
+)
+def test_default_model_is_the_one_both_front_ends_pick(args: dict) -> None:
+    """``tsd.default_model`` names the model ``tsd eval`` and ``tsd.evaluate`` load without one."""
+    name = tsd.default_model(**args)
+    flags = []
+    for key, flag in [("robot", "--robot"), ("sle_size", "--sle-size"), ("models", "--models")]:
+        if key in args:
+            flags += [flag, str(args[key])]
+    if args.get("paper"):
+        flags.append("--paper")
+    cli = cli_eval("--map", "corridor", "--trials", "1", *flags)
+    assert cli["model"] == f"<built-in>/{name}.safetensors", (args, name, cli["model"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a robot that is not the model's own is warned about
+        py = tsd.evaluate(map="corridor", trials=1, **args)
+    assert py["model"] == cli["model"], (args, py["model"])
+
+
+def test_default_model_refuses_bad_values() -> None:
+    with pytest.raises(tsd.ConfigError, match="sle_size"):
+        tsd.default_model(sle_size=float("nan"))
+    with pytest.raises(tsd.ConfigError, match="unknown model family"):
+        tsd.default_model(models="nope")
+    with pytest.raises(tsd.TsdError, match="nope"):
+        tsd.default_model(robot="nope")
 
 
 @pytest.mark.parametrize(("floor", "pair"), COMBOS)

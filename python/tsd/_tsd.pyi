@@ -358,6 +358,15 @@ def soup(models: Sequence[Policy | _Path], path: _Path) -> Policy:
 def builtin_models() -> list[str]:
     """The names of the models built into the extension (``models/`` at build time)."""
 
+def default_model(
+    sle_size: float | None = None,
+    robot: str | None = None,
+    models: str | None = None,
+    paper: bool = False,
+) -> str:
+    """The shipped model ``evaluate`` and ``tsd eval`` use when none is given (e.g.
+    ``buildings12``, ``buildings_tb3_waffle_pi12`` for the Waffle Pi at 12 m)."""
+
 def evaluate(
     map: _MapArg,
     model: Policy | _Path | None = None,

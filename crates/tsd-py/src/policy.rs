@@ -116,6 +116,33 @@ pub fn builtin_models() -> Vec<&'static str> {
     tsd_dqn::resolve::built_in_names()
 }
 
+/// The name of the shipped model `tsd.evaluate` and `tsd eval` use when no model is given:
+/// the family's model for the SLE side `sle_size` (default 12) and the robot `robot` (a
+/// built-in profile's name or a profile file; default `paper`), e.g. `buildings12`, or
+/// `buildings_tb3_waffle_pi12` for the Waffle Pi at 12 m; `models` picks the family
+/// (`buildings`, the default, `paper` or `any`); `paper=True` is the paper's pipeline (its
+/// `sle<L>` models). One rule for every front end (`tsd_sim::cell::CellArgs::default_model`).
+#[pyfunction]
+#[pyo3(signature = (sle_size = None, robot = None, models = None, paper = false))]
+pub fn default_model(
+    sle_size: Option<f64>,
+    robot: Option<String>,
+    models: Option<String>,
+    paper: bool,
+) -> PyResult<String> {
+    let cell_args = CellArgs {
+        sle_size: match sle_size {
+            Some(s) => Some(crate::plan::sle_side_arg("sle_size", s)? as f32),
+            None => None,
+        },
+        paper,
+        models,
+        robot,
+        ..CellArgs::default()
+    };
+    cell_args.default_model().map_err(sim_err)
+}
+
 /// A policy from a model argument: a `Policy`, a name or a path.
 #[derive(FromPyObject)]
 pub enum ModelArg {
