@@ -25,6 +25,13 @@
 //!   `stall_steps`), leaves the corridor between two sub-goals by more than `off_course_m`,
 //!   or spends a sub-goal's budget, the task is planned again from where the box is (with a
 //!   [`Replanner`]), at most `max_replans` times and within the first plan's total budget;
+//!   and when the box has made no progress for `burst_after_steps` (60), the runner takes
+//!   `burst_steps` (15) actions of its own, each drawn uniformly from the allowed ones: a
+//!   greedy policy that holds the box in a dead end (pressed into a corner, or circling it)
+//!   repeats itself, and a burst moves it out. During a burst
+//!   [`Transport::allowed_actions`] allows only the drawn action, so every caller that honours
+//!   the mask takes it; the draws are seeded by the transport's start, so a trial replays
+//!   exactly;
 //! - **safety**: actions that would bring the robot within `safety_margin_m` of a wall within
 //!   the next control period (predicted from its pose and the command) are masked, and the
 //!   policy picks its best remaining action ([`Policy::act_masked`]); turning in place is never
@@ -85,6 +92,14 @@ pub struct RunnerConfig {
     /// Mask actions that would bring the robot this close to a wall (`None`: no masking; the
     /// robot's own collision margin is added).
     pub safety_margin_m: Option<f32>,
+    /// Recovery: after this many steps without `stall_progress_m` of progress toward the
+    /// current sub-goal (counted as for `stall_steps`; again at every multiple), the runner takes
+    /// `burst_steps` actions of its own, each drawn uniformly from the allowed ones, before
+    /// the policy drives again (0: never). A greedy policy that holds the box in a dead end
+    /// repeats itself; the burst moves the robot and the box out of it.
+    pub burst_after_steps: u32,
+    /// Recovery: the length of one burst of random allowed actions, steps (0: no bursts).
+    pub burst_steps: u32,
 }
 
 impl Default for RunnerConfig {
@@ -101,6 +116,8 @@ impl Default for RunnerConfig {
             off_course_m: 1.0,
             max_replans: 10,
             safety_margin_m: None,
+            burst_after_steps: 0,
+            burst_steps: 0,
         }
     }
 }
@@ -112,12 +129,15 @@ impl RunnerConfig {
     }
 
     /// The runner for building floors: passage entries reached within 0.3 m, recovery by
-    /// re-planning, and actions that would touch a wall masked (3 cm margin).
+    /// re-planning and by bursts of 15 random allowed actions after 60 steps without
+    /// progress, and actions that would touch a wall masked (3 cm margin).
     pub fn buildings() -> Self {
         RunnerConfig {
             entry_radius_m: Some(0.3),
             recovery: true,
             safety_margin_m: Some(0.03),
+            burst_after_steps: 60,
+            burst_steps: 15,
             ..RunnerConfig::default()
         }
     }
@@ -230,6 +250,8 @@ pub struct TransportOutcome {
     pub replans: u32,
     /// Steps at which at least one action was masked (safety).
     pub masked_steps: u64,
+    /// Bursts of random allowed actions taken (recovery, `burst_after_steps`).
+    pub bursts: u32,
     /// The box's centre at the start, every `trajectory_every` steps and at the end.
     pub box_trajectory: Vec<Vec2>,
 }
@@ -359,6 +381,12 @@ pub struct Transport {
     masked_steps: u64,
     stall_best: f32,
     stall_since: u32,
+    /// Steps of the current burst still to take (0: the policy drives).
+    burst_left: u32,
+    /// This step's draw of the burst (`Some` during a burst): which allowed action it takes.
+    burst_draw: Option<u64>,
+    bursts: u32,
+    rng: rand_chacha::ChaCha8Rng,
     allowed: Vec<bool>,
     plan: Option<Plan>,
     /// The walls the safety mask keeps the robot from: the replanner's, else built from the
@@ -431,6 +459,10 @@ impl Transport {
             masked_steps: 0,
             stall_best: f32::INFINITY,
             stall_since: 0,
+            burst_left: 0,
+            burst_draw: None,
+            bursts: 0,
+            rng: burst_rng(&start),
             allowed: vec![true; env.config().actions.len()],
             plan: None,
             walls: None,
@@ -516,6 +548,9 @@ impl Transport {
     fn reset_stall(&mut self, env: &PushEnv) {
         self.stall_best = env.info().d_og_m;
         self.stall_since = 0;
+        // Progress (a sub-goal reached, a new plan) ends a burst: the policy drives again.
+        self.burst_left = 0;
+        self.burst_draw = None;
     }
 
     /// The actions allowed now (all, unless `safety_margin_m` is set): an action is masked when
@@ -567,7 +602,55 @@ impl Transport {
         if !self.allowed.iter().any(|x| *x) {
             self.allowed.fill(true);
         }
+        self.apply_burst();
         &self.allowed
+    }
+
+    /// Whether this transport takes bursts of random actions (recovery with `burst_steps` and
+    /// `burst_after_steps` set): its callers must then pick from [`Transport::allowed_actions`].
+    pub fn bursts_enabled(&self) -> bool {
+        self.cfg.recovery && self.cfg.burst_steps > 0 && self.cfg.burst_after_steps > 0
+    }
+
+    /// Whether this step's action is the runner's (a burst), not the policy's.
+    pub fn in_burst(&self) -> bool {
+        self.burst_draw.is_some()
+    }
+
+    /// During a burst, keep only the drawn one of the allowed actions.
+    fn apply_burst(&mut self) {
+        let Some(draw) = self.burst_draw else {
+            return;
+        };
+        let n = self.allowed.iter().filter(|x| **x).count() as u64;
+        let pick = (draw % n.max(1)) as usize;
+        let mut seen = 0;
+        for x in self.allowed.iter_mut() {
+            if *x {
+                *x = seen == pick;
+                seen += 1;
+            }
+        }
+    }
+
+    /// Start or continue a burst after this step: draw the next step's action.
+    fn update_burst(&mut self) {
+        use rand::Rng;
+        if self.burst_left == 0
+            && self.cfg.burst_steps > 0
+            && self.cfg.burst_after_steps > 0
+            && self.stall_since > 0
+            && self.stall_since.is_multiple_of(self.cfg.burst_after_steps)
+        {
+            self.burst_left = self.cfg.burst_steps;
+            self.bursts += 1;
+        }
+        if self.burst_left > 0 {
+            self.burst_left -= 1;
+            self.burst_draw = Some(self.rng.random());
+        } else {
+            self.burst_draw = None;
+        }
     }
 
     /// Take one step with `action`. Errors: a transport that has ended, an action outside the
@@ -640,14 +723,17 @@ impl Transport {
             env.set_goal(self.subgoals[self.k])?;
         }
         let budget_spent = self.budget_used >= self.cfg.budget_per_subgoal;
-        if self.cfg.recovery && self.replanner.is_some() {
+        if self.cfg.recovery {
             let d = env.info().d_og_m;
             if d < self.stall_best - self.cfg.stall_progress_m {
                 self.stall_best = d;
                 self.stall_since = 0;
+                self.burst_left = 0;
             } else {
                 self.stall_since += 1;
             }
+        }
+        if self.cfg.recovery && self.replanner.is_some() {
             let stalled = self.stall_since >= self.cfg.stall_steps;
             let off = self.off_course(env.info().box_pos) > self.cfg.off_course_m;
             if self.steps >= self.total_budget {
@@ -671,6 +757,9 @@ impl Transport {
             }
         } else if budget_spent {
             return Ok(self.end(out, Some(FailureCause::Budget)));
+        }
+        if self.cfg.recovery {
+            self.update_burst();
         }
         out.info = env.info();
         Ok(out)
@@ -757,6 +846,7 @@ impl Transport {
             n_subgoals: self.subgoals.len(),
             replans: self.replans,
             masked_steps: self.masked_steps,
+            bursts: self.bursts,
             box_trajectory: trajectory,
         }
     }
@@ -781,6 +871,24 @@ fn step_reward(cfg: &crate::EnvConfig, before: &StepInfo, r: &StepResult, reache
     } else {
         r.reward
     }
+}
+
+/// The random stream of a transport's bursts, seeded by its start (the robot's and the box's
+/// poses): the same start, the same bursts (a trial replays exactly in every front end).
+fn burst_rng(start: &StepInfo) -> rand_chacha::ChaCha8Rng {
+    use rand::SeedableRng;
+    let mut seed = 0x7473_645f_6275_7273_u64; // "tsd_burs"
+    for v in [
+        start.robot_pos.x,
+        start.robot_pos.y,
+        start.robot_heading_rad,
+        start.box_pos.x,
+        start.box_pos.y,
+        start.box_yaw_rad,
+    ] {
+        seed = (seed ^ u64::from(v.to_bits())).wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    rand_chacha::ChaCha8Rng::seed_from_u64(seed)
 }
 
 fn role_list(roles: &[SubgoalRole], n: usize) -> Vec<SubgoalRole> {
@@ -844,7 +952,7 @@ pub fn run_transport_observed(
     }
     observe(env, &t, None);
     while !t.is_done() {
-        let action = if cfg.safety_margin_m.is_some() {
+        let action = if cfg.safety_margin_m.is_some() || t.bursts_enabled() {
             let allowed = t.allowed_actions(env);
             policy.act_masked(env.obs(), allowed)
         } else {

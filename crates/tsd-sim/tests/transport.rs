@@ -154,3 +154,123 @@ fn recovery_plans_again_when_the_box_stalls() {
         out.steps
     );
 }
+
+/// A stalled transport in an 8 m square: the robot at (4, 4) facing +x, the box at (3, 4)
+/// behind it, the goal at (6.5, 6.5). A policy that spins in place never moves the box.
+fn stalled_square() -> (PushEnv, Vec2, Arc<Replanner>) {
+    let map = Map::square(8.0);
+    let mut env = PushEnv::on_map(map.clone(), EnvConfig::default()).unwrap();
+    let goal = Vec2::new(6.5, 6.5);
+    env.set_state(Vec2::new(4.0, 4.0), 0.0, Vec2::new(3.0, 4.0), 0.0, goal)
+        .unwrap();
+    let rp = Arc::new(Replanner::new(&map, &DecompConfig::new(8.0, 4.0), goal).unwrap());
+    (env, goal, rp)
+}
+
+#[test]
+fn a_stall_starts_a_burst_of_random_allowed_actions_that_replays_exactly() {
+    let cfg = RunnerConfig {
+        stall_steps: 1000, // no re-plan: only the bursts act
+        budget_per_subgoal: 400,
+        ..RunnerConfig::buildings()
+    };
+    assert_eq!((cfg.burst_after_steps, cfg.burst_steps), (60, 15));
+    let (mut env, goal, rp) = stalled_square();
+    let mut tr = Transport::new(&mut env, &[goal], &[], &cfg)
+        .unwrap()
+        .with_replanner(rp.clone());
+    assert!(tr.bursts_enabled());
+    let mut taken = Vec::new();
+    let mut burst_steps = Vec::new();
+    let mut step = 0u32;
+    while !tr.is_done() {
+        let allowed = tr.allowed_actions(&env).to_vec();
+        let in_burst = tr.in_burst();
+        // Asking twice in one step gives the same mask (Python asks, then steps).
+        assert_eq!(tr.allowed_actions(&env), &allowed[..]);
+        let a = if in_burst {
+            assert_eq!(
+                allowed.iter().filter(|x| **x).count(),
+                1,
+                "step {step}: a burst allows exactly its drawn action: {allowed:?}"
+            );
+            burst_steps.push(step);
+            allowed.iter().position(|x| *x).unwrap()
+        } else {
+            3 // spin in place: no progress
+        };
+        taken.push(a);
+        tr.step(&mut env, a).unwrap();
+        step += 1;
+    }
+    let out = tr.finish(&mut env);
+    // The first burst is the 15 steps after the 60th without progress (unless it moved the
+    // box 0.1 m closer, which ends the stall).
+    assert!(out.bursts >= 1, "no burst in {} stalled steps", out.steps);
+    assert_eq!(burst_steps.first(), Some(&60), "{burst_steps:?}");
+    assert!(burst_steps.len() <= 15 * out.bursts as usize);
+    let drawn: std::collections::BTreeSet<usize> =
+        burst_steps.iter().map(|s| taken[*s as usize]).collect();
+    assert!(drawn.len() >= 2, "the burst's draws are not random: {drawn:?}");
+
+    // The same start draws the same bursts.
+    let (mut env2, _, _) = stalled_square();
+    let mut tr2 = Transport::new(&mut env2, &[goal], &[], &cfg)
+        .unwrap()
+        .with_replanner(rp);
+    for (i, a) in taken.iter().enumerate() {
+        let allowed = tr2.allowed_actions(&env2).to_vec();
+        let b = if tr2.in_burst() {
+            allowed.iter().position(|x| *x).unwrap()
+        } else {
+            3
+        };
+        assert_eq!(b, *a, "step {i}: the replay took another action");
+        tr2.step(&mut env2, b).unwrap();
+    }
+    assert_eq!(tr2.finish(&mut env2), out);
+}
+
+#[test]
+fn bursts_are_off_in_the_paper_runner_and_with_zero_fields() {
+    for cfg in [
+        RunnerConfig::paper(),
+        RunnerConfig {
+            burst_steps: 0,
+            ..RunnerConfig::buildings()
+        },
+        RunnerConfig {
+            burst_after_steps: 0,
+            ..RunnerConfig::buildings()
+        },
+        RunnerConfig {
+            recovery: false,
+            ..RunnerConfig::buildings()
+        },
+    ] {
+        let cfg = RunnerConfig {
+            stall_steps: 1000,
+            budget_per_subgoal: 200,
+            ..cfg
+        };
+        let (mut env, goal, rp) = stalled_square();
+        let out =
+            run_transport_with(&mut env, &[goal], &[], Some(rp), &mut Constant(3), &cfg).unwrap();
+        assert_eq!(out.bursts, 0, "{cfg:?}");
+        assert!(
+            out.robot_travel_m < 0.05,
+            "a spinning robot moved {} m without bursts: {cfg:?}",
+            out.robot_travel_m
+        );
+    }
+    // With them, run_transport takes the runner's actions during a burst: the robot moves.
+    let cfg = RunnerConfig {
+        stall_steps: 1000,
+        budget_per_subgoal: 200,
+        ..RunnerConfig::buildings()
+    };
+    let (mut env, goal, rp) = stalled_square();
+    let out = run_transport_with(&mut env, &[goal], &[], Some(rp), &mut Constant(3), &cfg).unwrap();
+    assert!(out.bursts >= 1);
+    assert!(out.robot_travel_m > 0.05, "{out:?}");
+}
