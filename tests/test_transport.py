@@ -5,6 +5,7 @@ Algorithm 5; episodes end on success or collision (terminated) or the per-sub-go
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +17,7 @@ from conftest import shipped_model
 from tsd.env import best_allowed_action
 
 FLOORS = Path(__file__).resolve().parent.parent / "maps" / "buildings"
+OFFICE = FLOORS.parent / "floors" / "office_corridor.yaml"
 
 #: ``tsd.evaluate(runner="buildings")`` cells replayed through Transport-v0: a floor where
 #: every trial re-plans (a 60-step budget per sub-goal; two of the eight fail), and two trials
@@ -25,6 +27,8 @@ REPLAYED_CELLS = [
     ("floor door_turn", dict(map=str(FLOORS / "door_turn.yaml"), subgoal_budget=60), 0, 8),
     ("tie door_turn", dict(map=str(FLOORS / "door_turn.yaml")), 4, 1),
     ("tie switchback", dict(map=str(FLOORS / "switchback.yaml")), 17, 1),
+    # The 0.55 m box stalls in the office corridor: recovery bursts in every trial.
+    ("burst office_corridor", dict(map=str(OFFICE), object="box:0.55"), 0, 3),
 ]
 
 
@@ -261,17 +265,25 @@ def test_the_buildings_evaluation_replays_through_transport_v0_trial_by_trial(
     shipped_model("buildings12")
     policy = tsd.Policy.load("buildings12")
     kw = dict(sle_size=12.0, max_subgoal_distance=4.0, **cell)
-    report = tsd.evaluate(
-        model=policy, trials=trials, seed=seed, keep_trials=True, runner="buildings", **kw
-    )
+    with warnings.catch_warnings():
+        # Another object than the model's is warned about (and meant here).
+        warnings.simplefilter("ignore" if "object" in cell else "error", UserWarning)
+        report = tsd.evaluate(
+            model=policy, trials=trials, seed=seed, keep_trials=True, runner="buildings", **kw
+        )
+        env = tsd.TransportEnv(runner="buildings", **kw)
     if name.startswith("floor"):
         replanned = sum(t["replans"] > 0 for t in report["trial_results"])
         assert replanned == trials, f"{name}: {replanned} of {trials} trials re-planned"
-    env = tsd.TransportEnv(runner="buildings", **kw)
+    if name.startswith("burst"):
+        bursty = sum(t["bursts"] > 0 for t in report["trial_results"])
+        assert bursty == trials, f"{name}: {bursty} of {trials} trials took a burst"
     for trial in report["trial_results"]:
         steps, info, _ = _greedy_episode(env, policy, trial["seed"], masked=True)
         assert steps == trial["steps"], f"trial {trial['seed']}: {steps} vs {trial['steps']}"
         assert info["is_success"] == trial["success"], f"trial {trial['seed']}"
         assert info["replans"] == trial["replans"], f"trial {trial['seed']}: replans differ"
+        assert info["bursts"] == trial["bursts"], f"trial {trial['seed']}: bursts differ"
+        assert info["in_burst"] in (True, False)
         reached = info["subgoal_index"] + int(info["is_success"])
         assert reached == trial["subgoals_reached"], f"trial {trial['seed']} sub-goals differ"

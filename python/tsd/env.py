@@ -462,9 +462,10 @@ class TransportEnv(gym.Env[ObsType, ActType]):
     the current sub-goal (the buildings runner first re-plans, within the plan's total budget).
     ``info``, from ``reset`` and ``step`` alike, has the keys of ``tsd/PushBox-v0`` plus
     ``subgoal_index``, ``num_subgoals``, ``subgoal`` (the current one), ``replans`` (plans made
-    after the first, this episode), ``replanned`` (during this step) and ``plan`` (the
-    :class:`tsd.Plan`, or None without decomposition). ``json.dumps(tsd.jsonable(info))``
-    serialises it (the positions are float32 arrays).
+    after the first, this episode), ``replanned`` (during this step), ``bursts`` (recovery
+    bursts started, this episode), ``in_burst`` (the next step's action is the runner's: see
+    ``runner``) and ``plan`` (the :class:`tsd.Plan`, or None without decomposition).
+    ``json.dumps(tsd.jsonable(info))`` serialises it (the positions are float32 arrays).
 
     Every ``reset`` starts from the plan made at construction: a re-plan lasts until the end of
     its episode, and ``reset(seed=s)`` gives the same episode whatever ran before.
@@ -487,8 +488,12 @@ class TransportEnv(gym.Env[ObsType, ActType]):
     - ``subgoal_radius``, ``subgoal_budget``: ε_s and the step budget per sub-goal.
     - ``runner``: ``"paper"`` (Algorithm 5, the default) or ``"buildings"`` (doorway entries
       within 0.3 m, re-planning from the box when it stalls with the plan's own L, d_max and
-      clearance, and actions that would touch a wall replaced by the first allowed one, with
-      or without decomposition; ``native.transport_allowed_actions()`` lists them, and
+      clearance, after 60 steps without progress a burst of 15 actions the runner draws
+      (uniformly among the allowed ones, seeded by the episode's start; during a burst
+      ``info["in_burst"]`` is True, the one allowed action is the drawn one and any other
+      action given is replaced by it), and actions that would touch a wall replaced by the
+      first allowed one, with or without decomposition;
+      ``native.transport_allowed_actions()`` lists them, and
       :func:`tsd.env.best_allowed_action` picks a policy's best of them as ``tsd.evaluate``
       does). Both are the native runner, ``tsd_sim::Transport``.
     - ``n_rays``, ``lidar_noise_std``, ``config``: the native configuration, as in PushBox.

@@ -141,6 +141,7 @@ impl PyController {
         d.set_item("subgoal_index", cmd.subgoal_index)?;
         d.set_item("replanned", cmd.replanned)?;
         d.set_item("replans", cmd.replans)?;
+        d.set_item("burst", cmd.burst)?;
         d.set_item("steps", cmd.steps)?;
         d.set_item("outcome", cmd.outcome)?;
         Ok(d)

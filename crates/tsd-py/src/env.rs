@@ -328,6 +328,8 @@ impl PyPushEnv {
         d.set_item("subgoal", point_array(py, t.subgoals()[k]))?;
         d.set_item("replans", t.replans())?;
         d.set_item("replanned", self.replanned)?;
+        d.set_item("bursts", t.bursts())?;
+        d.set_item("in_burst", t.in_burst())?;
         Ok(d)
     }
 }

@@ -48,6 +48,9 @@ pub struct Command {
     pub replanned: bool,
     /// Plans made during the transport, beyond the first.
     pub replans: u32,
+    /// The action is the runner's, not the policy's: a recovery burst of random allowed
+    /// actions after a stall (`RunnerConfig::burst_after_steps`).
+    pub burst: bool,
     /// Control periods so far.
     pub steps: u64,
     /// `None` while running; `Some("success")` or `Some("failed: <reason>")` at the end.
@@ -185,6 +188,7 @@ impl<P: Policy> Controller<P> {
             .as_mut()
             .expect("the transport was started above");
         let allowed = t.allowed_actions(&self.env).to_vec();
+        let burst = t.in_burst();
         let action = self.policy.act_masked(self.env.obs(), &allowed);
         let &(v, omega) = self
             .env
@@ -202,6 +206,7 @@ impl<P: Policy> Controller<P> {
             subgoal_index: t.subgoal_index(),
             replanned,
             replans: t.replans(),
+            burst,
             steps: t.steps(),
             outcome: None,
         })
@@ -219,6 +224,7 @@ impl<P: Policy> Controller<P> {
             subgoal_index: k,
             replanned,
             replans,
+            burst: false,
             steps,
             outcome: self.outcome.clone(),
         }

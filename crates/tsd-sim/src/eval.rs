@@ -120,6 +120,9 @@ pub struct TrialResult {
     /// Plans made after the first (the buildings runner's recovery).
     #[serde(default)]
     pub replans: u32,
+    /// Recovery bursts of random allowed actions taken (the buildings runner's).
+    #[serde(default)]
+    pub bursts: u32,
     /// The box's centre along the way (empty unless trajectories are kept).
     #[serde(skip)]
     pub trajectory: Vec<Vec2>,
@@ -239,6 +242,7 @@ where
                     robot_travel_m: out.robot_travel_m,
                     subgoals_reached: out.subgoals_reached,
                     replans: out.replans,
+                    bursts: out.bursts,
                     trajectory: if cfg.keep_trajectories {
                         out.box_trajectory
                     } else {

@@ -518,6 +518,11 @@ impl Transport {
         self.replans
     }
 
+    /// Bursts of random allowed actions started so far (recovery, `burst_after_steps`).
+    pub fn bursts(&self) -> u32 {
+        self.bursts
+    }
+
     /// Steps taken.
     pub fn steps(&self) -> u64 {
         self.steps
