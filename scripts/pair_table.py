@@ -10,7 +10,9 @@ conditions") are made by this script; rerun it to check them:
     python3 scripts/pair_table.py conditions --trials 200 --out docs/sensing_matrix.json
 
 Each cell is one `tsd eval --map FLOOR --object OBJ --robot ROBOT [--perturb P] --trials N --json`
-at the defaults (L = 12 m, d_max = 4 m, the buildings runner) with the model `tsd eval` picks
+at the defaults (L = 12 m, d_max = 4 m, the buildings runner; `--runner-config FILE` lays a
+runner file over it, e.g. examples/runner_no_bursts.toml for the tables measured before the
+recovery bursts) with the model `tsd eval` picks
 (the shipped `buildings12`, or a robot's own `buildings_<robot>12` where one is shipped), or
 the family `--models` names (`--models any`: the
 `any_<robot>12` models in `$TSD_MODELS_DIR`, not shipped), or `--model M` (a
@@ -70,9 +72,18 @@ def key(cell: dict) -> str:
     return "|".join([cell["floor"], cell["object"], cell["robot"], cell["perturb"]])
 
 
-def run_cell(tsd: str, cell: dict, trials: int, models: str | None, model: str | None) -> dict:
+def run_cell(
+    tsd: str,
+    cell: dict,
+    trials: int,
+    models: str | None,
+    model: str | None,
+    runner_config: str | None = None,
+) -> dict:
     cmd = [tsd, "eval", "--map", cell["floor"], "--trials", str(trials), "--json", "--no-picture"]
     cmd += ["--object", cell["object"], "--robot", cell["robot"]]
+    if runner_config:
+        cmd += ["--runner-config", runner_config]
     if model:
         cmd += ["--model", model.replace("{robot}", cell["robot"])]
     elif models:
@@ -181,6 +192,10 @@ def main() -> int:
     ap.add_argument("--fresh", action="store_true", help="ignore the results already in --out")
     ap.add_argument("--models", help="the shipped family tsd eval picks from (any, buildings)")
     ap.add_argument("--model", help="a model path or name for every cell ({robot} replaced)")
+    ap.add_argument(
+        "--runner-config",
+        help="tsd eval's --runner-config for every cell (e.g. examples/runner_no_bursts.toml)",
+    )
     args = ap.parse_args()
 
     doc = {"cpu": cpu_name(), "mode": args.mode, "results": []}
@@ -189,15 +204,27 @@ def main() -> int:
     if args.mode == "table":
         print(table(doc["results"], doc["mode"]))
         return 0
+    if doc["results"] and doc.get("runner_config") != args.runner_config:
+        print(
+            f"{args.out} was made with --runner-config {doc.get('runner_config')}, not "
+            f"{args.runner_config}: give another --out or --fresh",
+            file=sys.stderr,
+        )
+        return 2
     doc["mode"] = args.mode
     doc["models"] = args.model or args.models or "tsd eval's default for the robot"
+    if args.runner_config:
+        doc["runner_config"] = args.runner_config
     done = {key(r) for r in doc["results"] if r.get("trials") == args.trials}
     todo = [c for c in cells_for(args.mode, args) if key(c) not in done]
     lock = threading.Lock()
     print(f"{len(todo)} cells to run ({len(done)} done), {args.jobs} at a time", file=sys.stderr)
     with cf.ThreadPoolExecutor(max_workers=args.jobs) as pool:
         futs = [
-            pool.submit(run_cell, args.tsd, c, args.trials, args.models, args.model) for c in todo
+            pool.submit(
+                run_cell, args.tsd, c, args.trials, args.models, args.model, args.runner_config
+            )
+            for c in todo
         ]
         for fut in cf.as_completed(futs):
             r = fut.result()

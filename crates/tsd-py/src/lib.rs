@@ -28,7 +28,9 @@ mod _tsd {
     #[pymodule_export]
     use crate::plan::{decompose, default_max_subgoal_distance, PyPlan};
     #[pymodule_export]
-    use crate::policy::{builtin_models, default_model, evaluate, export_onnx, robots, soup, PyPolicy};
+    use crate::policy::{
+        builtin_models, default_model, evaluate, export_onnx, robots, soup, PyPolicy,
+    };
     #[pymodule_export]
     use crate::train::{train, train_config};
     #[pymodule_export]

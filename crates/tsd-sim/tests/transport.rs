@@ -211,7 +211,10 @@ fn a_stall_starts_a_burst_of_random_allowed_actions_that_replays_exactly() {
     assert!(burst_steps.len() <= 15 * out.bursts as usize);
     let drawn: std::collections::BTreeSet<usize> =
         burst_steps.iter().map(|s| taken[*s as usize]).collect();
-    assert!(drawn.len() >= 2, "the burst's draws are not random: {drawn:?}");
+    assert!(
+        drawn.len() >= 2,
+        "the burst's draws are not random: {drawn:?}"
+    );
 
     // The same start draws the same bursts.
     let (mut env2, _, _) = stalled_square();

@@ -232,6 +232,7 @@ class PushCore:
             "state": self.state,
             "subgoal_index": last.get("subgoal_index", 0),
             "replans": last.get("replans", 0),
+            "burst": last.get("burst", False),
             "steps": last.get("steps", 0),
         }
         if self.outcome is not None:

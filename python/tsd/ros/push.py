@@ -7,7 +7,8 @@ It subscribes to ``/scan`` (sensor_msgs/LaserScan), ``/odom`` (nav_msgs/Odometry
 ``/cmd_vel`` (geometry_msgs/Twist, or TwistStamped with ``_twist_stamped:=true``), the plan
 ``/tsd/plan`` (nav_msgs/Path, latched, for RViz), its sub-goals ``/tsd/subgoals``
 (visualization_msgs/MarkerArray) and ``/tsd/status`` (std_msgs/String, JSON: ``state``,
-``subgoal_index``, ``replans``, ``steps``, and at the end ``outcome``: ``"success"`` or
+``subgoal_index``, ``replans``, ``burst`` (the command is a recovery burst's random allowed
+action, not the policy's), ``steps``, and at the end ``outcome``: ``"success"`` or
 ``"failed: <reason>"``).
 
 It plans once, from the box's start (the latched ``/tsd/start`` a simulated robot publishes,
