@@ -99,6 +99,7 @@ def run_cell(
             success_rate=r["success_rate"],
             mean_steps=r["mean_steps"],
             wall_time_s=r["wall_time_s"],
+            failures=r.get("failures"),
             warning=r.get("warning"),
             model=r.get("model"),
         )

@@ -26,7 +26,8 @@
 //!   or spends a sub-goal's budget, the task is planned again from where the box is (with a
 //!   [`Replanner`]), at most `max_replans` times and within the first plan's total budget;
 //!   and when the box has made no progress for `burst_after_steps` (60), the runner takes
-//!   `burst_steps` (15) actions of its own, each drawn uniformly from the allowed ones: a
+//!   `burst_steps` (15) actions of its own, each drawn uniformly from the allowed ones (a turn
+//!   in place only where the footprint's circumscribed circle keeps the safety margin): a
 //!   greedy policy that holds the box in a dead end (pressed into a corner, or circling it)
 //!   repeats itself, and a burst moves it out. During a burst
 //!   [`Transport::allowed_actions`] allows only the drawn action, so every caller that honours
@@ -565,6 +566,7 @@ impl Transport {
     pub fn allowed_actions(&mut self, env: &PushEnv) -> &[bool] {
         self.allowed.fill(true);
         let Some(margin) = self.cfg.safety_margin_m else {
+            self.apply_burst(env, true);
             return &self.allowed;
         };
         if self.replanner.is_none() && self.walls.is_none() {
@@ -581,6 +583,9 @@ impl Transport {
         let (p, th) = env.world().robot_pose();
         let dt = cfg.control_period_s;
         let now = walls.distance(p);
+        // A turn in place sweeps the footprint's circumscribed circle: a burst draws it only
+        // where that circle keeps the margin (the policy's own turns are never masked).
+        let turn_clear = walls.clear_of(p, r);
         for (a, &(v, w)) in cfg.actions.iter().enumerate() {
             if v == 0.0 {
                 continue;
@@ -607,7 +612,7 @@ impl Transport {
         if !self.allowed.iter().any(|x| *x) {
             self.allowed.fill(true);
         }
-        self.apply_burst();
+        self.apply_burst(env, turn_clear);
         &self.allowed
     }
 
@@ -617,23 +622,38 @@ impl Transport {
         self.cfg.recovery && self.cfg.burst_steps > 0 && self.cfg.burst_after_steps > 0
     }
 
-    /// Whether this step's action is the runner's (a burst), not the policy's.
+    /// Whether a burst is in progress: this step's action is the runner's, not the policy's
+    /// (unless no allowed action is safe to draw, a turn in place too close to a wall: then
+    /// [`Transport::allowed_actions`] is the safety mask alone and the policy picks).
     pub fn in_burst(&self) -> bool {
         self.burst_draw.is_some()
     }
 
-    /// During a burst, keep only the drawn one of the allowed actions.
-    fn apply_burst(&mut self) {
+    /// During a burst, keep only the drawn one of the allowed actions (turns in place among
+    /// them only when `turn_clear`); with none to draw from, the policy picks this step.
+    fn apply_burst(&mut self, env: &PushEnv, turn_clear: bool) {
         let Some(draw) = self.burst_draw else {
             return;
         };
-        let n = self.allowed.iter().filter(|x| **x).count() as u64;
-        let pick = (draw % n.max(1)) as usize;
+        let actions = &env.config().actions;
+        let drawable = |a: usize, allowed: bool| allowed && (turn_clear || actions[a].0 != 0.0);
+        let n = self
+            .allowed
+            .iter()
+            .enumerate()
+            .filter(|(a, x)| drawable(*a, **x))
+            .count() as u64;
+        if n == 0 {
+            return;
+        }
+        let pick = draw % n;
         let mut seen = 0;
-        for x in self.allowed.iter_mut() {
-            if *x {
+        for (a, x) in self.allowed.iter_mut().enumerate() {
+            if drawable(a, *x) {
                 *x = seen == pick;
                 seen += 1;
+            } else {
+                *x = false;
             }
         }
     }

@@ -155,8 +155,8 @@ fn recovery_plans_again_when_the_box_stalls() {
     );
 }
 
-/// A stalled transport in an 8 m square: the robot at (4, 4) facing +x, the box at (3, 4)
-/// behind it, the goal at (6.5, 6.5). A policy that spins in place never moves the box.
+/// A stalled transport in an 8 m square: the box at (4, 4), the robot at (3, 4) facing +x,
+/// the goal at (6.5, 6.5). A policy that spins in place never moves the box.
 fn stalled_square() -> (PushEnv, Vec2, Arc<Replanner>) {
     let map = Map::square(8.0);
     let mut env = PushEnv::on_map(map.clone(), EnvConfig::default()).unwrap();
@@ -276,4 +276,60 @@ fn bursts_are_off_in_the_paper_runner_and_with_zero_fields() {
     let out = run_transport_with(&mut env, &[goal], &[], Some(rp), &mut Constant(3), &cfg).unwrap();
     assert!(out.bursts >= 1);
     assert!(out.robot_travel_m > 0.05, "{out:?}");
+}
+
+#[test]
+fn a_burst_turns_a_rectangular_robot_in_place_only_where_its_corners_clear_the_walls() {
+    // The Waffle Pi (281 x 306 mm, circumradius 0.207 m) stalled 0.24 m from the square's
+    // bottom wall: its corners would sweep within the runner's margin there (0.207 + 0.01 +
+    // 0.03 m), so a burst must not draw a turn in place until it has moved away.
+    let pair = tsd_sim::Pair::resolve(Some("box:0.4"), Some("tb3_waffle_pi"), None).unwrap();
+    let mut cfg = EnvConfig::default();
+    pair.apply_env(&mut cfg);
+    let r = cfg.physics.robot_footprint.circumradius() + cfg.physics.collision_margin_m + 0.03;
+    let map = Map::square(8.0);
+    let mut env = PushEnv::on_map(map.clone(), cfg).unwrap();
+    let goal = Vec2::new(6.5, 6.5);
+    env.set_state(Vec2::new(2.0, 4.0), 0.0, Vec2::new(4.0, 0.24), 0.0, goal)
+        .unwrap();
+    let rp = Arc::new(Replanner::new(&map, &DecompConfig::new(8.0, 4.0), goal).unwrap());
+    let run = RunnerConfig {
+        stall_steps: 1000,
+        budget_per_subgoal: 600,
+        ..RunnerConfig::buildings()
+    };
+    let mut tr = Transport::new(&mut env, &[goal], &[], &run)
+        .unwrap()
+        .with_replanner(rp);
+    let (mut near_wall_bursts, mut far_turns) = (0, 0);
+    while !tr.is_done() {
+        let allowed = tr.allowed_actions(&env).to_vec();
+        // A burst allows its one drawn action; with none safe to draw, the mask alone.
+        let drawn = tr.in_burst() && allowed.iter().filter(|x| **x).count() == 1;
+        let a = if drawn {
+            let a = allowed.iter().position(|x| *x).unwrap();
+            let (p, _) = env.world().robot_pose();
+            let gap = p.x.min(p.y).min(8.0 - p.x).min(8.0 - p.y);
+            let turn = env.config().actions[a].0 == 0.0;
+            if gap < r {
+                near_wall_bursts += 1;
+                assert!(
+                    !turn,
+                    "a burst turned in place {gap:.3} m from the wall (< {r:.3})"
+                );
+            } else if turn {
+                far_turns += 1;
+            }
+            a
+        } else {
+            3
+        };
+        let s = tr.step(&mut env, a).unwrap();
+        assert_ne!(s.failure, Some(FailureCause::Collision), "{s:?}");
+    }
+    assert!(near_wall_bursts > 0, "no burst step near the wall");
+    assert!(
+        far_turns > 0,
+        "away from the walls a burst turns in place too"
+    );
 }
