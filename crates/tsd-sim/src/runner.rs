@@ -27,7 +27,7 @@
 //!   [`Replanner`]), at most `max_replans` times and within the first plan's total budget;
 //!   and when the box has made no progress for `burst_after_steps` (60), the runner takes
 //!   `burst_steps` (15) actions of its own, each drawn uniformly from the allowed ones (a turn
-//!   in place only where the footprint's circumscribed circle keeps the safety margin): a
+//!   in place only where the footprint, turned, keeps 1 cm beyond the collision margin): a
 //!   greedy policy that holds the box in a dead end (pressed into a corner, or circling it)
 //!   repeats itself, and a burst moves it out. During a burst
 //!   [`Transport::allowed_actions`] allows only the drawn action, so every caller that honours
@@ -49,6 +49,10 @@ use crate::{EndReason, Policy, PushEnv, Result, SimError, StepInfo, StepResult, 
 /// sub-goals at this budget already runs for minutes; 2^32 - 1 ran for hours and could not be
 /// interrupted from Python).
 pub const MAX_BUDGET_PER_SUBGOAL: u32 = 100_000;
+
+/// The clearance a recovery burst keeps beyond the collision margin when it draws a turn in
+/// place, m ([`Transport::allowed_actions`]).
+pub const BURST_TURN_MARGIN_M: f32 = 0.01;
 
 /// The most re-plans of one transport [`RunnerConfig::max_replans`] takes.
 pub const MAX_REPLANS: u32 = 1000;
@@ -566,7 +570,8 @@ impl Transport {
     pub fn allowed_actions(&mut self, env: &PushEnv) -> &[bool] {
         self.allowed.fill(true);
         let Some(margin) = self.cfg.safety_margin_m else {
-            self.apply_burst(env, true);
+            let all = vec![true; self.allowed.len()];
+            self.apply_burst(&all);
             return &self.allowed;
         };
         if self.replanner.is_none() && self.walls.is_none() {
@@ -583,9 +588,23 @@ impl Transport {
         let (p, th) = env.world().robot_pose();
         let dt = cfg.control_period_s;
         let now = walls.distance(p);
-        // A turn in place sweeps the footprint's circumscribed circle: a burst draws it only
-        // where that circle keeps the margin (the policy's own turns are never masked).
-        let turn_clear = walls.clear_of(p, r);
+        // A burst draws a turn in place only where the footprint, turned as the action would
+        // turn it (half and all of the period), keeps 1 cm beyond the collision margin or
+        // gains distance (the policy's own turns are never masked): a rectangle's corners
+        // swing out.
+        let world = env.world();
+        let gap_now = world.robot_wall_gap();
+        let turn_ok: Vec<bool> = cfg
+            .actions
+            .iter()
+            .map(|&(v, w)| {
+                v != 0.0
+                    || [0.5 * dt, dt].iter().all(|t| {
+                        let g = world.robot_wall_gap_at_heading(th + w * t);
+                        g >= cfg.physics.collision_margin_m + BURST_TURN_MARGIN_M || g > gap_now
+                    })
+            })
+            .collect();
         for (a, &(v, w)) in cfg.actions.iter().enumerate() {
             if v == 0.0 {
                 continue;
@@ -612,7 +631,7 @@ impl Transport {
         if !self.allowed.iter().any(|x| *x) {
             self.allowed.fill(true);
         }
-        self.apply_burst(env, turn_clear);
+        self.apply_burst(&turn_ok);
         &self.allowed
     }
 
@@ -629,14 +648,14 @@ impl Transport {
         self.burst_draw.is_some()
     }
 
-    /// During a burst, keep only the drawn one of the allowed actions (turns in place among
-    /// them only when `turn_clear`); with none to draw from, the policy picks this step.
-    fn apply_burst(&mut self, env: &PushEnv, turn_clear: bool) {
+    /// During a burst, keep only the drawn one of the allowed actions that are also
+    /// `drawable` (a turn in place whose footprint clears the walls); with none to draw from,
+    /// the policy picks this step.
+    fn apply_burst(&mut self, drawable: &[bool]) {
         let Some(draw) = self.burst_draw else {
             return;
         };
-        let actions = &env.config().actions;
-        let drawable = |a: usize, allowed: bool| allowed && (turn_clear || actions[a].0 != 0.0);
+        let drawable = |a: usize, allowed: bool| allowed && drawable[a];
         let n = self
             .allowed
             .iter()

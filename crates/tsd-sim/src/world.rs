@@ -762,6 +762,16 @@ impl World {
         }
     }
 
+    /// [`World::robot_wall_gap`] with the robot turned in place to `heading_rad` (its centre
+    /// kept): what a turn in place would leave. A disc's gap does not depend on the heading.
+    pub fn robot_wall_gap_at_heading(&self, heading_rad: f32) -> f32 {
+        let (p, _) = self.robot_pose();
+        match &self.robot_shape {
+            None => self.robot_wall_gap(),
+            Some(rect) => self.rect_wall_gap(rect, &Pose::new(p, heading_rad)),
+        }
+    }
+
     /// The signed gap between the rectangle `rect` at `pose` and the walls, m.
     fn rect_wall_gap(&self, rect: &Cuboid, pose: &Pose) -> f32 {
         let walls = self.walls();

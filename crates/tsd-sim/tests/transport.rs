@@ -280,56 +280,68 @@ fn bursts_are_off_in_the_paper_runner_and_with_zero_fields() {
 
 #[test]
 fn a_burst_turns_a_rectangular_robot_in_place_only_where_its_corners_clear_the_walls() {
-    // The Waffle Pi (281 x 306 mm, circumradius 0.207 m) stalled 0.24 m from the square's
-    // bottom wall: its corners would sweep within the runner's margin there (0.207 + 0.01 +
-    // 0.03 m), so a burst must not draw a turn in place until it has moved away.
-    let pair = tsd_sim::Pair::resolve(Some("box:0.4"), Some("tb3_waffle_pi"), None).unwrap();
+    // The Waffle Pi (281 x 306 mm) along a 0.42 m corridor: turned 0.2 rad its corners keep
+    // 3 cm from the walls, turned 0.4 rad 1.5 cm, less than the 2 cm (collision margin + 1
+    // cm) a burst's turn must keep. The policy rocks between heading 0 and 0.2 rad and never
+    // moves the box, so bursts come; a burst must not draw the turn to 0.4 rad, and nothing
+    // collides (drawing uniformly among the mask's actions, it would).
+    let pair = tsd_sim::Pair::resolve(Some("box:0.3"), Some("tb3_waffle_pi"), None).unwrap();
     let mut cfg = EnvConfig::default();
     pair.apply_env(&mut cfg);
-    let r = cfg.physics.robot_footprint.circumradius() + cfg.physics.collision_margin_m + 0.03;
-    let map = Map::square(8.0);
-    let mut env = PushEnv::on_map(map.clone(), cfg).unwrap();
-    let goal = Vec2::new(6.5, 6.5);
-    env.set_state(Vec2::new(2.0, 4.0), 0.0, Vec2::new(4.0, 0.24), 0.0, goal)
+    let keep = cfg.physics.collision_margin_m + tsd_sim::runner::BURST_TURN_MARGIN_M;
+    let mut map = Map::square(8.0);
+    map.boundary = tsd_decomp::Polygon::rect(Vec2::ZERO, Vec2::new(8.0, 0.42));
+    let mut env = PushEnv::on_map(map, cfg).unwrap();
+    let goal = Vec2::new(7.5, 0.21);
+    env.set_state(Vec2::new(6.0, 0.21), 0.0, Vec2::new(2.0, 0.21), 0.0, goal)
         .unwrap();
-    let rp = Arc::new(Replanner::new(&map, &DecompConfig::new(8.0, 4.0), goal).unwrap());
     let run = RunnerConfig {
-        stall_steps: 1000,
-        budget_per_subgoal: 600,
+        budget_per_subgoal: 400,
         ..RunnerConfig::buildings()
     };
-    let mut tr = Transport::new(&mut env, &[goal], &[], &run)
-        .unwrap()
-        .with_replanner(rp);
-    let (mut near_wall_bursts, mut far_turns) = (0, 0);
+    let mut tr = Transport::new(&mut env, &[goal], &[], &run).unwrap();
+    let (mut draws, mut turns) = (0, 0);
+    let dt = env.config().control_period_s;
     while !tr.is_done() {
         let allowed = tr.allowed_actions(&env).to_vec();
         // A burst allows its one drawn action; with none safe to draw, the mask alone.
         let drawn = tr.in_burst() && allowed.iter().filter(|x| **x).count() == 1;
         let a = if drawn {
+            draws += 1;
             let a = allowed.iter().position(|x| *x).unwrap();
-            let (p, _) = env.world().robot_pose();
-            let gap = p.x.min(p.y).min(8.0 - p.x).min(8.0 - p.y);
-            let turn = env.config().actions[a].0 == 0.0;
-            if gap < r {
-                near_wall_bursts += 1;
-                assert!(
-                    !turn,
-                    "a burst turned in place {gap:.3} m from the wall (< {r:.3})"
-                );
-            } else if turn {
-                far_turns += 1;
+            let w = env.world();
+            let (_, th) = w.robot_pose();
+            let (v, omega) = env.config().actions[a];
+            if v == 0.0 {
+                turns += 1;
+                let now = w.robot_wall_gap();
+                for t in [0.5 * dt, dt] {
+                    let g = w.robot_wall_gap_at_heading(th + omega * t);
+                    assert!(
+                        g >= keep || g > now,
+                        "a burst turned in place to a gap of {g:.3} m (from {now:.3})"
+                    );
+                }
             }
             a
         } else {
-            3
+            // Rock back toward heading 0 after a turn left, else turn left.
+            let (_, th) = env.world().robot_pose();
+            if th > 0.1 {
+                4
+            } else {
+                3
+            }
         };
         let s = tr.step(&mut env, a).unwrap();
-        assert_ne!(s.failure, Some(FailureCause::Collision), "{s:?}");
+        assert_ne!(
+            s.failure,
+            Some(FailureCause::Collision),
+            "step {}: {s:?}",
+            tr.steps()
+        );
     }
-    assert!(near_wall_bursts > 0, "no burst step near the wall");
-    assert!(
-        far_turns > 0,
-        "away from the walls a burst turns in place too"
-    );
+    let out = tr.finish(&mut env);
+    assert!(out.bursts >= 2, "{out:?}");
+    assert!(draws > 0 && turns > 0, "{draws} draws, {turns} turns");
 }
