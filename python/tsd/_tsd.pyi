@@ -36,6 +36,7 @@ __all__ = [
     "SUBGOAL_BUDGET",
     "SUBGOAL_RADIUS_M",
     "builtin_models",
+    "default_model",
     "decompose",
     "default_max_subgoal_distance",
     "evaluate",
