@@ -5,9 +5,15 @@ The tables of docs/results.md ("Today's models under other objects and robots" a
 conditions") are made by this script; rerun it to check them:
 
     cargo build --release -p tsd-cli
-    python3 scripts/pair_table.py pairs --trials 200 --model buildings12 --out docs/pair_baseline.json
-    python3 scripts/pair_table.py pairs --trials 200 --robot tb3_waffle_pi --out docs/pair_waffle.json
-    python3 scripts/pair_table.py conditions --trials 200 --out docs/sensing_matrix.json
+    python3 scripts/pair_table.py pairs --trials 200 --out docs/pair_bursts.json
+    python3 scripts/pair_table.py pairs --trials 50 --perturb realistic --out docs/pair_bursts_perturb.json
+
+and, measured before the recovery bursts (the runner file turns them off):
+
+    R=examples/runner_no_bursts.toml
+    python3 scripts/pair_table.py pairs --trials 200 --model buildings12 --runner-config $R --out docs/pair_baseline.json
+    python3 scripts/pair_table.py pairs --trials 200 --robot tb3_waffle_pi --runner-config $R --out docs/pair_waffle.json
+    python3 scripts/pair_table.py conditions --trials 100 --runner-config $R --out docs/sensing_matrix.json
 
 Each cell is one `tsd eval --map FLOOR --object OBJ --robot ROBOT [--perturb P] --trials N --json`
 at the defaults (L = 12 m, d_max = 4 m, the buildings runner; `--runner-config FILE` lays a

@@ -570,8 +570,7 @@ impl Transport {
     pub fn allowed_actions(&mut self, env: &PushEnv) -> &[bool] {
         self.allowed.fill(true);
         let Some(margin) = self.cfg.safety_margin_m else {
-            let all = vec![true; self.allowed.len()];
-            self.apply_burst(&all);
+            self.apply_burst(env, false);
             return &self.allowed;
         };
         if self.replanner.is_none() && self.walls.is_none() {
@@ -588,23 +587,6 @@ impl Transport {
         let (p, th) = env.world().robot_pose();
         let dt = cfg.control_period_s;
         let now = walls.distance(p);
-        // A burst draws a turn in place only where the footprint, turned as the action would
-        // turn it (half and all of the period), keeps 1 cm beyond the collision margin or
-        // gains distance (the policy's own turns are never masked): a rectangle's corners
-        // swing out.
-        let world = env.world();
-        let gap_now = world.robot_wall_gap();
-        let turn_ok: Vec<bool> = cfg
-            .actions
-            .iter()
-            .map(|&(v, w)| {
-                v != 0.0
-                    || [0.5 * dt, dt].iter().all(|t| {
-                        let g = world.robot_wall_gap_at_heading(th + w * t);
-                        g >= cfg.physics.collision_margin_m + BURST_TURN_MARGIN_M || g > gap_now
-                    })
-            })
-            .collect();
         for (a, &(v, w)) in cfg.actions.iter().enumerate() {
             if v == 0.0 {
                 continue;
@@ -631,7 +613,7 @@ impl Transport {
         if !self.allowed.iter().any(|x| *x) {
             self.allowed.fill(true);
         }
-        self.apply_burst(&turn_ok);
+        self.apply_burst(env, true);
         &self.allowed
     }
 
@@ -648,32 +630,47 @@ impl Transport {
         self.burst_draw.is_some()
     }
 
-    /// During a burst, keep only the drawn one of the allowed actions that are also
-    /// `drawable` (a turn in place whose footprint clears the walls); with none to draw from,
-    /// the policy picks this step.
-    fn apply_burst(&mut self, drawable: &[bool]) {
+    /// During a burst, keep only the drawn one of the allowed actions; with `check_turns`
+    /// (the safety mask's walls in force), a turn in place is drawn only where the footprint,
+    /// turned as the action turns it (half and all of the period), keeps
+    /// [`BURST_TURN_MARGIN_M`] beyond the collision margin or gains distance: a rectangle's
+    /// corners swing out (the policy's own turns are never masked). With none to draw from,
+    /// the policy picks this step. Outside a burst it does nothing (no wall query).
+    fn apply_burst(&mut self, env: &PushEnv, check_turns: bool) {
         let Some(draw) = self.burst_draw else {
             return;
         };
-        let drawable = |a: usize, allowed: bool| allowed && drawable[a];
-        let n = self
+        let cfg = env.config();
+        let world = env.world();
+        let (_, th) = world.robot_pose();
+        let dt = cfg.control_period_s;
+        let keep = cfg.physics.collision_margin_m + BURST_TURN_MARGIN_M;
+        let gap_now = if check_turns {
+            world.robot_wall_gap()
+        } else {
+            0.0
+        };
+        let turn_clears = |w: f32| {
+            [0.5 * dt, dt].iter().all(|t| {
+                let g = world.robot_wall_gap_at_heading(th + w * t);
+                g >= keep || g > gap_now
+            })
+        };
+        let drawable: Vec<bool> = self
             .allowed
             .iter()
-            .enumerate()
-            .filter(|(a, x)| drawable(*a, **x))
-            .count() as u64;
+            .zip(&cfg.actions)
+            .map(|(&ok, &(v, w))| ok && (v != 0.0 || !check_turns || turn_clears(w)))
+            .collect();
+        let n = drawable.iter().filter(|d| **d).count() as u64;
         if n == 0 {
             return;
         }
         let pick = draw % n;
         let mut seen = 0;
-        for (a, x) in self.allowed.iter_mut().enumerate() {
-            if drawable(a, *x) {
-                *x = seen == pick;
-                seen += 1;
-            } else {
-                *x = false;
-            }
+        for (x, &d) in self.allowed.iter_mut().zip(&drawable) {
+            *x = d && seen == pick;
+            seen += u64::from(d);
         }
     }
 
@@ -681,8 +678,7 @@ impl Transport {
     fn update_burst(&mut self) {
         use rand::Rng;
         if self.burst_left == 0
-            && self.cfg.burst_steps > 0
-            && self.cfg.burst_after_steps > 0
+            && self.bursts_enabled()
             && self.stall_since > 0
             && self.stall_since.is_multiple_of(self.cfg.burst_after_steps)
         {
@@ -802,9 +798,7 @@ impl Transport {
         } else if budget_spent {
             return Ok(self.end(out, Some(FailureCause::Budget)));
         }
-        if self.cfg.recovery {
-            self.update_burst();
-        }
+        self.update_burst();
         out.info = env.info();
         Ok(out)
     }
