@@ -163,3 +163,24 @@ def test_bad_values_raise_the_named_errors(kwargs: dict, error: type, words: str
         tsd.evaluate(map="corridor", trials=1, **kwargs)
     with pytest.raises(error, match=words):
         tsd.train(sle_size=3.0, total_timesteps=10, progress=False, **kwargs)
+
+
+def test_substeps_reach_both_front_ends_alike_and_are_warned_about() -> None:
+    """``tsd eval --substeps N`` and ``tsd.evaluate(substeps=N)``: the same trials in the finer
+    physics, the count in the report, a warning when it is not the model's (the shipped
+    models' is 1), and different trials than the model's own physics."""
+    py = tsd.evaluate(map="corridor", trials=TRIALS, keep_trials=True, substeps=4)
+    assert py["substeps"] == 4
+    assert "trained at substeps = 1 and is run at substeps = 4" in py["warning"]
+    cli = cli_eval("--map", "corridor", "--trials", str(TRIALS), "--substeps", "4")
+    trials = py.pop("trial_results")
+    for key in set(cli) - TIMING_KEYS:
+        assert cli[key] == py[key], f"{key}: CLI {cli[key]!r}, Python {py[key]!r}"
+    own = tsd.evaluate(map="corridor", trials=TRIALS, keep_trials=True)
+    assert own["substeps"] == 1 and own["warning"] is None
+    assert [t["steps"] for t in own["trial_results"]] != [t["steps"] for t in trials], (
+        "4 substeps ran the trials of 1"
+    )
+    for bad in (0, 101):
+        with pytest.raises(tsd.ConfigError, match="substeps"):
+            tsd.evaluate(map="corridor", trials=1, substeps=bad)

@@ -391,6 +391,7 @@ def evaluate(
     robot: str | None = None,
     perturb: str | None = None,
     mcap: _Path | None = None,
+    substeps: int | None = None,
 ) -> dict[str, Any]:
     """Run the map evaluation protocol of ``tsd eval`` with its defaults (L: the model's own,
     12 m without a model; d_max = min(L/2, 4 m); the ``buildings`` runner and models);
@@ -442,6 +443,7 @@ def train(
     object_draw: str | None = None,
     lidar_sector_samples: int | None = None,
     reward_turn_in_place: float | None = None,
+    substeps: int | None = None,
 ) -> tuple[Policy, dict[str, Any]]:
     """Train a DQN in the SLE as ``tsd train`` (the GIL released); the report as a dict. See
     ``tsd.train`` for the arguments."""

@@ -193,6 +193,7 @@ def train(
     object_draw: str | None = None,
     lidar_sector_samples: int | None = None,
     reward_turn_in_place: float | None = None,
+    substeps: int | None = None,
 ) -> tuple[_tsd.Policy, TrainReport]:
     """Train a DQN in the standard learning environment of side ``sle_size`` m, as
     ``tsd train``; returns ``(policy, report)``.
@@ -233,6 +234,11 @@ def train(
     - ``reward_turn_in_place``: a reward added to every step that turns in place (e.g.
       ``-0.01``, a cost against the greedy policy's turn cycle; models/README.md); default 0,
       the paper's reward. Recorded in the model's metadata.
+    - ``substeps``: rapier steps per 0.2 s control period away from walls (1-100; near a wall
+      the world takes its 6 wall substeps either way), as ``tsd train --substeps``; default 1,
+      the paper's, where one long step pushes the box at about three quarters of the robot's
+      commanded speed (docs/results.md, "Physics substeps"). Recorded in the model's metadata,
+      and the model's evaluations run with it.
     - ``progress``: ``True`` shows a bar on stderr (a log line every 10 s when stderr is not a
       terminal), ``False`` nothing; a callable is called with every metrics line as a dict:
       ``type == "episode"`` (the ``Progress`` fields: episodes, env_steps, gradient_steps,
@@ -287,6 +293,7 @@ def train(
             object_draw,
             lidar_sector_samples,
             reward_turn_in_place,
+            substeps,
         )
     finally:
         if bar is not None:

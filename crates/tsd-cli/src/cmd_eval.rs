@@ -84,6 +84,11 @@ pub struct EvalArgs {
     /// stall_steps, safety_margin_m) over the chosen runner.
     #[arg(long, requires = "map")]
     runner_config: Option<PathBuf>,
+    /// Rapier steps per 0.2 s control period away from walls, 1..=100 (default: the model's
+    /// own, which `tsd train --substeps` recorded; 1 for the shipped models). A check of how a
+    /// policy carries over to finer physics; another count than the model's is warned about.
+    #[arg(long, value_name = "N")]
+    substeps: Option<usize>,
     /// Which shipped model when --model is not given: `buildings` (the default: buildings<L>,
     /// trained in the SLE's building regime, the better on building floors), `paper`
     /// (sle<L>, trained in the empty SLE as in the paper; the models of Tables 3 to 5) or
@@ -122,6 +127,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
         object: args.pair.object.clone(),
         robot: args.pair.robot.clone(),
         perturb: args.pair.perturb.clone(),
+        substeps: args.substeps,
     };
     let (model, mut env_cfg) = match &args.model {
         Some(p) => load_model("--model", p)?,
@@ -258,6 +264,7 @@ fn eval_sle(
         "object": settings.labels.object,
         "robot": settings.labels.robot,
         "perturb": settings.labels.perturb,
+        "substeps": settings.env.substeps,
         "model": model.path,
         "trials": r.episodes,
         "successes": r.successes,

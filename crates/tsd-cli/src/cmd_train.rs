@@ -54,6 +54,13 @@ pub struct TrainArgs {
     /// Default 0, the paper's reward. Recorded in the model.
     #[arg(long, value_name = "R", allow_hyphen_values = true)]
     reward_turn_in_place: Option<f32>,
+    /// Rapier steps per 0.2 s control period away from walls (1..=100; near a wall the
+    /// world takes its 6 wall substeps either way). Default 1, the paper's: one long step
+    /// pushes the box at about three quarters of the robot's commanded speed; 4 is within 7 %
+    /// of a 16-step reference (docs/results.md, "Physics substeps"). Recorded in the model;
+    /// `tsd eval` uses the model's.
+    #[arg(long, value_name = "N")]
+    substeps: Option<usize>,
     /// A TOML file of DQN settings (cleanrl names) over the preset; flags override it.
     #[arg(long)]
     config: Option<PathBuf>,
@@ -198,6 +205,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             object_draw: args.object_draw.clone(),
             lidar_sector_samples: args.lidar_sector_samples,
             reward_turn_in_place: args.reward_turn_in_place,
+            substeps: args.substeps,
         },
         out: Some(args.out.clone()),
         resume: args.resume,

@@ -173,8 +173,8 @@ pub struct RunRequest {
 /// paper's; `v2`, with the object's descriptor), a distribution the SLE's resets draw the
 /// object from (a built-in name such as `mixed`, or a TOML file;
 /// [`tsd_sim::ObjectDraw::resolve`]), the lidar's rays per beam and the cost of turning in
-/// place. All `None`: layout v1, the one object of the pair, one ray per beam, the paper's
-/// reward.
+/// place, and the physics substeps. All `None`: layout v1, the one object of the pair, one
+/// ray per beam, the paper's reward, one rapier step per control period away from walls.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ObjectArgs {
     /// `v1` or `v2` (`None`: `v2` with a distribution, else `v1`).
@@ -187,6 +187,9 @@ pub struct ObjectArgs {
     /// The reward added to each step that turns in place (`EnvConfig::reward_turn_in_place`;
     /// `None`: 0, the paper's).
     pub reward_turn_in_place: Option<f32>,
+    /// Rapier steps per control period away from walls (`EnvConfig::substeps`; `None`: 1, the
+    /// paper's). Recorded in the model, whose evaluations use it.
+    pub substeps: Option<usize>,
 }
 
 impl ObjectArgs {
@@ -196,6 +199,7 @@ impl ObjectArgs {
             && self.object_draw.is_none()
             && self.lidar_sector_samples.is_none()
             && self.reward_turn_in_place.is_none()
+            && self.substeps.is_none()
     }
 
     /// Put the layout, the distribution, the rays per beam and the turn cost into `cfg`
@@ -232,6 +236,9 @@ impl ObjectArgs {
         }
         if let Some(r) = self.reward_turn_in_place {
             cfg.reward_turn_in_place = r;
+        }
+        if let Some(n) = self.substeps {
+            cfg.substeps = n;
         }
         Ok(())
     }
@@ -446,6 +453,7 @@ fn keep_pair(from: &EnvConfig, to: &mut EnvConfig) {
     to.object_draw = from.object_draw.clone();
     to.lidar_sector_samples = from.lidar_sector_samples;
     to.reward_turn_in_place = from.reward_turn_in_place;
+    to.substeps = from.substeps;
 }
 
 /// The SLE side of the run in `out` that `resume` continues (its `config.toml`'s), once its

@@ -460,13 +460,14 @@ pub(crate) fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, E
 /// `robot` and `perturb` are `tsd eval`'s `--object`, `--robot` and `--perturb` (default: the
 /// model's object and robot, no perturbation). With `mcap`, the first trial (trial 0) is
 /// replayed and written there as MCAP (`tsd eval --mcap`: Foxglove's schemas, JSON
-/// messages, log times = sim time), described by the report's `mcap` entry. Returns the report as a dict, with the fields
+/// messages, log times = sim time), described by the report's `mcap` entry. `substeps` is
+/// `tsd eval --substeps` (default: the model's own). Returns the report as a dict, with the fields
 /// of `tsd eval --json` (`model`, `model_sle_size`, `object`, `robot`, `perturb`, and
 /// `warning` when L, the object or the robot is not the model's own; `picture` is always
 /// None).
 #[pyfunction]
 #[pyo3(
-    signature = (map, model = None, sle_size = None, max_subgoal_distance = None, trials = 200, seed = 0, start = None, goal = None, subgoal_radius = tsd_sim::runner::DEFAULT_SUBGOAL_RADIUS_M as f64, subgoal_budget = tsd_sim::runner::DEFAULT_BUDGET_PER_SUBGOAL, keep_trials = false, runner = None, models = None, paper = false, tsd = true, gif = None, gif_trial = 0, gif_every = None, object = None, robot = None, perturb = None, mcap = None)
+    signature = (map, model = None, sle_size = None, max_subgoal_distance = None, trials = 200, seed = 0, start = None, goal = None, subgoal_radius = tsd_sim::runner::DEFAULT_SUBGOAL_RADIUS_M as f64, subgoal_budget = tsd_sim::runner::DEFAULT_BUDGET_PER_SUBGOAL, keep_trials = false, runner = None, models = None, paper = false, tsd = true, gif = None, gif_trial = 0, gif_every = None, object = None, robot = None, perturb = None, mcap = None, substeps = None)
 )]
 #[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
 pub fn evaluate<'py>(
@@ -493,6 +494,7 @@ pub fn evaluate<'py>(
     robot: Option<String>,
     perturb: Option<String>,
     mcap: Option<PathBuf>,
+    substeps: Option<usize>,
 ) -> PyResult<Bound<'py, PyAny>> {
     if trials == 0 {
         return Err(config_err("trials", trials, "must be at least 1"));
@@ -527,6 +529,7 @@ pub fn evaluate<'py>(
         object,
         robot,
         perturb,
+        substeps,
     };
     let subgoal_radius = positive_arg("subgoal_radius", subgoal_radius)?;
     let map = map.into_map()?;

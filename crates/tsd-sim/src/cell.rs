@@ -129,6 +129,9 @@ pub struct CellArgs {
     /// The sensing conditions, a named set or a TOML file (default: none, whatever the model
     /// was trained with).
     pub perturb: Option<String>,
+    /// Rapier steps per control period away from walls, 1..=100 (`EnvConfig::substeps`;
+    /// default: the model's own). Another count than the model's is warned about.
+    pub substeps: Option<usize>,
 }
 
 impl CellArgs {
@@ -156,6 +159,13 @@ impl CellArgs {
             if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
                 return Err(bad(name, v, "must be a finite number greater than 0"));
             }
+        }
+        if let Some(n) = self.substeps.filter(|n| !(1..=100).contains(n)) {
+            return Err(bad(
+                "substeps",
+                n,
+                "must be 1..=100 (rapier steps per control period)",
+            ));
         }
         if let Some(m) = &self.models {
             ModelFamily::named(m)?;
@@ -220,6 +230,15 @@ impl CellArgs {
         };
         let labels = self.pair_args().apply_env(&mut env)?;
         let mismatch = pair_warning(model_env, &env);
+        let physics = self.substeps.and_then(|n| {
+            env.substeps = n;
+            (n != model_env.substeps).then(|| {
+                format!(
+                    "the model was trained at substeps = {} and is run at substeps = {n} (rapier steps per control period)",
+                    model_env.substeps
+                )
+            })
+        });
         let sle = self.sle_size.unwrap_or(model_sle_m);
         let dmax = (!self.no_tsd).then(|| {
             self.max_subgoal_distance
@@ -245,7 +264,10 @@ impl CellArgs {
             decomp,
             runner,
             model_sle_size: model_sle_m,
-            warning: join_warnings(sle_warning(model_sle_m, sle), mismatch.clone()),
+            warning: join_warnings(
+                join_warnings(sle_warning(model_sle_m, sle), mismatch.clone()),
+                physics,
+            ),
             pair_warning: mismatch,
             env,
             labels,
@@ -417,6 +439,8 @@ pub struct CellReport {
     pub robot: String,
     /// The sensing conditions (`none`, `realistic`, the file given, or `custom`).
     pub perturb: String,
+    /// Rapier steps per control period away from walls (the model's, or the one asked for).
+    pub substeps: usize,
     /// The picture written, if any.
     pub picture: Option<String>,
 }
@@ -442,6 +466,7 @@ impl CellReport {
             object: settings.labels.object.clone(),
             robot: settings.labels.robot.clone(),
             perturb: settings.labels.perturb.clone(),
+            substeps: settings.env.substeps,
             picture,
         }
     }
@@ -536,6 +561,38 @@ mod tests {
         };
         let s = CellArgs::default().settings(12.0, &trained).unwrap();
         assert!(s.env.sensing.is_off() && s.warning.is_none());
+    }
+
+    #[test]
+    fn substeps_are_the_models_unless_asked_and_another_count_is_warned_about() {
+        let trained = EnvConfig {
+            substeps: 4,
+            ..EnvConfig::default()
+        };
+        let s = CellArgs::default().settings(12.0, &trained).unwrap();
+        assert_eq!(s.env.substeps, 4);
+        assert!(s.warning.is_none());
+        let asked = |n| CellArgs {
+            substeps: Some(n),
+            ..CellArgs::default()
+        };
+        let s = asked(4).settings(12.0, &trained).unwrap();
+        assert_eq!(s.env.substeps, 4);
+        assert!(s.warning.is_none(), "{:?}", s.warning);
+        let s = asked(1).settings(12.0, &trained).unwrap();
+        assert_eq!(s.env.substeps, 1);
+        let w = s.warning.expect("a warning");
+        assert!(
+            w.contains("trained at substeps = 4 and is run at substeps = 1"),
+            "{w}"
+        );
+        for bad in [0, 101] {
+            let err = asked(bad).settings(12.0, &trained).unwrap_err().to_string();
+            assert!(
+                err.contains("substeps") && err.contains(&bad.to_string()),
+                "{err}"
+            );
+        }
     }
 
     #[test]
