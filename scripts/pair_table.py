@@ -7,6 +7,7 @@ conditions") are made by this script; rerun it to check them:
     cargo build --release -p tsd-cli
     python3 scripts/pair_table.py pairs --trials 200 --out docs/pair_bursts.json
     python3 scripts/pair_table.py pairs --trials 50 --perturb realistic --out docs/pair_bursts_perturb.json
+    python3 scripts/pair_table.py pairs --trials 50 --substeps 4 --perturb realistic --out docs/pair_substeps4.json
 
 and, measured before the recovery bursts (the runner file turns them off):
 
@@ -18,7 +19,7 @@ and, measured before the recovery bursts (the runner file turns them off):
 Each cell is one `tsd eval --map FLOOR --object OBJ --robot ROBOT [--perturb P] --trials N --json`
 at the defaults (L = 12 m, d_max = 4 m, the buildings runner; `--runner-config FILE` lays a
 runner file over it, e.g. examples/runner_no_bursts.toml for the tables measured before the
-recovery bursts) with the model `tsd eval` picks
+recovery bursts; `--substeps N` runs every model at N physics steps a period) with the model `tsd eval` picks
 (the shipped `buildings12`, or a robot's own `buildings_<robot>12` where one is shipped), or
 the family `--models` names (`--models any`: the
 `any_<robot>12` models in `$TSD_MODELS_DIR`, not shipped), or `--model M` (a
@@ -85,11 +86,14 @@ def run_cell(
     models: str | None,
     model: str | None,
     runner_config: str | None = None,
+    substeps: int | None = None,
 ) -> dict:
     cmd = [tsd, "eval", "--map", cell["floor"], "--trials", str(trials), "--json", "--no-picture"]
     cmd += ["--object", cell["object"], "--robot", cell["robot"]]
     if runner_config:
         cmd += ["--runner-config", runner_config]
+    if substeps is not None:
+        cmd += ["--substeps", str(substeps)]
     if model:
         cmd += ["--model", model.replace("{robot}", cell["robot"])]
     elif models:
@@ -203,6 +207,11 @@ def main() -> int:
         "--runner-config",
         help="tsd eval's --runner-config for every cell (e.g. examples/runner_no_bursts.toml)",
     )
+    ap.add_argument(
+        "--substeps",
+        type=int,
+        help="tsd eval's --substeps for every cell (default: each model's own)",
+    )
     args = ap.parse_args()
 
     doc = {"cpu": cpu_name(), "mode": args.mode, "results": []}
@@ -218,10 +227,19 @@ def main() -> int:
             file=sys.stderr,
         )
         return 2
+    if doc["results"] and doc.get("substeps") != args.substeps:
+        print(
+            f"{args.out} was made with --substeps {doc.get('substeps')}, not "
+            f"{args.substeps}: give another --out or --fresh",
+            file=sys.stderr,
+        )
+        return 2
     doc["mode"] = args.mode
     doc["models"] = args.model or args.models or "tsd eval's default for the robot"
     if args.runner_config:
         doc["runner_config"] = args.runner_config
+    if args.substeps is not None:
+        doc["substeps"] = args.substeps
     done = {key(r) for r in doc["results"] if r.get("trials") == args.trials}
     todo = [c for c in cells_for(args.mode, args) if key(c) not in done]
     lock = threading.Lock()
@@ -229,7 +247,14 @@ def main() -> int:
     with cf.ThreadPoolExecutor(max_workers=args.jobs) as pool:
         futs = [
             pool.submit(
-                run_cell, args.tsd, c, args.trials, args.models, args.model, args.runner_config
+                run_cell,
+                args.tsd,
+                c,
+                args.trials,
+                args.models,
+                args.model,
+                args.runner_config,
+                args.substeps,
             )
             for c in todo
         ]
