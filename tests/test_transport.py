@@ -287,3 +287,27 @@ def test_the_buildings_evaluation_replays_through_transport_v0_trial_by_trial(
         assert info["in_burst"] in (True, False)
         reached = info["subgoal_index"] + int(info["is_success"])
         assert reached == trial["subgoals_reached"], f"trial {trial['seed']} sub-goals differ"
+
+
+def test_the_evaluation_at_other_substeps_replays_through_transport_v0() -> None:
+    """``tsd.evaluate(substeps=4)`` and Transport-v0 built with the same physics
+    (``config={"substeps": 4}``): trial for trial the same steps and outcome, and other trials
+    than at the model's own 1 substep."""
+    shipped_model("buildings12")
+    policy = tsd.Policy.load("buildings12")
+    kw = dict(map=str(FLOORS / "door_turn.yaml"), sle_size=12.0, max_subgoal_distance=4.0)
+    report = tsd.evaluate(
+        model=policy, trials=3, keep_trials=True, runner="buildings", substeps=4, **kw
+    )
+    assert report["substeps"] == 4 and "run at substeps = 4" in report["warning"]
+    env = tsd.TransportEnv(runner="buildings", config={"substeps": 4}, **kw)
+    assert json.loads(env.native.config)["substeps"] == 4
+    own = tsd.evaluate(model=policy, trials=3, keep_trials=True, runner="buildings", **kw)
+    assert [t["steps"] for t in own["trial_results"]] != [
+        t["steps"] for t in report["trial_results"]
+    ], "4 substeps ran the trials of 1"
+    for trial in report["trial_results"]:
+        steps, info, _ = _greedy_episode(env, policy, trial["seed"], masked=True)
+        assert steps == trial["steps"], f"trial {trial['seed']}: {steps} vs {trial['steps']}"
+        assert info["is_success"] == trial["success"], f"trial {trial['seed']}"
+        assert info["replans"] == trial["replans"] and info["bursts"] == trial["bursts"]
