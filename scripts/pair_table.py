@@ -220,26 +220,21 @@ def main() -> int:
     if args.mode == "table":
         print(table(doc["results"], doc["mode"]))
         return 0
-    if doc["results"] and doc.get("runner_config") != args.runner_config:
-        print(
-            f"{args.out} was made with --runner-config {doc.get('runner_config')}, not "
-            f"{args.runner_config}: give another --out or --fresh",
-            file=sys.stderr,
-        )
-        return 2
-    if doc["results"] and doc.get("substeps") != args.substeps:
-        print(
-            f"{args.out} was made with --substeps {doc.get('substeps')}, not "
-            f"{args.substeps}: give another --out or --fresh",
-            file=sys.stderr,
-        )
-        return 2
+    # A results file is resumed only with the settings it was made with.
+    for field in ("runner_config", "substeps"):
+        given = getattr(args, field)
+        if doc["results"] and doc.get(field) != given:
+            flag = "--" + field.replace("_", "-")
+            print(
+                f"{args.out} was made with {flag} {doc.get(field)}, not {given}: "
+                "give another --out or --fresh",
+                file=sys.stderr,
+            )
+            return 2
+        if given is not None:
+            doc[field] = given
     doc["mode"] = args.mode
     doc["models"] = args.model or args.models or "tsd eval's default for the robot"
-    if args.runner_config:
-        doc["runner_config"] = args.runner_config
-    if args.substeps is not None:
-        doc["substeps"] = args.substeps
     done = {key(r) for r in doc["results"] if r.get("trials") == args.trials}
     todo = [c for c in cells_for(args.mode, args) if key(c) not in done]
     lock = threading.Lock()
