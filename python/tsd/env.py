@@ -497,6 +497,9 @@ class TransportEnv(gym.Env[ObsType, ActType]):
       :func:`tsd.env.best_allowed_action` picks a policy's best of them as ``tsd.evaluate``
       does). Both are the native runner, ``tsd_sim::Transport``.
     - ``n_rays``, ``lidar_noise_std``, ``config``: the native configuration, as in PushBox.
+      The physics is this configuration's, not a policy's: a model trained with other
+      substeps (``tsd train --substeps``) is run as ``tsd.evaluate`` runs it with
+      ``config={"substeps": json.loads(policy.env_config)["substeps"]}``.
     - ``object``, ``robot``, ``perturb``: the object, the robot and the sensing conditions, as
       in PushBox; the plan keeps the clearances of the object and the robot (as
       ``tsd.decompose(object=, robot=)``).
