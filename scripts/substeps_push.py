@@ -6,8 +6,8 @@ The robot starts 0.145 m of free space behind the object (centred, heading at it
 12 m square, drives 20 control periods (4 s) and then stands for five; the table gives where the
 object ends up at 1, 2, 4, 8, 16 and 32 rapier steps per period (`substeps`, `tsd train
 --substeps`), straight ahead and under a fixed sequence of forward, forward-left and
-forward-right commands, as the distance from the 32-step end point. docs/results.md ("Physics
-substeps") has its output; crates/tsd-sim/tests/substeps.rs checks the straight push.
+forward-right commands, as the distance from the 32-step end point. docs/results.md ("part 4")
+has its output; crates/tsd-sim/tests/substeps.rs checks the straight push.
 """
 
 from __future__ import annotations

@@ -236,8 +236,8 @@ def train(
       the paper's reward. Recorded in the model's metadata.
     - ``substeps``: rapier steps per 0.2 s control period away from walls (1-100; near a wall
       the world takes its 6 wall substeps either way), as ``tsd train --substeps``; default 1,
-      the paper's, where one long step pushes the box at about three quarters of the robot's
-      commanded speed (docs/results.md, "Physics substeps"). Recorded in the model's metadata,
+      the paper's, where a box pushed straight with one long step travels 70-80 % as far as
+      with 32 (docs/results.md, "part 4"). Recorded in the model's metadata,
       and the model's evaluations run with it.
     - ``progress``: ``True`` shows a bar on stderr (a log line every 10 s when stderr is not a
       terminal), ``False`` nothing; a callable is called with every metrics line as a dict:

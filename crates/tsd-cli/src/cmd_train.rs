@@ -55,9 +55,9 @@ pub struct TrainArgs {
     #[arg(long, value_name = "R", allow_hyphen_values = true)]
     reward_turn_in_place: Option<f32>,
     /// Rapier steps per 0.2 s control period away from walls (1..=100; near a wall the
-    /// world takes its 6 wall substeps either way). Default 1, the paper's: one long step
-    /// pushes the box at about three quarters of the robot's commanded speed; 4 is within 7 %
-    /// of a 16-step reference (docs/results.md, "Physics substeps"). Recorded in the model;
+    /// world takes its 6 wall substeps either way). Default 1, the paper's: pushed straight
+    /// with one long step, the box travels 70–80 % as far as with 32; 4 steps end within
+    /// 3–12 cm of 32 after about 1 m (docs/results.md, "part 4"). Recorded in the model;
     /// `tsd eval` uses the model's.
     #[arg(long, value_name = "N")]
     substeps: Option<usize>,

@@ -129,8 +129,9 @@ pub struct CellArgs {
     /// The sensing conditions, a named set or a TOML file (default: none, whatever the model
     /// was trained with).
     pub perturb: Option<String>,
-    /// Rapier steps per control period away from walls, 1..=100 (`EnvConfig::substeps`;
-    /// default: the model's own). Another count than the model's is warned about.
+    /// Rapier steps per control period away from walls (`EnvConfig::substeps`, validated as
+    /// the environment validates it; default: the model's own). Another count than the
+    /// model's is warned about.
     pub substeps: Option<usize>,
 }
 
@@ -159,13 +160,6 @@ impl CellArgs {
             if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
                 return Err(bad(name, v, "must be a finite number greater than 0"));
             }
-        }
-        if let Some(n) = self.substeps.filter(|n| !(1..=100).contains(n)) {
-            return Err(bad(
-                "substeps",
-                n,
-                "must be 1..=100 (rapier steps per control period)",
-            ));
         }
         if let Some(m) = &self.models {
             ModelFamily::named(m)?;
@@ -230,15 +224,18 @@ impl CellArgs {
         };
         let labels = self.pair_args().apply_env(&mut env)?;
         let mismatch = pair_warning(model_env, &env);
-        let physics = self.substeps.and_then(|n| {
+        let mut physics = None;
+        if let Some(n) = self.substeps {
+            // The environment's own rule (1..=100) refuses a bad count.
             env.substeps = n;
-            (n != model_env.substeps).then(|| {
-                format!(
+            env.validate()?;
+            if n != model_env.substeps {
+                physics = Some(format!(
                     "the model was trained at substeps = {} and is run at substeps = {n} (rapier steps per control period)",
                     model_env.substeps
-                )
-            })
-        });
+                ));
+            }
+        }
         let sle = self.sle_size.unwrap_or(model_sle_m);
         let dmax = (!self.no_tsd).then(|| {
             self.max_subgoal_distance

@@ -1,6 +1,6 @@
 //! Physics substeps (`EnvConfig::substeps`, `tsd train --substeps`): how far one long rapier
 //! step per control period is from a fine one when the robot pushes the object, and that more
-//! substeps converge. docs/results.md, "Physics substeps", has the table this checks.
+//! substeps converge. docs/results.md, "part 4", has the table this checks.
 
 use tsd_decomp::Map;
 use tsd_sim::{EnvConfig, Pair, PhysicsConfig, Vec2, World};
