@@ -54,6 +54,10 @@ pub const MAX_BUDGET_PER_SUBGOAL: u32 = 100_000;
 /// place, m ([`Transport::allowed_actions`]).
 pub const BURST_TURN_MARGIN_M: f32 = 0.01;
 
+/// How far ahead of a rectangular robot driving straight the safety mask wants clear floor
+/// where its circumscribed disc does not fit (a passage narrower than its diagonal), m.
+pub const LANE_AHEAD_M: f32 = 0.2;
+
 /// The most re-plans of one transport [`RunnerConfig::max_replans`] takes.
 pub const MAX_REPLANS: u32 = 1000;
 
@@ -64,6 +68,23 @@ pub const DEFAULT_SUBGOAL_RADIUS_M: f32 = 0.5;
 /// The step budget of each sub-goal of Algorithm 5 ([`RunnerConfig::budget_per_subgoal`]'s
 /// default; `tsd._tsd.SUBGOAL_BUDGET` in Python).
 pub const DEFAULT_BUDGET_PER_SUBGOAL: u32 = 1000;
+
+/// Where a robot at `p`, heading `th`, is after `t` seconds of the command `(v, w)`: its
+/// centre and heading (the unicycle's arc).
+fn predicted_pose(p: Vec2, th: f32, v: f32, w: f32, t: f32) -> (Vec2, f32) {
+    if w.abs() < 1e-6 {
+        (p + Vec2::from_angle(th) * (v * t), th)
+    } else {
+        let rad = v / w;
+        (
+            p + Vec2::new(
+                rad * ((th + w * t).sin() - th.sin()),
+                rad * (th.cos() - (th + w * t).cos()),
+            ),
+            th + w * t,
+        )
+    }
+}
 
 /// Parameters of [`run_transport`] and [`Transport`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -563,16 +584,43 @@ impl Transport {
         self.burst_draw = None;
     }
 
-    /// The actions allowed now (all, unless `safety_margin_m` is set): an action is masked when
-    /// the robot's predicted disc after half and after all of the control period comes within
-    /// the margin of a wall. Turning in place never is. The walls are the replanner's, else
-    /// those of the env's map (with or without decomposition alike).
+    /// The actions allowed now (all, unless `safety_margin_m` is set).
+    ///
+    /// A disc robot: an action is masked when the robot's predicted disc after half and after
+    /// all of the control period comes within the margin of a wall, unless its centre gains
+    /// distance from the walls; turning in place never is (a disc's turn cannot touch a wall).
+    ///
+    /// A rectangular robot (the TurtleBot3s) keeps the disc's rule and adds its rectangle, at
+    /// the predicted pose (position and heading) after half and after all of the period:
+    /// - a move is allowed when the disc's rule allows it and the rectangle keeps
+    ///   [`BURST_TURN_MARGIN_M`] beyond the collision margin (or its gap grows): the centre
+    ///   gaining distance let a turning move swing a rear corner into a pillar;
+    /// - or, straight on, in a passage the disc does not fit across (the free width across
+    ///   the heading, at the centre, the front or [`LANE_AHEAD_M`] ahead, is below the
+    ///   disc's diameter plus the margins), when the rectangle lengthened by
+    ///   [`LANE_AHEAD_M`] keeps the margin: the disc alone masked every move through a gap
+    ///   narrower than 0.50 m for the Waffle Pi (0.31 m wide), and keeping the disc's rule
+    ///   elsewhere keeps the robot where it can still turn;
+    /// - a turn in place (whose corners swing out) is masked when the rectangle comes within
+    ///   [`BURST_TURN_MARGIN_M`] beyond the collision margin, unless its gap grows.
+    ///
+    /// With every action masked, a rectangle keeps those that leave the widest gap (a disc:
+    /// all of them).
+    ///
+    /// The disc's walls are the replanner's, else those of the env's map (with or without
+    /// decomposition alike); the rectangle is measured against the world's walls, those its
+    /// collisions are judged by.
     pub fn allowed_actions(&mut self, env: &PushEnv) -> &[bool] {
         self.allowed.fill(true);
         let Some(margin) = self.cfg.safety_margin_m else {
             self.apply_burst(env, false);
             return &self.allowed;
         };
+        if env.world().robot_rect().is_some() {
+            self.mask_rect(env, margin);
+            self.apply_burst(env, true);
+            return &self.allowed;
+        }
         if self.replanner.is_none() && self.walls.is_none() {
             self.walls = Some(Arc::new(WallIndex::new(env.map())));
         }
@@ -591,21 +639,10 @@ impl Transport {
             if v == 0.0 {
                 continue;
             }
-            let at = |t: f32| -> Vec2 {
-                if w.abs() < 1e-6 {
-                    p + Vec2::from_angle(th) * (v * t)
-                } else {
-                    let rad = v / w;
-                    p + Vec2::new(
-                        rad * ((th + w * t).sin() - th.sin()),
-                        rad * (th.cos() - (th + w * t).cos()),
-                    )
-                }
-            };
             // Allowed when the disc keeps the margin, or at least gains distance (a robot
             // already close may back off the wall by turning away).
             let ok = [0.5 * dt, dt].iter().all(|t| {
-                let q = at(*t);
+                let q = predicted_pose(p, th, v, w, *t).0;
                 walls.clear_of(q, r) || walls.distance(q) > now
             });
             self.allowed[a] = ok;
@@ -615,6 +652,64 @@ impl Transport {
         }
         self.apply_burst(env, true);
         &self.allowed
+    }
+
+    /// The safety mask of a rectangular robot ([`Transport::allowed_actions`]).
+    fn mask_rect(&mut self, env: &PushEnv, margin: f32) {
+        if self.replanner.is_none() && self.walls.is_none() {
+            self.walls = Some(Arc::new(WallIndex::new(env.map())));
+        }
+        let walls: &WallIndex = match (&self.replanner, &self.walls) {
+            (Some(rp), _) => rp.walls(),
+            (None, Some(w)) => w,
+            (None, None) => return,
+        };
+        let cfg = env.config();
+        let world = env.world();
+        let (p, th) = world.robot_pose();
+        let dt = cfg.control_period_s;
+        let gap_now = world.robot_wall_gap();
+        let centre_now = walls.distance(p);
+        let circ = cfg.physics.robot_footprint.circumradius();
+        let r = circ + cfg.physics.collision_margin_m + margin;
+        let keep_move = cfg.physics.collision_margin_m + margin;
+        let keep_turn = cfg.physics.collision_margin_m + BURST_TURN_MARGIN_M;
+        let ahead = LANE_AHEAD_M;
+        let hx = world.robot_rect().map_or(0.0, |c| c.half_extents.x);
+        // Each action's worst predicted gap, and whether it is allowed.
+        let mut worst = vec![f32::INFINITY; cfg.actions.len()];
+        for (a, &(v, w)) in cfg.actions.iter().enumerate() {
+            let mut ok = true;
+            for t in [0.5 * dt, dt] {
+                let (q, h) = predicted_pose(p, th, v, w, t);
+                let g = world.robot_wall_gap_at_pose(q, h);
+                worst[a] = worst[a].min(g);
+                let corners_clear = g >= keep_turn || g > gap_now;
+                ok &= if v == 0.0 {
+                    corners_clear
+                } else {
+                    let disc = walls.clear_of(q, r) || walls.distance(q) > centre_now;
+                    // Straight on in a passage the disc does not fit across (at the centre,
+                    // the front or the floor ahead), with the floor ahead clear.
+                    let lane = w == 0.0
+                        && [0.0, hx, hx + ahead].iter().any(|s| {
+                            let at = q + Vec2::from_angle(h) * *s;
+                            world.width_across(at, h, 2.0 * r) < 2.0 * r
+                        })
+                        && world
+                            .robot_lane_gap(q, h, ahead)
+                            .is_some_and(|l| l >= keep_move);
+                    (disc && corners_clear) || lane
+                };
+            }
+            self.allowed[a] = ok;
+        }
+        if !self.allowed.iter().any(|x| *x) {
+            let best = worst.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            for (x, g) in self.allowed.iter_mut().zip(&worst) {
+                *x = *g >= best;
+            }
+        }
     }
 
     /// Whether this transport takes bursts of random actions (recovery with `burst_steps` and

@@ -772,6 +772,48 @@ impl World {
         }
     }
 
+    /// [`World::robot_wall_gap`] with the robot at `position`, heading `heading_rad` (a
+    /// predicted pose; the world is not moved): what a command would leave. A disc: the
+    /// distance from `position` to the walls minus its radius.
+    pub fn robot_wall_gap_at_pose(&self, position: Vec2, heading_rad: f32) -> f32 {
+        match &self.robot_shape {
+            None => {
+                self.walls().distance_to_local_point(position, false)
+                    - self.cfg.robot_footprint.circumradius()
+            }
+            Some(rect) => self.rect_wall_gap(rect, &Pose::new(position, heading_rad)),
+        }
+    }
+
+    /// The gap to the walls of a rectangular robot at `position`, heading `heading_rad`, with
+    /// its rectangle lengthened forward by `ahead_m` (the room to drive on); `None` for a disc
+    /// robot.
+    pub fn robot_lane_gap(&self, position: Vec2, heading_rad: f32, ahead_m: f32) -> Option<f32> {
+        let rect = self.robot_shape.as_ref()?;
+        let ahead = ahead_m.max(0.0);
+        let long = Cuboid::new(Vec2::new(
+            rect.half_extents.x + 0.5 * ahead,
+            rect.half_extents.y,
+        ));
+        let centre = position + Vec2::from_angle(heading_rad) * (0.5 * ahead);
+        Some(self.rect_wall_gap(&long, &Pose::new(centre, heading_rad)))
+    }
+
+    /// The free width across `heading_rad` at `position`: the distances to the first wall to
+    /// the left and to the right (each at most `max_m`), added, m.
+    pub fn width_across(&self, position: Vec2, heading_rad: f32, max_m: f32) -> f32 {
+        let rot = Vec2::from_angle(heading_rad + std::f32::consts::FRAC_PI_2);
+        let mut out = [0.0; 2];
+        self.wall_rays.cast(
+            position,
+            rot,
+            &[Vec2::new(1.0, 0.0), Vec2::new(-1.0, 0.0)],
+            max_m,
+            &mut out,
+        );
+        out[0] + out[1]
+    }
+
     /// The signed gap between the rectangle `rect` at `pose` and the walls, m.
     fn rect_wall_gap(&self, rect: &Cuboid, pose: &Pose) -> f32 {
         let walls = self.walls();

@@ -325,12 +325,14 @@ fn a_burst_turns_a_rectangular_robot_in_place_only_where_its_corners_clear_the_w
             }
             a
         } else {
-            // Rock back toward heading 0 after a turn left, else turn left.
+            // Rock back toward heading 0 after a turn left, else turn left (as every caller
+            // does, the first allowed action where the mask forbids it).
             let (_, th) = env.world().robot_pose();
-            if th > 0.1 {
-                4
+            let rock = if th > 0.1 { 4 } else { 3 };
+            if allowed[rock] {
+                rock
             } else {
-                3
+                allowed.iter().position(|x| *x).unwrap()
             }
         };
         let s = tr.step(&mut env, a).unwrap();
@@ -344,4 +346,129 @@ fn a_burst_turns_a_rectangular_robot_in_place_only_where_its_corners_clear_the_w
     let out = tr.finish(&mut env);
     assert!(out.bursts >= 2, "{out:?}");
     assert!(draws > 0 && turns > 0, "{draws} draws, {turns} turns");
+}
+
+/// An env with the Waffle Pi (281 x 306 mm) and a 0.3 m box on `map`.
+fn waffle_env(map: Map) -> PushEnv {
+    let pair = tsd_sim::Pair::resolve(Some("box:0.3"), Some("tb3_waffle_pi"), None).unwrap();
+    let mut cfg = EnvConfig::default();
+    pair.apply_env(&mut cfg);
+    PushEnv::on_map(map, cfg).unwrap()
+}
+
+#[test]
+fn masking_lets_a_rectangular_robot_through_a_gap_narrower_than_its_circumscribed_disc() {
+    // A 0.45 m corridor: the Waffle Pi's circumscribed disc plus the collision and safety
+    // margins needs 0.50 m, its width plus them 0.39 m. Driving straight down the middle
+    // keeps 7 cm a side; the mask must allow it (the disc mask masked every forward move).
+    let mut map = Map::square(8.0);
+    map.boundary = tsd_decomp::Polygon::rect(Vec2::ZERO, Vec2::new(8.0, 0.45));
+    let mut env = waffle_env(map);
+    let goal = Vec2::new(7.5, 0.225);
+    env.set_state(Vec2::new(6.0, 0.225), 0.0, Vec2::new(1.0, 0.225), 0.0, goal)
+        .unwrap();
+    let run = RunnerConfig {
+        budget_per_subgoal: 60,
+        recovery: false,
+        ..RunnerConfig::buildings()
+    };
+    let mut tr = Transport::new(&mut env, &[goal], &[], &run).unwrap();
+    assert!(
+        tr.allowed_actions(&env)[0],
+        "forward masked in the middle of the corridor"
+    );
+    let x0 = env.world().robot_pose().0.x;
+    for _ in 0..40 {
+        let allowed = tr.allowed_actions(&env).to_vec();
+        assert!(
+            allowed[0],
+            "forward masked at {:?}",
+            env.world().robot_pose()
+        );
+        let s = tr.step(&mut env, 0).unwrap();
+        assert_ne!(s.failure, Some(FailureCause::Collision), "{s:?}");
+    }
+    let travelled = env.world().robot_pose().0.x - x0;
+    assert!(
+        travelled > 1.5,
+        "the robot drove {travelled:.2} m in 40 steps"
+    );
+    assert!(env.world().robot_wall_gap() > 0.05);
+}
+
+#[test]
+fn an_action_the_mask_allows_a_rectangular_robot_does_not_touch_a_pillar() {
+    // The Waffle Pi beside a 0.4 m pillar, at poses around it (the pillar lane's failure: a
+    // forward arc that moves the centre away from the pillar swung a rear corner into it, and
+    // turns in place were never masked). From each pose every action is taken from that very
+    // pose; where some action stays clear of the pillar, every action the mask allows must
+    // (where none does, a robot facing the pillar a few cm off with no reverse, the mask keeps
+    // the actions that leave the widest gap); and the mask must mask something somewhere.
+    let mut map = Map::square(6.0);
+    map.obstacles.push(tsd_decomp::Polygon::rect(
+        Vec2::new(2.5, 2.5),
+        Vec2::new(2.9, 2.9),
+    ));
+    map.obstacle_names.push("pillar".into());
+    let goal = Vec2::new(5.0, 5.0);
+    let run = RunnerConfig {
+        recovery: false,
+        ..RunnerConfig::buildings()
+    };
+    let box_at = Vec2::new(1.0, 1.0);
+    let (mut poses, mut dead, mut masked, mut checked) = (0, 0, 0, 0);
+    for i in 0..15 {
+        for j in 0..16 {
+            // Centres 0.17-0.29 m from the pillar's left and bottom faces and its corner.
+            let d = 0.17 + 0.03 * (i / 3) as f32;
+            let p = match i % 3 {
+                0 => Vec2::new(2.5 - d, 2.7),
+                1 => Vec2::new(2.7, 2.5 - d),
+                _ => Vec2::new(2.5 - 0.75 * d, 2.5 - 0.75 * d),
+            };
+            let th = j as f32 * std::f32::consts::FRAC_PI_8;
+            let mut env = waffle_env(map.clone());
+            // Skip a robot on the pillar, or touching it (an episode would have ended there).
+            let margin = env.config().physics.collision_margin_m;
+            if env.set_state(box_at, 0.0, p, th, goal).is_err()
+                || env.world().robot_wall_gap() <= margin + 0.005
+            {
+                continue;
+            }
+            let n = env.config().actions.len();
+            let collides: Vec<bool> = (0..n)
+                .map(|a| {
+                    let mut e = waffle_env(map.clone());
+                    e.set_state(box_at, 0.0, p, th, goal).unwrap();
+                    e.step(a).unwrap().info.end == tsd_sim::EndReason::Collision
+                })
+                .collect();
+            let mut tr = Transport::new(&mut env, &[goal], &[], &run).unwrap();
+            let allowed = tr.allowed_actions(&env).to_vec();
+            assert!(allowed.iter().any(|x| *x), "nothing allowed at {p:?}, {th}");
+            if collides.iter().all(|c| *c) {
+                dead += 1;
+                continue;
+            }
+            poses += 1;
+            masked += usize::from(allowed.iter().any(|x| !*x));
+            for a in (0..n).filter(|a| allowed[*a]) {
+                checked += 1;
+                assert!(
+                    !collides[a],
+                    "allowed action {a} from {p:?}, heading {th:.2}, hits the pillar \
+                     (allowed {allowed:?}, colliding {collides:?})"
+                );
+            }
+        }
+    }
+    assert!(
+        poses > 100 && checked > 300,
+        "{poses} poses, {checked} actions"
+    );
+    assert!(
+        masked > 20,
+        "only {masked} of {poses} poses masked anything"
+    );
+    assert!(dead < poses / 4, "{dead} poses where every action collides");
 }
