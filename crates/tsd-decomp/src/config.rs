@@ -93,6 +93,11 @@ pub struct DecompConfig {
     /// ([`DecompError::TooNarrow`]) and sizes the search for a doorway's middle.
     #[serde(skip)]
     pub object: Option<ObjectSpec>,
+    /// The robot's width across its heading, where [`DecompConfig::for_robot_width`] found it
+    /// wider than the object (`None`: the object sets the least gap). Not read from or written
+    /// to files (the clearances it raised are): it names the robot in a refusal.
+    #[serde(skip)]
+    pub robot_width_m: Option<f32>,
 }
 
 impl Default for DecompConfig {
@@ -116,6 +121,7 @@ impl Default for DecompConfig {
             passage_subgoal_distance_m: 1.0,
             doorway_max_length_m: DOORWAY_MAX_LENGTH_M,
             object: None,
+            robot_width_m: None,
         }
     }
 }
@@ -196,6 +202,28 @@ impl DecompConfig {
         self.doorway_max_length_m = (self.doorway_max_length_m + 2.0 * turn_delta).max(0.0);
         self.margin_m = (self.margin_m + turn_delta + 2.0 * robot_delta).max(0.0);
         self.object = Some(*object);
+        self
+    }
+
+    /// This configuration for a robot `width_m` wide across its heading that keeps `margin_m`
+    /// from the walls on each side (the runner's: its collision margin plus its safety
+    /// margin): the robot follows the object through every gap, so where half its width plus
+    /// that margin is more than the object's least clearance, it sets `min_clearance_m`, and
+    /// `clearance_m` and `comfort_clearance_m` where they are below it. A robot no wider than
+    /// the object (the paper's and both TurtleBot3s with every object of 0.31 m or more)
+    /// gives back `self` unchanged.
+    pub fn for_robot_width(mut self, width_m: f32, margin_m: f32) -> DecompConfig {
+        let object_width = self.object.unwrap_or_default().shape.min_width();
+        if !(width_m.is_finite() && margin_m.is_finite() && width_m > object_width) {
+            return self;
+        }
+        let need = 0.5 * width_m + margin_m.max(0.0);
+        if need > self.min_clearance_m {
+            self.robot_width_m = Some(width_m);
+            self.min_clearance_m = need;
+            self.clearance_m = self.clearance_m.max(need);
+            self.comfort_clearance_m = self.comfort_clearance_m.max(need);
+        }
         self
     }
 

@@ -265,11 +265,13 @@ impl Decomposer {
             if let DecompError::TooNarrow {
                 object,
                 object_width_m,
+                robot_width_m,
                 ..
             } = &mut e
             {
                 *object = cfg.object_description();
                 *object_width_m = cfg.object.unwrap_or_default().shape.min_width();
+                *robot_width_m = cfg.robot_width_m;
             }
             e
         })?;

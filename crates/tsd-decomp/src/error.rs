@@ -92,7 +92,7 @@ pub enum DecompError {
     /// (min_clearance_m 0.250 m plus two 0.050 m grid cells on each side); …`.
     #[error(
         "no path for {object} from ({sx:.2}, {sy:.2}) to ({gx:.2}, {gy:.2}): it needs a gap of at least {needed_m:.2} m ({}); the widest way passes about {width_m:.2} m at ({x:.2}, {y:.2})",
-        need_text(*.exact, *.min_clearance_m, *.cell_m, *.object_width_m)
+        need_text(*.exact, *.min_clearance_m, *.cell_m, *.object_width_m, *.robot_width_m)
     )]
     TooNarrow {
         /// The object planned for, as the message names it: `the box 0.60 × 0.60 m`,
@@ -124,6 +124,8 @@ pub enum DecompError {
         exact: bool,
         /// The object's least width (the narrowest gap it passes pushed squarely), m.
         object_width_m: f32,
+        /// The robot's width, where it is wider than the object and sets the need, m.
+        robot_width_m: Option<f32>,
     },
     /// A ROS occupancy grid (map_server YAML + image) is invalid, or a point does not fit it.
     #[error("{file}: {field}: {problem}")]
@@ -168,8 +170,19 @@ pub fn toml_error_line(text: &str, e: &toml::de::Error) -> String {
 }
 
 /// What a [`DecompError::TooNarrow`] says the width needed is made of.
-fn need_text(exact: bool, min_clearance_m: f32, cell_m: f32, object_width_m: f32) -> String {
-    if exact {
+fn need_text(
+    exact: bool,
+    min_clearance_m: f32,
+    cell_m: f32,
+    object_width_m: f32,
+    robot_width_m: Option<f32>,
+) -> String {
+    if let (true, Some(w)) = (exact, robot_width_m) {
+        format!(
+            "the robot's width {w:.2} m, wider than the object's {object_width_m:.2} m, plus {:.3} m on each side: min_clearance_m {min_clearance_m:.3} m",
+            min_clearance_m - 0.5 * w
+        )
+    } else if exact {
         format!(
             "its width {object_width_m:.2} m plus {:.3} m on each side: min_clearance_m {min_clearance_m:.3} m",
             min_clearance_m - 0.5 * object_width_m

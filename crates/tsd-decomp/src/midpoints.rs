@@ -290,6 +290,7 @@ fn unreachable_error(
         cell_m: h,
         exact: cfg.exact_gaps,
         object_width_m: crate::ObjectSpec::default().shape.min_width(),
+        robot_width_m: None,
     }
 }
 

@@ -402,6 +402,11 @@ impl Footprint {
         }
     }
 
+    /// The footprint's width across the heading, m (a disc's diameter).
+    pub fn width_m(&self) -> f32 {
+        2.0 * self.half_extents().1
+    }
+
     /// The radius of the smallest disc about the origin holding the footprint, m.
     pub fn circumradius(&self) -> f32 {
         match *self {

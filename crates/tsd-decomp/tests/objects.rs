@@ -637,3 +637,34 @@ fn the_paper_pair_keeps_the_grid_planner_and_its_message() {
     tsd_decomp::decompose(&door_map(0.6, 2.0), s, g, &burger)
         .expect("the 0.4 m box passes a 0.60 m door (needs 0.50 m)");
 }
+
+#[test]
+fn a_robot_wider_than_the_object_sets_the_least_gap_and_the_refusal_names_it() {
+    // A 0.3 m box needs a 0.40 m door; a robot 0.40 m wide (a custom base) that keeps 4 cm
+    // from the walls needs 0.48 m. Doors of 0.45 m: the box alone passes, the box with that
+    // robot is refused, and the refusal names the robot's width; a 0.50 m door passes both.
+    // A robot narrower than the object changes nothing.
+    let (s, g) = (Vec2::new(2.0, 2.0), Vec2::new(6.0, 2.0));
+    let small = ObjectSpec::parse("box:0.3").unwrap();
+    let base = DecompConfig::new(8.0, 2.0).for_object(&small, 0.25);
+    let narrow = base.clone().for_robot_width(0.28, 0.04);
+    assert_eq!(
+        narrow, base,
+        "a robot narrower than the box changes the planner"
+    );
+    let wide = base.clone().for_robot_width(0.40, 0.04);
+    assert!((wide.min_clearance_m - 0.24).abs() < 1e-6, "{wide:?}");
+    assert_eq!(wide.robot_width_m, Some(0.40));
+    tsd_decomp::decompose(&door_map(0.45, 2.0), s, g, &base)
+        .expect("a 0.3 m box passes a 0.45 m door");
+    let e = tsd_decomp::decompose(&door_map(0.45, 2.0), s, g, &wide)
+        .expect_err("a 0.40 m robot does not follow it through a 0.45 m door");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("it needs a gap of at least 0.48 m (the robot's width 0.40 m, wider than the object's 0.30 m, plus 0.040 m on each side: min_clearance_m 0.240 m)"),
+        "{msg}"
+    );
+    assert!(msg.contains("the widest way passes about 0.4"), "{msg}");
+    tsd_decomp::decompose(&door_map(0.50, 2.0), s, g, &wide)
+        .expect("a 0.40 m robot follows the box through a 0.50 m door");
+}

@@ -66,9 +66,15 @@ impl Pair {
     }
 
     /// The planner's configuration for the pair: `base` with the clearances of the object
-    /// (see `DecompConfig::for_object`).
+    /// (see `DecompConfig::for_object`), and of the robot where it is wider than the object
+    /// (`DecompConfig::for_robot_width`).
     pub fn decomp_config(&self, base: DecompConfig) -> DecompConfig {
         base.for_object(&self.object, self.robot.footprint.circumradius())
+            .for_robot_width(
+                self.robot.footprint.width_m(),
+                crate::PhysicsConfig::default().collision_margin_m
+                    + crate::runner::BUILDINGS_SAFETY_MARGIN_M,
+            )
     }
 }
 
@@ -239,11 +245,16 @@ pub fn labels_of(cfg: &EnvConfig) -> PairLabels {
 
 /// The planner's configuration for the object and the robot of `cfg`: `base` with their
 /// clearances (`DecompConfig::for_object` with the object and the robot footprint's
-/// circumradius; the paper's box and robot leave `base` unchanged).
+/// circumradius, then `DecompConfig::for_robot_width` with its width; the paper's box and
+/// robot leave `base` unchanged).
 pub fn decomp_config_of(cfg: &EnvConfig, base: DecompConfig) -> DecompConfig {
     base.for_object(
         &cfg.physics.object,
         cfg.physics.robot_footprint.circumradius(),
+    )
+    .for_robot_width(
+        cfg.physics.robot_footprint.width_m(),
+        cfg.physics.collision_margin_m + crate::runner::BUILDINGS_SAFETY_MARGIN_M,
     )
 }
 

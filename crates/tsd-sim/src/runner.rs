@@ -58,6 +58,11 @@ pub const BURST_TURN_MARGIN_M: f32 = 0.01;
 /// where its circumscribed disc does not fit (a passage narrower than its diagonal), m.
 pub const LANE_AHEAD_M: f32 = 0.2;
 
+/// The safety margin of the buildings runner, m ([`RunnerConfig::buildings`]'s
+/// `safety_margin_m`; the planner keeps it, with the collision margin, beside a robot wider
+/// than the object: [`crate::Pair::decomp_config`]).
+pub const BUILDINGS_SAFETY_MARGIN_M: f32 = 0.03;
+
 /// The most re-plans of one transport [`RunnerConfig::max_replans`] takes.
 pub const MAX_REPLANS: u32 = 1000;
 
@@ -161,7 +166,7 @@ impl RunnerConfig {
         RunnerConfig {
             entry_radius_m: Some(0.3),
             recovery: true,
-            safety_margin_m: Some(0.03),
+            safety_margin_m: Some(BUILDINGS_SAFETY_MARGIN_M),
             burst_after_steps: 60,
             burst_steps: 15,
             ..RunnerConfig::default()
