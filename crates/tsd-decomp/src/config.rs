@@ -209,9 +209,9 @@ impl DecompConfig {
     /// from the walls on each side (the runner's: its collision margin plus its safety
     /// margin): the robot follows the object through every gap, so where half its width plus
     /// that margin is more than the object's least clearance, it sets `min_clearance_m`, and
-    /// `clearance_m` and `comfort_clearance_m` where they are below it. A robot no wider than
-    /// the object (the paper's and both TurtleBot3s with every object of 0.31 m or more)
-    /// gives back `self` unchanged.
+    /// `clearance_m` and `comfort_clearance_m` where they are below it. A robot that needs no
+    /// more than the object (the paper's and both TurtleBot3s with every object of 0.3 m or
+    /// more) gives back `self` unchanged.
     pub fn for_robot_width(mut self, width_m: f32, margin_m: f32) -> DecompConfig {
         let object_width = self.object.unwrap_or_default().shape.min_width();
         if !(width_m.is_finite() && margin_m.is_finite() && width_m > object_width) {
