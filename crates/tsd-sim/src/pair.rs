@@ -7,7 +7,7 @@
 //! one place and mean the same thing everywhere.
 
 use serde::Serialize;
-use tsd_decomp::{DecompConfig, ObjectSpec};
+use tsd_decomp::{DecompConfig, Footprint, ObjectSpec};
 
 use crate::robot::{RobotProfile, DEFAULT_ROBOT};
 use crate::sensing::{SensingConfig, SENSING_SETS};
@@ -69,12 +69,12 @@ impl Pair {
     /// (see `DecompConfig::for_object`), and of the robot where it is wider than the object
     /// (`DecompConfig::for_robot_width`).
     pub fn decomp_config(&self, base: DecompConfig) -> DecompConfig {
-        base.for_object(&self.object, self.robot.footprint.circumradius())
-            .for_robot_width(
-                self.robot.footprint.width_m(),
-                crate::PhysicsConfig::default().collision_margin_m
-                    + crate::runner::BUILDINGS_SAFETY_MARGIN_M,
-            )
+        planner_config(
+            base,
+            &self.object,
+            &self.robot.footprint,
+            crate::PhysicsConfig::default().collision_margin_m,
+        )
     }
 }
 
@@ -248,14 +248,27 @@ pub fn labels_of(cfg: &EnvConfig) -> PairLabels {
 /// circumradius, then `DecompConfig::for_robot_width` with its width; the paper's box and
 /// robot leave `base` unchanged).
 pub fn decomp_config_of(cfg: &EnvConfig, base: DecompConfig) -> DecompConfig {
-    base.for_object(
+    planner_config(
+        base,
         &cfg.physics.object,
-        cfg.physics.robot_footprint.circumradius(),
+        &cfg.physics.robot_footprint,
+        cfg.physics.collision_margin_m,
     )
-    .for_robot_width(
-        cfg.physics.robot_footprint.width_m(),
-        cfg.physics.collision_margin_m + crate::runner::BUILDINGS_SAFETY_MARGIN_M,
-    )
+}
+
+/// `base` for pushing `object` with a robot of footprint `robot` that keeps
+/// `collision_margin_m` plus the buildings runner's safety margin from the walls.
+fn planner_config(
+    base: DecompConfig,
+    object: &ObjectSpec,
+    robot: &Footprint,
+    collision_margin_m: f32,
+) -> DecompConfig {
+    base.for_object(object, robot.circumradius())
+        .for_robot_width(
+            robot.width_m(),
+            collision_margin_m + crate::runner::BUILDINGS_SAFETY_MARGIN_M,
+        )
 }
 
 /// The warnings of a model trained with `model_env` run with `run_env`: a different object

@@ -91,6 +91,20 @@ fn predicted_pose(p: Vec2, th: f32, v: f32, w: f32, t: f32) -> (Vec2, f32) {
     }
 }
 
+/// The walls the safety mask measures a robot's predicted disc against: the replanner's,
+/// else those of the env's map, built on the first call into `walls` (without decomposition
+/// there is no replanner).
+fn mask_walls<'a>(
+    replanner: &'a Option<Arc<Replanner>>,
+    walls: &'a mut Option<Arc<WallIndex>>,
+    env: &PushEnv,
+) -> &'a WallIndex {
+    match replanner {
+        Some(rp) => rp.walls(),
+        None => walls.get_or_insert_with(|| Arc::new(WallIndex::new(env.map()))),
+    }
+}
+
 /// Parameters of [`run_transport`] and [`Transport`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -626,14 +640,7 @@ impl Transport {
             self.apply_burst(env, true);
             return &self.allowed;
         }
-        if self.replanner.is_none() && self.walls.is_none() {
-            self.walls = Some(Arc::new(WallIndex::new(env.map())));
-        }
-        let walls: &WallIndex = match (&self.replanner, &self.walls) {
-            (Some(rp), _) => rp.walls(),
-            (None, Some(w)) => w,
-            (None, None) => return &self.allowed,
-        };
+        let walls = mask_walls(&self.replanner, &mut self.walls, env);
         let cfg = env.config();
         let r =
             cfg.physics.robot_footprint.circumradius() + cfg.physics.collision_margin_m + margin;
@@ -661,14 +668,7 @@ impl Transport {
 
     /// The safety mask of a rectangular robot ([`Transport::allowed_actions`]).
     fn mask_rect(&mut self, env: &PushEnv, margin: f32) {
-        if self.replanner.is_none() && self.walls.is_none() {
-            self.walls = Some(Arc::new(WallIndex::new(env.map())));
-        }
-        let walls: &WallIndex = match (&self.replanner, &self.walls) {
-            (Some(rp), _) => rp.walls(),
-            (None, Some(w)) => w,
-            (None, None) => return,
-        };
+        let walls = mask_walls(&self.replanner, &mut self.walls, env);
         let cfg = env.config();
         let world = env.world();
         let (p, th) = world.robot_pose();
@@ -694,17 +694,18 @@ impl Transport {
                     corners_clear
                 } else {
                     let disc = walls.clear_of(q, r) || walls.distance(q) > centre_now;
-                    // Straight on in a passage the disc does not fit across (at the centre,
-                    // the front or the floor ahead), with the floor ahead clear.
-                    let lane = w == 0.0
-                        && [0.0, hx, hx + ahead].iter().any(|s| {
-                            let at = q + Vec2::from_angle(h) * *s;
-                            world.width_across(at, h, 2.0 * r) < 2.0 * r
-                        })
-                        && world
-                            .robot_lane_gap(q, h, ahead)
-                            .is_some_and(|l| l >= keep_move);
-                    (disc && corners_clear) || lane
+                    // Else straight on in a passage the disc does not fit across (at the
+                    // centre, the front or the floor ahead), with the floor ahead clear (the
+                    // ray casts only where the disc's rule did not allow it).
+                    (disc && corners_clear)
+                        || (w == 0.0
+                            && [0.0, hx, hx + ahead].iter().any(|s| {
+                                let at = q + Vec2::from_angle(h) * *s;
+                                world.width_across(at, h, 2.0 * r) < 2.0 * r
+                            })
+                            && world
+                                .robot_lane_gap(q, h, ahead)
+                                .is_some_and(|l| l >= keep_move))
                 };
             }
             self.allowed[a] = ok;

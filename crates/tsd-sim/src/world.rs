@@ -765,11 +765,7 @@ impl World {
     /// [`World::robot_wall_gap`] with the robot turned in place to `heading_rad` (its centre
     /// kept): what a turn in place would leave. A disc's gap does not depend on the heading.
     pub fn robot_wall_gap_at_heading(&self, heading_rad: f32) -> f32 {
-        let (p, _) = self.robot_pose();
-        match &self.robot_shape {
-            None => self.robot_wall_gap(),
-            Some(rect) => self.rect_wall_gap(rect, &Pose::new(p, heading_rad)),
-        }
+        self.robot_wall_gap_at_pose(self.robot_pose().0, heading_rad)
     }
 
     /// [`World::robot_wall_gap`] with the robot at `position`, heading `heading_rad` (a

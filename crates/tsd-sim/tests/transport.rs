@@ -285,13 +285,10 @@ fn a_burst_turns_a_rectangular_robot_in_place_only_where_its_corners_clear_the_w
     // cm) a burst's turn must keep. The policy rocks between heading 0 and 0.2 rad and never
     // moves the box, so bursts come; a burst must not draw the turn to 0.4 rad, and nothing
     // collides (drawing uniformly among the mask's actions, it would).
-    let pair = tsd_sim::Pair::resolve(Some("box:0.3"), Some("tb3_waffle_pi"), None).unwrap();
-    let mut cfg = EnvConfig::default();
-    pair.apply_env(&mut cfg);
-    let keep = cfg.physics.collision_margin_m + tsd_sim::runner::BURST_TURN_MARGIN_M;
     let mut map = Map::square(8.0);
     map.boundary = tsd_decomp::Polygon::rect(Vec2::ZERO, Vec2::new(8.0, 0.42));
-    let mut env = PushEnv::on_map(map, cfg).unwrap();
+    let mut env = waffle_env(map);
+    let keep = env.config().physics.collision_margin_m + tsd_sim::runner::BURST_TURN_MARGIN_M;
     let goal = Vec2::new(7.5, 0.21);
     env.set_state(Vec2::new(6.0, 0.21), 0.0, Vec2::new(2.0, 0.21), 0.0, goal)
         .unwrap();
