@@ -33,7 +33,7 @@ pub use map::{Map, Polygon, Task};
 pub use map_index::MapIndex;
 pub use midpoints::{midpoint_chain, MidpointChain, MidpointConfig, MIN_CLEARANCE_M};
 pub use object::{Footprint, ObjectSpec, Shape};
-pub use passages::{Passage, SubgoalRole, DOORWAY_MAX_LENGTH_M};
+pub use passages::{Passage, SubgoalRole, DOORWAY_MAX_LENGTH_M, PASSAGE_HYSTERESIS_M};
 pub use plan::{Plan, PlannedFor, SubTaskSpace};
 pub use rosmap::{load_ros_map, ErasedSpeck, OccupancyGrid, RosImportConfig};
 

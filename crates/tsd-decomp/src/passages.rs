@@ -61,22 +61,46 @@ pub enum SubgoalRole {
     PassageExit,
 }
 
-/// Maximal runs `[first, last]` of indices whose clearance is below `limit`.
+/// How far above the narrow limit (half of `narrow_width_m`) the chain's clearance must rise
+/// between two narrow runs for them to be two passages, m. A corridor about as wide as
+/// `narrow_width_m` has a clearance that wavers around the limit along it; without this, its
+/// stretches below the limit were each a short passage, and so a doorway whose axis
+/// sub-goals zig-zagged down the corridor (the switchback's 1.2 m corridors with a 0.3 m box,
+/// whose limit is 0.53 m: the 0.4 m box's is 0.6 m and its corridors were one passage).
+/// Between two real doorways the clearance rises into the room between them, far more than
+/// this.
+pub const PASSAGE_HYSTERESIS_M: f32 = 0.1;
+
+/// Maximal runs `[first, last]` of indices whose clearance is below `limit`, two runs joined
+/// into one where the clearance between them stays below `limit +`
+/// [`PASSAGE_HYSTERESIS_M`].
 pub(crate) fn narrow_runs(clearance: &[f32], limit: f32) -> Vec<(usize, usize)> {
-    let mut out = Vec::new();
+    let mut out: Vec<(usize, usize)> = Vec::new();
+    let push = |s: usize, e: usize, out: &mut Vec<(usize, usize)>| {
+        if let Some(last) = out.last_mut() {
+            let peak = clearance[last.1 + 1..s]
+                .iter()
+                .fold(f32::NEG_INFINITY, |m, &c| m.max(c));
+            if peak < limit + PASSAGE_HYSTERESIS_M {
+                last.1 = e;
+                return;
+            }
+        }
+        out.push((s, e));
+    };
     let mut start = None;
     for (i, &c) in clearance.iter().enumerate() {
         match (c < limit, start) {
             (true, None) => start = Some(i),
             (false, Some(s)) => {
-                out.push((s, i - 1));
+                push(s, i - 1, &mut out);
                 start = None;
             }
             _ => {}
         }
     }
     if let Some(s) = start {
-        out.push((s, clearance.len() - 1));
+        push(s, clearance.len() - 1, &mut out);
     }
     out
 }
@@ -145,10 +169,7 @@ pub(crate) fn align_doorways(
             .expect("a run has a point");
         let n = across_passage(walls, points[k]);
         let c = centre_across(walls, points[k], n, centre_span_m);
-        let mut u = Vec2::new(-n.y, n.x);
-        if u.dot(points[b.min(last)] - points[a]) < 0.0 {
-            u = -u;
-        }
+        let axis = Vec2::new(-n.y, n.x);
         for f in [1.0f32, 0.75, 0.5] {
             let r = approach_m * f;
             if r < 0.3 {
@@ -165,6 +186,16 @@ pub(crate) fn align_doorways(
             if i < next {
                 continue;
             }
+            // The axis points the way the chain goes through the doorway: from the point
+            // before it to the point after it, `r` from its centre. (The run's own ends can be
+            // a few centimetres apart across a short, curved run, and gave the axis the wrong
+            // way round: the entry past the doorway and the exit before it, so that the box
+            // was sent through and back: the many-legs floor's first leg gap with a 0.55 m box.)
+            let u = if axis.dot(points[j] - points[i]) < 0.0 {
+                -axis
+            } else {
+                axis
+            };
             let (e, x) = (c - u * r, c + u * r);
             let path = [points[i], e, c, x, points[j]];
             if path
@@ -249,5 +280,18 @@ mod tests {
         let c = [1.0, 0.3, 0.3, 1.0, 1.0, 0.2, 0.2];
         assert_eq!(narrow_runs(&c, 0.5), vec![(1, 2), (5, 6)]);
         assert!(narrow_runs(&[1.0, 2.0], 0.5).is_empty());
+    }
+
+    #[test]
+    fn runs_the_clearance_barely_leaves_between_are_one_passage() {
+        // A corridor whose clearance wavers around the limit is one passage; two doorways
+        // with a room between them stay two.
+        let corridor = [1.0, 0.45, 0.48, 0.55, 0.52, 0.47, 0.58, 0.44, 1.0];
+        assert_eq!(narrow_runs(&corridor, 0.5), vec![(1, 7)]);
+        let rooms = [1.0, 0.4, 0.4, 0.9, 1.2, 0.9, 0.4, 1.0];
+        assert_eq!(narrow_runs(&rooms, 0.5), vec![(1, 2), (6, 6)]);
+        // Exactly at the limit plus the hysteresis the runs are two.
+        let edge = [0.4, 0.5 + PASSAGE_HYSTERESIS_M, 0.4];
+        assert_eq!(narrow_runs(&edge, 0.5), vec![(0, 0), (2, 2)]);
     }
 }

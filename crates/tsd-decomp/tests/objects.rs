@@ -10,7 +10,9 @@
 //!   needs, the width it reports is that bottleneck's, and the point it names is a narrow one;
 //! - an **accepted** plan keeps the object's least clearance ([`DecompConfig::min_clearance_m`]
 //!   after [`DecompConfig::for_object`]) along its whole chain and along every straight hop
-//!   between consecutive sub-goals, sampled every centimetre.
+//!   between consecutive sub-goals, sampled every centimetre;
+//! - no plan's sub-goals turn back on themselves (more than 135 degrees at one sub-goal): a
+//!   pushed box cannot reverse.
 //!
 //! Tolerances, from how the planner and this test measure:
 //! - [`S`]: the test's own grid. A 4-connected route of grid points is a polyline whose
@@ -667,4 +669,53 @@ fn a_robot_wider_than_the_object_sets_the_least_gap_and_the_refusal_names_it() {
     assert!(msg.contains("the widest way passes about 0.4"), "{msg}");
     tsd_decomp::decompose(&door_map(0.50, 2.0), s, g, &wide)
         .expect("a 0.40 m robot follows the box through a 0.50 m door");
+}
+
+/// The sharpest turn of a plan's sub-goal chain (start, sub-goals, goal), degrees, and the
+/// sub-goal it turns at.
+fn sharpest_turn(start: Vec2, subgoals: &[[f32; 2]]) -> (f32, Vec2) {
+    let mut pts = vec![start];
+    pts.extend(subgoals.iter().map(|p| Vec2::new(p[0], p[1])));
+    let mut worst = (0.0f32, start);
+    for w in pts.windows(3) {
+        let (a, b) = (w[1] - w[0], w[2] - w[1]);
+        if a.length() < 1e-4 || b.length() < 1e-4 {
+            continue;
+        }
+        let turn = a.angle_to(b).abs().to_degrees();
+        if turn > worst.0 {
+            worst = (turn, w[1]);
+        }
+    }
+    worst
+}
+
+#[test]
+#[allow(clippy::print_stdout)] // each plan's sharpest turn is what the test reports
+fn no_plan_sends_the_box_back_the_way_it_came() {
+    // A pushed box cannot reverse: the robot would have to get round it first. A sub-goal
+    // chain that turns back on itself (more than 135 degrees at one sub-goal) is a plan the
+    // policy cannot follow; the switchback's corridors with a 0.3 m box had one at every
+    // U-turn (doorway axis sub-goals of short "passages" where the corridor's clearance
+    // wavered around the narrow limit).
+    let mut failures = Vec::new();
+    for (name, map, base) in &floors() {
+        let task = map.task.unwrap_or_else(|| panic!("{name} has no task"));
+        let dec = Decomposer::new(map, base.cell_m).expect("a decomposer");
+        for spec in OBJECTS {
+            let object = ObjectSpec::parse(spec).expect("a valid object");
+            let cfg = base.clone().for_object(&object, ROBOT_RADIUS_M);
+            let Ok(plan) = dec.plan(task.box_start, task.goal, &cfg) else {
+                continue;
+            };
+            let (turn, at) = sharpest_turn(task.box_start, &plan.subgoals);
+            println!("{name:32} {spec:18} sharpest turn {turn:6.1} deg at {at}");
+            if turn > 135.0 {
+                failures.push(format!(
+                    "{name}, {spec}: the sub-goals turn {turn:.0} deg at {at}"
+                ));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
