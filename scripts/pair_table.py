@@ -5,10 +5,15 @@ The tables of docs/results.md ("Today's models under other objects and robots" a
 conditions") are made by this script; rerun it to check them:
 
     cargo build --release -p tsd-cli
+    python3 scripts/pair_table.py pairs --trials 200 --out docs/pair_passages.json
+    python3 scripts/pair_table.py pairs --trials 50 --perturb realistic --out docs/pair_passages_perturb.json
+
+measured before the planner's passage hysteresis (docs/results.md, "part 6"):
+
     python3 scripts/pair_table.py pairs --trials 200 --out docs/pair_rect.json
     python3 scripts/pair_table.py pairs --trials 50 --perturb realistic --out docs/pair_rect_perturb.json
 
-measured before the TurtleBot3s' rectangle mask (docs/results.md, "part 5"; the Waffle Pi's
+and before the TurtleBot3s' rectangle mask (docs/results.md, "part 5"; the Waffle Pi's
 rows differ, the burger's and the paper robot's do not):
 
     python3 scripts/pair_table.py pairs --trials 200 --out docs/pair_bursts.json
