@@ -31,7 +31,10 @@ CELLS = [
 PROFILES: dict[str, tuple[str, float] | None] = {
     "paper": None,
     "disc r 0.105 m at 0.22 m/s (the burger's speed)": ('kind = "disc"\nradius_m = 0.105', 0.22),
-    "disc r 0.069 m at 0.3 m/s (the burger's half-length)": ('kind = "disc"\nradius_m = 0.069', 0.3),
+    "disc r 0.069 m at 0.3 m/s (the burger's half-length)": (
+        'kind = "disc"\nradius_m = 0.069',
+        0.3,
+    ),
     "rect 0.138 x 0.178 m at 0.3 m/s (the burger's shape)": (
         'kind = "rect"\nlength_m = 0.138\nwidth_m = 0.178',
         0.3,
