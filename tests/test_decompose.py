@@ -103,6 +103,23 @@ def test_a_doorway_plan_lists_its_passage_and_axis_subgoals() -> None:
     assert json.loads(plan.to_json())["passages"] == plan.passages
 
 
+@pytest.mark.parametrize("obj", ["box:0.3", "box:0.4"])
+def test_a_corridor_as_wide_as_the_narrow_limit_is_one_passage(obj: str) -> None:
+    # The switchback's 1.2 m corridors with the 0.3 m box: its narrow limit (0.53 m) is about
+    # the corridor's clearance, which wavers around it. The corridors are each one passage,
+    # not a string of short doorways whose axis sub-goals turn the box back at the U-turns.
+    floor = Path(__file__).resolve().parent.parent / "maps" / "buildings" / "switchback.yaml"
+    plan = tsd.decompose(tsd.load_map(str(floor)), object=obj)
+    pts = np.vstack([plan.start, plan.subgoals]).astype(np.float64)
+    hops = np.diff(pts, axis=0)
+    hops = hops[np.linalg.norm(hops, axis=1) > 1e-4]
+    u = hops / np.linalg.norm(hops, axis=1, keepdims=True)
+    turns = np.degrees(np.arccos(np.clip(np.sum(u[:-1] * u[1:], axis=1), -1.0, 1.0)))
+    assert turns.max() < 135.0, f"{obj}: the sub-goals turn {turns.max():.0f} deg"
+    short = [p for p in plan.passages if p["doorway"] and p["width_m"] < 1.0]
+    assert len(short) <= 4, f"{obj}: {len(short)} doorways in four corridors: {short}"
+
+
 ROOT = Path(__file__).resolve().parent.parent
 CLI = ROOT / "target" / "release" / "tsd"
 
