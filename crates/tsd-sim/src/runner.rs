@@ -91,7 +91,7 @@ fn predicted_pose(p: Vec2, th: f32, v: f32, w: f32, t: f32) -> (Vec2, f32) {
     }
 }
 
-/// The walls the safety mask measures a robot's predicted disc against: the replanner's,
+/// The walls the safety mask measures a robot's predicted footprint against: the replanner's,
 /// else those of the env's map, built on the first call into `walls` (without decomposition
 /// there is no replanner).
 fn mask_walls<'a>(
