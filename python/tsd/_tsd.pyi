@@ -41,6 +41,7 @@ __all__ = [
     "default_max_subgoal_distance",
     "evaluate",
     "export_onnx",
+    "interpolate",
     "soup",
     "load_map",
     "maps",
@@ -354,6 +355,13 @@ def export_onnx(model: Policy | _Path, path: _Path) -> None:
 
 def soup(models: Sequence[Policy | _Path], path: _Path) -> Policy:
     """The weight average of models fine-tuned from one model (``tsd soup``), written to
+    ``path``."""
+
+def interpolate(
+    base: Policy | _Path, fine_tune: Policy | _Path, alpha: float, path: _Path
+) -> Policy:
+    """A fine-tune's weights interpolated with those of the model it started from
+    (WiSE-FT, ``tsd interpolate``): ``alpha * fine_tune + (1 - alpha) * base``, written to
     ``path``."""
 
 def builtin_models() -> list[str]:

@@ -1,5 +1,7 @@
 //! `tsd soup`: the weight average of models fine-tuned from one initial model (a "model
-//! soup", `tsd_dqn::Model::average`), e.g. the shipped `buildings12` (models/README.md).
+//! soup", `tsd_dqn::Model::average`), e.g. the shipped `buildings12` (models/README.md), and
+//! `tsd interpolate`: a fine-tune's weights interpolated with its base's (WiSE-FT,
+//! `tsd_dqn::run::interpolate`), e.g. the shipped `buildings_tb3_burger12`.
 
 use std::path::PathBuf;
 
@@ -75,6 +77,78 @@ pub fn run(args: &SoupArgs) -> Result<()> {
                     .unwrap_or_else(|| "none".into())
             );
         }
+    }
+    Ok(())
+}
+
+/// Arguments of `tsd interpolate`.
+#[derive(Args)]
+pub struct InterpolateArgs {
+    /// The model the fine-tune started from (its `--init-model`): a .safetensors file or the
+    /// name of a shipped model.
+    #[arg(long)]
+    base: PathBuf,
+    /// The fine-tuned model, whose metadata and environment the result keeps.
+    #[arg(long = "fine-tune")]
+    fine_tune: PathBuf,
+    /// The fine-tune's weight in [0, 1]: the weights are `alpha * fine-tune + (1 - alpha) *
+    /// base` (1: the fine-tune, 0: the base in the fine-tune's network).
+    #[arg(long)]
+    alpha: f64,
+    /// The model file to write (its folder must exist; an existing file is replaced
+    /// atomically; it may be neither of the two models).
+    #[arg(long)]
+    out: PathBuf,
+    /// Print one JSON object (the file and what it interpolates) instead of the summary.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Run `tsd interpolate`.
+pub fn run_interpolate(args: &InterpolateArgs) -> Result<()> {
+    check_output_file("--out", &args.out)?;
+    let mut models = Vec::with_capacity(2);
+    for (flag, spec) in [("--base", &args.base), ("--fine-tune", &args.fine_tune)] {
+        let model = load_model_arg(flag, spec)?;
+        let path = model.path.clone().unwrap_or_else(|| spec.clone());
+        if same_file(&path, &args.out) {
+            bail!(
+                "--out {} is the {flag} model {} itself: choose another output path",
+                args.out.display(),
+                path.display()
+            );
+        }
+        models.push(model);
+    }
+    let mut model = tsd_dqn::run::interpolate(&models[0], &models[1], args.alpha)
+        .context("interpolating the models")?;
+    model
+        .save(&args.out)
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    let of = model
+        .meta
+        .interpolation_of
+        .as_ref()
+        .context("the interpolation records its models")?;
+    if args.json {
+        let out = serde_json::json!({
+            "out": args.out.display().to_string(),
+            "sizes": model.meta.sizes,
+            "sle_size_m": model.meta.sle_size_m,
+            "interpolation_of": of,
+        });
+        println!("{out}");
+    } else {
+        println!(
+            "wrote {}: {} × {} + {} × {} (L = {} m, layers {:?})",
+            args.out.display(),
+            of.alpha,
+            of.fine_tune.file,
+            1.0 - of.alpha,
+            of.base.file,
+            model.meta.sle_size_m,
+            model.meta.sizes
+        );
     }
     Ok(())
 }

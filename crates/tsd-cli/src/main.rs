@@ -55,6 +55,8 @@ enum Command {
     Export(cmd_export::ExportArgs),
     /// Average the weights of models fine-tuned from one model (a model soup).
     Soup(cmd_soup::SoupArgs),
+    /// Interpolate a fine-tune's weights with those of the model it started from (WiSE-FT).
+    Interpolate(cmd_soup::InterpolateArgs),
 }
 
 fn main() {
@@ -85,6 +87,7 @@ fn main() {
         Command::ImportMap(a) => cmd_import::run(&a),
         Command::Export(a) => cmd_export::run(&a),
         Command::Soup(a) => cmd_soup::run(&a),
+        Command::Interpolate(a) => cmd_soup::run_interpolate(&a),
     };
     if let Err(e) = result {
         eprintln!("error: {}", one_line(&e));

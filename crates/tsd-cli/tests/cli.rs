@@ -1195,6 +1195,72 @@ fn soup_averages_compatible_models_and_refuses_others() {
     assert!(err.contains("sle6"), "the shipped models are listed: {err}");
 }
 
+#[test]
+fn interpolate_weighs_a_fine_tune_with_its_base_and_refuses_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("wise.safetensors");
+    let out_s = out.to_str().unwrap();
+    let args = |alpha: &str, out: &str| {
+        [
+            "interpolate",
+            "--base",
+            "buildings12",
+            "--fine-tune",
+            "buildings_tb3_waffle_pi12",
+            "--alpha",
+            alpha,
+            "--out",
+            out,
+        ]
+        .map(String::from)
+    };
+    let mut with_json = args("1", out_s).to_vec();
+    with_json.push("--json".into());
+    let report = json(&ok(&with_json
+        .iter()
+        .map(String::as_str)
+        .collect::<Vec<_>>()));
+    let of = &report["interpolation_of"];
+    assert_eq!(of["alpha"].as_f64(), Some(1.0), "{report}");
+    assert!(
+        of["base"]["file"].as_str().unwrap().contains("buildings12"),
+        "{report}"
+    );
+    assert_eq!(
+        report["sizes"][0].as_u64(),
+        Some(37),
+        "the fine-tune's network: {report}"
+    );
+    // Alpha 1 is the fine-tune: in its SLE it acts as the fine-tune does.
+    let eval3 = |model: &str| {
+        json(&ok(&[
+            "eval",
+            "--sle-size",
+            "12",
+            "--trials",
+            "3",
+            "--model",
+            model,
+            "--json",
+        ]))
+    };
+    let (a, b) = (eval3("buildings_tb3_waffle_pi12"), eval3(out_s));
+    assert_eq!(a["successes"], b["successes"]);
+    assert_eq!(a["mean_steps"], b["mean_steps"]);
+    assert_eq!(b["robot"], a["robot"], "the fine-tune's robot: {b}");
+    let refused = |args: &[String]| fails(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let err = refused(&args("1.5", out_s));
+    assert!(err.contains("alpha") && err.contains("[0, 1]"), "{err}");
+    let mut other_side = args("0.5", out_s);
+    other_side[2] = "sle6".into();
+    let err = refused(&other_side);
+    assert!(err.contains("sle_size_m"), "{err}");
+    let mut onto_itself = args("0.5", out_s);
+    onto_itself[4] = out_s.into();
+    let err = refused(&onto_itself);
+    assert!(err.contains("itself"), "{err}");
+}
+
 /// The fields of a `tsd bench sim --json` report that must be finite and greater than 0.
 const SIM_RATES: [&str; 10] = [
     "steps_per_s_single",

@@ -37,7 +37,7 @@ pub use counters::Counters;
 pub use error::{DqnError, Result};
 pub use greedy_eval::evaluate_greedy;
 pub use learner::{Learner, UpdateStats};
-pub use model::{GreedyPolicy, Model, ModelMeta, SoupMember};
+pub use model::{GreedyPolicy, Interpolation, Model, ModelMeta, SoupMember};
 pub use network::QNetwork;
 pub use replay::{Batch, ReplayBuffer, Transition};
 pub use report::{EvalKind, EvalRecord, EvalResult, Progress, StopReason, Timings, TrainReport};

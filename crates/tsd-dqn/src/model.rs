@@ -51,10 +51,28 @@ pub struct ModelMeta {
     /// for a trained model.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub soup_of: Vec<SoupMember>,
+    /// The base and the fine-tune this model interpolates ([`crate::run::interpolate`], `tsd
+    /// interpolate`); none for a trained model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interpolation_of: Option<Interpolation>,
 }
 
-/// One model of a weight average ("model soup", [`Model::average`]): where it came from and
-/// what its training said of it.
+/// What an interpolated model is made of ("WiSE-FT", Wortsman et al. 2022): the weights
+/// `alpha * fine_tune + (1 - alpha) * base`, the base taken to the fine-tune's network as the
+/// fine-tune's run took it ([`crate::run::interpolate`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Interpolation {
+    /// The model the fine-tune started from (or another of its network).
+    pub base: SoupMember,
+    /// The fine-tuned model, whose metadata and environment the interpolation keeps.
+    pub fine_tune: SoupMember,
+    /// The fine-tune's weight, in [0, 1].
+    pub alpha: f64,
+}
+
+/// One model of a weight average ("model soup", [`Model::average`]) or of an interpolation
+/// ([`Interpolation`]): where it came from and what its training said of it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SoupMember {
@@ -70,6 +88,20 @@ pub struct SoupMember {
     pub env_steps: u64,
     /// The success rate of its last periodic evaluation.
     pub eval_success_rate: Option<f64>,
+}
+
+impl SoupMember {
+    /// `model` as a member: its file (`<unsaved model>` without one) and its training figures.
+    pub fn of(model: &Model) -> SoupMember {
+        SoupMember {
+            file: model.shown_path().display().to_string(),
+            preset: model.meta.preset.clone(),
+            seed: model.meta.seed,
+            episodes: model.meta.episodes,
+            env_steps: model.meta.env_steps,
+            eval_success_rate: model.meta.eval_success_rate,
+        }
+    }
 }
 
 /// A Q-network with its metadata.
@@ -262,14 +294,7 @@ impl Model {
             .flat_map(|m| {
                 // A soup of soups lists the original members.
                 if m.meta.soup_of.is_empty() {
-                    vec![SoupMember {
-                        file: name(m),
-                        preset: m.meta.preset.clone(),
-                        seed: m.meta.seed,
-                        episodes: m.meta.episodes,
-                        env_steps: m.meta.env_steps,
-                        eval_success_rate: m.meta.eval_success_rate,
-                    }]
+                    vec![SoupMember::of(m)]
                 } else {
                     m.meta.soup_of.clone()
                 }

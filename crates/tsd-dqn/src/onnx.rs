@@ -507,6 +507,7 @@ mod tests {
             env_config: Some(serde_json::to_value(&cfg).unwrap()),
             sizes: Vec::new(),
             soup_of: Vec::new(),
+            interpolation_of: None,
         };
         Model::new(net, meta).unwrap()
     }

@@ -431,6 +431,75 @@ fn init_network(model: &Model, env_cfg: &EnvConfig) -> Result<QNetwork, DqnError
     Ok(model.network.clone())
 }
 
+/// The interpolation of a fine-tune with the model it started from ("WiSE-FT", Wortsman et al.
+/// 2022, "Robust fine-tuning of zero-shot models"): the weights
+/// `alpha * fine_tune + (1 - alpha) * base`. A fine-tune for a new robot or new objects learns what its regime asks and forgets
+/// some of what the base could do elsewhere; the weights between the two often keep both.
+///
+/// The base is first taken to the fine-tune's network as the fine-tune's run took it (the
+/// network `tsd train --init-model base` would start from in the fine-tune's environment: a
+/// model of layout v1 widened with zero weights for the object descriptor, another robot's
+/// five actions at another speed fine); anything else that differs is refused, the error naming
+/// the field. The result keeps the fine-tune's metadata and environment, records both models
+/// and `alpha` in `interpolation_of`, and has no evaluation figures (it was not evaluated in
+/// training). `alpha` 1 is the fine-tune's network, 0 the base's.
+pub fn interpolate(base: &Model, fine_tune: &Model, alpha: f64) -> Result<Model, DqnError> {
+    if !(0.0..=1.0).contains(&alpha) {
+        return Err(DqnError::config(
+            "alpha",
+            alpha,
+            "the fine-tune's weight must be a number in [0, 1]",
+        ));
+    }
+    let env_cfg = crate::resolve::env_config_of(fine_tune)?;
+    let base_path = base
+        .path
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("<unsaved model>"));
+    if base.meta.sle_size_m != fine_tune.meta.sle_size_m {
+        return Err(DqnError::bad_model(
+            &base_path,
+            "sle_size_m",
+            format!(
+                "the base's SLE side {} m differs from the fine-tune's {} m: only models of \
+                 one SLE side can be interpolated",
+                base.meta.sle_size_m, fine_tune.meta.sle_size_m
+            ),
+        ));
+    }
+    let from = init_network(base, &env_cfg)?;
+    let to = &fine_tune.network;
+    if from.sizes() != to.sizes() {
+        return Err(DqnError::bad_model(
+            &base_path,
+            "sizes",
+            format!(
+                "the base's layers {:?} differ from the fine-tune's {:?}: only models of one \
+                 network can be interpolated",
+                base.meta.sizes,
+                to.sizes()
+            ),
+        ));
+    }
+    let params: Vec<f32> = from
+        .params()
+        .iter()
+        .zip(to.params())
+        .map(|(&b, &f)| (alpha * f64::from(f) + (1.0 - alpha) * f64::from(b)) as f32)
+        .collect();
+    let network = QNetwork::from_params(to.sizes(), params)?;
+    let mut meta = fine_tune.meta.clone();
+    meta.eval_success_rate = None;
+    meta.test_success_rate = None;
+    meta.version = env!("CARGO_PKG_VERSION").to_string();
+    meta.interpolation_of = Some(crate::Interpolation {
+        base: crate::SoupMember::of(base),
+        fine_tune: crate::SoupMember::of(fine_tune),
+        alpha,
+    });
+    Model::new(network, meta)
+}
+
 /// The environment configuration a run folder's `config.toml` records (its `env` table),
 /// if it has a readable one.
 fn run_env_config(config_toml: &str) -> Option<EnvConfig> {

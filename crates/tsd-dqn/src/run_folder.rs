@@ -165,6 +165,7 @@ pub fn model_meta(
         ),
         sizes: Vec::new(),
         soup_of: Vec::new(),
+        interpolation_of: None,
     })
 }
 

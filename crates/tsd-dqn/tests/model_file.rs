@@ -26,6 +26,7 @@ fn model() -> Model {
         env_config: Some(serde_json::json!({"sle_size_m": 6.0})),
         sizes: vec![],
         soup_of: Vec::new(),
+        interpolation_of: None,
     };
     Model::new(net, meta).unwrap()
 }
@@ -239,4 +240,101 @@ fn a_soup_of_models_that_differ_is_refused_naming_the_difference() {
         .to_string();
     assert!(err.contains("at least two"), "{err}");
     assert!(Model::average(&[]).is_err());
+}
+
+#[test]
+fn an_interpolation_weighs_the_fine_tune_and_its_widened_base() {
+    use std::path::Path;
+    // The shipped pair: buildings12 (layout v1, 32 inputs, the paper robot's actions) and the
+    // Waffle Pi's fine-tune of it (layout v2, 37 inputs, the Waffle Pi's actions).
+    let base = tsd_dqn::resolve::load(Path::new("buildings12")).unwrap();
+    let ft = tsd_dqn::resolve::load(Path::new("buildings_tb3_waffle_pi12")).unwrap();
+    assert_eq!((base.meta.obs_dim, ft.meta.obs_dim), (32, 37));
+    let at = |alpha: f64| tsd_dqn::run::interpolate(&base, &ft, alpha).unwrap();
+    let (zero, one, quarter) = (at(0.0), at(1.0), at(0.25));
+    assert_eq!(
+        one.network.params(),
+        ft.network.params(),
+        "alpha 1 is the fine-tune"
+    );
+    assert_eq!(zero.meta.sizes, ft.meta.sizes);
+    // Alpha 0 is the base widened: its input weights kept, the descriptor's zero.
+    let (b, z) = (base.network.params(), zero.network.params());
+    assert_eq!(
+        &z[..32 * 256],
+        &b[..32 * 256],
+        "the base's input weights are kept"
+    );
+    assert!(
+        z[32 * 256..37 * 256].iter().all(|w| *w == 0.0),
+        "the descriptor's are zero"
+    );
+    assert_eq!(
+        &z[37 * 256..],
+        &b[32 * 256..],
+        "the other layers are the base's"
+    );
+    for i in (0..ft.network.num_params()).step_by(101) {
+        let want = 0.25 * f64::from(ft.network.params()[i]) + 0.75 * f64::from(z[i]);
+        let got = f64::from(quarter.network.params()[i]);
+        assert!(
+            (got - want).abs() <= 1e-6 * (1.0 + want.abs()),
+            "parameter {i}: {got} ≠ {want}"
+        );
+    }
+    // The result is the fine-tune's model for the fine-tune's environment, and says so.
+    assert_eq!(quarter.meta.actions, ft.meta.actions);
+    assert_eq!(quarter.meta.env_config, ft.meta.env_config);
+    assert_eq!(quarter.meta.eval_success_rate, None, "it was not evaluated");
+    let of = quarter
+        .meta
+        .interpolation_of
+        .as_ref()
+        .expect("interpolation_of");
+    assert_eq!(of.alpha, 0.25);
+    assert!(of.base.file.contains("buildings12"), "{}", of.base.file);
+    assert!(
+        of.fine_tune.file.contains("waffle_pi"),
+        "{}",
+        of.fine_tune.file
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("i.safetensors");
+    let mut saved = quarter.clone();
+    saved.save(&path).unwrap();
+    assert_eq!(
+        Model::load(&path).unwrap().meta,
+        quarter.meta,
+        "the record round-trips"
+    );
+    // Refused: alpha outside [0, 1], another SLE side, another network.
+    for alpha in [-0.1, 1.5, f64::NAN] {
+        let err = tsd_dqn::run::interpolate(&base, &ft, alpha)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("alpha"), "{err}");
+    }
+    let sle6 = tsd_dqn::resolve::load(Path::new("sle6")).unwrap();
+    let err = tsd_dqn::run::interpolate(&sle6, &ft, 0.5)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("sle_size_m"), "{err}");
+    let mut narrow = model();
+    narrow.meta.sle_size_m = 12.0;
+    narrow.meta.obs_layout = base.meta.obs_layout.clone();
+    let err = tsd_dqn::run::interpolate(&narrow, &ft, 0.5)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("sizes"),
+        "a smaller network is refused by its field: {err}"
+    );
+    narrow.meta.obs_layout = "lidar24".into();
+    let err = tsd_dqn::run::interpolate(&narrow, &ft, 0.5)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("obs_dim"),
+        "another observation is refused by its field: {err}"
+    );
 }

@@ -29,7 +29,7 @@ mod _tsd {
     use crate::plan::{decompose, default_max_subgoal_distance, PyPlan};
     #[pymodule_export]
     use crate::policy::{
-        builtin_models, default_model, evaluate, export_onnx, robots, soup, PyPolicy,
+        builtin_models, default_model, evaluate, export_onnx, interpolate, robots, soup, PyPolicy,
     };
     #[pymodule_export]
     use crate::train::{train, train_config};

@@ -432,6 +432,43 @@ pub fn soup(py: Python<'_>, models: Vec<ModelArg>, path: PathBuf) -> PyResult<Py
     })
 }
 
+/// A fine-tune's weights interpolated with those of the model it started from (WiSE-FT,
+/// `tsd interpolate`): `alpha * fine_tune + (1 - alpha) * base`, written to `path` and returned
+/// as a `Policy` of the fine-tune's environment. `base` and `fine_tune` are each a `Policy`, a
+/// model name or a path; a base of layout v1 or of another robot's five actions is taken to
+/// the fine-tune's network as its training did. `alpha` outside [0, 1], or models that do not
+/// fit, raise `ModelError` or `ConfigError` naming the field.
+#[pyfunction]
+pub fn interpolate(
+    py: Python<'_>,
+    base: ModelArg,
+    fine_tune: ModelArg,
+    alpha: f64,
+    path: PathBuf,
+) -> PyResult<PyPolicy> {
+    let (base, _) = load_policy(py, base)?;
+    let (fine_tune, _) = load_policy(py, fine_tune)?;
+    if let Some(member) = [&base, &fine_tune]
+        .iter()
+        .filter_map(|m| m.path.as_deref())
+        .find(|p| tsd_sim::fsio::same_file(p, &path))
+    {
+        return Err(ConfigError::new_err(format!(
+            "path {} is the model {} itself: choose another output path",
+            path.display(),
+            member.display()
+        )));
+    }
+    let mut model = tsd_dqn::run::interpolate(&base, &fine_tune, alpha).map_err(dqn_err)?;
+    py.detach(|| model.save(&path)).map_err(dqn_err)?;
+    let env_config = env_config_of(&model)?;
+    Ok(PyPolicy {
+        policy: model.policy(),
+        model,
+        env_config,
+    })
+}
+
 pub(crate) fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, EnvConfig)> {
     match model {
         ModelArg::Policy(p) => {
