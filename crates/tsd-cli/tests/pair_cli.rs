@@ -110,15 +110,17 @@ fn eval_reports_the_pair_and_warns_when_it_is_not_the_models() {
         (&"paper".into(), &"none".into())
     );
     assert!(plain["warning"].is_null(), "{plain}");
-    let mut with = args.to_vec();
-    with.extend([
-        "--object",
-        "cylinder:0.4",
-        "--robot",
-        "tb3_burger",
-        "--perturb",
-        "realistic",
-    ]);
+    let mut own = args.to_vec();
+    own.extend(["--object", "cylinder:0.4", "--robot", "tb3_burger"]);
+    // The burger's own model is picked, trained with the burger and cylinders: no warning.
+    let r = json(&ok(&own));
+    assert!(
+        r["model"].as_str().unwrap().contains("buildings_tb3_burger12"),
+        "{r}"
+    );
+    assert!(r["warning"].is_null(), "{r}");
+    let mut with = own.clone();
+    with.extend(["--perturb", "realistic", "--model", "buildings12"]);
     let r = json(&ok(&with));
     assert_eq!(r["object"], "cylinder:0.4,mass=0.5,friction=0.5");
     assert_eq!(

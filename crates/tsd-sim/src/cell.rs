@@ -35,10 +35,12 @@ pub const ANY_FAMILY_SLE_M: &[f32] = &[12.0];
 
 /// The robot profiles with a `buildings` model of their own, `buildings_<robot><L>`, and the
 /// SLE sides it is shipped at, m: fine-tuned from `buildings<L>` in the building regime with
-/// that robot and objects drawn from `mixed` (layout v2; models/README.md has the recipe and
-/// its figures). `tsd eval --robot` picks it in the `buildings` family; the other robots and
-/// sides keep `buildings<L>`.
-pub const ROBOT_BUILDINGS_MODELS: &[(&str, &[f32])] = &[("tb3_waffle_pi", &[12.0])];
+/// that robot and objects drawn from `mixed` (layout v2), then interpolated with
+/// `buildings<L>` (`tsd interpolate`; models/README.md has the recipe and its figures).
+/// `tsd eval --robot` picks it in the `buildings` family; the other robots and sides keep
+/// `buildings<L>`.
+pub const ROBOT_BUILDINGS_MODELS: &[(&str, &[f32])] =
+    &[("tb3_burger", &[12.0]), ("tb3_waffle_pi", &[12.0])];
 
 impl ModelFamily {
     /// The family called `name` (`paper`, `buildings` or `any`).
@@ -636,13 +638,18 @@ mod tests {
             name(with(Some("tb3_burger"), None, Some(8.0))),
             "buildings8"
         );
-        // Without a family, a robot or an object keeps the default one; the paper's pipeline
-        // keeps its models.
+        // Without a family, a robot takes its own building model (an object alone changes
+        // nothing); the paper's pipeline keeps its models.
         let plain = CellArgs {
             models: None,
             ..with(Some("tb3_burger"), Some("box:0.55"), None)
         };
-        assert_eq!(name(plain.clone()), "buildings12");
+        assert_eq!(name(plain.clone()), "buildings_tb3_burger12");
+        let paper_robot = CellArgs {
+            models: None,
+            ..with(None, Some("box:0.55"), None)
+        };
+        assert_eq!(name(paper_robot), "buildings12");
         let paper = CellArgs {
             paper: true,
             ..plain
@@ -673,7 +680,11 @@ mod tests {
             name(with(Some("tb3_waffle_pi"), Some(8.0), None)),
             "buildings8"
         );
-        assert_eq!(name(with(Some("tb3_burger"), None, None)), "buildings12");
+        assert_eq!(
+            name(with(Some("tb3_burger"), None, None)),
+            "buildings_tb3_burger12"
+        );
+        assert_eq!(name(with(Some("tb3_burger"), Some(6.0), None)), "buildings6");
         assert_eq!(name(with(None, None, None)), "buildings12");
         assert_eq!(
             name(with(Some("tb3_waffle_pi"), None, Some("paper"))),
