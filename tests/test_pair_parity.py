@@ -24,7 +24,7 @@ COMBOS = [
 ]
 #: The robots with a shipped model of their own (``buildings_<robot>12``, objects drawn): the
 #: default model is that one, trained with the robot and these objects, so nothing is warned.
-OWN_MODEL = {"tb3_waffle_pi"}
+OWN_MODEL = {"tb3_burger", "tb3_waffle_pi"}
 TRIALS = 2
 
 
