@@ -5,6 +5,12 @@ The tables of docs/results.md ("Today's models under other objects and robots" a
 conditions") are made by this script; rerun it to check them:
 
     cargo build --release -p tsd-cli
+    python3 scripts/pair_table.py pairs --trials 200 --out docs/pair_wise.json
+    python3 scripts/pair_table.py pairs --trials 50 --robot tb3_burger --perturb realistic --out docs/pair_wise_perturb.json
+
+measured before the burger's own model (docs/results.md, "part 7"; the burger's rows differ,
+the others do not):
+
     python3 scripts/pair_table.py pairs --trials 200 --out docs/pair_passages.json
     python3 scripts/pair_table.py pairs --trials 50 --perturb realistic --out docs/pair_passages_perturb.json
 
