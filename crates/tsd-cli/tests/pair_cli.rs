@@ -115,7 +115,10 @@ fn eval_reports_the_pair_and_warns_when_it_is_not_the_models() {
     // The burger's own model is picked, trained with the burger and cylinders: no warning.
     let r = json(&ok(&own));
     assert!(
-        r["model"].as_str().unwrap().contains("buildings_tb3_burger12"),
+        r["model"]
+            .as_str()
+            .unwrap()
+            .contains("buildings_tb3_burger12"),
         "{r}"
     );
     assert!(r["warning"].is_null(), "{r}");

@@ -684,7 +684,10 @@ mod tests {
             name(with(Some("tb3_burger"), None, None)),
             "buildings_tb3_burger12"
         );
-        assert_eq!(name(with(Some("tb3_burger"), Some(6.0), None)), "buildings6");
+        assert_eq!(
+            name(with(Some("tb3_burger"), Some(6.0), None)),
+            "buildings6"
+        );
         assert_eq!(name(with(None, None, None)), "buildings12");
         assert_eq!(
             name(with(Some("tb3_waffle_pi"), None, Some("paper"))),
