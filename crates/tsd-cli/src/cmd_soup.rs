@@ -3,7 +3,7 @@
 //! `tsd interpolate`: a fine-tune's weights interpolated with its base's (WiSE-FT,
 //! `tsd_dqn::run::interpolate`), e.g. the shipped `buildings_tb3_burger12`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -28,22 +28,30 @@ pub struct SoupArgs {
     json: bool,
 }
 
-/// Run `tsd soup`.
-pub fn run(args: &SoupArgs) -> Result<()> {
-    check_output_file("--out", &args.out)?;
-    let mut models = Vec::with_capacity(args.models.len());
-    for spec in &args.models {
-        let model = load_model_arg("--model", spec)?;
-        let path = model.path.clone().unwrap_or_else(|| spec.clone());
-        if same_file(&path, &args.out) {
+/// Load the input models (each with its flag, for the messages), refusing an `out` that is not
+/// a file path or is one of them.
+fn load_inputs(inputs: &[(&str, &PathBuf)], out: &Path) -> Result<Vec<Model>> {
+    check_output_file("--out", out)?;
+    let mut models = Vec::with_capacity(inputs.len());
+    for (flag, spec) in inputs {
+        let model = load_model_arg(flag, spec)?;
+        let path = model.path.clone().unwrap_or_else(|| spec.to_path_buf());
+        if same_file(&path, out) {
             bail!(
-                "--out {} is the member {} itself: choose another output path",
-                args.out.display(),
+                "--out {} is the {flag} model {} itself: choose another output path",
+                out.display(),
                 path.display()
             );
         }
         models.push(model);
     }
+    Ok(models)
+}
+
+/// Run `tsd soup`.
+pub fn run(args: &SoupArgs) -> Result<()> {
+    let inputs: Vec<_> = args.models.iter().map(|m| ("--model", m)).collect();
+    let models = load_inputs(&inputs, &args.out)?;
     let mut soup = Model::average(&models).context("averaging the models")?;
     soup.save(&args.out)
         .with_context(|| format!("writing {}", args.out.display()))?;
@@ -106,20 +114,10 @@ pub struct InterpolateArgs {
 
 /// Run `tsd interpolate`.
 pub fn run_interpolate(args: &InterpolateArgs) -> Result<()> {
-    check_output_file("--out", &args.out)?;
-    let mut models = Vec::with_capacity(2);
-    for (flag, spec) in [("--base", &args.base), ("--fine-tune", &args.fine_tune)] {
-        let model = load_model_arg(flag, spec)?;
-        let path = model.path.clone().unwrap_or_else(|| spec.clone());
-        if same_file(&path, &args.out) {
-            bail!(
-                "--out {} is the {flag} model {} itself: choose another output path",
-                args.out.display(),
-                path.display()
-            );
-        }
-        models.push(model);
-    }
+    let models = load_inputs(
+        &[("--base", &args.base), ("--fine-tune", &args.fine_tune)],
+        &args.out,
+    )?;
     let mut model = tsd_dqn::run::interpolate(&models[0], &models[1], args.alpha)
         .context("interpolating the models")?;
     model

@@ -411,19 +411,30 @@ pub fn soup(py: Python<'_>, models: Vec<ModelArg>, path: PathBuf) -> PyResult<Py
         .into_iter()
         .map(|m| load_policy(py, m).map(|(model, _)| model))
         .collect::<PyResult<Vec<_>>>()?;
-    if let Some(member) = members
+    refuse_output_over(&members.iter().collect::<Vec<_>>(), &path)?;
+    let model = Model::average(&members).map_err(dqn_err)?;
+    save_as_policy(py, model, &path)
+}
+
+/// Refuse an output `path` that is the file of one of `members`.
+fn refuse_output_over(members: &[&Model], path: &Path) -> PyResult<()> {
+    match members
         .iter()
         .filter_map(|m| m.path.as_deref())
-        .find(|p| tsd_sim::fsio::same_file(p, &path))
+        .find(|p| tsd_sim::fsio::same_file(p, path))
     {
-        return Err(ConfigError::new_err(format!(
+        Some(member) => Err(ConfigError::new_err(format!(
             "path {} is the member {} itself: choose another output path",
             path.display(),
             member.display()
-        )));
+        ))),
+        None => Ok(()),
     }
-    let mut model = Model::average(&members).map_err(dqn_err)?;
-    py.detach(|| model.save(&path)).map_err(dqn_err)?;
+}
+
+/// Write `model` to `path` and return it as a `Policy` of its environment.
+fn save_as_policy(py: Python<'_>, mut model: Model, path: &Path) -> PyResult<PyPolicy> {
+    py.detach(|| model.save(path)).map_err(dqn_err)?;
     let env_config = env_config_of(&model)?;
     Ok(PyPolicy {
         policy: model.policy(),
@@ -448,25 +459,9 @@ pub fn interpolate(
 ) -> PyResult<PyPolicy> {
     let (base, _) = load_policy(py, base)?;
     let (fine_tune, _) = load_policy(py, fine_tune)?;
-    if let Some(member) = [&base, &fine_tune]
-        .iter()
-        .filter_map(|m| m.path.as_deref())
-        .find(|p| tsd_sim::fsio::same_file(p, &path))
-    {
-        return Err(ConfigError::new_err(format!(
-            "path {} is the model {} itself: choose another output path",
-            path.display(),
-            member.display()
-        )));
-    }
-    let mut model = tsd_dqn::run::interpolate(&base, &fine_tune, alpha).map_err(dqn_err)?;
-    py.detach(|| model.save(&path)).map_err(dqn_err)?;
-    let env_config = env_config_of(&model)?;
-    Ok(PyPolicy {
-        policy: model.policy(),
-        model,
-        env_config,
-    })
+    refuse_output_over(&[&base, &fine_tune], &path)?;
+    let model = tsd_dqn::run::interpolate(&base, &fine_tune, alpha).map_err(dqn_err)?;
+    save_as_policy(py, model, &path)
 }
 
 pub(crate) fn load_policy(py: Python<'_>, model: ModelArg) -> PyResult<(Model, EnvConfig)> {
