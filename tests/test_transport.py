@@ -27,8 +27,8 @@ REPLAYED_CELLS = [
     ("floor door_turn", dict(map=str(FLOORS / "door_turn.yaml"), subgoal_budget=60), 0, 8),
     ("tie door_turn", dict(map=str(FLOORS / "door_turn.yaml")), 4, 1),
     ("tie switchback", dict(map=str(FLOORS / "switchback.yaml")), 17, 1),
-    # The 0.55 m box stalls in the office corridor: recovery bursts in both trials (2 and 8;
-    # trial 2 has needed none since the planner's passages got their hysteresis).
+    # The 0.55 m box stalls in the office corridor: trials 0 and 1 take recovery bursts (2 and
+    # 8 of them); trial 2 has needed none since the planner's passages got their hysteresis.
     ("burst office_corridor", dict(map=str(OFFICE), object="box:0.55"), 0, 2),
 ]
 

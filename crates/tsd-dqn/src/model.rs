@@ -244,7 +244,7 @@ impl Model {
     }
 
     /// The model's file for messages (`<unsaved model>` when it has none).
-    fn shown_path(&self) -> PathBuf {
+    pub(crate) fn shown_path(&self) -> PathBuf {
         self.path
             .clone()
             .unwrap_or_else(|| PathBuf::from("<unsaved model>"))

@@ -433,8 +433,9 @@ fn init_network(model: &Model, env_cfg: &EnvConfig) -> Result<QNetwork, DqnError
 
 /// The interpolation of a fine-tune with the model it started from ("WiSE-FT", Wortsman et al.
 /// 2022, "Robust fine-tuning of zero-shot models"): the weights
-/// `alpha * fine_tune + (1 - alpha) * base`. A fine-tune for a new robot or new objects learns what its regime asks and forgets
-/// some of what the base could do elsewhere; the weights between the two often keep both.
+/// `alpha * fine_tune + (1 - alpha) * base`. A fine-tune for a new robot or new objects learns
+/// what its regime asks and forgets some of what the base could do elsewhere; the weights
+/// between the two often keep both.
 ///
 /// The base is first taken to the fine-tune's network as the fine-tune's run took it (the
 /// network `tsd train --init-model base` would start from in the fine-tune's environment: a
@@ -452,10 +453,7 @@ pub fn interpolate(base: &Model, fine_tune: &Model, alpha: f64) -> Result<Model,
         ));
     }
     let env_cfg = crate::resolve::env_config_of(fine_tune)?;
-    let base_path = base
-        .path
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("<unsaved model>"));
+    let base_path = base.shown_path();
     if base.meta.sle_size_m != fine_tune.meta.sle_size_m {
         return Err(DqnError::bad_model(
             &base_path,
