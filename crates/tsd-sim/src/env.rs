@@ -351,6 +351,9 @@ pub struct PushEnv {
     /// Observed lidar ranges, m, that the observation uses instead of casting the lidar in the
     /// map ([`PushEnv::step_observed`], [`PushEnv::set_observed_lidar`]).
     observed_ranges: Option<Vec<f32>>,
+    /// The box's pose as estimated for this control period ([`Sensing::box_estimate`], made
+    /// once per period): what the observation shows.
+    box_seen: (Vec2, f32),
 }
 
 fn wrap_angle(a: f32) -> f32 {
@@ -414,6 +417,7 @@ impl PushEnv {
             last_robot: Vec2::ZERO,
             sle_size: None,
             observed_ranges: None,
+            box_seen: (Vec2::ZERO, 0.0),
             cfg,
         })
     }
@@ -692,6 +696,7 @@ impl PushEnv {
         let (d_og, d_ro) = self.distances();
         self.prev_d_og = d_og;
         self.prev_d_ro = d_ro;
+        self.estimate_box();
         self.observe();
     }
 
@@ -766,6 +771,7 @@ impl PushEnv {
         };
         self.observed_ranges = None;
         let touched = self.execute(v, omega);
+        self.estimate_box();
         self.observe();
         self.conclude_step(touched, self.turn_cost(v))
     }
@@ -799,6 +805,7 @@ impl PushEnv {
         check_finite("command.omega", omega)?;
         self.observed_ranges = None;
         let touched = self.execute(v, omega);
+        self.estimate_box();
         self.observe();
         self.conclude_step(touched, self.turn_cost(v))
     }
@@ -833,6 +840,7 @@ impl PushEnv {
         self.world.set_box_pose(object.0, wrap_angle(object.1));
         let touched = self.world.robot_touches_wall();
         self.observed_ranges = None;
+        self.estimate_box();
         if let Some(l) = lidar {
             self.set_observed_lidar(l)?;
         } else {
@@ -936,6 +944,13 @@ impl PushEnv {
         Ok(out)
     }
 
+    /// This control period's estimate of the box's pose (the true one with the sensing
+    /// conditions off): once per period, so that observing again in the same period (a goal
+    /// moved, an observed scan) shows the same estimate and updates no filter.
+    fn estimate_box(&mut self) {
+        self.box_seen = self.sensing.box_estimate(self.world.box_pose());
+    }
+
     fn observe(&mut self) {
         match &self.observed_ranges {
             Some(r) => self.ranges.copy_from_slice(r),
@@ -950,7 +965,7 @@ impl PushEnv {
         }
         let (rp, heading) = self.world.robot_pose();
         // The box's pose as estimated (the true one with the sensing conditions off).
-        let (bp, yaw) = self.sensing.box_estimate(self.world.box_pose());
+        let (bp, yaw) = self.box_seen;
         // Rotation into the robot's frame: the conjugate of the heading.
         let to_robot = Vec2::new(heading.cos(), -heading.sin());
         let inv_d = 1.0 / self.cfg.distance_scale_m;

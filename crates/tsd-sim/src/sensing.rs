@@ -27,7 +27,15 @@
 //! 3. **Box pose.** The observation's box position gets Gaussian noise of σ =
 //!    `box_position_noise_m` per axis and its yaw σ = `box_yaw_noise_rad`, drawn anew for each
 //!    observation; the physics, the reward, the success test and [`crate::StepInfo`] keep the
-//!    true pose.
+//!    true pose. With [`SensingConfig::box_filter_alpha`] > 0 the robot runs an α-β filter
+//!    (a constant-velocity tracker, one update per control period) on the estimated position,
+//!    as a robot's estimator does on a tag or motion-capture pose; the policy sees the
+//!    filtered position. The `realistic` set has the filter (α 0.3, β 0.05); a file with the
+//!    noise alone (`box_filter_alpha` left out) is the raw estimate.
+//!
+//! The box's pose is estimated once per control period (at the start of an episode and after
+//! each step): an observation made again in the same period (the runner moving the goal, an
+//! observed scan) reuses it.
 
 use std::path::Path;
 
@@ -74,6 +82,16 @@ pub struct SensingConfig {
     /// with it sees clean and perturbed episodes both (the `mixed` set).
     #[serde(skip_serializing_if = "is_zero")]
     pub episode_off_prob: f32,
+    /// The gain of the robot's α-β filter on the box's estimated position, in 0..=1 (0, the
+    /// default: no filter, the policy sees each estimate as it comes). Per control period:
+    /// predict `x + v`, take the residual `r = z − (x + v)` of the estimate `z`, and set
+    /// `x += v + α r`, `v += β r`. The yaw is not filtered.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub box_filter_alpha: f32,
+    /// The velocity gain β of the α-β filter, in 0..=1 (0 with the filter off). `realistic`'s
+    /// 0.05 is about the critically damped β = α² / (2 − α) for α = 0.3.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub box_filter_beta: f32,
 }
 
 fn is_zero(x: &f32) -> bool {
@@ -93,6 +111,8 @@ impl Default for SensingConfig {
             box_position_noise_m: 0.0,
             box_yaw_noise_rad: 0.0,
             episode_off_prob: 0.0,
+            box_filter_alpha: 0.0,
+            box_filter_beta: 0.0,
         }
     }
 }
@@ -108,7 +128,8 @@ fn bad(name: &str, value: impl ToString, problem: &str) -> SimError {
 impl SensingConfig {
     /// The `realistic` set for a TurtleBot3: σ = max(1 cm, 2 % of range), 3 % lost returns,
     /// ±1° jitter, 0–1 control period of delay, velocity 0.8–1.0 of the command, box pose
-    /// σ 2 cm and 0.05 rad (an AprilTag or motion-capture estimate).
+    /// σ 2 cm and 0.05 rad (an AprilTag or motion-capture estimate), its position filtered by
+    /// the robot's α-β filter (α 0.3, β 0.05).
     pub fn realistic() -> SensingConfig {
         SensingConfig {
             range_noise_floor_m: 0.01,
@@ -121,6 +142,8 @@ impl SensingConfig {
             box_position_noise_m: 0.02,
             box_yaw_noise_rad: 0.05,
             episode_off_prob: 0.0,
+            box_filter_alpha: 0.3,
+            box_filter_beta: 0.05,
         }
     }
 
@@ -194,10 +217,20 @@ impl SensingConfig {
             ("sensing.dropout_prob", self.dropout_prob),
             ("sensing.max_delay_periods", self.max_delay_periods),
             ("sensing.episode_off_prob", self.episode_off_prob),
+            ("sensing.box_filter_alpha", self.box_filter_alpha),
+            ("sensing.box_filter_beta", self.box_filter_beta),
         ] {
             if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
                 return Err(bad(name, v, "must be in 0..=1"));
             }
+        }
+        if self.box_filter_beta > 0.0 && self.box_filter_alpha == 0.0 {
+            return Err(bad(
+                "sensing.box_filter_beta",
+                self.box_filter_beta,
+                "the filter's velocity gain needs its position gain: set box_filter_alpha > 0 \
+                 (or leave both out for no filter)",
+            ));
         }
         let (lo, hi) = (self.velocity_scale_min, self.velocity_scale_max);
         if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && lo <= hi && hi <= 1.5) {
@@ -231,6 +264,11 @@ impl SensingConfig {
     pub fn box_pose_on(&self) -> bool {
         self.box_position_noise_m > 0.0 || self.box_yaw_noise_rad > 0.0
     }
+
+    /// Whether the robot filters the box's estimated position.
+    pub fn box_filter_on(&self) -> bool {
+        self.box_filter_alpha > 0.0
+    }
 }
 
 /// The command of one control period as [`Sensing::actuate`] has it executed.
@@ -259,6 +297,9 @@ pub struct Sensing {
     beam: Option<Lidar>,
     /// The legacy lidar noise σ (`EnvConfig::lidar_noise_std_m`), added to jittered beams.
     base_noise_m: f32,
+    /// The box filter's state: the filtered position and its velocity per control period
+    /// (`None` until the episode's first estimate).
+    filter: Option<(Vec2, Vec2)>,
 }
 
 impl Sensing {
@@ -279,6 +320,7 @@ impl Sensing {
             previous: (0.0, 0.0),
             beam,
             base_noise_m,
+            filter: None,
         })
     }
 
@@ -309,6 +351,7 @@ impl Sensing {
     /// A new episode: the robot stands still (the command before its first step is `(0, 0)`).
     pub fn start_episode(&mut self) {
         self.previous = (0.0, 0.0);
+        self.filter = None;
     }
 
     /// What is executed in this period for the command `(v, ω)`; draws the velocity factor and
@@ -386,25 +429,74 @@ impl Sensing {
         }
     }
 
-    /// The observation's estimate of the box's pose `(position, yaw)`: the true pose with the
-    /// box-pose noise (returned unchanged, nothing drawn, when it is off).
+    /// The observation's estimate of the box's pose `(position, yaw)` for this control
+    /// period: the true pose with the box-pose noise, its position through the robot's α-β
+    /// filter when that is on (returned unchanged, nothing drawn, when both are off). Call it
+    /// once per period: each call is a new estimate and a filter update.
     pub fn box_estimate(&mut self, (pos, yaw): (Vec2, f32)) -> (Vec2, f32) {
-        if !self.now.box_pose_on() {
-            return (pos, yaw);
+        let (mut pos, mut yaw) = (pos, yaw);
+        if self.now.box_pose_on() {
+            let mut z = || -> f32 { StandardNormal.sample(&mut self.rng) };
+            let (zx, zy, zy2) = (z(), z(), z());
+            let sp = self.now.box_position_noise_m;
+            pos += Vec2::new(sp * zx, sp * zy);
+            yaw += self.now.box_yaw_noise_rad * zy2;
         }
-        let mut z = || -> f32 { StandardNormal.sample(&mut self.rng) };
-        let (zx, zy, zy2) = (z(), z(), z());
-        let sp = self.now.box_position_noise_m;
-        (
-            pos + Vec2::new(sp * zx, sp * zy),
-            yaw + self.now.box_yaw_noise_rad * zy2,
-        )
+        if self.now.box_filter_on() {
+            let (a, b) = (self.now.box_filter_alpha, self.now.box_filter_beta);
+            let (x, v) = match self.filter {
+                None => (pos, Vec2::ZERO),
+                Some((x, v)) => {
+                    let r = pos - (x + v);
+                    (x + v + a * r, v + b * r)
+                }
+            };
+            self.filter = Some((x, v));
+            pos = x;
+        }
+        (pos, yaw)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_box_filter_follows_a_box_moving_at_constant_speed() {
+        let cfg = SensingConfig {
+            box_filter_alpha: 0.3,
+            box_filter_beta: 0.05,
+            ..SensingConfig::default()
+        };
+        let mut s = Sensing::new(&cfg, 3.5, 0.0).unwrap();
+        s.reseed(1);
+        s.start_episode();
+        // A box pushed at 4 cm a period, from standing: the filter lags at first, then has
+        // the velocity and no lag (and no noise to smooth: the estimate is the truth).
+        let truth = |k: usize| Vec2::new(1.0 + 0.04 * k as f32, 2.0);
+        let mut worst_early = 0.0f32;
+        for k in 0..150 {
+            let (p, yaw) = s.box_estimate((truth(k), 0.25));
+            assert_eq!(yaw, 0.25, "the yaw is not filtered");
+            let e = (p - truth(k)).length();
+            if k == 0 {
+                assert_eq!(p, truth(0), "the first estimate starts the filter");
+            } else if k < 20 {
+                worst_early = worst_early.max(e);
+            } else if k >= 120 {
+                assert!(e < 1e-3, "period {k}: {e} m behind");
+            }
+        }
+        assert!(worst_early > 0.01, "no lag at the start: {worst_early}");
+        // A new episode starts the filter again.
+        s.start_episode();
+        let far = Vec2::new(5.0, 5.0);
+        assert_eq!(s.box_estimate((far, 0.0)).0, far);
+        // With the filter off the estimate is the pose, nothing drawn.
+        let mut off = Sensing::new(&SensingConfig::default(), 3.5, 0.0).unwrap();
+        assert_eq!(off.box_estimate((far, 0.5)), (far, 0.5));
+    }
 
     #[test]
     fn named_sets_resolve_and_validate() {

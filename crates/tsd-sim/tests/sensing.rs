@@ -443,7 +443,12 @@ fn each_example_file_is_one_condition_and_together_they_are_realistic() {
         let path = dir.join(format!("{name}.toml"));
         let c = SensingConfig::resolve(path.to_str().unwrap()).unwrap();
         assert!(!c.is_off(), "{name} turns nothing on");
+        // The box filter belongs to the box-pose condition.
         let on = [c.lidar_on(), c.actuation_on(), c.box_pose_on()];
+        assert!(
+            !c.box_filter_on() || c.box_pose_on(),
+            "{name}: a filter alone"
+        );
         assert_eq!(on.iter().filter(|x| **x).count(), 1, "{name}: {c:?}");
         let d = SensingConfig::default();
         macro_rules! take {
@@ -463,7 +468,9 @@ fn each_example_file_is_one_condition_and_together_they_are_realistic() {
             velocity_scale_min,
             velocity_scale_max,
             box_position_noise_m,
-            box_yaw_noise_rad
+            box_yaw_noise_rad,
+            box_filter_alpha,
+            box_filter_beta
         );
     }
     assert_eq!(
@@ -523,4 +530,113 @@ fn mixed_runs_half_of_the_episodes_clean_and_the_others_realistic() {
         .unwrap_err()
         .to_string()
         .contains("episode_off_prob"));
+}
+
+/// The box's estimated position error (estimate − truth, m) and its position, from the
+/// observation (robot frame, distance scale 10 m).
+fn box_error(env: &PushEnv) -> Vec2 {
+    let n = env.config().n_rays;
+    let info = env.info();
+    let o = &env.obs()[n..];
+    let a = info.robot_heading_rad + o[2].atan2(o[1]);
+    info.robot_pos + Vec2::new(a.cos(), a.sin()) * (o[0] * 10.0) - info.box_pos
+}
+
+#[test]
+fn the_box_filter_smooths_the_estimate_once_per_period() {
+    let raw = SensingConfig {
+        box_position_noise_m: 0.05,
+        ..SensingConfig::default()
+    };
+    let filtered = SensingConfig {
+        box_filter_alpha: 0.3,
+        box_filter_beta: 0.05,
+        ..raw.clone()
+    };
+    let spread = |s: SensingConfig| {
+        let mut env = PushEnv::sle(
+            6.0,
+            EnvConfig {
+                sensing: s,
+                ..EnvConfig::default()
+            },
+        )
+        .unwrap();
+        let mut e = Vec::new();
+        for seed in 0..20u64 {
+            env.reset(seed).unwrap();
+            let start = env.info().box_pos;
+            for _ in 0..80 {
+                // Turning in place: the box stands still.
+                env.step(3).unwrap();
+                e.push(box_error(&env).x);
+                // Observing again in the same period (the runner moving the goal) shows the
+                // same estimate and does not update the filter.
+                let before = env.obs().to_vec();
+                let goal = env.info().goal;
+                env.set_goal(goal).unwrap();
+                assert_eq!(env.obs(), &before[..], "seed {seed}: a second estimate");
+            }
+            assert_eq!(env.info().box_pos, start, "seed {seed}: the box moved");
+        }
+        mean_std(&e)
+    };
+    let (m_raw, s_raw) = spread(raw);
+    let (m_f, s_f) = spread(filtered);
+    assert!((s_raw / 0.05 - 1.0).abs() < 0.15, "raw σ {s_raw}");
+    // The steady-state σ of an α-β filter with α 0.3, β 0.05 on white noise is about 0.5 of
+    // the noise's (the first periods of each episode, before it settles, add a little).
+    assert!(
+        s_f < 0.65 * s_raw && s_f > 0.35 * s_raw,
+        "filtered σ {s_f}, raw {s_raw}"
+    );
+    assert!(
+        m_raw.abs() < 0.01 && m_f.abs() < 0.01,
+        "biased: {m_raw}, {m_f}"
+    );
+}
+
+#[test]
+fn a_filter_without_its_position_gain_or_out_of_range_is_refused() {
+    for (c, field) in [
+        (
+            SensingConfig {
+                box_filter_beta: 0.05,
+                ..SensingConfig::default()
+            },
+            "box_filter_beta",
+        ),
+        (
+            SensingConfig {
+                box_filter_alpha: 1.5,
+                ..SensingConfig::default()
+            },
+            "box_filter_alpha",
+        ),
+        (
+            SensingConfig {
+                box_filter_alpha: 0.3,
+                box_filter_beta: f32::NAN,
+                ..SensingConfig::default()
+            },
+            "box_filter_beta",
+        ),
+    ] {
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains(field), "{e}");
+        assert!(PushEnv::sle(
+            6.0,
+            EnvConfig {
+                sensing: c,
+                ..EnvConfig::default()
+            }
+        )
+        .is_err());
+    }
+    // Configurations without the filter read and write as before (a model's metadata).
+    let text = toml::to_string(&SensingConfig::default()).unwrap();
+    assert!(!text.contains("box_filter"), "{text}");
+    assert!(toml::to_string(&SensingConfig::realistic())
+        .unwrap()
+        .contains("box_filter_alpha = 0.3"));
 }
