@@ -284,6 +284,9 @@ def test_the_parameters_are_read_and_checked():
     assert args["goal"] == (7.0, 2.0) and args["map"] == "maze"
     assert args["twist_stamped"] is False and args["laser_mount"] == (0.0, 0.0, 3.14)
     assert args["max_box_jump"] == 0.3 and args["runner"] == "buildings"
+    assert args["box_filter"] is None  # the pose as observed unless asked
+    assert ros2.read_params(dict(given, box_filter="on").get)["box_filter"] == (0.3, 0.05)
+    assert "box_filter" in ros2.PARAMS
     assert ros2.read_params({"map": "maze", "goal": "7,2"}.get)["goal"] == (7.0, 2.0)
     assert ros2.default_cmd_vel_type("humble") == "Twist"
     assert ros2.default_cmd_vel_type("jazzy") == "TwistStamped"

@@ -287,6 +287,7 @@ class Controller:
         sle_size: float | None = None,
         max_subgoal_distance: float | None = None,
         runner: str | None = None,
+        box_filter: tuple[float, float] | None = None,
     ) -> Controller: ...
     def act(
         self,

@@ -42,7 +42,10 @@ fn pose(name: &str, p: (f64, f64, f64)) -> PyResult<(Vec2, f32)> {
 /// The transport controller: plans from `start` to `goal` on `map` as `tsd eval` does (the
 /// model's L, d_max L/2 capped at 4 m, the `buildings` runner unless `runner` says otherwise),
 /// then `act(robot, box, lidar)` once per control period returns the command to publish.
-/// `robot` and `object` are `tsd eval --robot` / `--object`.
+/// `robot` and `object` are `tsd eval --robot` / `--object`. `box_filter = (alpha, beta)`
+/// passes the box's observed position through an α-β filter before the policy sees it (a tag
+/// estimate's noise; `(0.3, 0.05)` is the `realistic` set's); `None`, the default: the pose as
+/// observed.
 #[pyclass(name = "Controller", module = "tsd._tsd")]
 pub struct PyController {
     inner: Controller<GreedyPolicy>,
@@ -53,7 +56,7 @@ pub struct PyController {
 #[pymethods]
 impl PyController {
     #[new]
-    #[pyo3(signature = (map, start, goal, model = None, robot = None, object = None, sle_size = None, max_subgoal_distance = None, runner = None))]
+    #[pyo3(signature = (map, start, goal, model = None, robot = None, object = None, sle_size = None, max_subgoal_distance = None, runner = None, box_filter = None))]
     #[allow(clippy::too_many_arguments)] // keyword arguments of a Python class
     fn new(
         py: Python<'_>,
@@ -66,6 +69,7 @@ impl PyController {
         sle_size: Option<f64>,
         max_subgoal_distance: Option<f64>,
         runner: Option<String>,
+        box_filter: Option<(f64, f64)>,
     ) -> PyResult<Self> {
         let cell_args = CellArgs {
             sle_size: match sle_size {
@@ -94,7 +98,14 @@ impl PyController {
             .settings(model.meta.sle_size_m, &model_env)
             .map_err(sim_err)?;
         crate::policy::warn_pair(py, settings.pair_warning.as_deref())?;
-        let env_cfg = settings.env.clone();
+        let mut env_cfg = settings.env.clone();
+        if let Some((alpha, beta)) = box_filter {
+            // The robot's α-β filter on the box's observed position (the sensing module's, as
+            // in `--perturb realistic`); validated with the mirror env below.
+            env_cfg.sensing.box_filter_alpha = alpha as f32;
+            env_cfg.sensing.box_filter_beta = beta as f32;
+            env_cfg.sensing.validate().map_err(sim_err)?;
+        }
         let (start, goal) = (point("start", start)?, point("goal", goal)?);
         let cell = settings.cell(&map, start, goal);
         let plan = cell.plan().map_err(sim_err)?;

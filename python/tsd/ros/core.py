@@ -145,6 +145,7 @@ class PushCore:
                 robot=a["robot"],
                 object=a["object"],
                 runner=a["runner"],
+                box_filter=a.get("box_filter"),
             )
         except self.tsd.TsdError as e:
             self.finish(f"failed: {e}")
@@ -270,7 +271,7 @@ def subgoal_markers(
 def common_args(get: Callable[[str, Any], Any], prefix: str = "_") -> dict[str, Any]:
     """The push node's parameters both adapters read (``get(name, default)``; ``prefix`` is
     how errors name them: ``_goal`` for ROS 1's private params, ``goal`` for ROS 2's)."""
-    from tsd.ros.params import ParamError, number, point
+    from tsd.ros.params import ParamError, box_filter, number, point
 
     m = get("map", None)
     if m is None:
@@ -295,6 +296,7 @@ def common_args(get: Callable[[str, Any], Any], prefix: str = "_") -> dict[str, 
         "robot": get("robot", None),
         "object": get("object", None),
         "runner": get("runner", "buildings"),
+        "box_filter": box_filter("box_filter", get("box_filter", "off"), prefix),
         "max_box_jump": number("max_box_jump", get("max_box_jump", 0.3), 0.01, prefix),
         "sync_wait": number("sync_wait", get("sync_wait", 0.05), 0.0, prefix),
         "laser_mount": tuple(number("laser_mount", p, None, prefix) for p in parts),

@@ -61,3 +61,33 @@ def choice(name: str, value: Any, options: tuple[str, ...], prefix: str = "_") -
     if value not in options:
         raise ParamError(f"{name}:={value!r}: expected one of {', '.join(options)}")
     return str(value)
+
+
+#: The box filter's gains of ``_box_filter:=on``: the ``realistic`` set's (``tsd_sim::sensing``).
+BOX_FILTER_ON = (0.3, 0.05)
+
+
+def box_filter(name: str, value: Any, prefix: str = "_") -> tuple[float, float] | None:
+    """``off`` (no filter), ``on`` (:data:`BOX_FILTER_ON`) or ``ALPHA,BETA`` with ALPHA in
+    (0, 1] and BETA in [0, 1]: the α-β filter on the box's observed position."""
+    full = prefix + name
+    if value is None or (isinstance(value, bool) and not value):
+        return None
+    if isinstance(value, bool):
+        return BOX_FILTER_ON
+    if isinstance(value, str) and value.strip().lower() in ("off", "false", "none", ""):
+        return None
+    if isinstance(value, str) and value.strip().lower() in ("on", "true"):
+        return BOX_FILTER_ON
+    parts = value.split(",") if isinstance(value, str) else list(value)
+    if len(parts) != 2:
+        raise ParamError(f"{full}:={value!r}: expected off, on or ALPHA,BETA (e.g. 0.3,0.05)")
+    try:
+        a, b = float(parts[0]), float(parts[1])
+    except (TypeError, ValueError):
+        raise ParamError(f"{full}:={value!r}: ALPHA and BETA must be numbers") from None
+    if not (math.isfinite(a) and 0.0 < a <= 1.0):
+        raise ParamError(f"{full}:={value!r}: ALPHA must be in (0, 1]")
+    if not (math.isfinite(b) and 0.0 <= b <= 1.0):
+        raise ParamError(f"{full}:={value!r}: BETA must be in [0, 1]")
+    return (a, b)

@@ -77,6 +77,7 @@ PARAMS = (
     "laser_mount",
     "max_box_jump",
     "sync_wait",
+    "box_filter",
     "cmd_vel_type",
 )
 
