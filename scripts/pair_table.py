@@ -8,6 +8,14 @@ conditions") are made by this script; rerun it to check them:
     python3 scripts/pair_table.py pairs --trials 200 --out docs/pair_wise.json
     python3 scripts/pair_table.py pairs --trials 50 --robot tb3_burger --perturb realistic --out docs/pair_wise_perturb.json
 
+and with the box filter in `realistic` (docs/results.md, "part 8"; every other `--perturb`
+file here and the sensing matrix were measured before it; the clean cells as above):
+
+    for r in paper tb3_burger tb3_waffle_pi; do
+      python3 scripts/pair_table.py pairs --trials 50 --robot $r --perturb realistic --out F_$r.json
+    done   # docs/pair_filter_perturb.json is the three together
+    python3 scripts/pair_table.py conditions --trials 100 --runner-config examples/runner_no_bursts.toml --out docs/sensing_matrix_filter.json
+
 measured before the burger's own model (docs/results.md, "part 7"; the burger's rows differ,
 the others do not):
 
