@@ -69,3 +69,17 @@ def test_the_box_filter_parameter():
     ]:
         with pytest.raises(ParamError, match=r"^_box_filter:=.*" + what):
             box_filter("box_filter", bad)
+
+
+def test_both_nodes_read_the_box_filter_parameter():
+    from tsd.ros import push as ros1
+    from tsd.ros2 import push as ros2
+
+    given = {"map": "maze", "goal": "7,2", "box_filter": "on"}
+    r1 = ros1.read_args(type("R", (), {"get_param": lambda n, d: given.get(n[1:], d)}))
+    assert r1["box_filter"] == BOX_FILTER_ON
+    assert ros2.read_params(dict(given, box_filter="0.4,0.1").get)["box_filter"] == (0.4, 0.1)
+    assert ros2.read_params({"map": "maze", "goal": "7,2"}.get)["box_filter"] is None
+    bad = dict(given, box_filter="0.3,2")
+    with pytest.raises(ParamError, match=r"^_box_filter:='0.3,2': BETA"):
+        ros1.read_args(type("R", (), {"get_param": lambda n, d: bad.get(n[1:], d)}))

@@ -142,7 +142,8 @@ pub fn run_interpolate(args: &InterpolateArgs) -> Result<()> {
             args.out.display(),
             of.alpha,
             of.fine_tune.file,
-            1.0 - of.alpha,
+            // 1 − 0.7 is 0.30000000000000004 in binary: shown to nine decimals.
+            ((1.0 - of.alpha) * 1e9).round() / 1e9,
             of.base.file,
             model.meta.sle_size_m,
             model.meta.sizes
