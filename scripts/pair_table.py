@@ -13,7 +13,8 @@ file here and the sensing matrix were measured before it; the clean cells as abo
 
     for r in paper tb3_burger tb3_waffle_pi; do
       python3 scripts/pair_table.py pairs --trials 50 --robot $r --perturb realistic --out F_$r.json
-    done   # docs/pair_filter_perturb.json is the three together
+    done   # docs/pair_filter_perturb.json is the three together (the Waffle Pi's model before
+           # its second stage; today's: docs/pair_waffle_wise2.json, pair_waffle_wise2_perturb.json)
     python3 scripts/pair_table.py conditions --trials 100 --runner-config examples/runner_no_bursts.toml --out docs/sensing_matrix_filter.json
 
 measured before the burger's own model (docs/results.md, "part 7"; the burger's rows differ,
