@@ -101,7 +101,7 @@ impl PyController {
         let mut env_cfg = settings.env.clone();
         if let Some((alpha, beta)) = box_filter {
             // The robot's α-β filter on the box's observed position (the sensing module's, as
-            // in `--perturb realistic`); validated with the mirror env below.
+            // in `--perturb realistic`), checked here, before the plan is made.
             env_cfg.sensing.box_filter_alpha = alpha as f32;
             env_cfg.sensing.box_filter_beta = beta as f32;
             env_cfg.sensing.validate().map_err(sim_err)?;

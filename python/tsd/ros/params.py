@@ -63,8 +63,18 @@ def choice(name: str, value: Any, options: tuple[str, ...], prefix: str = "_") -
     return str(value)
 
 
+def _realistic_box_filter() -> tuple[float, float]:
+    """The ``realistic`` set's filter gains, read from the native core (their one source)."""
+    import json
+
+    from tsd import _tsd
+
+    s = json.loads(_tsd.resolve_env_config("{}", perturb="realistic"))["sensing"]
+    return (float(s["box_filter_alpha"]), float(s["box_filter_beta"]))
+
+
 #: The box filter's gains of ``_box_filter:=on``: the ``realistic`` set's (``tsd_sim::sensing``).
-BOX_FILTER_ON = (0.3, 0.05)
+BOX_FILTER_ON = _realistic_box_filter()
 
 
 def box_filter(name: str, value: Any, prefix: str = "_") -> tuple[float, float] | None:
