@@ -77,12 +77,16 @@ pub struct EvalArgs {
     #[arg(long, requires = "map")]
     decomp_config: Option<PathBuf>,
     /// The sub-goal runner on a map: `buildings` (default: doorway entries, recovery by
-    /// re-planning, wall-safe actions) or `paper` (Algorithm 5 as published).
-    #[arg(long, value_parser = ["paper", "buildings"], requires = "map")]
+    /// re-planning, wall-safe actions) or `paper` (Algorithm 5 as published). In the SLE (no
+    /// --map) the plain greedy policy is the default (the paper's Table 3); `--runner
+    /// buildings` drives each episode through that runner's step rules instead (the safety
+    /// mask and the recovery bursts, as on a floor and on the robot; nothing is re-planned).
+    #[arg(long, value_parser = ["paper", "buildings"])]
     runner: Option<String>,
     /// Runner settings (a TOML file of `RunnerConfig` fields, e.g. entry_radius_m, recovery,
-    /// stall_steps, safety_margin_m) over the chosen runner.
-    #[arg(long, requires = "map")]
+    /// stall_steps, safety_margin_m) over the chosen runner (in the SLE: over `buildings`
+    /// unless --runner says otherwise).
+    #[arg(long)]
     runner_config: Option<PathBuf>,
     /// Rapier steps per 0.2 s control period away from walls, 1..=100 (default: the model's
     /// own, which `tsd train --substeps` recorded; 1 for the shipped models). A check of how a
@@ -230,6 +234,9 @@ fn eval_sle(
     env_cfg: &EnvConfig,
     settings: &CellSettings,
 ) -> Result<()> {
+    if args.runner.is_some() || args.runner_config.is_some() {
+        return eval_sle_runner(args, model, env_cfg, settings);
+    }
     let trials = args.trials.unwrap_or(100);
     let sle = settings.sle;
     if env_cfg.max_steps == 0 {
@@ -288,6 +295,91 @@ fn eval_sle(
         }
     }
     gif.as_ref().map_or(Ok(()), GifNote::ensure_matches)
+}
+
+/// `tsd eval` in the SLE with `--runner` / `--runner-config`: the episodes of the greedy SLE
+/// evaluation (the same seeds) driven through the runner's step rules
+/// ([`tsd_sim::evaluate_sle_runner`]).
+fn eval_sle_runner(
+    args: &EvalArgs,
+    model: &Model,
+    env_cfg: &EnvConfig,
+    settings: &CellSettings,
+) -> Result<()> {
+    if args.gif.gif.is_some() {
+        anyhow::bail!(
+            "--gif in the SLE replays the plain greedy policy: drop --runner / --runner-config, or --gif"
+        );
+    }
+    let trials = args.trials.unwrap_or(100);
+    let sle = settings.sle;
+    let seed_base = sle_seed_base(args.seed, trials)?;
+    let runner: RunnerConfig = overlay_toml(
+        args.runner_config.as_deref(),
+        settings.runner.clone(),
+        "runner config",
+    )?;
+    runner
+        .validate()
+        .context("the runner settings are invalid")?;
+    let net = &model.network;
+    let t0 = std::time::Instant::now();
+    let r = tsd_sim::evaluate_sle_runner(
+        sle,
+        env_cfg,
+        || tsd_dqn::GreedyPolicy::new(net.clone()),
+        trials,
+        seed_base,
+        &runner,
+    )
+    .context("evaluating in the SLE with the runner")?;
+    let wall_time_s = t0.elapsed().as_secs_f64();
+    let runner_name = args.runner.as_deref().unwrap_or("buildings");
+    if args.json {
+        let out = serde_json::json!({
+            "sle_size": sle,
+            "sle_regime": env_cfg.sle_regime.name(),
+            "model_sle_size": model.meta.sle_size_m,
+            "warning": settings.warning,
+            "object": settings.labels.object,
+            "robot": settings.labels.robot,
+            "perturb": settings.labels.perturb,
+            "substeps": settings.env.substeps,
+            "model": model.path,
+            "runner": runner_name,
+            "runner_config": runner,
+            "trials": r.episodes,
+            "successes": r.successes,
+            "success_rate": r.success_rate,
+            "mean_steps": r.mean_steps,
+            "failures": r.failures,
+            "masked_episodes": r.masked_episodes,
+            "bursts": r.bursts,
+            "seed_base": seed_base,
+            "training_episodes": model.meta.episodes,
+            "training_env_steps": model.meta.env_steps,
+            "wall_time_s": wall_time_s,
+        });
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        println!("model trained for L = {} m", model.meta.sle_size_m);
+        print_pair(settings);
+        println!(
+            "| SLE | regime | runner | successes / trials | success rate | collisions | budget spent | mean steps |"
+        );
+        println!("|---|---|---|---|---|---|---|---|");
+        println!(
+            "| {sle} m × {sle} m | {} | {runner_name} | {}/{} | {:.2} | {} | {} | {:.1} |",
+            env_cfg.sle_regime.name(),
+            r.successes,
+            r.episodes,
+            r.success_rate,
+            r.failures.get("collision").copied().unwrap_or(0),
+            r.failures.get("budget").copied().unwrap_or(0),
+            r.mean_steps
+        );
+    }
+    Ok(())
 }
 
 /// The seed of the first SLE episode: [`SLE_SEED_BASE`] + `seed`, refused when episode

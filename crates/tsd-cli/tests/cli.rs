@@ -1759,3 +1759,47 @@ fn eval_of_a_named_model_runs_at_its_own_l_and_says_so_in_the_report() {
         "{r}"
     );
 }
+
+#[test]
+fn eval_in_the_sle_with_a_runner_matches_the_greedy_evaluation_under_the_papers_runner() {
+    let base = [
+        "eval",
+        "--model",
+        "buildings_tb3_waffle_pi12",
+        "--sle-size",
+        "12",
+        "--trials",
+        "40",
+        "--json",
+    ];
+    let greedy = json(&ok(&base));
+    let with = |extra: &[&str]| json(&ok(&[&base[..], extra].concat()));
+    let paper = with(&["--runner", "paper"]);
+    assert_eq!(paper["runner"], "paper");
+    for k in ["successes", "trials", "seed_base"] {
+        assert_eq!(
+            paper[k], greedy[k],
+            "{k}: the paper's runner is the plain episode"
+        );
+    }
+    let steps = |v: &serde_json::Value| v["mean_steps"].as_f64().expect("mean steps");
+    assert!(
+        (steps(&paper) - steps(&greedy)).abs() < 1e-9,
+        "the same steps"
+    );
+    let buildings = with(&["--runner", "buildings"]);
+    assert_eq!(buildings["runner"], "buildings");
+    let n = |v: &serde_json::Value, k: &str| v[k].as_u64().expect(k);
+    assert_eq!(
+        n(&buildings["failures"], "collision") + n(&buildings["failures"], "budget"),
+        40 - n(&buildings, "successes"),
+        "every failure has its cause: {buildings}"
+    );
+    assert!(
+        n(&buildings["failures"], "collision") <= n(&paper["failures"], "collision"),
+        "the safety mask does not add wall touches: {buildings} against {paper}"
+    );
+    assert!(n(&buildings, "masked_episodes") > 0, "{buildings}");
+    let err = fails(&[&base[..], &["--runner", "buildings", "--gif", "/tmp/x.gif"]].concat());
+    assert!(err.contains("--gif") && err.contains("--runner"), "{err}");
+}

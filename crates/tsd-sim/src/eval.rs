@@ -499,3 +499,124 @@ mod tests {
         assert!(e.to_string().contains("trials"), "{e}");
     }
 }
+
+/// The summary of [`evaluate_sle_runner`]: the SLE's episodes driven through a runner's step
+/// rules.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SleRunReport {
+    /// Episodes run.
+    pub episodes: usize,
+    /// Episodes whose box reached the goal.
+    pub successes: usize,
+    /// `successes / episodes`.
+    pub success_rate: f64,
+    /// Mean steps per episode (all episodes).
+    pub mean_steps: f64,
+    /// Failed episodes by cause (`collision`, `budget`).
+    pub failures: BTreeMap<String, usize>,
+    /// Episodes in which the safety mask masked at least one action.
+    pub masked_episodes: usize,
+    /// Recovery bursts taken, in all.
+    pub bursts: u64,
+    /// Every episode, in seed order (the seed, success, cause, steps, bursts).
+    pub trial_results: Vec<TrialResult>,
+}
+
+/// The SLE's episodes (`episodes`, episode `i` reset with seed `seed_base + i`, as the greedy
+/// SLE evaluation seeds them) each driven to the SLE's goal, its one sub-goal, through
+/// `runner`'s step rules: with [`RunnerConfig::buildings`], the safety mask (actions that would
+/// bring the robot within the margin of a wall are masked, the policy takes its best remaining
+/// one) and the recovery bursts, as a building floor's transports and the robot's controller
+/// run a policy. There is nothing to plan in an SLE: no re-plan is made (no replanner), and the
+/// episode's budget is the env's `max_steps`. With [`RunnerConfig::paper`] every episode takes
+/// the steps the plain greedy evaluation takes.
+///
+/// Errors: `env_cfg.max_steps == 0` (an SLE episode needs a limit), a bad SLE side or
+/// configuration, a bad runner configuration.
+pub fn evaluate_sle_runner<P, F>(
+    sle_size: f32,
+    env_cfg: &EnvConfig,
+    make_policy: F,
+    episodes: usize,
+    seed_base: u64,
+    runner: &RunnerConfig,
+) -> Result<SleRunReport>
+where
+    P: Policy,
+    F: Fn() -> P + Sync,
+{
+    check_trials(episodes, seed_base)?;
+    if env_cfg.max_steps == 0 {
+        return Err(crate::SimError::BadConfig {
+            name: "max_steps".into(),
+            value: "0".into(),
+            problem: "an SLE episode needs a step limit (the runner's budget)".into(),
+        });
+    }
+    let mut runner = runner.clone();
+    runner.budget_per_subgoal = env_cfg.max_steps;
+    runner.trajectory_every = 0;
+    runner.validate()?;
+    // Fail early, on this thread, on a bad SLE side or configuration.
+    PushEnv::sle(sle_size, env_cfg.clone())?;
+    let results: Vec<Result<(TrialResult, bool)>> = (0..episodes)
+        .into_par_iter()
+        .map_init(
+            || {
+                (
+                    PushEnv::sle(sle_size, env_cfg.clone())
+                        .expect("the env was built once already with the same SLE and config"),
+                    make_policy(),
+                )
+            },
+            |(env, policy), i| {
+                let seed = seed_base + i as u64;
+                env.reset(seed)?;
+                let goal = env.goal();
+                let out = run_transport_with(env, &[goal], &[], None, policy, &runner)?;
+                Ok((
+                    TrialResult {
+                        seed,
+                        success: out.success,
+                        failure: out.failure,
+                        steps: out.steps,
+                        object_travel_m: out.box_travel_m,
+                        robot_travel_m: out.robot_travel_m,
+                        subgoals_reached: out.subgoals_reached,
+                        replans: out.replans,
+                        bursts: out.bursts,
+                        trajectory: Vec::new(),
+                    },
+                    out.masked_steps > 0,
+                ))
+            },
+        )
+        .collect();
+    let rows = results.into_iter().collect::<Result<Vec<_>>>()?;
+    let masked_episodes = rows.iter().filter(|r| r.1).count();
+    let trial_results: Vec<TrialResult> = rows.into_iter().map(|r| r.0).collect();
+    let successes = trial_results.iter().filter(|t| t.success).count();
+    let mut failures = BTreeMap::new();
+    failures.insert("collision".to_string(), 0);
+    failures.insert("budget".to_string(), 0);
+    for t in &trial_results {
+        if let Some(c) = t.failure {
+            let key = match c {
+                FailureCause::Collision => "collision",
+                FailureCause::Budget => "budget",
+            };
+            *failures.entry(key.to_string()).or_insert(0) += 1;
+        }
+    }
+    let n = trial_results.len().max(1) as f64;
+    Ok(SleRunReport {
+        episodes: trial_results.len(),
+        successes,
+        success_rate: successes as f64 / n,
+        mean_steps: trial_results.iter().map(|t| t.steps as f64).sum::<f64>() / n,
+        failures,
+        masked_episodes,
+        bursts: trial_results.iter().map(|t| u64::from(t.bursts)).sum(),
+        trial_results,
+    })
+}

@@ -41,8 +41,8 @@ pub use env::{
 };
 pub use error::{Result, SimError};
 pub use eval::{
-    check_trials, evaluate, evaluate_plan, EvalConfig, EvalReport, EvalTask, TrialResult,
-    MAX_TRIALS,
+    check_trials, evaluate, evaluate_plan, evaluate_sle_runner, EvalConfig, EvalReport, EvalTask,
+    SleRunReport, TrialResult, MAX_TRIALS,
 };
 pub use lidar::Lidar;
 pub use object_draw::{ObjectDraw, OBJECT_DRAWS};
