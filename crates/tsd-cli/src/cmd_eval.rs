@@ -355,6 +355,18 @@ fn eval_sle_runner(
             "failures": r.failures,
             "masked_episodes": r.masked_episodes,
             "bursts": r.bursts,
+            "failed_episodes": r
+                .trial_results
+                .iter()
+                .filter(|t| !t.success)
+                .map(|t| serde_json::json!({
+                    "episode": t.seed - seed_base,
+                    "seed": t.seed,
+                    "failure": t.failure,
+                    "steps": t.steps,
+                    "bursts": t.bursts,
+                }))
+                .collect::<Vec<_>>(),
             "seed_base": seed_base,
             "training_episodes": model.meta.episodes,
             "training_env_steps": model.meta.env_steps,

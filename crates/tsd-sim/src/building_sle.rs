@@ -26,7 +26,14 @@
 //!   at least 0.35 m from the walls, at least 1 m from the box, and in sight of it (the straight
 //!   segment keeps 0.25 m from every wall: the policy is only ever asked to push toward a goal
 //!   in sight);
-//! - the robot 0.4–1.0 m from the box in a uniform direction, clear of the walls and the box.
+//! - the robot 0.4–1.0 m from the box in a uniform direction, clear of the walls and the box;
+//! - every one of these placements (since 2026-12-25) leaves the robot room to push the box
+//!   toward the goal: for one of 24 directions within 60° of the goal's, the robot's centre,
+//!   its half length behind the object's narrowest half width, is free, half the robot's width
+//!   plus the collision margin from the walls, with no wall between it and the box (a draw
+//!   without is drawn again). Before, a wide robot could start with the box pressed into a
+//!   corridor's dead end and the goal on its own side, which no pusher solves (3 of 400 fresh
+//!   episodes for the Waffle Pi with `mixed` objects; docs/results.md, "part 9").
 //!
 //! The observation and the actions are the paper's, so one network runs in both regimes.
 //!

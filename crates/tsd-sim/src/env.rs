@@ -33,8 +33,9 @@ use crate::building_sle::{self, LayoutKind, SleRegime};
 use crate::object_draw::ObjectDraw;
 use crate::placement::{Placement, Placer};
 pub use crate::placement::{
-    BOX_WALL_MARGIN_M, GOAL_BOX_DISTANCE_M, GOAL_WALL_MARGIN_M, ROBOT_BOX_DISTANCE_M,
-    TRANSPORT_JITTER_M, TRANSPORT_ROBOT_DISTANCE_M, TRANSPORT_ROBOT_SPREAD_RAD,
+    BOX_WALL_MARGIN_M, GOAL_BOX_DISTANCE_M, GOAL_WALL_MARGIN_M, PUSH_CONE_RAD, PUSH_DIRECTIONS,
+    ROBOT_BOX_DISTANCE_M, TRANSPORT_JITTER_M, TRANSPORT_ROBOT_DISTANCE_M,
+    TRANSPORT_ROBOT_SPREAD_RAD,
 };
 use crate::sensing::{Sensing, SensingConfig};
 use crate::world::{check_non_negative, check_positive};

@@ -43,6 +43,12 @@ pub const TRANSPORT_ROBOT_DISTANCE_M: (f32, f32) = (0.4, 0.8);
 /// Transport placement: the robot's direction deviates at most this much from "behind", rad.
 pub const TRANSPORT_ROBOT_SPREAD_RAD: f32 = std::f32::consts::FRAC_PI_4;
 
+/// The building regime's pushability rule ([`Placer::pushable_toward`]): the push directions
+/// tried, evenly spaced.
+pub const PUSH_DIRECTIONS: usize = 24;
+/// The building regime's pushability rule: a push direction this close to the goal's, rad.
+pub const PUSH_CONE_RAD: f32 = std::f32::consts::FRAC_PI_3;
+
 /// Attempts of a rejection sampler before it gives up with [`SimError::Placement`].
 pub(crate) const PLACEMENT_TRIES: usize = 10_000;
 
@@ -287,9 +293,44 @@ impl Placer<'_> {
                     .find(|g| goal_ok(*g)),
             };
             let Some(goal) = goal else { continue };
+            if !self.pushable_toward(b, goal) {
+                continue;
+            }
             return Some((b, box_yaw, robot, heading, goal));
         }
         None
+    }
+
+    /// Whether the robot has room to push the object at `b` toward `goal` at the start: for
+    /// one of [`PUSH_DIRECTIONS`] directions within [`PUSH_CONE_RAD`] of the goal's, the
+    /// robot's centre, its half length behind the object's narrowest half width, is free,
+    /// keeps half the robot's width plus the collision margin from the walls, and sees the
+    /// object's centre across no wall. Without it the building regime drew boxes pressed into
+    /// a corridor's dead end or a corner with the goal on the robot's side: such a box can
+    /// only be pushed deeper in, and no policy solves the episode (docs/results.md, "part
+    /// 9"). The rule only rejects: a placement it lets through is drawn as before it.
+    pub(crate) fn pushable_toward(&self, b: Vec2, goal: Vec2) -> bool {
+        let to_goal = goal - b;
+        let len = to_goal.length();
+        if len <= f32::EPSILON {
+            return true;
+        }
+        let u = to_goal / len;
+        let (rx, ry) = self.physics.robot_footprint.half_extents();
+        let back = self.physics.object.shape.half_width() + rx;
+        let keep = ry + self.physics.collision_margin_m;
+        let cos_cone = PUSH_CONE_RAD.cos();
+        (0..PUSH_DIRECTIONS).any(|k| {
+            let a = std::f32::consts::TAU * k as f32 / PUSH_DIRECTIONS as f32;
+            let d = Vec2::new(a.cos(), a.sin());
+            if d.dot(u) < cos_cone {
+                return false;
+            }
+            let p = b - d * back;
+            self.index.is_free(p)
+                && self.index.distance_to_walls(p) >= keep
+                && segment_clear(self.index, b, p, 0.0)
+        })
     }
 
     /// The map evaluation protocol's placement (the paper's evaluation, Sec. V): the box at

@@ -91,3 +91,54 @@ fn the_same_seed_gives_the_same_building_episode_and_the_empty_regime_is_the_pap
         assert_eq!(p.map().boundary.points().len(), 4);
     }
 }
+
+/// Whether the robot has room behind the object to push it toward the goal, by the map's own
+/// queries: one of 24 directions within 60° of the goal's, the robot's centre its half length
+/// behind the object's narrowest half width, free and half the robot's width plus the
+/// collision margin from the walls, with no wall between it and the object's centre.
+fn pushable(e: &tsd_sim::PushEnv) -> bool {
+    let info = e.info();
+    let map = e.map();
+    let phys = &e.config().physics;
+    let (rx, ry) = phys.robot_footprint.half_extents();
+    let back = phys.object.shape.half_width() + rx;
+    let keep = ry + phys.collision_margin_m;
+    let u = (info.goal - info.box_pos).normalize();
+    (0..tsd_sim::env::PUSH_DIRECTIONS).any(|k| {
+        let a = std::f32::consts::TAU * k as f32 / tsd_sim::env::PUSH_DIRECTIONS as f32;
+        let d = tsd_sim::Vec2::new(a.cos(), a.sin());
+        let p = info.box_pos - d * back;
+        let line_free = (0..=20).all(|j| map.is_free(info.box_pos.lerp(p, j as f32 / 20.0)));
+        d.dot(u) >= tsd_sim::env::PUSH_CONE_RAD.cos()
+            && map.is_free(p)
+            && map.distance_to_walls(p) >= keep
+            && line_free
+    })
+}
+
+#[test]
+fn building_resets_leave_the_robot_room_to_push_the_object_toward_the_goal() {
+    // The Waffle Pi (0.31 m wide) with the large box: the pair that the regime drew pressed
+    // into corridors' dead ends with the goal behind the robot before the rule.
+    for (object, robot) in [
+        ("box:0.55", "tb3_waffle_pi"),
+        ("rect:0.6x0.3", "tb3_waffle_pi"),
+        ("box:0.4", "paper"),
+    ] {
+        let pair = tsd_sim::pair::Pair::resolve(Some(object), Some(robot), None).unwrap();
+        let mut cfg = EnvConfig {
+            sle_regime: SleRegime::Buildings,
+            ..EnvConfig::default()
+        };
+        pair.apply_env(&mut cfg);
+        let mut e = PushEnv::sle(12.0, cfg).unwrap();
+        for seed in 0..300u64 {
+            e.reset(2_000_000_000 + seed).unwrap();
+            assert!(
+                pushable(&e),
+                "{object} with {robot}, seed {seed}: no room to push toward the goal: {:?}",
+                e.info()
+            );
+        }
+    }
+}
