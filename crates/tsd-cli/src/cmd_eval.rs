@@ -263,28 +263,16 @@ fn eval_sle(
     let wall_time_s = t0.elapsed().as_secs_f64();
     let evaluated = envs.iter().find_map(SleWatch::outcome);
     let gif = sle_gif(&args.gif, model, env_cfg, sle, seed_base, evaluated)?;
-    let mut out = serde_json::json!({
-        "sle_size": sle,
-        "sle_regime": env_cfg.sle_regime.name(),
-        "model_sle_size": model.meta.sle_size_m,
-        "warning": settings.warning,
-        "object": settings.labels.object,
-        "robot": settings.labels.robot,
-        "perturb": settings.labels.perturb,
-        "substeps": settings.env.substeps,
-        "model": model.path,
-        "trials": r.episodes,
-        "successes": r.successes,
-        "success_rate": r.success_rate,
-        "mean_return": r.mean_return,
-        "mean_steps": r.mean_length,
-        "seed_base": seed_base,
-        "training_episodes": model.meta.episodes,
-        "training_env_steps": model.meta.env_steps,
-        "wall_time_s": wall_time_s,
-    });
-    if let (Some(g), Some(obj)) = (&gif, out.as_object_mut()) {
-        obj.insert("gif".into(), g.json());
+    let mut out = sle_json(model, env_cfg, settings, seed_base, wall_time_s);
+    out.extend([
+        ("trials".to_string(), r.episodes.into()),
+        ("successes".to_string(), r.successes.into()),
+        ("success_rate".to_string(), r.success_rate.into()),
+        ("mean_return".to_string(), r.mean_return.into()),
+        ("mean_steps".to_string(), r.mean_length.into()),
+    ]);
+    if let Some(g) = &gif {
+        out.insert("gif".into(), g.json());
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
@@ -295,6 +283,36 @@ fn eval_sle(
         }
     }
     gif.as_ref().map_or(Ok(()), GifNote::ensure_matches)
+}
+
+/// The fields of `tsd eval --json` in the SLE that say what ran: the SLE, the model, the pair,
+/// the seeds and the wall time.
+fn sle_json(
+    model: &Model,
+    env_cfg: &EnvConfig,
+    settings: &CellSettings,
+    seed_base: u64,
+    wall_time_s: f64,
+) -> serde_json::Map<String, serde_json::Value> {
+    let v = serde_json::json!({
+        "sle_size": settings.sle,
+        "sle_regime": env_cfg.sle_regime.name(),
+        "model_sle_size": model.meta.sle_size_m,
+        "warning": settings.warning,
+        "object": settings.labels.object,
+        "robot": settings.labels.robot,
+        "perturb": settings.labels.perturb,
+        "substeps": settings.env.substeps,
+        "model": model.path,
+        "seed_base": seed_base,
+        "training_episodes": model.meta.episodes,
+        "training_env_steps": model.meta.env_steps,
+        "wall_time_s": wall_time_s,
+    });
+    match v {
+        serde_json::Value::Object(m) => m,
+        _ => serde_json::Map::new(),
+    }
 }
 
 /// `tsd eval` in the SLE with `--runner` / `--runner-config`: the episodes of the greedy SLE
@@ -336,16 +354,8 @@ fn eval_sle_runner(
     let wall_time_s = t0.elapsed().as_secs_f64();
     let runner_name = args.runner.as_deref().unwrap_or("buildings");
     if args.json {
-        let out = serde_json::json!({
-            "sle_size": sle,
-            "sle_regime": env_cfg.sle_regime.name(),
-            "model_sle_size": model.meta.sle_size_m,
-            "warning": settings.warning,
-            "object": settings.labels.object,
-            "robot": settings.labels.robot,
-            "perturb": settings.labels.perturb,
-            "substeps": settings.env.substeps,
-            "model": model.path,
+        let mut out = sle_json(model, env_cfg, settings, seed_base, wall_time_s);
+        let rest = serde_json::json!({
             "runner": runner_name,
             "runner_config": runner,
             "trials": r.episodes,
@@ -367,11 +377,10 @@ fn eval_sle_runner(
                     "bursts": t.bursts,
                 }))
                 .collect::<Vec<_>>(),
-            "seed_base": seed_base,
-            "training_episodes": model.meta.episodes,
-            "training_env_steps": model.meta.env_steps,
-            "wall_time_s": wall_time_s,
         });
+        if let serde_json::Value::Object(rest) = rest {
+            out.extend(rest);
+        }
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         println!("model trained for L = {} m", model.meta.sle_size_m);

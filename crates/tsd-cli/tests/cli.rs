@@ -1543,10 +1543,10 @@ fn special_files_as_inputs_and_map_only_flags_in_the_sle_are_refused() {
         assert!(err.contains(want), "{args:?}: {err}");
     }
     assert!(!Path::new(run).exists(), "a refused train made its folder");
-    // Flags of a map's evaluation were dropped in silence in the SLE.
+    // Flags of a map's evaluation were dropped in silence in the SLE (`--runner` is not one:
+    // in the SLE it runs the runner's step rules, tested above).
     for extra in [
         &["--start", "1,1"][..],
-        &["--runner", "paper"],
         &["--max-subgoal-distance", "2"],
         &["--no-picture"],
     ] {

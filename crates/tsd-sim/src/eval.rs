@@ -233,22 +233,7 @@ where
                     policy,
                     &cfg.runner,
                 )?;
-                Ok(TrialResult {
-                    seed,
-                    success: out.success,
-                    failure: out.failure,
-                    steps: out.steps,
-                    object_travel_m: out.box_travel_m,
-                    robot_travel_m: out.robot_travel_m,
-                    subgoals_reached: out.subgoals_reached,
-                    replans: out.replans,
-                    bursts: out.bursts,
-                    trajectory: if cfg.keep_trajectories {
-                        out.box_trajectory
-                    } else {
-                        Vec::new()
-                    },
-                })
+                Ok(TrialResult::of(seed, out, cfg.keep_trajectories))
             },
         )
         .collect();
@@ -380,14 +365,34 @@ fn mean(xs: impl Iterator<Item = f64>) -> Option<f64> {
     (n > 0).then(|| s / n as f64)
 }
 
-fn summarise(task: &EvalTask<'_>, trial_results: Vec<TrialResult>, wall_time_s: f64) -> EvalReport {
-    let trials = trial_results.len();
-    let ok = || trial_results.iter().filter(|t| t.success);
-    let successes = ok().count();
+impl TrialResult {
+    /// The trial seeded `seed` from its transport's outcome (the box's trajectory kept or not).
+    fn of(seed: u64, out: crate::TransportOutcome, keep_trajectory: bool) -> TrialResult {
+        TrialResult {
+            seed,
+            success: out.success,
+            failure: out.failure,
+            steps: out.steps,
+            object_travel_m: out.box_travel_m,
+            robot_travel_m: out.robot_travel_m,
+            subgoals_reached: out.subgoals_reached,
+            replans: out.replans,
+            bursts: out.bursts,
+            trajectory: if keep_trajectory {
+                out.box_trajectory
+            } else {
+                Vec::new()
+            },
+        }
+    }
+}
+
+/// The failed trials by cause, `collision` and `budget` (each present, 0 when none).
+fn failure_counts(trials: &[TrialResult]) -> BTreeMap<String, usize> {
     let mut failures = BTreeMap::new();
     failures.insert("collision".to_string(), 0);
     failures.insert("budget".to_string(), 0);
-    for t in &trial_results {
+    for t in trials {
         if let Some(c) = t.failure {
             let key = match c {
                 FailureCause::Collision => "collision",
@@ -396,6 +401,14 @@ fn summarise(task: &EvalTask<'_>, trial_results: Vec<TrialResult>, wall_time_s: 
             *failures.entry(key.to_string()).or_insert(0) += 1;
         }
     }
+    failures
+}
+
+fn summarise(task: &EvalTask<'_>, trial_results: Vec<TrialResult>, wall_time_s: f64) -> EvalReport {
+    let trials = trial_results.len();
+    let ok = || trial_results.iter().filter(|t| t.success);
+    let successes = ok().count();
+    let failures = failure_counts(&trial_results);
     EvalReport {
         map: task.map.name.clone(),
         sle_size: task.sle_size,
@@ -574,21 +587,8 @@ where
                 env.reset(seed)?;
                 let goal = env.goal();
                 let out = run_transport_with(env, &[goal], &[], None, policy, &runner)?;
-                Ok((
-                    TrialResult {
-                        seed,
-                        success: out.success,
-                        failure: out.failure,
-                        steps: out.steps,
-                        object_travel_m: out.box_travel_m,
-                        robot_travel_m: out.robot_travel_m,
-                        subgoals_reached: out.subgoals_reached,
-                        replans: out.replans,
-                        bursts: out.bursts,
-                        trajectory: Vec::new(),
-                    },
-                    out.masked_steps > 0,
-                ))
+                let masked = out.masked_steps > 0;
+                Ok((TrialResult::of(seed, out, false), masked))
             },
         )
         .collect();
@@ -596,18 +596,7 @@ where
     let masked_episodes = rows.iter().filter(|r| r.1).count();
     let trial_results: Vec<TrialResult> = rows.into_iter().map(|r| r.0).collect();
     let successes = trial_results.iter().filter(|t| t.success).count();
-    let mut failures = BTreeMap::new();
-    failures.insert("collision".to_string(), 0);
-    failures.insert("budget".to_string(), 0);
-    for t in &trial_results {
-        if let Some(c) = t.failure {
-            let key = match c {
-                FailureCause::Collision => "collision",
-                FailureCause::Budget => "budget",
-            };
-            *failures.entry(key.to_string()).or_insert(0) += 1;
-        }
-    }
+    let failures = failure_counts(&trial_results);
     let n = trial_results.len().max(1) as f64;
     Ok(SleRunReport {
         episodes: trial_results.len(),
