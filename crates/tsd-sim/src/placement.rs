@@ -43,8 +43,9 @@ pub const TRANSPORT_ROBOT_DISTANCE_M: (f32, f32) = (0.4, 0.8);
 /// Transport placement: the robot's direction deviates at most this much from "behind", rad.
 pub const TRANSPORT_ROBOT_SPREAD_RAD: f32 = std::f32::consts::FRAC_PI_4;
 
-/// The building regime's pushability rule ([`Placer::pushable_toward`]): the push directions
-/// tried, evenly spaced.
+/// The building regime's pushability rule (a start must leave the robot room behind the box
+/// to push it toward the goal; [`crate::building_sle`]): the push directions tried, evenly
+/// spaced.
 pub const PUSH_DIRECTIONS: usize = 24;
 /// The building regime's pushability rule: a push direction this close to the goal's, rad.
 pub const PUSH_CONE_RAD: f32 = std::f32::consts::FRAC_PI_3;
