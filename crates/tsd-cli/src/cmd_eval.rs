@@ -332,14 +332,12 @@ fn eval_sle_runner(
     let trials = args.trials.unwrap_or(100);
     let sle = settings.sle;
     let seed_base = sle_seed_base(args.seed, trials)?;
+    // Validated by evaluate_sle_runner, with the SLE's budget in it.
     let runner: RunnerConfig = overlay_toml(
         args.runner_config.as_deref(),
         settings.runner.clone(),
         "runner config",
     )?;
-    runner
-        .validate()
-        .context("the runner settings are invalid")?;
     let net = &model.network;
     let t0 = std::time::Instant::now();
     let r = tsd_sim::evaluate_sle_runner(
