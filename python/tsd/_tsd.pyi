@@ -40,6 +40,7 @@ __all__ = [
     "decompose",
     "default_max_subgoal_distance",
     "evaluate",
+    "evaluate_sle",
     "export_onnx",
     "interpolate",
     "soup",
@@ -414,6 +415,28 @@ def evaluate(
     replayed and written there as MCAP (``tsd eval --mcap``), described by the report's
     ``mcap`` entry."""
 
+def evaluate_sle(
+    model: Policy | _Path | None = None,
+    sle_size: float | None = None,
+    trials: int = 100,
+    seed: int = 0,
+    runner: str | None = None,
+    runner_config: dict[str, Any] | None = None,
+    models: str | None = None,
+    sle_regime: str | None = None,
+    object: str | None = None,
+    robot: str | None = None,
+    perturb: str | None = None,
+    substeps: int | None = None,
+) -> dict[str, Any]:
+    """Evaluate a model in its SLE as ``tsd eval`` without ``--map`` (the paper's Table 3
+    protocol on fresh episodes: episode ``j`` seeded ``2_000_000_000 + seed + j``): the plain
+    greedy policy, or with ``runner`` / ``runner_config`` (a dict of ``RunnerConfig`` fields
+    over ``runner``, default ``buildings``) each episode through the runner's step rules (the
+    safety mask and the recovery bursts; ``tsd eval --runner``). The report has the fields of
+    ``tsd eval --json``; an object or robot other than the model's is also a
+    ``UserWarning``."""
+
 def resolve_env_config(
     config: str | None = None,
     object: str | None = None,
@@ -452,6 +475,7 @@ def train(
     object_draw: str | None = None,
     lidar_sector_samples: int | None = None,
     reward_turn_in_place: float | None = None,
+    reward_box_align: float | None = None,
     substeps: int | None = None,
 ) -> tuple[Policy, dict[str, Any]]:
     """Train a DQN in the SLE as ``tsd train`` (the GIL released); the report as a dict. See

@@ -193,6 +193,7 @@ def train(
     object_draw: str | None = None,
     lidar_sector_samples: int | None = None,
     reward_turn_in_place: float | None = None,
+    reward_box_align: float | None = None,
     substeps: int | None = None,
 ) -> tuple[_tsd.Policy, TrainReport]:
     """Train a DQN in the standard learning environment of side ``sle_size`` m, as
@@ -234,6 +235,10 @@ def train(
     - ``reward_turn_in_place``: a reward added to every step that turns in place (e.g.
       ``-0.01``, a cost against the greedy policy's turn cycle; models/README.md); default 0,
       the paper's reward. Recorded in the model's metadata.
+    - ``reward_box_align``: the weight of a potential-based reward term for the box's
+      alignment with its way to the goal (a square turned 45 degrees off it, or a rectangle
+      broadside, costs the weight, earned back when straightened), as ``tsd train
+      --reward-box-align``; default 0, the paper's reward. Recorded in the model's metadata.
     - ``substeps``: rapier steps per 0.2 s control period away from walls (1-100; near a wall
       the world takes its 6 wall substeps either way), as ``tsd train --substeps``; default 1,
       the paper's, where a box pushed straight with one long step travels 70-80 % as far as
@@ -293,6 +298,7 @@ def train(
             object_draw,
             lidar_sector_samples,
             reward_turn_in_place,
+            reward_box_align,
             substeps,
         )
     finally:

@@ -6,16 +6,16 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::Args;
 use tsd_decomp::{Map, Vec2};
-use tsd_dqn::{evaluate_greedy, Model};
+use tsd_dqn::sle_eval::{sle_seed_base, DEFAULT_SLE_TRIALS};
+use tsd_dqn::{evaluate_sle, Model, SleEvalReport, SleEvalRequest};
 use tsd_sim::cell::{CellArgs, CellReport, CellSettings};
-use tsd_sim::replay::SleWatch;
-use tsd_sim::{EnvConfig, EvalConfig, EvalReport, PushEnv, RunnerConfig};
+use tsd_sim::{EnvConfig, EvalConfig, EvalReport, RunnerConfig};
 
 use crate::common::{
     check_outputs, load_decomp_config, load_map_and_task, load_model, overlay_toml, parse_point,
     parse_positive, parse_trials, PairFlags,
 };
-use crate::eval_gif::{map_gif, sle_gif, sle_watch_seed, GifArgs, GifNote};
+use crate::eval_gif::{map_gif, sle_gif, sle_runner_gif, sle_watch_seed, GifArgs, GifNote};
 use crate::eval_mcap::{map_mcap, McapArgs};
 use crate::picture::picture_of;
 
@@ -224,60 +224,76 @@ fn report_json(out: &MapEval, model: &Model) -> Result<String> {
     Ok(serde_json::to_string_pretty(&v)?)
 }
 
-/// The first seed of `tsd eval`'s SLE episodes (plus `--seed`): above the training run's
-/// evaluation and test seeds.
-const SLE_SEED_BASE: u64 = 2_000_000_000;
-
 fn eval_sle(
     args: &EvalArgs,
     model: &Model,
     env_cfg: &EnvConfig,
     settings: &CellSettings,
 ) -> Result<()> {
-    if args.runner.is_some() || args.runner_config.is_some() {
-        return eval_sle_runner(args, model, env_cfg, settings);
-    }
-    let trials = args.trials.unwrap_or(100);
-    let sle = settings.sle;
-    if env_cfg.max_steps == 0 {
-        anyhow::bail!(
-            "model {}: its env_config has max_steps = 0 (no step limit), which an SLE evaluation needs",
-            model.path.as_deref().map(|p| p.display().to_string()).unwrap_or_default()
-        );
-    }
-    let seed_base = sle_seed_base(args.seed, trials)?;
-    let n = trials.clamp(1, 16);
-    let watch = sle_watch_seed(&args.gif, seed_base);
-    let mut envs = (0..n)
-        .map(|_| PushEnv::sle(sle, env_cfg.clone()).map(|e| SleWatch::new(e, watch, false)))
-        .collect::<Result<Vec<_>, _>>()?;
-    let t0 = std::time::Instant::now();
-    let r = evaluate_greedy(
-        &model.network,
-        &mut envs,
-        trials as u64,
-        seed_base,
-        env_cfg.max_steps as u64,
-        true,
-    )?;
-    let wall_time_s = t0.elapsed().as_secs_f64();
-    let evaluated = envs.iter().find_map(SleWatch::outcome);
-    let gif = sle_gif(&args.gif, model, env_cfg, sle, seed_base, evaluated)?;
-    let mut out = sle_json(model, env_cfg, settings, seed_base, wall_time_s);
-    out.extend([
-        ("trials".to_string(), r.episodes.into()),
-        ("successes".to_string(), r.successes.into()),
-        ("success_rate".to_string(), r.success_rate.into()),
-        ("mean_return".to_string(), r.mean_return.into()),
-        ("mean_steps".to_string(), r.mean_length.into()),
-    ]);
-    if let Some(g) = &gif {
-        out.insert("gif".into(), g.json());
-    }
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&out)?);
+    let runner = if args.runner.is_some() || args.runner_config.is_some() {
+        // Validated by evaluate_sle, with the SLE's budget in it.
+        let runner: RunnerConfig = overlay_toml(
+            args.runner_config.as_deref(),
+            settings.runner.clone(),
+            "runner config",
+        )?;
+        let name = args.runner.as_deref().unwrap_or("buildings").to_string();
+        Some((name, runner))
     } else {
-        print_sle_row(model, env_cfg, sle, &r, settings);
+        None
+    };
+    let trials = args.trials.unwrap_or(DEFAULT_SLE_TRIALS);
+    let seed_base = sle_seed_base(args.seed, trials).map_err(|e| match e {
+        tsd_dqn::DqnError::Config { problem, .. } => {
+            anyhow::anyhow!("--seed {}: {problem}", args.seed)
+        }
+        other => other.into(),
+    })?;
+    let with_runner = runner.clone();
+    let out = evaluate_sle(&SleEvalRequest {
+        model,
+        settings,
+        trials,
+        seed: args.seed,
+        runner,
+        watch: sle_watch_seed(&args.gif, seed_base),
+    })
+    .with_context(|| {
+        if with_runner.is_some() {
+            "evaluating in the SLE with the runner"
+        } else {
+            "evaluating in the SLE"
+        }
+    })?;
+    let r = &out.report;
+    let gif = match &with_runner {
+        None => sle_gif(
+            &args.gif,
+            model,
+            env_cfg,
+            settings.sle,
+            seed_base,
+            out.watched,
+        )?,
+        Some((_, runner)) => sle_runner_gif(
+            &args.gif,
+            model,
+            env_cfg,
+            settings.sle,
+            runner,
+            out.watched_trial.as_ref(),
+        )?,
+    };
+    if args.json {
+        let mut v = serde_json::to_value(r)?;
+        if let (Some(g), Some(obj)) = (&gif, v.as_object_mut()) {
+            obj.insert("gif".into(), g.json());
+        }
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!("model trained for L = {} m", model.meta.sle_size_m);
+        print_pair(settings);
+        print_sle_row(r);
         if let Some(g) = &gif {
             println!("{}", g.line());
         }
@@ -285,159 +301,42 @@ fn eval_sle(
     gif.as_ref().map_or(Ok(()), GifNote::ensure_matches)
 }
 
-/// The fields of `tsd eval --json` in the SLE that say what ran: the SLE, the model, the pair,
-/// the seeds and the wall time.
-fn sle_json(
-    model: &Model,
-    env_cfg: &EnvConfig,
-    settings: &CellSettings,
-    seed_base: u64,
-    wall_time_s: f64,
-) -> serde_json::Map<String, serde_json::Value> {
-    let v = serde_json::json!({
-        "sle_size": settings.sle,
-        "sle_regime": env_cfg.sle_regime.name(),
-        "model_sle_size": model.meta.sle_size_m,
-        "warning": settings.warning,
-        "object": settings.labels.object,
-        "robot": settings.labels.robot,
-        "perturb": settings.labels.perturb,
-        "substeps": settings.env.substeps,
-        "model": model.path,
-        "seed_base": seed_base,
-        "training_episodes": model.meta.episodes,
-        "training_env_steps": model.meta.env_steps,
-        "wall_time_s": wall_time_s,
-    });
-    match v {
-        serde_json::Value::Object(m) => m,
-        _ => serde_json::Map::new(),
-    }
-}
-
-/// `tsd eval` in the SLE with `--runner` / `--runner-config`: the episodes of the greedy SLE
-/// evaluation (the same seeds) driven through the runner's step rules
-/// ([`tsd_sim::evaluate_sle_runner`]).
-fn eval_sle_runner(
-    args: &EvalArgs,
-    model: &Model,
-    env_cfg: &EnvConfig,
-    settings: &CellSettings,
-) -> Result<()> {
-    if args.gif.gif.is_some() {
-        anyhow::bail!(
-            "--gif in the SLE replays the plain greedy policy: drop --runner / --runner-config, or --gif"
-        );
-    }
-    let trials = args.trials.unwrap_or(100);
-    let sle = settings.sle;
-    let seed_base = sle_seed_base(args.seed, trials)?;
-    // Validated by evaluate_sle_runner, with the SLE's budget in it.
-    let runner: RunnerConfig = overlay_toml(
-        args.runner_config.as_deref(),
-        settings.runner.clone(),
-        "runner config",
-    )?;
-    let net = &model.network;
-    let t0 = std::time::Instant::now();
-    let r = tsd_sim::evaluate_sle_runner(
-        sle,
-        env_cfg,
-        || tsd_dqn::GreedyPolicy::new(net.clone()),
-        trials,
-        seed_base,
-        &runner,
-    )
-    .context("evaluating in the SLE with the runner")?;
-    let wall_time_s = t0.elapsed().as_secs_f64();
-    let runner_name = args.runner.as_deref().unwrap_or("buildings");
-    if args.json {
-        let mut out = sle_json(model, env_cfg, settings, seed_base, wall_time_s);
-        let rest = serde_json::json!({
-            "runner": runner_name,
-            "runner_config": runner,
-            "trials": r.episodes,
-            "successes": r.successes,
-            "success_rate": r.success_rate,
-            "mean_steps": r.mean_steps,
-            "failures": r.failures,
-            "masked_episodes": r.masked_episodes,
-            "bursts": r.bursts,
-            "failed_episodes": r
-                .trial_results
-                .iter()
-                .filter(|t| !t.success)
-                .map(|t| serde_json::json!({
-                    "episode": t.seed - seed_base,
-                    "seed": t.seed,
-                    "failure": t.failure,
-                    "steps": t.steps,
-                    "bursts": t.bursts,
-                }))
-                .collect::<Vec<_>>(),
-        });
-        if let serde_json::Value::Object(rest) = rest {
-            out.extend(rest);
+/// The table row of an SLE evaluation (with a runner: its name and the failures by cause).
+fn print_sle_row(r: &SleEvalReport) {
+    let sle = r.sle_size;
+    match (&r.runner, &r.failures) {
+        (Some(runner), Some(failures)) => {
+            println!(
+                "| SLE | regime | runner | successes / trials | success rate | collisions | budget spent | mean steps |"
+            );
+            println!("|---|---|---|---|---|---|---|---|");
+            println!(
+                "| {sle} m × {sle} m | {} | {runner} | {}/{} | {:.2} | {} | {} | {:.1} |",
+                r.sle_regime,
+                r.successes,
+                r.trials,
+                r.success_rate,
+                failures.get("collision").copied().unwrap_or(0),
+                failures.get("budget").copied().unwrap_or(0),
+                r.mean_steps
+            );
         }
-        println!("{}", serde_json::to_string_pretty(&out)?);
-    } else {
-        println!("model trained for L = {} m", model.meta.sle_size_m);
-        print_pair(settings);
-        println!(
-            "| SLE | regime | runner | successes / trials | success rate | collisions | budget spent | mean steps |"
-        );
-        println!("|---|---|---|---|---|---|---|---|");
-        println!(
-            "| {sle} m × {sle} m | {} | {runner_name} | {}/{} | {:.2} | {} | {} | {:.1} |",
-            env_cfg.sle_regime.name(),
-            r.successes,
-            r.episodes,
-            r.success_rate,
-            r.failures.get("collision").copied().unwrap_or(0),
-            r.failures.get("budget").copied().unwrap_or(0),
-            r.mean_steps
-        );
+        _ => {
+            println!(
+                "| SLE | regime | successes / trials | success rate | training episodes | mean steps |"
+            );
+            println!("|---|---|---|---|---|---|");
+            println!(
+                "| {sle} m × {sle} m | {} | {}/{} | {:.2} | {} | {:.1} |",
+                r.sle_regime,
+                r.successes,
+                r.trials,
+                r.success_rate,
+                r.training_episodes,
+                r.mean_steps
+            );
+        }
     }
-    Ok(())
-}
-
-/// The seed of the first SLE episode: [`SLE_SEED_BASE`] + `seed`, refused when episode
-/// `trials - 1` would overflow.
-fn sle_seed_base(seed: u64, trials: usize) -> Result<u64> {
-    SLE_SEED_BASE
-        .checked_add(seed)
-        .filter(|b| b.checked_add(trials as u64 - 1).is_some())
-        .with_context(|| {
-            format!(
-                "--seed {seed}: SLE episode j is seeded {SLE_SEED_BASE} + seed + j, so with {trials} trials the seed must be at most {}",
-                u64::MAX - SLE_SEED_BASE - (trials as u64 - 1)
-            )
-        })
-}
-
-/// The table row of an SLE evaluation.
-fn print_sle_row(
-    model: &Model,
-    env_cfg: &EnvConfig,
-    sle: f32,
-    r: &tsd_dqn::EvalResult,
-    settings: &CellSettings,
-) {
-    println!("model trained for L = {} m", model.meta.sle_size_m);
-    print_pair(settings);
-    println!(
-        "| SLE | regime | successes / trials | success rate | training episodes | mean steps |"
-    );
-    println!("|---|---|---|---|---|---|");
-    println!(
-        "| {sle} m × {sle} m | {} | {}/{} | {:.2} | {} | {:.1} |",
-        env_cfg.sle_regime.name(),
-        r.successes,
-        r.episodes,
-        r.success_rate,
-        model.meta.episodes,
-        r.mean_length
-    );
 }
 
 /// The object, the robot and the sensing conditions of the run, on one line, unless they are

@@ -54,6 +54,12 @@ pub struct TrainArgs {
     /// Default 0, the paper's reward. Recorded in the model.
     #[arg(long, value_name = "R", allow_hyphen_values = true)]
     reward_turn_in_place: Option<f32>,
+    /// The weight w_a of a reward term for the box's alignment with its way to the goal
+    /// (potential-based: a square turned 45° off its way, or a rectangle broadside, costs w_a,
+    /// earned back when straightened; e.g. 0.5). Default 0, the paper's reward. Recorded in
+    /// the model.
+    #[arg(long, value_name = "W", allow_hyphen_values = true)]
+    reward_box_align: Option<f32>,
     /// Rapier steps per 0.2 s control period away from walls (1..=100; near a wall the
     /// world takes its 6 wall substeps either way). Default 1, the paper's: pushed straight
     /// with one long step, the box travels 70–80 % as far as with 32; 4 steps end within
@@ -205,6 +211,7 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             object_draw: args.object_draw.clone(),
             lidar_sector_samples: args.lidar_sector_samples,
             reward_turn_in_place: args.reward_turn_in_place,
+            reward_box_align: args.reward_box_align,
             substeps: args.substeps,
         },
         out: Some(args.out.clone()),

@@ -9,8 +9,8 @@ use clap::Args;
 use tsd_decomp::Plan;
 use tsd_dqn::{evaluate_greedy, GreedyPolicy, Model};
 use tsd_sim::render::{save_gif, GifOptions, GifSummary};
-use tsd_sim::replay::{replay_plan_trial, SleOutcome, SleWatch};
-use tsd_sim::{EnvConfig, EvalConfig, EvalReport, PushEnv};
+use tsd_sim::replay::{replay_plan_trial, replay_sle_runner_episode, SleOutcome, SleWatch};
+use tsd_sim::{EnvConfig, EvalConfig, EvalReport, PushEnv, RunnerConfig, TrialResult};
 
 use tsd_sim::cell::EvalCell;
 
@@ -255,5 +255,45 @@ pub fn sle_gif(
         seed,
         outcome,
         matches: replayed == evaluated,
+    }))
+}
+
+/// Replay the watched episode of an SLE evaluation with a runner (`evaluated`: its row in the
+/// evaluation) through the same runner, and write its GIF; `None` without `--gif`.
+pub fn sle_runner_gif(
+    args: &GifArgs,
+    model: &Model,
+    env_cfg: &EnvConfig,
+    sle: f32,
+    runner: &RunnerConfig,
+    evaluated: Option<&TrialResult>,
+) -> Result<Option<GifNote>> {
+    let Some(path) = &args.gif else {
+        return Ok(None);
+    };
+    let evaluated =
+        evaluated.context("the evaluation did not run the episode --gif-trial picks")?;
+    let mut policy = GreedyPolicy::new(model.network.clone());
+    let replay = replay_sle_runner_episode(sle, env_cfg, &mut policy, evaluated.seed, runner)
+        .with_context(|| format!("replaying episode {}", args.gif_trial))?;
+    let summary = save_gif(path, &replay.recording, None, &args.options())
+        .with_context(|| format!("writing {}", path.display()))?;
+    let o = &replay.outcome;
+    let outcome = match o.failure {
+        None if o.success => format!("success in {} steps", o.steps),
+        f => format!(
+            "failure ({}) after {} steps",
+            f.map(|c| format!("{c:?}").to_lowercase())
+                .unwrap_or_else(|| "unfinished".into()),
+            o.steps
+        ),
+    };
+    Ok(Some(GifNote {
+        path: path.clone(),
+        summary,
+        trial: args.gif_trial,
+        seed: replay.seed,
+        outcome,
+        matches: replay.matches(evaluated),
     }))
 }

@@ -1800,6 +1800,33 @@ fn eval_in_the_sle_with_a_runner_matches_the_greedy_evaluation_under_the_papers_
         "the safety mask does not add wall touches: {buildings} against {paper}"
     );
     assert!(n(&buildings, "masked_episodes") > 0, "{buildings}");
-    let err = fails(&[&base[..], &["--runner", "buildings", "--gif", "/tmp/x.gif"]].concat());
-    assert!(err.contains("--gif") && err.contains("--runner"), "{err}");
+    // `--gif` replays an episode through the same runner, checked against the evaluation: a
+    // failed one when there is one (its cause in the outcome), else the first.
+    let failed = buildings["failed_episodes"]
+        .as_array()
+        .expect("failed episodes");
+    let (k, cause) = failed.first().map_or((0, None), |e| {
+        (n(e, "episode"), e["failure"].as_str().map(str::to_string))
+    });
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("sle.gif");
+    let trial = k.to_string();
+    let gif = with(&[
+        "--runner",
+        "buildings",
+        "--gif",
+        path.to_str().unwrap(),
+        "--gif-trial",
+        &trial,
+    ]);
+    let g = &gif["gif"];
+    assert_eq!(g["replay_matches_evaluation"], true, "{g}");
+    assert_eq!(g["trial"].as_u64(), Some(k), "{g}");
+    let outcome = g["outcome"].as_str().expect("outcome");
+    match cause {
+        Some(c) => assert!(outcome.contains(&c), "{outcome} against {c}"),
+        None => assert!(outcome.starts_with("success"), "{outcome}"),
+    }
+    let (frames, _) = gif_frames(&path);
+    assert_eq!(frames.len() as u64, g["frames"].as_u64().unwrap(), "{g}");
 }

@@ -172,8 +172,8 @@ pub struct RunRequest {
 /// How a run sees and draws its objects, beyond the pair: the observation layout (`v1`, the
 /// paper's; `v2`, with the object's descriptor), a distribution the SLE's resets draw the
 /// object from (a built-in name such as `mixed`, or a TOML file;
-/// [`tsd_sim::ObjectDraw::resolve`]), the lidar's rays per beam and the cost of turning in
-/// place, and the physics substeps. All `None`: layout v1, the one object of the pair, one
+/// [`tsd_sim::ObjectDraw::resolve`]), the lidar's rays per beam, the cost of turning in
+/// place and the weight of the box's alignment, and the physics substeps. All `None`: layout v1, the one object of the pair, one
 /// ray per beam, the paper's reward, one rapier step per control period away from walls.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ObjectArgs {
@@ -187,6 +187,9 @@ pub struct ObjectArgs {
     /// The reward added to each step that turns in place (`EnvConfig::reward_turn_in_place`;
     /// `None`: 0, the paper's).
     pub reward_turn_in_place: Option<f32>,
+    /// The weight of the box's alignment with its way to the goal
+    /// (`EnvConfig::reward_box_align`; `None`: 0, the paper's: no term).
+    pub reward_box_align: Option<f32>,
     /// Rapier steps per control period away from walls (`EnvConfig::substeps`; `None`: 1, the
     /// paper's). Recorded in the model, whose evaluations use it.
     pub substeps: Option<usize>,
@@ -199,6 +202,7 @@ impl ObjectArgs {
             && self.object_draw.is_none()
             && self.lidar_sector_samples.is_none()
             && self.reward_turn_in_place.is_none()
+            && self.reward_box_align.is_none()
             && self.substeps.is_none()
     }
 
@@ -236,6 +240,9 @@ impl ObjectArgs {
         }
         if let Some(r) = self.reward_turn_in_place {
             cfg.reward_turn_in_place = r;
+        }
+        if let Some(w) = self.reward_box_align {
+            cfg.reward_box_align = w;
         }
         if let Some(n) = self.substeps {
             cfg.substeps = n;
@@ -520,6 +527,7 @@ fn keep_pair(from: &EnvConfig, to: &mut EnvConfig) {
     to.object_draw = from.object_draw.clone();
     to.lidar_sector_samples = from.lidar_sector_samples;
     to.reward_turn_in_place = from.reward_turn_in_place;
+    to.reward_box_align = from.reward_box_align;
     to.substeps = from.substeps;
 }
 

@@ -172,6 +172,7 @@ fn objects(layout: Option<&str>, draw: Option<&str>) -> run::ObjectArgs {
         object_draw: draw.map(str::to_string),
         lidar_sector_samples: None,
         reward_turn_in_place: None,
+        reward_box_align: None,
         substeps: None,
     }
 }

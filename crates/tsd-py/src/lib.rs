@@ -7,6 +7,7 @@ mod errors;
 mod map;
 mod plan;
 mod policy;
+mod sle_eval;
 mod train;
 mod vector;
 
@@ -31,6 +32,8 @@ mod _tsd {
     use crate::policy::{
         builtin_models, default_model, evaluate, export_onnx, interpolate, robots, soup, PyPolicy,
     };
+    #[pymodule_export]
+    use crate::sle_eval::evaluate_sle;
     #[pymodule_export]
     use crate::train::{train, train_config};
     #[pymodule_export]

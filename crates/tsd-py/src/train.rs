@@ -84,7 +84,7 @@ fn repr(value: &Bound<'_, PyAny>) -> String {
 }
 
 /// A dict as a JSON table; its keys are the fields, unless it is the value of `field`.
-fn table_of(dict: &Bound<'_, PyDict>, field: Option<&str>) -> PyResult<Value> {
+pub(crate) fn table_of(dict: &Bound<'_, PyDict>, field: Option<&str>) -> PyResult<Value> {
     let mut table = serde_json::Map::new();
     for (k, v) in dict.iter() {
         let Ok(key) = k.cast::<PyString>() else {
@@ -248,8 +248,8 @@ fn returned<'py>(py: Python<'py>, outcome: RunOutcome) -> PyResult<(PyPolicy, Bo
 /// `(Policy, report dict)`. See `tsd.train` (python/tsd/training.py) for the arguments.
 #[pyfunction]
 #[pyo3(
-    signature = (sle_size = None, preset = "fast", config = None, seed = None, total_timesteps = None, max_episodes = None, out = None, resume = false, init_model = None, sle_regime = None, callback = None, object = None, robot = None, perturb = None, obs_layout = None, object_draw = None, lidar_sector_samples = None, reward_turn_in_place = None, substeps = None),
-    text_signature = "(sle_size=None, preset='fast', config=None, seed=None, total_timesteps=None, max_episodes=None, out=None, resume=False, init_model=None, sle_regime=None, callback=None, object=None, robot=None, perturb=None, obs_layout=None, object_draw=None, lidar_sector_samples=None, reward_turn_in_place=None, substeps=None)"
+    signature = (sle_size = None, preset = "fast", config = None, seed = None, total_timesteps = None, max_episodes = None, out = None, resume = false, init_model = None, sle_regime = None, callback = None, object = None, robot = None, perturb = None, obs_layout = None, object_draw = None, lidar_sector_samples = None, reward_turn_in_place = None, reward_box_align = None, substeps = None),
+    text_signature = "(sle_size=None, preset='fast', config=None, seed=None, total_timesteps=None, max_episodes=None, out=None, resume=False, init_model=None, sle_regime=None, callback=None, object=None, robot=None, perturb=None, obs_layout=None, object_draw=None, lidar_sector_samples=None, reward_turn_in_place=None, reward_box_align=None, substeps=None)"
 )]
 #[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
 pub fn train<'py>(
@@ -272,6 +272,7 @@ pub fn train<'py>(
     object_draw: Option<String>,
     lidar_sector_samples: Option<usize>,
     reward_turn_in_place: Option<f32>,
+    reward_box_align: Option<f32>,
     substeps: Option<usize>,
 ) -> PyResult<(PyPolicy, Bound<'py, PyAny>)> {
     if let Some(cb) = &callback {
@@ -301,6 +302,7 @@ pub fn train<'py>(
             object_draw,
             lidar_sector_samples,
             reward_turn_in_place,
+            reward_box_align,
             substeps,
         },
         out,

@@ -95,6 +95,16 @@ pub struct EnvConfig {
     /// can be caught in (docs/results.md), a negative value of its own.
     #[serde(skip_serializing_if = "is_zero_f32")]
     pub reward_turn_in_place: f32,
+    /// Weight `w_a` of the box's alignment with its way to the goal, a potential-based term
+    /// added to every step that does not end the episode: `w_a (Φ(t) − Φ(t−1))` with
+    /// `Φ = −(1 − cos kψ) / 2`, `ψ` the box's yaw relative to the direction from its centre to
+    /// the goal and `k` the object's symmetry (4 square, 2 rectangle: the long side along the
+    /// way; a cylinder has no term). A box turned off its way (a square by 45°, a rectangle
+    /// broadside) costs `w_a` and earns it back when turned straight again, so over an episode
+    /// the term sums to `w_a (Φ(end) − Φ(start))`. Moving the goal resets `Φ(t−1)` (no
+    /// jump). 0, the default and the paper's: no term.
+    #[serde(skip_serializing_if = "is_zero_f32")]
+    pub reward_box_align: f32,
     /// The distance scale D of the observation, m.
     pub distance_scale_m: f32,
     /// Physical parameters of the world.
@@ -149,6 +159,7 @@ impl Default for EnvConfig {
             w_o: 1.0,
             w_r: 0.1,
             reward_turn_in_place: 0.0,
+            reward_box_align: 0.0,
             distance_scale_m: 10.0,
             physics: PhysicsConfig::default(),
             sle_regime: SleRegime::Empty,
@@ -199,6 +210,7 @@ impl EnvConfig {
         check_finite("reward_collision", self.reward_collision)?;
         check_finite("w_o", self.w_o)?;
         check_finite("reward_turn_in_place", self.reward_turn_in_place)?;
+        check_finite("reward_box_align", self.reward_box_align)?;
         check_finite("w_r", self.w_r)?;
         check_positive("distance_scale_m", self.distance_scale_m)?;
         check_non_negative("lidar_noise_std_m", self.lidar_noise_std_m)?;
@@ -339,6 +351,8 @@ pub struct PushEnv {
     ranges: Vec<f32>,
     prev_d_og: f32,
     prev_d_ro: f32,
+    /// The alignment potential Φ after the previous step ([`EnvConfig::reward_box_align`]).
+    prev_align: f32,
     steps: u32,
     step_limit: Option<u32>,
     end: EndReason,
@@ -408,6 +422,7 @@ impl PushEnv {
             goal: Vec2::ZERO,
             prev_d_og: 0.0,
             prev_d_ro: 0.0,
+            prev_align: 0.0,
             steps: 0,
             step_limit,
             end: EndReason::None,
@@ -697,6 +712,7 @@ impl PushEnv {
         let (d_og, d_ro) = self.distances();
         self.prev_d_og = d_og;
         self.prev_d_ro = d_ro;
+        self.prev_align = self.align_potential();
         self.estimate_box();
         self.observe();
     }
@@ -728,10 +744,29 @@ impl PushEnv {
         }
         let (d_og, _) = self.distances();
         self.prev_d_og = d_og;
+        self.prev_align = self.align_potential();
         if self.started {
             self.observe();
         }
         Ok(())
+    }
+
+    /// The alignment potential Φ of [`EnvConfig::reward_box_align`] in the true state: 0 when
+    /// the box's sides (a rectangle's long side) lie along the way from its centre to the goal,
+    /// −1 when turned furthest from it; 0 for a cylinder, with the term off, or with the goal
+    /// at the box's centre.
+    fn align_potential(&self) -> f32 {
+        if self.cfg.reward_box_align == 0.0 {
+            return 0.0;
+        }
+        let k = self.cfg.physics.object.shape.symmetry();
+        let (bp, yaw) = self.world.box_pose();
+        let to_goal = self.goal - bp;
+        if k == 0 || to_goal.length() < 1e-6 {
+            return 0.0;
+        }
+        let psi = yaw - to_goal.y.atan2(to_goal.x);
+        -(1.0 - (k as f32 * psi).cos()) / 2.0
     }
 
     fn distances(&self) -> (f32, f32) {
@@ -897,6 +932,7 @@ impl PushEnv {
         self.last_box = bp;
         self.last_robot = rp;
         let (d_og, d_ro) = self.distances();
+        let align = self.align_potential();
         let (reward, terminated, truncated);
         if touched {
             reward = self.cfg.reward_collision;
@@ -911,6 +947,7 @@ impl PushEnv {
         } else {
             reward = self.cfg.w_o * (self.prev_d_og - d_og)
                 + self.cfg.w_r * (self.prev_d_ro - d_ro)
+                + self.cfg.reward_box_align * (align - self.prev_align)
                 + turn_cost;
             terminated = false;
             truncated = self.step_limit.is_some_and(|l| self.steps >= l);
@@ -920,6 +957,7 @@ impl PushEnv {
         }
         self.prev_d_og = d_og;
         self.prev_d_ro = d_ro;
+        self.prev_align = align;
         if let Some(i) = self.obs.iter().position(|x| !x.is_finite()) {
             self.end = EndReason::Collision;
             return Err(SimError::NonFinite {

@@ -535,6 +535,46 @@ pub struct SleRunReport {
     pub trial_results: Vec<TrialResult>,
 }
 
+/// The runner an SLE episode runs with: `runner` with the env's `max_steps` as the budget of
+/// its one sub-goal and no trajectory, validated ([`evaluate_sle_runner`] and
+/// [`crate::replay::replay_sle_runner_episode`] alike).
+pub(crate) fn sle_runner_config(
+    env_cfg: &EnvConfig,
+    runner: &RunnerConfig,
+) -> Result<RunnerConfig> {
+    if env_cfg.max_steps == 0 {
+        return Err(crate::SimError::BadConfig {
+            name: "max_steps".into(),
+            value: "0".into(),
+            problem: "an SLE episode needs a step limit (the runner's budget)".into(),
+        });
+    }
+    let mut runner = runner.clone();
+    runner.budget_per_subgoal = env_cfg.max_steps;
+    runner.trajectory_every = 0;
+    runner.validate()?;
+    Ok(runner)
+}
+
+/// One episode of [`evaluate_sle_runner`]: `env` reset with `seed`, its goal the one sub-goal,
+/// driven through `runner` (already [`sle_runner_config`]'s), `observe` called at the start and
+/// after every step.
+pub(crate) fn sle_runner_episode(
+    env: &mut PushEnv,
+    policy: &mut dyn Policy,
+    seed: u64,
+    runner: &RunnerConfig,
+    observe: &mut dyn FnMut(
+        &PushEnv,
+        &crate::runner::Transport,
+        Option<&crate::runner::TransportStep>,
+    ),
+) -> Result<crate::TransportOutcome> {
+    env.reset(seed)?;
+    let goal = env.goal();
+    crate::runner::run_transport_observed(env, &[goal], &[], None, policy, runner, observe)
+}
+
 /// The SLE's episodes (`episodes`, episode `i` reset with seed `seed_base + i`, as the greedy
 /// SLE evaluation seeds them) each driven to the SLE's goal, its one sub-goal, through
 /// `runner`'s step rules: with [`RunnerConfig::buildings`], the safety mask (actions that would
@@ -559,17 +599,7 @@ where
     F: Fn() -> P + Sync,
 {
     check_trials(episodes, seed_base)?;
-    if env_cfg.max_steps == 0 {
-        return Err(crate::SimError::BadConfig {
-            name: "max_steps".into(),
-            value: "0".into(),
-            problem: "an SLE episode needs a step limit (the runner's budget)".into(),
-        });
-    }
-    let mut runner = runner.clone();
-    runner.budget_per_subgoal = env_cfg.max_steps;
-    runner.trajectory_every = 0;
-    runner.validate()?;
+    let runner = sle_runner_config(env_cfg, runner)?;
     // Fail early, on this thread, on a bad SLE side or configuration.
     PushEnv::sle(sle_size, env_cfg.clone())?;
     let results: Vec<Result<(TrialResult, bool)>> = (0..episodes)
@@ -584,9 +614,7 @@ where
             },
             |(env, policy), i| {
                 let seed = seed_base + i as u64;
-                env.reset(seed)?;
-                let goal = env.goal();
-                let out = run_transport_with(env, &[goal], &[], None, policy, &runner)?;
+                let out = sle_runner_episode(env, policy, seed, &runner, &mut |_, _, _| {})?;
                 let masked = out.masked_steps > 0;
                 Ok((TrialResult::of(seed, out, false), masked))
             },

@@ -213,6 +213,54 @@ pub fn replay_plan_trial(
     replay_trial(&task, env_cfg, policy, cfg, trial)
 }
 
+/// Episode `seed` of [`crate::evaluate_sle_runner`]`(sle_size, env_cfg, _, _, _, runner)` run
+/// again with `policy` (a fresh one, as the evaluation's workers make), recording every step;
+/// [`TrialReplay::matches`] checks it against the evaluation's row of that seed.
+///
+/// Errors: whatever the evaluation would refuse.
+pub fn replay_sle_runner_episode(
+    sle_size: f32,
+    env_cfg: &EnvConfig,
+    policy: &mut dyn Policy,
+    seed: u64,
+    runner: &crate::RunnerConfig,
+) -> Result<TrialReplay> {
+    let runner = crate::eval::sle_runner_config(env_cfg, runner)?;
+    let mut env = PushEnv::sle(sle_size, env_cfg.clone())?;
+    let mut rec: Option<Recording> = None;
+    let outcome =
+        crate::eval::sle_runner_episode(&mut env, policy, seed, &runner, &mut |env, t, _| {
+            // The episode's layout is drawn by the reset, before the first call.
+            let rec = rec.get_or_insert_with(|| {
+                let mut r = Recording::new(env);
+                r.view = sle_view(env);
+                r
+            });
+            let k = t.subgoal_index();
+            rec.push(env, t.subgoals()[k], k, 0);
+        })?;
+    let mut recording = rec.ok_or_else(|| SimError::BadConfig {
+        name: "seed".into(),
+        value: seed.to_string(),
+        problem: "the replay recorded nothing".into(),
+    })?;
+    recording.success = Some(outcome.success);
+    Ok(TrialReplay {
+        seed,
+        recording,
+        outcome,
+    })
+}
+
+/// The rectangle an SLE animation shows: the whole square and a margin (the layouts differ in
+/// size).
+fn sle_view(env: &PushEnv) -> Option<(Vec2, Vec2)> {
+    env.sle_size().map(|l| {
+        let m = (0.03 * l).max(0.2);
+        (Vec2::splat(-m), Vec2::splat(l + m))
+    })
+}
+
 /// How one SLE episode ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SleOutcome {
@@ -287,10 +335,7 @@ impl Environment for SleWatch {
         if self.watching {
             if self.record {
                 let mut rec = Recording::new(&self.env);
-                rec.view = self.env.sle_size().map(|l| {
-                    let m = (0.03 * l).max(0.2);
-                    (Vec2::splat(-m), Vec2::splat(l + m))
-                });
+                rec.view = sle_view(&self.env);
                 self.recording = Some(rec);
             }
             self.note();

@@ -1,6 +1,7 @@
 //! The SLE's episodes driven through a runner's step rules (`evaluate_sle_runner`, `tsd eval
 //! --sle-size L --runner R`): the paper's runner takes the plain episode's steps, the
-//! buildings runner's safety mask keeps a policy that drives into walls off them.
+//! buildings runner's safety mask keeps a policy that drives into walls off them, and an
+//! episode replayed for its GIF is the evaluated one.
 
 use tsd_sim::{
     evaluate_sle_runner, EndReason, EnvConfig, FailureCause, GreedyPusher, Policy, PushEnv,
@@ -156,4 +157,39 @@ fn the_sle_runner_refuses_an_episode_without_a_step_limit_and_bad_counts() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("safety_margin_m"), "{e}");
+}
+
+#[test]
+fn a_replayed_sle_runner_episode_is_the_evaluated_one_step_for_step() {
+    let cfg = cfg();
+    let runner = RunnerConfig::buildings();
+    let n = 12;
+    let report = evaluate_sle_runner(
+        8.0,
+        &cfg,
+        || GreedyPusher::for_config(&cfg).unwrap(),
+        n,
+        SEED,
+        &runner,
+    )
+    .unwrap();
+    for row in &report.trial_results {
+        let mut policy = GreedyPusher::for_config(&cfg).unwrap();
+        let replay =
+            tsd_sim::replay::replay_sle_runner_episode(8.0, &cfg, &mut policy, row.seed, &runner)
+                .unwrap();
+        assert!(
+            replay.matches(row),
+            "seed {}: {:?} against {row:?}",
+            row.seed,
+            replay.outcome
+        );
+        let rec = &replay.recording;
+        assert_eq!(rec.n_steps() as u64, row.steps, "seed {}", row.seed);
+        assert_eq!(rec.success, Some(row.success));
+        // The whole square is in view, whatever the episode's layout.
+        let (lo, hi) = rec.view.expect("an SLE view");
+        assert!(lo.x < 0.0 && hi.x > 8.0, "{lo:?} {hi:?}");
+    }
+    assert_eq!(report.trial_results.len(), n, "a row for every episode");
 }

@@ -1,0 +1,277 @@
+//! A model's evaluation in its standard learning environment (the paper's Table 3 protocol on
+//! fresh episodes): `tsd eval` without `--map` and Python's `tsd.evaluate_sle` both run
+//! [`evaluate_sle`], so the two front ends report the same episodes with the same fields.
+//!
+//! Episode `j` is reset with seed [`SLE_SEED_BASE`] + `seed` + `j`, above the seeds a training
+//! run evaluates and tests on. Without a runner the plain greedy policy drives (the paper's
+//! protocol); with one, each episode goes through its step rules
+//! ([`tsd_sim::evaluate_sle_runner`]: the safety mask and the recovery bursts of the buildings
+//! runner), the same episodes.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+use tsd_sim::cell::CellSettings;
+use tsd_sim::replay::{SleOutcome, SleWatch};
+use tsd_sim::{FailureCause, PushEnv, RunnerConfig, TrialResult};
+
+use crate::error::{DqnError, Result};
+use crate::greedy_eval::evaluate_greedy;
+use crate::model::{GreedyPolicy, Model};
+
+/// The first seed of the SLE evaluation's episodes (plus the caller's `seed`): above the
+/// training run's evaluation and test seeds, so that the episodes are fresh ones.
+pub const SLE_SEED_BASE: u64 = 2_000_000_000;
+
+/// The default number of episodes of an SLE evaluation.
+pub const DEFAULT_SLE_TRIALS: usize = 100;
+
+/// What to evaluate: the model, the cell's settings (its SLE side, environment, object,
+/// robot, sensing; [`CellSettings`]), the episodes and how they are driven.
+pub struct SleEvalRequest<'a> {
+    /// The model.
+    pub model: &'a Model,
+    /// The settings (`settings.env` is the environment the episodes run in).
+    pub settings: &'a CellSettings,
+    /// Episodes (at least 1).
+    pub trials: usize,
+    /// Added to [`SLE_SEED_BASE`] for the first episode's seed.
+    pub seed: u64,
+    /// `None`: the plain greedy policy (the paper's Table 3); `Some((name, config))`: each
+    /// episode through that runner's step rules, `name` as reported.
+    pub runner: Option<(String, RunnerConfig)>,
+    /// The seed of an episode whose end the evaluation notes (for a replay that is checked
+    /// against it): [`SleEval::watched`] without a runner, [`SleEval::watched_trial`] with one.
+    pub watch: Option<u64>,
+}
+
+/// One failed episode of a runner's SLE evaluation.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FailedEpisode {
+    /// Its index, 0-based.
+    pub episode: u64,
+    /// Its seed.
+    pub seed: u64,
+    /// Why it failed.
+    pub failure: Option<FailureCause>,
+    /// Steps taken.
+    pub steps: u64,
+    /// Recovery bursts taken.
+    pub bursts: u32,
+}
+
+/// The report of an SLE evaluation: the fields of `tsd eval --json` without `--map`, and of
+/// the dict `tsd.evaluate_sle` returns. The runner's fields are present with a runner only;
+/// `mean_return` without one only.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SleEvalReport {
+    /// SLE side L, m.
+    pub sle_size: f32,
+    /// What the resets drew (`empty` or `buildings`).
+    pub sle_regime: String,
+    /// The SLE side the model was trained at, m.
+    pub model_sle_size: f32,
+    /// Set when L, the object or the robot is not the model's own.
+    pub warning: Option<String>,
+    /// The object's label.
+    pub object: String,
+    /// The robot's label.
+    pub robot: String,
+    /// The sensing conditions' label.
+    pub perturb: String,
+    /// Rapier steps per control period away from walls.
+    pub substeps: usize,
+    /// The model's file (`None` for a model made in memory).
+    pub model: Option<String>,
+    /// The first episode's seed.
+    pub seed_base: u64,
+    /// The model's training episodes (its metadata).
+    pub training_episodes: u64,
+    /// The model's training env steps (its metadata).
+    pub training_env_steps: u64,
+    /// Wall time of the evaluation, s.
+    pub wall_time_s: f64,
+    /// Episodes run.
+    pub trials: u64,
+    /// Episodes whose box reached the goal.
+    pub successes: u64,
+    /// `successes / trials`.
+    pub success_rate: f64,
+    /// Mean steps per episode.
+    pub mean_steps: f64,
+    /// Mean undiscounted return (the greedy evaluation only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean_return: Option<f64>,
+    /// The runner's name.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub runner: Option<String>,
+    /// The runner's settings.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub runner_config: Option<RunnerConfig>,
+    /// Failed episodes by cause (`collision`, `budget`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failures: Option<BTreeMap<String, usize>>,
+    /// Episodes in which the safety mask masked at least one action.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub masked_episodes: Option<usize>,
+    /// Recovery bursts taken, in all.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bursts: Option<u64>,
+    /// The failed episodes (to replay one: `tsd eval --gif --gif-trial EPISODE`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failed_episodes: Option<Vec<FailedEpisode>>,
+}
+
+/// An SLE evaluation's report, with how the watched episode ([`SleEvalRequest::watch`]) ended
+/// in it.
+#[derive(Clone, Debug)]
+pub struct SleEval {
+    /// The report.
+    pub report: SleEvalReport,
+    /// The watched episode's end, without a runner.
+    pub watched: Option<SleOutcome>,
+    /// The watched episode's row, with a runner.
+    pub watched_trial: Option<TrialResult>,
+}
+
+/// The seed of the first SLE episode: [`SLE_SEED_BASE`] + `seed`, refused when episode
+/// `trials - 1` would overflow, or with no trials.
+pub fn sle_seed_base(seed: u64, trials: usize) -> Result<u64> {
+    if trials == 0 {
+        return Err(DqnError::config("trials", trials, "must be at least 1"));
+    }
+    SLE_SEED_BASE
+        .checked_add(seed)
+        .filter(|b| b.checked_add(trials as u64 - 1).is_some())
+        .ok_or_else(|| {
+            DqnError::config(
+                "seed",
+                seed,
+                format!(
+                    "SLE episode j is seeded {SLE_SEED_BASE} + seed + j, so with {trials} trials the seed must be at most {}",
+                    u64::MAX - SLE_SEED_BASE - (trials as u64 - 1)
+                ),
+            )
+        })
+}
+
+/// Evaluate `req.model` in its SLE as `req` says (the module's doc).
+///
+/// Errors: no trials, a seed that overflows, an environment without a step limit
+/// (`max_steps = 0`), a bad SLE side or configuration, a bad runner configuration.
+pub fn evaluate_sle(req: &SleEvalRequest<'_>) -> Result<SleEval> {
+    let settings = req.settings;
+    let env_cfg = &settings.env;
+    let seed_base = sle_seed_base(req.seed, req.trials)?;
+    if env_cfg.max_steps == 0 {
+        return Err(DqnError::config(
+            "max_steps",
+            0,
+            format!(
+                "model {}: its env_config has no step limit, which an SLE evaluation needs",
+                req.model
+                    .path
+                    .as_deref()
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_default()
+            ),
+        ));
+    }
+    let model = req.model;
+    let mut report = SleEvalReport {
+        sle_size: settings.sle,
+        sle_regime: env_cfg.sle_regime.name().to_string(),
+        model_sle_size: model.meta.sle_size_m,
+        warning: settings.warning.clone(),
+        object: settings.labels.object.clone(),
+        robot: settings.labels.robot.clone(),
+        perturb: settings.labels.perturb.clone(),
+        substeps: env_cfg.substeps,
+        model: model.path.as_ref().map(|p| p.display().to_string()),
+        seed_base,
+        training_episodes: model.meta.episodes,
+        training_env_steps: model.meta.env_steps,
+        wall_time_s: 0.0,
+        trials: 0,
+        successes: 0,
+        success_rate: 0.0,
+        mean_steps: 0.0,
+        mean_return: None,
+        runner: None,
+        runner_config: None,
+        failures: None,
+        masked_episodes: None,
+        bursts: None,
+        failed_episodes: None,
+    };
+    let t0 = std::time::Instant::now();
+    let mut watched = None;
+    let mut watched_trial = None;
+    match &req.runner {
+        None => {
+            let n = req.trials.clamp(1, 16);
+            let mut envs = (0..n)
+                .map(|_| {
+                    PushEnv::sle(settings.sle, env_cfg.clone())
+                        .map(|e| SleWatch::new(e, req.watch, false))
+                })
+                .collect::<std::result::Result<Vec<_>, _>>()?;
+            let r = evaluate_greedy(
+                &model.network,
+                &mut envs,
+                req.trials as u64,
+                seed_base,
+                env_cfg.max_steps as u64,
+                true,
+            )?;
+            watched = envs.iter().find_map(SleWatch::outcome);
+            report.trials = r.episodes;
+            report.successes = r.successes;
+            report.success_rate = r.success_rate;
+            report.mean_steps = r.mean_length;
+            report.mean_return = Some(r.mean_return);
+        }
+        Some((name, runner)) => {
+            let net = &model.network;
+            let r = tsd_sim::evaluate_sle_runner(
+                settings.sle,
+                env_cfg,
+                || GreedyPolicy::new(net.clone()),
+                req.trials,
+                seed_base,
+                runner,
+            )?;
+            report.trials = r.episodes as u64;
+            report.successes = r.successes as u64;
+            report.success_rate = r.success_rate;
+            report.mean_steps = r.mean_steps;
+            report.runner = Some(name.clone());
+            report.runner_config = Some(runner.clone());
+            report.masked_episodes = Some(r.masked_episodes);
+            report.bursts = Some(r.bursts);
+            report.failed_episodes = Some(
+                r.trial_results
+                    .iter()
+                    .filter(|t| !t.success)
+                    .map(|t| FailedEpisode {
+                        episode: t.seed - seed_base,
+                        seed: t.seed,
+                        failure: t.failure,
+                        steps: t.steps,
+                        bursts: t.bursts,
+                    })
+                    .collect(),
+            );
+            report.failures = Some(r.failures);
+            watched_trial = req
+                .watch
+                .and_then(|s| r.trial_results.iter().find(|t| t.seed == s).cloned());
+        }
+    }
+    report.wall_time_s = t0.elapsed().as_secs_f64();
+    Ok(SleEval {
+        report,
+        watched,
+        watched_trial,
+    })
+}
