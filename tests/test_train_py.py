@@ -299,6 +299,7 @@ def test_text_progress_on_stderr(capsys: pytest.CaptureFixture[str]) -> None:
         ({"seed": -1}, OverflowError, "negative"),
         ({"lidar_sector_samples": 0}, tsd.ConfigError, "lidar_sector_samples"),
         ({"reward_turn_in_place": float("nan")}, tsd.ConfigError, "reward_turn_in_place"),
+        ({"reward_box_align": float("inf")}, tsd.ConfigError, "reward_box_align"),
         ({"substeps": 0}, tsd.ConfigError, "substeps"),
         ({"substeps": 101}, tsd.ConfigError, "substeps"),
     ],
@@ -506,14 +507,16 @@ def test_report_matches_the_cli(tmp_path: Path) -> None:
 
 def test_the_env_options_reach_the_model_alike_from_python_and_the_cli(tmp_path: Path) -> None:
     """`lidar_sector_samples=` / `--lidar-sector-samples`, `reward_turn_in_place=` /
-    `--reward-turn-in-place` and `substeps=` / `--substeps`: the same environment in both
-    models' metadata, and a reward that differs from the paper's only on in-place turns."""
+    `--reward-turn-in-place`, `reward_box_align=` / `--reward-box-align` and `substeps=` /
+    `--substeps`: the same environment in both models' metadata, and a reward that differs
+    from the paper's only on in-place turns."""
     if not CLI.is_file():
         pytest.skip(f"{CLI} is not built (cargo build --release -p tsd-cli)")
     cli_out, py_out = tmp_path / "cli", tmp_path / "py"
     subprocess.run(
         [str(CLI), "train", "--sle-size", "6", "--total-timesteps", "300", "--seed", "1",
          "--lidar-sector-samples", "15", "--reward-turn-in-place", "-0.03", "--substeps", "4",
+         "--reward-box-align", "0.5",
          "--out", str(cli_out), "--quiet"],
         check=True, capture_output=True, text=True, cwd=ROOT,
     )  # fmt: skip
@@ -525,6 +528,7 @@ def test_the_env_options_reach_the_model_alike_from_python_and_the_cli(tmp_path:
         progress=False,
         lidar_sector_samples=15,
         reward_turn_in_place=-0.03,
+        reward_box_align=0.5,
         substeps=4,
     )
     py_env = json.loads(policy.env_config)
@@ -533,6 +537,7 @@ def test_the_env_options_reach_the_model_alike_from_python_and_the_cli(tmp_path:
     assert py_env["lidar_sector_samples"] == 15
     assert py_env["reward_turn_in_place"] == pytest.approx(-0.03)
     assert py_env["substeps"] == 4
+    assert py_env["reward_box_align"] == pytest.approx(0.5)
     # The option's env against the paper's, from one state: only turning in place differs.
     for action, extra in ((0, 0.0), (3, -0.03), (4, -0.03)):
         rewards = []
