@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import struct
+import subprocess
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -14,6 +15,10 @@ import pytest
 import tsd
 
 REPO = Path(__file__).resolve().parent.parent
+#: The release CLI the parity tests hold Python against (`cargo build --release -p tsd-cli`).
+CLI = REPO / "target" / "release" / "tsd"
+#: Report fields that differ from run to run.
+TIMING_KEYS = {"wall_time_s"}
 MODELS = REPO / "models"
 
 #: The observation layout of the default environment configuration.
@@ -94,3 +99,28 @@ def shipped_model(name: str) -> Path:
     if not path.is_file():
         pytest.skip(f"{path} does not exist yet (train it with `tsd train`)")
     return path
+
+
+def cli_eval(*args: str) -> dict[str, Any]:
+    """``tsd eval --json ARGS`` (with ``--no-picture`` on a map), parsed; skips the test when
+    the release CLI is not built."""
+    if not CLI.is_file():
+        pytest.skip(f"{CLI} is not built (cargo build --release -p tsd-cli)")
+    extra = ["--no-picture"] if "--map" in args else []
+    out = subprocess.run(
+        [str(CLI), "eval", "--json", *extra, *args],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=REPO,
+    ).stdout
+    return json.loads(out)
+
+
+def assert_same_report(cli: dict[str, Any], py: dict[str, Any]) -> None:
+    """The same keys, and the same values but for the timings."""
+    assert set(cli) == set(py), (
+        f"keys only in the CLI: {set(cli) - set(py)}, only in Python: {set(py) - set(cli)}"
+    )
+    for key in set(cli) - TIMING_KEYS:
+        assert cli[key] == py[key], f"{key}: CLI {cli[key]!r}, Python {py[key]!r}"

@@ -2,39 +2,9 @@
 (L, d_max, planner, runner, models, seeds; tsd-sim's `cell` module) and give the same report:
 the same keys and the same values."""
 
-import json
-import subprocess
-from pathlib import Path
-
 import pytest
 import tsd
-
-ROOT = Path(__file__).resolve().parent.parent
-CLI = ROOT / "target" / "release" / "tsd"
-
-# Differ from run to run.
-TIMING_KEYS = {"wall_time_s"}
-
-
-def cli_eval(*args: str) -> dict:
-    if not CLI.is_file():
-        pytest.skip(f"{CLI} is not built (cargo build --release -p tsd-cli)")
-    out = subprocess.run(
-        [str(CLI), "eval", "--json", "--no-picture", *args],
-        capture_output=True,
-        text=True,
-        check=True,
-        cwd=ROOT,
-    ).stdout
-    return json.loads(out)
-
-
-def assert_same_report(cli: dict, py: dict) -> None:
-    assert set(cli) == set(py), (
-        f"keys only in the CLI: {set(cli) - set(py)}, only in Python: {set(py) - set(cli)}"
-    )
-    for key in set(cli) - TIMING_KEYS:
-        assert cli[key] == py[key], f"{key}: CLI {cli[key]!r}, Python {py[key]!r}"
+from conftest import assert_same_report, cli_eval
 
 
 @pytest.mark.parametrize("extra", [[], ["--paper"]])

@@ -5,17 +5,11 @@ and the same report. A pair that is not the model's is warned about in both."""
 
 from __future__ import annotations
 
-import json
-import subprocess
 import warnings
-from pathlib import Path
 
 import pytest
 import tsd
-
-ROOT = Path(__file__).resolve().parent.parent
-CLI = ROOT / "target" / "release" / "tsd"
-TIMING_KEYS = {"wall_time_s"}
+from conftest import REPO, TIMING_KEYS, cli_eval
 
 COMBOS = [
     ("corridor", ["cylinder:0.4", "tb3_burger", "realistic"]),
@@ -26,19 +20,6 @@ COMBOS = [
 #: default model is that one, trained with the robot and these objects, so nothing is warned.
 OWN_MODEL = {"tb3_burger", "tb3_waffle_pi"}
 TRIALS = 2
-
-
-def cli_eval(*args: str) -> dict:
-    if not CLI.is_file():
-        pytest.skip(f"{CLI} is not built (cargo build --release -p tsd-cli)")
-    out = subprocess.run(
-        [str(CLI), "eval", "--json", "--no-picture", *args],
-        capture_output=True,
-        text=True,
-        check=True,
-        cwd=ROOT,
-    ).stdout
-    return json.loads(out)
 
 
 @pytest.mark.parametrize(
@@ -83,7 +64,7 @@ def test_default_model_refuses_bad_values() -> None:
 def test_cli_and_python_give_the_same_trials_with_the_pair(floor: str, pair: list[str]) -> None:
     obj, robot, perturb = pair
     flags = ["--object", obj, "--robot", robot, "--perturb", perturb]
-    spec = floor if not floor.endswith(".yaml") else str(ROOT / floor)
+    spec = floor if not floor.endswith(".yaml") else str(REPO / floor)
 
     def run() -> dict:
         return tsd.evaluate(
