@@ -71,3 +71,17 @@ def test_another_regime_and_object_are_the_clis_and_warned_about() -> None:
 def test_bad_arguments_raise_a_config_error_naming_them(kwargs, needle) -> None:
     with pytest.raises(tsd.ConfigError, match=needle):
         tsd.evaluate_sle(**kwargs)
+
+
+@pytest.mark.parametrize("runner", [None, "buildings"])
+def test_the_gif_of_an_sle_episode_is_the_clis(runner, tmp_path) -> None:
+    path = tmp_path / "sle.gif"
+    extra = ["--runner", runner] if runner else []
+    cli = cli_eval("--trials", "4", "--gif", str(path), "--gif-trial", "2", *extra)
+    py = tsd.evaluate_sle(trials=4, gif=path, gif_trial=2, runner=runner)
+    assert_same_report(cli, py)
+    g = py["gif"]
+    assert g["replay_matches_evaluation"] is True and g["trial"] == 2, g
+    assert g["seed"] == 2_000_000_002 and path.read_bytes()[:6] == b"GIF89a"
+    with pytest.raises(tsd.ConfigError, match="gif_trial"):
+        tsd.evaluate_sle(trials=4, gif=path, gif_trial=4, runner=runner)

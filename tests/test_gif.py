@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 import tsd
+from conftest import cli_eval
 
 
 def test_evaluate_writes_the_gif_of_a_replayed_trial(tmp_path: Path) -> None:
@@ -18,6 +19,12 @@ def test_evaluate_writes_the_gif_of_a_replayed_trial(tmp_path: Path) -> None:
     data = path.read_bytes()
     assert data[:6] == b"GIF89a" and len(data) == g["bytes"]
     assert "trial_results" not in out
+    # The CLI writes the same file and reports the same entry (one function, tsd-sim's).
+    cli = cli_eval(
+        "--map", "corridor", "--trials", "2", "--gif", str(path), "--gif-trial", "1",
+        "--gif-every", "50",
+    )  # fmt: skip
+    assert cli["gif"] == g
 
 
 @pytest.mark.parametrize(

@@ -428,14 +428,18 @@ def evaluate_sle(
     robot: str | None = None,
     perturb: str | None = None,
     substeps: int | None = None,
+    gif: _Path | None = None,
+    gif_trial: int = 0,
+    gif_every: int | None = None,
 ) -> dict[str, Any]:
     """Evaluate a model in its SLE as ``tsd eval`` without ``--map`` (the paper's Table 3
     protocol on fresh episodes: episode ``j`` seeded ``2_000_000_000 + seed + j``): the plain
     greedy policy, or with ``runner`` / ``runner_config`` (a dict of ``RunnerConfig`` fields
     over ``runner``, default ``buildings``) each episode through the runner's step rules (the
-    safety mask and the recovery bursts; ``tsd eval --runner``). The report has the fields of
-    ``tsd eval --json``; an object or robot other than the model's is also a
-    ``UserWarning``."""
+    safety mask and the recovery bursts; ``tsd eval --runner``). With ``gif``, episode
+    ``gif_trial`` is replayed (through the runner, if any) and written there as an animated GIF
+    (``tsd eval --gif``). The report has the fields of ``tsd eval --json``; an object or robot
+    other than the model's is also a ``UserWarning``."""
 
 def resolve_env_config(
     config: str | None = None,

@@ -15,7 +15,7 @@ use crate::common::{
     check_outputs, load_decomp_config, load_map_and_task, load_model, overlay_toml, parse_point,
     parse_positive, parse_trials, PairFlags,
 };
-use crate::eval_gif::{map_gif, sle_gif, sle_runner_gif, sle_watch_seed, GifArgs, GifNote};
+use crate::eval_gif::{ensure_matches, map_gif, GifArgs};
 use crate::eval_mcap::{map_mcap, McapArgs};
 use crate::picture::picture_of;
 
@@ -171,7 +171,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
                     println!("{}", crate::eval_mcap::line(m));
                 }
             }
-            out.gif.as_ref().map_or(Ok(()), GifNote::ensure_matches)?;
+            out.gif.as_ref().map_or(Ok(()), ensure_matches)?;
             out.mcap
                 .as_ref()
                 .map_or(Ok(()), crate::eval_mcap::ensure_matches)
@@ -216,7 +216,7 @@ fn report_json(out: &MapEval, model: &Model) -> Result<String> {
     );
     let mut v = serde_json::to_value(&report)?;
     if let (Some(g), Some(obj)) = (&out.gif, v.as_object_mut()) {
-        obj.insert("gif".into(), g.json());
+        obj.insert("gif".into(), serde_json::to_value(g)?);
     }
     if let (Some(m), Some(obj)) = (&out.mcap, v.as_object_mut()) {
         obj.insert("mcap".into(), m.json());
@@ -230,6 +230,7 @@ fn eval_sle(
     env_cfg: &EnvConfig,
     settings: &CellSettings,
 ) -> Result<()> {
+    debug_assert_eq!(env_cfg, &settings.env);
     let runner = if args.runner.is_some() || args.runner_config.is_some() {
         // Validated by evaluate_sle, with the SLE's budget in it.
         let runner: RunnerConfig = overlay_toml(
@@ -243,62 +244,40 @@ fn eval_sle(
         None
     };
     let trials = args.trials.unwrap_or(DEFAULT_SLE_TRIALS);
-    let seed_base = sle_seed_base(args.seed, trials).map_err(|e| match e {
+    sle_seed_base(args.seed, trials).map_err(|e| match e {
         tsd_dqn::DqnError::Config { problem, .. } => {
             anyhow::anyhow!("--seed {}: {problem}", args.seed)
         }
         other => other.into(),
     })?;
-    let with_runner = runner.clone();
-    let out = evaluate_sle(&SleEvalRequest {
+    let what = if runner.is_some() {
+        "evaluating in the SLE with the runner"
+    } else {
+        "evaluating in the SLE"
+    };
+    let r = evaluate_sle(&SleEvalRequest {
         model,
         settings,
         trials,
         seed: args.seed,
         runner,
-        watch: sle_watch_seed(&args.gif, seed_base),
+        gif: args.gif.sle_gif(),
     })
-    .with_context(|| {
-        if with_runner.is_some() {
-            "evaluating in the SLE with the runner"
-        } else {
-            "evaluating in the SLE"
-        }
-    })?;
-    let r = &out.report;
-    let gif = match &with_runner {
-        None => sle_gif(
-            &args.gif,
-            model,
-            env_cfg,
-            settings.sle,
-            seed_base,
-            out.watched,
-        )?,
-        Some((_, runner)) => sle_runner_gif(
-            &args.gif,
-            model,
-            env_cfg,
-            settings.sle,
-            runner,
-            out.watched_trial.as_ref(),
-        )?,
-    };
+    .context(what)?;
     if args.json {
-        let mut v = serde_json::to_value(r)?;
-        if let (Some(g), Some(obj)) = (&gif, v.as_object_mut()) {
-            obj.insert("gif".into(), g.json());
-        }
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::to_value(&r)?)?
+        );
     } else {
         println!("model trained for L = {} m", model.meta.sle_size_m);
         print_pair(settings);
-        print_sle_row(r);
-        if let Some(g) = &gif {
+        print_sle_row(&r);
+        if let Some(g) = &r.gif {
             println!("{}", g.line());
         }
     }
-    gif.as_ref().map_or(Ok(()), GifNote::ensure_matches)
+    r.gif.as_ref().map_or(Ok(()), ensure_matches)
 }
 
 /// The table row of an SLE evaluation (with a runner: its name and the failures by cause).
@@ -361,7 +340,7 @@ pub struct MapEval {
     /// The picture written.
     pub picture: Option<PathBuf>,
     /// The GIF written.
-    pub gif: Option<GifNote>,
+    pub gif: Option<tsd_sim::gif_out::GifNote>,
     /// The MCAP file written (with `--mcap`).
     pub mcap: Option<tsd_sim::mcap_out::McapRecord>,
 }

@@ -7,12 +7,12 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use tsd_decomp::Plan;
-use tsd_dqn::{evaluate_greedy, GreedyPolicy, Model};
-use tsd_sim::render::{save_gif, GifOptions, GifSummary};
-use tsd_sim::replay::{replay_plan_trial, replay_sle_runner_episode, SleOutcome, SleWatch};
-use tsd_sim::{EnvConfig, EvalConfig, EvalReport, PushEnv, RunnerConfig, TrialResult};
-
+use tsd_dqn::{GreedyPolicy, Model, SleGif};
 use tsd_sim::cell::EvalCell;
+use tsd_sim::gif_out::{write_plan_trial_gif, GifNote};
+use tsd_sim::render::GifOptions;
+use tsd_sim::replay::PlannedMap;
+use tsd_sim::{EnvConfig, EvalConfig, EvalReport};
 
 use crate::common::check_output_file;
 
@@ -72,70 +72,27 @@ impl GifArgs {
             ..GifOptions::default()
         }
     }
-}
 
-/// What `--gif` wrote and how the replay compared with the evaluation.
-pub struct GifNote {
-    path: PathBuf,
-    summary: GifSummary,
-    trial: usize,
-    seed: u64,
-    outcome: String,
-    /// Whether the replayed trial ended as the evaluated one did.
-    pub matches: bool,
-}
-
-impl GifNote {
-    /// The line `tsd eval` prints.
-    pub fn line(&self) -> String {
-        let s = &self.summary;
-        format!(
-            "gif: {} ({} frames, a frame every {} steps, {}×{} px, {:.1} MB); trial {} (seed {}) replayed: {}, {}",
-            self.path.display(),
-            s.frames,
-            s.every,
-            s.width,
-            s.height,
-            s.bytes as f64 / 1e6,
-            self.trial,
-            self.seed,
-            self.outcome,
-            if self.matches {
-                "the same outcome as in the evaluation"
-            } else {
-                "NOT the outcome of the evaluation (the replay is not deterministic)"
-            }
-        )
-    }
-
-    /// The `gif` entry of `tsd eval --json`.
-    pub fn json(&self) -> serde_json::Value {
-        let s = &self.summary;
-        serde_json::json!({
-            "path": self.path.display().to_string(),
-            "frames": s.frames,
-            "every": s.every,
-            "width": s.width,
-            "height": s.height,
-            "bytes": s.bytes,
-            "trial": self.trial,
-            "seed": self.seed,
-            "outcome": self.outcome,
-            "replay_matches_evaluation": self.matches,
+    /// The GIF an SLE evaluation writes (`None` without `--gif`).
+    pub fn sle_gif(&self) -> Option<SleGif<'_>> {
+        self.gif.as_deref().map(|path| SleGif {
+            path,
+            trial: self.gif_trial,
+            options: self.options(),
         })
     }
+}
 
-    /// An error when the replay did not match (after the note has been shown).
-    pub fn ensure_matches(&self) -> Result<()> {
-        if !self.matches {
-            bail!(
-                "the replay of trial {} (seed {}) did not end as the evaluated trial did",
-                self.trial,
-                self.seed
-            );
-        }
-        Ok(())
+/// An error when the replay did not end as the evaluated trial (after the note has been shown).
+pub fn ensure_matches(note: &GifNote) -> Result<()> {
+    if !note.replay_matches_evaluation {
+        bail!(
+            "the replay of trial {} (seed {}) did not end as the evaluated trial did",
+            note.trial,
+            note.seed
+        );
     }
+    Ok(())
 }
 
 /// Replay the chosen trial of a map evaluation (`report`, run by [`EvalCell::evaluate`] with `cfg`) and
@@ -161,139 +118,24 @@ pub fn map_gif(
         runner: cell.runner.clone(),
         ..cfg.clone()
     };
-    let mut policy = GreedyPolicy::new(model.network.clone());
-    let replay = replay_plan_trial(
-        cell.map,
+    let decomp = cell.decomp_config();
+    let task = PlannedMap {
+        map: cell.map,
         plan,
-        &cell.decomp_config(),
-        cell.dmax,
+        decomp: &decomp,
+        dmax: cell.dmax,
+    };
+    let mut policy = GreedyPolicy::new(model.network.clone());
+    let note = write_plan_trial_gif(
+        path,
+        &task,
         env_cfg,
         &mut policy,
         &cfg,
         k,
+        evaluated,
+        &args.options(),
     )
-    .with_context(|| format!("replaying trial {k}"))?;
-    let drawn_plan = cell.dmax.is_some().then_some(plan);
-    let summary = save_gif(path, &replay.recording, drawn_plan, &args.options())
-        .with_context(|| format!("writing {}", path.display()))?;
-    let o = &replay.outcome;
-    let outcome = match o.failure {
-        None if o.success => format!("success in {} steps", o.steps),
-        f => format!(
-            "failure ({}) after {} steps, {}/{} sub-goals",
-            f.map(|c| format!("{c:?}").to_lowercase())
-                .unwrap_or_else(|| "unfinished".into()),
-            o.steps,
-            o.subgoals_reached,
-            o.n_subgoals
-        ),
-    };
-    Ok(Some(GifNote {
-        path: path.clone(),
-        summary,
-        trial: k,
-        seed: replay.seed,
-        outcome,
-        matches: replay.matches(evaluated),
-    }))
-}
-
-/// The SLE episode seed that `--gif` watches during the evaluation (`None` without `--gif`).
-pub fn sle_watch_seed(args: &GifArgs, seed_base: u64) -> Option<u64> {
-    args.gif.as_ref().map(|_| seed_base + args.gif_trial as u64)
-}
-
-/// Run the watched SLE episode again on its own, recording it, and write its GIF; `evaluated`
-/// is how it ended in the evaluation (noted by the evaluation's [`SleWatch`]es).
-pub fn sle_gif(
-    args: &GifArgs,
-    model: &Model,
-    env_cfg: &EnvConfig,
-    sle: f32,
-    seed_base: u64,
-    evaluated: Option<SleOutcome>,
-) -> Result<Option<GifNote>> {
-    let (Some(path), Some(seed)) = (&args.gif, sle_watch_seed(args, seed_base)) else {
-        return Ok(None);
-    };
-    let evaluated =
-        evaluated.context("the evaluation did not run the episode --gif-trial picks")?;
-    let env = PushEnv::sle(sle, env_cfg.clone())?;
-    let mut watch = vec![SleWatch::new(env, Some(seed), true)];
-    evaluate_greedy(
-        &model.network,
-        &mut watch,
-        1,
-        seed,
-        env_cfg.max_steps as u64,
-        false,
-    )?;
-    let watch = watch
-        .pop()
-        .context("the replayed episode's environment did not come back")?;
-    let replayed = watch
-        .outcome()
-        .context("the replay did not run the episode")?;
-    let rec = watch
-        .into_recording()
-        .context("the replay recorded nothing")?;
-    let summary = save_gif(path, &rec, None, &args.options())
-        .with_context(|| format!("writing {}", path.display()))?;
-    let outcome = if replayed.success {
-        format!("success in {} steps", replayed.steps)
-    } else {
-        format!(
-            "failure ({:?}) after {} steps",
-            replayed.end, replayed.steps
-        )
-        .to_lowercase()
-    };
-    Ok(Some(GifNote {
-        path: path.clone(),
-        summary,
-        trial: args.gif_trial,
-        seed,
-        outcome,
-        matches: replayed == evaluated,
-    }))
-}
-
-/// Replay the watched episode of an SLE evaluation with a runner (`evaluated`: its row in the
-/// evaluation) through the same runner, and write its GIF; `None` without `--gif`.
-pub fn sle_runner_gif(
-    args: &GifArgs,
-    model: &Model,
-    env_cfg: &EnvConfig,
-    sle: f32,
-    runner: &RunnerConfig,
-    evaluated: Option<&TrialResult>,
-) -> Result<Option<GifNote>> {
-    let Some(path) = &args.gif else {
-        return Ok(None);
-    };
-    let evaluated =
-        evaluated.context("the evaluation did not run the episode --gif-trial picks")?;
-    let mut policy = GreedyPolicy::new(model.network.clone());
-    let replay = replay_sle_runner_episode(sle, env_cfg, &mut policy, evaluated.seed, runner)
-        .with_context(|| format!("replaying episode {}", args.gif_trial))?;
-    let summary = save_gif(path, &replay.recording, None, &args.options())
-        .with_context(|| format!("writing {}", path.display()))?;
-    let o = &replay.outcome;
-    let outcome = match o.failure {
-        None if o.success => format!("success in {} steps", o.steps),
-        f => format!(
-            "failure ({}) after {} steps",
-            f.map(|c| format!("{c:?}").to_lowercase())
-                .unwrap_or_else(|| "unfinished".into()),
-            o.steps
-        ),
-    };
-    Ok(Some(GifNote {
-        path: path.clone(),
-        summary,
-        trial: args.gif_trial,
-        seed: replay.seed,
-        outcome,
-        matches: replay.matches(evaluated),
-    }))
+    .with_context(|| format!("replaying trial {k} into {}", path.display()))?;
+    Ok(Some(note))
 }

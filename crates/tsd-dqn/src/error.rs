@@ -14,6 +14,9 @@ pub enum DqnError {
     /// An error of the environment being trained or evaluated.
     #[error(transparent)]
     Sim(#[from] tsd_sim::SimError),
+    /// An evaluation's GIF could not be replayed or written.
+    #[error(transparent)]
+    Gif(#[from] tsd_sim::gif_out::GifWriteError),
     /// A file could not be read, written or renamed.
     #[error("{path}: {source}")]
     Io {

@@ -43,7 +43,7 @@ pub use network::QNetwork;
 pub use replay::{Batch, ReplayBuffer, Transition};
 pub use report::{EvalKind, EvalRecord, EvalResult, Progress, StopReason, Timings, TrainReport};
 pub use schedule::linear_schedule;
-pub use sle_eval::{evaluate_sle, SleEval, SleEvalReport, SleEvalRequest};
+pub use sle_eval::{evaluate_sle, SleEvalReport, SleEvalRequest, SleGif};
 pub use train::{train, NoHooks, TrainHooks, Trainer};
 
 /// Make candle's thread count a cheap lookup; call it once at program start, before other

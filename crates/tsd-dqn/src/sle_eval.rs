@@ -9,11 +9,14 @@
 //! runner), the same episodes.
 
 use std::collections::BTreeMap;
+use std::path::Path;
 
 use serde::Serialize;
 use tsd_sim::cell::CellSettings;
+use tsd_sim::gif_out::{write_sle_recording_gif, write_sle_runner_gif, GifNote};
+use tsd_sim::render::GifOptions;
 use tsd_sim::replay::{SleOutcome, SleWatch};
-use tsd_sim::{FailureCause, PushEnv, RunnerConfig, TrialResult};
+use tsd_sim::{FailureCause, PushEnv, RunnerConfig};
 
 use crate::error::{DqnError, Result};
 use crate::greedy_eval::evaluate_greedy;
@@ -40,9 +43,20 @@ pub struct SleEvalRequest<'a> {
     /// `None`: the plain greedy policy (the paper's Table 3); `Some((name, config))`: each
     /// episode through that runner's step rules, `name` as reported.
     pub runner: Option<(String, RunnerConfig)>,
-    /// The seed of an episode whose end the evaluation notes (for a replay that is checked
-    /// against it): [`SleEval::watched`] without a runner, [`SleEval::watched_trial`] with one.
-    pub watch: Option<u64>,
+    /// An episode to replay and write as an animated GIF, checked against the evaluation
+    /// (the report's `gif` entry).
+    pub gif: Option<SleGif<'a>>,
+}
+
+/// The GIF an SLE evaluation writes: episode `trial` (below the trials) replayed, drawn with
+/// `options` into `path`.
+pub struct SleGif<'a> {
+    /// The file.
+    pub path: &'a Path,
+    /// The episode, 0-based.
+    pub trial: usize,
+    /// Frame interval and size.
+    pub options: GifOptions,
 }
 
 /// One failed episode of a runner's SLE evaluation.
@@ -120,18 +134,9 @@ pub struct SleEvalReport {
     /// The failed episodes (to replay one: `tsd eval --gif --gif-trial EPISODE`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub failed_episodes: Option<Vec<FailedEpisode>>,
-}
-
-/// An SLE evaluation's report, with how the watched episode ([`SleEvalRequest::watch`]) ended
-/// in it.
-#[derive(Clone, Debug)]
-pub struct SleEval {
-    /// The report.
-    pub report: SleEvalReport,
-    /// The watched episode's end, without a runner.
-    pub watched: Option<SleOutcome>,
-    /// The watched episode's row, with a runner.
-    pub watched_trial: Option<TrialResult>,
+    /// The GIF written ([`SleEvalRequest::gif`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gif: Option<GifNote>,
 }
 
 /// The seed of the first SLE episode: [`SLE_SEED_BASE`] + `seed`, refused when episode
@@ -155,14 +160,24 @@ pub fn sle_seed_base(seed: u64, trials: usize) -> Result<u64> {
         })
 }
 
-/// Evaluate `req.model` in its SLE as `req` says (the module's doc).
+/// Evaluate `req.model` in its SLE as `req` says (the module's doc), and write the GIF asked
+/// for.
 ///
-/// Errors: no trials, a seed that overflows, an environment without a step limit
-/// (`max_steps = 0`), a bad SLE side or configuration, a bad runner configuration.
-pub fn evaluate_sle(req: &SleEvalRequest<'_>) -> Result<SleEval> {
+/// Errors: no trials, a seed that overflows, a GIF episode not below the trials, an
+/// environment without a step limit (`max_steps = 0`), a bad SLE side or configuration, a bad
+/// runner configuration, a GIF that cannot be written.
+pub fn evaluate_sle(req: &SleEvalRequest<'_>) -> Result<SleEvalReport> {
     let settings = req.settings;
     let env_cfg = &settings.env;
     let seed_base = sle_seed_base(req.seed, req.trials)?;
+    if let Some(g) = req.gif.as_ref().filter(|g| g.trial >= req.trials) {
+        return Err(DqnError::config(
+            "gif_trial",
+            g.trial,
+            format!("must be below the number of trials, {}", req.trials),
+        ));
+    }
+    let watch = req.gif.as_ref().map(|g| seed_base + g.trial as u64);
     if env_cfg.max_steps == 0 {
         return Err(DqnError::config(
             "max_steps",
@@ -203,17 +218,19 @@ pub fn evaluate_sle(req: &SleEvalRequest<'_>) -> Result<SleEval> {
         masked_episodes: None,
         bursts: None,
         failed_episodes: None,
+        gif: None,
     };
     let t0 = std::time::Instant::now();
     let mut watched = None;
     let mut watched_trial = None;
+    let net = &model.network;
     match &req.runner {
         None => {
             let n = req.trials.clamp(1, 16);
             let mut envs = (0..n)
                 .map(|_| {
                     PushEnv::sle(settings.sle, env_cfg.clone())
-                        .map(|e| SleWatch::new(e, req.watch, false))
+                        .map(|e| SleWatch::new(e, watch, false))
                 })
                 .collect::<std::result::Result<Vec<_>, _>>()?;
             let r = evaluate_greedy(
@@ -232,7 +249,6 @@ pub fn evaluate_sle(req: &SleEvalRequest<'_>) -> Result<SleEval> {
             report.mean_return = Some(r.mean_return);
         }
         Some((name, runner)) => {
-            let net = &model.network;
             let r = tsd_sim::evaluate_sle_runner(
                 settings.sle,
                 env_cfg,
@@ -263,15 +279,71 @@ pub fn evaluate_sle(req: &SleEvalRequest<'_>) -> Result<SleEval> {
                     .collect(),
             );
             report.failures = Some(r.failures);
-            watched_trial = req
-                .watch
-                .and_then(|s| r.trial_results.iter().find(|t| t.seed == s).cloned());
+            watched_trial = watch.and_then(|s| r.trial_results.into_iter().find(|t| t.seed == s));
         }
     }
     report.wall_time_s = t0.elapsed().as_secs_f64();
-    Ok(SleEval {
-        report,
-        watched,
-        watched_trial,
-    })
+    if let Some(g) = &req.gif {
+        let mut policy = GreedyPolicy::new(net.clone());
+        let note = match (&req.runner, watched_trial) {
+            (Some((_, runner)), Some(row)) => write_sle_runner_gif(
+                g.path,
+                settings.sle,
+                env_cfg,
+                &mut policy,
+                runner,
+                g.trial,
+                &row,
+                &g.options,
+            )
+            .map_err(DqnError::from)?,
+            (None, _) => greedy_gif(model, settings, g, seed_base, watched)?,
+            (Some(_), None) => {
+                return Err(DqnError::config(
+                    "gif_trial",
+                    g.trial,
+                    "the evaluation did not run the episode",
+                ))
+            }
+        };
+        report.gif = Some(note);
+    }
+    Ok(report)
+}
+
+/// Run episode `g.trial` of a greedy SLE evaluation again on its own, recording it, and write
+/// its GIF; `evaluated` is how it ended in the evaluation.
+fn greedy_gif(
+    model: &Model,
+    settings: &CellSettings,
+    g: &SleGif<'_>,
+    seed_base: u64,
+    evaluated: Option<SleOutcome>,
+) -> Result<GifNote> {
+    let missing = |what: &str| DqnError::config("gif_trial", g.trial, what.to_string());
+    let evaluated = evaluated.ok_or_else(|| missing("the evaluation did not run the episode"))?;
+    let env_cfg = &settings.env;
+    let seed = seed_base + g.trial as u64;
+    let env = PushEnv::sle(settings.sle, env_cfg.clone())?;
+    let mut watch = vec![SleWatch::new(env, Some(seed), true)];
+    evaluate_greedy(
+        &model.network,
+        &mut watch,
+        1,
+        seed,
+        env_cfg.max_steps as u64,
+        false,
+    )?;
+    let watch = watch
+        .pop()
+        .ok_or_else(|| missing("the replayed episode's environment did not come back"))?;
+    let replayed = watch
+        .outcome()
+        .ok_or_else(|| missing("the replay did not run the episode"))?;
+    let rec = watch
+        .into_recording()
+        .ok_or_else(|| missing("the replay recorded nothing"))?;
+    Ok(write_sle_recording_gif(
+        g.path, &rec, g.trial, seed, replayed, evaluated, &g.options,
+    )?)
 }

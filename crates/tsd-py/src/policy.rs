@@ -22,6 +22,7 @@ pub fn dqn_err(err: DqnError) -> PyErr {
     match err {
         DqnError::Io { path, source } => io_error(&source, &path.display().to_string(), message),
         DqnError::Sim(e) => sim_err(e),
+        DqnError::Gif(e) => gif_err(e),
         DqnError::Candle(_)
         | DqnError::Safetensors { .. }
         | DqnError::BadModel { .. }
@@ -678,7 +679,7 @@ impl MapRun<'_> {
 
 /// `evaluate`'s GIF arguments, checked before anything runs: a file in an existing folder, a
 /// trial below `trials`, a frame interval of at least 1.
-fn check_gif_args(
+pub(crate) fn check_gif_args(
     gif: Option<&Path>,
     trial: usize,
     every: Option<u32>,
@@ -788,27 +789,34 @@ fn gif_entry(
         every,
         ..Default::default()
     };
+    let task = tsd_sim::replay::PlannedMap {
+        map: cell.map,
+        plan: cell.plan,
+        decomp: cell.decomp,
+        dmax: cell.dmax,
+    };
     let mut policy = model.policy();
-    let r = tsd_sim::replay::replay_plan_trial(
-        cell.map,
-        cell.plan,
-        cell.decomp,
-        cell.dmax,
+    let note = tsd_sim::gif_out::write_plan_trial_gif(
+        path,
+        &task,
         cell.env_cfg,
         &mut policy,
         cell.cfg,
         trial,
+        &report.trial_results[trial],
+        &opts,
     )
-    .map_err(sim_err)?;
-    let drawn = cell.dmax.is_some().then_some(cell.plan);
-    let s = tsd_sim::render::save_gif(path, &r.recording, drawn, &opts)
-        .map_err(|e| pyo3::exceptions::PyOSError::new_err(e.to_string()))?;
-    Ok(serde_json::json!({
-        "path": path.display().to_string(), "frames": s.frames, "every": s.every,
-        "width": s.width, "height": s.height, "bytes": s.bytes, "trial": trial,
-        "seed": r.seed, "steps": r.outcome.steps, "success": r.outcome.success,
-        "replay_matches_evaluation": r.matches(&report.trial_results[trial]),
-    }))
+    .map_err(gif_err)?;
+    serde_json::to_value(&note)
+        .map_err(|e| ConfigError::new_err(format!("cannot serialise the GIF's entry: {e}")))
+}
+
+/// A GIF that could not be replayed (the simulator's exception) or written (`OSError`).
+pub(crate) fn gif_err(e: tsd_sim::gif_out::GifWriteError) -> PyErr {
+    match e {
+        tsd_sim::gif_out::GifWriteError::Replay(e) => sim_err(e),
+        e => pyo3::exceptions::PyOSError::new_err(e.to_string()),
+    }
 }
 
 /// The built-in robot profiles (`robot=` names, `tsd robots --json`), each a dict of every

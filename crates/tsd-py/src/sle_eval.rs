@@ -6,12 +6,13 @@ use std::path::PathBuf;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use tsd_dqn::sle_eval::DEFAULT_SLE_TRIALS;
-use tsd_dqn::{evaluate_sle as run_sle_eval, SleEvalRequest};
+use tsd_dqn::{evaluate_sle as run_sle_eval, SleEvalRequest, SleGif};
 use tsd_sim::cell::CellArgs;
+use tsd_sim::render::GifOptions;
 use tsd_sim::{RunnerConfig, SleRegime};
 
 use crate::errors::{config_err, sim_err, ConfigError};
-use crate::policy::{dqn_err, load_policy, warn_pair, ModelArg};
+use crate::policy::{check_gif_args, dqn_err, load_policy, warn_pair, ModelArg};
 
 /// The runner of an SLE evaluation: `None` without `runner` and `runner_config` (the plain
 /// greedy policy); else the cell's runner `base` (the one named, `buildings` when only
@@ -65,14 +66,17 @@ fn sle_runner(
 /// (`buildings` or `paper`) and/or `runner_config` (a dict of `RunnerConfig` fields over it,
 /// over `buildings` when `runner` is not given) each episode goes through the runner's step
 /// rules (the safety mask and the recovery bursts; `tsd eval --runner`). `model`, `models`,
-/// `object`, `robot`, `perturb` and `substeps` are `tsd.evaluate`'s. Returns the report as a
-/// dict with the fields of `tsd eval --json`.
+/// `object`, `robot`, `perturb` and `substeps` are `tsd.evaluate`'s. With `gif`, episode
+/// `gif_trial` is replayed (through the runner, if any) and written there as an animated GIF
+/// (a frame every `gif_every` steps; `tsd eval --gif`), the report's `gif` entry saying
+/// whether the replay ended as the evaluated episode. Returns the report as a dict with the
+/// fields of `tsd eval --json`.
 // The signature's literal default (so that `help()` and stubtest read it) is the CLI's.
 const _: () = assert!(DEFAULT_SLE_TRIALS == 100);
 
 #[pyfunction]
 #[pyo3(
-    signature = (model = None, sle_size = None, trials = 100, seed = 0, runner = None, runner_config = None, models = None, sle_regime = None, object = None, robot = None, perturb = None, substeps = None)
+    signature = (model = None, sle_size = None, trials = 100, seed = 0, runner = None, runner_config = None, models = None, sle_regime = None, object = None, robot = None, perturb = None, substeps = None, gif = None, gif_trial = 0, gif_every = None)
 )]
 #[allow(clippy::too_many_arguments)] // keyword arguments of a Python function
 pub fn evaluate_sle<'py>(
@@ -89,10 +93,14 @@ pub fn evaluate_sle<'py>(
     robot: Option<String>,
     perturb: Option<String>,
     substeps: Option<usize>,
+    gif: Option<PathBuf>,
+    gif_trial: usize,
+    gif_every: Option<u32>,
 ) -> PyResult<Bound<'py, PyAny>> {
     if trials == 0 {
         return Err(config_err("trials", trials, "must be at least 1"));
     }
+    check_gif_args(gif.as_deref(), gif_trial, gif_every, trials)?;
     if let (Some(_), Some(m)) = (&model, &models) {
         return Err(config_err(
             "models",
@@ -140,12 +148,19 @@ pub fn evaluate_sle<'py>(
         trials,
         seed,
         runner,
-        watch: None,
+        gif: gif.as_deref().map(|path| SleGif {
+            path,
+            trial: gif_trial,
+            options: GifOptions {
+                every: gif_every,
+                ..GifOptions::default()
+            },
+        }),
     };
-    let out = py.detach(|| run_sle_eval(&req)).map_err(dqn_err)?;
+    let report = py.detach(|| run_sle_eval(&req)).map_err(dqn_err)?;
     warn_pair(py, settings.pair_warning.as_deref())?;
     // Through a `Value`, as `tsd eval --json` (an f32 reads as the f64 it widens to there).
-    let text = serde_json::to_value(&out.report)
+    let text = serde_json::to_value(&report)
         .map_err(|e| ConfigError::new_err(format!("cannot serialise the report: {e}")))?
         .to_string();
     py.import("json")?.call_method1("loads", (text,))

@@ -13,6 +13,7 @@ pub mod env;
 pub mod error;
 pub mod eval;
 pub mod fsio;
+pub mod gif_out;
 pub mod lidar;
 #[cfg(feature = "mcap")]
 pub mod mcap_out;

@@ -111,17 +111,7 @@ impl McapRecord {
     }
 }
 
-/// What the evaluation ran: the map, its plan, the planner's settings and `d_max`.
-pub struct PlannedMap<'a> {
-    /// The map.
-    pub map: &'a tsd_decomp::Map,
-    /// The plan evaluated.
-    pub plan: &'a tsd_decomp::Plan,
-    /// The planner's settings (for re-plans).
-    pub decomp: &'a tsd_decomp::DecompConfig,
-    /// `d_max` (`None`: without decomposition).
-    pub dmax: Option<f32>,
-}
+pub use crate::replay::PlannedMap;
 
 /// Replay trial 0 of the map evaluation [`crate::evaluate_plan`] runs with these arguments
 /// (`evaluated`: its result there) with `policy`, and write it to `path` as MCAP.

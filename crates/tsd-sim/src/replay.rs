@@ -111,6 +111,18 @@ impl Recording {
     }
 }
 
+/// What the evaluation ran: the map, its plan, the planner's settings and `d_max`.
+pub struct PlannedMap<'a> {
+    /// The map.
+    pub map: &'a tsd_decomp::Map,
+    /// The plan evaluated.
+    pub plan: &'a tsd_decomp::Plan,
+    /// The planner's settings (for re-plans).
+    pub decomp: &'a tsd_decomp::DecompConfig,
+    /// `d_max` (`None`: without decomposition).
+    pub dmax: Option<f32>,
+}
+
 /// One trial of a map evaluation, run again and recorded.
 #[derive(Clone, Debug)]
 pub struct TrialReplay {
