@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::Serialize;
-use tsd_sim::cell::CellSettings;
+use tsd_sim::cell::{CellSettings, RunLabels};
 use tsd_sim::gif_out::{write_sle_recording_gif, write_sle_runner_gif, GifNote};
 use tsd_sim::render::GifOptions;
 use tsd_sim::replay::{SleOutcome, SleWatch};
@@ -83,20 +83,9 @@ pub struct SleEvalReport {
     pub sle_size: f32,
     /// What the resets drew (`empty` or `buildings`).
     pub sle_regime: String,
-    /// The SLE side the model was trained at, m.
-    pub model_sle_size: f32,
-    /// Set when L, the object or the robot is not the model's own.
-    pub warning: Option<String>,
-    /// The object's label.
-    pub object: String,
-    /// The robot's label.
-    pub robot: String,
-    /// The sensing conditions' label.
-    pub perturb: String,
-    /// Rapier steps per control period away from walls.
-    pub substeps: usize,
-    /// The model's file (`None` for a model made in memory).
-    pub model: Option<String>,
+    /// What ran: the model, the object, robot and sensing conditions, the substeps.
+    #[serde(flatten)]
+    pub labels: RunLabels,
     /// The first episode's seed.
     pub seed_base: u64,
     /// The model's training episodes (its metadata).
@@ -196,13 +185,10 @@ pub fn evaluate_sle(req: &SleEvalRequest<'_>) -> Result<SleEvalReport> {
     let mut report = SleEvalReport {
         sle_size: settings.sle,
         sle_regime: env_cfg.sle_regime.name().to_string(),
-        model_sle_size: model.meta.sle_size_m,
-        warning: settings.warning.clone(),
-        object: settings.labels.object.clone(),
-        robot: settings.labels.robot.clone(),
-        perturb: settings.labels.perturb.clone(),
-        substeps: env_cfg.substeps,
-        model: model.path.as_ref().map(|p| p.display().to_string()),
+        labels: RunLabels::new(
+            settings,
+            model.path.as_ref().map(|p| p.display().to_string()),
+        ),
         seed_base,
         training_episodes: model.meta.episodes,
         training_env_steps: model.meta.env_steps,

@@ -418,14 +418,11 @@ impl EvalCell<'_> {
     }
 }
 
-/// The report of a map evaluation, the same fields from `tsd eval --json` and
-/// `tsd.evaluate`: the [`EvalReport`]'s (its `trial_results` only when kept), the model and
-/// its L, the warning, the object, robot and sensing conditions, and the picture written.
-#[derive(Clone, Debug, Serialize)]
-pub struct CellReport {
-    /// The evaluation's summary.
-    #[serde(flatten)]
-    pub report: EvalReport,
+/// What every evaluation report says about what ran, on a map ([`CellReport`]) and in the SLE
+/// (`tsd_dqn::SleEvalReport`): the model and its L, the warning, the object, robot and sensing
+/// conditions, the physics substeps.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunLabels {
     /// The model's path (`<built-in>/NAME.safetensors` for a built-in model).
     pub model: Option<String>,
     /// The SLE side the model was trained at, m.
@@ -440,6 +437,34 @@ pub struct CellReport {
     pub perturb: String,
     /// Rapier steps per control period away from walls (the model's, or the one asked for).
     pub substeps: usize,
+}
+
+impl RunLabels {
+    /// The labels of a run with `settings` and the model at `model`.
+    pub fn new(settings: &CellSettings, model: Option<String>) -> RunLabels {
+        RunLabels {
+            model,
+            model_sle_size: settings.model_sle_size,
+            warning: settings.warning.clone(),
+            object: settings.labels.object.clone(),
+            robot: settings.labels.robot.clone(),
+            perturb: settings.labels.perturb.clone(),
+            substeps: settings.env.substeps,
+        }
+    }
+}
+
+/// The report of a map evaluation, the same fields from `tsd eval --json` and
+/// `tsd.evaluate`: the [`EvalReport`]'s (its `trial_results` only when kept), the
+/// [`RunLabels`], and the picture written.
+#[derive(Clone, Debug, Serialize)]
+pub struct CellReport {
+    /// The evaluation's summary.
+    #[serde(flatten)]
+    pub report: EvalReport,
+    /// What ran.
+    #[serde(flatten)]
+    pub labels: RunLabels,
     /// The picture written, if any.
     pub picture: Option<String>,
 }
@@ -459,13 +484,7 @@ impl CellReport {
         }
         CellReport {
             report,
-            model,
-            model_sle_size: settings.model_sle_size,
-            warning: settings.warning.clone(),
-            object: settings.labels.object.clone(),
-            robot: settings.labels.robot.clone(),
-            perturb: settings.labels.perturb.clone(),
-            substeps: settings.env.substeps,
+            labels: RunLabels::new(settings, model),
             picture,
         }
     }
@@ -550,7 +569,11 @@ mod tests {
         };
         let r = CellReport::new(report, &s, None, None, false);
         assert_eq!(
-            (r.object.as_str(), r.robot.as_str(), r.perturb.as_str()),
+            (
+                r.labels.object.as_str(),
+                r.labels.robot.as_str(),
+                r.labels.perturb.as_str()
+            ),
             ("box:0.6,mass=0.5,friction=0.5", "tb3_burger", "realistic")
         );
         // A model trained with realistic sensing is evaluated without it unless asked.
