@@ -105,6 +105,10 @@ fn mask_walls<'a>(
     }
 }
 
+/// The least turn of the way at a passage entry for [`RunnerConfig::entry_turn_radius_m`],
+/// rad (60°).
+pub const ENTRY_TURN_RAD: f32 = std::f32::consts::FRAC_PI_3;
+
 /// Parameters of [`run_transport`] and [`Transport`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -121,6 +125,13 @@ pub struct RunnerConfig {
     /// A passage-entry sub-goal is reached this close, m (`None`: `subgoal_radius_m`, as in
     /// the paper, which has no such sub-goals).
     pub entry_radius_m: Option<f32>,
+    /// A passage-entry sub-goal where the way turns (the way in, from the previous sub-goal,
+    /// and the way on, to the next, at least [`ENTRY_TURN_RAD`] apart) is reached this close,
+    /// m (`None`: `entry_radius_m` there too). A box carried along a corridor to a door in its
+    /// side is still moving when it reaches the entry and slides past the door; reached
+    /// earlier, it comes to rest in front of it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub entry_turn_radius_m: Option<f32>,
     /// Plan again from the box when it stalls, goes off course or spends a budget (needs a
     /// [`Replanner`]; off in the paper's runner).
     pub recovery: bool,
@@ -155,6 +166,7 @@ impl Default for RunnerConfig {
             budget_per_subgoal: DEFAULT_BUDGET_PER_SUBGOAL,
             trajectory_every: 5,
             entry_radius_m: None,
+            entry_turn_radius_m: None,
             recovery: false,
             stall_steps: 200,
             stall_progress_m: 0.1,
@@ -218,6 +230,7 @@ impl RunnerConfig {
         for (name, v) in [
             ("goal_radius_m", self.goal_radius_m),
             ("entry_radius_m", self.entry_radius_m),
+            ("entry_turn_radius_m", self.entry_turn_radius_m),
         ] {
             if let Some(r) = v.filter(|r| !pos(*r)) {
                 return Err(bad(name, r.to_string(), "must be finite and positive"));
@@ -577,10 +590,28 @@ impl Transport {
         if k + 1 == self.subgoals.len() {
             self.goal_radius
         } else if self.roles[k] == SubgoalRole::PassageEntry {
-            self.cfg.entry_radius_m.unwrap_or(self.cfg.subgoal_radius_m)
+            let straight = self.cfg.entry_radius_m.unwrap_or(self.cfg.subgoal_radius_m);
+            match self.cfg.entry_turn_radius_m {
+                Some(r) if self.turns_at(k) => r,
+                _ => straight,
+            }
         } else {
             self.cfg.subgoal_radius_m
         }
+    }
+
+    /// Whether the way turns at sub-goal `k` by at least [`ENTRY_TURN_RAD`]: the way in (from
+    /// sub-goal `k - 1`) and the way on (to `k + 1`); false for the first and the last.
+    fn turns_at(&self, k: usize) -> bool {
+        if k == 0 || k + 1 >= self.subgoals.len() {
+            return false;
+        }
+        let (a, b) = (
+            self.subgoals[k] - self.subgoals[k - 1],
+            self.subgoals[k + 1] - self.subgoals[k],
+        );
+        let (la, lb) = (a.length(), b.length());
+        la > 1e-6 && lb > 1e-6 && a.dot(b) <= la * lb * ENTRY_TURN_RAD.cos()
     }
 
     /// Move past every sub-goal the box is within reach of; whether the last was passed.
