@@ -20,7 +20,8 @@
 //! floors need, beyond the paper:
 //! - **passage entries**: a sub-goal on a doorway's axis before it
 //!   ([`SubgoalRole::PassageEntry`]) is reached only within `entry_radius_m`, so the box
-//!   enters square;
+//!   enters square (within `entry_turn_radius_m` where the way turns there by 60° or more,
+//!   so that a box carried along a corridor comes to rest in front of a door in its side);
 //! - **recovery**: when the box stalls (no progress toward the current sub-goal for
 //!   `stall_steps`), leaves the corridor between two sub-goals by more than `off_course_m`,
 //!   or spends a sub-goal's budget, the task is planned again from where the box is (with a
@@ -105,6 +106,11 @@ fn mask_walls<'a>(
     }
 }
 
+/// [`RunnerConfig::entry_turn_radius_m`] of the buildings runner, m: a box carried along a
+/// corridor to a door in its side, reached at 0.3 m, slid past the door (the burger's
+/// rectangle in the office corridor: 0.00 of 50 trials; 0.82 with 0.5 m).
+pub const BUILDINGS_ENTRY_TURN_RADIUS_M: f32 = 0.5;
+
 /// The least turn of the way at a passage entry for [`RunnerConfig::entry_turn_radius_m`],
 /// rad (60°).
 pub const ENTRY_TURN_RAD: f32 = std::f32::consts::FRAC_PI_3;
@@ -185,12 +191,14 @@ impl RunnerConfig {
         RunnerConfig::default()
     }
 
-    /// The runner for building floors: passage entries reached within 0.3 m, recovery by
-    /// re-planning and by bursts of 15 random allowed actions after 60 steps without
-    /// progress, and actions that would touch a wall masked (3 cm margin).
+    /// The runner for building floors: passage entries reached within 0.3 m (0.5 m where
+    /// the way turns there by 60° or more), recovery by re-planning and by bursts of 15 random
+    /// allowed actions after 60 steps without progress, and actions that would touch a wall
+    /// masked (3 cm margin).
     pub fn buildings() -> Self {
         RunnerConfig {
             entry_radius_m: Some(0.3),
+            entry_turn_radius_m: Some(BUILDINGS_ENTRY_TURN_RADIUS_M),
             recovery: true,
             safety_margin_m: Some(BUILDINGS_SAFETY_MARGIN_M),
             burst_after_steps: 60,

@@ -160,13 +160,16 @@ fn a_passage_entry_where_the_way_turns_is_reached_within_entry_turn_radius_m() {
         SubgoalRole::Path,
         SubgoalRole::Path,
     ];
-    let turned = RunnerConfig {
-        entry_turn_radius_m: Some(0.5),
+    // The buildings runner has the turn radius; without it, the entry's 0.3 m everywhere.
+    let turned = RunnerConfig::buildings();
+    assert_eq!(turned.entry_turn_radius_m, Some(0.5));
+    let plain = RunnerConfig {
+        entry_turn_radius_m: None,
         ..RunnerConfig::buildings()
     };
     for (next, turns) in [(Vec2::new(3.45, 4.5), true), (Vec2::new(4.5, 3.0), false)] {
         let goals = [a, e, next, next + Vec2::new(0.0, 0.5)];
-        for (cfg, widened) in [(RunnerConfig::buildings(), false), (turned.clone(), true)] {
+        for (cfg, widened) in [(plain.clone(), false), (turned.clone(), true)] {
             let mut env = PushEnv::on_map(Map::square(6.0), EnvConfig::default()).unwrap();
             env.set_state(box_at, 0.0, Vec2::new(1.0, 1.0), 0.0, e)
                 .unwrap();
