@@ -6,6 +6,13 @@ conditions") are made by this script; rerun it to check them:
 
     cargo build --release -p tsd-cli
     python3 scripts/pair_table.py pairs --trials 200 --out docs/pair_wise.json
+
+(docs/pair_wise.json and docs/pair_waffle_wise2.json were measured before the buildings
+runner's entry turn radius, docs/results.md "part 10"; the three floors it changes, today:
+
+    python3 scripts/pair_table.py pairs --trials 200 --floor maps/floors/office_corridor.yaml \
+      --floor maze --floor maps/buildings/door080.yaml --out docs/pair_entry_turn.json
+)
     python3 scripts/pair_table.py pairs --trials 50 --robot tb3_burger --perturb realistic --out docs/pair_wise_perturb.json
 
 and with the box filter in `realistic` (docs/results.md, "part 8"; every other `--perturb`

@@ -108,8 +108,10 @@ fn mask_walls<'a>(
 
 /// [`RunnerConfig::entry_turn_radius_m`] of the buildings runner, m: a box carried along a
 /// corridor to a door in its side, reached at 0.3 m, slid past the door (the burger's
-/// rectangle in the office corridor: 0.00 of 50 trials; 0.82 with 0.5 m).
-pub const BUILDINGS_ENTRY_TURN_RADIUS_M: f32 = 0.5;
+/// rectangle in the office corridor, 200 trials: 0.025 at 0.3 m, 0.565 at 0.4, 0.77 at 0.45
+/// and 0.5; the Waffle Pi's 2 kg box there 0.96, 0.975, 0.97, 0.895: docs/results.md,
+/// "part 10").
+pub const BUILDINGS_ENTRY_TURN_RADIUS_M: f32 = 0.45;
 
 /// The least turn of the way at a passage entry for [`RunnerConfig::entry_turn_radius_m`],
 /// rad (60°).
@@ -191,7 +193,7 @@ impl RunnerConfig {
         RunnerConfig::default()
     }
 
-    /// The runner for building floors: passage entries reached within 0.3 m (0.5 m where
+    /// The runner for building floors: passage entries reached within 0.3 m (0.45 m where
     /// the way turns there by 60° or more), recovery by re-planning and by bursts of 15 random
     /// allowed actions after 60 steps without progress, and actions that would touch a wall
     /// masked (3 cm margin).

@@ -147,12 +147,12 @@ fn an_empty_subgoal_list_is_an_error() {
 #[test]
 fn a_passage_entry_where_the_way_turns_is_reached_within_entry_turn_radius_m() {
     use tsd_decomp::SubgoalRole;
-    // The box 0.45 m short of an entry E on the way from A; B after it either turns 90° (a
+    // The box 0.4 m short of an entry E on the way from A; B after it either turns 90° (a
     // door in a corridor's side) or goes straight on.
     let (box_at, a, e) = (
         Vec2::new(3.0, 3.0),
         Vec2::new(2.7, 3.0),
-        Vec2::new(3.45, 3.0),
+        Vec2::new(3.4, 3.0),
     );
     let roles = [
         SubgoalRole::Path,
@@ -162,19 +162,19 @@ fn a_passage_entry_where_the_way_turns_is_reached_within_entry_turn_radius_m() {
     ];
     // The buildings runner has the turn radius; without it, the entry's 0.3 m everywhere.
     let turned = RunnerConfig::buildings();
-    assert_eq!(turned.entry_turn_radius_m, Some(0.5));
+    assert_eq!(turned.entry_turn_radius_m, Some(0.45));
     let plain = RunnerConfig {
         entry_turn_radius_m: None,
         ..RunnerConfig::buildings()
     };
-    for (next, turns) in [(Vec2::new(3.45, 4.5), true), (Vec2::new(4.5, 3.0), false)] {
+    for (next, turns) in [(Vec2::new(3.4, 4.5), true), (Vec2::new(4.5, 3.0), false)] {
         let goals = [a, e, next, next + Vec2::new(0.0, 0.5)];
         for (cfg, widened) in [(plain.clone(), false), (turned.clone(), true)] {
             let mut env = PushEnv::on_map(Map::square(6.0), EnvConfig::default()).unwrap();
             env.set_state(box_at, 0.0, Vec2::new(1.0, 1.0), 0.0, e)
                 .unwrap();
             let t = tsd_sim::Transport::new(&mut env, &goals, &roles, &cfg).unwrap();
-            // A is within the sub-goal radius at the start; E (0.45 m off) only with the turn
+            // A is within the sub-goal radius at the start; E (0.4 m off) only with the turn
             // radius, and only where the way turns.
             let want = if turns && widened { 2 } else { 1 };
             assert_eq!(t.subgoal_index(), want, "turns {turns}, widened {widened}");
