@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use crate::render::{save_gif, GifOptions, GifSummary, RenderError};
 use crate::replay::{
-    replay_plan_trial, replay_sle_runner_episode, PlannedMap, Recording, SleOutcome,
+    replay_plan_trial, replay_sle_runner_episode, PlannedMap, Recording, SleOutcome, TrialReplay,
 };
 use crate::{EnvConfig, EvalConfig, Policy, RunnerConfig, TransportOutcome, TrialResult};
 
@@ -122,6 +122,28 @@ fn transport_outcome(o: &TransportOutcome, with_subgoals: bool) -> String {
     }
 }
 
+/// The note of a runner's replay written to `path` (`with_subgoals`: on a map).
+fn replay_note(
+    path: &Path,
+    summary: &GifSummary,
+    trial: usize,
+    replay: &TrialReplay,
+    evaluated: &TrialResult,
+    with_subgoals: bool,
+) -> GifNote {
+    let o = &replay.outcome;
+    GifNote::new(
+        path,
+        summary,
+        trial,
+        replay.seed,
+        o.steps,
+        o.success,
+        transport_outcome(o, with_subgoals),
+        replay.matches(evaluated),
+    )
+}
+
 /// Replay trial `trial` of the map evaluation [`crate::evaluate_plan`] ran on `task` with
 /// `env_cfg` and `cfg` (`evaluated`: its row there) with `policy`, and write its GIF to `path`
 /// (the plan drawn when there is decomposition).
@@ -148,17 +170,7 @@ pub fn write_plan_trial_gif(
     )?;
     let drawn_plan = task.dmax.is_some().then_some(task.plan);
     let summary = save_gif(path, &replay.recording, drawn_plan, opts)?;
-    let o = &replay.outcome;
-    Ok(GifNote::new(
-        path,
-        &summary,
-        trial,
-        replay.seed,
-        o.steps,
-        o.success,
-        transport_outcome(o, true),
-        replay.matches(evaluated),
-    ))
+    Ok(replay_note(path, &summary, trial, &replay, evaluated, true))
 }
 
 /// Replay episode `trial` of an SLE evaluation through `runner`
@@ -177,16 +189,8 @@ pub fn write_sle_runner_gif(
 ) -> Result<GifNote, GifWriteError> {
     let replay = replay_sle_runner_episode(sle_size, env_cfg, policy, evaluated.seed, runner)?;
     let summary = save_gif(path, &replay.recording, None, opts)?;
-    let o = &replay.outcome;
-    Ok(GifNote::new(
-        path,
-        &summary,
-        trial,
-        replay.seed,
-        o.steps,
-        o.success,
-        transport_outcome(o, false),
-        replay.matches(evaluated),
+    Ok(replay_note(
+        path, &summary, trial, &replay, evaluated, false,
     ))
 }
 
