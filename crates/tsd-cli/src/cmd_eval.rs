@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use clap::Args;
 use tsd_decomp::{Map, Vec2};
-use tsd_dqn::sle_eval::{sle_seed_base, DEFAULT_SLE_TRIALS};
+use tsd_dqn::sle_eval::DEFAULT_SLE_TRIALS;
 use tsd_dqn::{evaluate_sle, Model, SleEvalReport, SleEvalRequest};
 use tsd_sim::cell::{CellArgs, CellReport, CellSettings};
 use tsd_sim::{EnvConfig, EvalConfig, EvalReport, RunnerConfig};
@@ -152,7 +152,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     }
     let env_cfg = settings.env.clone();
     match &args.map {
-        None => eval_sle(args, &model, &env_cfg, &settings),
+        None => eval_sle(args, &model, &settings),
         Some(spec) => {
             let out = eval_map(args, spec, &model, &env_cfg, settings)?;
             if args.json {
@@ -224,13 +224,7 @@ fn report_json(out: &MapEval, model: &Model) -> Result<String> {
     Ok(serde_json::to_string_pretty(&v)?)
 }
 
-fn eval_sle(
-    args: &EvalArgs,
-    model: &Model,
-    env_cfg: &EnvConfig,
-    settings: &CellSettings,
-) -> Result<()> {
-    debug_assert_eq!(env_cfg, &settings.env);
+fn eval_sle(args: &EvalArgs, model: &Model, settings: &CellSettings) -> Result<()> {
     let runner = if args.runner.is_some() || args.runner_config.is_some() {
         // Validated by evaluate_sle, with the SLE's budget in it.
         let runner: RunnerConfig = overlay_toml(
@@ -244,12 +238,6 @@ fn eval_sle(
         None
     };
     let trials = args.trials.unwrap_or(DEFAULT_SLE_TRIALS);
-    sle_seed_base(args.seed, trials).map_err(|e| match e {
-        tsd_dqn::DqnError::Config { problem, .. } => {
-            anyhow::anyhow!("--seed {}: {problem}", args.seed)
-        }
-        other => other.into(),
-    })?;
     let what = if runner.is_some() {
         "evaluating in the SLE with the runner"
     } else {
@@ -263,7 +251,13 @@ fn eval_sle(
         runner,
         gif: args.gif.sle_gif(),
     })
-    .context(what)?;
+    .map_err(|e| match e {
+        // A seed whose episodes would overflow, named as the flag.
+        tsd_dqn::DqnError::Config { field, problem, .. } if field == "seed" => {
+            anyhow::anyhow!("--seed {}: {problem}", args.seed)
+        }
+        other => anyhow::Error::from(other).context(what),
+    })?;
     if args.json {
         println!(
             "{}",

@@ -58,6 +58,9 @@ fn sle_runner(
     Ok(Some((name.to_string(), cfg)))
 }
 
+// The signature's literal default (so that `help()` and stubtest read it) is the CLI's.
+const _: () = assert!(DEFAULT_SLE_TRIALS == 100);
+
 /// Evaluate a model in its SLE (the paper's Table 3 protocol, `tsd eval` without `--map`):
 /// `trials` fresh episodes, episode `j` reset with seed `2_000_000_000 + seed + j` (above the
 /// seeds a training run evaluates and tests on), in the SLE of side `sle_size` (default: the
@@ -71,9 +74,6 @@ fn sle_runner(
 /// (a frame every `gif_every` steps; `tsd eval --gif`), the report's `gif` entry saying
 /// whether the replay ended as the evaluated episode. Returns the report as a dict with the
 /// fields of `tsd eval --json`.
-// The signature's literal default (so that `help()` and stubtest read it) is the CLI's.
-const _: () = assert!(DEFAULT_SLE_TRIALS == 100);
-
 #[pyfunction]
 #[pyo3(
     signature = (model = None, sle_size = None, trials = 100, seed = 0, runner = None, runner_config = None, models = None, sle_regime = None, object = None, robot = None, perturb = None, substeps = None, gif = None, gif_trial = 0, gif_every = None)
